@@ -1,0 +1,50 @@
+"""groanlab: brake creep groan — recordings, stick-slip analysis, friction-oscillator models.
+
+The public API is re-exported here and loaded on first use, so that the command line
+starts fast::
+
+    import groanlab as gl
+    rec = gl.read("rig.mcap")
+    pad = rec.by_role("pad_accel").highpass(5.0)
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+__version__ = "0.1.0"
+
+#: Public name -> module that defines it. The one list of the public API.
+_API: dict[str, str] = {
+    "GroanlabError": "groanlab.errors",
+    "ChannelError": "groanlab.errors",
+    "FormatError": "groanlab.errors",
+    "ParameterError": "groanlab.errors",
+    "RecoveryWarning": "groanlab.errors",
+    "DataQualityWarning": "groanlab.errors",
+    "ROLES": "groanlab.recording",
+    "Signal": "groanlab.recording",
+    "Recording": "groanlab.recording",
+    "Channel": "groanlab.channels",
+    "apply_mapping": "groanlab.channels",
+    "read": "groanlab.io",
+    "write": "groanlab.io",
+    "inspect": "groanlab.io",
+}
+
+__all__ = ["__version__", *_API]
+
+
+def __getattr__(name: str) -> Any:
+    try:
+        module = _API[name]
+    except KeyError:
+        raise AttributeError(f"module 'groanlab' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

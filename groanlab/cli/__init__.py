@@ -1,0 +1,112 @@
+"""The ``groanlab`` command line: thin verbs over the Python API.
+
+Each verb is one module in this package with ``HELP`` (one line), ``add_arguments(parser)``
+and ``run(args) -> int``. :data:`VERBS` is the one list of verbs; ``--help`` is built from
+it. Verb modules import the heavy parts of groanlab inside ``run`` so that
+``groanlab --help`` answers at once.
+
+Exit codes: 0 success (or validation passed), 1 validation failed, 2 bad input or usage
+(a one-line ``error: ...`` on stderr), 3 an internal error (a bug: please report it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+import warnings
+
+#: Verb name -> module in groanlab.cli. Order is the order of ``--help``.
+VERBS: dict[str, str] = {
+    "demo": "demo",
+    "inspect": "inspect_cmd",
+    "analyze": "analyze",
+    "simulate": "simulate",
+    "models": "models",
+    "validate": "validate",
+    "fit": "fit",
+    "view": "view",
+    "stability": "stability",
+    "bifurcation": "bifurcation",
+    "lyapunov": "lyapunov",
+    "study": "study",
+}
+
+EXIT_OK, EXIT_FAIL, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2 (argparse prints usage too)
+        self.exit(EXIT_USAGE, f"error: {self.prog}: {message}\n")
+
+
+def _available_verbs() -> dict[str, object]:
+    mods = {}
+    for verb, modname in VERBS.items():
+        try:
+            mods[verb] = importlib.import_module(f"groanlab.cli.{modname}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"groanlab.cli.{modname}":
+                raise
+    return mods
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every available verb."""
+    from groanlab import __version__
+
+    parser = _Parser(prog="groanlab", description=(
+        "Brake creep groan: read rig recordings, find stick-slip, simulate friction "
+        "oscillators, validate models against measurements."))
+    parser.add_argument("--version", action="version", version=f"groanlab {__version__}")
+    sub = parser.add_subparsers(dest="verb", metavar="VERB", parser_class=_Parser)
+    for verb, mod in _available_verbs().items():
+        p = sub.add_parser(verb, help=mod.HELP, description=mod.HELP)
+        mod.add_arguments(p)
+        p.add_argument("--json", action="store_true",
+                       help="machine-readable JSON on stdout (snake_case keys, SI units)")
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def _format_warning(message, category, filename, lineno, file=None, line=None) -> str:
+    return f"warning: {message}\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``groanlab`` console script; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.verb is None:
+        parser.print_help()
+        return EXIT_USAGE
+    warnings.formatwarning = _format_warning
+    from groanlab.errors import GroanlabError
+
+    try:
+        code = args._run(args)
+    except GroanlabError as exc:
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return EXIT_OK
+    except Exception as exc:  # a bug: no traceback for users unless asked
+        if os.environ.get("GROANLAB_DEBUG"):
+            raise
+        print(f"error: internal error {type(exc).__name__}: {_one_line(exc)} "
+              "(set GROANLAB_DEBUG=1 for a traceback)", file=sys.stderr)
+        return EXIT_INTERNAL
+    return EXIT_OK if code is None else int(code)
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip() or type(exc).__name__
+    return " ".join(text.split())
+
+
+if __name__ == "__main__":
+    sys.exit(main())

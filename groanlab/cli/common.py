@@ -1,0 +1,126 @@
+"""Shared command-line grammar (DESIGN.md "Command line") and output helpers.
+
+- parameters ``--set NAME=VALUE``; ranges ``NAME=START:STOP:N`` (N values, both ends);
+- time windows ``--from S --to S``; outputs ``-o FILE``, ``--rrd FILE``, ``--report DIR``;
+- ``--json``: one JSON document on stdout (snake_case keys, SI numbers, complex as
+  ``[re, im]``, NaN/inf as ``null``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from groanlab.errors import GroanlabError
+
+
+def add_window_args(p: argparse.ArgumentParser) -> None:
+    """``--from S --to S``: analysis window in seconds from the recording start."""
+    p.add_argument("--from", dest="t_from", type=float, metavar="S",
+                   help="start of the time window (s from the recording start)")
+    p.add_argument("--to", dest="t_to", type=float, metavar="S",
+                   help="end of the time window (s)")
+
+
+def add_set_args(p: argparse.ArgumentParser) -> None:
+    """``--set NAME=VALUE ...``: model or analysis parameters."""
+    p.add_argument("--set", dest="params", nargs="+", action="extend", default=[],
+                   metavar="NAME=VALUE", help="set parameters, e.g. --set k1=2e4 F=15")
+
+
+def add_strict_arg(p: argparse.ArgumentParser) -> None:
+    """``--strict``: recoveries from damaged input become errors."""
+    p.add_argument("--strict", action="store_true",
+                   help="refuse damaged input instead of recovering what can be saved")
+
+
+def parse_value(text: str, name: str) -> float:
+    """A float from the command line, or an error naming the parameter."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise GroanlabError(f"parameter {name}: {text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise GroanlabError(f"parameter {name}: {text!r} is not a finite number")
+    return value
+
+
+def parse_sets(items: list[str]) -> dict[str, float]:
+    """``["k1=2e4", "F=15"]`` -> ``{"k1": 20000.0, "F": 15.0}``."""
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name:
+            raise GroanlabError(f"--set expects NAME=VALUE, got {item!r}")
+        out[name.strip()] = parse_value(value.strip(), name.strip())
+    return out
+
+
+def parse_range(item: str) -> tuple[str, float, float, int]:
+    """``"F_N=300:2000:171"`` -> ``("F_N", 300.0, 2000.0, 171)`` (N values, both ends)."""
+    name, sep, spec = item.partition("=")
+    parts = spec.split(":")
+    if not sep or not name or len(parts) != 3:
+        raise GroanlabError(f"a range is NAME=START:STOP:N, got {item!r}")
+    start, stop = parse_value(parts[0], name), parse_value(parts[1], name)
+    try:
+        n = int(parts[2])
+    except ValueError:
+        raise GroanlabError(f"range {name}: N must be an integer, got {parts[2]!r}") from None
+    if n < 1:
+        raise GroanlabError(f"range {name}: N must be >= 1, got {n}")
+    return name.strip(), start, stop, n
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Convert numpy scalars/arrays, complex numbers, paths and NaN for ``json.dumps``."""
+    import numpy as np
+
+    if isinstance(obj, Mapping):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple | set):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return to_jsonable(obj.tolist())
+    if isinstance(obj, complex | np.complexfloating):
+        return [to_jsonable(float(obj.real)), to_jsonable(float(obj.imag))]
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, float | np.floating):
+        value = float(obj)
+        return value if math.isfinite(value) else None
+    if obj is None or isinstance(obj, str | int | bool):
+        return obj
+    return str(obj)
+
+
+def emit(args: argparse.Namespace, data: Mapping[str, Any],
+         human: Callable[[Mapping[str, Any]], str]) -> None:
+    """Print ``data`` as JSON with ``--json``, else the human summary ``human(data)``."""
+    if getattr(args, "json", False):
+        json.dump(to_jsonable(data), sys.stdout, indent=2, allow_nan=False)
+        sys.stdout.write("\n")
+    else:
+        text = human(data)
+        sys.stdout.write(text if text.endswith("\n") else text + "\n")
+
+
+def safe_text(text: Any) -> str:
+    """``text`` with control characters escaped, for printing names read from files."""
+    s = str(text)
+    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in s)
+
+
+def fmt(value: Any, unit: str = "", digits: int = 4) -> str:
+    """A number for human output: ``4 significant digits + unit``, ``-`` for None/NaN."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    if isinstance(value, int | float):
+        return f"{value:.{digits}g}{' ' + unit if unit else ''}"
+    return str(value)

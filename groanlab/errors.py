@@ -1,0 +1,41 @@
+"""Errors and warnings that groanlab reports to users.
+
+Every problem with a user's input (a file, a channel, a parameter, a spec) is raised as
+:class:`GroanlabError` with a one-line message that names the culprit; the command line
+prints it as ``error: <message>`` and exits with code 2. Recoveries (a truncated file
+read up to the damage, a gap reported) are announced with :class:`RecoveryWarning` or
+:class:`DataQualityWarning`, whose messages say what was lost or what is suspicious.
+"""
+
+from __future__ import annotations
+
+
+class GroanlabError(Exception):
+    """Bad input or usage: a one-line, user-facing message (exit code 2)."""
+
+
+class ChannelError(GroanlabError, KeyError):
+    """A requested channel, role or field does not exist."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class FormatError(GroanlabError):
+    """A file is not what its suffix or content claims, or is damaged beyond recovery."""
+
+
+class ParameterError(GroanlabError, ValueError):
+    """A model or analysis parameter is unknown or out of its valid range."""
+
+
+class GroanlabWarning(UserWarning):
+    """Base class of groanlab's warnings."""
+
+
+class RecoveryWarning(GroanlabWarning):
+    """Data were damaged; what could be saved was kept and the message says what was lost."""
+
+
+class DataQualityWarning(GroanlabWarning):
+    """Data were read, but something about them is suspicious (gaps, duplicates, clipping)."""
