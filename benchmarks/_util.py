@@ -1,0 +1,111 @@
+"""Tiny shared helpers for the benchmarks: wall time, peak memory, a side-by-side report.
+
+Every benchmark runs groanlab and its baseline in one process, side by side, and prints
+the ratio (DESIGN.md: speed is measured here, never asserted in a timed test)::
+
+    from _util import peak_memory, report, timed
+
+    ours_s, rec = timed(lambda: groanlab.read(path), repeat=3)
+    base_s, df = timed(lambda: pandas.read_csv(path), repeat=3)
+    report("read 300 MB CSV", ours_s, base_s, ours_bytes=peak_memory(...), ...)
+"""
+
+from __future__ import annotations
+
+import gc
+import time
+import tracemalloc
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+
+
+def timed(fn: Callable[[], T], *, repeat: int = 3, warmup: int = 0) -> tuple[float, T]:
+    """Best wall time of ``repeat`` calls of ``fn`` (s) and the result of the last call.
+
+    Parameters
+    ----------
+    fn : callable
+        Called with no arguments.
+    repeat : int
+        Number of timed calls; the minimum is returned (least disturbed by other load).
+    warmup : int
+        Untimed calls first (numba compilation, file cache).
+    """
+    if repeat < 1:
+        raise ValueError("repeat must be >= 1")
+    for _ in range(warmup):
+        fn()
+    best = float("inf")
+    result: Any = None
+    for _ in range(repeat):
+        gc.collect()
+        start = time.perf_counter()
+        result = fn()
+        best = min(best, time.perf_counter() - start)
+    return best, result
+
+
+def peak_memory(fn: Callable[[], Any]) -> int:
+    """Peak memory allocated through Python's allocators while ``fn()`` runs (bytes).
+
+    Uses :mod:`tracemalloc`, which sees numpy, pandas and pyarrow buffers allocated via
+    the Python memory API (numpy and pyarrow report theirs); the result is discarded
+    before returning so it does not count against the next measurement.
+    """
+    gc.collect()
+    already = tracemalloc.is_tracing()
+    if not already:
+        tracemalloc.start()
+    tracemalloc.reset_peak()
+    base, _ = tracemalloc.get_traced_memory()
+    try:
+        result = fn()
+        _, peak = tracemalloc.get_traced_memory()
+        del result
+    finally:
+        if not already:
+            tracemalloc.stop()
+    return max(0, peak - base)
+
+
+def _mb(n: int | None) -> str:
+    return "-" if n is None else f"{n / 2**20:.1f} MB"
+
+
+def report(name: str, ours_s: float, base_s: float, *, baseline: str = "baseline",
+           ours_bytes: int | None = None, base_bytes: int | None = None,
+           size_bytes: int | None = None) -> dict[str, Any]:
+    """Print one side-by-side line and return it as a dict.
+
+    Parameters
+    ----------
+    name : str
+        What was measured.
+    ours_s, base_s : float
+        Wall times (s) of groanlab and of the baseline.
+    baseline : str
+        Name of the baseline (e.g. ``"pandas.read_csv (C engine)"``).
+    ours_bytes, base_bytes : int, optional
+        Peak memory of each (bytes), from :func:`peak_memory`.
+    size_bytes : int, optional
+        Input size, to print a throughput.
+
+    Returns
+    -------
+    dict
+        ``{"name", "ours_s", "baseline_s", "speedup", ...}`` where ``speedup`` is
+        baseline time / our time (> 1: groanlab is faster).
+    """
+    speedup = base_s / ours_s if ours_s > 0 else float("inf")
+    line = (f"{name}: groanlab {ours_s:.3f} s, {baseline} {base_s:.3f} s, "
+            f"speedup x{speedup:.2f}")
+    if size_bytes:
+        line += f" ({size_bytes / 2**20 / ours_s:.0f} MB/s)"
+    if ours_bytes is not None or base_bytes is not None:
+        line += f"; peak memory groanlab {_mb(ours_bytes)}, {baseline} {_mb(base_bytes)}"
+    print(line, flush=True)
+    return {"name": name, "ours_s": ours_s, "baseline_s": base_s, "speedup": speedup,
+            "ours_peak_bytes": ours_bytes, "baseline_peak_bytes": base_bytes,
+            "size_bytes": size_bytes}
