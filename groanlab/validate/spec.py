@@ -1,0 +1,291 @@
+"""The validation spec: which recording, which model, which metrics, which outputs.
+
+A spec is a TOML file (schema below, examples in ``docs/validation-spec.md``). Paths in
+it are relative to the spec file. Unknown keys and values of the wrong type are errors
+that name the line. The command-line short form
+(``groanlab validate RECORDING --model PRESET ...``) builds the same spec through
+:func:`spec_from_dict`, so both forms are checked by one code path.
+
+=========================  ========  =====================================================
+key                        type      meaning (default)
+=========================  ========  =====================================================
+``recording``              str/list  recording path(s) or glob(s), relative to the spec
+``format``                 str       reader format name (guessed from suffix/content)
+``[channels.ROLE]``        str/table ``source``, ``sensitivity``, ``sensitivity_unit``,
+                                     ``factor``, ``unit``, ``sign``, ``axis`` (see
+                                     :class:`groanlab.channels.Channel`); roles guessed
+                                     when the table is absent
+``[analysis] from, to``    float     analysis window, s from the recording start (all)
+``[analysis] highpass_hz`` float     high-pass cutoff, Hz (the analysis default)
+``[analysis] segments``    int       segments for the metric uncertainties (4)
+``[analysis.options]``     table     further keyword options of ``analyze``
+``[model] preset``         str       preset name (this or ``file``)
+``[model] file``           str       user model TOML path (this or ``preset``)
+``[model] friction``       str       friction law (the preset's)
+``[model] transient_s``    float     simulated time discarded before the comparison (2)
+``[model.params]``         table     parameter overrides, SI
+``[conditions]``           float     ``normal_force`` N or ``piston_area`` m² (× mean
+                                     recorded ``brake_pressure``); ``sliding_speed`` m/s
+                                     or ``friction_radius`` m (× mean ``wheel_speed``);
+                                     else the recording's metadata, else the model's
+``[sensor]``               float     errors added to the simulated sensors:
+                                     ``noise_rms``, ``offset`` (m/s²), ``drift``
+                                     (m/s²/s), ``bits``, ``full_scale`` (m/s²), ``seed``
+``[metrics] NAME``         float/tbl tolerance, or ``{tolerance, enabled}``; names and
+                                     defaults in :data:`groanlab.validate.metrics.METRICS`;
+                                     ``psd_log_spectral_distance`` also takes ``band_hz``
+``[outputs]``              str       ``rrd`` file, ``report`` folder, ``results`` folder
+                                     (per-recording JSON of a batch, for resuming)
+=========================  ========  =====================================================
+"""
+
+from __future__ import annotations
+
+import glob
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+from groanlab.channels import Channel
+from groanlab.errors import GroanlabError
+from groanlab.validate.metrics import METRICS
+from groanlab.validate.tomlcheck import (
+    TomlDoc,
+    check_keys,
+    get_bool,
+    get_int,
+    get_number,
+    get_str,
+    get_table,
+)
+
+_TOP = ("recording", "format", "channels", "analysis", "model", "conditions", "sensor",
+        "metrics", "outputs")
+_ANALYSIS = ("from", "to", "highpass_hz", "segments", "options")
+_MODEL = ("preset", "file", "friction", "transient_s", "params")
+_CONDITIONS = ("normal_force", "piston_area", "sliding_speed", "friction_radius")
+_SENSOR = ("noise_rms", "offset", "drift", "bits", "full_scale", "seed")
+_METRIC = ("tolerance", "enabled", "band_hz")
+_OUTPUTS = ("rrd", "report", "results")
+_CHANNEL = tuple(f.name for f in fields(Channel) if f.name != "role")
+
+#: Default simulated time (s) discarded before the comparison window.
+DEFAULT_TRANSIENT_S = 2.0
+#: Default number of segments over which metric uncertainties are estimated.
+DEFAULT_SEGMENTS = 4
+
+
+@dataclass(frozen=True)
+class MetricSetting:
+    """One metric's tolerance, whether it is scored, and its options (``band_hz``)."""
+
+    tolerance: float
+    enabled: bool = True
+    band_hz: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """The model to run alongside: a preset or a user TOML file, law and overrides."""
+
+    preset: str | None = None
+    file: Path | None = None
+    friction: str | None = None
+    params: dict[str, float] = field(default_factory=dict)
+    transient_s: float = DEFAULT_TRANSIENT_S
+
+    @property
+    def label(self) -> str:
+        """Preset name or model file, for messages and reports."""
+        return self.preset if self.preset else str(self.file)
+
+
+@dataclass(frozen=True)
+class ValidationSpec:
+    """A checked validation spec (see the module docstring for the schema)."""
+
+    recordings: tuple[str, ...]
+    model: ModelSpec
+    format: str | None = None
+    channels: dict[str, Channel] | None = None
+    t_from: float | None = None
+    t_to: float | None = None
+    highpass_hz: float | None = None
+    segments: int = DEFAULT_SEGMENTS
+    analysis_options: dict[str, Any] = field(default_factory=dict)
+    conditions: dict[str, float] = field(default_factory=dict)
+    sensor: dict[str, float] = field(default_factory=dict)
+    metrics: dict[str, MetricSetting] = field(default_factory=dict)
+    rrd: Path | None = None
+    report: Path | None = None
+    results: Path | None = None
+    source: Path | None = None
+    raw: dict[str, Any] = field(default_factory=dict)
+
+    def recording_paths(self) -> list[Path]:
+        """The recordings, with globs expanded (sorted); an error if a pattern matches none."""
+        paths: list[Path] = []
+        for pattern in self.recordings:
+            if glob.has_magic(pattern):
+                found = sorted(Path(p) for p in glob.glob(pattern, recursive=True))
+                if not found:
+                    raise GroanlabError(f"recording pattern {pattern!r} matches no file")
+                paths += found
+            elif Path(pattern).is_dir():
+                found = sorted(p for p in Path(pattern).iterdir()
+                               if p.is_file() and not p.name.startswith("."))
+                if not found:
+                    raise GroanlabError(f"{pattern}: folder holds no recording")
+                paths += found
+            else:
+                paths.append(Path(pattern))
+        return paths
+
+    def with_params(self, params: dict[str, float]) -> ValidationSpec:
+        """The same spec with model parameter overrides ``params`` added."""
+        model = replace(self.model, params={**self.model.params, **params})
+        raw = {**self.raw, "model": {**self.raw.get("model", {}),
+                                     "params": dict(model.params)}}
+        return replace(self, model=model, raw=raw)
+
+
+def load_spec(path: str | Path) -> ValidationSpec:
+    """Read and check a validation spec TOML file.
+
+    Parameters
+    ----------
+    path : path-like
+        The spec. Relative paths inside it are relative to its folder.
+
+    Raises
+    ------
+    GroanlabError
+        If the file is missing, not TOML, or breaks the schema (the message names the
+        line).
+    """
+    doc = TomlDoc.from_file(path)
+    return _check(doc, Path(path).resolve().parent, source=Path(path))
+
+
+def spec_from_dict(data: dict[str, Any], *, base_dir: str | Path = ".",
+                   name: str = "validation spec") -> ValidationSpec:
+    """Check a spec given as a dict (the TOML structure), e.g. from the command line."""
+    doc = TomlDoc("", name)
+    doc.data = data
+    return _check(doc, Path(base_dir), source=None)
+
+
+def _rel(base: Path, value: str) -> str:
+    p = Path(value).expanduser()
+    return str(p if p.is_absolute() else base / p)
+
+
+def _check(doc: TomlDoc, base: Path, *, source: Path | None) -> ValidationSpec:
+    data = doc.data
+    check_keys(doc, data, (), _TOP)
+    recordings = _recordings(doc, data, base)
+    channels = _channels(doc, get_table(doc, data, (), "channels"))
+    analysis = get_table(doc, data, (), "analysis")
+    check_keys(doc, analysis, ("analysis",), _ANALYSIS)
+    a = ("analysis",)
+    t_from = get_number(doc, analysis, a, "from")
+    t_to = get_number(doc, analysis, a, "to")
+    if t_from is not None and t_to is not None and t_to <= t_from:
+        raise doc.error((*a, "to"), f"to = {t_to:g} s must be after from = {t_from:g} s")
+    outputs = get_table(doc, data, (), "outputs")
+    check_keys(doc, outputs, ("outputs",), _OUTPUTS)
+    out = {k: None if (v := get_str(doc, outputs, ("outputs",), k)) is None
+           else Path(_rel(base, v)) for k in _OUTPUTS}
+    return ValidationSpec(
+        recordings=recordings, model=_model(doc, get_table(doc, data, (), "model"), base),
+        format=get_str(doc, data, (), "format"), channels=channels,
+        t_from=t_from, t_to=t_to,
+        highpass_hz=get_number(doc, analysis, a, "highpass_hz", positive=True),
+        segments=get_int(doc, analysis, a, "segments", DEFAULT_SEGMENTS),
+        analysis_options=dict(get_table(doc, analysis, a, "options")),
+        conditions=_numbers(doc, data, "conditions", _CONDITIONS),
+        sensor=_numbers(doc, data, "sensor", _SENSOR),
+        metrics=_metrics(doc, get_table(doc, data, (), "metrics")),
+        rrd=out["rrd"], report=out["report"], results=out["results"],
+        source=source, raw=data)
+
+
+def _recordings(doc: TomlDoc, data: dict[str, Any], base: Path) -> tuple[str, ...]:
+    if "recording" not in data:
+        raise GroanlabError(f"{doc.name}: 'recording' is required (a path or glob)")
+    value = data["recording"]
+    items = value if isinstance(value, list) else [value]
+    if not items or not all(isinstance(v, str) and v.strip() for v in items):
+        raise doc.error(("recording",), f"recording must be a path or a list of paths, "
+                                        f"got {value!r}")
+    return tuple(_rel(base, v) for v in items)
+
+
+def _channels(doc: TomlDoc, table: dict[str, Any]) -> dict[str, Channel] | None:
+    if not table:
+        return None
+    out = {}
+    for role, entry in table.items():
+        if not isinstance(entry, str | dict):
+            raise doc.error(("channels", role), f"{role} must be a channel name or a table")
+        if isinstance(entry, dict):
+            check_keys(doc, entry, ("channels", role), _CHANNEL)
+        try:
+            out[role] = Channel.from_dict(role, entry)
+        except (GroanlabError, TypeError, ValueError) as exc:
+            # the line of the longest key the message names ("sensitivity unit" ...)
+            named = [k for k in (entry if isinstance(entry, dict) else ())
+                     if k in str(exc) or k.replace("_", " ") in str(exc)]
+            path = ("channels", role, max(named, key=len)) if named else ("channels", role)
+            raise GroanlabError(f"{doc.where(path)}: {exc}") from None
+    return out
+
+
+def _model(doc: TomlDoc, table: dict[str, Any], base: Path) -> ModelSpec:
+    m = ("model",)
+    check_keys(doc, table, m, _MODEL)
+    preset = get_str(doc, table, m, "preset")
+    file = get_str(doc, table, m, "file")
+    if (preset is None) == (file is None):
+        raise doc.error(m, "give exactly one of model.preset or model.file")
+    params = get_table(doc, table, m, "params")
+    values = {k: get_number(doc, params, (*m, "params"), k) for k in params}
+    return ModelSpec(preset=preset, file=None if file is None else Path(_rel(base, file)),
+                     friction=get_str(doc, table, m, "friction"), params=values,
+                     transient_s=get_number(doc, table, m, "transient_s",
+                                            DEFAULT_TRANSIENT_S))
+
+
+def _numbers(doc: TomlDoc, data: dict[str, Any], name: str,
+             known: tuple[str, ...]) -> dict[str, float]:
+    table = get_table(doc, data, (), name)
+    check_keys(doc, table, (name,), known)
+    return {k: get_number(doc, table, (name,), k) for k in table}
+
+
+def _metrics(doc: TomlDoc, table: dict[str, Any]) -> dict[str, MetricSetting]:
+    settings = {name: MetricSetting(d.tolerance) for name, d in METRICS.items()}
+    check_keys(doc, table, ("metrics",), tuple(METRICS))
+    for name, entry in table.items():
+        path = ("metrics", name)
+        if isinstance(entry, dict):
+            check_keys(doc, entry, path, _METRIC)
+            tol = get_number(doc, entry, path, "tolerance", METRICS[name].tolerance)
+            band = entry.get("band_hz")
+            if band is not None:
+                ok = (name == "psd_log_spectral_distance" and isinstance(band, list)
+                      and len(band) == 2 and all(isinstance(b, int | float)
+                                                 and not isinstance(b, bool) for b in band)
+                      and 0 <= band[0] < band[1])
+                if not ok:
+                    raise doc.error((*path, "band_hz"),
+                                    "band_hz is [low, high] in Hz with low < high, and only "
+                                    "for psd_log_spectral_distance")
+                band = (float(band[0]), float(band[1]))
+            settings[name] = MetricSetting(tol, get_bool(doc, entry, path, "enabled", True),
+                                           band)
+        else:
+            settings[name] = MetricSetting(get_number(doc, table, ("metrics",), name))
+        if not settings[name].tolerance >= 0:
+            raise doc.error(path, f"tolerance of {name} must be >= 0")
+    return settings
