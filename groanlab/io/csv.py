@@ -1,43 +1,393 @@
-"""CSV/TSV recordings (first version; refined below)."""
+"""CSV/TSV recordings: delimited text with a time column or a declared sample rate.
+
+What is read (the layout is found by :mod:`groanlab.io.csvlayout`):
+
+- delimiters tab, ``;``, ``,``, ``|`` or whitespace; decimal commas (``1,25``) with a
+  tab, ``;`` or whitespace delimiter; comment lines (``#``, ``%``, ``//``) and free
+  preamble text before the header; a header, or none (columns ``column 1`` ...);
+- units in the header, ``Pad accel X [m/s^2]``, ``t (ms)``, ``force/N``: values are
+  converted to SI and the channel is named without the unit (``Pad accel X``); the
+  header as written is kept in ``sig.meta["header"]``;
+- time from the column named ``t``, ``time``, ``timestamp`` (also ``time_ms``, ``t_s``
+  ...): seconds, ms, us or ns from the header unit; absolute times, i.e. ISO 8601
+  strings (naive ones taken as UTC) or epoch seconds/ms/us/ns (told apart by size),
+  become ``meta["start_ns"]`` plus float seconds from the first sample; relative times
+  are shifted to start at 0 and the shift is kept in ``meta["time_offset_s"]``;
+- without a time column, a declared sample rate: a preamble line ``# fs = 10000``,
+  ``sample_rate: 10 kHz`` (keys ``fs``, ``sample_rate``, ``sampling_rate``,
+  ``samplerate``, ``sampling_frequency``), or ``read(path, fs=...)`` of this module; a
+  file without a header and without a rate takes its first column as time in s.
+
+Problems, never a traceback:
+
+- a row with the wrong number of fields (e.g. a last line cut by a logger crash) is
+  skipped with a :class:`RecoveryWarning` naming its line (``strict``: an error);
+- text in a numeric column is an error naming file, line and column (a whole column
+  of text, such as a comment column, is skipped);
+- rows without a time are skipped (:class:`RecoveryWarning`); times out of order are
+  sorted when the disorder is local, else an error (:func:`quality.order_time`);
+- duplicated timestamps, gaps, NaN/inf runs, constant and clipped channels are reported
+  with a :class:`DataQualityWarning` and kept as recorded.
+
+Every warning is also listed in ``rec.meta["warnings"]``.
+
+:func:`write` writes a ``# groanlab {...}`` JSON preamble (start time, rate, roles,
+conditions), a ``t [s]`` column and ``name [unit]`` columns, so that reading restores
+the recording. All channels must share one time base: a recording with mixed time bases
+is refused (resample it first, or write MCAP, which keeps each channel's own times).
+"""
 
 from __future__ import annotations
 
+import io
+import json
 import os
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from groanlab.errors import ChannelError, FormatError
-from groanlab.recording import Recording, Signal
+from groanlab.atomic import atomic_open
+from groanlab.errors import ChannelError, FormatError, GroanlabError, RecoveryWarning
+from groanlab.io import quality
+from groanlab.io.csvlayout import (
+    COMMENT_PREFIXES,
+    WHITESPACE,
+    Column,
+    Layout,
+    decode,
+    detect_layout,
+    is_comment,
+    locate_rows,
+    row_line,
+)
+from groanlab.recording import Recording, Signal, uniform_rate
+from groanlab.units import si_unit, time_scale, to_si
 
 NAME = "csv"
 SUFFIXES = (".csv", ".tsv", ".txt")
 
+_TIME_NAME = re.compile(r"^(t|time|times|timestamp|time ?stamp|zeit|datetime|date ?time|"
+                        r"elapsed( time)?|sec|seconds)(?:[_ ](?P<unit>s|ms|us|ns))?$", re.I)
+_RATE_KEYS = ("fs", "sample_rate", "sampling_rate", "samplerate", "sampling_frequency")
+_START_KEYS = ("start_ns", "start", "start_time")
+
 
 def sniff(head: bytes) -> bool:
-    """True if ``head`` looks like delimited text."""
-    if b"\x00" in head:
-        return False
+    """True if ``head`` is text with at least one line holding a number."""
     try:
-        text = head.decode("utf-8")
-    except UnicodeDecodeError:
+        text, _ = decode(head, "head")
+    except FormatError:
         return False
-    return any(d in text for d in (",", ";", "\t", " "))
+    return any(any(ch.isdigit() for ch in ln) for ln in text.splitlines()
+               if ln.strip() and not is_comment(ln))
 
 
-def read(path: str | os.PathLike, *, channels=None, t_from=None, t_to=None,
-         strict: bool = False) -> Recording:
-    """Read a CSV file whose first column is time in seconds."""
+def _declared_rate(layout: Layout, fs: float | None) -> float | None:
+    if fs is not None:
+        return float(fs)
+    for key in _RATE_KEYS:
+        text = layout.preamble.get(key)
+        if text is None:
+            continue
+        m = re.fullmatch(r"([+-]?[\d.]+(?:[eE][+-]?\d+)?)\s*([A-Za-z]*)", text.strip())
+        known = si_unit(m.group(2)) if m and m.group(2) else ("Hz", 1.0)
+        if not m or known is None or known[0] != "Hz":
+            raise FormatError(f"{layout.path}: sample rate {key} = {text!r} is not a rate in Hz")
+        rate = float(m.group(1)) * known[1]
+        if not np.isfinite(rate) or rate <= 0:
+            raise FormatError(f"{layout.path}: sample rate {key} = {text!r} must be > 0")
+        return rate
+    return None
+
+
+def _declared_start(layout: Layout) -> int | None:
+    if isinstance(layout.groanlab.get("start_ns"), int):
+        return layout.groanlab["start_ns"]
+    for key in _START_KEYS:
+        text = layout.preamble.get(key)
+        if text is None:
+            continue
+        if re.fullmatch(r"\d+", text.strip()) and key == "start_ns":
+            return int(text)
+        try:
+            stamp = pd.Timestamp(text.strip())
+        except (ValueError, TypeError):
+            raise FormatError(f"{layout.path}: start time {key} = {text!r} is not an "
+                              "ISO 8601 date-time") from None
+        return int((stamp if stamp.tzinfo else stamp.tz_localize("UTC")).value)
+    return None
+
+
+def _time_column(layout: Layout, fs: float | None) -> tuple[Column | None, float | None]:
+    """The time column (or ``None``) and its seconds per unit (``None``: not stated)."""
+    for col in layout.columns:
+        m = _TIME_NAME.match(col.name.strip())
+        if m and col.kind != "text":
+            unit = col.unit or m.group("unit") or ""
+            try:
+                return col, (time_scale(unit) if unit else None)
+            except GroanlabError:
+                raise FormatError(f"{layout.path}: time column {col.header!r}: {unit!r} is "
+                                  "not a unit of time (use s, ms, us or ns)") from None
+    if fs is None and not layout.has_header and layout.columns[0].kind != "text":
+        return layout.columns[0], None
+    return None, None
+
+
+def _parse_arrow(layout: Layout, cols: list[Column], time: Column | None,
+                 time_int: bool) -> tuple[dict[int, Any], list[str]]:
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    skipped: list[str] = []
+
+    def on_invalid(row: Any) -> str:
+        if not row.text.lstrip().startswith(COMMENT_PREFIXES):
+            skipped.append(row.text)
+        return "skip"
+
+    names = [f"c{i}" for i in range(layout.n_fields)]
+    types = {f"c{c.index}": pa.float64() for c in cols}
+    if time is not None:
+        types[f"c{time.index}"] = (pa.string() if time.kind == "timestamp"
+                                   else pa.int64() if time_int else pa.float64())
+    if layout.delimiter == WHITESPACE:
+        with open(layout.path, encoding=layout.encoding, errors="replace") as fh:
+            text = "\n".join("\t".join(line.split()) for line in fh)
+        source: Any = io.BytesIO(text.encode())
+        delimiter, encoding = "\t", "utf8"
+    else:
+        source, delimiter = str(layout.path), layout.delimiter
+        encoding = "latin-1" if layout.encoding == "latin-1" else "utf8"
     try:
-        df = pd.read_csv(path, sep=None, engine="python")
-    except Exception as exc:
-        raise FormatError(f"{path}: {exc}") from None
-    t = np.asarray(df.iloc[:, 0], dtype=float)
-    sigs = [Signal.from_times(str(c), t, np.asarray(df[c], dtype=float)) for c in df.columns[1:]]
-    rec = Recording(sigs)
+        table = pacsv.read_csv(
+            source,
+            read_options=pacsv.ReadOptions(skip_rows=layout.data_line, column_names=names,
+                                           encoding=encoding, block_size=8 << 20),
+            parse_options=pacsv.ParseOptions(delimiter=delimiter,
+                                             invalid_row_handler=on_invalid),
+            convert_options=pacsv.ConvertOptions(column_types=types,
+                                                 include_columns=list(types),
+                                                 decimal_point=layout.decimal))
+    except pa.ArrowInvalid as exc:
+        _raise_cell_error(layout, str(exc))
+    out: dict[int, Any] = {}
+    for key in types:
+        column = table.column(key)
+        if key == f"c{time.index}" if time is not None else False:
+            out[int(key[1:])] = column  # kept as arrow: nulls and int64 precision
+        else:
+            out[int(key[1:])] = column.to_numpy()
+    return out, skipped
+
+
+def _raise_cell_error(layout: Layout, message: str) -> None:
+    m = re.search(r"column #(\d+).*invalid value '(.*)'", message, re.S)
+    if not m:
+        raise FormatError(f"{layout.path}: unreadable CSV ({message.splitlines()[0]})")
+    index, value = int(m.group(1)), m.group(2)
+    col = layout.columns[index] if index < layout.n_fields else None
+    hits = locate_rows(layout, bad_value=(index, value))
+    where = f"{layout.path}:{hits[0][0]}" if hits else str(layout.path)
+    name = col.header or col.name if col else f"#{index + 1}"
+    raise FormatError(f"{where}: column {index + 1} ({name!r}): {value[:40]!r} is not a number")
+
+
+def _time_seconds(layout: Layout, time: Column, raw: Any, scale: float | None
+                  ) -> tuple[np.ndarray, np.ndarray, int | None, dict[str, Any]]:
+    """Seconds from the first sample, the rows kept, ``start_ns`` and time metadata."""
+    import pyarrow.compute as pac
+
+    keep = ~np.asarray(pac.is_null(raw).to_numpy(zero_copy_only=False), dtype=bool)
+    values = pac.drop_null(raw).to_numpy(zero_copy_only=False)
+    label = f"column {time.header or time.name!r}"
+    if time.kind == "timestamp":
+        try:
+            ns = pd.to_datetime(values, format="ISO8601", utc=True).as_unit("ns").asi8
+        except (ValueError, TypeError) as exc:
+            raise FormatError(f"{layout.path}: time {label}: {exc}".split("\n")[0]) from None
+        source = f"{label} (ISO 8601, UTC)"
+    else:
+        if values.dtype.kind == "f":
+            finite = np.isfinite(values)
+            keep[np.flatnonzero(keep)[~finite]] = False
+            values = values[finite]
+        ns = quality.epoch_ns(values, scale)
+        source = f"{label} ({'epoch' if ns is not None else 'relative'}"
+        source += f", {time.unit or 'unit not stated: s'})" if scale is None or time.unit \
+            else ")"
+    if values.size == 0:
+        raise FormatError(f"{layout.path}: time {label} has no values")
+    if ns is not None:
+        start = int(ns.min())
+        return (ns - start) * 1e-9, keep, start, {"time_source": source}
+    t = values.astype(np.float64) * (scale or 1.0)
+    # groanlab's writer stores times from the recording start: keep them as written
+    offset = 0.0 if layout.groanlab.get("format") == "groanlab-csv" else float(t.min())
+    extra: dict[str, Any] = {"time_source": source}
+    if offset != 0.0:
+        extra["time_offset_s"] = offset
+    return t - offset, keep, None, extra
+
+
+def _unique_names(cols: list[Column], where: Path) -> tuple[list[str], list[str]]:
+    names, notes, seen = [], [], set()
+    for c in cols:
+        name = c.name
+        if name in seen:
+            name = f"{c.name} (column {c.index + 1})"
+            notes.append(f"{where}: column {c.index + 1} repeats the name {c.name!r}; "
+                         f"read as {name!r}")
+        seen.add(name)
+        names.append(name)
+    return names, notes
+
+
+def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
+         t_from: float | None = None, t_to: float | None = None, strict: bool = False,
+         fs: float | None = None) -> Recording:
+    """Read a CSV/TSV recording (see the module docstring for what is understood).
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    channels : sequence of str, optional
+        Channel names (headers without their unit) to keep; default every numeric one.
+    t_from, t_to : float, optional
+        Time window in seconds from the first sample.
+    strict : bool
+        Skipped rows and sorted times raise instead of warning (via
+        :func:`groanlab.io.read`, which turns :class:`RecoveryWarning` into errors).
+    fs : float, optional
+        Sample rate (Hz) of a file without a time column (overrides the preamble).
+
+    Returns
+    -------
+    Recording
+    """
+    path = Path(path)
+    layout = detect_layout(path)
+    rate = _declared_rate(layout, fs)
+    time, scale = _time_column(layout, rate)
+    if time is None and rate is None:
+        raise FormatError(f"{path}: no time column (name one 't', 'time' or 'timestamp', "
+                          "e.g. 't [s]') and no sample rate (add a line '# fs = 10000')")
+    numeric = [c for c in layout.columns if c.kind == "number" and c is not time]
+    names, renamed = _unique_names(numeric, path)
+    by_name = dict(zip(names, numeric, strict=True))
     if channels is not None:
-        for c in channels:
-            if c not in rec:
-                raise ChannelError(f"{path}: no channel {c!r}")
-        rec = rec.select(channels)
-    return rec.window(t_from, t_to)
+        missing = [n for n in channels if n not in by_name]
+        if missing:
+            raise ChannelError(f"{path}: no channel {missing[0]!r} "
+                               f"(channels: {', '.join(by_name) or 'none'})")
+        by_name = {n: by_name[n] for n in channels}
+    time_int = time is not None and time.kind == "number" and time.epoch_integer
+    data, skipped = _parse_arrow(layout, list(by_name.values()), time, time_int)
+    recovered = []
+    if skipped:
+        bad = locate_rows(layout, ragged=True)
+        lines = ", ".join(str(n) for n, _ in bad[:5]) + (" ..." if len(bad) > 5 else "")
+        recovered.append(f"{path}: skipped {len(skipped)} row(s) with the wrong number of "
+                         f"fields (expected {layout.n_fields}; line(s) {lines or '?'})")
+    meta: dict[str, Any] = {"start_ns": _declared_start(layout)}
+    if time is not None:
+        t, keep, start_ns, extra = _time_seconds(layout, time, data.pop(time.index), scale)
+        meta.update(extra)
+        meta["start_ns"] = start_ns if start_ns is not None else meta["start_ns"]
+        if not keep.all():
+            recovered.append(f"{path}: skipped {int((~keep).sum())} row(s) without a time "
+                             f"(first at line {row_line(layout, int(np.argmin(keep)))})")
+        columns = {n: data[c.index][keep] for n, c in by_name.items()}
+        order, note = quality.order_time(
+            t, where=str(path), locate=lambda i: f"line {row_line(layout, i)}")
+        if order is not None:
+            t = t[order]
+            columns = {n: v[order] for n, v in columns.items()}
+            recovered.append(note)
+    else:
+        n = len(next(iter(data.values()))) if data else 0
+        t = np.arange(n) / rate
+        columns = {name: data[c.index] for name, c in by_name.items()}
+        meta["time_source"] = "declared sample rate"
+    lo, hi = np.searchsorted(t, t_from if t_from is not None else -np.inf, "left"), \
+        np.searchsorted(t, t_to if t_to is not None else np.inf, "right")
+    if t_from is not None and t_to is not None and t_to < t_from:
+        raise GroanlabError(f"time window --from {t_from:g} s is after --to {t_to:g} s")
+    t = t[lo:hi]
+    problems = [*layout.notes, *renamed, *quality.time_problems(t, where=str(path))]
+    uniform = rate if time is None else uniform_rate(t)
+    if uniform is not None and time is not None:
+        declared = layout.groanlab.get("fs")
+        if isinstance(declared, int | float) and abs(declared - uniform) <= 1e-9 * declared:
+            uniform = float(declared)
+    roles = layout.groanlab.get("roles") if isinstance(layout.groanlab.get("roles"),
+                                                       dict) else {}
+    sigs = []
+    for name, col in by_name.items():
+        values, unit = to_si(np.asarray(columns[name][lo:hi], dtype=np.float64), col.unit)
+        problems += quality.value_problems(name, values, t, where=str(path))
+        sig_meta = {"header": col.header, "raw_unit": col.unit}
+        if isinstance(roles.get(name), str):
+            sig_meta["role"] = roles[name]
+        if uniform is not None:
+            sigs.append(Signal(name, values, unit, fs=uniform, t0=float(t[0]) if t.size
+                               else 0.0, meta=sig_meta))
+        else:
+            sigs.append(Signal(name, values, unit, time=t, meta=sig_meta))
+    warned = quality.announce(recovered, RecoveryWarning) + quality.announce(problems)
+    meta.update(warnings=warned, csv={"delimiter": layout.delimiter, "decimal": layout.decimal,
+                                      "header": layout.has_header})
+    if isinstance(layout.groanlab.get("conditions"), dict):
+        meta["conditions"] = layout.groanlab["conditions"]
+    if layout.preamble:
+        meta["preamble"] = dict(layout.preamble)
+    return Recording(sigs, meta)
+
+
+def write(rec: Recording, path: str | os.PathLike, *, delimiter: str = ",") -> Path:
+    """Write ``rec`` as CSV atomically: ``# groanlab {...}``, ``t [s]``, ``name [unit]``.
+
+    Parameters
+    ----------
+    rec : Recording
+        Channels on one common time base.
+    path : path-like
+        Output file (written through a temporary file and renamed).
+    delimiter : str
+        Field delimiter (``","``, ``";"`` or ``"\\t"``).
+
+    Raises
+    ------
+    GroanlabError
+        When the channels have different time bases, or a name cannot be written.
+    """
+    path = Path(path)
+    sigs = list(rec)
+    if not sigs:
+        raise GroanlabError(f"{path}: the recording has no channels to write")
+    first = sigs[0]
+    for sig in sigs[1:]:
+        if sig.n != first.n or not np.array_equal(sig.t, first.t):
+            raise GroanlabError(
+                f"{path}: channels {first.name!r} and {sig.name!r} have different time "
+                "bases; CSV holds one: resample first (rec.resample(fs)) or write MCAP")
+    for sig in sigs:
+        if any(ch in sig.name for ch in "\r\n"):
+            raise GroanlabError(f"{path}: channel name {sig.name!r} cannot be a CSV header")
+    info: dict[str, Any] = {"format": "groanlab-csv", "version": 1,
+                            "start_ns": rec.start_ns,
+                            "fs": first.fs,
+                            "roles": {s.name: s.role for s in sigs if s.role}}
+    if rec.meta.get("conditions"):
+        info["conditions"] = dict(rec.meta["conditions"])
+    frame = pd.DataFrame({"t [s]": first.t, **{f"{s.name} [{s.unit}]": s.values
+                                               for s in sigs}})
+    with atomic_open(path, "w", encoding="utf-8", newline="") as fh:
+        fh.write(f"# groanlab {json.dumps(info, allow_nan=False)}\n")
+        frame.to_csv(fh, sep=delimiter, index=False, lineterminator="\n")
+    return path

@@ -1,0 +1,182 @@
+"""Checks every reader applies to what it read: time bases and sample values.
+
+Readers call these pure functions and turn each returned message into a warning and an
+entry of ``rec.meta["warnings"]`` (see :func:`announce`), so that ``groanlab inspect
+--json`` shows them. Nothing here changes data silently:
+
+- **Time order** (:func:`order_time`): times that go backwards are sorted when the
+  disorder is local (every backward step is shorter than :data:`SORTABLE_STEPS` median
+  sample intervals, as when a logger writes rows from two buffers slightly out of
+  order); a larger backward jump (a clock reset, two runs concatenated) is an error.
+- **Duplicated timestamps and gaps** (:func:`time_problems`) are reported, never
+  interpolated or dropped.
+- **Values** (:func:`value_problems`): NaN and inf runs, a constant channel, a clipped
+  channel (runs pinned at its extreme value; not checked for flags and counters with
+  few distinct values, nor for an extreme of exactly zero, which is rest, e.g. the
+  relative velocity during stick).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable
+
+import numpy as np
+
+from groanlab.errors import DataQualityWarning, GroanlabError
+
+#: A backward time step shorter than this many median sample intervals may be sorted.
+SORTABLE_STEPS = 10
+#: A sample interval longer than this many median intervals is reported as a gap.
+GAP_FACTOR = 3.0
+#: A channel pinned at its extreme for at least this share of samples, in runs of
+#: at least :data:`CLIP_RUN` samples, is reported as clipped.
+CLIP_SHARE = 0.005
+CLIP_RUN = 3
+#: Absolute times are told from relative ones by size: 1e8 s after the epoch is 1973.
+EPOCH_THRESHOLD_S = 1e8
+
+
+def announce(messages: list[str], category: type[Warning] = DataQualityWarning,
+             *, stacklevel: int = 3) -> list[str]:
+    """Warn once per message (``category``) and return the messages for ``meta``."""
+    for msg in messages:
+        warnings.warn(msg, category, stacklevel=stacklevel)
+    return list(messages)
+
+
+def epoch_ns(values: np.ndarray, scale: float | None) -> np.ndarray | None:
+    """Absolute times as int64 ns since the epoch, or ``None`` if ``values`` are relative.
+
+    Parameters
+    ----------
+    values : ndarray
+        Raw time column (float or integer).
+    scale : float or None
+        Seconds per unit from the header (``None``: no unit given; then integer
+        magnitudes pick ns, us, ms or s epochs).
+    """
+    finite = values[np.isfinite(values)] if values.dtype.kind == "f" else values
+    if finite.size == 0:
+        return None
+    first = float(np.min(finite))
+    if scale is None:
+        for unit_scale, threshold in ((1e-9, 1e17), (1e-6, 1e14), (1e-3, 1e11), (1.0, 0)):
+            if abs(first) >= threshold:
+                scale = unit_scale
+                break
+    if abs(first) * scale < EPOCH_THRESHOLD_S:
+        return None
+    if values.dtype.kind in "iu":
+        per = round(scale * 1e9)
+        return values.astype(np.int64) * np.int64(per)
+    return np.round(values * (scale * 1e9)).astype(np.int64)
+
+
+def order_time(t: np.ndarray, *, where: str, locate: Callable[[int], str] | None = None
+               ) -> tuple[np.ndarray | None, str | None]:
+    """The permutation that sorts ``t`` (``None`` if already in order) and a message.
+
+    Parameters
+    ----------
+    t : ndarray
+        Sample times (s) in file order.
+    where : str
+        The file, named in the messages.
+    locate : callable, optional
+        Sample index -> where it is in the file (e.g. ``"line 12"``) for the error.
+
+    Raises
+    ------
+    GroanlabError
+        When time jumps back by more than :data:`SORTABLE_STEPS` sample intervals.
+    """
+    dt = np.diff(t)
+    back = np.flatnonzero(dt < 0)
+    if back.size == 0:
+        return None, None
+    forward = dt[dt > 0]
+    step = float(np.median(forward)) if forward.size else 0.0
+    worst = int(back[np.argmin(dt[back])])
+    jump = float(-dt[worst])
+    if step == 0.0 or jump > SORTABLE_STEPS * step:
+        at = locate(worst + 1) if locate is not None else f"sample {worst + 1}"
+        raise GroanlabError(
+            f"{where}: time goes back by {jump:.6g} s at {at} "
+            f"(t={t[worst]:.6g} s -> {t[worst + 1]:.6g} s); not sortable safely "
+            f"(more than {SORTABLE_STEPS} sample intervals): split the recording")
+    order = np.argsort(t, kind="stable")
+    return order, (f"{where}: {back.size} sample(s) out of time order (largest step back "
+                   f"{jump:.3g} s, {jump / step:.2g} sample intervals); sorted by time")
+
+
+def time_problems(t: np.ndarray, *, where: str) -> list[str]:
+    """Messages about duplicated timestamps and gaps in sorted times ``t`` (s)."""
+    if t.size < 3:
+        return []
+    out = []
+    dt = np.diff(t)
+    dup = np.flatnonzero(dt == 0)
+    if dup.size:
+        out.append(f"{where}: {dup.size} duplicated timestamp(s), first at t={t[dup[0]]:.6g} s "
+                   "(kept as recorded)")
+    forward = dt[dt > 0]
+    if forward.size:
+        step = float(np.median(forward))
+        gaps = np.flatnonzero(dt > GAP_FACTOR * step)
+        if gaps.size:
+            longest = int(gaps[np.argmax(dt[gaps])])
+            out.append(f"{where}: {gaps.size} gap(s) in time, longest {dt[longest]:.6g} s "
+                       f"after t={t[longest]:.6g} s ({dt[longest] / step:.3g} sample "
+                       "intervals; not interpolated)")
+    return out
+
+
+def _runs(mask: np.ndarray) -> tuple[int, int, int]:
+    """Number of True samples, longest run of True and the index where it starts."""
+    if not mask.any():
+        return 0, 0, 0
+    padded = np.concatenate(([False], mask, [False])).astype(np.int8)
+    edges = np.flatnonzero(np.diff(padded))
+    starts, ends = edges[::2], edges[1::2]
+    k = int(np.argmax(ends - starts))
+    return int(mask.sum()), int(ends[k] - starts[k]), int(starts[k])
+
+
+def value_problems(name: str, values: np.ndarray, t: np.ndarray | None = None,
+                   *, where: str) -> list[str]:
+    """Messages about NaN/inf runs, a constant or a clipped channel.
+
+    Parameters
+    ----------
+    name : str
+        Channel name, quoted in the messages.
+    values : ndarray
+        Samples.
+    t : ndarray, optional
+        Sample times (s), to say where the longest bad run starts.
+    where : str
+        The file, named in every message.
+    """
+    out = []
+    label = f"{where}: channel {name!r}"
+    for what, mask in (("NaN", np.isnan(values)), ("inf", np.isinf(values))):
+        count, longest, start = _runs(mask)
+        if count:
+            at = f" at t={t[start]:.6g} s" if t is not None and t.size > start else ""
+            out.append(f"{label}: {count} {what} sample(s), longest run {longest}{at} "
+                       "(kept as recorded)")
+    finite = values[np.isfinite(values)]
+    if finite.size >= 2:
+        lo, hi = float(finite.min()), float(finite.max())
+        if lo == hi:
+            out.append(f"{label}: constant ({lo:g}) over {finite.size} samples")
+        elif np.unique(finite[:4096]).size > 16:  # not a flag or a counter
+            for extreme in (lo, hi):
+                if extreme == 0.0:  # exactly zero is rest (a stick phase), not saturation
+                    continue
+                count, longest, _ = _runs(values == extreme)
+                if longest >= CLIP_RUN and count >= CLIP_SHARE * values.size:
+                    out.append(f"{label}: looks clipped: {count} samples pinned at "
+                               f"{extreme:g} (runs up to {longest})")
+    return out
