@@ -54,10 +54,12 @@ def entity_part(name: str) -> str:
 
 
 def _indexes(rec: Recording, t: np.ndarray) -> list:
+    """``time`` (and ``timestamp``) index columns, both rounded to the same whole ns."""
     rr = _rr()
-    cols = [rr.TimeColumn("time", duration=t)]
+    t_ns = np.round(t * 1e9).astype(np.int64)
+    cols = [rr.TimeColumn("time", duration=t_ns.astype("timedelta64[ns]"))]
     if rec.start_ns is not None:
-        stamps = np.int64(rec.start_ns) + np.round(t * 1e9).astype(np.int64)
+        stamps = np.int64(rec.start_ns) + t_ns
         cols.append(rr.TimeColumn("timestamp", timestamp=stamps.astype("datetime64[ns]")))
     return cols
 

@@ -1,0 +1,174 @@
+"""Rerun logging: read every written .rrd back with rerun-sdk's reader and `rerun rrd verify`."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rerun.chunk as rrc
+
+import groanlab
+from groanlab.errors import GroanlabError
+from groanlab.recording import Recording, Signal
+from groanlab.viz import rerun_log
+from groanlab.viz.content import stick_phases
+
+from .conftest import START_NS, stick_slip_recording
+from .rrd_reading import column, rerun_cli, static_entities, temporal_row_counts, text_document
+
+HOSTILE = ("<script>alert(1)</script>", "../../x")
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory):
+    """One .rrd with a measured recording (hostile extra channels), a simulated one and a
+    failing validation."""
+    out = tmp_path_factory.mktemp("rrd")
+    measured = stick_slip_recording(synthetic=False, extra_names=HOSTILE)
+    simulated = stick_slip_recording(synthetic=True)
+    from .conftest import validation_result
+
+    path = out / "view.rrd"
+    sent = rerun_log.write_rrd(path, measured=measured, simulated=simulated,
+                               validation=validation_result(passed=False))
+    return path, measured, simulated, sent
+
+
+def test_sample_counts_match_the_input_exactly(written):
+    path, measured, simulated, sent = written
+    counts = temporal_row_counts(path)
+    assert counts == sent
+    n = measured["Pad accel X"].n
+    for kind in ("measured", "simulated"):
+        for part in ("pad", "disc"):
+            assert counts[f"{kind}/{part}/raw"] == n
+            assert counts[f"{kind}/{part}/filtered"] == n
+        assert counts[f"{kind}/rel_vel"] == n
+    assert counts["simulated/stick/state"] == simulated["stick"].n
+    phases = stick_phases(simulated)
+    assert counts["simulated/stick/breakaway"] == phases.breakaways.size > 0
+    for name in HOSTILE:
+        entity = f"measured/channels/{rerun_log.entity_part(name)}"
+        assert counts[entity] == measured[name].n
+
+
+def test_values_and_both_timelines_round_trip(written):
+    path, measured, simulated, _ = written
+    pad = measured.by_role("pad_accel")
+    np.testing.assert_array_equal(column(path, "measured/pad/raw", "Scalars:scalars"),
+                                  pad.values)
+    time_ns = column(path, "measured/pad/raw", "time")
+    np.testing.assert_array_equal(time_ns, np.round(pad.t * 1e9).astype(np.int64))
+    stamps = column(path, "measured/pad/raw", "timestamp")
+    assert stamps[0] == START_NS
+    np.testing.assert_array_equal(stamps - START_NS, time_ns)
+    # The simulated run shares the measured start on the absolute timeline.
+    assert column(path, "simulated/rel_vel", "timestamp")[0] == START_NS
+    np.testing.assert_array_equal(column(path, "simulated/stick/state", "Scalars:scalars"),
+                                  simulated["stick"].values)
+
+
+def test_static_content_psd_styling_and_text(written):
+    path, measured, _, _ = written
+    static = static_entities(path)
+    for kind in ("measured", "simulated"):
+        assert {f"{kind}/psd/pad", f"{kind}/psd/disc", f"{kind}/info",
+                f"{kind}/pad/raw"} <= static
+    names = column(path, "measured/pad/raw", "SeriesLines:names")
+    assert list(names) == ["measured pad raw [m/s^2]"]
+    f, s = measured.by_role("pad_accel").psd()
+    chunk = next(c for c in rrc.RrdReader(path).stream() if c.entity_path == "/measured/psd/pad")
+    bar = chunk.to_record_batch().column("BarChart:values").to_pylist()[0][0]
+    assert bar["shape"] == [f.size]
+    np.testing.assert_allclose(bar["buffer"], s)
+    metrics = text_document(path, "validation/metrics")
+    assert "FAIL \\(1/2 metrics\\)" in metrics
+    assert "| r200 | 0.9 | 0.5 | 0.05 | 1 | **FAIL** |" in metrics
+    info = text_document(path, "measured/info")
+    assert "\\<script\\>alert\\(1\\)\\</script\\>" in info
+    assert "<script>" not in info
+    assert "read from rig\\.csv; scale x9\\.80665" in info
+
+
+def test_blueprint_is_stored_and_rrd_verify_passes(written, tmp_path):
+    path = written[0]
+    reader = rrc.RrdReader(path)
+    assert len(reader.recordings()) == 1 and len(reader.blueprints()) == 1
+    result = rerun_cli("rrd", "verify", str(path), home=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "verified without error" in result.stdout + result.stderr
+
+
+def test_atomic_write_leaves_no_temporaries_and_hostile_names_stay_inside(written):
+    folder = written[0].parent
+    assert sorted(p.name for p in folder.iterdir()) == ["view.rrd"]
+
+
+def test_one_send_per_signal_never_per_sample():
+    calls = {"log": 0, "send_columns": 0}
+
+    class CountingStream:
+        def __init__(self):
+            self.stream = rerun_log.new_stream()
+            self.stream.memory_recording()
+
+        def __getattr__(self, name):
+            if name in calls:
+                calls[name] += 1
+            return getattr(self.stream, name)
+
+    rec = stick_slip_recording(synthetic=True, n=50_000)
+    counts = rerun_log.log_all(CountingStream(), simulated=rec)
+    assert sum(counts.values()) > 300_000
+    assert calls["send_columns"] == len(counts)
+    assert calls["log"] < 30
+
+
+def test_analysis_dict_drives_stick_markers(tmp_path, measured):
+    analysis = {"stick_intervals": [[0.1, 0.2], [0.5, 0.7]], "breakaways": [0.2, 0.7],
+                "stick_fraction": 0.15, "r200": 0.4}
+    path = tmp_path / "a.rrd"
+    rerun_log.write_rrd(path, measured=measured, analyses={"measured": analysis})
+    counts = temporal_row_counts(path)
+    assert counts["measured/stick/breakaway"] == 2
+    flag = column(path, "measured/stick/state", "Scalars:scalars")
+    t = measured["rel_vel"].t
+    expected = ((t >= 0.1) & (t <= 0.2)) | ((t >= 0.5) & (t <= 0.7))
+    np.testing.assert_array_equal(flag, expected.astype(float))
+    assert "| stick\\_fraction | 0.15 |" in text_document(path, "measured/info")
+
+
+def test_non_uniform_and_empty_channels(tmp_path):
+    t = np.cumsum(np.full(300, 1e-3) + np.linspace(0, 1e-4, 300))
+    rec = Recording([Signal("pad acc", np.sin(t), "m/s^2", time=t, meta={"role": "pad_accel"}),
+                     Signal("empty", np.array([]), "V", fs=10.0)], {"source": "x.csv"})
+    path = tmp_path / "nu.rrd"
+    sent = rerun_log.write_rrd(path, measured=rec)
+    assert sent == {"measured/pad/raw": 300}  # no filter or PSD on a non-uniform base
+    assert temporal_row_counts(path) == sent
+
+
+def test_bad_targets_raise_groanlab_errors(tmp_path, measured):
+    with pytest.raises(GroanlabError, match="nothing to log"):
+        rerun_log.write_rrd(tmp_path / "x.rrd")
+    with pytest.raises(GroanlabError, match="is a directory"):
+        rerun_log.write_rrd(tmp_path, measured=measured)
+    with pytest.raises(GroanlabError, match="--connect"):
+        rerun_log.log_live("connect", url="http://localhost:1", measured=measured)
+    with pytest.raises(GroanlabError, match="unknown live target"):
+        rerun_log.log_live("teleport", measured=measured)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_every_rerun_call_lives_in_rerun_log():
+    pkg = Path(groanlab.__file__).parent
+    importers = []
+    for path in pkg.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            if any(n == "rerun" or n.startswith("rerun.") for n in names):
+                importers.append(path.relative_to(pkg).as_posix())
+    assert sorted(set(importers)) == ["viz/rerun_log.py"]

@@ -1,0 +1,40 @@
+"""The real Rerun viewer (headless, Vulkan software renderer) draws a demo .rrd."""
+
+from __future__ import annotations
+
+import numpy as np
+from PIL import Image
+
+from groanlab.viz import rerun_log
+from groanlab.viz.content import KIND_COLORS
+
+from .conftest import stick_slip_recording, validation_result
+from .rrd_reading import rerun_cli
+
+
+def colour_fraction(pixels: np.ndarray, rgb: tuple[int, int, int], *, tol: int = 12) -> float:
+    """Fraction of pixels within ``tol`` of ``rgb`` in every channel."""
+    close = np.all(np.abs(pixels[..., :3].astype(int) - np.array(rgb)) <= tol, axis=-1)
+    return float(close.mean())
+
+
+def test_headless_viewer_screenshot_shows_both_recordings(tmp_path):
+    rrd = tmp_path / "demo.rrd"
+    rerun_log.write_rrd(rrd, measured=stick_slip_recording(synthetic=False),
+                        simulated=stick_slip_recording(synthetic=True),
+                        validation=validation_result())
+    shot = tmp_path / "viewer.png"
+    result = rerun_cli("--headless", "--new", "--hide-welcome-screen", "--screenshot-to",
+                       str(shot), "--window-size", "1280x800", str(rrd), home=tmp_path,
+                       timeout=180)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert shot.is_file(), result.stderr[-2000:]
+    pixels = np.asarray(Image.open(shot).convert("RGB"))
+    assert pixels.shape[0] >= 800 and pixels.shape[1] >= 1280
+    # Not blank: many distinct colours, and the traces of both kinds are drawn.
+    distinct = np.unique(pixels.reshape(-1, 3)[::7], axis=0).shape[0]
+    assert distinct > 200
+    assert pixels.std() > 10
+    assert colour_fraction(pixels, KIND_COLORS["measured"]) > 0.002
+    assert colour_fraction(pixels, KIND_COLORS["simulated"]) > 0.002
+    print(f"viewer screenshot: {shot}")
