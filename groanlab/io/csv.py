@@ -52,7 +52,7 @@ import pandas as pd
 
 from groanlab.atomic import atomic_open
 from groanlab.errors import ChannelError, FormatError, GroanlabError, RecoveryWarning
-from groanlab.io import quality
+from groanlab.io import columns, quality
 from groanlab.io.csvlayout import (
     COMMENT_PREFIXES,
     WHITESPACE,
@@ -64,8 +64,8 @@ from groanlab.io.csvlayout import (
     locate_rows,
     row_line,
 )
-from groanlab.recording import Recording, Signal, uniform_rate
-from groanlab.units import si_unit, time_scale, to_si
+from groanlab.recording import Recording
+from groanlab.units import si_unit, time_scale
 
 NAME = "csv"
 SUFFIXES = (".csv", ".tsv", ".txt")
@@ -210,28 +210,26 @@ def _time_seconds(layout: Layout, time: Column, raw: Any, scale: float | None
             ns = pd.to_datetime(values, format="ISO8601", utc=True).as_unit("ns").asi8
         except (ValueError, TypeError) as exc:
             raise FormatError(f"{layout.path}: time {label}: {exc}".split("\n")[0]) from None
+        if values.size == 0:
+            raise FormatError(f"{layout.path}: time {label} has no values")
+        t, start, offset = (ns - ns.min()) * 1e-9, int(ns.min()), 0.0
         source = f"{label} (ISO 8601, UTC)"
     else:
         if values.dtype.kind == "f":
             finite = np.isfinite(values)
             keep[np.flatnonzero(keep)[~finite]] = False
             values = values[finite]
-        ns = quality.epoch_ns(values, scale)
-        source = f"{label} ({'epoch' if ns is not None else 'relative'}"
-        source += f", {time.unit or 'unit not stated: s'})" if scale is None or time.unit \
-            else ")"
-    if values.size == 0:
-        raise FormatError(f"{layout.path}: time {label} has no values")
-    if ns is not None:
-        start = int(ns.min())
-        return (ns - start) * 1e-9, keep, start, {"time_source": source}
-    t = values.astype(np.float64) * (scale or 1.0)
-    # groanlab's writer stores times from the recording start: keep them as written
-    offset = 0.0 if layout.groanlab.get("format") == "groanlab-csv" else float(t.min())
+        if values.size == 0:
+            raise FormatError(f"{layout.path}: time {label} has no values")
+        # groanlab's writer stores times from the recording start: keep them as written
+        t, start, offset = columns.seconds_from_start(
+            values, scale, shift=layout.groanlab.get("format") != "groanlab-csv")
+        unit = time.unit or ("unit not stated" if start is not None else "unit not stated: s")
+        source = f"{label} ({'epoch' if start is not None else 'relative'}, {unit})"
     extra: dict[str, Any] = {"time_source": source}
     if offset != 0.0:
         extra["time_offset_s"] = offset
-    return t - offset, keep, None, extra
+    return t, keep, start, extra
 
 
 def _unique_names(cols: list[Column], where: Path) -> tuple[list[str], list[str]]:
@@ -295,6 +293,9 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
         recovered.append(f"{path}: skipped {len(skipped)} row(s) with the wrong number of "
                          f"fields (expected {layout.n_fields}; line(s) {lines or '?'})")
     meta: dict[str, Any] = {"start_ns": _declared_start(layout)}
+    roles = layout.groanlab.get("roles")
+    roles = roles if isinstance(roles, dict) else {}
+    t = None
     if time is not None:
         t, keep, start_ns, extra = _time_seconds(layout, time, data.pop(time.index), scale)
         meta.update(extra)
@@ -302,51 +303,27 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
         if not keep.all():
             recovered.append(f"{path}: skipped {int((~keep).sum())} row(s) without a time "
                              f"(first at line {row_line(layout, int(np.argmin(keep)))})")
-        columns = {n: data[c.index][keep] for n, c in by_name.items()}
-        order, note = quality.order_time(
-            t, where=str(path), locate=lambda i: f"line {row_line(layout, i)}")
-        if order is not None:
-            t = t[order]
-            columns = {n: v[order] for n, v in columns.items()}
-            recovered.append(note)
+        data = {k: v[keep] for k, v in data.items()}
     else:
-        n = len(next(iter(data.values()))) if data else 0
-        t = np.arange(n) / rate
-        columns = {name: data[c.index] for name, c in by_name.items()}
         meta["time_source"] = "declared sample rate"
-    lo, hi = np.searchsorted(t, t_from if t_from is not None else -np.inf, "left"), \
-        np.searchsorted(t, t_to if t_to is not None else np.inf, "right")
-    if t_from is not None and t_to is not None and t_to < t_from:
-        raise GroanlabError(f"time window --from {t_from:g} s is after --to {t_to:g} s")
-    t = t[lo:hi]
-    problems = [*layout.notes, *renamed, *quality.time_problems(t, where=str(path))]
-    uniform = rate if time is None else uniform_rate(t)
-    if uniform is not None and time is not None:
-        declared = layout.groanlab.get("fs")
-        if isinstance(declared, int | float) and abs(declared - uniform) <= 1e-9 * declared:
-            uniform = float(declared)
-    roles = layout.groanlab.get("roles") if isinstance(layout.groanlab.get("roles"),
-                                                       dict) else {}
-    sigs = []
+    table = {}
     for name, col in by_name.items():
-        values, unit = to_si(np.asarray(columns[name][lo:hi], dtype=np.float64), col.unit)
-        problems += quality.value_problems(name, values, t, where=str(path))
         sig_meta = {"header": col.header, "raw_unit": col.unit}
         if isinstance(roles.get(name), str):
             sig_meta["role"] = roles[name]
-        if uniform is not None:
-            sigs.append(Signal(name, values, unit, fs=uniform, t0=float(t[0]) if t.size
-                               else 0.0, meta=sig_meta))
-        else:
-            sigs.append(Signal(name, values, unit, time=t, meta=sig_meta))
-    warned = quality.announce(recovered, RecoveryWarning) + quality.announce(problems)
+        table[name] = (data[col.index], col.unit, sig_meta)
+    built = columns.build_signals(t, table, where=str(path), fs=None if t is not None else rate,
+                                  t_from=t_from, t_to=t_to, exact_fs=layout.groanlab.get("fs"),
+                                  locate=lambda i: f"line {row_line(layout, i)}")
+    warned = quality.announce(recovered + built.recovered, RecoveryWarning)
+    warned += quality.announce([*layout.notes, *renamed, *built.problems])
     meta.update(warnings=warned, csv={"delimiter": layout.delimiter, "decimal": layout.decimal,
                                       "header": layout.has_header})
     if isinstance(layout.groanlab.get("conditions"), dict):
         meta["conditions"] = layout.groanlab["conditions"]
     if layout.preamble:
         meta["preamble"] = dict(layout.preamble)
-    return Recording(sigs, meta)
+    return Recording(built.signals, meta)
 
 
 def write(rec: Recording, path: str | os.PathLike, *, delimiter: str = ",") -> Path:

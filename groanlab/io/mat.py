@@ -1,38 +1,219 @@
-"""MATLAB .mat recordings (first version; refined below)."""
+"""MATLAB .mat recordings: v5/v7 through :func:`scipy.io.loadmat`, v7.3 (HDF5) through h5py.
+
+How variables become channels:
+
+- a **time vector** is the variable named ``t``, ``time``, ``times``, ``timestamp`` or
+  ``zeit`` (any case; top level first, then inside structs, e.g. ``data.t``), in
+  seconds, or in epoch seconds/ms/us/ns (told apart by size; then ``meta["start_ns"]``).
+  Relative times are shifted to start at 0 and the shift is kept in
+  ``meta["time_offset_s"]``;
+- without a time vector, a **declared rate**: a scalar ``fs``, ``Fs``, ``sample_rate``,
+  ``sampling_rate``, ``samplerate`` or ``srate`` (Hz);
+- every real numeric vector with as many samples as the time vector (or, with a rate,
+  as the longest vectors) is a channel named after its variable; a struct's fields are
+  flattened as ``struct.field`` (nested: ``a.b.c``); an N x k matrix whose N matches
+  becomes channels ``name(1)`` ... ``name(k)``. Other variables (strings, cells,
+  vectors of another length) are listed in ``meta["skipped_variables"]``.
+
+MAT files carry no units: channels have the unit ``""``. MATLAB v4 files are not read.
+Order, gaps, duplicates and value problems are checked as for CSV
+(:mod:`groanlab.io.quality`).
+"""
 
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
 
 import numpy as np
-import scipy.io
 
-from groanlab.errors import ChannelError, FormatError
-from groanlab.recording import Recording, Signal
+from groanlab.errors import ChannelError, FormatError, RecoveryWarning
+from groanlab.io import columns, quality
+from groanlab.recording import Recording
 
 NAME = "mat"
 SUFFIXES = (".mat",)
 
+_HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
+_TIME_NAMES = ("t", "time", "times", "timestamp", "zeit")
+_RATE_NAMES = ("fs", "sample_rate", "sampling_rate", "samplerate", "srate")
+
 
 def sniff(head: bytes) -> bool:
-    """True for MATLAB v5 or v7.3 headers."""
-    return head.startswith(b"MATLAB 5.0 MAT-file") or head[:8] == b"\x89HDF\r\n\x1a\n"
+    """True for a MATLAB v5/v7 header or an HDF5 file (v7.3 has its signature at 512)."""
+    if head.startswith(b"MATLAB ") and b"MAT-file" in head[:128]:
+        return True
+    return head.startswith(_HDF5_MAGIC) or head[512:520] == _HDF5_MAGIC
 
 
-def read(path: str | os.PathLike, *, channels=None, t_from=None, t_to=None,
-         strict: bool = False) -> Recording:
-    """Read a v5 .mat file with a time vector ``t``."""
+def _is_hdf5(path: Path) -> bool:
+    with open(path, "rb") as fh:
+        head = fh.read(520)
+    return head.startswith(_HDF5_MAGIC) or head[512:520] == _HDF5_MAGIC
+
+
+def _flatten_v5(name: str, value: Any) -> Iterator[tuple[str, Any]]:
+    if isinstance(value, dict):
+        for key, sub in value.items():
+            yield from _flatten_v5(f"{name}.{key}", sub)
+    else:
+        yield name, value
+
+
+def _load_v5(path: Path) -> dict[str, Any]:
+    import scipy.io
+
     try:
-        data = scipy.io.loadmat(path, squeeze_me=True)
-    except Exception as exc:
-        raise FormatError(f"{path}: {exc}") from None
-    t = np.asarray(data["t"], dtype=float)
-    sigs = [Signal.from_times(k, t, np.asarray(v, dtype=float)) for k, v in data.items()
-            if not k.startswith("__") and k != "t" and np.size(v) == t.size]
-    rec = Recording(sigs)
+        data = scipy.io.loadmat(path, simplify_cells=True)
+    except (ValueError, TypeError, OSError, NotImplementedError, IndexError, KeyError,
+            AttributeError, EOFError, OverflowError, MemoryError, UnicodeDecodeError,
+            scipy.io.matlab.MatReadError) as exc:
+        raise FormatError(f"{path}: unreadable MATLAB file ({type(exc).__name__}: "
+                          f"{str(exc).splitlines()[0] if str(exc) else 'damaged'})") from None
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        if not key.startswith("__"):
+            out.update(_flatten_v5(key, value))
+    return out
+
+
+def _load_v73(path: Path) -> dict[str, Any]:
+    import h5py
+
+    out: dict[str, Any] = {}
+
+    def visit(group: Any, prefix: str) -> None:
+        for key, item in group.items():
+            if key.startswith("#"):  # '#refs#', '#subsystem#': MATLAB internals
+                continue
+            name = f"{prefix}{key}"
+            if isinstance(item, h5py.Group):
+                visit(item, f"{name}.")
+                continue
+            cls = item.attrs.get("MATLAB_class", b"double")
+            cls = cls.decode() if isinstance(cls, bytes) else str(cls)
+            if cls in ("char", "cell", "struct", "function_handle") or \
+                    item.dtype.kind not in "fiub":
+                out[name] = None
+                continue
+            out[name] = np.asarray(item[()]).T  # MATLAB is column-major: undo h5py's view
+
+    try:
+        with h5py.File(path, "r") as fh:
+            visit(fh, "")
+    except (OSError, ValueError, KeyError, TypeError, RuntimeError) as exc:
+        raise FormatError(f"{path}: unreadable MATLAB v7.3 (HDF5) file ({exc})") from None
+    return out
+
+
+def _vectors(raw: dict[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, float], list[str]]:
+    """Real numeric vectors (matrices split into columns), scalars, and skipped names."""
+    vectors: dict[str, np.ndarray] = {}
+    scalars: dict[str, float] = {}
+    skipped: list[str] = []
+    for name, value in raw.items():
+        arr = np.asarray(value) if value is not None else None
+        if arr is None or arr.dtype.kind not in "fiub" or arr.size == 0:
+            skipped.append(name)
+            continue
+        arr = np.squeeze(arr)
+        if arr.ndim == 0:
+            scalars[name] = float(arr)
+        elif arr.ndim == 1:
+            vectors[name] = arr
+        elif arr.ndim == 2:
+            if arr.shape[0] < arr.shape[1]:
+                arr = arr.T  # channels in columns, samples along the longer side
+            for j in range(arr.shape[1]):
+                vectors[f"{name}({j + 1})"] = arr[:, j]
+        else:
+            skipped.append(name)
+    return vectors, scalars, skipped
+
+
+def _find(names: Sequence[str], wanted: Sequence[str]) -> str | None:
+    """The first name whose last part (after ``.``) is one of ``wanted``; top level first."""
+    ranked = sorted(names, key=lambda n: n.count("."))
+    for name in ranked:
+        if name.rsplit(".", 1)[-1].lower() in wanted:
+            return name
+    return None
+
+
+def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
+         t_from: float | None = None, t_to: float | None = None,
+         strict: bool = False) -> Recording:
+    """Read a MATLAB .mat recording (see the module docstring for the variables used).
+
+    Parameters
+    ----------
+    path : path-like
+        A v5/v7 or v7.3 .mat file.
+    channels : sequence of str, optional
+        Variable names (``struct.field`` for struct fields) to keep.
+    t_from, t_to : float, optional
+        Time window (s from the first sample).
+    strict : bool
+        Sorted times (a recovery) raise instead of warning, via :func:`groanlab.io.read`.
+
+    Returns
+    -------
+    Recording
+    """
+    path = Path(path)
+    hdf5 = _is_hdf5(path)
+    vectors, scalars, skipped = _vectors(_load_v73(path) if hdf5 else _load_v5(path))
+    time_name = _find(list(vectors), _TIME_NAMES)
+    rate_name = _find(list(scalars), _RATE_NAMES) if time_name is None else None
+    meta: dict[str, Any] = {"start_ns": None, "mat_version": "7.3" if hdf5 else "5"}
+    if time_name is not None:
+        n = vectors[time_name].size
+        raw_t = vectors.pop(time_name)
+    elif rate_name is not None:
+        n = max((v.size for v in vectors.values()), default=0)
+        raw_t = None
+    else:
+        raise FormatError(f"{path}: no time vector (a variable named t or time) and no "
+                          "sample rate (a scalar fs)")
+    wanted = {k: v for k, v in vectors.items() if v.size == n}
+    skipped += [k for k in vectors if k not in wanted]
     if channels is not None:
-        for c in channels:
-            if c not in rec:
-                raise ChannelError(f"{path}: no channel {c!r}")
-        rec = rec.select(channels)
-    return rec.window(t_from, t_to)
+        missing = [c for c in channels if c not in wanted]
+        if missing:
+            raise ChannelError(f"{path}: no channel {missing[0]!r} "
+                               f"(channels: {', '.join(wanted) or 'none'})")
+        wanted = {c: wanted[c] for c in channels}
+    recovered: list[str] = []
+    t = None
+    if raw_t is not None:
+        raw_t = raw_t.astype(np.float64) if raw_t.dtype.kind == "f" else raw_t
+        keep = np.isfinite(raw_t) if raw_t.dtype.kind == "f" else np.ones(n, bool)
+        if not keep.all():
+            recovered.append(f"{path}: skipped {int((~keep).sum())} sample(s) whose time "
+                             f"{time_name!r} is NaN or inf")
+            raw_t = raw_t[keep]
+            wanted = {k: v[keep] for k, v in wanted.items()}
+        if raw_t.size == 0:
+            raise FormatError(f"{path}: time vector {time_name!r} has no finite values")
+        t, meta["start_ns"], offset = columns.seconds_from_start(raw_t, None)
+        kind = "epoch" if meta["start_ns"] is not None else "relative, s"
+        meta["time_source"] = f"variable {time_name!r} ({kind})"
+        if offset:
+            meta["time_offset_s"] = offset
+    else:
+        meta["time_source"] = f"declared sample rate {rate_name!r}"
+    fs = None
+    if rate_name is not None:
+        fs = scalars[rate_name]
+        if not np.isfinite(fs) or fs <= 0:
+            raise FormatError(f"{path}: sample rate {rate_name!r} = {fs:g} must be > 0")
+    table = {k: (v, "", {"variable": k}) for k, v in wanted.items()}
+    built = columns.build_signals(t, table, where=str(path), fs=fs, t_from=t_from, t_to=t_to)
+    meta["warnings"] = (quality.announce(recovered + built.recovered, RecoveryWarning)
+                        + quality.announce(built.problems))
+    if skipped:
+        meta["skipped_variables"] = sorted(skipped)
+    return Recording(built.signals, meta)
+

@@ -1,0 +1,123 @@
+"""From columns of samples on one time axis to Signals: time in seconds, order, window, checks.
+
+Table-like formats (CSV, MAT) read a time vector and value vectors of the same length;
+these functions turn them into :class:`~groanlab.recording.Signal` objects the same way
+for every format, with the checks of :mod:`groanlab.io.quality`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from groanlab.errors import GroanlabError
+from groanlab.io import quality
+from groanlab.recording import Signal, uniform_rate
+from groanlab.units import to_si
+
+
+@dataclass
+class Built:
+    """Signals built from columns, with the messages to warn about."""
+
+    signals: list[Signal]
+    recovered: list[str] = field(default_factory=list)  # RecoveryWarning
+    problems: list[str] = field(default_factory=list)  # DataQualityWarning
+
+
+def seconds_from_start(values: np.ndarray, scale: float | None, *, shift: bool = True
+                       ) -> tuple[np.ndarray, int | None, float]:
+    """Seconds from the first sample, absolute start (epoch ns) and the shift applied.
+
+    Parameters
+    ----------
+    values : ndarray
+        Raw times (finite), float or integer.
+    scale : float or None
+        Seconds per unit (``None``: not stated; absolute times then pick their unit by
+        size, relative ones are taken as seconds).
+    shift : bool
+        Shift relative times to start at 0 (``False`` keeps them as they are).
+
+    Returns
+    -------
+    t : ndarray
+        float64 seconds.
+    start_ns : int or None
+        Absolute time of the earliest sample, for epoch times.
+    offset : float
+        Seconds subtracted from relative times (0 for absolute ones).
+    """
+    ns = quality.epoch_ns(values, scale)
+    if ns is not None:
+        start = int(ns.min())
+        return (ns - start) * 1e-9, start, 0.0
+    t = values.astype(np.float64) * (scale or 1.0)
+    offset = float(t.min()) if shift and t.size else 0.0
+    return (t - offset if offset else t), None, offset
+
+
+def window_bounds(t: np.ndarray, t_from: float | None, t_to: float | None) -> tuple[int, int]:
+    """Index range ``lo:hi`` of sorted ``t`` with ``t_from <= t <= t_to``."""
+    if t_from is not None and t_to is not None and t_to < t_from:
+        raise GroanlabError(f"time window --from {t_from:g} s is after --to {t_to:g} s")
+    lo = 0 if t_from is None else int(np.searchsorted(t, t_from, "left"))
+    hi = t.size if t_to is None else int(np.searchsorted(t, t_to, "right"))
+    return lo, max(lo, hi)
+
+
+def build_signals(t: np.ndarray | None, columns: Mapping[str, tuple[np.ndarray, str, dict]],
+                  *, where: str, fs: float | None = None, t_from: float | None = None,
+                  t_to: float | None = None, exact_fs: Any = None,
+                  locate: Callable[[int], str] | None = None) -> Built:
+    """Signals from value columns on the time axis ``t`` (or the uniform rate ``fs``).
+
+    Parameters
+    ----------
+    t : ndarray or None
+        Sample times in seconds, in file order; ``None`` with ``fs``.
+    columns : mapping
+        Channel name -> (values, unit as recorded, signal meta).
+    where : str
+        The file, named in messages.
+    fs : float, optional
+        Uniform sample rate (Hz) when there is no time vector.
+    t_from, t_to : float, optional
+        Time window (s).
+    exact_fs : float, optional
+        A rate stated by the file's writer: used instead of the rate estimated from
+        ``t`` when the two agree to 1e-9.
+    locate : callable, optional
+        Sample index -> its place in the file, for the error on unsortable times.
+    """
+    built = Built([])
+    cols = {name: (np.asarray(v, dtype=np.float64), unit, meta)
+            for name, (v, unit, meta) in columns.items()}
+    if t is None:
+        if fs is None:
+            raise GroanlabError(f"{where}: no time vector and no sample rate")
+        n = min((v.size for v, _, _ in cols.values()), default=0)
+        t = np.arange(n) / fs
+    else:
+        order, note = quality.order_time(t, where=where, locate=locate)
+        if order is not None:
+            t = t[order]
+            cols = {k: (v[order], u, m) for k, (v, u, m) in cols.items()}
+            built.recovered.append(note)
+    lo, hi = window_bounds(t, t_from, t_to)
+    t = t[lo:hi]
+    built.problems += quality.time_problems(t, where=where)
+    rate = fs if fs is not None else uniform_rate(t)
+    if rate is not None and isinstance(exact_fs, int | float) and \
+            abs(exact_fs - rate) <= 1e-9 * exact_fs:
+        rate = float(exact_fs)
+    t0 = float(t[0]) if t.size else 0.0
+    for name, (values, unit, meta) in cols.items():
+        values, si = to_si(values[lo:hi], unit)
+        built.problems += quality.value_problems(name, values, t, where=where)
+        base = {"fs": rate, "t0": t0} if rate is not None else {"time": t}
+        built.signals.append(Signal(name, values, si, meta=meta, **base))
+    return built
