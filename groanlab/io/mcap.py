@@ -1,78 +1,104 @@
-"""MCAP recordings (first version: read through the mcap library's decoders)."""
+"""MCAP recordings: ROS 2 CDR, protobuf and JSON messages; groanlab's batched schema.
+
+Channels are named ``topic:field.path`` (``/pad/imu:linear_acceleration.x``,
+``/rig/array:data[3]``, ``/rig/batch:pad_accel`` for a SampleBatch channel).
+
+Reading (:func:`read`) is done in submodules: the container and recovery in
+:mod:`~groanlab.io.mcap_records`, ROS 2 fast decoders in :mod:`~groanlab.io.mcap_cdr`,
+the batched schema in :mod:`~groanlab.io.mcap_batched`, the general decoders in
+:mod:`~groanlab.io.mcap_decode`, Signals in :mod:`~groanlab.io.mcap_assemble`.
+
+Units: ``sensor_msgs/msg/Imu`` linear_acceleration is m/s^2, angular_velocity rad/s,
+orientation (a unit quaternion) ``1``; a SampleBatch carries its units (converted to
+SI); every other field's unit is unknown and given as ``""``.
+"""
 
 from __future__ import annotations
 
-import json
 import os
-from collections import defaultdict
+from collections.abc import Mapping, Sequence
 
-import numpy as np
-
-from groanlab.errors import ChannelError, FormatError, GroanlabError
-from groanlab.recording import Recording, Signal
+from groanlab.errors import GroanlabError
+from groanlab.io import mcap_write
+from groanlab.io.mcap_read import read_mcap
+from groanlab.io.mcap_records import MAGIC
+from groanlab.recording import Recording
 
 NAME = "mcap"
 SUFFIXES = (".mcap",)
-MAGIC = b"\x89MCAP0\r\n"
 
 
 def sniff(head: bytes) -> bool:
-    """True if ``head`` starts with the MCAP magic."""
+    """True if ``head`` (the first bytes of a file) starts with the MCAP magic."""
     return head.startswith(MAGIC)
 
 
-def _flatten(obj, prefix, out):
-    if isinstance(obj, bool):
-        out[prefix] = float(obj)
-    elif isinstance(obj, (int, float)):
-        out[prefix] = float(obj)
-    elif isinstance(obj, dict):
-        for k, v in obj.items():
-            _flatten(v, f"{prefix}.{k}" if prefix else str(k), out)
-    elif isinstance(obj, (list, tuple)):
-        for i, v in enumerate(obj):
-            _flatten(v, f"{prefix}[{i}]", out)
-    elif hasattr(obj, "__slots__"):
-        for k in obj.__slots__:
-            _flatten(getattr(obj, k), f"{prefix}.{k}" if prefix else k, out)
-
-
-def read(path: str | os.PathLike, *, channels=None, t_from=None, t_to=None,
+def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
+         t_from: float | None = None, t_to: float | None = None,
          strict: bool = False) -> Recording:
-    """Read an MCAP file into a Recording (channels ``topic:field.path``)."""
-    from mcap.reader import make_reader
-    from mcap_ros2.decoder import DecoderFactory as Ros2Factory
+    """Read an MCAP file.
 
-    with open(path, "rb") as fh:
-        if not fh.read(8) == MAGIC:
-            raise FormatError(f"{path}: not an MCAP file (bad magic)")
-        fh.seek(0)
-        reader = make_reader(fh)
-        samples = defaultdict(list)
-        factory = Ros2Factory()
-        for schema, channel, message in reader.iter_messages():
-            if channel.message_encoding == "json":
-                obj = json.loads(message.data)
-            else:
-                try:
-                    obj = factory.decoder_for(channel.message_encoding, schema)(message.data)
-                except Exception as exc:  # noqa: BLE001
-                    raise GroanlabError(f"{path}: topic {channel.topic}: {exc}") from None
-            flat = {}
-            _flatten(obj, "", flat)
-            for k, v in flat.items():
-                samples[f"{channel.topic}:{k}"].append((message.log_time, v))
-    if not samples:
-        raise FormatError(f"{path}: no numeric channels")
-    start = min(t for s in samples.values() for t, _ in s)
-    sigs = []
-    for name, s in samples.items():
-        arr = np.asarray(s, dtype=np.float64)
-        sigs.append(Signal.from_times(name, (arr[:, 0] - start) * 1e-9, arr[:, 1]))
-    rec = Recording(sigs, {"start_ns": int(start), "time_source": "log_time"})
-    if channels is not None:
-        missing = [c for c in channels if c not in rec]
-        if missing:
-            raise ChannelError(f"{path}: no channel {missing[0]!r}")
-        rec = rec.select(channels)
-    return rec.window(t_from, t_to)
+    Parameters
+    ----------
+    path : path-like
+        The ``.mcap`` file (opened read-only, memory-mapped).
+    channels : sequence of str, optional
+        ``topic:field.path`` names to keep; only their topics are decoded.
+    t_from, t_to : float, optional
+        Time window (s from the earliest sample); only chunks whose log times overlap
+        it (plus one chunk each side and the first) are decompressed.
+    strict : bool
+        Raise :class:`~groanlab.errors.FormatError` instead of recovering a truncated
+        file, a damaged chunk or messages that do not match their schema.
+
+    Returns
+    -------
+    Recording
+        ``meta``: ``start_ns`` (epoch ns of the earliest sample), ``time_source``
+        (``"header.stamp"``, ``"log_time"``, ``"t0_ns"`` or ``"mixed: ..."``),
+        ``warnings`` and ``mcap`` (``indexed``, ``chunks``, ``chunks_decoded``,
+        ``messages_decoded``).
+    """
+    return read_mcap(path, channels=None if channels is None else list(channels),
+                     t_from=t_from, t_to=t_to, strict=strict)
+
+
+def write(rec: Recording, path: str | os.PathLike, *, schema: str = "batched",
+          topic: str = "/groanlab/batch", batch_samples: int = 1000,
+          imu_fields: Mapping[str, str] | None = None, frame_id: str = "groanlab",
+          compression: str = "zstd", chunk_size: int = 1 << 20) -> None:
+    """Write ``rec`` as MCAP, atomically.
+
+    Parameters
+    ----------
+    rec : Recording
+        Channels to write (uniformly sampled for the batched schemas).
+    path : path-like
+        Output file.
+    schema : {"batched", "json-batched", "imu"}
+        ``groanlab_msgs/msg/SampleBatch`` in CDR or JSON (channels read back as
+        ``topic:<channel name>``), or one ROS 2 ``sensor_msgs/msg/Imu`` per sample.
+    topic : str
+        Topic of the batched messages (a suffix 0, 1 ... per group of channels that
+        do not share one time base).
+    batch_samples : int
+        Samples per channel in one SampleBatch message.
+    imu_fields : mapping, optional
+        Channel name or role -> ``"topic:Imu field"``; see :func:`mcap_write.imu_targets`.
+    frame_id : str
+        ``header.frame_id`` of the Imu messages.
+    compression : {"zstd", "lz4", "none"}
+        Chunk compression.
+    chunk_size : int
+        Target uncompressed chunk size (bytes).
+    """
+    if schema not in mcap_write.SCHEMAS:
+        raise GroanlabError(f"MCAP schema must be one of {', '.join(mcap_write.SCHEMAS)}, "
+                            f"got {schema!r}")
+    if schema == "imu":
+        mcap_write.write_imu(rec, path, imu_fields=imu_fields, frame_id=frame_id,
+                             compression=compression, chunk_size=chunk_size)
+        return
+    mcap_write.write_batched(rec, path, encoding="cdr" if schema == "batched" else "json",
+                             topic=topic, batch_samples=batch_samples,
+                             compression=compression, chunk_size=chunk_size)

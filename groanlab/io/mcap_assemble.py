@@ -1,0 +1,127 @@
+"""Turning decoded MCAP columns into Signals: times, units, uniform bases.
+
+Sample times: a message's header stamp when every message of the channel has a
+non-zero one (``time_source = "header.stamp"``), else its log time (``"log_time"``);
+a SampleBatch's samples are at ``t0_ns + i / sample_rate`` (``"t0_ns"``). Times are
+float seconds from the earliest sample of the recording (``meta["start_ns"]``).
+Consecutive batches that continue each other (same rate, next ``t0_ns`` within 1 % of
+a sample period of where the previous ended) form one uniform Signal.
+"""
+
+from __future__ import annotations
+
+import itertools
+import warnings
+from collections.abc import Callable
+
+import numpy as np
+
+from groanlab.errors import DataQualityWarning
+from groanlab.io import mcap_cdr
+from groanlab.io.mcap_batched import Batch
+from groanlab.io.mcap_decode import ChannelColumns
+from groanlab.recording import Recording, Signal
+from groanlab.units import to_si
+
+
+def _message_times(out: ChannelColumns, what: str) -> tuple[np.ndarray, str]:
+    log = np.concatenate(out.log_ns) if out.log_ns else np.empty(0, np.int64)
+    stamp = np.concatenate(out.stamp_ns) if out.stamp_ns else np.empty(0, np.int64)
+    has_stamp = stamp.size and np.all(stamp >= 0)
+    if has_stamp and np.any(stamp > 0):
+        return stamp, "header.stamp"
+    if has_stamp:
+        warnings.warn(f"{what}: topic {out.topic}: every header stamp is zero; using log time",
+                      DataQualityWarning, stacklevel=4)
+    return log, "log_time"
+
+
+def _ordered(t_ns: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    if t_ns.size > 1 and np.any(np.diff(t_ns) < 0):
+        order = np.argsort(t_ns, kind="stable")
+        return t_ns[order], values[order]
+    return t_ns, values
+
+
+def _column_pieces(out: ChannelColumns, what: str) -> list[tuple[str, np.ndarray, np.ndarray,
+                                                                  str, str]]:
+    """(name, t_ns, values, unit, time_source) of every per-message field."""
+    times, source = _message_times(out, what)
+    units = mcap_cdr.FIELD_UNITS.get(mcap_cdr.canonical_type(out.schema), {})
+    pieces = []
+    for path, parts in out.columns.items():
+        idx = np.concatenate([p[0] for p in parts])
+        values = np.concatenate([p[1] for p in parts])
+        t_ns, values = _ordered(times[idx], values)
+        pieces.append((f"{out.topic}:{path}", t_ns, values, units.get(path, ""), source))
+    return pieces
+
+
+def _batch_groups(batches: list[Batch]) -> dict[str, tuple[str, list[tuple[Batch, int]]]]:
+    groups: dict[str, tuple[str, list[tuple[Batch, int]]]] = {}
+    for batch in sorted(batches, key=lambda b: b.t0_ns):
+        for row, name in enumerate(batch.names):
+            groups.setdefault(name, (batch.units[row], []))[1].append((batch, row))
+    return groups
+
+
+def _batch_signal(name: str, unit: str, items: list[tuple[Batch, int]],
+                  start_ns: int) -> Signal:
+    values = np.concatenate([b.values[row] for b, row in items])
+    values, si = to_si(values, unit)
+    meta = {"time_source": "t0_ns", "raw_unit": unit}
+    first = items[0][0]
+    contiguous = all(
+        b.sample_rate == a.sample_rate and abs(
+            b.t0_ns - a.t0_ns - a.values.shape[1] * 1e9 / a.sample_rate
+        ) <= 0.01 * 1e9 / a.sample_rate
+        for (a, _), (b, _) in itertools.pairwise(items)
+    )
+    if contiguous:
+        return Signal(name, values, si, fs=first.sample_rate,
+                      t0=(first.t0_ns - start_ns) * 1e-9, meta=meta)
+    t = np.concatenate([(b.t0_ns - start_ns) * 1e-9 + np.arange(b.values.shape[1]) /
+                        b.sample_rate for b, _ in items])
+    return Signal.from_times(name, t, values, unit=si, meta=meta)
+
+
+def assemble(outputs: list[ChannelColumns], *, what: str,
+             report: Callable[[str], None]) -> Recording:
+    """A Recording of every channel decoded in ``outputs``.
+
+    Parameters
+    ----------
+    outputs : list of ChannelColumns
+        What each MCAP channel decoded to.
+    what : str
+        The file, for messages.
+    report : callable
+        Called with a message when something was dropped (a recovery).
+    """
+    pieces = [p for out in outputs if out.columns for p in _column_pieces(out, what)]
+    batched = [(out.topic, _batch_groups(out.batches)) for out in outputs if out.batches]
+    firsts = [int(t[0]) for _, t, *_ in pieces if t.size]
+    firsts += [min(b.t0_ns for b in out.batches) for out in outputs if out.batches]
+    start_ns = min(firsts, default=0)
+    signals = []
+    for name, t_ns, values, unit, source in pieces:
+        if not t_ns.size:
+            continue
+        values, si = to_si(values, unit)
+        signals.append(Signal.from_times(name, (t_ns - start_ns) * 1e-9, values, unit=si,
+                                         meta={"time_source": source, "raw_unit": unit}))
+    for topic, groups in batched:
+        for name, (unit, items) in groups.items():
+            signals.append(_batch_signal(f"{topic}:{name}", unit, items, start_ns))
+    names: set[str] = set()
+    unique = []
+    for sig in signals:
+        if sig.name in names:
+            report(f"{what}: two MCAP channels both give {sig.name!r}; kept the first")
+            continue
+        names.add(sig.name)
+        unique.append(sig)
+    sources = sorted({s.meta["time_source"] for s in unique})
+    return Recording(unique, {"start_ns": start_ns if unique else None,
+                              "time_source": sources[0] if len(sources) == 1 else
+                              ("mixed: " + ", ".join(sources) if sources else None)})

@@ -1,0 +1,194 @@
+"""Fast ROS 2 CDR decoders: known message types straight into numpy arrays.
+
+A per-sample ROS 2 log holds one small message per sample; decoding each through
+``mcap_ros2`` builds one Python object per message. Here a numba kernel walks the
+payloads located by :func:`groanlab.io.mcap_records.scan_records` and copies their
+numeric fields into preallocated arrays, message by message, computing each offset
+from that message's own CDR encapsulation header (endianness) and string lengths
+(``header.frame_id`` is variable-length, so the position of the first float64 depends
+on it and on CDR's alignment of 8-byte values to multiples of 8 from the payload
+origin, which is just after the 4-byte encapsulation header).
+
+A message the kernel cannot decode exactly (another CDR variant such as XCDR2 or a
+parameter list, a length that disagrees with the layout) is flagged, never guessed:
+the caller decodes it through the general ``mcap_ros2`` path instead.
+
+Supported layouts (fields in schema order, all float64 after the header):
+
+- ``sensor_msgs/msg/Imu``: orientation x y z w, orientation_covariance[9],
+  angular_velocity x y z, angular_velocity_covariance[9], linear_acceleration x y z,
+  linear_acceleration_covariance[9] (37 values);
+- ``geometry_msgs/msg/Vector3Stamped``: vector x y z;
+- ``std_msgs/msg/Float64MultiArray`` with an empty ``layout.dim``: layout.data_offset
+  and data[0..n-1], n the same for every message.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+_XYZ = ("x", "y", "z")
+
+
+def _vec(prefix: str, names=_XYZ) -> list[str]:
+    return [f"{prefix}.{c}" for c in names]
+
+
+def _cov(prefix: str) -> list[str]:
+    return [f"{prefix}[{k}]" for k in range(9)]
+
+
+#: Field paths of the float64 block after the header, per known stamped type.
+STAMPED_FIELDS: dict[str, list[str]] = {
+    "sensor_msgs/msg/Imu": (
+        _vec("orientation", ("x", "y", "z", "w")) + _cov("orientation_covariance")
+        + _vec("angular_velocity") + _cov("angular_velocity_covariance")
+        + _vec("linear_acceleration") + _cov("linear_acceleration_covariance")
+    ),
+    "geometry_msgs/msg/Vector3Stamped": _vec("vector"),
+}
+
+#: SI unit of the fields whose unit the ROS message definition states (REP 103).
+FIELD_UNITS: dict[str, dict[str, str]] = {
+    "sensor_msgs/msg/Imu": {
+        **{f: "m/s^2" for f in _vec("linear_acceleration")},
+        **{f: "rad/s" for f in _vec("angular_velocity")},
+        **{f: "1" for f in _vec("orientation", ("x", "y", "z", "w"))},
+    },
+}
+
+FLOAT64_MULTI_ARRAY = "std_msgs/msg/Float64MultiArray"
+
+
+def canonical_type(schema_name: str) -> str:
+    """``pkg/msg/Type`` for a ROS 2 schema name written ``pkg/msg/Type`` or ``pkg/Type``."""
+    parts = schema_name.split("/")
+    if len(parts) == 2:
+        return f"{parts[0]}/msg/{parts[1]}"
+    return schema_name
+
+
+def fast_decodable(schema_name: str) -> bool:
+    """True if messages of ``schema_name`` have a fast decoder here."""
+    name = canonical_type(schema_name)
+    return name in STAMPED_FIELDS or name == FLOAT64_MULTI_ARRAY
+
+
+@dataclass(frozen=True)
+class Decoded:
+    """Columns decoded from a batch of messages.
+
+    ``ok`` marks the messages decoded here (the others need the general decoder);
+    ``stamp_ns`` is the header stamp (``None`` for types without a header) and
+    ``columns`` maps field path -> float64 values of the ``ok`` messages.
+    """
+
+    ok: np.ndarray
+    stamp_ns: np.ndarray | None
+    columns: dict[str, np.ndarray]
+
+
+# ===================================================================== numba kernels
+@numba.njit(cache=True)
+def _u32(buf, pos, little):
+    if little:
+        return (np.int64(buf[pos]) | (np.int64(buf[pos + 1]) << 8)
+                | (np.int64(buf[pos + 2]) << 16) | (np.int64(buf[pos + 3]) << 24))
+    return (np.int64(buf[pos + 3]) | (np.int64(buf[pos + 2]) << 8)
+            | (np.int64(buf[pos + 1]) << 16) | (np.int64(buf[pos]) << 24))
+
+
+@numba.njit(cache=True)
+def _copy_doubles(buf, src, out_row, count, little):
+    """Copy ``count`` float64 from ``buf[src:]`` into ``out_row`` bytes, as little endian."""
+    for k in range(count):
+        for b in range(8):
+            out_row[8 * k + b] = buf[src + 8 * k + (b if little else 7 - b)]
+
+
+@numba.njit(cache=True)
+def _stamped_kernel(buf, offs, lens, n_doubles, stamp_ns, out, ok):
+    for i in range(offs.size):
+        o, length = offs[i], lens[i]
+        ok[i] = False
+        if length < 16 or buf[o] != 0 or buf[o + 1] > 1:
+            continue
+        little = buf[o + 1] == 1
+        base = o + 4
+        sec = _u32(buf, base, little)
+        if sec >= 2147483648:
+            sec -= 4294967296  # builtin_interfaces/Time.sec is int32
+        nanosec = _u32(buf, base + 4, little)
+        frame_len = _u32(buf, base + 8, little)
+        pos = (12 + frame_len + 7) // 8 * 8
+        need = 4 + pos + 8 * n_doubles
+        if need > length or length - need > 3:
+            continue
+        stamp_ns[i] = sec * 1000000000 + nanosec
+        _copy_doubles(buf, base + pos, out[i], n_doubles, little)
+        ok[i] = True
+
+
+@numba.njit(cache=True)
+def _multiarray_kernel(buf, offs, lens, n_values, data_offset, out, ok):
+    for i in range(offs.size):
+        o, length = offs[i], lens[i]
+        ok[i] = False
+        if length < 16 or buf[o] != 0 or buf[o + 1] > 1:
+            continue
+        little = buf[o + 1] == 1
+        base = o + 4
+        if _u32(buf, base, little) != 0 or _u32(buf, base + 8, little) != n_values:
+            continue
+        pos = 16 if n_values > 0 else 12
+        need = 4 + pos + 8 * n_values
+        if need > length or length - need > 3:
+            continue
+        data_offset[i] = _u32(buf, base + 4, little)
+        _copy_doubles(buf, base + pos, out[i], n_values, little)
+        ok[i] = True
+
+
+# ===================================================================== entry point
+def decode_fast(schema_name: str, buf: np.ndarray, offs: np.ndarray,
+                lens: np.ndarray) -> Decoded:
+    """Decode the CDR payloads ``buf[offs[i]:offs[i]+lens[i]]`` of one known type.
+
+    Parameters
+    ----------
+    schema_name : str
+        ROS 2 type, one for which :func:`fast_decodable` is true.
+    buf : ndarray of uint8
+        The decompressed chunk (or file) holding the payloads.
+    offs, lens : ndarray of int64
+        Payload offsets and lengths in ``buf`` (bytes).
+    """
+    name = canonical_type(schema_name)
+    n = offs.size
+    ok = np.zeros(n, dtype=np.bool_)
+    if name in STAMPED_FIELDS:
+        fields = STAMPED_FIELDS[name]
+        stamp = np.zeros(n, dtype=np.int64)
+        raw = np.zeros((n, 8 * len(fields)), dtype=np.uint8)
+        _stamped_kernel(buf, offs, lens, len(fields), stamp, raw, ok)
+        values = raw.view("<f8")[ok]
+        cols = {f: np.ascontiguousarray(values[:, k]) for k, f in enumerate(fields)}
+        return Decoded(ok, stamp[ok], cols)
+    n_values = _multiarray_count(buf, offs, lens)
+    data_offset = np.zeros(n, dtype=np.int64)
+    raw = np.zeros((n, 8 * n_values), dtype=np.uint8)
+    _multiarray_kernel(buf, offs, lens, n_values, data_offset, raw, ok)
+    values = raw.view("<f8")[ok]
+    cols = {"layout.data_offset": data_offset[ok].astype(np.float64)}
+    cols.update({f"data[{k}]": np.ascontiguousarray(values[:, k]) for k in range(n_values)})
+    return Decoded(ok, None, cols)
+
+
+def _multiarray_count(buf: np.ndarray, offs: np.ndarray, lens: np.ndarray) -> int:
+    """Number of values in the first message, from its length (dims assumed empty)."""
+    if offs.size == 0 or lens[0] < 16:
+        return 0
+    return max(0, int(lens[0] - 20) // 8)
