@@ -10,6 +10,7 @@ text, file names) shared by the outputs.
 
 from __future__ import annotations
 
+import itertools
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -228,7 +229,8 @@ def rel_vel_signal(rec: Recording, analysis: Any = None) -> Signal | None:
 def phase_portrait(rec: Recording, analysis: Any = None) -> tuple[Signal, Signal] | None:
     """``(displacement, velocity)`` for a phase portrait / limit cycle.
 
-    Relative sliding velocity against its time integral (relative displacement) when
+    Relative sliding velocity against its time integral (relative displacement) with the
+    linear trend removed (the mean sliding drift, so a limit cycle closes) when
     ``rel_vel`` is known; else pad velocity against pad displacement, integrating the pad
     acceleration where needed. ``None`` when none of these exist.
     """
@@ -245,7 +247,33 @@ def phase_portrait(rec: Recording, analysis: Any = None) -> tuple[Signal, Signal
             return disp, vel
     if not vel.is_uniform:
         vel = vel.resample(vel.rate)
-    return vel.integrate(), vel
+    return vel.integrate().detrend(kind="linear"), vel
+
+
+def envelope(t: np.ndarray, x: np.ndarray, *, max_points: int = 4000) -> tuple[np.ndarray,
+                                                                              np.ndarray]:
+    """At most ``max_points`` samples that draw like all of them: the minimum and the
+    maximum of each of ``max_points // 2`` equal buckets, in time order.
+
+    Parameters
+    ----------
+    t, x : ndarray
+        Sample times (s) and values.
+    max_points : int
+        Upper bound on the returned length (a line drawn at a few thousand pixels wide).
+    """
+    n = x.size
+    if n <= max_points:
+        return t, x
+    buckets = max_points // 2
+    edges = np.linspace(0, n, buckets + 1).astype(np.int64)
+    bounds = list(itertools.pairwise(edges.tolist()))
+    i_lo = np.array([a + np.argmin(x[a:b]) for a, b in bounds])
+    i_hi = np.array([a + np.argmax(x[a:b]) for a, b in bounds])
+    first = np.minimum(i_lo, i_hi)
+    second = np.maximum(i_lo, i_hi)
+    idx = np.column_stack((first, second)).reshape(-1)
+    return t[idx], x[idx]
 
 
 def verdict_line(validation: Mapping[str, Any]) -> str:
