@@ -149,7 +149,8 @@ def read_mcap(path: str | os.PathLike, *, channels: list[str] | None = None,
             raise ChannelError(f"{what}: no channel {missing[0]!r} (channels: {known or 'none'})")
         rec = rec.select(channels)
     stats = {"indexed": layout.indexed, "chunks": len(layout.chunks),
-             "chunks_decoded": session.chunks_decoded, "messages_decoded": session.messages}
+             "chunks_decoded": session.chunks_decoded, "messages_decoded": session.messages,
+             "channels_decoded": len(session.decoders)}
     return rec.window(t_from, t_to).replace(mcap=stats,
                                             warnings=[*rec.meta.get("warnings", []),
                                                       *layout.damage])
