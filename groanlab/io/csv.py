@@ -60,7 +60,6 @@ from groanlab.io.csvlayout import (
     Layout,
     decode,
     detect_layout,
-    is_comment,
     locate_rows,
     row_line,
 )
@@ -77,13 +76,12 @@ _START_KEYS = ("start_ns", "start", "start_time")
 
 
 def sniff(head: bytes) -> bool:
-    """True if ``head`` is text with at least one line holding a number."""
+    """True if ``head`` is text (not binary); the reader then says what is wrong with it."""
     try:
         text, _ = decode(head, "head")
     except FormatError:
         return False
-    return any(any(ch.isdigit() for ch in ln) for ln in text.splitlines()
-               if ln.strip() and not is_comment(ln))
+    return bool(text.strip())
 
 
 def _declared_rate(layout: Layout, fs: float | None) -> float | None:

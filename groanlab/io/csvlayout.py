@@ -149,13 +149,21 @@ def _field_counts(lines: list[str], delimiter: str) -> list[int]:
 
 
 def _pick_delimiter(lines: list[str]) -> tuple[str, int]:
-    tail = lines[-50:]
+    """The delimiter splitting the most lines into one common number (> 1) of fields.
+
+    Ties go to the first of tab, ``;``, ``,``, ``|``, whitespace (so ``1,5;2,5`` is two
+    fields with decimal commas).
+    """
+    tail = lines[-200:]
+    best, best_support = (",", 1), 0
     for d in (*_DELIMITERS, WHITESPACE):
-        counts = _field_counts(tail, d)
-        n = max(set(counts), key=counts.count)
-        if n > 1 and counts.count(n) >= 0.8 * len(counts):
-            return d, n
-    return ",", 1
+        counts = [c for c in _field_counts(tail, d) if c > 1]
+        if not counts:
+            continue
+        n = max(sorted(set(counts)), key=counts.count)
+        if counts.count(n) > best_support:
+            best, best_support = (d, n), counts.count(n)
+    return best
 
 
 def _pick_decimal(lines: list[str], delimiter: str) -> str:
