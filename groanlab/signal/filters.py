@@ -10,6 +10,7 @@ from scipy import signal as sps
 from scipy.integrate import cumulative_trapezoid
 
 from groanlab.errors import GroanlabError
+from groanlab.signal.streaming import filtfilt_padlen, sosfiltfilt_chunked
 
 
 def butter_sos(kind: str, fs: float, cutoff: float | tuple[float, float], *,
@@ -27,9 +28,11 @@ def butter_sos(kind: str, fs: float, cutoff: float | tuple[float, float], *,
     order : int
         Filter order (the zero-phase response is squared, i.e. twice the roll-off).
     """
+    if not np.isfinite(fs) or fs <= 0:
+        raise GroanlabError(f"{kind}: sample rate must be a positive number, got {fs}")
     edges = np.atleast_1d(np.asarray(cutoff, dtype=float))
     nyq = fs / 2
-    if np.any(edges <= 0) or np.any(edges >= nyq):
+    if not np.all(np.isfinite(edges)) or np.any(edges <= 0) or np.any(edges >= nyq):
         raise GroanlabError(f"{kind} cutoff {cutoff} Hz must lie between 0 and fs/2 = {nyq:g} Hz")
     if order < 1:
         raise GroanlabError(f"filter order must be >= 1, got {order}")
@@ -38,19 +41,64 @@ def butter_sos(kind: str, fs: float, cutoff: float | tuple[float, float], *,
 
 
 def _filtfilt(x: np.ndarray, sos: np.ndarray, what: str) -> np.ndarray:
+    """Zero-phase ``sos`` filter of ``x``: ``scipy.signal.sosfiltfilt`` to rounding.
+
+    Runs chunk by chunk (:func:`~groanlab.signal.streaming.sosfiltfilt_chunked`), which
+    needs less memory than scipy and is faster on long signals.
+    """
     x = np.asarray(x, dtype=np.float64)
-    padlen = 3 * (2 * len(sos) + 1)
+    if x.ndim != 1:
+        raise GroanlabError(f"{what}: signal must be 1-D, got shape {x.shape}")
+    padlen = filtfilt_padlen(sos)
     if x.size <= padlen:
         raise GroanlabError(
             f"{what}: signal of {x.size} samples is too short for this filter "
             f"(needs more than {padlen})"
         )
-    return sps.sosfiltfilt(sos, x)
+    if not np.all(np.isfinite(x)):
+        raise GroanlabError(f"{what}: signal contains NaN or infinite samples")
+    return sosfiltfilt_chunked(sos, x)
 
 
-def highpass(x: np.ndarray, fs: float, cutoff: float, *, order: int = 4) -> np.ndarray:
-    """Zero-phase Butterworth high-pass of ``x`` (sampled at ``fs`` Hz) at ``cutoff`` Hz."""
-    return _filtfilt(x, butter_sos("highpass", fs, cutoff, order=order), "highpass")
+#: Edge treatments of :func:`highpass`: scipy's short odd extension, or a long mirror.
+EDGES = ("odd", "mirror")
+
+#: Length of the mirror extension in periods of the cutoff (transients decay in it).
+MIRROR_PERIODS = 3.0
+
+
+def highpass(x: np.ndarray, fs: float, cutoff: float, *, order: int = 4,
+             edges: str = "odd") -> np.ndarray:
+    """Zero-phase Butterworth high-pass of ``x`` (sampled at ``fs`` Hz) at ``cutoff`` Hz.
+
+    Parameters
+    ----------
+    x : ndarray
+        Samples.
+    fs : float
+        Sample rate (Hz).
+    cutoff : float
+        -3 dB frequency (Hz) of each pass (the zero-phase response is -6 dB there).
+    order : int
+        Butterworth order.
+    edges : {"odd", "mirror"}
+        ``"odd"``: ``scipy.signal.sosfiltfilt``'s padding (a short odd extension about
+        the end samples), exact to rounding. ``"mirror"``: the signal is first extended
+        by its mirror image over ``MIRROR_PERIODS / cutoff`` seconds at each end, which
+        keeps the local level, so an end sample far from the local mean (a recording
+        cut in the middle of a slip) does not start a transient that lasts ~1/cutoff.
+    """
+    sos = butter_sos("highpass", fs, cutoff, order=order)
+    if edges == "odd":
+        return _filtfilt(x, sos, "highpass")
+    if edges != "mirror":
+        raise GroanlabError(f"highpass edges must be one of {EDGES}, got {edges!r}")
+    x = np.asarray(x, dtype=np.float64)
+    if x.ndim != 1 or x.size < 2:
+        raise GroanlabError(f"highpass: need a 1-D signal of at least 2 samples, got {x.shape}")
+    n_pad = int(min(x.size - 1, np.ceil(MIRROR_PERIODS * fs / cutoff)))
+    padded = np.concatenate((x[n_pad:0:-1], x, x[-2:-n_pad - 2:-1]))
+    return _filtfilt(padded, sos, "highpass")[n_pad:n_pad + x.size]
 
 
 def lowpass(x: np.ndarray, fs: float, cutoff: float, *, order: int = 4) -> np.ndarray:
@@ -73,8 +121,16 @@ def detrend(x: np.ndarray, *, kind: str = "linear") -> np.ndarray:
 
 
 def integrate(x: np.ndarray, fs: float, *, highpass_hz: float | None = None,
-              order: int = 4) -> np.ndarray:
-    """Time integral of ``x`` (trapezoidal, starting at 0), with optional drift removal.
+              order: int = 4, edges: str = "odd") -> np.ndarray:
+    """Time integral of ``x`` (trapezoidal, starting at 0), with optional drift control.
+
+    With ``highpass_hz`` the integral is made usable for measured accelerations, whose
+    offset turns into a ramp and whose slow drift into a wander: the least-squares line
+    is removed (which takes out the integration constant and the whole ramp of a
+    constant offset exactly) and then a zero-phase Butterworth high-pass removes what
+    is left of the drift. Removing the line first leaves the high-pass less to do, so
+    its edge transients are smaller than those of a high-pass alone
+    (``tests/signal/test_filters.py`` measures both on a signal with offset and drift).
 
     Parameters
     ----------
@@ -83,17 +139,33 @@ def integrate(x: np.ndarray, fs: float, *, highpass_hz: float | None = None,
     fs : float
         Sample rate (Hz).
     highpass_hz : float, optional
-        Zero-phase high-pass cutoff (Hz) applied after integrating, which removes the
-        drift that an offset in ``x`` turns into a ramp.
+        Zero-phase high-pass cutoff (Hz) applied after integrating and detrending.
     order : int
         Butterworth order of that high-pass.
+    edges : {"odd", "mirror"}
+        Edge treatment of the high-pass (see :func:`highpass`).
 
     Returns
     -------
     ndarray
         The integral, in the unit of ``x`` times seconds.
     """
-    y = cumulative_trapezoid(np.asarray(x, dtype=np.float64), dx=1.0 / fs, initial=0.0)
+    x = np.asarray(x, dtype=np.float64)
+    if x.ndim != 1 or x.size < 2:
+        raise GroanlabError(f"integrate: need a 1-D signal of at least 2 samples, got {x.shape}")
+    y = cumulative_trapezoid(x, dx=1.0 / fs, initial=0.0)
     if highpass_hz:
-        y = highpass(y, fs, highpass_hz, order=order)
+        y = highpass(sps.detrend(y, type="linear"), fs, highpass_hz, order=order,
+                     edges=edges)
     return y
+
+
+def integrate_twice(x: np.ndarray, fs: float, *, highpass_hz: float, order: int = 4,
+                    edges: str = "mirror") -> np.ndarray:
+    """Double time integral with drift control after each integration.
+
+    Acceleration (m/s²) -> displacement (m), the way DESIGN.md "Contracts" defines the
+    pad displacement: :func:`integrate` with ``highpass_hz`` applied twice.
+    """
+    once = integrate(x, fs, highpass_hz=highpass_hz, order=order, edges=edges)
+    return integrate(once, fs, highpass_hz=highpass_hz, order=order, edges=edges)

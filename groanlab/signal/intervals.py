@@ -1,0 +1,67 @@
+"""Runs of samples, robust noise levels and event rates: helpers of stick-slip detection.
+
+Pure numpy: a run is a ``[start, stop)`` pair of sample indices; masks are boolean
+arrays, one entry per sample.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Normal-distribution factor turning a median absolute deviation into a sigma.
+MAD_TO_SIGMA = 1.4826
+
+
+def cycle_rate(times: np.ndarray, duration: float) -> float:
+    """Events per second: ``(n - 1) / (last - first)``; ``n / duration`` for one event.
+
+    Counting from the first to the last event avoids the ±1 event of a window edge.
+    """
+    times = np.asarray(times, dtype=np.float64)
+    if times.size >= 2 and times[-1] > times[0]:
+        return float((times.size - 1) / (times[-1] - times[0]))
+    return float(times.size / duration) if duration > 0 else float("nan")
+
+
+def runs(mask: np.ndarray) -> np.ndarray:
+    """Start and stop indices (stop exclusive) of the runs of True in ``mask``."""
+    m = np.concatenate(([False], np.asarray(mask, dtype=bool), [False]))
+    edges = np.flatnonzero(m[1:] != m[:-1])
+    return edges.reshape(-1, 2)
+
+
+def mask_from_runs(bounds: np.ndarray, n: int) -> np.ndarray:
+    """Boolean mask of length ``n`` that is True on each ``[start, stop)`` of ``bounds``."""
+    delta = np.zeros(n + 1, dtype=np.int64)
+    if len(bounds):
+        np.add.at(delta, bounds[:, 0], 1)
+        np.add.at(delta, bounds[:, 1], -1)
+    return np.cumsum(delta[:-1]) > 0
+
+
+def clean_runs(bounds: np.ndarray, *, min_on: int, min_off: int) -> np.ndarray:
+    """Merge runs separated by gaps shorter than ``min_off``, then drop runs below ``min_on``."""
+    if not len(bounds):
+        return bounds
+    merged = [list(bounds[0])]
+    for start, stop in bounds[1:]:
+        if start - merged[-1][1] < min_off:
+            merged[-1][1] = stop
+        else:
+            merged.append([start, stop])
+    out = np.asarray(merged, dtype=np.int64).reshape(-1, 2)
+    return out[(out[:, 1] - out[:, 0]) >= min_on]
+
+
+def robust_sigma(x: np.ndarray) -> float:
+    """Normal-equivalent standard deviation of ``x`` from its median absolute deviation."""
+    x = np.asarray(x, dtype=np.float64)
+    if x.size == 0:
+        return float("nan")
+    return float(MAD_TO_SIGMA * np.median(np.abs(x - np.median(x))))
+
+
+def white_noise_sigma(x: np.ndarray) -> float:
+    """Sigma of the white noise on ``x``, from second differences (smooth motion cancels)."""
+    d2 = np.diff(np.asarray(x, dtype=np.float64), n=2)
+    return robust_sigma(d2) / np.sqrt(6.0)

@@ -1,0 +1,408 @@
+"""Stick phases of a friction contact from a pad and a disc channel.
+
+In stick, pad and disc move together: their relative velocity vanishes, and with it the
+relative acceleration, while both may still vibrate (a common motion cancels in the
+difference). With Coulomb friction the relative acceleration in stick is exactly zero,
+a sharper criterion than the velocity, so the detector works on the relative
+acceleration ``a = pad - disc`` (differentiated when velocities are given):
+
+1. offsets and slow drift are removed by a zero-phase high-pass;
+2. the noise floor ``sigma`` is measured from the signal itself: first from second
+   differences (which cancel the smooth motion), then again as the robust spread
+   (MAD) of ``a`` inside the stick phases found with the first estimate;
+3. hysteresis: a stick phase starts where ``|a|`` stays below ``enter_sigma * sigma``
+   for ``enter_s`` and ends (breakaway) at the first sample above ``exit_sigma *
+   sigma``; the breakaway time is extrapolated back to where ``|a|`` left zero;
+4. quiet runs that are only a slip acceleration passing through zero (a ramp across
+   the run) are rejected, then stick phases shorter than ``min_stick_s`` and slips
+   shorter than ``min_slip_s`` are dropped or merged;
+5. the relative velocity is the integral of ``a``, anchored to zero in every stick phase
+   (a zero-velocity update), which restores the mean sliding speed that integration
+   and high-pass filtering lose.
+
+Times are seconds from the recording start (``t0`` is the time of the first sample).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import cumulative_trapezoid
+
+from groanlab.errors import GroanlabError
+from groanlab.signal.filters import highpass
+from groanlab.signal.intervals import (
+    clean_runs,
+    cycle_rate,
+    mask_from_runs,
+    robust_sigma,
+    runs,
+    white_noise_sigma,
+)
+
+
+@dataclass(frozen=True)
+class StickPhases:
+    """Stick phases found in one contact.
+
+    Attributes
+    ----------
+    intervals : ndarray, shape (n, 2)
+        Start and end of each stick phase (s from the recording start); the end of a
+        phase that does not reach the end of the window is a breakaway.
+    mask : ndarray of bool
+        Per-sample stick state.
+    fs : float
+        Sample rate (Hz).
+    t0 : float
+        Time of the first sample (s).
+    rel_vel : ndarray or None
+        Relative velocity (m/s), zero in stick.
+    rel_acc : ndarray or None
+        Relative acceleration after offset and drift removal (m/s²).
+    noise : float
+        Noise floor (sigma) of the detection quantity (m/s², or m/s for a velocity
+        criterion).
+    threshold : float
+        Breakaway threshold in the same unit.
+    confidence : float
+        In [0, 1]: how far the slip motion stands above the threshold
+        (``1 - threshold / RMS in slip``); falls as the noise rises.
+    """
+
+    intervals: np.ndarray
+    mask: np.ndarray
+    fs: float
+    t0: float
+    rel_vel: np.ndarray | None = None
+    rel_acc: np.ndarray | None = None
+    noise: float = float("nan")
+    threshold: float = float("nan")
+    confidence: float = float("nan")
+
+    @property
+    def duration(self) -> float:
+        """Length of the analysed window (s)."""
+        return self.mask.size / self.fs
+
+    @property
+    def t_end(self) -> float:
+        """End of the analysed window (s)."""
+        return self.t0 + self.duration
+
+    @property
+    def n_stick_phases(self) -> int:
+        """Number of stick phases."""
+        return len(self.intervals)
+
+    @property
+    def stick_fraction(self) -> float:
+        """Share of the samples in stick, in [0, 1]."""
+        return float(self.mask.mean()) if self.mask.size else float("nan")
+
+    @property
+    def breakaways(self) -> np.ndarray:
+        """Breakaway times (s): ends of stick phases before the end of the window."""
+        ends = self.intervals[:, 1] if len(self.intervals) else np.empty(0)
+        return ends[ends < self.t_end - 0.5 / self.fs]
+
+    @property
+    def stick_slip_frequency_hz(self) -> float:
+        """Breakaways per second, ``(n - 1) / (last - first)``; 0 Hz without breakaway."""
+        return cycle_rate(self.breakaways, self.duration)
+
+    @property
+    def mean_stick_s(self) -> float:
+        """Mean duration of the stick phases that lie wholly inside the window (s)."""
+        inner = _inner(self.intervals, self.t0, self.t_end, 0.5 / self.fs)
+        return float(np.mean(inner[:, 1] - inner[:, 0])) if len(inner) else float("nan")
+
+    @property
+    def mean_slip_s(self) -> float:
+        """Mean duration of the slips between consecutive stick phases (s)."""
+        if len(self.intervals) < 2:
+            return float("nan")
+        return float(np.mean(self.intervals[1:, 0] - self.intervals[:-1, 1]))
+
+
+def _inner(intervals: np.ndarray, t_lo: float, t_hi: float, tol: float) -> np.ndarray:
+    if not len(intervals):
+        return intervals
+    keep = (intervals[:, 0] > t_lo + tol) & (intervals[:, 1] < t_hi - tol)
+    return intervals[keep]
+
+
+def _is_ramp(a: np.ndarray, limit: float) -> bool:
+    """True when a straight-line fit to ``a`` changes by more than ``limit`` across it."""
+    n = a.size
+    if n < 3:
+        return False
+    i = np.arange(n) - (n - 1) / 2
+    slope = float(np.dot(i, a - a.mean()) / np.dot(i, i))
+    return abs(slope) * (n - 1) > limit
+
+
+def _quiet_runs(a: np.ndarray, sigma: float, *, enter_sigma: float, exit_sigma: float,
+                enter_n: int) -> np.ndarray:
+    """Hysteresis: runs with ``|a| <= exit`` that start with ``enter_n`` samples below enter."""
+    mag = np.abs(a)
+    bounds = runs(mag <= exit_sigma * sigma)
+    calm = mag < enter_sigma * sigma
+    calm_len = np.convolve(calm.astype(np.int64), np.ones(enter_n, dtype=np.int64),
+                           mode="full")[enter_n - 1:]  # calm samples in [i, i + enter_n)
+    out = []
+    for start, stop in bounds:
+        ok = np.flatnonzero(calm_len[start:stop - enter_n + 1] == enter_n)
+        if ok.size:
+            out.append((start + int(ok[0]), stop))
+    return np.asarray(out, dtype=np.int64).reshape(-1, 2)
+
+
+def _breakaway_onset(mag: np.ndarray, start: int, stop: int, sigma: float) -> int:
+    """Sample where ``|a|`` left the noise before crossing the exit threshold at ``stop``.
+
+    The onset is the sample after the last one (in the stick run ``[start, stop)``) whose
+    ``|a|`` is below one noise sigma: exact for an acceleration that jumps at breakaway,
+    and only ``sigma / slope`` late for one that grows smoothly from zero.
+    """
+    if stop >= mag.size:
+        return stop
+    calm = np.flatnonzero(mag[start:stop] < sigma)
+    return start + int(calm[-1]) + 1 if calm.size else stop
+
+
+def relative_motion(pad: np.ndarray, disc: np.ndarray | None, fs: float, *, kind: str,
+                    highpass_hz: float, order: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """Relative acceleration and (unanchored) velocity of pad against disc.
+
+    Parameters
+    ----------
+    pad, disc : ndarray
+        Pad and disc channels (``disc`` ``None``: a disc moving at constant speed).
+    fs : float
+        Sample rate (Hz).
+    kind : {"accel", "vel"}
+        Whether the channels are accelerations (m/s²) or velocities (m/s).
+    highpass_hz : float
+        Cutoff (Hz) of the zero-phase high-pass that removes offsets and drift.
+    order : int
+        Butterworth order.
+
+    Returns
+    -------
+    rel_acc : ndarray
+        m/s², offset and drift removed.
+    rel_vel : ndarray
+        m/s, up to a slowly varying baseline (anchored later on the stick phases).
+    """
+    pad = np.asarray(pad, dtype=np.float64)
+    diff = pad if disc is None else pad - np.asarray(disc, dtype=np.float64)
+    if kind == "accel":
+        rel_acc = highpass(diff, fs, highpass_hz, order=order, edges="mirror")
+        rel_vel = highpass(cumulative_trapezoid(rel_acc, dx=1.0 / fs, initial=0.0), fs,
+                           highpass_hz, order=order, edges="mirror")
+    elif kind == "vel":
+        rel_vel = highpass(diff, fs, highpass_hz, order=order, edges="mirror")
+        rel_acc = np.gradient(rel_vel, 1.0 / fs)
+    else:
+        raise GroanlabError(f"stick detection: kind must be 'accel' or 'vel', got {kind!r}")
+    return rel_acc, rel_vel
+
+
+def anchor_velocity(rel_vel: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+    """Zero-velocity update: subtract the level of ``rel_vel`` in each stick run.
+
+    The baseline is the median of ``rel_vel`` in each run, interpolated linearly in time
+    between runs (held constant beyond the first and last run).
+    """
+    if not len(bounds):
+        return rel_vel - np.median(rel_vel)
+    centres = bounds.mean(axis=1)
+    levels = np.array([np.median(rel_vel[a:b]) for a, b in bounds])
+    baseline = np.interp(np.arange(rel_vel.size), centres, levels)
+    return rel_vel - baseline
+
+
+def _reject_level_outliers(bounds: np.ndarray, rel_vel: np.ndarray,
+                           tolerance: float) -> np.ndarray:
+    """Drop runs whose velocity level differs from their neighbours' (steady sliding).
+
+    The level of each run is compared with a straight line fitted, weighted by squared
+    duration (so long runs, the real stick phases, dominate it), through the levels of
+    up to three runs on each side; ``tolerance`` is a share of the slip-velocity range.
+    """
+    if len(bounds) < 3:
+        return bounds
+    levels = np.array([np.median(rel_vel[a:b]) for a, b in bounds])
+    centres = bounds.mean(axis=1)
+    weights = (bounds[:, 1] - bounds[:, 0]).astype(np.float64) ** 2
+    anchored = anchor_velocity(rel_vel, bounds)
+    span = float(np.percentile(anchored, 99) - np.percentile(anchored, 1))
+    keep = np.ones(len(bounds), dtype=bool)
+    for j in range(len(bounds)):
+        near = np.array([k for k in range(j - 3, j + 4) if 0 <= k < len(bounds) and k != j])
+        x = centres[near] - centres[j]
+        if np.ptp(x) > 0 and near.size > 2:
+            _slope, intercept = np.polyfit(x, levels[near], 1, w=np.sqrt(weights[near]))
+        else:
+            intercept = float(np.average(levels[near], weights=weights[near]))
+        keep[j] = abs(levels[j] - intercept) <= tolerance * span
+    return bounds[keep]
+
+
+def _check_pair(pad: np.ndarray, disc: np.ndarray | None, fs: float) -> None:
+    if not np.isfinite(fs) or fs <= 0:
+        raise GroanlabError(f"stick detection: sample rate must be > 0, got {fs}")
+    for name, x in (("pad", pad), ("disc", disc)):
+        if x is None:
+            continue
+        if x.ndim != 1:
+            raise GroanlabError(f"stick detection: {name} channel must be 1-D, got {x.shape}")
+        if not np.all(np.isfinite(x)):
+            raise GroanlabError(f"stick detection: {name} channel has NaN or infinite samples")
+    if disc is not None and disc.shape != pad.shape:
+        raise GroanlabError(f"stick detection: pad has {pad.size} samples, disc {disc.size}")
+
+
+def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
+                 kind: str = "accel", t0: float = 0.0, highpass_hz: float = 1.0,
+                 order: int = 4, enter_sigma: float = 3.0, exit_sigma: float = 5.0,
+                 enter_s: float = 5e-4, min_stick_s: float = 1e-3, min_slip_s: float = 1e-3,
+                 level_tolerance: float = 0.1) -> StickPhases:
+    """Stick phases of the pad on the disc from their accelerations or velocities.
+
+    Parameters
+    ----------
+    pad : ndarray
+        Pad (caliper) acceleration in m/s² (``kind="accel"``) or velocity in m/s.
+    disc : ndarray or None
+        Disc channel of the same kind, tangential at the friction radius, same samples;
+        ``None`` for a disc moving at constant speed (a belt).
+    fs : float
+        Sample rate (Hz).
+    kind : {"accel", "vel"}
+        What the channels are.
+    t0 : float
+        Time of the first sample (s from the recording start).
+    highpass_hz : float
+        Zero-phase high-pass (Hz) that removes offsets and drift from the difference.
+    order : int
+        Butterworth order of that high-pass.
+    enter_sigma, exit_sigma : float
+        Hysteresis thresholds in noise sigmas: stick starts below ``enter_sigma`` and
+        ends above ``exit_sigma``.
+    enter_s : float
+        Time (s) the relative acceleration must stay below the enter threshold.
+    min_stick_s, min_slip_s : float
+        Shortest stick phase and shortest slip (s) that count.
+    level_tolerance : float
+        A stick phase whose velocity level differs from its neighbours' by more than
+        this share of the slip-velocity range is steady sliding, not stick.
+
+    Returns
+    -------
+    StickPhases
+    """
+    pad = np.asarray(pad, dtype=np.float64)
+    disc = None if disc is None else np.asarray(disc, dtype=np.float64)
+    _check_pair(pad, disc, fs)
+    if not 0 < enter_sigma <= exit_sigma:
+        raise GroanlabError(f"stick detection: need 0 < enter_sigma <= exit_sigma, got "
+                            f"{enter_sigma} and {exit_sigma}")
+    rel_acc, rel_vel = relative_motion(pad, disc, fs, kind=kind, highpass_hz=highpass_hz,
+                                       order=order)
+    scale = float(np.sqrt(np.mean(rel_acc**2)))
+    if scale == 0.0:
+        raise GroanlabError("stick detection: pad and disc move identically (no relative "
+                            "motion): constant or duplicated channels?")
+    floor = 1e-9 * scale
+    sigma = max(white_noise_sigma(rel_acc), floor)
+    enter_n = max(1, round(enter_s * fs))
+    min_stick = max(1, round(min_stick_s * fs))
+    min_slip = max(1, round(min_slip_s * fs))
+    bounds = np.empty((0, 2), dtype=np.int64)
+    for _ in range(2):  # second pass: noise re-measured inside the stick phases
+        bounds = _quiet_runs(rel_acc, sigma, enter_sigma=enter_sigma,
+                             exit_sigma=exit_sigma, enter_n=enter_n)
+        bounds = np.asarray([(a, b) for a, b in bounds
+                             if not _is_ramp(rel_acc[a:b], exit_sigma * sigma)],
+                            dtype=np.int64).reshape(-1, 2)
+        bounds = clean_runs(bounds, min_on=min_stick, min_off=min_slip)
+        bounds = _reject_level_outliers(bounds, rel_vel, level_tolerance)
+        inside = rel_acc[mask_from_runs(bounds, rel_acc.size)]
+        if inside.size < 16:
+            break
+        sigma = max(robust_sigma(inside), floor)
+    threshold = exit_sigma * sigma
+    mag = np.abs(rel_acc)
+    starts = bounds[:, 0].astype(np.float64)
+    ends = np.array([_breakaway_onset(mag, int(a), int(b), sigma) for a, b in bounds],
+                    dtype=np.float64)
+    mask = mask_from_runs(np.column_stack([starts, ends]).astype(np.int64), rel_acc.size)
+    slip = rel_acc[~mask]
+    rms_slip = float(np.sqrt(np.mean(slip**2))) if slip.size else scale
+    confidence = float(np.clip(1.0 - threshold / rms_slip, 0.0, 1.0)) if rms_slip else 0.0
+    return StickPhases(
+        intervals=np.column_stack([t0 + starts / fs, t0 + ends / fs]).reshape(-1, 2),
+        mask=mask, fs=float(fs), t0=float(t0),
+        rel_vel=anchor_velocity(rel_vel, bounds), rel_acc=rel_acc,
+        noise=float(sigma), threshold=float(threshold), confidence=confidence)
+
+
+def stick_from_mask(mask: np.ndarray, fs: float, *, t0: float = 0.0,
+                    rel_vel: np.ndarray | None = None) -> StickPhases:
+    """Stick phases from a known per-sample stick state (e.g. a simulator's switch model).
+
+    Parameters
+    ----------
+    mask : array_like of bool
+        True in stick.
+    fs : float
+        Sample rate (Hz).
+    t0 : float
+        Time of the first sample (s).
+    rel_vel : ndarray, optional
+        Relative velocity to keep with the result (m/s).
+    """
+    mask = np.asarray(mask, dtype=bool)
+    bounds = runs(mask)
+    return StickPhases(intervals=(t0 + bounds / fs).reshape(-1, 2), mask=mask,
+                       fs=float(fs), t0=float(t0), rel_vel=rel_vel, confidence=1.0)
+
+
+def stick_from_rel_vel(rel_vel: np.ndarray, fs: float, *, t0: float = 0.0,
+                       threshold: float | None = None, min_stick_s: float = 1e-3,
+                       min_slip_s: float = 1e-3) -> StickPhases:
+    """Stick phases where a relative (sliding) velocity is below ``threshold``.
+
+    The criterion of DESIGN.md "Contracts" for smooth friction laws.
+
+    Parameters
+    ----------
+    rel_vel : ndarray
+        Sliding velocity (m/s), zero in stick (e.g. a simulated ``rel_vel`` channel).
+    fs : float
+        Sample rate (Hz).
+    t0 : float
+        Time of the first sample (s).
+    threshold : float, optional
+        Stick when ``|rel_vel| < threshold`` (m/s); default 1 % of the 99th percentile
+        of ``|rel_vel|``.
+    min_stick_s, min_slip_s : float
+        Shortest stick phase and slip (s) that count.
+    """
+    v = np.asarray(rel_vel, dtype=np.float64)
+    if v.ndim != 1 or not np.all(np.isfinite(v)):
+        raise GroanlabError("stick detection: rel_vel must be 1-D and finite")
+    if threshold is None:
+        threshold = 0.01 * float(np.percentile(np.abs(v), 99))
+    bounds = clean_runs(runs(np.abs(v) < threshold), min_on=max(1, round(min_stick_s * fs)),
+                        min_off=max(1, round(min_slip_s * fs)))
+    mask = mask_from_runs(bounds, v.size)
+    slip = np.abs(v[~mask])
+    rms_slip = float(np.sqrt(np.mean(slip**2))) if slip.size else 0.0
+    confidence = float(np.clip(1 - threshold / rms_slip, 0, 1)) if rms_slip else 1.0
+    return StickPhases(intervals=(t0 + bounds / fs).reshape(-1, 2), mask=mask,
+                       fs=float(fs), t0=float(t0), rel_vel=v, noise=float("nan"),
+                       threshold=float(threshold), confidence=confidence)
