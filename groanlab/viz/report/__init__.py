@@ -1,0 +1,175 @@
+"""Validation reports: one self-contained HTML file with ``results.json`` and ``junit.xml``.
+
+:func:`write_report` writes, into one output folder::
+
+    report.html    recording summary, channels with calibration and processing history,
+                   figures (inline SVG), metric table, model and parameters, software
+    results.json   the validation result (DESIGN.md shape) plus the analyses
+    junit.xml      one test case per metric (only with a validation result)
+
+:func:`write_index` writes ``index.html`` for a batch, linking each recording's report;
+:func:`report_dir` gives each recording its own sub-folder with a sanitised name. Every
+file is written atomically; nothing is written outside the chosen folder.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from groanlab.atomic import atomic_open
+from groanlab.errors import GroanlabError
+from groanlab.recording import Recording
+from groanlab.viz.content import safe_filename, verdict_line
+from groanlab.viz.report.junit import junit_xml
+from groanlab.viz.report.render import render_index, render_report
+
+REPORT_FILE = "report.html"
+RESULTS_FILE = "results.json"
+JUNIT_FILE = "junit.xml"
+INDEX_FILE = "index.html"
+
+
+def _plain(obj: Any) -> Any:
+    """JSON-ready copy: numpy to Python, complex as ``[re, im]``, NaN/inf as ``None``."""
+    if isinstance(obj, Mapping):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, np.ndarray | list | tuple):
+        return [_plain(v) for v in (obj.tolist() if isinstance(obj, np.ndarray) else obj)]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, complex):
+        return [_plain(obj.real), _plain(obj.imag)]
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if obj is None or isinstance(obj, str | int | bool):
+        return obj
+    return str(obj)
+
+
+def _output_dir(out_dir: str | os.PathLike) -> Path:
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise GroanlabError(f"--report {out}: exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def report_dir(out_dir: str | os.PathLike, name: str) -> Path:
+    """The sub-folder of ``out_dir`` for the recording ``name``: ``name`` sanitised as a
+    whole (separators become ``_``, so ``a/run1.csv`` and ``b/run1.csv`` stay apart), always
+    directly inside ``out_dir``. Pass the file name or the path relative to the batch."""
+    base = Path(out_dir).resolve()
+    target = (base / safe_filename(name)).resolve()
+    if target.parent != base:
+        raise GroanlabError(f"report folder for {name!r} would leave {out_dir}")
+    return target
+
+
+def _validation_dict(validation: Any) -> dict[str, Any] | None:
+    if validation is None:
+        return None
+    if isinstance(validation, Mapping):
+        return dict(validation)
+    return dict(validation.to_dict())
+
+
+def write_report(out_dir: str | os.PathLike, *, measured: Recording | None = None,
+                 simulated: Recording | None = None, analyses: Mapping[str, Any] | None = None,
+                 validation: Any = None, title: str | None = None) -> dict[str, Path]:
+    """Write ``report.html``, ``results.json`` and (with a validation) ``junit.xml``.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Output folder (created if needed).
+    measured, simulated : Recording, optional
+        The measured recording and the model run alongside it (at least one).
+    analyses : mapping, optional
+        ``"measured"``/``"simulated"`` -> Analysis or its ``to_dict()``.
+    validation : dict or object with ``to_dict()``, optional
+        The validation result in the DESIGN.md shape.
+    title : str, optional
+        Report title; default the recording's file name.
+
+    Returns
+    -------
+    dict
+        ``{"report": path, "results": path, "junit": path}`` (``junit`` only with a
+        validation).
+    """
+    if measured is None and simulated is None:
+        raise GroanlabError("report: give a measured and/or a simulated recording")
+    out = _output_dir(out_dir)
+    result = _validation_dict(validation)
+    main = measured if measured is not None else simulated
+    source = main.meta.get("source")
+    title = title or (Path(str(source)).name if source else "recording")
+    html = render_report(title=title, measured=measured, simulated=simulated,
+                         analyses=analyses, validation=result)
+    written = {"report": out / REPORT_FILE, "results": out / RESULTS_FILE}
+    with atomic_open(written["report"], "w", encoding="utf-8") as fh:
+        fh.write(html)
+    document = dict(result or {"verdict": None, "metrics": {}})
+    document.setdefault("analyses", {
+        kind: (a if isinstance(a, Mapping) else a.to_dict())
+        for kind, a in (analyses or {}).items()})
+    with atomic_open(written["results"], "w", encoding="utf-8") as fh:
+        json.dump(_plain(document), fh, indent=2, allow_nan=False)
+        fh.write("\n")
+    if result is not None:
+        written["junit"] = out / JUNIT_FILE
+        with atomic_open(written["junit"], "wb") as fh:
+            fh.write(junit_xml(result, suite=title))
+    return written
+
+
+def write_index(out_dir: str | os.PathLike,
+                entries: Sequence[Mapping[str, Any]]) -> Path:
+    """Write ``index.html`` linking each recording's report.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        The batch output folder.
+    entries : sequence of mapping
+        One per recording: ``name`` (str), ``report`` (path of its ``report.html``, inside
+        ``out_dir``; ``None`` when it failed), ``validation`` (the result dict, optional)
+        and ``error`` (why it failed, optional).
+
+    Returns
+    -------
+    Path
+        The index file.
+    """
+    out = _output_dir(out_dir)
+    base = out.resolve()
+    rows = []
+    for entry in entries:
+        result = _validation_dict(entry.get("validation")) or {}
+        href = None
+        if entry.get("report") is not None:
+            target = Path(entry["report"]).resolve()
+            if not target.is_relative_to(base):
+                raise GroanlabError(f"index: report {entry['report']} is outside {out_dir}")
+            href = target.relative_to(base).as_posix()
+        verdict = str(result.get("verdict", "")).lower()
+        rows.append({"name": str(entry.get("name", "")), "href": href,
+                     "verdict": verdict.upper() if verdict else "error",
+                     "verdict_class": verdict if verdict in ("pass", "fail") else "none",
+                     "metrics": verdict_line(result).split(" ", 1)[1].strip("()")
+                     if result else "-",
+                     "error": str(entry.get("error") or "no report")})
+    path = out / INDEX_FILE
+    with atomic_open(path, "w", encoding="utf-8") as fh:
+        fh.write(render_index(rows))
+    return path
+
+
+__all__ = ["report_dir", "write_index", "write_report"]
