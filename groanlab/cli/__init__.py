@@ -74,6 +74,10 @@ def _format_warning(message, category, filename, lineno, file=None, line=None) -
     return f"warning: {message}\n"
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"warning: {_one_line(message)}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``groanlab`` console script; returns the exit code."""
     parser = build_parser()
@@ -82,10 +86,14 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     warnings.formatwarning = _format_warning
-    from groanlab.errors import GroanlabError
+    from groanlab.errors import GroanlabError, GroanlabWarning
 
     try:
-        code = args._run(args)
+        with warnings.catch_warnings():
+            # every warning about the input is shown, each time, as one 'warning:' line
+            warnings.simplefilter("always", GroanlabWarning)
+            warnings.showwarning = _show_warning
+            code = args._run(args)
     except GroanlabError as exc:
         print(f"error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
