@@ -39,6 +39,9 @@ ZERO_COEFFICIENT_FLOOR = 1e-13
 #: ... or when the root it implies, ``|a_k / a_(k-1)|`` in units of the scale ``s``, is
 #: below this fraction of the spectral radius.
 ZERO_ROOT_RATIO = 1e-9
+#: A Hurwitz determinant below this fraction of its Hadamard bound (the product of its
+#: rows' norms) is zero to roundoff: a pair of roots on the imaginary axis.
+ZERO_DETERMINANT_RATIO = 1e-12
 
 
 def _balanced(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -132,6 +135,14 @@ def hurwitz_determinants(coefficients: np.ndarray) -> np.ndarray:
     return np.stack([np.linalg.det(H[..., :k, :k]) for k in range(1, n + 1)], axis=-1)
 
 
+def hurwitz_determinant_bounds(coefficients: np.ndarray) -> np.ndarray:
+    """Hadamard bounds ``prod_i ||row_i||`` of ``Delta_1 .. Delta_n``, batched (>= |Delta_k|)."""
+    H = hurwitz_matrix(coefficients)
+    n = H.shape[-1]
+    return np.stack([np.prod(np.linalg.norm(H[..., :k, :k], axis=-1), axis=-1)
+                     for k in range(1, n + 1)], axis=-1)
+
+
 def strip_zero_roots(scaled_coefficients: np.ndarray, *,
                      floor: float = ZERO_COEFFICIENT_FLOOR,
                      ratio: float = ZERO_ROOT_RATIO) -> tuple[np.ndarray, int]:
@@ -199,6 +210,17 @@ def is_hurwitz(coefficients: np.ndarray) -> np.ndarray:
     Returns
     -------
     bool array (...)
+        A Hurwitz determinant that is zero to roundoff (below
+        :data:`ZERO_DETERMINANT_RATIO` of its Hadamard bound) does not pass: roots on
+        the imaginary axis are not in the open left half-plane.
     """
     conditions = lienard_chipart(coefficients)
-    return np.logical_and.reduce([value > 0 for value in conditions.values()])
+    passed = np.logical_and.reduce([value > 0 for value in conditions.values()])
+    a = np.asarray(coefficients, dtype=float)
+    n = a.shape[-1] - 1
+    if n < 1:
+        return passed
+    bounds = hurwitz_determinant_bounds(a)
+    for k in range(1, n + 1, 2):
+        passed &= conditions[f"H{k}"] > ZERO_DETERMINANT_RATIO * bounds[..., k - 1]
+    return passed

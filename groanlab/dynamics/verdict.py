@@ -14,10 +14,11 @@ The two routes:
 - the characteristic polynomial from the matrix: ``m`` zero roots are factored out
   (trailing coefficients that vanish), the Liénard–Chipart conditions are applied to the
   rest, and if ``m > 0`` the zero eigenvalue must be semisimple (``m`` = nullity of A) for
-  "marginally stable"; a Jordan block (a rigid body drifting) is "unstable". The
-  polynomial route cannot see an undamped pair (``Delta_(n-1) = 0`` exactly) other than
-  by the sign of a roundoff-sized number, so points that close to the border should be
-  judged by the eigenvalues.
+  "marginally stable"; a Jordan block (a rigid body drifting) is "unstable". A Hurwitz
+  determinant that is zero to roundoff (below
+  :data:`~groanlab.dynamics.polynomial.ZERO_DETERMINANT_RATIO` of its Hadamard bound)
+  means roots on the imaginary axis (an undamped pair): "marginally stable" unless
+  another condition fails.
 """
 
 from __future__ import annotations
@@ -28,8 +29,10 @@ import numpy as np
 
 from groanlab.dynamics.linear import modes
 from groanlab.dynamics.polynomial import (
+    ZERO_DETERMINANT_RATIO,
     ZERO_ROOT_RATIO,
     characteristic_polynomial,
+    hurwitz_determinant_bounds,
     is_hurwitz,
     lienard_chipart,
     strip_zero_roots,
@@ -132,19 +135,25 @@ def hurwitz_report(A: np.ndarray) -> dict:
     """
     coefficients, scaled, s = characteristic_polynomial(A, scaled=True)
     reduced, m = strip_zero_roots(scaled)
+    bounds = hurwitz_determinant_bounds(reduced) if len(reduced) > 1 else np.zeros(0)
     conditions = []
+    on_axis = False
     for name, value in lienard_chipart(reduced).items():
         k = int(name[1:])
         exponent = k if name.startswith("a") else k * (k + 1) // 2
+        zero = name.startswith("H") and abs(value) <= ZERO_DETERMINANT_RATIO * bounds[k - 1]
+        on_axis |= bool(zero)
         conditions.append({"name": name, "value": float(value) * float(s) ** exponent,
-                           "scaled_value": float(value), "pass": bool(value > 0)})
-    passed = all(c["pass"] for c in conditions)
-    if not passed:
+                           "scaled_value": float(value), "pass": bool(value > 0 and not zero),
+                           "zero": bool(zero)})
+    if any(not c["pass"] and not c["zero"] for c in conditions):
         verdict = UNSTABLE
-    elif m == 0:
-        verdict = STABLE
+    elif m > 0 and _nullity(A, float(s)) != m:
+        verdict = UNSTABLE  # a Jordan block at 0: the rigid body drifts
+    elif on_axis or m > 0:
+        verdict = MARGINAL
     else:
-        verdict = MARGINAL if _nullity(A, float(s)) == m else UNSTABLE
+        verdict = STABLE
     return {"coefficients": list(coefficients), "scale_per_s": float(s), "zero_roots": m,
             "conditions": conditions, "verdict": verdict,
             "form": "Lienard-Chipart: a_n, a_(n-2), ... > 0 and H1, H3, ... > 0 "
