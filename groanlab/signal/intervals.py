@@ -7,9 +7,7 @@ arrays, one entry per sample.
 from __future__ import annotations
 
 import numpy as np
-
-#: Normal-distribution factor turning a median absolute deviation into a sigma.
-MAD_TO_SIGMA = 1.4826
+from scipy import special
 
 
 def cycle_rate(times: np.ndarray, duration: float) -> float:
@@ -53,12 +51,30 @@ def clean_runs(bounds: np.ndarray, *, min_on: int, min_off: int) -> np.ndarray:
     return out[(out[:, 1] - out[:, 0]) >= min_on]
 
 
-def robust_sigma(x: np.ndarray) -> float:
-    """Normal-equivalent standard deviation of ``x`` from its median absolute deviation."""
+def robust_sigma(x: np.ndarray, *, keep: float = 0.8) -> float:
+    """Normal-equivalent standard deviation of ``x``, robust to outliers and quantisation.
+
+    The standard deviation of the central ``keep`` share of the samples, divided by what
+    it is for a normal distribution: up to ``(1 - keep) / 2`` of the samples on each side
+    may be outliers (spikes, slip events). Unlike the median absolute deviation it stays
+    right when the signal has only a few quantisation levels.
+
+    Parameters
+    ----------
+    x : ndarray
+        Samples.
+    keep : float
+        Central share of the samples used, in (0, 1).
+    """
     x = np.asarray(x, dtype=np.float64)
     if x.size == 0:
         return float("nan")
-    return float(MAD_TO_SIGMA * np.median(np.abs(x - np.median(x))))
+    tail = (1.0 - keep) / 2
+    lo, hi = np.quantile(x, [tail, 1.0 - tail])
+    central = x[(x >= lo) & (x <= hi)]
+    z = float(special.ndtri(1.0 - tail))
+    truncated_sd = np.sqrt(1.0 - 2.0 * z * np.exp(-0.5 * z * z) / np.sqrt(2 * np.pi) / keep)
+    return float(np.std(central) / truncated_sd)
 
 
 def white_noise_sigma(x: np.ndarray) -> float:

@@ -200,8 +200,7 @@ def relative_motion(pad: np.ndarray, disc: np.ndarray | None, fs: float, *, kind
     diff = pad if disc is None else pad - np.asarray(disc, dtype=np.float64)
     if kind == "accel":
         rel_acc = highpass(diff, fs, highpass_hz, order=order, edges="mirror")
-        rel_vel = highpass(cumulative_trapezoid(rel_acc, dx=1.0 / fs, initial=0.0), fs,
-                           highpass_hz, order=order, edges="mirror")
+        rel_vel = cumulative_trapezoid(rel_acc, dx=1.0 / fs, initial=0.0)
     elif kind == "vel":
         rel_vel = highpass(diff, fs, highpass_hz, order=order, edges="mirror")
         rel_acc = np.gradient(rel_vel, 1.0 / fs)
