@@ -20,7 +20,7 @@ from groanlab.errors import DataQualityWarning
 from groanlab.io import mcap_cdr
 from groanlab.io.mcap_batched import Batch
 from groanlab.io.mcap_decode import ChannelColumns
-from groanlab.recording import Recording, Signal
+from groanlab.recording import Recording, Signal, uniform_rate
 from groanlab.units import to_si
 
 
@@ -36,23 +36,26 @@ def _message_times(out: ChannelColumns, what: str) -> tuple[np.ndarray, str]:
     return log, "log_time"
 
 
-def _ordered(t_ns: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    if t_ns.size > 1 and np.any(np.diff(t_ns) < 0):
-        order = np.argsort(t_ns, kind="stable")
-        return t_ns[order], values[order]
-    return t_ns, values
-
-
 def _column_pieces(out: ChannelColumns, what: str) -> list[tuple[str, np.ndarray, np.ndarray,
                                                                   str, str]]:
-    """(name, t_ns, values, unit, time_source) of every per-message field."""
+    """(name, t_ns, values, unit, time_source) of every per-message field.
+
+    Fields present in every message share one time array (and one ordering).
+    """
     times, source = _message_times(out, what)
+    order = np.argsort(times, kind="stable") if np.any(np.diff(times) < 0) else None
+    shared = times if order is None else times[order]
     units = mcap_cdr.FIELD_UNITS.get(mcap_cdr.canonical_type(out.schema), {})
     pieces = []
-    for path, parts in out.columns.items():
-        idx = np.concatenate([p[0] for p in parts])
-        values = np.concatenate([p[1] for p in parts])
-        t_ns, values = _ordered(times[idx], values)
+    for path in out.columns:
+        idx, values = out.column(path)
+        if idx is None:
+            t_ns, values = shared, (values if order is None else values[order])
+        else:
+            t_ns = times[idx]
+            if np.any(np.diff(t_ns) < 0):
+                sort = np.argsort(t_ns, kind="stable")
+                t_ns, values = t_ns[sort], values[sort]
         pieces.append((f"{out.topic}:{path}", t_ns, values, units.get(path, ""), source))
     return pieces
 
@@ -104,12 +107,18 @@ def assemble(outputs: list[ChannelColumns], *, what: str,
     firsts += [min(b.t0_ns for b in out.batches) for out in outputs if out.batches]
     start_ns = min(firsts, default=0)
     signals = []
+    bases: dict[int, tuple[np.ndarray, float | None]] = {}  # one per shared time array
     for name, t_ns, values, unit, source in pieces:
         if not t_ns.size:
             continue
+        if id(t_ns) not in bases:
+            t = (t_ns - start_ns) * 1e-9
+            bases[id(t_ns)] = (t, uniform_rate(t))
+        t, fs = bases[id(t_ns)]
         values, si = to_si(values, unit)
-        signals.append(Signal.from_times(name, (t_ns - start_ns) * 1e-9, values, unit=si,
-                                         meta={"time_source": source, "raw_unit": unit}))
+        meta = {"time_source": source, "raw_unit": unit}
+        signals.append(Signal(name, values, si, fs=fs, t0=float(t[0]), meta=meta) if fs
+                       else Signal(name, values, si, time=t, meta=meta))
     for topic, groups in batched:
         for name, (unit, items) in groups.items():
             signals.append(_batch_signal(f"{topic}:{name}", unit, items, start_ns))

@@ -102,11 +102,14 @@ def _u32(buf, pos, little):
 
 
 @numba.njit(cache=True)
-def _copy_doubles(buf, src, out_row, count, little):
-    """Copy ``count`` float64 from ``buf[src:]`` into ``out_row`` bytes, as little endian."""
+def _copy_doubles(buf, src, out, i, count, little):
+    """Bit patterns of ``count`` float64 at ``buf[src:]`` into column ``i`` of uint64 ``out``."""
     for k in range(count):
+        value = np.uint64(0)
         for b in range(8):
-            out_row[8 * k + b] = buf[src + 8 * k + (b if little else 7 - b)]
+            byte = np.uint64(buf[src + 8 * k + (b if little else 7 - b)])
+            value |= byte << np.uint64(8 * b)
+        out[k, i] = value
 
 
 @numba.njit(cache=True)
@@ -128,7 +131,7 @@ def _stamped_kernel(buf, offs, lens, n_doubles, stamp_ns, out, ok):
         if need > length or length - need > 3:
             continue
         stamp_ns[i] = sec * 1000000000 + nanosec
-        _copy_doubles(buf, base + pos, out[i], n_doubles, little)
+        _copy_doubles(buf, base + pos, out, i, n_doubles, little)
         ok[i] = True
 
 
@@ -148,7 +151,7 @@ def _multiarray_kernel(buf, offs, lens, n_values, data_offset, out, ok):
         if need > length or length - need > 3:
             continue
         data_offset[i] = _u32(buf, base + 4, little)
-        _copy_doubles(buf, base + pos, out[i], n_values, little)
+        _copy_doubles(buf, base + pos, out, i, n_values, little)
         ok[i] = True
 
 
@@ -172,19 +175,23 @@ def decode_fast(schema_name: str, buf: np.ndarray, offs: np.ndarray,
     if name in STAMPED_FIELDS:
         fields = STAMPED_FIELDS[name]
         stamp = np.zeros(n, dtype=np.int64)
-        raw = np.zeros((n, 8 * len(fields)), dtype=np.uint8)
+        raw = np.empty((len(fields), n), dtype=np.uint64)
         _stamped_kernel(buf, offs, lens, len(fields), stamp, raw, ok)
-        values = raw.view("<f8")[ok]
-        cols = {f: np.ascontiguousarray(values[:, k]) for k, f in enumerate(fields)}
-        return Decoded(ok, stamp[ok], cols)
+        values = _kept(raw.view(np.float64), ok)
+        return Decoded(ok, stamp[ok], dict(zip(fields, values, strict=True)))
     n_values = _multiarray_count(buf, offs, lens)
     data_offset = np.zeros(n, dtype=np.int64)
-    raw = np.zeros((n, 8 * n_values), dtype=np.uint8)
+    raw = np.empty((n_values, n), dtype=np.uint64)
     _multiarray_kernel(buf, offs, lens, n_values, data_offset, raw, ok)
-    values = raw.view("<f8")[ok]
+    values = _kept(raw.view(np.float64), ok)
     cols = {"layout.data_offset": data_offset[ok].astype(np.float64)}
-    cols.update({f"data[{k}]": np.ascontiguousarray(values[:, k]) for k in range(n_values)})
+    cols.update({f"data[{k}]": values[k] for k in range(n_values)})
     return Decoded(ok, None, cols)
+
+
+def _kept(values: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    """Columns (rows of ``values``) restricted to the decoded messages; no copy if all are."""
+    return values if ok.all() else values[:, ok]
 
 
 def _multiarray_count(buf: np.ndarray, offs: np.ndarray, lens: np.ndarray) -> int:

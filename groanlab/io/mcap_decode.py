@@ -43,8 +43,9 @@ class UnsupportedEncoding(GroanlabError):
 class ChannelColumns:
     """Everything decoded for one channel: per-message times, columns and batches.
 
-    ``columns`` maps field path -> list of (message indices, values) pieces, the
-    indices referring to the concatenation of ``log_ns``/``stamp_ns`` pieces.
+    Messages arrive in pieces (one per :meth:`add`); ``columns`` maps field path ->
+    list of (piece number, message indices within the piece or ``None`` for all of
+    them, values).
     """
 
     topic: str
@@ -52,21 +53,37 @@ class ChannelColumns:
     n_messages: int = 0
     log_ns: list[np.ndarray] = field(default_factory=list)
     stamp_ns: list[np.ndarray] = field(default_factory=list)
-    columns: dict[str, list[tuple[np.ndarray, np.ndarray]]] = field(default_factory=dict)
+    columns: dict[str, list[tuple[int, np.ndarray | None, np.ndarray]]] = field(
+        default_factory=dict)
     batches: list[mcap_batched.Batch] = field(default_factory=list)
     rejected: int = 0
     first_error: str = ""
 
     def add(self, log_ns: np.ndarray, stamp_ns: np.ndarray | None,
-            columns: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
-        """Append decoded messages (``stamp_ns`` -1 where the message has no stamp)."""
-        base = self.n_messages
+            columns: dict[str, tuple[np.ndarray | None, np.ndarray]]) -> None:
+        """Append decoded messages (``stamp_ns`` -1 where the message has no stamp).
+
+        ``columns`` maps path -> (indices of the messages having that field, values);
+        indices ``None`` mean every message has it.
+        """
+        piece = len(self.log_ns)
         self.log_ns.append(log_ns)
         self.stamp_ns.append(np.full(log_ns.size, -1, np.int64) if stamp_ns is None
                              else stamp_ns)
         for path, (idx, values) in columns.items():
-            self.columns.setdefault(path, []).append((idx + base, values))
+            self.columns.setdefault(path, []).append((piece, idx, values))
         self.n_messages += log_ns.size
+
+    def column(self, path: str) -> tuple[np.ndarray | None, np.ndarray]:
+        """(message indices or ``None`` when every message has ``path``, values)."""
+        pieces = self.columns[path]
+        values = np.concatenate([v for _, _, v in pieces])
+        if len(pieces) == len(self.log_ns) and all(idx is None for _, idx, _ in pieces):
+            return None, values
+        starts = np.cumsum([0] + [t.size for t in self.log_ns])
+        idx = np.concatenate([starts[k] + (np.arange(v.size) if ix is None else ix)
+                              for k, ix, v in pieces])
+        return idx, values
 
 
 # ===================================================================== flattening
@@ -203,9 +220,8 @@ class ChannelDecoder:
             return
         if self.fast:
             dec = mcap_cdr.decode_fast(self.out.schema, buf, offs, lens)
-            idx = np.arange(int(dec.ok.sum()))
             self.out.add(log_ns[dec.ok], dec.stamp_ns,
-                         {path: (idx, values) for path, values in dec.columns.items()})
+                         {path: (None, values) for path, values in dec.columns.items()})
             rest = ~dec.ok
             offs, lens, log_ns = offs[rest], lens[rest], log_ns[rest]
         if offs.size:

@@ -344,6 +344,24 @@ def chunk_records(buf: np.ndarray, chunk: ChunkRef, what: str) -> tuple[np.ndarr
 
 def _decompress(compression: str, data: np.ndarray, limit: int, partial: bool,
                 name: str) -> bytes:
+    """Decompress at most ``limit`` bytes; a truncated input yields what decodes from it."""
+    import lz4.frame
+    import zstandard
+
+    try:
+        if not partial:
+            if compression == "zstd":
+                if zstandard.frame_content_size(data) > limit:  # else it would be allocated
+                    raise ResourceLimitError(f"{name}: decompresses to more than the {limit} "
+                                             "bytes its header claims (refused)")
+                return zstandard.ZstdDecompressor().decompress(data, max_output_size=limit)
+            return lz4.frame.LZ4FrameDecompressor().decompress(data, max_length=limit)
+        return _decompress_prefix(compression, data, limit, name)
+    except (zstandard.ZstdError, RuntimeError) as exc:
+        raise FormatError(f"{name}: {compression} data are damaged ({exc})") from None
+
+
+def _decompress_prefix(compression: str, data: np.ndarray, limit: int, name: str) -> bytes:
     import lz4.frame
     import zstandard
 
@@ -356,10 +374,9 @@ def _decompress(compression: str, data: np.ndarray, limit: int, partial: bool,
             piece = dec.decompress(bytes(raw[pos:pos + step]))
             total += len(piece)
             if total > limit:
-                raise ResourceLimitError(f"{name}: decompresses to more than the {limit} bytes its "
-                                  "header claims (refused)")
+                raise ResourceLimitError(f"{name}: decompresses to more than the {limit} bytes "
+                                         "its header claims (refused)")
             pieces.append(piece)
-    except (zstandard.ZstdError, RuntimeError) as exc:
-        if not partial:
-            raise FormatError(f"{name}: {compression} data are damaged ({exc})") from None
+    except (zstandard.ZstdError, RuntimeError):
+        pass  # the damage: keep what decoded before it
     return b"".join(pieces)
