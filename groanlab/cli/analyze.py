@@ -1,0 +1,106 @@
+"""``groanlab analyze RECORDING``: stick phases, stick-slip frequency, spectrum, episodes.
+
+::
+
+    groanlab analyze rig.mcap [--pad CH] [--disc CH] [--force CH] [--from S] [--to S]
+                     [--highpass HZ] [--set NAME=VALUE ...] [--rrd FILE] [--json] [--strict]
+
+Channels are taken by role when not named. ``--set`` passes analysis options
+(``groanlab.analysis.OPTIONS``, e.g. ``--set exit_sigma=6 min_stick_s=0.002``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Mapping
+from typing import Any
+
+from groanlab.cli.common import (
+    add_set_args,
+    add_strict_arg,
+    add_window_args,
+    emit,
+    fmt,
+    parse_sets,
+    parse_value,
+    safe_text,
+)
+
+HELP = "find stick phases, stick-slip frequency, spectral features and groan episodes"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """``RECORDING``, channel choice, window, high-pass, options, ``--rrd``, ``--strict``."""
+    p.add_argument("recording", metavar="RECORDING", help="recording (CSV/TSV, MCAP, MAT ...)")
+    p.add_argument("--pad", metavar="CH", help="pad acceleration (or velocity) channel")
+    p.add_argument("--disc", metavar="CH", help="disc acceleration (or velocity) channel")
+    p.add_argument("--force", metavar="CH", help="friction-force channel")
+    add_window_args(p)
+    p.add_argument("--highpass", metavar="HZ", default=None,
+                   help="high-pass cutoff for offsets, drift and integration (Hz, default "
+                        "2); keep it well below the stick-slip frequency")
+    add_set_args(p)
+    p.add_argument("--rrd", metavar="FILE",
+                   help="also write the recording and its analysis to a Rerun .rrd file")
+    add_strict_arg(p)
+
+
+def _episode_line(ep: Mapping[str, Any]) -> str:
+    return (f"    {fmt(ep['start_s'], 's')} .. {fmt(ep['end_s'], 's')}: "
+            f"{ep['n_cycles']} cycles, {fmt(ep['stick_slip_frequency_hz'], 'Hz')}, "
+            f"stick {fmt(ep['stick_fraction'])}, rms {fmt(ep['rms'])}")
+
+
+def human_summary(data: Mapping[str, Any]) -> str:
+    """The readable summary of ``groanlab analyze``."""
+    chans = ", ".join(f"{role}={safe_text(name)}" for role, name in data["channels"].items())
+    lines = [
+        f"{safe_text(data['recording'])}",
+        f"  channels              {chans}",
+        f"  stick detection       {safe_text(data['settings']['stick_method'])}",
+        f"  stick-slip frequency  {fmt(data['stick_slip_frequency_hz'], 'Hz')}",
+        f"  stick fraction        {fmt(data['stick_fraction'])}",
+        f"  stick phases          {data['n_stick_phases']} (mean stick "
+        f"{fmt(data['mean_stick_s'], 's')}, mean slip {fmt(data['mean_slip_s'], 's')}, "
+        f"confidence {fmt(data['stick_confidence'], digits=2)})",
+        f"  dominant frequency    {fmt(data['dominant_frequency_hz'], 'Hz')}"
+        + ("  (period doubling: line at f/2)" if data.get("period_doubling") else ""),
+        f"  r200                  {fmt(data['r200'])}",
+        f"  spectral centroid     {fmt(data['spectral_centroid_hz'], 'Hz')}",
+    ]
+    if "n_force_events" in data:
+        lines.append(f"  force drops           {data['n_force_events']} (mean period "
+                     f"{fmt(data['mean_force_period_s'], 's')}, mean drop "
+                     f"{fmt(data['mean_force_drop'])})")
+    lines.append(f"  episodes              {len(data['episodes'])}")
+    lines += [_episode_line(ep) for ep in data["episodes"][:20]]
+    if len(data["episodes"]) > 20:
+        lines.append(f"    ... {len(data['episodes']) - 20} more (see --json)")
+    lines += [f"  warning: {safe_text(w)}" for w in data["warnings"]]
+    if data.get("rrd"):
+        lines.append(f"  wrote {safe_text(data['rrd'])}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Read, analyse, print (and write the .rrd when asked)."""
+    from groanlab.analysis import DEFAULT_HIGHPASS_HZ, analyze
+    from groanlab.io import read
+
+    highpass_hz = (DEFAULT_HIGHPASS_HZ if args.highpass is None
+                   else parse_value(args.highpass, "--highpass"))
+    options = parse_sets(args.params)
+    rec = read(args.recording, strict=args.strict)
+    result = analyze(rec, pad=args.pad, disc=args.disc, force=args.force, t_from=args.t_from,
+                     t_to=args.t_to, highpass_hz=highpass_hz, **options)
+    data = {"recording": args.recording, **result.to_dict()}
+    if args.rrd:
+        from groanlab.viz.rerun_log import write_rrd
+
+        kind = "simulated" if rec.meta.get("synthetic") else "measured"
+        write_rrd(args.rrd, **{kind: rec.window(args.t_from, args.t_to)},
+                  analyses={kind: result}, pad=args.pad, disc=args.disc,
+                  highpass_hz=highpass_hz)
+        data["rrd"] = args.rrd
+    emit(args, data, human_summary)
+    return 0
