@@ -31,6 +31,8 @@ _API: dict[str, str] = {
     "read": "groanlab.io",
     "write": "groanlab.io",
     "inspect": "groanlab.io",
+    "analyze": "groanlab.analysis",
+    "Analysis": "groanlab.analysis",
 }
 
 __all__ = ["__version__", *_API]
