@@ -1,0 +1,38 @@
+"""Run every benchmark in this folder: ``python benchmarks/run_all.py [NAME ...]``.
+
+Each ``bench_*.py`` times a groanlab fast path and its baseline side by side in one
+process and prints the ratios; this script runs them one after the other (each in its own
+process, so peak-memory figures do not mix) and prints a summary of the wall time.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+
+def main(argv: list[str]) -> int:
+    scripts = sorted(HERE.glob("bench_*.py"))
+    if argv:
+        scripts = [s for s in scripts if any(name in s.stem for name in argv)]
+    failed = []
+    timings = []
+    for script in scripts:
+        print(f"\n=== {script.name} ===", flush=True)
+        start = time.perf_counter()
+        code = subprocess.call([sys.executable, str(script)], cwd=HERE.parent)
+        timings.append((script.name, time.perf_counter() - start, code))
+        if code:
+            failed.append(script.name)
+    print("\n=== summary ===")
+    for name, seconds, code in timings:
+        print(f"{name:28s} {seconds:7.1f} s  {'ok' if code == 0 else f'exit {code}'}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
