@@ -349,19 +349,23 @@ def write_rrd(path: str | os.PathLike, *, measured: Recording | None = None,
 
 
 def log_live(target: str, *, url: str | None = None, web_port: int | None = None,
-             open_browser: bool = True, measured: Recording | None = None,
-             simulated: Recording | None = None, analyses: Mapping[str, Any] | None = None,
+             grpc_port: int | None = None, open_browser: bool = True,
+             measured: Recording | None = None, simulated: Recording | None = None,
+             analyses: Mapping[str, Any] | None = None,
              validation: Mapping[str, Any] | None = None, pad: str | None = None,
              disc: str | None = None,
-             highpass_hz: float = content.DEFAULT_HIGHPASS_HZ) -> tuple[Any, str | None]:
+             highpass_hz: float = content.DEFAULT_HIGHPASS_HZ
+             ) -> tuple[Any, str | None, dict[str, int]]:
     """Log to a live viewer: ``"spawn"`` a native one, ``"connect"`` to ``url``, or
-    ``"serve_web"`` the bundled web viewer.
+    ``"serve_web"`` the bundled web viewer (HTTP on ``web_port``, default 9090, reading
+    from a gRPC server on ``grpc_port``, default 9876). Other arguments as for
+    :func:`log_all`.
 
     Returns
     -------
-    stream, url
-        The stream (keep it alive while serving) and, for ``serve_web``, the gRPC URL
-        the web viewer reads from.
+    stream, url, counts
+        The stream (keep it alive while serving), for ``serve_web`` the gRPC URL the web
+        viewer reads from, and entity path -> samples logged.
     """
     if target not in LIVE_TARGETS:
         raise GroanlabError(f"unknown live target {target!r} (known: {', '.join(LIVE_TARGETS)})")
@@ -376,12 +380,12 @@ def log_live(target: str, *, url: str | None = None, web_port: int | None = None
             raise GroanlabError(f"--connect {url}: expected rerun+http://HOST:PORT/proxy")
         stream.connect_grpc(url)
     else:
-        served = stream.serve_grpc()
+        served = stream.serve_grpc(grpc_port=grpc_port)
         rr.serve_web_viewer(web_port=web_port, open_browser=open_browser, connect_to=served)
-    log_all(stream, measured=measured, simulated=simulated, analyses=analyses,
-            validation=validation, pad=pad, disc=disc, highpass_hz=highpass_hz)
+    counts = log_all(stream, measured=measured, simulated=simulated, analyses=analyses,
+                     validation=validation, pad=pad, disc=disc, highpass_hz=highpass_hz)
     stream.flush()
-    return stream, served
+    return stream, served, counts
 
 
 def serve_forever(stream, *, poll_s: float = 0.5) -> None:

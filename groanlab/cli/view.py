@@ -1,0 +1,119 @@
+"""``groanlab view RECORDING``: the recording (and a model run alongside) in Rerun."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Mapping
+from typing import Any
+
+from groanlab.cli.common import (
+    add_set_args,
+    add_strict_arg,
+    add_window_args,
+    emit,
+    parse_sets,
+    parse_value,
+    safe_text,
+)
+
+HELP = "show a recording (and a model run alongside it) in the Rerun viewer or an .rrd file"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """``RECORDING``, ``--model``/``--set``, ``--pad``/``--disc``, window, and one output."""
+    p.add_argument("recording", metavar="RECORDING", help="recording (CSV/TSV, MCAP, MAT ...)")
+    p.add_argument("--format", metavar="NAME", default=None,
+                   help="read as this format instead of guessing from suffix and content")
+    p.add_argument("--model", metavar="PRESET", default=None,
+                   help="also simulate this model preset at the recording's rate and length")
+    add_set_args(p)
+    p.add_argument("--transient", metavar="S", default="0.5",
+                   help="simulated start-up time discarded before the model run (s)")
+    p.add_argument("--pad", metavar="CH", default=None,
+                   help="channel of the pad acceleration (default: by role)")
+    p.add_argument("--disc", metavar="CH", default=None,
+                   help="channel of the disc acceleration (default: by role)")
+    p.add_argument("--highpass", metavar="HZ", default="5",
+                   help="cutoff of the filtered accelerations (Hz)")
+    add_window_args(p)
+    add_strict_arg(p)
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--rrd", metavar="FILE", help="write an .rrd file instead of a viewer")
+    out.add_argument("--spawn", action="store_true",
+                     help="start a native Rerun viewer (the default)")
+    out.add_argument("--connect", metavar="URL", nargs="?", const="",
+                     help="send to a running viewer (default rerun+http://127.0.0.1:9876/proxy)")
+    out.add_argument("--serve-web", action="store_true",
+                     help="serve the bundled web viewer and keep serving until Ctrl-C")
+    p.add_argument("--web-port", metavar="PORT", type=int, default=None,
+                   help="HTTP port of --serve-web (default 9090)")
+    p.add_argument("--grpc-port", metavar="PORT", type=int, default=None,
+                   help="gRPC port the --serve-web viewer reads from (default 9876)")
+
+
+def _target(args: argparse.Namespace) -> str:
+    if args.rrd:
+        return "rrd"
+    if args.connect is not None:
+        return "connect"
+    return "serve_web" if args.serve_web else "spawn"
+
+
+def _alongside(rec, args: argparse.Namespace, pad: str | None):
+    """The model run at the recording's rate, length and start, or ``None``."""
+    if args.model is None:
+        return None
+    from groanlab.models.presets import preset
+    from groanlab.validate.alongside import simulate_alongside
+    from groanlab.viz.content import role_signal
+
+    base = role_signal(rec, "pad_accel", channel=pad)
+    if base is None or not base.is_uniform:
+        from groanlab.errors import GroanlabError
+
+        raise GroanlabError(f"--model needs a uniformly sampled pad acceleration in "
+                            f"{rec.meta.get('source')} (give --pad CH)")
+    model = preset(args.model, **parse_sets(args.params))
+    return simulate_alongside(model, fs=base.fs, n=base.n, t0=base.t0,
+                              transient_s=parse_value(args.transient, "--transient"))
+
+
+def summary_text(data: Mapping[str, Any]) -> str:
+    """The human summary: where it went and what was logged."""
+    where = {"rrd": f"wrote {safe_text(data['rrd'])}", "spawn": "sent to a native viewer",
+             "connect": f"sent to {safe_text(data['url'] or 'the default viewer')}",
+             "serve_web": f"serving the web viewer (data at {safe_text(data['url'])})"}
+    lines = [f"{where[data['target']]}: {data['samples']} samples in "
+             f"{len(data['entities'])} series from {safe_text(data['recording'])}"]
+    if data.get("model"):
+        lines.append(f"  with model {safe_text(data['model'])} run alongside")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Read, optionally simulate, and log to the chosen Rerun target."""
+    from groanlab.io import read
+    from groanlab.viz import rerun_log
+
+    rec = read(args.recording, format=args.format, strict=args.strict,
+               t_from=args.t_from, t_to=args.t_to)
+    simulated = _alongside(rec, args, args.pad)
+    options = {"measured": rec, "simulated": simulated, "pad": args.pad, "disc": args.disc,
+               "highpass_hz": parse_value(args.highpass, "--highpass")}
+    target = _target(args)
+    url = None
+    if target == "rrd":
+        counts = rerun_log.write_rrd(args.rrd, **options)
+    else:
+        stream, url, counts = rerun_log.log_live(target, url=args.connect or None,
+                                                 web_port=args.web_port,
+                                                 grpc_port=args.grpc_port, **options)
+    data = {"recording": args.recording, "target": target, "rrd": args.rrd,
+            "url": url if target == "serve_web" else (args.connect or None),
+            "model": args.model, "entities": counts, "samples": sum(counts.values())}
+    emit(args, data, summary_text)
+    if target == "serve_web":
+        sys.stdout.flush()
+        rerun_log.serve_forever(stream)
+    return 0

@@ -1,0 +1,129 @@
+"""``groanlab view``: to an .rrd file, to a running viewer, and its errors."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+import groanlab
+from groanlab.cli import main
+from groanlab.recording import Signal
+from groanlab.viz.rerun_log import entity_part
+
+from .conftest import FS, stick_slip_recording
+from .rrd_reading import rerun_env, temporal_row_counts
+
+HOSTILE = ("<script>alert(1)</script>", "../../x")
+
+
+@pytest.fixture(scope="module")
+def rig_csv(tmp_path_factory):
+    """A CSV recording with pad/disc/rel_vel and two hostile channel names."""
+    folder = tmp_path_factory.mktemp("rig")
+    rec = stick_slip_recording(synthetic=False).replace(start_ns=None)
+    n = rec["rel_vel"].n
+    for i, name in enumerate(HOSTILE):
+        rec = rec.with_signal(Signal(name, np.sin(np.arange(n) * (i + 1) / 50), "V", fs=FS))
+    path = folder / "rig.csv"
+    groanlab.write(rec, path)
+    return path
+
+
+def _view(capsys, *args):
+    code = main(["view", *map(str, args)])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_view_to_rrd_logs_every_sample_and_escapes_names(tmp_path, capsys, rig_csv):
+    out_file = tmp_path / "v.rrd"
+    code, out, _ = _view(capsys, rig_csv, "--rrd", out_file, "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["target"] == "rrd" and data["samples"] == sum(data["entities"].values())
+    assert temporal_row_counts(out_file) == data["entities"]
+    rec = groanlab.read(rig_csv)
+    for name in HOSTILE:
+        assert data["entities"][f"measured/channels/{entity_part(name)}"] == rec[name].n
+    assert data["entities"]["measured/pad/raw"] == rec.by_role("pad_accel").n
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["v.rrd"]
+
+
+def test_view_with_a_model_run_alongside(tmp_path, capsys, rig_csv):
+    out_file = tmp_path / "m.rrd"
+    code, out, _ = _view(capsys, rig_csv, "--rrd", out_file, "--model", "caliper-disc-2dof",
+                         "--set", "F=12", "--transient", "0.2", "--from", "0.5")
+    assert code == 0 and "caliper-disc-2dof" in out
+    counts = temporal_row_counts(out_file)
+    n = groanlab.read(rig_csv, t_from=0.5).by_role("pad_accel").n
+    assert counts["measured/pad/raw"] == counts["simulated/pad/raw"] == n
+    assert counts["simulated/stick/state"] == n
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--rrd", "{tmp}/a.rrd", "--pad", "nope"], "no channel 'nope'"),
+    (["--rrd", "{tmp}"], "is a directory"),
+    (["--rrd", "{tmp}/a.rrd", "--model", "nope"], "unknown preset 'nope'"),
+    (["--rrd", "{tmp}/a.rrd", "--highpass", "x"], "--highpass"),
+    (["--rrd", "{tmp}/a.rrd", "--connect", "url"], "not allowed with argument"),
+])
+def test_view_errors_are_one_line_exit_2(tmp_path, capsys, rig_csv, args, message):
+    args = [a.format(tmp=tmp_path) for a in args]
+    try:
+        code, _, err = _view(capsys, rig_csv, *args)
+    except SystemExit as exc:  # argparse usage errors
+        code, err = exc.code, capsys.readouterr().err
+    assert code == 2
+    errors = [line for line in err.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and message in errors[0], err
+    assert "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_view_missing_file_exit_2(tmp_path, capsys):
+    code, _, err = _view(capsys, tmp_path / "none.csv", "--rrd", tmp_path / "x.rrd")
+    assert code == 2 and err.startswith("error:") and "none.csv" in err
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")  # a live stream saved as is
+def test_view_connects_to_a_running_rerun_server(tmp_path, capsys, rig_csv):
+    """``--connect URL`` streams to a live gRPC server (here one that saves to disk)."""
+    port = _free_port()
+    saved = tmp_path / "saved.rrd"
+    proc = subprocess.Popen([shutil.which("rerun"), "--port", str(port), "--save", str(saved)],
+                            env=rerun_env(tmp_path / "home"), start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            assert time.monotonic() < deadline and proc.poll() is None, "rerun did not start"
+            time.sleep(0.2)
+        url = f"rerun+http://127.0.0.1:{port}/proxy"
+        code, out, _ = _view(capsys, rig_csv, "--connect", url, "--json")
+        assert code == 0
+        expected = json.loads(out)["entities"]
+        deadline = time.monotonic() + 60
+        while not (saved.exists() and temporal_row_counts(saved) == expected):
+            assert time.monotonic() < deadline, "the server did not save everything"
+            time.sleep(0.3)
+    finally:
+        os.killpg(proc.pid, signal.SIGTERM)
+        proc.wait(timeout=30)
+    assert temporal_row_counts(saved) == expected
