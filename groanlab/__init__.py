@@ -33,6 +33,8 @@ _API: dict[str, str] = {
     "inspect": "groanlab.io",
     "analyze": "groanlab.analysis",
     "Analysis": "groanlab.analysis",
+    "write_rrd": "groanlab.viz.rerun_log",
+    "write_report": "groanlab.viz.report",
 }
 
 __all__ = ["__version__", *_API]
