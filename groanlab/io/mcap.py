@@ -29,8 +29,12 @@ SUFFIXES = (".mcap",)
 
 
 def sniff(head: bytes) -> bool:
-    """True if ``head`` (the first bytes of a file) starts with the MCAP magic."""
-    return head.startswith(MAGIC)
+    """True if ``head`` (the first bytes of a file) starts like the MCAP magic.
+
+    Only the first 5 bytes (``\x89MCAP``) are required, so that a file whose magic was
+    damaged (e.g. line endings rewritten) reaches :func:`read`, which says so.
+    """
+    return head.startswith(MAGIC[:5])
 
 
 def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,

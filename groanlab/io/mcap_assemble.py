@@ -47,7 +47,7 @@ def _column_pieces(out: ChannelColumns, what: str) -> list[tuple[str, np.ndarray
     shared = times if order is None else times[order]
     units = mcap_cdr.FIELD_UNITS.get(mcap_cdr.canonical_type(out.schema), {})
     pieces = []
-    for path in out.columns:
+    for path in list(out.columns):
         idx, values = out.column(path)
         if idx is None:
             t_ns, values = shared, (values if order is None else values[order])

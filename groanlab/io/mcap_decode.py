@@ -75,8 +75,11 @@ class ChannelColumns:
         self.n_messages += log_ns.size
 
     def column(self, path: str) -> tuple[np.ndarray | None, np.ndarray]:
-        """(message indices or ``None`` when every message has ``path``, values)."""
-        pieces = self.columns[path]
+        """(message indices or ``None`` when every message has ``path``, values).
+
+        The pieces of ``path`` are released (each column is assembled once).
+        """
+        pieces = self.columns.pop(path)
         values = np.concatenate([v for _, _, v in pieces])
         if len(pieces) == len(self.log_ns) and all(idx is None for _, idx, _ in pieces):
             return None, values

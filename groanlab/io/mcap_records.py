@@ -236,7 +236,8 @@ def read_layout(buf: np.ndarray, what: str) -> McapLayout:
     size = buf.size
     if size < len(MAGIC) or bytes(view[:len(MAGIC)]) != MAGIC:
         head = bytes(view[:len(MAGIC)])
-        raise FormatError(f"{what}: not an MCAP file (bad magic {head!r})")
+        raise FormatError(f"{what}: not an MCAP file (bad magic {head!r}, expected {MAGIC!r}; "
+                          "line endings rewritten by a text transfer?)")
     summary = _summary_layout(buf, view, what)
     if summary is not None:
         return summary

@@ -9,6 +9,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
+import groanlab.io as groanlab_io
 from groanlab.errors import FormatError
 from groanlab.io import mcap
 
@@ -70,7 +71,8 @@ def test_basic_types_and_arrays(real_mcap, name, topic_counts):
 
 
 @pytest.mark.parametrize(("name", "message"), [
-    ("keelson__klog_2024-05-15.mcap", r"not an MCAP file \(bad magic b'\\x89MCAP0\\n\\x01'\)"),
+    ("keelson__klog_2024-05-15.mcap",
+     r"not an MCAP file \(bad magic b'\\x89MCAP0\\n\\x01', expected"),
     ("keelson__test.mcap", r"no numeric channels \(keelson.primitives.TimestampedBytes on "
                            r"rise/v0/.*and 646 more\)"),
     ("plotjuggler__data_tamer_test_sample_0_7.mcap",
@@ -86,7 +88,7 @@ def test_basic_types_and_arrays(real_mcap, name, topic_counts):
 ])
 def test_unreadable_files_are_refused_in_one_line(real_mcap, name, message):
     with pytest.raises(FormatError, match=message) as info:
-        mcap.read(real_mcap / name)
+        groanlab_io.read(real_mcap / name)  # through format detection, as the CLI does
     assert "\n" not in str(info.value) and name in str(info.value)
 
 
