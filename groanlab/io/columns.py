@@ -19,6 +19,10 @@ from groanlab.recording import Signal, uniform_rate
 from groanlab.units import to_si
 
 
+#: Longest time from the first sample groanlab accepts (s): about 30,000 years.
+MAX_TIME_S = 1e12
+
+
 @dataclass
 class Built:
     """Signals built from columns, with the messages to warn about."""
@@ -102,6 +106,10 @@ def build_signals(t: np.ndarray | None, columns: Mapping[str, tuple[np.ndarray, 
         n = min((v.size for v, _, _ in cols.values()), default=0)
         t = np.arange(n) / fs
     else:
+        span = float(np.max(np.abs(t))) if t.size else 0.0
+        if not np.isfinite(span) or span > MAX_TIME_S:
+            raise GroanlabError(f"{where}: time values out of range ({span:.3g} s from the "
+                                f"start; at most {MAX_TIME_S:.0e} s)")
         order, note = quality.order_time(t, where=where, locate=locate)
         if order is not None:
             t = t[order]

@@ -35,6 +35,8 @@ CLIP_SHARE = 0.005
 CLIP_RUN = 3
 #: Absolute times are told from relative ones by size: 1e8 s after the epoch is 1973.
 EPOCH_THRESHOLD_S = 1e8
+#: The latest absolute time int64 nanoseconds hold (2262-04-11), in s.
+MAX_EPOCH_S = 9.2e9
 
 
 def announce(messages: list[str], category: type[Warning] = DataQualityWarning,
@@ -59,14 +61,16 @@ def epoch_ns(values: np.ndarray, scale: float | None) -> np.ndarray | None:
     finite = values[np.isfinite(values)] if values.dtype.kind == "f" else values
     if finite.size == 0:
         return None
-    first = float(np.min(finite))
+    first, last = float(np.min(finite)), float(np.max(finite))
+    if first <= 0:
+        return None
     if scale is None:
         for unit_scale, threshold in ((1e-9, 1e17), (1e-6, 1e14), (1e-3, 1e11), (1.0, 0)):
-            if abs(first) >= threshold:
+            if first >= threshold:
                 scale = unit_scale
                 break
-    if abs(first) * scale < EPOCH_THRESHOLD_S:
-        return None
+    if first * scale < EPOCH_THRESHOLD_S or last * scale > MAX_EPOCH_S:
+        return None  # relative times, or beyond what int64 ns can hold (year 2262)
     if values.dtype.kind in "iu":
         per = round(scale * 1e9)
         return values.astype(np.int64) * np.int64(per)
