@@ -206,18 +206,18 @@ def small_mcap(tmp_path_factory):
     return path.read_bytes()
 
 
-@settings(max_examples=300, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(data=st.data())
-def test_truncations_and_bit_flips_raise_only_groanlab_errors(small_mcap, tmp_path, data):
-    blob = bytearray(small_mcap)
-    cut = data.draw(st.integers(0, len(blob)), label="cut")
-    flips = data.draw(st.lists(st.tuples(st.integers(0, len(blob) - 1), st.integers(0, 7)),
-                               max_size=4), label="flips")
+def _mutations():
+    return st.tuples(st.integers(0, 10**9), st.lists(
+        st.tuples(st.integers(0, 10**9), st.integers(0, 7)), max_size=4))
+
+
+def _read_mutated(blob: bytes, tmp_path, cut: int, flips) -> None:
+    """Read ``blob`` cut at ``cut`` (mod its size) with ``flips`` bits flipped."""
+    data = bytearray(blob)
     for pos, bit in flips:
-        blob[pos] ^= 1 << bit
+        data[pos % len(data)] ^= 1 << bit
     path = tmp_path / "fuzzed.mcap"
-    path.write_bytes(bytes(blob[:cut]) or b"\x00")
+    path.write_bytes(bytes(data[:cut % (len(data) + 1)]) or b"\x00")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RecoveryWarning)
@@ -225,3 +225,19 @@ def test_truncations_and_bit_flips_raise_only_groanlab_errors(small_mcap, tmp_pa
             mcap.read(path)
     except GroanlabError:
         pass
+
+
+@settings(max_examples=300, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(mutation=_mutations())
+def test_truncations_and_bit_flips_raise_only_groanlab_errors(small_mcap, tmp_path, mutation):
+    _read_mutated(small_mcap, tmp_path, *mutation)
+
+
+@pytest.mark.slow
+@settings(max_examples=5000, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(mutation=_mutations())
+def test_fuzz_long_run(small_mcap, tmp_path, mutation):
+    """The longer run before a release: ``pytest -m slow -k fuzz_long_run``."""
+    _read_mutated(small_mcap, tmp_path, *mutation)
