@@ -56,11 +56,14 @@ def entity_part(name: str) -> str:
 def _indexes(rec: Recording, t: np.ndarray) -> list:
     """``time`` (and ``timestamp``) index columns, both rounded to the same whole ns."""
     rr = _rr()
-    t_ns = np.round(t * 1e9).astype(np.int64)
-    cols = [rr.TimeColumn("time", duration=t_ns.astype("timedelta64[ns]"))]
+    scaled = t * 1e9
+    np.rint(scaled, out=scaled)
+    t_ns = scaled.astype(np.int64)
+    del scaled
+    cols = [rr.TimeColumn("time", duration=t_ns.view("timedelta64[ns]"))]
     if rec.start_ns is not None:
-        stamps = np.int64(rec.start_ns) + t_ns
-        cols.append(rr.TimeColumn("timestamp", timestamp=stamps.astype("datetime64[ns]")))
+        stamps = t_ns + np.int64(rec.start_ns)
+        cols.append(rr.TimeColumn("timestamp", timestamp=stamps.view("datetime64[ns]")))
     return cols
 
 
