@@ -35,6 +35,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import signal as sps
 
 from groanlab.errors import GroanlabError
 
@@ -211,7 +212,9 @@ def best_lag(reference: np.ndarray, signal: np.ndarray, *, max_lag: int) -> int:
     """Lag (samples) of ``signal`` that best matches ``reference`` by cross-correlation.
 
     ``signal[lag : lag + len(reference)]`` lines up with ``reference``; lags run from 0
-    to ``min(max_lag, len(signal) - len(reference))``.
+    to ``min(max_lag, len(signal) - len(reference))``. The score is the normalised
+    (Pearson) correlation of ``reference`` with each piece of ``signal``, computed with
+    FFTs and running sums.
     """
     ref = np.asarray(reference, dtype=float)
     sig = np.asarray(signal, dtype=float)
@@ -219,11 +222,16 @@ def best_lag(reference: np.ndarray, signal: np.ndarray, *, max_lag: int) -> int:
     top = min(max_lag, sig.size - n)
     if top < 0:
         raise GroanlabError(f"alignment: model signal ({sig.size}) shorter than window ({n})")
-    windows = np.lib.stride_tricks.sliding_window_view(sig[: top + n], n)
+    piece = sig[: top + n]
     ref0 = ref - ref.mean()
-    win0 = windows - windows.mean(axis=1, keepdims=True)
-    norms = np.linalg.norm(win0, axis=1) * np.linalg.norm(ref0)
-    corr = np.divide(win0 @ ref0, norms, out=np.zeros(top + 1), where=norms > 0)
+    numerator = sps.correlate(piece, ref0, mode="valid", method="fft")
+    c1 = np.concatenate(([0.0], np.cumsum(piece)))
+    c2 = np.concatenate(([0.0], np.cumsum(piece * piece)))
+    sums, squares = c1[n:] - c1[:-n], c2[n:] - c2[:-n]
+    spread = np.sqrt(np.clip(squares - sums * sums / n, 0.0, None))
+    norms = spread * np.linalg.norm(ref0)
+    ok = norms > 1e-12 * max(float(norms.max()), 1e-300)
+    corr = np.divide(numerator, norms, out=np.full(top + 1, -np.inf), where=ok)
     return int(np.argmax(corr))
 
 

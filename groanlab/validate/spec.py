@@ -30,7 +30,11 @@ key                        type      meaning (default)
                                      else the recording's metadata, else the model's
 ``[sensor]``               float     errors added to the simulated sensors:
                                      ``noise_rms``, ``offset`` (m/s²), ``drift``
-                                     (m/s²/s), ``bits``, ``full_scale`` (m/s²), ``seed``
+                                     (m/s²/s), ``bits``, ``full_scale`` (m/s²), ``seed``;
+                                     ``match_noise`` (bool, default true unless
+                                     ``noise_rms`` is given): white noise of each measured
+                                     channel's own noise floor, so the stick detector
+                                     meets the same noise in both
 ``[metrics] NAME``         float/tbl tolerance, or ``{tolerance, enabled}``; names and
                                      defaults in :data:`groanlab.validate.metrics.METRICS`;
                                      ``psd_log_spectral_distance`` also takes ``band_hz``
@@ -64,7 +68,7 @@ _TOP = ("recording", "format", "channels", "analysis", "model", "conditions", "s
 _ANALYSIS = ("from", "to", "highpass_hz", "segments", "options")
 _MODEL = ("preset", "file", "friction", "transient_s", "params")
 _CONDITIONS = ("normal_force", "piston_area", "sliding_speed", "friction_radius")
-_SENSOR = ("noise_rms", "offset", "drift", "bits", "full_scale", "seed")
+_SENSOR = ("noise_rms", "offset", "drift", "bits", "full_scale", "seed", "match_noise")
 _METRIC = ("tolerance", "enabled", "band_hz")
 _OUTPUTS = ("rrd", "report", "results")
 _CHANNEL = tuple(f.name for f in fields(Channel) if f.name != "role")
@@ -175,6 +179,72 @@ def spec_from_dict(data: dict[str, Any], *, base_dir: str | Path = ".",
     return _check(doc, Path(base_dir), source=None)
 
 
+def _merge(raw: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    out = dict(raw)
+    for key, value in overrides.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def command_line_overrides(*, model: str | None = None, friction: str | None = None,
+                           params: dict[str, float] | None = None, pad: str | None = None,
+                           disc: str | None = None, t_from: float | None = None,
+                           t_to: float | None = None, highpass_hz: float | None = None,
+                           rrd: str | None = None, report: str | None = None,
+                           results: str | None = None) -> dict[str, Any]:
+    """The spec tables for the command-line options that were given.
+
+    ``model`` ending in ``.toml`` is a user model file, else a preset name. Paths are
+    made absolute (relative to the working folder), so they mean what the user typed.
+    """
+    out: dict[str, Any] = {}
+
+    def put(table: str, key: str, value: Any) -> None:
+        if value is not None:
+            out.setdefault(table, {})[key] = value
+
+    if model is not None:
+        is_file = model.lower().endswith(".toml")
+        out["model"] = {"file": str(Path(model).resolve())} if is_file else {"preset": model}
+    put("model", "friction", friction)
+    if params:
+        put("model", "params", dict(params))
+    put("channels", "pad_accel", pad)
+    put("channels", "disc_accel", disc)
+    put("analysis", "from", t_from)
+    put("analysis", "to", t_to)
+    put("analysis", "highpass_hz", highpass_hz)
+    for key, value in (("rrd", rrd), ("report", report), ("results", results)):
+        put("outputs", key, None if value is None else str(Path(value).resolve()))
+    return out
+
+
+def spec_for_recording(recording: str, overrides: dict[str, Any]) -> ValidationSpec:
+    """The spec of the short form ``groanlab validate RECORDING --model ...``."""
+    if "preset" not in overrides.get("model", {}) and "file" not in overrides.get("model", {}):
+        raise GroanlabError(f"{recording}: give --model PRESET (or a spec TOML file)")
+    return spec_from_dict({"recording": str(Path(recording).resolve()), **overrides},
+                          name="command line")
+
+
+def with_overrides(spec: ValidationSpec, overrides: dict[str, Any]) -> ValidationSpec:
+    """``spec`` with command-line options laid over it (checked again)."""
+    if not overrides:
+        return spec
+    model = overrides.get("model", {})
+    raw = dict(spec.raw)
+    if "preset" in model or "file" in model:  # a new model replaces the spec's choice
+        raw["model"] = {k: v for k, v in raw.get("model", {}).items()
+                        if k not in ("preset", "file")}
+    base = spec.source.resolve().parent if spec.source else Path(".")
+    return replace(spec_from_dict(_merge(raw, overrides), base_dir=base,
+                                  name=f"{spec.source or 'spec'} with command-line options"),
+                   source=spec.source)
+
+
 def _rel(base: Path, value: str) -> str:
     p = Path(value).expanduser()
     return str(p if p.is_absolute() else base / p)
@@ -204,7 +274,7 @@ def _check(doc: TomlDoc, base: Path, *, source: Path | None) -> ValidationSpec:
         segments=get_int(doc, analysis, a, "segments", DEFAULT_SEGMENTS),
         analysis_options=dict(get_table(doc, analysis, a, "options")),
         conditions=_numbers(doc, data, "conditions", _CONDITIONS),
-        sensor=_numbers(doc, data, "sensor", _SENSOR),
+        sensor=_sensor(doc, get_table(doc, data, (), "sensor")),
         metrics=_metrics(doc, get_table(doc, data, (), "metrics")),
         rrd=out["rrd"], report=out["report"], results=out["results"],
         source=source, raw=data)
@@ -261,6 +331,18 @@ def _numbers(doc: TomlDoc, data: dict[str, Any], name: str,
     table = get_table(doc, data, (), name)
     check_keys(doc, table, (name,), known)
     return {k: get_number(doc, table, (name,), k) for k in table}
+
+
+def _sensor(doc: TomlDoc, table: dict[str, Any]) -> dict[str, Any]:
+    path = ("sensor",)
+    check_keys(doc, table, path, _SENSOR)
+    out: dict[str, Any] = {k: get_number(doc, table, path, k) for k in table
+                           if k not in ("bits", "seed", "match_noise")}
+    for key in ("bits", "seed"):
+        if key in table:
+            out[key] = get_int(doc, table, path, key, 0, minimum=0 if key == "seed" else 1)
+    out["match_noise"] = get_bool(doc, table, path, "match_noise", "noise_rms" not in table)
+    return out
 
 
 def _metrics(doc: TomlDoc, table: dict[str, Any]) -> dict[str, MetricSetting]:

@@ -1,0 +1,160 @@
+"""``groanlab validate``: does the model reproduce the recording? Exit 0 pass, 1 fail.
+
+Forms::
+
+    groanlab validate SPEC.toml [options]
+    groanlab validate RECORDING --model PRESET|MODEL.toml [--friction LAW] [--set ...]
+                      [--pad CH --disc CH] [--from S --to S] [--rrd FILE] [--report DIR]
+    groanlab validate 'runs/*.csv' --model PRESET ...     (a batch: glob or folder)
+
+A batch runs in parallel (``--workers``, or ``--scheduler tcp://HOST:PORT`` for Dask),
+stores each result in ``--results DIR`` (default ``REPORT/results`` with ``--report``)
+and skips the recordings already stored there when re-run with the same options.
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+from pathlib import Path
+from typing import Any
+
+from groanlab.cli.common import add_set_args, add_window_args, emit, fmt, parse_sets, safe_text
+
+HELP = "validate a model against a recording (or a batch): metrics, verdict, report"
+
+
+def add_model_args(p: argparse.ArgumentParser) -> None:
+    """Options shared by ``validate`` and ``fit``: the target, model and channel mapping."""
+    p.add_argument("target", metavar="SPEC|RECORDING",
+                   help="validation spec (.toml), or a recording / glob / folder with --model")
+    p.add_argument("--model", metavar="PRESET|MODEL.toml",
+                   help="preset name (groanlab models) or a user model TOML file")
+    p.add_argument("--friction", metavar="LAW", help="friction law (default: the model's)")
+    add_set_args(p)
+    p.add_argument("--pad", metavar="CH", help="pad accelerometer channel")
+    p.add_argument("--disc", metavar="CH", help="disc accelerometer channel")
+    add_window_args(p)
+    p.add_argument("--highpass", dest="highpass_hz", type=float, metavar="HZ",
+                   help="high-pass cutoff of the analysis (Hz)")
+    p.add_argument("--scheduler", metavar="ADDR",
+                   help="Dask scheduler, e.g. tcp://HOST:PORT (default: local processes)")
+    p.add_argument("--workers", type=int, metavar="N", help="local worker processes")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``groanlab validate``."""
+    add_model_args(p)
+    p.add_argument("--rrd", metavar="FILE", help="write measured and simulated to a Rerun .rrd")
+    p.add_argument("--report", metavar="DIR", help="write an HTML/JSON/JUnit report here")
+    p.add_argument("--results", metavar="DIR",
+                   help="batch: folder of per-recording results (makes re-runs resume)")
+
+
+def load_target(args: argparse.Namespace, **outputs: str | None):
+    """The ValidationSpec of the command line (spec file + options, or the short form)."""
+    from groanlab.validate.spec import (
+        command_line_overrides,
+        load_spec,
+        spec_for_recording,
+        with_overrides,
+    )
+
+    overrides = command_line_overrides(
+        model=args.model, friction=args.friction, params=parse_sets(args.params),
+        pad=args.pad, disc=args.disc, t_from=args.t_from, t_to=args.t_to,
+        highpass_hz=args.highpass_hz, **outputs)
+    target = args.target
+    if target.lower().endswith(".toml") and not glob.has_magic(target):
+        return with_overrides(load_spec(target), overrides)
+    return spec_for_recording(target, overrides)
+
+
+def is_batch(spec) -> bool:
+    """True when the spec names a glob, a folder or several recordings."""
+    return (len(spec.recordings) > 1 or any(glob.has_magic(r) for r in spec.recordings)
+            or any(Path(r).is_dir() for r in spec.recordings))
+
+
+def metric_lines(result: dict[str, Any]) -> list[str]:
+    """The human metric table of one validation."""
+    lines = [f"{'metric':<28} {'value':>10} {'± unc.':>9} {'tolerance':>10}  result"]
+    for name, m in result["metrics"].items():
+        tol = m["tolerance"]
+        tol_text = f"|v-1|<={tol:g}" if m.get("rule") == "ratio" else f"<={tol:g}"
+        lines.append(f"{name:<28} {fmt(m['value']):>10} {fmt(m['uncertainty'], digits=2):>9} "
+                     f"{tol_text:>10}  {'pass' if m['pass'] else 'FAIL'}")
+    return lines
+
+
+def _human_one(result: dict[str, Any]) -> str:
+    model = result["model"]
+    head = [f"recording: {safe_text(result['recording']['path'])} "
+            f"({fmt(result['recording']['t_to_s'] - result['recording']['t_from_s'], 's')} "
+            f"at {fmt(result['recording']['fs_hz'], 'Hz')})",
+            f"model: {model['name']} ({model['friction']}), "
+            f"normal force {fmt(model['conditions'].get('normal_force'), 'N')}, "
+            f"sliding speed {fmt(model['conditions'].get('sliding_speed'), 'm/s')}"]
+    verdict = f"verdict: {result['verdict'].upper()}"
+    if result["failed"]:
+        verdict += f" (failed: {', '.join(result['failed'])})"
+    return "\n".join([*head, *metric_lines(result), verdict])
+
+
+def _human_batch(summary: dict[str, Any]) -> str:
+    lines = [f"{'recording':<40} verdict  failed metrics / error"]
+    for row in summary["recordings"]:
+        detail = row["error"] or ", ".join(row["failed"]) or "-"
+        mark = " (resumed)" if row["resumed"] else ""
+        lines.append(f"{safe_text(Path(row['path']).name):<40} {row['verdict']:<8} "
+                     f"{safe_text(detail)}{mark}")
+    lines.append(f"{summary['n_pass']}/{summary['n_recordings']} pass, {summary['n_fail']} "
+                 f"fail, {summary['n_error']} error; verdict: {summary['verdict'].upper()}")
+    return "\n".join(lines)
+
+
+def write_one_report(outcome, folder: Path) -> None:
+    """Batch reporter: one recording's HTML/JSON/JUnit report into ``folder``."""
+    from groanlab.viz import write_report
+
+    write_report(folder, measured=outcome.measured, simulated=outcome.simulated,
+                 analyses=outcome.analyses, validation=outcome.result)
+
+
+def _run_batch(args: argparse.Namespace, spec) -> int:
+    from groanlab.validate.batch import validate_batch
+    from groanlab.viz import write_index
+
+    results = spec.results
+    if results is None and spec.report is not None:
+        results = Path(spec.report) / "results"
+    summary = validate_batch(spec, results=results, scheduler=args.scheduler,
+                             workers=args.workers, progress="validate",
+                             reporter=write_one_report if spec.report else None)
+    if spec.report is not None:
+        write_index(spec.report, [
+            {"name": Path(r["recording"]["path"]).name, "validation": r,
+             "report": (Path(r["report"]) / "report.html") if r.get("report") else None,
+             "error": r.get("error")} for r in summary["results"]])
+    data = {k: v for k, v in summary.items() if k != "results"}
+    emit(args, data, _human_batch)
+    return 0 if summary["verdict"] == "pass" else 1
+
+
+def run(args: argparse.Namespace) -> int:
+    """Validate; exit 0 on pass, 1 on fail (2 for bad input, raised as GroanlabError)."""
+    spec = load_target(args, rrd=args.rrd, report=args.report, results=args.results)
+    if is_batch(spec):
+        return _run_batch(args, spec)
+    from groanlab.validate.compare import validate
+
+    outcome = validate(spec)
+    if spec.rrd is not None:
+        from groanlab.viz import write_rrd
+
+        write_rrd(spec.rrd, measured=outcome.measured, simulated=outcome.simulated,
+                  analyses=outcome.analyses, validation=outcome.result)
+    if spec.report is not None:
+        write_one_report(outcome, Path(spec.report))
+    emit(args, outcome.result, _human_one)
+    return 0 if outcome.passed else 1

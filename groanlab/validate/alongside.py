@@ -1,0 +1,181 @@
+"""Running the model alongside a recording: same conditions, rate, duration and sensors.
+
+:func:`measurement` reads a recording through the spec's channel mapping and window;
+:func:`operating_conditions` finds the normal force and sliding speed (given, derived
+from recorded brake pressure × piston area and wheel speed × friction radius, or from
+the recording's metadata); :func:`build_model` makes the model with them;
+:func:`simulate_alongside` simulates it at the recording's sample rate over the
+recording's window (after a discarded transient) and returns what its accelerometers
+would record (:func:`~groanlab.validate.sensor.sensor_view`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from groanlab.engine import simulate
+from groanlab.errors import ChannelError, GroanlabError, ParameterError
+from groanlab.io import read
+from groanlab.models.lumped import Model
+from groanlab.models.presets import preset
+from groanlab.recording import Recording
+from groanlab.validate.sensor import SENSOR_ROLES, sensor_view
+from groanlab.validate.spec import ModelSpec, ValidationSpec
+
+
+def measurement(spec: ValidationSpec, path: str | Path) -> Recording:
+    """The recording at ``path``, calibrated by the spec's channels, cut to its window.
+
+    Raises
+    ------
+    GroanlabError
+        Missing file, unreadable format, missing channel, or no pad accelerometer.
+    """
+    rec = read(path, format=spec.format, channels=spec.channels)
+    if "pad_accel" not in rec.roles:
+        raise ChannelError(f"{path}: no pad_accel channel (map one in [channels] or with "
+                           f"--pad; roles found: {', '.join(rec.roles) or 'none'})")
+    window = rec.window(spec.t_from, spec.t_to)
+    if window.duration <= 0:
+        raise GroanlabError(f"{path}: the window {spec.t_from}..{spec.t_to} s holds no data "
+                            f"(recording spans {rec.t_start:g}..{rec.t_end:g} s)")
+    sensors = [window.by_role(r) for r in SENSOR_ROLES if r in window.roles]
+    if not all(s.is_uniform for s in sensors) or len({s.n for s in sensors}) > 1:
+        window = window.resample(sensors[0].rate)
+    return window
+
+
+def _recorded_mean(rec: Recording, role: str, what: str) -> float:
+    try:
+        sig = rec.by_role(role)
+    except ChannelError:
+        raise ChannelError(f"{rec.meta.get('source', 'recording')}: {what} needs a "
+                           f"recorded {role} channel (map it in [channels])") from None
+    value = float(np.nanmean(sig.values))
+    if not np.isfinite(value):
+        raise GroanlabError(f"channel {sig.name!r}: {role} has no finite samples")
+    return value
+
+
+def operating_conditions(rec: Recording, conditions: Mapping[str, float]) -> dict[str, Any]:
+    """Normal force (N) and sliding speed (m/s) for the model, and where each came from.
+
+    Order of precedence per condition: the spec's value (``normal_force``,
+    ``sliding_speed``); recorded ``brake_pressure`` (mean, Pa) × ``piston_area`` (m²) and
+    recorded ``wheel_speed`` (mean, rad/s) × ``friction_radius`` (m); the recording's
+    metadata ``conditions``; otherwise absent (the model keeps its own value).
+
+    Returns
+    -------
+    dict
+        ``{"normal_force": N or None, "sliding_speed": m/s or None, "sources": {...}}``.
+    """
+    meta = dict(rec.meta.get("conditions") or {})
+    out: dict[str, Any] = {"normal_force": None, "sliding_speed": None, "sources": {}}
+    rules = (("normal_force", "piston_area", "brake_pressure"),
+             ("sliding_speed", "friction_radius", "wheel_speed"))
+    for cond, factor, role in rules:
+        if cond in conditions:
+            out[cond], source = float(conditions[cond]), "spec"
+        elif factor in conditions:
+            mean = _recorded_mean(rec, role, f"{factor} in [conditions]")
+            out[cond] = abs(mean) * float(conditions[factor])
+            source = f"recorded {role} (mean {mean:g}) x {factor} {conditions[factor]:g}"
+        elif meta.get(cond) is not None:
+            out[cond], source = float(meta[cond]), "recording metadata"
+        else:
+            continue
+        out["sources"][cond] = source
+    return out
+
+
+def base_model(model: ModelSpec) -> Model:
+    """The preset or user model of the spec with its friction law (no overrides yet)."""
+    if model.preset is not None:
+        return preset(model.preset, friction=model.friction)
+    from groanlab.models.lumped import load_model  # user TOML models (issue 4)
+
+    built = load_model(model.file)
+    return built.with_params(friction=model.friction) if model.friction else built
+
+
+def build_model(model: ModelSpec, conditions: Mapping[str, Any],
+                params: Mapping[str, float] | None = None) -> Model:
+    """The model to run alongside: conditions applied, then the explicit parameters.
+
+    Parameters
+    ----------
+    model : ModelSpec
+        Preset/file, friction law and the spec's parameter overrides.
+    conditions : mapping
+        :func:`operating_conditions` output.
+    params : mapping, optional
+        Further overrides (calibration trials), applied last.
+
+    Raises
+    ------
+    ParameterError
+        Unknown preset, law or parameter (named).
+    """
+    built = base_model(model)
+    explicit = {**model.params, **(params or {})}
+    given = {k: conditions.get(k) for k in ("normal_force", "sliding_speed")}
+    given = {k: v for k, v in given.items()
+             if v is not None and built.operating.get(k) not in explicit}
+    if given:
+        built = built.with_conditions(**given)
+    return built.with_params(**explicit) if explicit else built
+
+
+def simulate_alongside(model: Model, *, fs: float, n: int, t0: float = 0.0,
+                       transient_s: float = 0.0,
+                       sensor: Mapping[str, Any] | None = None,
+                       roles: tuple[str, ...] = SENSOR_ROLES) -> Recording:
+    """Simulate ``model`` at ``fs`` for ``n`` samples after a transient, as sensors see it.
+
+    Parameters
+    ----------
+    model : Model
+        The model with the recording's conditions.
+    fs : float
+        Sample rate (Hz) of the recording.
+    n : int
+        Number of samples of the recording's window.
+    t0 : float
+        Time (s) of the window's first sample: the simulated samples are placed on it.
+    transient_s : float
+        Simulated time (s) discarded first, so that start-up from rest is not compared.
+    sensor : mapping, optional
+        Sensor errors for :func:`~groanlab.validate.sensor.sensor_view` (default none).
+    roles : tuple of str
+        Sensor roles to keep.
+
+    Returns
+    -------
+    Recording
+        Only the sensor channels (``n`` samples at ``fs`` from ``t0``), like the rig, so
+        that the analysis takes the same route for both; meta ``synthetic``, ``model``,
+        ``params``, ``conditions``, ``sensor``.
+    """
+    if transient_s < 0:
+        raise ParameterError(f"transient_s must be >= 0, got {transient_s:g}")
+    skip = int(round(transient_s * fs))
+    sim = simulate(model, duration=(skip + n - 1) / fs, fs=fs)
+    missing = [r for r in roles if r not in sim.roles]
+    if missing:
+        raise GroanlabError(f"model {model.name!r} has no {', '.join(missing)} sensor")
+    view = sensor_view(sim, roles=roles, **dict(sensor or {}))
+    keep = [view.by_role(r) for r in roles]
+    step = f"drop {skip / fs:g} s transient, place on the recording's window at {t0:g} s"
+    out = []
+    for sig in keep:
+        values = sig.values[skip: skip + n]
+        if values.size != n:
+            raise GroanlabError(f"simulation gave {values.size} samples of {sig.name}, "
+                                f"expected {n}")
+        out.append(sig.derive(values, step, fs=fs, t0=t0, time=None))
+    return Recording(out, {**sim.meta, "source": f"simulated {model.name}"})

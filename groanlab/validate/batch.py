@@ -1,0 +1,157 @@
+"""Batch validation: many recordings against one model, in parallel, resumable.
+
+:func:`validate_batch` validates every recording of a spec (globs and folders expanded)
+with :func:`groanlab.parallel.parallel_map` (a local process pool, or a Dask cluster
+with ``scheduler="tcp://HOST:PORT"``). With a results folder each recording's result is
+stored there atomically as ``<stem>-<hash>.json`` as soon as it is done; a re-run with
+the same folder and the same spec skips the recordings already stored (an interrupted
+batch resumes), and a changed spec (model, parameters, tolerances ...) recomputes
+everything. A recording that cannot be validated (bad file, missing channel) is reported
+as ``"verdict": "error"`` with its message; the others go on.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import math
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from groanlab.atomic import atomic_open
+from groanlab.errors import GroanlabError
+from groanlab.parallel import parallel_map
+from groanlab.validate.compare import Validation, validate
+from groanlab.validate.spec import ValidationSpec
+
+#: ``reporter(validation, folder)``: writes one recording's report.
+Reporter = Callable[[Validation, Path], None]
+
+#: Version of the stored per-recording result files; bump when their meaning changes.
+RESULT_VERSION = 1
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if obj is None or isinstance(obj, str | int | bool):
+        return obj
+    if hasattr(obj, "item"):  # numpy scalar
+        return _jsonable(obj.item())
+    if hasattr(obj, "tolist"):
+        return _jsonable(obj.tolist())
+    return str(obj)
+
+
+def spec_fingerprint(spec: ValidationSpec) -> str:
+    """A hash of everything in the spec that changes a result (not the recording list)."""
+    raw = {k: v for k, v in spec.raw.items() if k not in ("recording", "outputs")}
+    resolved = {"model": str(spec.model), "metrics": str(sorted(spec.metrics.items())),
+                "channels": str(spec.channels), "raw": raw, "version": RESULT_VERSION}
+    text = json.dumps(_jsonable(resolved), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def result_path(results: Path, recording: Path) -> Path:
+    """Where the result of ``recording`` is stored in the folder ``results``."""
+    digest = hashlib.sha256(str(Path(recording).resolve()).encode()).hexdigest()[:10]
+    return Path(results) / f"{Path(recording).stem}-{digest}.json"
+
+
+def _stored(path: Path, fingerprint: str) -> dict[str, Any] | None:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return data if data.get("spec_fingerprint") == fingerprint else None
+
+
+def validate_one(recording: Path, *, spec: ValidationSpec, results: Path | None,
+                 fingerprint: str, reporter: Reporter | None = None) -> dict[str, Any]:
+    """Validate one recording of a batch; errors become an ``"error"`` verdict.
+
+    Stores the result in ``results`` (atomically) and, when the spec names a report
+    folder and a ``reporter`` is given, calls ``reporter(outcome, folder)`` with the
+    recording's own subfolder of it (reports live in a higher layer: groanlab.viz).
+    """
+    one = replace(spec, recordings=(str(recording),))
+    try:
+        outcome = validate(one, recording=recording)
+        result = dict(outcome.result)
+        if spec.report is not None and reporter is not None:
+            sub = Path(spec.report) / result_path(Path("."), recording).stem
+            reporter(outcome, sub)
+            result["report"] = str(sub)
+    except GroanlabError as exc:
+        result = {"verdict": "error", "error": " ".join(str(exc).split()),
+                  "recording": {"path": str(recording)}, "metrics": {}}
+    result["spec_fingerprint"] = fingerprint
+    result = _jsonable(result)
+    if results is not None:
+        with atomic_open(result_path(results, recording), "w", encoding="utf-8") as fh:
+            json.dump(result, fh, indent=1, allow_nan=False)
+    return result
+
+
+def summary_row(result: dict[str, Any], *, resumed: bool) -> dict[str, Any]:
+    """One line of the batch summary."""
+    return {"path": result.get("recording", {}).get("path"), "verdict": result["verdict"],
+            "failed": list(result.get("failed", [])), "error": result.get("error"),
+            "resumed": resumed}
+
+
+def validate_batch(spec: ValidationSpec, *, results: str | Path | None = None,
+                   scheduler: Any = None, workers: int | None = None,
+                   progress: str | None = "validate",
+                   reporter: Reporter | None = None) -> dict[str, Any]:
+    """Validate every recording of ``spec`` against its model.
+
+    Parameters
+    ----------
+    spec : ValidationSpec
+        One model and settings; ``recordings`` may hold globs and folders.
+    results : path, optional
+        Folder of per-recording results (default the spec's ``[outputs] results``);
+        makes the batch resumable.
+    scheduler, workers, progress
+        As for :func:`groanlab.parallel.parallel_map`.
+    reporter : callable, optional
+        ``reporter(validation, folder)`` writes one recording's report (picklable: a
+        module-level function); called when the spec names a report folder.
+
+    Returns
+    -------
+    dict
+        ``{"verdict", "n_recordings", "n_pass", "n_fail", "n_error", "n_resumed",
+        "recordings": [summary rows], "results": [full results]}``; the verdict is
+        ``"pass"`` only when every recording passes.
+    """
+    paths = spec.recording_paths()
+    folder = Path(results) if results is not None else spec.results
+    fingerprint = spec_fingerprint(spec)
+    done: dict[int, dict[str, Any]] = {}
+    if folder is not None:
+        for i, path in enumerate(paths):
+            stored = _stored(result_path(folder, path), fingerprint)
+            if stored is not None:
+                done[i] = stored
+    todo = [i for i in range(len(paths)) if i not in done]
+    fresh = parallel_map(functools.partial(validate_one, spec=spec, results=folder,
+                                           fingerprint=fingerprint, reporter=reporter),
+                         [paths[i] for i in todo], scheduler=scheduler, workers=workers,
+                         progress=progress)
+    everything = {**done, **dict(zip(todo, fresh, strict=True))}
+    ordered = [everything[i] for i in range(len(paths))]
+    rows = [summary_row(r, resumed=i in done) for i, r in enumerate(ordered)]
+    counts = {v: sum(1 for r in rows if r["verdict"] == v) for v in ("pass", "fail", "error")}
+    return {"verdict": "pass" if counts["pass"] == len(rows) else "fail",
+            "n_recordings": len(rows), "n_pass": counts["pass"], "n_fail": counts["fail"],
+            "n_error": counts["error"], "n_resumed": len(done), "recordings": rows,
+            "results": ordered}

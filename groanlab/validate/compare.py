@@ -1,0 +1,312 @@
+"""Validate a model against a recording: run it alongside, analyse both alike, score, judge.
+
+:func:`validate` is the whole job behind ``groanlab validate``:
+
+1. read the recording through the spec's channel mapping and window
+   (:func:`~groanlab.validate.alongside.measurement`);
+2. build the model with the recording's operating conditions and simulate it at the
+   recording's rate over its window, as its accelerometers would record it
+   (:func:`~groanlab.validate.alongside.simulate_alongside`);
+3. analyse both with :func:`groanlab.analysis.analyze` — one code path, the same
+   settings;
+4. compute every metric of :data:`~groanlab.validate.metrics.METRICS` on the whole
+   window, and again on ``segments`` equal segment pairs for its uncertainty (the
+   standard error over segments);
+5. judge each metric against its tolerance; the verdict is ``"pass"`` when every
+   enabled metric passes.
+
+The result's :meth:`Validation.to_dict` is the JSON of ``groanlab validate --json``
+(schema in ``docs/validation-spec.md``).
+"""
+
+from __future__ import annotations
+
+import math
+import platform
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import scipy
+
+from groanlab import __version__
+from groanlab.analysis import analyze
+from groanlab.errors import GroanlabError
+from groanlab.models.lumped import Model
+from groanlab.recording import Recording
+from groanlab.signal.intervals import white_noise_sigma
+from groanlab.signal.spectral import welch_psd
+from groanlab.validate import metrics as mx
+from groanlab.validate.alongside import (
+    build_model,
+    measurement,
+    operating_conditions,
+    simulate_alongside,
+)
+from groanlab.validate.observe import Observation, observe
+from groanlab.validate.sensor import SENSOR_ROLES
+from groanlab.validate.spec import ValidationSpec, load_spec
+
+#: Harmonics of the stick-slip frequency covered by the default PSD band.
+PSD_BAND_HARMONICS = 10
+#: Cycles of the stick-slip motion in one NRMSE alignment window.
+NRMSE_WINDOW_CYCLES = 3
+#: Phase points of the averaged limit cycle.
+CYCLE_PHASES = 64
+
+
+@dataclass(frozen=True)
+class Validation:
+    """The outcome of :func:`validate`: the dict plus the objects behind it (for plots).
+
+    Attributes
+    ----------
+    result : dict
+        The JSON document (``verdict``, ``metrics``, ``model``, ``recording`` ...).
+    measured, simulated : Recording
+        The calibrated, windowed measurement and the simulated sensor view.
+    analyses : dict
+        ``{"measured": Analysis, "simulated": Analysis}``.
+    """
+
+    result: dict[str, Any]
+    measured: Recording
+    simulated: Recording
+    analyses: dict[str, Any]
+
+    @property
+    def passed(self) -> bool:
+        """True when the verdict is ``"pass"``."""
+        return self.result["verdict"] == "pass"
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON-ready result."""
+        return self.result
+
+
+def analysis_options(spec: ValidationSpec) -> dict[str, Any]:
+    """Keyword options of :func:`groanlab.analysis.analyze` from the spec."""
+    options = dict(spec.analysis_options)
+    if spec.highpass_hz is not None:
+        options["highpass_hz"] = spec.highpass_hz
+    return options
+
+
+def analyse(rec: Recording, spec: ValidationSpec, *, t_from: float | None = None,
+            t_to: float | None = None) -> Observation:
+    """Analyse ``rec`` (measured or simulated alike) and extract what the metrics need."""
+    roles = rec.roles
+    analysis = analyze(rec, pad=roles["pad_accel"], disc=roles.get("disc_accel"),
+                       t_from=t_from, t_to=t_to, **analysis_options(spec))
+    return observe(analysis, rec.window(t_from, t_to))
+
+
+def psd_band(spec: ValidationSpec, measured: Observation) -> tuple[float, float]:
+    """The PSD comparison band (Hz): the spec's, else highpass .. 10 x stick-slip freq."""
+    setting = spec.metrics.get("psd_log_spectral_distance")
+    if setting is not None and setting.band_hz is not None:
+        return setting.band_hz
+    f0 = measured.features.get("stick_slip_frequency_hz") or 0.0
+    if not (math.isfinite(f0) and f0 > 0):
+        f0 = measured.features.get("dominant_frequency_hz") or measured.fs / 20
+    return measured.highpass_hz, min(measured.fs / 2, PSD_BAND_HARMONICS * f0)
+
+
+def metric_values(meas: Observation, sim: Observation, *,
+                  band: tuple[float, float]) -> dict[str, tuple[float, float, float]]:
+    """Every metric for one measured/simulated pair: name -> (value, measured, model).
+
+    ``measured`` and ``model`` are the compared features (NaN where a metric compares
+    signals rather than two numbers).
+    """
+    fm, fs_ = meas.features, sim.features
+    nan = math.nan
+    out: dict[str, tuple[float, float, float]] = {}
+    rel = {"stick_slip_frequency_error": "stick_slip_frequency_hz",
+           "dominant_frequency_error": "dominant_frequency_hz",
+           "mean_stick_error": "mean_stick_s", "mean_slip_error": "mean_slip_s",
+           "spectral_centroid_error": "spectral_centroid_hz"}
+    for name, key in rel.items():
+        out[name] = (mx.relative_error(_num(fs_, key), _num(fm, key)), _num(fm, key),
+                     _num(fs_, key))
+    for name, key in {"stick_fraction_difference": "stick_fraction",
+                      "r200_difference": "r200"}.items():
+        out[name] = (mx.difference(_num(fs_, key), _num(fm, key)), _num(fm, key),
+                     _num(fs_, key))
+    for role in SENSOR_ROLES:
+        if role in meas.accel and role in sim.accel:
+            out[f"rms_ratio_{role}"] = (mx.rms_ratio(sim.accel[role], meas.accel[role]),
+                                        mx.rms(meas.accel[role]), mx.rms(sim.accel[role]))
+    pad_m, pad_s = meas.accel["pad_accel"], sim.accel["pad_accel"]
+    nperseg = min(pad_m.size, pad_s.size, 2 ** int(np.ceil(np.log2(meas.fs))))
+    f, s_m = welch_psd(pad_m, meas.fs, nperseg=nperseg)
+    _, s_s = welch_psd(pad_s, sim.fs, nperseg=nperseg)
+    out["psd_log_spectral_distance"] = (mx.log_spectral_distance(f, s_s, s_m, band=band),
+                                        nan, nan)
+    out["limit_cycle_distance"] = (_cycle_distance(meas, sim), nan, nan)
+    out["nrmse_aligned"] = (_nrmse(meas, sim), nan, nan)
+    return out
+
+
+def _num(features: Mapping[str, Any], key: str) -> float:
+    value = features.get(key)
+    return math.nan if value is None else float(value)
+
+
+def _cycle_distance(meas: Observation, sim: Observation) -> float:
+    if meas.rel_vel is None or sim.rel_vel is None:
+        return math.nan
+    c_m = mx.mean_cycle(meas.rel_vel, meas.cycle_starts, n_phase=CYCLE_PHASES)
+    c_s = mx.mean_cycle(sim.rel_vel, sim.cycle_starts, n_phase=CYCLE_PHASES)
+    return mx.cycle_shape_distance(c_s, c_m)
+
+
+def _nrmse(meas: Observation, sim: Observation) -> float:
+    """Aligned NRMSE of a window of NRMSE_WINDOW_CYCLES cycles in the middle."""
+    x_m, x_s = meas.accel["pad_accel"], sim.accel["pad_accel"]
+    f0 = _num(meas.features, "stick_slip_frequency_hz")
+    period = int(round(meas.fs / f0)) if math.isfinite(f0) and f0 > 0 else x_m.size // 8
+    width = min(NRMSE_WINDOW_CYCLES * period, x_m.size // 2)
+    if width < 8:
+        return math.nan
+    start = (x_m.size - width) // 2
+    return mx.aligned_nrmse(x_s, x_m[start: start + width], max_lag=x_s.size - width)
+
+
+def score(meas: Observation, sim: Observation, spec: ValidationSpec, *,
+          segments: list[tuple[Observation, Observation]]) -> dict[str, dict[str, Any]]:
+    """The ``metrics`` table: value, tolerance, pass, uncertainty, unit, description."""
+    band = psd_band(spec, meas)
+    whole = metric_values(meas, sim, band=band)
+    parts = [metric_values(m, s, band=band) for m, s in segments]
+    table: dict[str, dict[str, Any]] = {}
+    for name, (value, measured, model) in whole.items():
+        setting = spec.metrics.get(name)
+        if setting is None or not setting.enabled:
+            continue
+        definition = mx.METRICS[name]
+        table[name] = {
+            "value": value, "tolerance": setting.tolerance,
+            "pass": mx.passes(name, value, setting.tolerance),
+            "uncertainty": mx.standard_error([p[name][0] for p in parts if name in p]),
+            "unit": definition.unit, "rule": definition.rule,
+            "description": definition.description,
+            "measured": measured, "model": model,
+        }
+    table["psd_log_spectral_distance"]["band_hz"] = list(band) \
+        if "psd_log_spectral_distance" in table else None
+    return table
+
+
+def software() -> dict[str, str]:
+    """Versions of groanlab and the libraries behind the numbers."""
+    import numba  # lazy: only for the version string
+
+    return {"groanlab": __version__, "python": platform.python_version(),
+            "numpy": np.__version__, "scipy": scipy.__version__, "numba": numba.__version__}
+
+
+def _segment_pairs(meas_rec: Recording, sim_rec: Recording, spec: ValidationSpec
+                   ) -> list[tuple[Observation, Observation]]:
+    bounds = mx.segment_bounds(meas_rec.t_start, meas_rec.t_end, spec.segments)
+    pairs = []
+    if spec.segments < 2:
+        return pairs
+    for a, b in bounds:
+        try:
+            pairs.append((analyse(meas_rec, spec, t_from=a, t_to=b),
+                          analyse(sim_rec, spec, t_from=a, t_to=b)))
+        except GroanlabError:  # a segment too short for the filters: no spread from it
+            continue
+    return pairs
+
+
+def run_alongside(spec: ValidationSpec, meas_rec: Recording, *,
+                  params: Mapping[str, float] | None = None,
+                  conditions: Mapping[str, Any] | None = None) -> tuple[Model, Recording]:
+    """Build the model for ``meas_rec`` and simulate its sensor view over the same window."""
+    if conditions is None:
+        conditions = operating_conditions(meas_rec, spec.conditions)
+    model = build_model(spec.model, conditions, params)
+    pad = meas_rec.by_role("pad_accel")
+    sim_rec = simulate_alongside(model, fs=pad.rate, n=pad.n, t0=pad.t0,
+                                 transient_s=spec.model.transient_s,
+                                 sensor=sensor_settings(spec, meas_rec),
+                                 roles=tuple(r for r in SENSOR_ROLES if r in meas_rec.roles))
+    return model, sim_rec
+
+
+def sensor_settings(spec: ValidationSpec, meas_rec: Recording) -> dict[str, Any]:
+    """Sensor errors of the simulated view: the spec's, with matched noise by default.
+
+    With ``match_noise`` the noise RMS of each sensor is the white-noise floor of the
+    measured channel (:func:`~groanlab.signal.intervals.white_noise_sigma`, from second
+    differences, in which the smooth motion cancels), drawn with ``seed`` (default 0).
+    """
+    settings = {k: v for k, v in spec.sensor.items() if k != "match_noise"}
+    if spec.sensor.get("match_noise", True):
+        settings["noise_rms"] = {r: white_noise_sigma(meas_rec.by_role(r).values)
+                                 for r in SENSOR_ROLES if r in meas_rec.roles}
+        settings.setdefault("seed", 0)
+    return settings
+
+
+def validate(spec: ValidationSpec | str | Path, *, recording: str | Path | None = None
+             ) -> Validation:
+    """Validate the spec's model against its recording (or ``recording``).
+
+    Parameters
+    ----------
+    spec : ValidationSpec or path
+        The spec, or the path of a spec TOML file.
+    recording : path, optional
+        The recording to use instead of the spec's (one file; batches use
+        :func:`groanlab.validate.batch.validate_batch`).
+
+    Returns
+    -------
+    Validation
+        ``.result`` is the JSON-ready dict, ``.passed`` the verdict.
+
+    Raises
+    ------
+    GroanlabError
+        Bad spec, missing recording or channel, unknown preset or parameter.
+    """
+    if not isinstance(spec, ValidationSpec):
+        spec = load_spec(spec)
+    if recording is None:
+        paths = spec.recording_paths()
+        if len(paths) != 1:
+            raise GroanlabError(f"the spec names {len(paths)} recordings; validate them as "
+                                "a batch (groanlab validate with a glob or folder)")
+        recording = paths[0]
+    meas_rec = measurement(spec, recording)
+    conditions = operating_conditions(meas_rec, spec.conditions)
+    model, sim_rec = run_alongside(spec, meas_rec, conditions=conditions)
+    meas, sim = analyse(meas_rec, spec), analyse(sim_rec, spec)
+    table = score(meas, sim, spec, segments=_segment_pairs(meas_rec, sim_rec, spec))
+    failed = [name for name, row in table.items() if not row["pass"]]
+    pad = meas_rec.by_role("pad_accel")
+    result = {
+        "verdict": "fail" if failed else "pass",
+        "failed": failed,
+        "metrics": table,
+        "model": {"name": model.name, "friction": model.friction, "params": dict(model.params),
+                  "conditions": model.conditions(),
+                  "condition_sources": conditions["sources"],
+                  "transient_s": spec.model.transient_s},
+        "recording": {"path": str(recording), "format": meas_rec.meta.get("format"),
+                      "t_from_s": pad.t0, "t_to_s": pad.t_end, "fs_hz": pad.rate,
+                      "samples": pad.n,
+                      "channels": {s.role: s.meta.get("calibration", s.name)
+                                   for s in meas_rec if s.role}},
+        "features": {"measured": meas.features, "model": sim.features},
+        "settings": {"analysis": analysis_options(spec), "segments": spec.segments,
+                     "sensor": sensor_settings(spec, meas_rec)},
+        "software": software(),
+    }
+    return Validation(result, meas_rec, sim_rec,
+                      {"measured": meas.analysis, "simulated": sim.analysis})
