@@ -141,12 +141,17 @@ def read_mcap(path: str | os.PathLike, *, channels: list[str] | None = None,
     _report_damage(session)
     rec = assemble([d.out for d in session.decoders.values()], what=what,
                    report=session.recover)
-    _check_readable(session, rec)
     if channels is not None:
+        unreadable = sorted(topics & session.unreadable.keys())
+        if unreadable:
+            raise FormatError(f"{what}: {session.unreadable[unreadable[0]]}")
         missing = [c for c in channels if c not in rec]
         if missing:
-            known = ", ".join(rec.names + [f"{t}:..." for t in _other_topics(session)])
-            raise ChannelError(f"{what}: no channel {missing[0]!r} (channels: {known or 'none'})")
+            known = _available_names(path)
+            raise ChannelError(f"{what}: no channel {missing[0]!r} (channels: "
+                               f"{_first_few(known, ', ', limit=100) or 'none'})")
+    _check_readable(session, rec)
+    if channels is not None:
         rec = rec.select(channels)
     stats = {"indexed": layout.indexed, "chunks": len(layout.chunks),
              "chunks_decoded": session.chunks_decoded, "messages_decoded": session.messages,
@@ -156,9 +161,14 @@ def read_mcap(path: str | os.PathLike, *, channels: list[str] | None = None,
                                                       *layout.damage])
 
 
-def _other_topics(session: _Session) -> list[str]:
-    decoded = {d.channel.topic for d in session.decoders.values()}
-    return sorted({c.topic for c in session.layout.channels.values()} - decoded)
+def _available_names(path: str | os.PathLike) -> list[str]:
+    """Channel names of every topic, from the first chunks only (for error messages)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return read_mcap(path, t_from=0.0, t_to=0.0).names
+        except GroanlabError as exc:
+            return [f"none readable: {exc}"]
 
 
 def _report_damage(session: _Session) -> None:

@@ -245,8 +245,10 @@ def test_channel_selection_decodes_only_its_topics(imu_file, tmp_path):
     assert got.names == ["/disc/imu:linear_acceleration.x"]
     assert got.meta["mcap"]["channels_decoded"] == 1
     with pytest.raises(ChannelError, match=r"no channel '/pad/imu:nope'.*"
-                       r"/pad/imu:linear_acceleration.x.*/disc/imu:\.\.\."):
+                       r"/pad/imu:linear_acceleration.x.*/disc/imu:linear_acceleration.x"):
         mcap.read(path, channels=["/pad/imu:nope"])
+    with pytest.raises(ChannelError, match=r"no channel 'pad_accel'.*/pad/imu:orientation.x"):
+        mcap.read(path, channels=["pad_accel"])
 
 
 def test_json_per_sample_nested_and_log_time(tmp_path):
