@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from mcap.reader import make_reader
-from mcap.writer import CompressionType
+from mcap.writer import CompressionType, IndexType
 from mcap.writer import Writer as McapWriter
 
 from groanlab.errors import DataQualityWarning, FormatError, GroanlabError, RecoveryWarning
@@ -241,3 +241,31 @@ def test_truncations_and_bit_flips_raise_only_groanlab_errors(small_mcap, tmp_pa
 def test_fuzz_long_run(small_mcap, tmp_path, mutation):
     """The longer run before a release: ``pytest -m slow -k fuzz_long_run``."""
     _read_mutated(small_mcap, tmp_path, *mutation)
+
+
+def test_unchunked_file_without_summary(tmp_path):
+    """Messages outside chunks, no summary: found by the linear scan, truncation counted."""
+    path = tmp_path / "loose.mcap"
+    t_ns = T0_NS + np.arange(50, dtype=np.int64) * 1_000_000
+    rows = imu_payloads(t_ns, {"linear_acceleration.x": np.arange(50.0)}, "p")
+    with open(path, "wb") as fh:
+        writer = McapWriter(fh, use_chunking=False, index_types=IndexType.NONE,
+                            repeat_channels=False, repeat_schemas=False, use_statistics=False,
+                            use_summary_offsets=False)
+        writer.start()
+        sid = writer.register_schema("sensor_msgs/msg/Imu", "ros2msg", IMU_SCHEMA_TEXT.encode())
+        cid = writer.register_channel("/pad/imu", "cdr", sid)
+        for i, row in enumerate(rows):
+            writer.add_message(cid, log_time=int(t_ns[i]), publish_time=0, data=row.tobytes())
+        writer.finish()
+    rec, caught = _read(path)
+    assert rec["/pad/imu:linear_acceleration.x"].n == 50 and not caught
+    assert rec.meta["mcap"] == {"indexed": False, "chunks": 0, "chunks_decoded": 0,
+                                "messages_decoded": 50, "channels_decoded": 1}
+    data = path.read_bytes()
+    cut = data.index(rows[30].tobytes()) + 10  # inside message 30
+    path.write_bytes(data[:cut])
+    rec, caught = _read(path)
+    np.testing.assert_array_equal(rec["/pad/imu:linear_acceleration.x"].values, np.arange(30.0))
+    assert any(f"file truncated at byte {cut}" in w and "read 30 complete messages" in w
+               for w in caught)
