@@ -11,7 +11,7 @@
 
 Period test: with points ``X`` (m, d), each coordinate gets a tolerance
 ``tol_j = max(rtol * spread_j, atol_j)`` (``spread_j`` = peak-to-peak of coordinate j over
-the points, ``atol_j = floor * max(scale_j, max |X_j|)``). Period ``n`` holds when
+the points, ``atol_j = max(floor * max(scale_j, max |X_j|), atol)``). Period ``n`` holds when
 ``|X[i + n, j] - X[i, j]| <= tol_j`` for every i and j; ``n`` is searched from 1 up to
 ``max_period`` and needs at least ``min_cycles`` full repetitions observed. A spread at
 the ``atol`` level is period 1 (a fixed point of the section map). The number of
@@ -30,8 +30,9 @@ from groanlab.errors import ParameterError
 
 #: Default relative tolerance of the period test (fraction of the points' spread).
 PERIOD_RTOL = 1e-3
-#: Default absolute floor of the tolerance (fraction of the points' magnitude).
-PERIOD_FLOOR = 1e-7
+#: Default absolute floor of the tolerance (fraction of the points' magnitude): the
+#: integrator and event location leave section points scattered by ~1e-7 relative.
+PERIOD_FLOOR = 1e-5
 
 
 @dataclass(frozen=True)
@@ -72,7 +73,8 @@ def _as_points(points) -> np.ndarray:
 
 
 def classify_period(points, *, rtol: float = PERIOD_RTOL, floor: float = PERIOD_FLOOR,
-                    scale=None, max_period: int = 64, min_cycles: int = 3) -> PeriodVerdict:
+                    atol: float = 0.0, scale=None, max_period: int = 64,
+                    min_cycles: int = 3) -> PeriodVerdict:
     """Period of a sequence of Poincaré-section points (see the module docstring).
 
     Parameters
@@ -83,6 +85,9 @@ def classify_period(points, *, rtol: float = PERIOD_RTOL, floor: float = PERIOD_
         Tolerance as a fraction of each coordinate's spread over the points.
     floor : float
         Absolute tolerance as a fraction of each coordinate's magnitude.
+    atol : float
+        Absolute tolerance (units of the points), e.g. for a coordinate that is zero on
+        the section by construction and carries only integration noise.
     scale : array (d,), optional
         Typical magnitude per coordinate (e.g. the trajectory's RMS), for the floor.
     max_period : int
@@ -103,7 +108,7 @@ def classify_period(points, *, rtol: float = PERIOD_RTOL, floor: float = PERIOD_
     if scale is not None:
         magnitude = np.maximum(magnitude, np.abs(np.asarray(scale, dtype=float)))
     spread = np.ptp(X, axis=0) if m else np.zeros(X.shape[1])
-    tol = np.maximum(rtol * spread, floor * magnitude)
+    tol = np.maximum(np.maximum(rtol * spread, floor * magnitude), atol)
     tol = np.where(tol > 0, tol, np.finfo(float).tiny)
     testable = min(max_period, m // min_cycles)
     for n in range(1, testable + 1):
