@@ -23,7 +23,7 @@ import numpy as np
 from groanlab.dynamics.poincare import local_maxima
 from groanlab.engine.arrays import model_arrays
 from groanlab.engine.kernel import F_SECTIONS, F_STATUS, N_FEATURES, STATUS_OK, integrate
-from groanlab.engine.simulate import ATOL, RTOL, MAX_STEPS, check_run, initial_state
+from groanlab.engine.simulate import ATOL, MAX_STEPS, RTOL, check_run, initial_state
 from groanlab.errors import GroanlabError, ParameterError
 from groanlab.models.lumped import Model
 

@@ -95,6 +95,6 @@ def test_wrong_jacobian_shape_and_divergence_raise():
     with pytest.raises(ParameterError, match="jac"):
         lyapunov_spectrum(lorenz_rhs, lambda t, x, p: np.eye(2), [1.0, 1.0, 1.0],
                           params=LORENZ, duration=1.0, dt=0.01)
-    with pytest.raises(ParameterError, match="diverged"):
+    with pytest.raises(ParameterError, match="diverged"), np.errstate(over="ignore"):
         lyapunov_spectrum(lambda t, x, p: x * x, lambda t, x, p: np.diag(2 * x), [10.0],
                           duration=1.0, transient=5.0, dt=0.1, jit=False)
