@@ -96,8 +96,8 @@ def highpass(x: np.ndarray, fs: float, cutoff: float, *, order: int = 4,
     x = np.asarray(x, dtype=np.float64)
     if x.ndim != 1 or x.size < 2:
         raise GroanlabError(f"highpass: need a 1-D signal of at least 2 samples, got {x.shape}")
-    n_pad = int(min(x.size - 1, np.ceil(MIRROR_PERIODS * fs / cutoff)))
-    padded = np.concatenate((x[n_pad:0:-1], x, x[-2:-n_pad - 2:-1]))
+    n_pad = int(np.ceil(MIRROR_PERIODS * fs / cutoff))
+    padded = np.pad(x, n_pad, mode="reflect")  # repeated reflections when x is shorter
     return _filtfilt(padded, sos, "highpass")[n_pad:n_pad + x.size]
 
 

@@ -41,6 +41,9 @@ from groanlab.signal.intervals import (
     white_noise_sigma,
 )
 
+#: Longest stretch of a stick phase that gets one offset anchor (s).
+ANCHOR_PIECE_S = 0.02
+
 
 @dataclass(frozen=True)
 class StickPhases:
@@ -174,7 +177,7 @@ def _breakaway_onset(mag: np.ndarray, start: int, stop: int, sigma: float) -> in
 
 def relative_motion(pad: np.ndarray, disc: np.ndarray | None, fs: float, *, kind: str,
                     highpass_hz: float, order: int = 4) -> tuple[np.ndarray, np.ndarray]:
-    """Relative acceleration and (unanchored) velocity of pad against disc.
+    """Relative acceleration of pad against disc, and the raw difference of the channels.
 
     Parameters
     ----------
@@ -192,35 +195,40 @@ def relative_motion(pad: np.ndarray, disc: np.ndarray | None, fs: float, *, kind
     Returns
     -------
     rel_acc : ndarray
-        m/s², offset and drift removed.
-    rel_vel : ndarray
-        m/s, up to a slowly varying baseline (anchored later on the stick phases).
+        m/s², offset and drift removed by the high-pass (differentiated for velocities).
+    raw : ndarray
+        ``pad - disc`` as recorded (m/s² or m/s).
     """
     pad = np.asarray(pad, dtype=np.float64)
-    diff = pad if disc is None else pad - np.asarray(disc, dtype=np.float64)
+    raw = pad if disc is None else pad - np.asarray(disc, dtype=np.float64)
     if kind == "accel":
-        rel_acc = highpass(diff, fs, highpass_hz, order=order, edges="mirror")
-        rel_vel = cumulative_trapezoid(rel_acc, dx=1.0 / fs, initial=0.0)
+        rel_acc = highpass(raw, fs, highpass_hz, order=order, edges="mirror")
     elif kind == "vel":
-        rel_vel = highpass(diff, fs, highpass_hz, order=order, edges="mirror")
-        rel_acc = np.gradient(rel_vel, 1.0 / fs)
+        rel_acc = np.gradient(highpass(raw, fs, highpass_hz, order=order, edges="mirror"),
+                              1.0 / fs)
     else:
         raise GroanlabError(f"stick detection: kind must be 'accel' or 'vel', got {kind!r}")
-    return rel_acc, rel_vel
+    return rel_acc, raw
 
 
-def anchor_velocity(rel_vel: np.ndarray, bounds: np.ndarray) -> np.ndarray:
-    """Zero-velocity update: subtract the level of ``rel_vel`` in each stick run.
+def anchor_levels(x: np.ndarray, bounds: np.ndarray, *, piece: int | None = None) -> np.ndarray:
+    """``x`` minus its level in the stick runs: zero-velocity and zero-acceleration update.
 
-    The baseline is the median of ``rel_vel`` in each run, interpolated linearly in time
-    between runs (held constant beyond the first and last run).
+    In stick the relative velocity and acceleration are zero, so whatever a channel
+    shows there is offset and drift. The baseline is the median of ``x`` in each run
+    (in each ``piece`` samples of a longer run, so that drift inside a long stick phase
+    is followed too), interpolated linearly in time between them and held beyond the
+    first and last.
     """
     if not len(bounds):
-        return rel_vel - np.median(rel_vel)
+        return x - np.median(x)
+    if piece:
+        cuts = [np.append(np.arange(a, b - piece // 2, piece), b) if b - a > piece
+                else np.array([a, b]) for a, b in bounds]
+        bounds = np.concatenate([np.column_stack([c[:-1], c[1:]]) for c in cuts])
     centres = bounds.mean(axis=1)
-    levels = np.array([np.median(rel_vel[a:b]) for a, b in bounds])
-    baseline = np.interp(np.arange(rel_vel.size), centres, levels)
-    return rel_vel - baseline
+    levels = np.array([np.median(x[a:b]) for a, b in bounds])
+    return x - np.interp(np.arange(x.size), centres, levels)
 
 
 def _reject_level_outliers(bounds: np.ndarray, rel_vel: np.ndarray,
@@ -236,7 +244,7 @@ def _reject_level_outliers(bounds: np.ndarray, rel_vel: np.ndarray,
     levels = np.array([np.median(rel_vel[a:b]) for a, b in bounds])
     centres = bounds.mean(axis=1)
     weights = (bounds[:, 1] - bounds[:, 0]).astype(np.float64) ** 2
-    anchored = anchor_velocity(rel_vel, bounds)
+    anchored = anchor_levels(rel_vel, bounds)
     span = float(np.percentile(anchored, 99) - np.percentile(anchored, 1))
     keep = np.ones(len(bounds), dtype=bool)
     for j in range(len(bounds)):
@@ -248,6 +256,23 @@ def _reject_level_outliers(bounds: np.ndarray, rel_vel: np.ndarray,
             intercept = float(np.average(levels[near], weights=weights[near]))
         keep[j] = abs(levels[j] - intercept) <= tolerance * span
     return bounds[keep]
+
+
+def _centred_runs(bounds: np.ndarray, rel_acc: np.ndarray, limit: float) -> np.ndarray:
+    """Runs in which the median of ``rel_acc`` is within ``limit`` of zero: stick phases
+    proper, not the brief quiet moment of a slip whose acceleration passes zero."""
+    keep = [abs(np.median(rel_acc[a:b])) <= limit for a, b in bounds]
+    return bounds[np.asarray(keep, dtype=bool)]
+
+
+def _candidates(rel_acc: np.ndarray, sigma: float, *, enter_sigma: float, exit_sigma: float,
+                enter_n: int, min_stick: int, min_slip: int) -> np.ndarray:
+    """Quiet runs (hysteresis) that are not a slip passing through zero, cleaned."""
+    bounds = _quiet_runs(rel_acc, sigma, enter_sigma=enter_sigma, exit_sigma=exit_sigma,
+                         enter_n=enter_n)
+    flat = [(a, b) for a, b in bounds if not _is_ramp(rel_acc[a:b], exit_sigma * sigma)]
+    return clean_runs(np.asarray(flat, dtype=np.int64).reshape(-1, 2), min_on=min_stick,
+                      min_off=min_slip)
 
 
 def _check_pair(pad: np.ndarray, disc: np.ndarray | None, fs: float) -> None:
@@ -309,30 +334,32 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     if not 0 < enter_sigma <= exit_sigma:
         raise GroanlabError(f"stick detection: need 0 < enter_sigma <= exit_sigma, got "
                             f"{enter_sigma} and {exit_sigma}")
-    rel_acc, rel_vel = relative_motion(pad, disc, fs, kind=kind, highpass_hz=highpass_hz,
-                                       order=order)
+    rel_acc, raw = relative_motion(pad, disc, fs, kind=kind, highpass_hz=highpass_hz,
+                                   order=order)
     scale = float(np.sqrt(np.mean(rel_acc**2)))
     if scale == 0.0:
         raise GroanlabError("stick detection: pad and disc move identically (no relative "
                             "motion): constant or duplicated channels?")
     floor = 1e-9 * scale
     sigma = max(white_noise_sigma(rel_acc), floor)
-    enter_n = max(1, round(enter_s * fs))
-    min_stick = max(1, round(min_stick_s * fs))
-    min_slip = max(1, round(min_slip_s * fs))
-    bounds = np.empty((0, 2), dtype=np.int64)
-    for _ in range(2):  # second pass: noise re-measured inside the stick phases
-        bounds = _quiet_runs(rel_acc, sigma, enter_sigma=enter_sigma,
-                             exit_sigma=exit_sigma, enter_n=enter_n)
-        bounds = np.asarray([(a, b) for a, b in bounds
-                             if not _is_ramp(rel_acc[a:b], exit_sigma * sigma)],
-                            dtype=np.int64).reshape(-1, 2)
-        bounds = clean_runs(bounds, min_on=min_stick, min_off=min_slip)
-        bounds = _reject_level_outliers(bounds, rel_vel, level_tolerance)
-        inside = rel_acc[mask_from_runs(bounds, rel_acc.size)]
-        if inside.size < 16:
-            break
+    sizes = {"enter_n": max(1, round(enter_s * fs)), "min_stick": max(1, round(min_stick_s * fs)),
+             "min_slip": max(1, round(min_slip_s * fs))}
+    bounds = _candidates(rel_acc, sigma, enter_sigma=enter_sigma, exit_sigma=exit_sigma,
+                         **sizes)
+    # pass 2: offsets and drift taken out by the stick runs themselves (a = 0 in stick),
+    # which keeps the velocity levels of long stick phases that a high-pass washes out
+    piece = max(sizes["min_stick"], round(ANCHOR_PIECE_S * fs))
+    if kind == "accel" and len(bounds):
+        anchors = _centred_runs(bounds, rel_acc, sigma)
+        rel_acc = anchor_levels(raw, anchors if len(anchors) else bounds, piece=piece)
+    levels = (cumulative_trapezoid(rel_acc, dx=1.0 / fs, initial=0.0) if kind == "accel"
+              else raw - np.median(raw))
+    inside = rel_acc[mask_from_runs(bounds, rel_acc.size)]
+    if inside.size >= 16:
         sigma = max(robust_sigma(inside), floor)
+    bounds = _candidates(rel_acc, sigma, enter_sigma=enter_sigma, exit_sigma=exit_sigma,
+                         **sizes)
+    bounds = _reject_level_outliers(bounds, levels, level_tolerance)
     threshold = exit_sigma * sigma
     mag = np.abs(rel_acc)
     starts = bounds[:, 0].astype(np.float64)
@@ -345,7 +372,7 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     return StickPhases(
         intervals=np.column_stack([t0 + starts / fs, t0 + ends / fs]).reshape(-1, 2),
         mask=mask, fs=float(fs), t0=float(t0),
-        rel_vel=anchor_velocity(rel_vel, bounds), rel_acc=rel_acc,
+        rel_vel=anchor_levels(levels, bounds, piece=piece), rel_acc=rel_acc,
         noise=float(sigma), threshold=float(threshold), confidence=confidence)
 
 

@@ -73,10 +73,33 @@ def pad_motion(*, duration: float, fs: float, m: float = 5.0, k: float = 1e5,
     return t, acc, stick, np.array(breakaways), np.array(stick_starts)
 
 
+def with_holds(t, acc, stick, breaks, starts, *, fs: float, holds):
+    """Insert holds (the disc pauses mid-stick: longer stick, exact) before breakaways.
+
+    ``holds`` is a sequence of ``(cycle, seconds)``: the stick phase that ends at breakaway
+    number ``cycle`` is made ``seconds`` longer.
+    """
+    pieces_a, pieces_s, cut = [], [], 0
+    original = breaks
+    breaks, starts = breaks.copy(), starts.copy()
+    for cycle, seconds in sorted(holds):
+        at = round((original[cycle] - 0.002) * fs)  # 2 ms before the breakaway: in stick
+        n = round(seconds * fs)
+        pieces_a += [acc[cut:at], np.zeros(n)]
+        pieces_s += [stick[cut:at], np.ones(n, dtype=bool)]
+        cut = at
+        breaks[cycle:] += n / fs
+        starts[cycle:] += n / fs
+    pieces_a.append(acc[cut:])
+    pieces_s.append(stick[cut:])
+    acc, stick = np.concatenate(pieces_a), np.concatenate(pieces_s)
+    return np.arange(acc.size) / fs, acc, stick, breaks, starts
+
+
 def rig_recording(*, duration: float = 5.0, fs: float = 10_000.0, noise_ratio: float = 0.05,
                   pad_offset: float = 0.7, disc_offset: float = -0.3, drift: float = 0.2,
                   full_scale: float = 50.0, common: float = 3.0, seed: int = 0,
-                  **motion) -> RigTruth:
+                  holds=(), **motion) -> RigTruth:
     """A pad/disc accelerometer pair around :func:`pad_motion`.
 
     Parameters
@@ -91,8 +114,14 @@ def rig_recording(*, duration: float = 5.0, fs: float = 10_000.0, noise_ratio: f
         The 16-bit converter spans +- full_scale (m/s^2).
     common : float
         Amplitude (m/s^2) of the vibration both sensors share (37 Hz and 260 Hz).
+    holds : sequence of (int, float)
+        Stick phases made longer (see :func:`with_holds`): intermittent groan.
     """
     t, rel, stick, breaks, starts = pad_motion(duration=duration, fs=fs, seed=seed, **motion)
+    if holds:
+        t, rel, stick, breaks, starts = with_holds(t, rel, stick, breaks, starts, fs=fs,
+                                                   holds=holds)
+        duration = t[-1] + 1 / fs
     rng = np.random.default_rng(seed + 1)
     noise_rms = noise_ratio * float(np.sqrt(np.mean(rel**2)))
     shared = common * (np.sin(2 * np.pi * 37 * t) + 0.5 * np.sin(2 * np.pi * 260 * t + 1))
