@@ -19,6 +19,9 @@ from groanlab.cli.common import (
 
 HELP = "show a recording (and a model run alongside it) in the Rerun viewer or an .rrd file"
 
+#: Channels of the model run shown beside the recording (the engine makes all of them).
+SIMULATED_ROLES = ("pad_accel", "disc_accel", "rel_vel", "stick")
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """``RECORDING``, ``--model``/``--set``, ``--pad``/``--disc``, window, and one output."""
@@ -76,7 +79,8 @@ def _alongside(rec, args: argparse.Namespace, pad: str | None):
                             f"{rec.meta.get('source')} (give --pad CH)")
     model = preset(args.model, **parse_sets(args.params))
     return simulate_alongside(model, fs=base.fs, n=base.n, t0=base.t0,
-                              transient_s=parse_value(args.transient, "--transient"))
+                              transient_s=parse_value(args.transient, "--transient"),
+                              roles=SIMULATED_ROLES)
 
 
 def summary_text(data: Mapping[str, Any]) -> str:

@@ -276,6 +276,18 @@ def envelope(t: np.ndarray, x: np.ndarray, *, max_points: int = 4000) -> tuple[n
     return t[idx], x[idx]
 
 
+def format_value(value: Any, digits: int = 4) -> str:
+    """A value for display: numbers to ``digits`` significant digits, ``-`` for None and
+    NaN/inf, ``yes``/``no`` for booleans, anything else as ``str``."""
+    if value is None:
+        return "-"
+    if isinstance(value, bool | np.bool_):
+        return "yes" if value else "no"
+    if isinstance(value, int | float | np.integer | np.floating):
+        return f"{value:.{digits}g}" if np.isfinite(value) else "-"
+    return str(value)
+
+
 def verdict_line(validation: Mapping[str, Any]) -> str:
     """``"PASS (5/5 metrics)"`` / ``"FAIL (3/5 metrics)"`` for a validation dict."""
     metrics = validation.get("metrics", {}) or {}

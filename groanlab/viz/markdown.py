@@ -7,28 +7,20 @@ shows literally and cannot break the tables.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from datetime import UTC, datetime, timedelta
 from typing import Any
 
 from groanlab.recording import Recording
-from groanlab.viz.content import kind_of, markdown_escape, verdict_line
+from groanlab.viz.content import format_value, kind_of, markdown_escape, verdict_line
 
 esc = markdown_escape
 
 
 def number(value: Any, digits: int = 4) -> str:
-    """A number to ``digits`` significant digits; ``-`` for None/NaN; text escaped."""
-    if value is None:
-        return "-"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, int | float):
-        if isinstance(value, float) and not math.isfinite(value):
-            return "-"
-        return f"{value:.{digits}g}"
-    return esc(value)
+    """:func:`~groanlab.viz.content.format_value`, with text (not numbers) escaped."""
+    text = format_value(value, digits)
+    return esc(text) if isinstance(value, str) else text
 
 
 def iso_start(start_ns: int | None) -> str | None:

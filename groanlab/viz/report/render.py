@@ -9,7 +9,6 @@ network request: the page is one self-contained file.
 from __future__ import annotations
 
 import io
-import math
 import platform
 from collections.abc import Callable, Mapping
 from datetime import UTC, datetime
@@ -20,6 +19,7 @@ from groanlab import __version__
 from groanlab.errors import GroanlabError
 from groanlab.recording import Recording
 from groanlab.viz import content, plots
+from groanlab.viz.content import format_value
 from groanlab.viz.markdown import iso_start
 
 #: Libraries whose versions every report lists (distribution names).
@@ -68,20 +68,9 @@ def software_versions(extra: Mapping[str, Any] | None = None) -> dict[str, str]:
     return found
 
 
-def fmt(value: Any, digits: int = 4) -> str:
-    """A number to ``digits`` significant digits, ``-`` for None/NaN, else ``str``."""
-    if value is None:
-        return "-"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, int | float):
-        return "-" if not math.isfinite(value) else f"{value:.{digits}g}"
-    return str(value)
-
-
 def _channels(rec: Recording) -> list[dict[str, Any]]:
     return [{"name": s.name, "role": s.role or "-", "unit": s.unit or "-", "samples": s.n,
-             "rate": fmt(s.rate), "calibration": s.meta.get("calibration", "-"),
+             "rate": format_value(s.rate), "calibration": s.meta.get("calibration", "-"),
              "history": list(s.history)} for s in rec]
 
 
@@ -112,8 +101,9 @@ def _figures(measured: Recording | None, simulated: Recording | None,
 
 
 def _metrics(validation: Mapping[str, Any]) -> list[dict[str, Any]]:
-    return [{"name": name, "value": fmt(m.get("value")), "tolerance": fmt(m.get("tolerance")),
-             "uncertainty": fmt(m.get("uncertainty")), "unit": m.get("unit") or "-",
+    return [{"name": name, "value": format_value(m.get("value")),
+             "tolerance": format_value(m.get("tolerance")),
+             "uncertainty": format_value(m.get("uncertainty")), "unit": m.get("unit") or "-",
              "passed": bool(m.get("pass")), "description": m.get("description") or ""}
             for name, m in (validation.get("metrics") or {}).items()]
 
@@ -134,11 +124,12 @@ def report_context(*, title: str, measured: Recording | None, simulated: Recordi
     meta = main.meta
     summary = [("source", meta.get("source") or "-"), ("format", meta.get("format") or "-"),
                ("start (UTC)", iso_start(main.start_ns) or "unknown"),
-               ("duration (s)", fmt(main.duration)), ("channels", str(len(main)))]
-    summary += [(f"condition: {k}", fmt(v)) for k, v in (meta.get("conditions") or {}).items()]
+               ("duration (s)", format_value(main.duration)), ("channels", str(len(main)))]
+    conditions = meta.get("conditions") or {}
+    summary += [(f"condition: {k}", format_value(v)) for k, v in conditions.items()]
     for kind, analysis in analyses.items():
         data = analysis if isinstance(analysis, Mapping) else analysis.to_dict()
-        summary += [(f"{kind}: {k}", fmt(v)) for k, v in data.items()
+        summary += [(f"{kind}: {k}", format_value(v)) for k, v in data.items()
                     if isinstance(v, int | float) and not isinstance(v, bool)]
     figures, missing = _figures(measured, simulated, analyses)
     verdict, verdict_class = _verdict(validation)
@@ -154,9 +145,9 @@ def report_context(*, title: str, measured: Recording | None, simulated: Recordi
                            if rec is not None],
         "figures": figures, "missing_figures": missing,
         "metrics": _metrics(validation or {}),
-        "model": [(k, fmt(v)) for k, v in model.items() if k != "params"
+        "model": [(k, format_value(v)) for k, v in model.items() if k != "params"
                   and not isinstance(v, Mapping | list)],
-        "params": [(k, fmt(v)) for k, v in (model.get("params") or {}).items()],
+        "params": [(k, format_value(v)) for k, v in (model.get("params") or {}).items()],
         "software": software_versions((validation or {}).get("software")),
     }
 
