@@ -50,9 +50,11 @@ def timed(fn: Callable[[], T], *, repeat: int = 3, warmup: int = 0) -> tuple[flo
 def peak_memory(fn: Callable[[], Any]) -> int:
     """Peak memory allocated through Python's allocators while ``fn()`` runs (bytes).
 
-    Uses :mod:`tracemalloc`, which sees numpy, pandas and pyarrow buffers allocated via
-    the Python memory API (numpy and pyarrow report theirs); the result is discarded
-    before returning so it does not count against the next measurement.
+    Uses :mod:`tracemalloc`, which sees allocations made through Python's allocators
+    and numpy's array buffers (numpy reports them to tracemalloc). It does **not** see
+    pyarrow's memory pool (jemalloc/mimalloc): for code that uses pyarrow, measure with
+    :func:`peak_rss` in a fresh process. The result is discarded before returning so it
+    does not count against the next measurement.
     """
     gc.collect()
     already = tracemalloc.is_tracing()
@@ -68,6 +70,28 @@ def peak_memory(fn: Callable[[], Any]) -> int:
         if not already:
             tracemalloc.stop()
     return max(0, peak - base)
+
+
+def peak_rss(code: str, *, setup: str = "") -> tuple[int, int]:
+    """Peak resident memory (bytes) of a fresh Python running ``setup`` then ``code``.
+
+    Every allocator counts (numpy, pandas, pyarrow's pool, C libraries).
+
+    Returns
+    -------
+    after_setup, after_code : int
+        ``ru_maxrss`` after ``setup`` (imports, the interpreter) and after ``code``; the
+        difference is what ``code`` added at its peak.
+    """
+    import subprocess
+    import sys
+    import textwrap
+
+    probe = "import resource; print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)"
+    script = "\n".join([textwrap.dedent(setup), probe, textwrap.dedent(code), probe])
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         check=True).stdout.split()
+    return int(out[-2]), int(out[-1])
 
 
 def _mb(n: int | None) -> str:

@@ -7,17 +7,16 @@ for every format, with the checks of :mod:`groanlab.io.quality`.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from groanlab.errors import GroanlabError
+from groanlab.errors import ChannelError, GroanlabError
 from groanlab.io import quality
 from groanlab.recording import Signal, uniform_rate
 from groanlab.units import to_si
-
 
 #: Longest time from the first sample groanlab accepts (s): about 30,000 years.
 MAX_TIME_S = 1e12
@@ -62,6 +61,24 @@ def seconds_from_start(values: np.ndarray, scale: float | None, *, shift: bool =
     t = values.astype(np.float64) * (scale or 1.0)
     offset = float(t.min()) if shift and t.size else 0.0
     return (t - offset if offset else t), None, offset
+
+
+def select(available: Mapping[str, Any], channels: Sequence[str] | None, *, where: str
+           ) -> dict[str, Any]:
+    """The entries of ``available`` named in ``channels`` (all when ``None``), in that order.
+
+    Raises
+    ------
+    ChannelError
+        For the first requested name that is not available, listing the ones that are.
+    """
+    if channels is None:
+        return dict(available)
+    missing = [n for n in channels if n not in available]
+    if missing:
+        raise ChannelError(f"{where}: no channel {missing[0]!r} "
+                           f"(channels: {', '.join(available) or 'none'})")
+    return {n: available[n] for n in channels}
 
 
 def window_bounds(t: np.ndarray, t_from: float | None, t_to: float | None) -> tuple[int, int]:

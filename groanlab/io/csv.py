@@ -51,7 +51,7 @@ import numpy as np
 import pandas as pd
 
 from groanlab.atomic import atomic_open
-from groanlab.errors import ChannelError, FormatError, GroanlabError, RecoveryWarning
+from groanlab.errors import FormatError, GroanlabError, RecoveryWarning
 from groanlab.io import columns, quality
 from groanlab.io.csvlayout import (
     COMMENT_PREFIXES,
@@ -165,7 +165,7 @@ def _parse_arrow(layout: Layout, cols: list[Column], time: Column | None,
         table = pacsv.read_csv(
             source,
             read_options=pacsv.ReadOptions(skip_rows=layout.data_line, column_names=names,
-                                           encoding=encoding, block_size=8 << 20),
+                                           encoding=encoding, block_size=1 << 20),
             parse_options=pacsv.ParseOptions(delimiter=delimiter,
                                              invalid_row_handler=on_invalid),
             convert_options=pacsv.ConvertOptions(column_types=types,
@@ -275,13 +275,7 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
                           "e.g. 't [s]') and no sample rate (add a line '# fs = 10000')")
     numeric = [c for c in layout.columns if c.kind == "number" and c is not time]
     names, renamed = _unique_names(numeric, path)
-    by_name = dict(zip(names, numeric, strict=True))
-    if channels is not None:
-        missing = [n for n in channels if n not in by_name]
-        if missing:
-            raise ChannelError(f"{path}: no channel {missing[0]!r} "
-                               f"(channels: {', '.join(by_name) or 'none'})")
-        by_name = {n: by_name[n] for n in channels}
+    by_name = columns.select(dict(zip(names, numeric, strict=True)), channels, where=str(path))
     time_int = time is not None and time.kind == "number" and time.epoch_integer
     data, skipped = _parse_arrow(layout, list(by_name.values()), time, time_int)
     recovered = []
@@ -301,7 +295,7 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
         if not keep.all():
             recovered.append(f"{path}: skipped {int((~keep).sum())} row(s) without a time "
                              f"(first at line {row_line(layout, int(np.argmin(keep)))})")
-        data = {k: v[keep] for k, v in data.items()}
+            data = {k: v[keep] for k, v in data.items()}
     else:
         meta["time_source"] = "declared sample rate"
     table = {}

@@ -30,7 +30,7 @@ from groanlab.errors import FormatError
 from groanlab.units import si_unit
 
 #: Bytes read to find the layout.
-HEAD_BYTES = 256 * 1024
+HEAD_BYTES = 64 * 1024
 COMMENT_PREFIXES = ("#", "%", "//")
 WHITESPACE = "whitespace"
 _DELIMITERS = ("\t", ";", ",", "|")
@@ -41,6 +41,7 @@ _SPECIAL = {"nan", "+nan", "-nan", "inf", "+inf", "-inf", "infinity", "-infinity
 _TIMESTAMP = re.compile(r"^\d{4}-\d{2}-\d{2}([T ]\d{2}:\d{2}(:\d{2}(\.\d+)?)?)?"
                         r"(Z|[+-]\d{2}:?\d{2})?$")
 _UNIT_BRACKETS = re.compile(r"^(?P<name>.*?)\s*[\[(](?P<unit>[^\[\]()]*)[\])]\s*$")
+_CONTROL = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x9f]")
 _KEY_VALUE = re.compile(r"^\s*(?P<key>[A-Za-z][\w .-]*?)\s*[:=]\s*(?P<value>.+?)\s*$")
 
 
@@ -94,7 +95,7 @@ def decode(data: bytes, path: Path | str) -> tuple[str, str]:
             text, encoding = data.decode("latin-1"), "latin-1"
         else:
             text, encoding = data[:exc.start].decode("utf-8-sig"), "utf-8-sig"
-    control = sum(1 for ch in text if not ch.isprintable() and ch not in "\r\n\t")
+    control = len(_CONTROL.findall(text))
     if control > max(2, len(text) // 100):
         raise FormatError(f"{path}: binary content ({control} control characters in the "
                           "first bytes), not a text recording")
@@ -252,8 +253,14 @@ def detect_layout(path: Path) -> Layout:
         raise FormatError(f"{path}: no data lines (only comments or blank lines)")
     delimiter, n = _pick_delimiter([ln for _, ln in content])
     decimal = _pick_decimal([ln for _, ln in content], delimiter)
-    split = [(i, split_fields(ln, delimiter)) for i, ln in content]
-    first = next((k for k, (_, f) in enumerate(split) if _is_data(f, n, decimal)), None)
+    split = []
+    first = None
+    for i, ln in content:  # split up to 200 lines past the first data line
+        split.append((i, split_fields(ln, delimiter)))
+        if first is None and _is_data(split[-1][1], n, decimal):
+            first = len(split) - 1
+        if first is not None and len(split) > first + 200:
+            break
     if first is None:
         raise FormatError(f"{path}: no numeric data lines found (delimiter "
                           f"{'whitespace' if delimiter == WHITESPACE else repr(delimiter)})")

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from groanlab.errors import ChannelError, FormatError, RecoveryWarning
+from groanlab.errors import FormatError, RecoveryWarning
 from groanlab.io import columns, quality
 from groanlab.recording import Recording
 
@@ -177,14 +177,9 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     else:
         raise FormatError(f"{path}: no time vector (a variable named t or time) and no "
                           "sample rate (a scalar fs)")
-    wanted = {k: v for k, v in vectors.items() if v.size == n}
-    skipped += [k for k in vectors if k not in wanted]
-    if channels is not None:
-        missing = [c for c in channels if c not in wanted]
-        if missing:
-            raise ChannelError(f"{path}: no channel {missing[0]!r} "
-                               f"(channels: {', '.join(wanted) or 'none'})")
-        wanted = {c: wanted[c] for c in channels}
+    same_length = {k: v for k, v in vectors.items() if v.size == n}
+    skipped += [k for k in vectors if k not in same_length]
+    wanted = columns.select(same_length, channels, where=str(path))
     recovered: list[str] = []
     t = None
     if raw_t is not None:

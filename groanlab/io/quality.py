@@ -164,13 +164,16 @@ def value_problems(name: str, values: np.ndarray, t: np.ndarray | None = None,
     """
     out = []
     label = f"{where}: channel {name!r}"
-    for what, mask in (("NaN", np.isnan(values)), ("inf", np.isinf(values))):
-        count, longest, start = _runs(mask)
-        if count:
-            at = f" at t={t[start]:.6g} s" if t is not None and t.size > start else ""
-            out.append(f"{label}: {count} {what} sample(s), longest run {longest}{at} "
-                       "(kept as recorded)")
-    finite = values[np.isfinite(values)]
+    finite_mask = np.isfinite(values)
+    clean = bool(finite_mask.all())
+    if not clean:
+        for what, mask in (("NaN", np.isnan(values)), ("inf", np.isinf(values))):
+            count, longest, start = _runs(mask)
+            if count:
+                at = f" at t={t[start]:.6g} s" if t is not None and t.size > start else ""
+                out.append(f"{label}: {count} {what} sample(s), longest run {longest}{at} "
+                           "(kept as recorded)")
+    finite = values if clean else values[finite_mask]
     if finite.size >= 2:
         lo, hi = float(finite.min()), float(finite.max())
         if lo == hi:
@@ -179,8 +182,11 @@ def value_problems(name: str, values: np.ndarray, t: np.ndarray | None = None,
             for extreme in (lo, hi):
                 if extreme == 0.0:  # exactly zero is rest (a stick phase), not saturation
                     continue
-                count, longest, _ = _runs(values == extreme)
-                if longest >= CLIP_RUN and count >= CLIP_SHARE * values.size:
+                pinned = values == extreme
+                if np.count_nonzero(pinned) < max(CLIP_RUN, CLIP_SHARE * values.size):
+                    continue
+                count, longest, _ = _runs(pinned)
+                if longest >= CLIP_RUN:
                     out.append(f"{label}: looks clipped: {count} samples pinned at "
                                f"{extreme:g} (runs up to {longest})")
     return out

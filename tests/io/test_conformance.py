@@ -143,16 +143,8 @@ def test_channel_selection_and_missing_channel(made):
     absent = names[0] + " (absent)"
     with pytest.raises(ChannelError, match="no channel"):
         groanlab.read(path, channels=[absent])
-    try:
+    with pytest.raises(ChannelError, match="no channel 'no such channel'"):
         groanlab.read(path, channels=["no such channel"])
-    except ChannelError as exc:
-        assert "no channel 'no such channel'" in str(exc)
-    except groanlab.GroanlabError as exc:
-        # Known gap (reported): the MCAP reader filters topics before checking names,
-        # so a name without 'topic:' gives a FormatError instead of a ChannelError.
-        pytest.xfail(f"{type(exc).__name__} instead of ChannelError: {exc}")
-    else:
-        pytest.fail("reading a missing channel did not raise")
 
 
 def test_unknown_keyword_is_refused(made):
