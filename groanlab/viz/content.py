@@ -20,6 +20,7 @@ import numpy as np
 
 from groanlab.errors import GroanlabError
 from groanlab.recording import Recording, Signal
+from groanlab.signal.intervals import runs
 
 #: Roles shown as time traces, in display order (pad and disc first).
 TRACE_ROLES: tuple[str, ...] = ("pad_accel", "disc_accel", "rel_vel")
@@ -139,13 +140,9 @@ def intervals_from_flag(t: np.ndarray, flag: np.ndarray) -> np.ndarray:
     ndarray, shape (k, 2)
         First and last sample time of each stick run.
     """
-    on = np.asarray(flag) > 0.5
-    if not on.any():
-        return np.empty((0, 2))
-    edges = np.diff(np.concatenate(([0], on.astype(np.int8), [0])))
-    starts = np.flatnonzero(edges == 1)
-    ends = np.flatnonzero(edges == -1) - 1
-    return np.column_stack((t[starts], t[ends]))
+    bounds = runs(np.asarray(flag) > 0.5)
+    return np.column_stack((t[bounds[:, 0]], t[bounds[:, 1] - 1])) if len(bounds) \
+        else np.empty((0, 2))
 
 
 def stick_phases(rec: Recording, analysis: Any = None) -> StickPhases | None:
@@ -156,8 +153,9 @@ def stick_phases(rec: Recording, analysis: Any = None) -> StickPhases | None:
     rec : Recording
         The recording (a simulated one carries a 0/1 ``stick`` channel).
     analysis : Analysis or dict, optional
-        Result of ``groanlab.analysis.analyze`` (fields ``stick_intervals`` and
-        ``breakaways``/``breakaway_times``, in s), or its ``to_dict()``.
+        Result of ``groanlab.analysis.analyze``: a ``stick`` / ``stick_phases`` object with
+        ``intervals`` and ``breakaways`` (s), or ``stick_intervals`` pairs and
+        ``breakaways`` in a dict.
 
     Returns
     -------
@@ -165,10 +163,12 @@ def stick_phases(rec: Recording, analysis: Any = None) -> StickPhases | None:
         ``None`` when neither source knows the stick phases.
     """
     if analysis is not None:
-        raw = _field(analysis, "stick_intervals", "stick_phases")
+        raw = _field(analysis, "stick", "stick_phases", "stick_intervals")
         if raw is not None:
-            intervals = _as_intervals(raw)
-            brk = _field(analysis, "breakaways", "breakaway_times", "breakaway_times_s")
+            # a StickPhases-like object (intervals + breakaways) or a list of pairs
+            holder = raw if hasattr(raw, "intervals") else analysis
+            intervals = _as_intervals(getattr(raw, "intervals", raw))
+            brk = _field(holder, "breakaways", "breakaway_times", "breakaway_times_s")
             breakaways = (intervals[:, 1] if brk is None
                           else np.asarray(brk, dtype=np.float64).reshape(-1))
             return StickPhases(intervals, breakaways, "analysis")

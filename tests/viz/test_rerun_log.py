@@ -172,3 +172,32 @@ def test_every_rerun_call_lives_in_rerun_log():
             if any(n == "rerun" or n.startswith("rerun.") for n in names):
                 importers.append(path.relative_to(pkg).as_posix())
     assert sorted(set(importers)) == ["viz/rerun_log.py"]
+
+
+def test_analysis_object_with_stick_phases_and_psd(tmp_path, measured):
+    """An Analysis-like object: a StickPhases from signal.stickslip, its own rel_vel Signal
+    and PSD, and to_dict() for the summary."""
+    from types import SimpleNamespace
+
+    from groanlab.signal.stickslip import stick_from_mask
+
+    pad = measured.by_role("pad_accel")
+    mask = measured["rel_vel"].values == 0.0
+    phases = stick_from_mask(mask, pad.fs, t0=pad.t0)
+    rel_vel = Signal("rel_vel (analysis)", np.where(mask, 0.0, 0.01), "m/s", fs=pad.fs)
+    f = np.linspace(0, 1000, 11)
+    analysis = SimpleNamespace(stick=phases, rel_vel=rel_vel,
+                               psds={"pad_accel": (f, np.arange(11.0))},
+                               to_dict=lambda: {"n_stick_phases": phases.n_stick_phases})
+    path = tmp_path / "obj.rrd"
+    sent = rerun_log.write_rrd(path, measured=measured, analyses={"measured": analysis})
+    assert sent["measured/stick/breakaway"] == phases.breakaways.size > 10
+    np.testing.assert_array_equal(column(path, "measured/stick/breakaway", "time"),
+                                  np.round(phases.breakaways * 1e9).astype(np.int64))
+    np.testing.assert_array_equal(column(path, "measured/rel_vel", "Scalars:scalars"),
+                                  rel_vel.values)
+    chunk = next(c for c in rrc.RrdReader(path).stream() if c.entity_path == "/measured/psd/pad")
+    bar = chunk.to_record_batch().column("BarChart:values").to_pylist()[0][0]
+    assert bar["buffer"] == list(np.arange(11.0))
+    assert f"| n\\_stick\\_phases | {phases.n_stick_phases} |" in text_document(
+        path, "measured/info")
