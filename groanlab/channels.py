@@ -160,7 +160,9 @@ class Channel:
             return values * self.factor, _role_unit(self.role, self.unit or first.unit)
         if self.sensitivity is not None:
             raw_unit, si_per_unit = SENSITIVITY_UNITS[self.sensitivity_unit]
-            recorded = first.meta.get("raw_unit", first.unit) or raw_unit
+            # the unit the values are in now (readers convert mV to V and keep the
+            # header's unit as meta "raw_unit")
+            recorded = first.unit or first.meta.get("raw_unit") or raw_unit
             scale = 1.0
             if recorded != raw_unit and {recorded, raw_unit} <= {"V", "mV"}:
                 scale = 1e3 if recorded == "V" else 1e-3  # V->mV or mV->V
