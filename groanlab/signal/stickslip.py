@@ -4,21 +4,25 @@ In stick, pad and disc move together: their relative velocity vanishes, and with
 relative acceleration, while both may still vibrate (a common motion cancels in the
 difference). With Coulomb friction the relative acceleration in stick is exactly zero,
 a sharper criterion than the velocity, so the detector works on the relative
-acceleration ``a = pad - disc`` (differentiated when velocities are given):
+acceleration ``a = pad - disc`` (velocities are differentiated first):
 
-1. offsets and slow drift are removed by a zero-phase high-pass;
-2. the noise floor ``sigma`` is measured from the signal itself: first from second
-   differences (which cancel the smooth motion), then again as the robust spread
-   (MAD) of ``a`` inside the stick phases found with the first estimate;
+1. offsets and slow drift are removed by a zero-phase high-pass (mirror edges);
+2. the noise floor ``sigma`` is measured from the signal itself, from second
+   differences (which cancel the smooth motion);
 3. hysteresis: a stick phase starts where ``|a|`` stays below ``enter_sigma * sigma``
    for ``enter_s`` and ends (breakaway) at the first sample above ``exit_sigma *
-   sigma``; the breakaway time is extrapolated back to where ``|a|`` left zero;
-4. quiet runs that are only a slip acceleration passing through zero (a ramp across
-   the run) are rejected, then stick phases shorter than ``min_stick_s`` and slips
-   shorter than ``min_slip_s`` are dropped or merged;
-5. the relative velocity is the integral of ``a``, anchored to zero in every stick phase
-   (a zero-velocity update), which restores the mean sliding speed that integration
-   and high-pass filtering lose.
+   sigma``; quiet runs in which a parabola fitted to ``a`` is not flat (a slip
+   acceleration passing through or touching zero) are rejected, stick phases shorter
+   than ``min_stick_s`` dropped and slips shorter than ``min_slip_s`` merged;
+4. second pass: since ``a = 0`` in stick, the raw difference in the stick phases found
+   *is* the offset and drift; it is subtracted (anchored every ``ANCHOR_PIECE_S``),
+   which keeps long stick phases that a high-pass would wash out, the noise is
+   re-measured inside the stick phases, and step 3 is repeated;
+5. stick phases whose velocity level (the integral of ``a``) differs from their
+   neighbours' are steady sliding, not stick, and are dropped;
+6. the breakaway time is where ``|a|`` last was within one sigma of zero before the
+   exit threshold; the relative velocity is the integral of ``a`` anchored to zero in
+   every stick phase (a zero-velocity update).
 
 Times are seconds from the recording start (``t0`` is the time of the first sample).
 """
@@ -40,6 +44,9 @@ from groanlab.signal.intervals import (
     runs,
     white_noise_sigma,
 )
+
+#: Fewest samples stick detection works on.
+MIN_SAMPLES = 64
 
 #: Longest stretch of a stick phase that gets one offset anchor (s).
 ANCHOR_PIECE_S = 0.02
@@ -136,14 +143,19 @@ def _inner(intervals: np.ndarray, t_lo: float, t_hi: float, tol: float) -> np.nd
     return intervals[keep]
 
 
-def _is_ramp(a: np.ndarray, limit: float) -> bool:
-    """True when a straight-line fit to ``a`` changes by more than ``limit`` across it."""
+def _is_flat(a: np.ndarray, limit: float) -> bool:
+    """True unless a parabola fitted to ``a`` varies by more than ``limit`` across it.
+
+    A slip acceleration passing through zero (a ramp) or touching it (a parabola) leaves a
+    brief quiet run that is not stick; noise around zero in stick fits a flat curve.
+    """
     n = a.size
-    if n < 3:
-        return False
-    i = np.arange(n) - (n - 1) / 2
-    slope = float(np.dot(i, a - a.mean()) / np.dot(i, i))
-    return abs(slope) * (n - 1) > limit
+    if n < 4:
+        return True
+    u = np.linspace(-1.0, 1.0, n)
+    coef = np.polynomial.legendre.legfit(u, a, 2)
+    fitted = np.polynomial.legendre.legval(u, coef)
+    return float(np.ptp(fitted)) <= limit
 
 
 def _quiet_runs(a: np.ndarray, sigma: float, *, enter_sigma: float, exit_sigma: float,
@@ -195,19 +207,17 @@ def relative_motion(pad: np.ndarray, disc: np.ndarray | None, fs: float, *, kind
     Returns
     -------
     rel_acc : ndarray
-        m/s², offset and drift removed by the high-pass (differentiated for velocities).
+        m/s², offset and drift removed by the high-pass.
     raw : ndarray
-        ``pad - disc`` as recorded (m/s² or m/s).
+        ``pad - disc`` as recorded (m/s²; velocities are differentiated).
     """
     pad = np.asarray(pad, dtype=np.float64)
     raw = pad if disc is None else pad - np.asarray(disc, dtype=np.float64)
-    if kind == "accel":
-        rel_acc = highpass(raw, fs, highpass_hz, order=order, edges="mirror")
-    elif kind == "vel":
-        rel_acc = np.gradient(highpass(raw, fs, highpass_hz, order=order, edges="mirror"),
-                              1.0 / fs)
-    else:
+    if kind == "vel":
+        raw = np.gradient(raw, 1.0 / fs)
+    elif kind != "accel":
         raise GroanlabError(f"stick detection: kind must be 'accel' or 'vel', got {kind!r}")
+    rel_acc = highpass(raw, fs, highpass_hz, order=order, edges="mirror")
     return rel_acc, raw
 
 
@@ -270,7 +280,7 @@ def _candidates(rel_acc: np.ndarray, sigma: float, *, enter_sigma: float, exit_s
     """Quiet runs (hysteresis) that are not a slip passing through zero, cleaned."""
     bounds = _quiet_runs(rel_acc, sigma, enter_sigma=enter_sigma, exit_sigma=exit_sigma,
                          enter_n=enter_n)
-    flat = [(a, b) for a, b in bounds if not _is_ramp(rel_acc[a:b], exit_sigma * sigma)]
+    flat = [(a, b) for a, b in bounds if _is_flat(rel_acc[a:b], exit_sigma * sigma)]
     return clean_runs(np.asarray(flat, dtype=np.int64).reshape(-1, 2), min_on=min_stick,
                       min_off=min_slip)
 
@@ -285,6 +295,9 @@ def _check_pair(pad: np.ndarray, disc: np.ndarray | None, fs: float) -> None:
             raise GroanlabError(f"stick detection: {name} channel must be 1-D, got {x.shape}")
         if not np.all(np.isfinite(x)):
             raise GroanlabError(f"stick detection: {name} channel has NaN or infinite samples")
+    if pad.size < MIN_SAMPLES:
+        raise GroanlabError(f"stick detection: {pad.size} samples are too few (need "
+                            f"{MIN_SAMPLES})")
     if disc is not None and disc.shape != pad.shape:
         raise GroanlabError(f"stick detection: pad has {pad.size} samples, disc {disc.size}")
 
@@ -349,11 +362,10 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     # pass 2: offsets and drift taken out by the stick runs themselves (a = 0 in stick),
     # which keeps the velocity levels of long stick phases that a high-pass washes out
     piece = max(sizes["min_stick"], round(ANCHOR_PIECE_S * fs))
-    if kind == "accel" and len(bounds):
-        anchors = _centred_runs(bounds, rel_acc, sigma)
-        rel_acc = anchor_levels(raw, anchors if len(anchors) else bounds, piece=piece)
-    levels = (cumulative_trapezoid(rel_acc, dx=1.0 / fs, initial=0.0) if kind == "accel"
-              else raw - np.median(raw))
+    anchors = _centred_runs(bounds, rel_acc, sigma)
+    if len(anchors):
+        rel_acc = anchor_levels(raw, anchors, piece=piece)
+    levels = cumulative_trapezoid(rel_acc, dx=1.0 / fs, initial=0.0)
     inside = rel_acc[mask_from_runs(bounds, rel_acc.size)]
     if inside.size >= 16:
         sigma = max(robust_sigma(inside), floor)

@@ -1,0 +1,140 @@
+"""Stick phases against exactly known ones (analytic rig generator, no shared code).
+
+The generated recordings (tests/signal/rig_generator.py) have noise RMS 5 % of the
+relative-acceleration RMS on each sensor (7 % on the difference), offsets of 0.7 and
+-0.3 m/s^2, a slow drift (0.05 Hz sine and a ramp, 0.2 m/s^2), a common vibration of
+both sensors, and 16-bit quantisation over +-50 m/s^2, at 10 kHz.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from rig_generator import rig_recording
+
+from groanlab.errors import GroanlabError
+from groanlab.signal.slipevents import groan_episodes
+from groanlab.signal.stickslip import stick_from_mask, stick_from_rel_vel, stick_phases
+
+CASES = {
+    "periodic": {},
+    "random static friction": {"mu_s": (0.56, 0.64), "seed": 3},
+    "wide static friction": {"mu_s": (0.52, 0.7), "seed": 7},
+    "slow drive": {"v_b": 0.03, "seed": 11, "mu_s": (0.58, 0.62)},
+}
+
+
+def _true_rate(breaks: np.ndarray) -> float:
+    return (breaks.size - 1) / (breaks[-1] - breaks[0])
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_stick_phases_match_the_exact_ones(case):
+    truth = rig_recording(**CASES[case])
+    assert truth.noise_rms >= 0.05 * np.sqrt(np.mean(truth.rel_acc**2))
+    assert np.abs(truth.pad).max() < truth.full_scale  # quantised, not clipped
+    found = stick_phases(truth.pad, truth.disc, truth.fs)
+    assert abs(found.stick_fraction - truth.stick.mean()) <= 0.02
+    assert found.stick_slip_frequency_hz == pytest.approx(_true_rate(truth.breakaways),
+                                                          rel=0.01)
+    assert found.breakaways.size == truth.breakaways.size
+    assert np.max(np.abs(found.breakaways - truth.breakaways)) <= 1e-3
+    starts = found.intervals[1:, 0]  # the first phase starts with the recording
+    assert np.max(np.abs(starts - truth.stick_starts[:starts.size])) <= 1e-3
+    assert 0.5 < found.confidence <= 1.0
+
+
+def test_mean_durations_and_counts():
+    truth = rig_recording()
+    found = stick_phases(truth.pad, truth.disc, truth.fs)
+    true_stick = truth.breakaways[1:] - truth.stick_starts[:-1]
+    true_slip = truth.stick_starts - truth.breakaways
+    assert found.mean_stick_s == pytest.approx(true_stick.mean(), abs=5e-4)
+    assert found.mean_slip_s == pytest.approx(true_slip.mean(), abs=5e-4)
+    edges = np.flatnonzero(np.diff(np.r_[0, truth.stick.astype(int), 0]))
+    lengths = edges[1::2] - edges[::2]
+    true_phases = np.count_nonzero(lengths >= 1e-3 * truth.fs)  # min_stick_s = 1 ms
+    assert found.n_stick_phases == true_phases
+
+
+def test_relative_velocity_is_zero_in_stick_and_negative_in_slip():
+    truth = rig_recording()
+    found = stick_phases(truth.pad, truth.disc, truth.fs)
+    v_b = 0.05  # the generator's disc speed: slip velocity peaks near 2 v_b ... 3 v_b
+    assert np.percentile(np.abs(found.rel_vel[truth.stick]), 99) < 0.05 * v_b
+    slip = ~truth.stick
+    # sign: pad - disc; in slip the spring pulls the pad back against the disc's motion
+    assert np.median(found.rel_vel[slip]) < -0.5 * v_b
+
+
+def test_velocity_channels_work_too():
+    truth = rig_recording(seed=5)
+    dt = 1 / truth.fs
+    pad_vel = np.cumsum(truth.pad) * dt  # an (offset-drifting) velocity sensor
+    disc_vel = np.cumsum(truth.disc) * dt
+    found = stick_phases(pad_vel, disc_vel, truth.fs, kind="vel")
+    assert abs(found.stick_fraction - truth.stick.mean()) <= 0.02
+    assert found.stick_slip_frequency_hz == pytest.approx(_true_rate(truth.breakaways),
+                                                          rel=0.01)
+
+
+def test_confidence_falls_as_the_noise_rises():
+    conf = [stick_phases(t.pad, t.disc, t.fs).confidence
+            for t in (rig_recording(noise_ratio=r) for r in (0.02, 0.05, 0.1, 0.2))]
+    assert all(a > b for a, b in zip(conf, conf[1:]))
+    assert conf[-1] < 0.3
+
+
+def test_intermittent_groan_gives_episodes():
+    # holds: the disc pauses for 2 s and 3 s (car stopped), stick all along
+    truth = rig_recording(duration=4.0, holds=[(20, 2.0), (45, 3.0)])
+    found = stick_phases(truth.pad, truth.disc, truth.fs)
+    assert abs(found.stick_fraction - truth.stick.mean()) <= 0.02
+    assert np.max(np.abs(found.breakaways - truth.breakaways)) <= 1e-3
+    episodes = groan_episodes(found)
+    assert [e.n_cycles for e in episodes] == [20, 25, 15]
+    groups = np.split(truth.breakaways, [20, 45])
+    for ep, group in zip(episodes, groups):
+        assert ep.start_s <= group[0] and ep.end_s >= group[-1]
+        assert ep.stick_slip_frequency_hz == pytest.approx(_true_rate(group), rel=0.01)
+        assert 0 < ep.stick_fraction < 1 and ep.rms > 0
+    # an episode ends when the last slip ends (the hold begins)
+    assert episodes[0].end_s == pytest.approx(truth.stick_starts[19], abs=1e-3)
+
+
+def test_pure_sliding_vibration_has_no_stick():
+    fs = 10_000.0
+    t = np.arange(int(2 * fs)) / fs
+    rng = np.random.default_rng(0)
+    pad = 5 * np.sin(2 * np.pi * 30 * t) + 2 * np.sin(2 * np.pi * 71 * t) \
+        + 0.1 * rng.standard_normal(t.size)
+    found = stick_phases(pad, None, fs)
+    assert found.stick_fraction < 0.02
+    assert found.stick_slip_frequency_hz < 1.0
+
+
+def test_rel_vel_and_mask_routes():
+    fs = 1000.0
+    t = np.arange(2000) / fs
+    v = np.clip(np.sin(2 * np.pi * 5 * t + 0.01), 0, None)  # v = 0 half of the time
+    from_v = stick_from_rel_vel(v, fs)
+    assert from_v.stick_fraction == pytest.approx(0.5, abs=0.02)
+    assert from_v.stick_slip_frequency_hz == pytest.approx(5.0, rel=0.01)
+    mask = v == 0
+    from_mask = stick_from_mask(mask, fs, t0=10.0)
+    assert from_mask.stick_fraction == pytest.approx(mask.mean())
+    assert from_mask.breakaways[0] == pytest.approx(10.0 + 0.2, abs=1.5 / fs)
+
+
+@pytest.mark.parametrize("pad,disc,kwargs", [
+    (np.ones(1000), np.ones(1000), {}),
+    (np.r_[np.zeros(500), np.nan, np.zeros(499)], None, {}),
+    (np.zeros((10, 10)), None, {}),
+    (np.random.default_rng(0).standard_normal(1000), np.zeros(999), {}),
+    (np.random.default_rng(0).standard_normal(1000), None, {"kind": "jerk"}),
+    (np.random.default_rng(0).standard_normal(1000), None, {"enter_sigma": 6.0}),
+    (np.random.default_rng(0).standard_normal(10), None, {}),
+])
+def test_bad_input_raises(pad, disc, kwargs):
+    with pytest.raises(GroanlabError):
+        stick_phases(pad, disc, 1000.0, **kwargs)
