@@ -75,7 +75,8 @@ def peak_memory(fn: Callable[[], Any]) -> int:
 def peak_rss(code: str, *, setup: str = "") -> tuple[int, int]:
     """Peak resident memory (bytes) of a fresh Python running ``setup`` then ``code``.
 
-    Every allocator counts (numpy, pandas, pyarrow's pool, C libraries).
+    Every allocator counts (numpy, pandas, pyarrow's pool, C libraries). Read from
+    ``VmHWM`` in ``/proc/self/status`` on Linux (else ``ru_maxrss``).
 
     Returns
     -------
@@ -87,7 +88,12 @@ def peak_rss(code: str, *, setup: str = "") -> tuple[int, int]:
     import sys
     import textwrap
 
-    probe = "import resource; print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)"
+    # VmHWM (Linux) belongs to the new address space; ru_maxrss would carry the parent's
+    # peak over fork + exec, hiding what the child itself used.
+    probe = ("import resource, re, pathlib; st = pathlib.Path('/proc/self/status'); "
+             "m = re.search(r'VmHWM:\\s+(\\d+) kB', st.read_text()) if st.exists() else None; "
+             "print(int(m.group(1)) * 1024 if m else "
+             "resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)")
     script = "\n".join([textwrap.dedent(setup), probe, textwrap.dedent(code), probe])
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                          check=True).stdout.split()

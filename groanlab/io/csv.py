@@ -174,12 +174,14 @@ def _parse_arrow(layout: Layout, cols: list[Column], time: Column | None,
     except pa.ArrowInvalid as exc:
         _raise_cell_error(layout, str(exc))
     out: dict[int, Any] = {}
+    time_key = None if time is None else f"c{time.index}"
     for key in types:
         column = table.column(key)
-        if key == f"c{time.index}" if time is not None else False:
-            out[int(key[1:])] = column  # kept as arrow: nulls and int64 precision
-        else:
-            out[int(key[1:])] = column.to_numpy()
+        # the time column stays arrow (nulls, int64 ns); the others become numpy, and
+        # each arrow column is dropped once converted, so the peak is one column extra
+        out[int(key[1:])] = column if key == time_key else column.to_numpy()
+        del column
+        table = table.drop_columns([key])
     return out, skipped
 
 
