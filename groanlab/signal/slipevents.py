@@ -151,7 +151,8 @@ def force_events(force: np.ndarray, fs: float, *, t0: float = 0.0, despike_s: fl
     zones = runs(smooth - ahead > threshold)
     peaks, troughs, drops = [], [], []
     for start, stop in zones:
-        peak = start + int(np.argmax(smooth[start:stop]))
+        top = smooth[start:stop]
+        peak = stop - 1 - int(np.argmax(top[::-1]))  # last sample of a quantised plateau
         end = min(x.size, stop + lag)
         trough = peak + int(np.argmin(smooth[peak:end]))
         if troughs and peak <= troughs[-1]:

@@ -104,7 +104,7 @@ def _offset_drift_case():
 
 
 def test_integration_with_drift_control_recovers_velocity():
-    t, measured, vel = _offset_drift_case()
+    _t, measured, vel = _offset_drift_case()
     naive = filters.integrate(measured, FS)
     ours = filters.integrate(measured, FS, highpass_hz=2.0)
     core = slice(int(0.5 * FS), int(4.5 * FS))
@@ -117,7 +117,7 @@ def test_integration_with_drift_control_recovers_velocity():
 
 def test_detrend_then_highpass_beats_highpass_alone():
     """The shown improvement: removing the least-squares line before the high-pass."""
-    t, measured, vel = _offset_drift_case()
+    _t, measured, vel = _offset_drift_case()
     raw = np.cumsum(measured) / FS
     raw -= raw[0]
     hp_only = filters.highpass(raw, FS, 2.0)

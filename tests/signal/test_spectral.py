@@ -28,7 +28,7 @@ def test_welch_equals_scipy(detrend, nperseg, noverlap):
 
 def test_chunked_welch_blocks_do_not_change_the_result():
     x = _noisy(100_003, seed=3)
-    f, whole = streaming.welch_chunked(x, 1000.0, nperseg=512, block_bytes=1 << 30)
+    _f, whole = streaming.welch_chunked(x, 1000.0, nperseg=512, block_bytes=1 << 30)
     _, tiny = streaming.welch_chunked(x, 1000.0, nperseg=512, block_bytes=1)  # 1 segment
     np.testing.assert_allclose(tiny, whole, rtol=1e-12)
     _, padded = streaming.welch_chunked(x, 1000.0, nperseg=512, nfft=2048)

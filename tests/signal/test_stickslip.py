@@ -8,6 +8,8 @@ both sensors, and 16-bit quantisation over +-50 m/s^2, at 10 kHz.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from rig_generator import rig_recording
@@ -81,7 +83,7 @@ def test_velocity_channels_work_too():
 def test_confidence_falls_as_the_noise_rises():
     conf = [stick_phases(t.pad, t.disc, t.fs).confidence
             for t in (rig_recording(noise_ratio=r) for r in (0.02, 0.05, 0.1, 0.2))]
-    assert all(a > b for a, b in zip(conf, conf[1:]))
+    assert all(a > b for a, b in itertools.pairwise(conf))
     assert conf[-1] < 0.3
 
 
