@@ -123,7 +123,8 @@ def pick_inputs(rec: Recording, *, pad: str | None = None, disc: str | None = No
              "stick": _find(rec, None, ("stick",))}
     pad_sig = found["pad"]
     pad_kind = None if pad_sig is None else _kind(pad_sig, "pad")
-    disc_sig = _find(rec, disc, ("disc_accel",) if pad_kind == "accel" else ("disc_vel",))
+    disc_roles = ("disc_accel", "disc_vel") if pad_kind != "vel" else ("disc_vel", "disc_accel")
+    disc_sig = _find(rec, disc, disc_roles)
     if disc_sig is not None and pad_sig is not None and _kind(disc_sig, "disc") != pad_kind:
         raise GroanlabError(f"disc channel {disc_sig.name!r} is a {_kind(disc_sig, 'disc')} "
                             f"but pad channel {pad_sig.name!r} a {pad_kind}")

@@ -1,0 +1,159 @@
+"""groanlab.analysis.analyze: channels, features, bad input, the routes without a pad."""
+
+from __future__ import annotations
+
+import json
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent / "signal"))
+from rig_generator import rig_recording
+
+from groanlab.analysis import OPTIONS, Analysis, analyze
+from groanlab.cli.common import to_jsonable
+from groanlab.errors import GroanlabError, ParameterError
+from groanlab.recording import Recording, Signal
+
+KEYS = ("stick_slip_frequency_hz", "stick_fraction", "n_stick_phases", "mean_stick_s",
+        "mean_slip_s", "dominant_frequency_hz", "r200", "spectral_centroid_hz", "episodes",
+        "channels", "settings", "warnings")
+
+
+def _rec(truth, *, pad=None, disc=None, unit="m/s^2", **meta) -> Recording:
+    pad = truth.pad if pad is None else pad
+    disc = truth.disc if disc is None else disc
+    sigs = [Signal("a_pad", pad, unit=unit, fs=truth.fs, meta={"role": "pad_accel"}),
+            Signal("a_disc", disc, unit=unit, fs=truth.fs, meta={"role": "disc_accel"})]
+    return Recording(sigs, {"source": "generated", **meta})
+
+
+@pytest.fixture(scope="module")
+def truth():
+    return rig_recording()
+
+
+def _rate(breaks):
+    return (breaks.size - 1) / (breaks[-1] - breaks[0])
+
+
+def test_features_of_a_rig_recording(truth):
+    result = analyze(_rec(truth))
+    assert isinstance(result, Analysis)
+    data = result.to_dict()
+    assert set(KEYS) <= set(data)
+    json.dumps(to_jsonable(data), allow_nan=False)
+    assert data["stick_fraction"] == pytest.approx(truth.stick.mean(), abs=0.02)
+    assert data["stick_slip_frequency_hz"] == pytest.approx(_rate(truth.breakaways), rel=0.01)
+    # the pad displacement's dominant line is the stick-slip fundamental
+    assert data["dominant_frequency_hz"] == pytest.approx(_rate(truth.breakaways), rel=0.01)
+    assert 0.99 < data["r200"] <= 1.0  # a 15 Hz groan: almost all power below 200 Hz
+    assert data["channels"] == {"pad_accel": "a_pad", "disc_accel": "a_disc"}
+    assert data["settings"]["stick_method"] == "pad-disc relative acceleration"
+    assert len(data["episodes"]) == 1 and data["warnings"] == []
+    assert np.max(np.abs(result.breakaways - truth.breakaways)) <= 1e-3
+    assert result.stick_signal.values.mean() == pytest.approx(data["stick_fraction"])
+    assert result.rel_vel.unit == "m/s" and result.rel_vel.role == "rel_vel"
+
+
+def test_window_and_velocity_channels(truth):
+    result = analyze(_rec(truth), t_from=1.0, t_to=3.0)
+    inside = truth.breakaways[(truth.breakaways > 1.0) & (truth.breakaways < 3.0)]
+    assert result.breakaways.size == inside.size
+    assert np.max(np.abs(result.breakaways - inside)) <= 1e-3
+    vel = analyze(_rec(truth, pad=np.cumsum(truth.pad) / truth.fs,
+                       disc=np.cumsum(truth.disc) / truth.fs, unit="m/s"))
+    assert vel.channels == {"pad_vel": "a_pad", "disc_vel": "a_disc"}
+    assert vel["stick_fraction"] == pytest.approx(truth.stick.mean(), abs=0.02)
+
+
+def test_without_a_disc_channel_the_disc_moves_at_constant_speed():
+    truth = rig_recording(common=0.0, seed=4)
+    rec = Recording([Signal("pad", truth.pad, unit="m/s^2", fs=truth.fs,
+                            meta={"role": "pad_accel"})])
+    with pytest.warns(UserWarning, match="no disc channel"):
+        result = analyze(rec)
+    assert result["stick_fraction"] == pytest.approx(truth.stick.mean(), abs=0.02)
+    assert any("no disc" in w for w in result.warnings)
+
+
+def test_options_are_checked(truth):
+    rec = _rec(truth)
+    with pytest.raises(ParameterError, match="unknown option"):
+        analyze(rec, exit_sigmas=4)
+    with pytest.raises(ParameterError, match="min_cycles"):
+        analyze(rec, min_cycles=2.5)
+    with pytest.raises(ParameterError, match="highpass"):
+        analyze(rec, highpass_hz=0.0)
+    assert analyze(rec, exit_sigma=6.0).settings["exit_sigma"] == 6.0
+    assert set(OPTIONS) <= set(analyze(rec).settings)
+
+
+def test_bad_channels_give_errors(truth):
+    n = truth.pad.size
+    with pytest.raises(GroanlabError, match="constant"):
+        analyze(_rec(truth, pad=np.full(n, 0.3)))
+    with pytest.raises(GroanlabError, match="too few"):
+        analyze(_rec(truth, pad=np.full(n, np.nan)))
+    with pytest.raises(GroanlabError, match="too few"):
+        analyze(_rec(truth), t_from=1.0, t_to=1.004)
+    with pytest.raises(GroanlabError, match="no channel 'nope'"):
+        analyze(_rec(truth), pad="nope")
+    volts = Recording([Signal("v", truth.pad, unit="V", fs=truth.fs)])
+    with pytest.raises(GroanlabError, match="neither m/s"):
+        analyze(volts, pad="v")
+
+
+def test_damaged_channels_give_warnings(truth):
+    pad = truth.pad.copy()
+    pad[1000:1050] = np.nan
+    with warnings.catch_warnings(record=True):
+        warnings.simplefilter("always")
+        holed = analyze(_rec(truth, pad=pad))
+    assert any("NaN" in w for w in holed.warnings)
+    assert holed["stick_fraction"] == pytest.approx(truth.stick.mean(), abs=0.02)
+    clipped = np.clip(truth.pad, -15.0, 15.0)
+    with warnings.catch_warnings(record=True):
+        warnings.simplefilter("always")
+        result = analyze(_rec(truth, pad=clipped))
+    assert any("clipped" in w for w in result.warnings)
+
+
+def test_simulated_channels_without_a_pad():
+    fs = 1000.0
+    t = np.arange(4000) / fs
+    v = np.clip(np.sin(2 * np.pi * 5 * t + 0.01), 0, None)
+    rec = Recording([Signal("rel_vel", v, unit="m/s", fs=fs, meta={"role": "rel_vel"}),
+                     Signal("stick", (v == 0).astype(float), unit="1", fs=fs,
+                            meta={"role": "stick"})], {"synthetic": True})
+    with warnings.catch_warnings(record=True):
+        warnings.simplefilter("always")
+        result = analyze(rec)
+    assert result.settings["stick_method"] == "stick channel"
+    assert result["stick_fraction"] == pytest.approx(0.5, abs=0.01)
+    assert result["stick_slip_frequency_hz"] == pytest.approx(5.0, rel=0.01)
+    assert any("no pad channel" in w for w in result.warnings)
+    only_v = Recording([rec["rel_vel"]])
+    with warnings.catch_warnings(record=True):
+        warnings.simplefilter("always")
+        assert analyze(only_v).settings["stick_method"] == "rel_vel threshold"
+
+
+def test_friction_force_route_on_measured_data():
+    path = Path("/work/shared/datasets/colas2019-stickslip/k1002Nm_v42.mat")
+    if not path.exists():
+        pytest.skip(f"{path} not available")
+    import groanlab
+
+    with warnings.catch_warnings(record=True):
+        warnings.simplefilter("always")
+        rec = groanlab.read(path)
+        result = analyze(rec, force="Fnorm")
+    assert result.settings["stick_method"] == "friction-force drops"
+    assert 500 <= result["n_force_events"] <= 620
+    assert result["stick_slip_frequency_hz"] == pytest.approx(1 / result["mean_force_period_s"],
+                                                              rel=0.02)
+    assert result.channels == {"friction_force": "Fnorm"}
