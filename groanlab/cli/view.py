@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from collections.abc import Mapping
 from typing import Any
 
@@ -119,5 +120,14 @@ def run(args: argparse.Namespace) -> int:
     emit(args, data, summary_text)
     if target == "serve_web":
         sys.stdout.flush()
-        rerun_log.serve_forever(stream)
+        serve_until_interrupted(stream)
     return 0
+
+
+def serve_until_interrupted(stream, *, poll_s: float = 0.5) -> None:
+    """Keep the stream (and the web viewer it serves) alive until Ctrl-C."""
+    try:
+        while True:
+            time.sleep(poll_s)
+    except KeyboardInterrupt:
+        stream.disconnect()

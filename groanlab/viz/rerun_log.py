@@ -23,7 +23,6 @@ Timelines: ``time`` (seconds from the recording start, DESIGN.md "Contracts") an
 from __future__ import annotations
 
 import os
-import time
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -76,12 +75,15 @@ class SeriesLog:
         Entity path -> number of samples sent on the ``time`` timeline.
     ranges : dict
         Entity path -> (min, max) of the finite values, for the blueprint's y axes.
+    spectra : set
+        Entity paths of the PSD bar charts.
     """
 
     def __init__(self, stream) -> None:
         self.stream = stream
         self.counts: dict[str, int] = {}
         self.ranges: dict[str, tuple[float, float]] = {}
+        self.spectra: set[str] = set()
 
     def series(self, path: str, rec: Recording, t: np.ndarray, values: np.ndarray, *,
                name: str, color: tuple[int, int, int], points: bool = False) -> None:
@@ -168,7 +170,7 @@ def log_recording(log: SeriesLog, rec: Recording, *, analysis: Any = None, pad: 
         path = f"{kind}/channels/{entity_part(sig.name)}"
         log.series(path, rec, sig.t, sig.values, name=_series_name(kind, sig.name, sig),
                    color=light)
-    _log_spectra(log.stream, rec, kind, analysis, pad=pad, disc=disc)
+    _log_spectra(log, rec, kind, analysis, pad=pad, disc=disc)
     log.stream.log(f"{kind}/info", _rr().TextDocument(recording_markdown(rec, analysis),
                                                       media_type="text/markdown"), static=True)
 
@@ -197,16 +199,17 @@ def _log_stick(log: SeriesLog, rec: Recording, kind: str, analysis: Any,
                    points=True)
 
 
-def _log_spectra(stream, rec: Recording, kind: str, analysis: Any, *, pad: str | None,
-                 disc: str | None) -> None:
+def _log_spectra(log: SeriesLog, rec: Recording, kind: str, analysis: Any, *,
+                 pad: str | None, disc: str | None) -> None:
     rr = _rr()
     for part, role, chosen in (("pad", "pad_accel", pad), ("disc", "disc_accel", disc)):
         found = content.spectrum(rec, role, analysis, channel=chosen)
         if found is None:
             continue
         f, s, _unit = found
-        stream.log(f"{kind}/psd/{part}",
-                   rr.BarChart(s, abscissa=f, color=content.KIND_COLORS[kind]), static=True)
+        log.stream.log(f"{kind}/psd/{part}",
+                       rr.BarChart(s, abscissa=f, color=content.KIND_COLORS[kind]), static=True)
+        log.spectra.add(f"{kind}/psd/{part}")
 
 
 def log_validation(stream, validation: Mapping[str, Any]) -> None:
@@ -256,9 +259,12 @@ def default_blueprint(log: SeriesLog, *, kinds: list[str], has_validation: bool)
     for kind in kinds:
         if _has_prefix(log, f"{kind}/channels"):
             left.append(view([f"{kind}/channels"], f"other channels · {kind}"))
-    right = [rrb.BarChartView(origin="/", contents=[f"{k}/psd/{part}" for k in kinds],
-                              name=f"PSD {part} acceleration ((m/s^2)^2/Hz over Hz)")
-             for part in ("pad", "disc")]
+    right = []
+    for part in ("pad", "disc"):
+        paths = [f"{k}/psd/{part}" for k in kinds if f"{k}/psd/{part}" in log.spectra]
+        if paths:
+            right.append(rrb.BarChartView(origin="/", contents=paths, name=(
+                f"PSD {part} acceleration ((m/s^2)^2/Hz over Hz)")))
     if has_validation:
         right.append(rrb.TextDocumentView(origin="validation/metrics", name="metrics"))
     right += [rrb.TextDocumentView(origin=f"{k}/info", name=f"{k} recording") for k in kinds]
@@ -389,12 +395,3 @@ def log_live(target: str, *, url: str | None = None, web_port: int | None = None
                      validation=validation, pad=pad, disc=disc, highpass_hz=highpass_hz)
     stream.flush()
     return stream, served, counts
-
-
-def serve_forever(stream, *, poll_s: float = 0.5) -> None:
-    """Keep ``stream`` (and its servers) alive until Ctrl-C."""
-    try:
-        while True:
-            time.sleep(poll_s)
-    except KeyboardInterrupt:
-        stream.disconnect()

@@ -127,3 +127,36 @@ def test_view_connects_to_a_running_rerun_server(tmp_path, capsys, rig_csv):
         os.killpg(proc.pid, signal.SIGTERM)
         proc.wait(timeout=30)
     assert temporal_row_counts(saved) == expected
+
+
+def test_view_serves_the_web_viewer_until_interrupted(tmp_path, rig_csv):
+    """``--serve-web`` serves the bundled web viewer over HTTP; Ctrl-C ends it cleanly."""
+    import sys
+    import urllib.request
+
+    web, grpc = _free_port(), _free_port()
+    proc = subprocess.Popen([sys.executable, "-m", "groanlab", "view", str(rig_csv),
+                             "--serve-web", "--web-port", str(web), "--grpc-port", str(grpc),
+                             "--json"], env=rerun_env(tmp_path / "home"),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                page = urllib.request.urlopen(f"http://127.0.0.1:{web}/", timeout=5).read()
+                break
+            except OSError:
+                assert time.monotonic() < deadline and proc.poll() is None, proc.stderr.read()
+                time.sleep(0.3)
+        assert b"<html" in page.lower() and b"rerun" in page.lower()
+        lines = []  # the JSON summary is printed once everything is logged
+        while not lines or lines[-1] != "}\n":
+            lines.append(proc.stdout.readline())
+            assert lines[-1], proc.stderr.read()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0, err
+    data = json.loads("".join(lines))
+    assert data["target"] == "serve_web" and data["url"].endswith(f":{grpc}/proxy")
+    assert data["samples"] == sum(data["entities"].values()) > 0
