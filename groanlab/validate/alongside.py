@@ -163,7 +163,7 @@ def simulate_alongside(model: Model, *, fs: float, n: int, t0: float = 0.0,
     """
     if transient_s < 0:
         raise ParameterError(f"transient_s must be >= 0, got {transient_s:g}")
-    skip = int(round(transient_s * fs))
+    skip = round(transient_s * fs)
     sim = simulate(model, duration=(skip + n - 1) / fs, fs=fs)
     missing = [r for r in roles if r not in sim.roles]
     if missing:

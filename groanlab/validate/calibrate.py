@@ -41,10 +41,9 @@ from scipy.stats import qmc
 from groanlab.atomic import atomic_open
 from groanlab.errors import GroanlabError, ParameterError
 from groanlab.parallel import parallel_map
-from groanlab.recording import Recording
 from groanlab.validate import metrics as mx
-from groanlab.validate.alongside import build_model, measurement, operating_conditions
-from groanlab.validate.compare import analyse, run_alongside
+from groanlab.validate.alongside import build_model, measurement
+from groanlab.validate.compare import Alongside, alongside, analyse, run_alongside
 from groanlab.validate.observe import Observation
 from groanlab.validate.sensor import SENSOR_ROLES
 from groanlab.validate.spec import ValidationSpec
@@ -57,7 +56,7 @@ FEATURE_REL_FLOOR = 0.005
 #: Residual given to a feature the model does not produce (no stick-slip at all).
 MISSING_RESIDUAL = 1e3
 #: Relative singular value below which a parameter direction counts as unidentifiable.
-IDENTIFIABILITY_RCOND = 1e-2
+IDENTIFIABILITY_RCOND = 0.05
 #: Finite-difference step of the local stage, as a fraction of each parameter's range.
 DIFF_STEP = 0.01
 #: Central-difference step of the Jacobian at the optimum, relative to the value.
@@ -160,8 +159,7 @@ class _Problem:
     """Everything a trial needs; picklable, so trials can run in worker processes."""
 
     spec: ValidationSpec
-    conditions: dict[str, Any]
-    meas_rec: Recording
+    how: Alongside
     base_params: dict[str, float]
     friction: str
     names: tuple[str, ...]
@@ -174,8 +172,7 @@ def _residuals(theta: np.ndarray, problem: _Problem) -> np.ndarray:
     values = dict(zip(problem.names, theta, strict=True))
     params = physical_params(values, problem.base_params, problem.friction)
     try:
-        _, sim_rec = run_alongside(problem.spec, problem.meas_rec, params=params,
-                                   conditions=problem.conditions)
+        _, sim_rec = run_alongside(problem.spec, problem.how, params=params)
         model = feature_vector(analyse(sim_rec, problem.spec), problem.roles)
     except ParameterError:
         return np.full(problem.target.size, MISSING_RESIDUAL)
@@ -236,7 +233,7 @@ def _global_stage(problem: _Problem, lower: np.ndarray, upper: np.ndarray,
     if n_points <= 0:
         return start, 0
     sobol = qmc.Sobol(d=start.size, scramble=True, seed=0)
-    points = qmc.scale(sobol.random(2 ** int(math.ceil(math.log2(n_points)))), lower, upper)
+    points = qmc.scale(sobol.random(2 ** math.ceil(math.log2(n_points))), lower, upper)
     trials = [start, *points]
     residuals = parallel_map(functools.partial(_residuals, problem=problem), trials,
                              scheduler=scheduler, workers=workers, progress=progress)
@@ -273,14 +270,16 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     """
     if not params:
         raise GroanlabError("nothing to fit: give --fit NAME=LOW:HIGH")
+    unconditioned = build_model(spec.model, {})  # bad names fail before any reading
+    _check_names(params, unconditioned.params, unconditioned.friction)
     if recording is None:
         paths = spec.recording_paths()
         if len(paths) != 1:
             raise GroanlabError(f"fit needs one recording, the spec names {len(paths)}")
         recording = paths[0]
     meas_rec = measurement(spec, recording)
-    conditions = operating_conditions(meas_rec, spec.conditions)
-    model = build_model(spec.model, conditions)
+    how = alongside(spec, meas_rec)
+    model = build_model(spec.model, how.conditions)
     starts = _check_names(params, model.params, model.friction)
     roles = tuple(r for r in SENSOR_ROLES if r in meas_rec.roles)
     meas = analyse(meas_rec, spec)
@@ -290,7 +289,7 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
                             "(stick-slip features are missing)")
     segs = [feature_vector(analyse(meas_rec, spec, t_from=a, t_to=b), roles)
             for a, b in mx.segment_bounds(meas_rec.t_start, meas_rec.t_end, spec.segments)]
-    problem = _Problem(spec, conditions, meas_rec, dict(model.params), model.friction,
+    problem = _Problem(spec, how, dict(model.params), model.friction,
                        tuple(p.name for p in params), target, feature_sigma(target, segs),
                        roles)
     lower = np.array([p.lower for p in params])

@@ -167,7 +167,7 @@ def _nrmse(meas: Observation, sim: Observation) -> float:
     """Aligned NRMSE of a window of NRMSE_WINDOW_CYCLES cycles in the middle."""
     x_m, x_s = meas.accel["pad_accel"], sim.accel["pad_accel"]
     f0 = _num(meas.features, "stick_slip_frequency_hz")
-    period = int(round(meas.fs / f0)) if math.isfinite(f0) and f0 > 0 else x_m.size // 8
+    period = round(meas.fs / f0) if math.isfinite(f0) and f0 > 0 else x_m.size // 8
     width = min(NRMSE_WINDOW_CYCLES * period, x_m.size // 2)
     if width < 8:
         return math.nan
@@ -223,18 +223,50 @@ def _segment_pairs(meas_rec: Recording, sim_rec: Recording, spec: ValidationSpec
     return pairs
 
 
-def run_alongside(spec: ValidationSpec, meas_rec: Recording, *,
-                  params: Mapping[str, float] | None = None,
-                  conditions: Mapping[str, Any] | None = None) -> tuple[Model, Recording]:
-    """Build the model for ``meas_rec`` and simulate its sensor view over the same window."""
-    if conditions is None:
-        conditions = operating_conditions(meas_rec, spec.conditions)
-    model = build_model(spec.model, conditions, params)
+@dataclass(frozen=True)
+class Alongside:
+    """How to run the model alongside one recording (picklable, for worker processes).
+
+    Attributes
+    ----------
+    fs : float
+        Sample rate (Hz) of the recording.
+    n : int
+        Samples in its window.
+    t0 : float
+        Time (s) of the window's first sample.
+    roles : tuple of str
+        Sensor roles it records.
+    sensor : dict
+        Sensor errors of the simulated view (:func:`sensor_settings`).
+    conditions : dict
+        :func:`~groanlab.validate.alongside.operating_conditions` of the recording.
+    """
+
+    fs: float
+    n: int
+    t0: float
+    roles: tuple[str, ...]
+    sensor: dict[str, Any]
+    conditions: dict[str, Any]
+
+
+def alongside(spec: ValidationSpec, meas_rec: Recording) -> Alongside:
+    """The :class:`Alongside` settings of the measured recording ``meas_rec``."""
     pad = meas_rec.by_role("pad_accel")
-    sim_rec = simulate_alongside(model, fs=pad.rate, n=pad.n, t0=pad.t0,
-                                 transient_s=spec.model.transient_s,
-                                 sensor=sensor_settings(spec, meas_rec),
-                                 roles=tuple(r for r in SENSOR_ROLES if r in meas_rec.roles))
+    return Alongside(pad.rate, pad.n, pad.t0,
+                     tuple(r for r in SENSOR_ROLES if r in meas_rec.roles),
+                     sensor_settings(spec, meas_rec),
+                     operating_conditions(meas_rec, spec.conditions))
+
+
+def run_alongside(spec: ValidationSpec, how: Alongside, *,
+                  params: Mapping[str, float] | None = None) -> tuple[Model, Recording]:
+    """Build the model (with ``params`` on top of the spec's) and simulate its sensors."""
+    model = build_model(spec.model, how.conditions, params)
+    sim_rec = simulate_alongside(model, fs=how.fs, n=how.n, t0=how.t0,
+                                 transient_s=spec.model.transient_s, sensor=how.sensor,
+                                 roles=how.roles)
     return model, sim_rec
 
 
@@ -277,6 +309,7 @@ def validate(spec: ValidationSpec | str | Path, *, recording: str | Path | None 
     """
     if not isinstance(spec, ValidationSpec):
         spec = load_spec(spec)
+    build_model(spec.model, {})  # unknown preset, law or parameter: say so before reading
     if recording is None:
         paths = spec.recording_paths()
         if len(paths) != 1:
@@ -284,8 +317,8 @@ def validate(spec: ValidationSpec | str | Path, *, recording: str | Path | None 
                                 "a batch (groanlab validate with a glob or folder)")
         recording = paths[0]
     meas_rec = measurement(spec, recording)
-    conditions = operating_conditions(meas_rec, spec.conditions)
-    model, sim_rec = run_alongside(spec, meas_rec, conditions=conditions)
+    how = alongside(spec, meas_rec)
+    model, sim_rec = run_alongside(spec, how)
     meas, sim = analyse(meas_rec, spec), analyse(sim_rec, spec)
     table = score(meas, sim, spec, segments=_segment_pairs(meas_rec, sim_rec, spec))
     failed = [name for name, row in table.items() if not row["pass"]]
@@ -296,7 +329,7 @@ def validate(spec: ValidationSpec | str | Path, *, recording: str | Path | None 
         "metrics": table,
         "model": {"name": model.name, "friction": model.friction, "params": dict(model.params),
                   "conditions": model.conditions(),
-                  "condition_sources": conditions["sources"],
+                  "condition_sources": how.conditions["sources"],
                   "transient_s": spec.model.transient_s},
         "recording": {"path": str(recording), "format": meas_rec.meta.get("format"),
                       "t_from_s": pad.t0, "t_to_s": pad.t_end, "fs_hz": pad.rate,
@@ -305,7 +338,7 @@ def validate(spec: ValidationSpec | str | Path, *, recording: str | Path | None 
                                    for s in meas_rec if s.role}},
         "features": {"measured": meas.features, "model": sim.features},
         "settings": {"analysis": analysis_options(spec), "segments": spec.segments,
-                     "sensor": sensor_settings(spec, meas_rec)},
+                     "sensor": how.sensor},
         "software": software(),
     }
     return Validation(result, meas_rec, sim_rec,

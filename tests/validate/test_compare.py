@@ -1,0 +1,81 @@
+"""Validation against a rig-like recording of caliper-disc-2dof: the metrics discriminate."""
+
+from __future__ import annotations
+
+import json
+import warnings
+
+import pytest
+
+from groanlab.validate.compare import validate
+from groanlab.validate.metrics import METRICS
+from groanlab.validate.spec import load_spec, with_overrides
+
+from validate_rig import PISTON_AREA, PRESSURE_BAR, STRUCTURE
+
+
+@pytest.fixture(scope="module")
+def outcomes(rig_dir):
+    spec = load_spec(rig_dir / "spec.toml")
+    delta = STRUCTURE["mu_s"] - STRUCTURE["mu_k"]
+    cases = {"own": {}, "k1_halved": {"k1": STRUCTURE["k1"] / 2},
+             "delta_mu_doubled": {"mu_s": STRUCTURE["mu_k"] + 2 * delta}}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return {name: validate(with_overrides(spec, {"model": {"params": p}}))
+                for name, p in cases.items()}
+
+
+def test_own_model_passes_every_metric(outcomes):
+    result = outcomes["own"].result
+    assert result["verdict"] == "pass", result["failed"]
+    assert set(result["metrics"]) == set(METRICS)
+    metrics = result["metrics"]
+    # the same trajectory seen through other sensors: features agree far inside tolerance
+    assert abs(metrics["stick_slip_frequency_error"]["value"]) < 0.01
+    assert abs(metrics["stick_fraction_difference"]["value"]) < 0.01
+    assert metrics["rms_ratio_pad_accel"]["value"] == pytest.approx(1.0, abs=0.01)
+    assert metrics["nrmse_aligned"]["value"] < 0.05
+    for row in metrics.values():
+        assert set(row) >= {"value", "tolerance", "pass", "uncertainty", "unit",
+                            "description"}
+
+
+def test_conditions_come_from_recorded_pressure_and_wheel_speed(outcomes):
+    model = outcomes["own"].result["model"]
+    assert model["conditions"]["normal_force"] == pytest.approx(
+        PRESSURE_BAR * 1e5 * PISTON_AREA, rel=2e-3)
+    assert model["conditions"]["sliding_speed"] == pytest.approx(0.02, rel=2e-3)
+    assert "brake_pressure" in model["condition_sources"]["normal_force"]
+    assert "wheel_speed" in model["condition_sources"]["sliding_speed"]
+
+
+def test_k1_halved_fails_on_frequency_and_amplitude(outcomes):
+    result = outcomes["k1_halved"].result
+    assert result["verdict"] == "fail"
+    failed = set(result["failed"])
+    assert {"stick_slip_frequency_error", "dominant_frequency_error", "mean_stick_error",
+            "mean_slip_error", "rms_ratio_pad_accel", "psd_log_spectral_distance",
+            "limit_cycle_distance", "nrmse_aligned"} <= failed
+    assert "r200_difference" not in failed  # all energy below 200 Hz either way
+
+
+def test_delta_mu_doubled_fails_on_stick_and_amplitude(outcomes):
+    result = outcomes["delta_mu_doubled"].result
+    assert result["verdict"] == "fail"
+    failed = set(result["failed"])
+    assert {"stick_slip_frequency_error", "mean_stick_error", "stick_fraction_difference",
+            "rms_ratio_pad_accel", "rms_ratio_disc_accel", "limit_cycle_distance"} <= failed
+    # the slips last about as long: this is not a stiffness error
+    assert "mean_slip_error" not in failed
+
+
+def test_result_is_json_in_the_design_shape(outcomes):
+    result = outcomes["own"].result
+    text = json.dumps(result, allow_nan=True)
+    back = json.loads(text)
+    assert back["verdict"] in ("pass", "fail")
+    assert back["model"]["name"] == "caliper-disc-2dof"
+    assert back["model"]["friction"] == "coulomb"
+    assert back["recording"]["fs_hz"] == 4000.0
+    assert set(back["software"]) >= {"groanlab", "numpy", "scipy"}
