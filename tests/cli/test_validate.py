@@ -12,7 +12,7 @@ import pytest
 from groanlab.cli import main
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "validate"))
-from validate_rig import STRUCTURE, rig_recording, spec_text  # noqa: E402
+from validate_rig import STRUCTURE, rig_recording, spec_text
 
 
 @pytest.fixture(scope="module")
@@ -83,7 +83,7 @@ def test_human_output_is_a_metric_table(rig, capsys):
     (["fit", "{d}/spec.toml", "--fit", "k1=2:1"], "LOW < HIGH"),
 ])
 def test_bad_input_exits_2_with_one_error_line(rig, capsys, args, message):
-    code, out, err = run([a.format(d=rig) for a in args], capsys)
+    code, _out, err = run([a.format(d=rig) for a in args], capsys)
     assert code == 2
     lines = err.strip().splitlines()
     assert len([ln for ln in lines if ln.startswith("error:")]) == 1, err
@@ -101,7 +101,7 @@ def test_spec_error_names_the_line(rig, capsys):
 
 
 def test_report_and_rrd_are_written(rig, capsys, tmp_path):
-    code, out, err = run(["validate", str(rig / "spec.toml"), "--report",
+    code, _out, err = run(["validate", str(rig / "spec.toml"), "--report",
                           str(tmp_path / "rep"), "--rrd", str(tmp_path / "v.rrd")], capsys)
     assert code == 0, err
     assert (tmp_path / "v.rrd").stat().st_size > 0

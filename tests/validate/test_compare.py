@@ -6,12 +6,11 @@ import json
 import warnings
 
 import pytest
+from validate_rig import PISTON_AREA, PRESSURE_BAR, STRUCTURE
 
 from groanlab.validate.compare import validate
 from groanlab.validate.metrics import METRICS
 from groanlab.validate.spec import load_spec, with_overrides
-
-from validate_rig import PISTON_AREA, PRESSURE_BAR, STRUCTURE
 
 
 @pytest.fixture(scope="module")

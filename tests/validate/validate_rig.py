@@ -13,6 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+
 from groanlab.io import write
 from groanlab.models.presets import preset
 from groanlab.recording import Recording, Signal
