@@ -39,7 +39,6 @@ is refused (resample it first, or write MCAP, which keeps each channel's own tim
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import re
@@ -52,10 +51,8 @@ import pandas as pd
 
 from groanlab.atomic import atomic_open
 from groanlab.errors import FormatError, GroanlabError, RecoveryWarning
-from groanlab.io import columns, quality
+from groanlab.io import columns, csvparse, quality
 from groanlab.io.csvlayout import (
-    COMMENT_PREFIXES,
-    WHITESPACE,
     Column,
     Layout,
     decode,
@@ -136,80 +133,21 @@ def _time_column(layout: Layout, fs: float | None) -> tuple[Column | None, float
     return None, None
 
 
-def _parse_arrow(layout: Layout, cols: list[Column], time: Column | None,
-                 time_int: bool) -> tuple[dict[int, Any], list[str]]:
-    import pyarrow as pa
-    import pyarrow.csv as pacsv
-
-    skipped: list[str] = []
-
-    def on_invalid(row: Any) -> str:
-        if not row.text.lstrip().startswith(COMMENT_PREFIXES):
-            skipped.append(row.text)
-        return "skip"
-
-    names = [f"c{i}" for i in range(layout.n_fields)]
-    types = {f"c{c.index}": pa.float64() for c in cols}
-    if time is not None:
-        types[f"c{time.index}"] = (pa.string() if time.kind == "timestamp"
-                                   else pa.int64() if time_int else pa.float64())
-    if layout.delimiter == WHITESPACE:
-        with open(layout.path, encoding=layout.encoding, errors="replace") as fh:
-            text = "\n".join("\t".join(line.split()) for line in fh)
-        source: Any = io.BytesIO(text.encode())
-        delimiter, encoding = "\t", "utf8"
-    else:
-        source, delimiter = str(layout.path), layout.delimiter
-        encoding = "latin-1" if layout.encoding == "latin-1" else "utf8"
-    try:
-        table = pacsv.read_csv(
-            source,
-            read_options=pacsv.ReadOptions(skip_rows=layout.data_line, column_names=names,
-                                           encoding=encoding, block_size=1 << 20),
-            parse_options=pacsv.ParseOptions(delimiter=delimiter,
-                                             invalid_row_handler=on_invalid),
-            convert_options=pacsv.ConvertOptions(column_types=types,
-                                                 include_columns=list(types),
-                                                 decimal_point=layout.decimal))
-    except pa.ArrowInvalid as exc:
-        _raise_cell_error(layout, str(exc))
-    out: dict[int, Any] = {}
-    time_key = None if time is None else f"c{time.index}"
-    for key in types:
-        column = table.column(key)
-        # the time column stays arrow (nulls, int64 ns); the others become numpy, and
-        # each arrow column is dropped once converted, so the peak is one column extra
-        out[int(key[1:])] = column if key == time_key else column.to_numpy()
-        del column
-        table = table.drop_columns([key])
-    return out, skipped
-
-
-def _raise_cell_error(layout: Layout, message: str) -> None:
-    m = re.search(r"column #(\d+).*invalid value '(.*)'", message, re.S)
-    if not m:
-        raise FormatError(f"{layout.path}: unreadable CSV ({message.splitlines()[0]})")
-    index, value = int(m.group(1)), m.group(2)
-    col = layout.columns[index] if index < layout.n_fields else None
-    hits = locate_rows(layout, bad_value=(index, value))
-    where = f"{layout.path}:{hits[0][0]}" if hits else str(layout.path)
-    name = col.header or col.name if col else f"#{index + 1}"
-    raise FormatError(f"{where}: column {index + 1} ({name!r}): {value[:40]!r} is not a number")
-
-
-def _time_seconds(layout: Layout, time: Column, raw: Any, scale: float | None
+def _time_seconds(layout: Layout, time: Column, body: csvparse.Body, scale: float | None
                   ) -> tuple[np.ndarray, np.ndarray, int | None, dict[str, Any]]:
     """Seconds from the first sample, the rows kept, ``start_ns`` and time metadata."""
-    import pyarrow.compute as pac
-
-    keep = ~np.asarray(pac.is_null(raw).to_numpy(zero_copy_only=False), dtype=bool)
-    values = pac.drop_null(raw).to_numpy(zero_copy_only=False)
+    keep = body.time_valid.copy()
+    values = body.time[keep]
     label = f"column {time.header or time.name!r}"
     if time.kind == "timestamp":
         try:
-            ns = pd.to_datetime(values, format="ISO8601", utc=True).as_unit("ns").asi8
+            stamps = pd.to_datetime(values, format="ISO8601", utc=True).as_unit("ns")
         except (ValueError, TypeError) as exc:
             raise FormatError(f"{layout.path}: time {label}: {exc}".split("\n")[0]) from None
+        missing = np.asarray(stamps.isna())
+        if missing.any():
+            keep[np.flatnonzero(keep)[missing]] = False
+        ns = stamps.asi8[~missing]
         if values.size == 0:
             raise FormatError(f"{layout.path}: time {label} has no values")
         t, start, offset = (ns - ns.min()) * 1e-9, int(ns.min()), 0.0
@@ -247,7 +185,7 @@ def _unique_names(cols: list[Column], where: Path) -> tuple[list[str], list[str]
 
 def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
          t_from: float | None = None, t_to: float | None = None, strict: bool = False,
-         fs: float | None = None) -> Recording:
+         fs: float | None = None, engine: str = "pyarrow") -> Recording:
     """Read a CSV/TSV recording (see the module docstring for what is understood).
 
     Parameters
@@ -263,6 +201,9 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
         :func:`groanlab.io.read`, which turns :class:`RecoveryWarning` into errors).
     fs : float, optional
         Sample rate (Hz) of a file without a time column (overrides the preamble).
+    engine : {"pyarrow", "pandas"}
+        Parser (:mod:`groanlab.io.csvparse`); pyarrow falls back to pandas' C engine for
+        a file it cannot parse.
 
     Returns
     -------
@@ -278,8 +219,8 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     numeric = [c for c in layout.columns if c.kind == "number" and c is not time]
     names, renamed = _unique_names(numeric, path)
     by_name = columns.select(dict(zip(names, numeric, strict=True)), channels, where=str(path))
-    time_int = time is not None and time.kind == "number" and time.epoch_integer
-    data, skipped = _parse_arrow(layout, list(by_name.values()), time, time_int)
+    body = csvparse.parse(layout, list(by_name.values()), time, engine=engine)
+    data, skipped = body.values, body.skipped
     recovered = []
     if skipped:
         bad = locate_rows(layout, ragged=True)
@@ -291,7 +232,7 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     roles = roles if isinstance(roles, dict) else {}
     t = None
     if time is not None:
-        t, keep, start_ns, extra = _time_seconds(layout, time, data.pop(time.index), scale)
+        t, keep, start_ns, extra = _time_seconds(layout, time, body, scale)
         meta.update(extra)
         meta["start_ns"] = start_ns if start_ns is not None else meta["start_ns"]
         if not keep.all():
@@ -312,7 +253,7 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     warned = quality.announce(recovered + built.recovered, RecoveryWarning)
     warned += quality.announce([*layout.notes, *renamed, *built.problems])
     meta.update(warnings=warned, csv={"delimiter": layout.delimiter, "decimal": layout.decimal,
-                                      "header": layout.has_header})
+                                      "header": layout.has_header, "engine": body.engine})
     if isinstance(layout.groanlab.get("conditions"), dict):
         meta["conditions"] = layout.groanlab["conditions"]
     if layout.preamble:

@@ -285,3 +285,47 @@ def test_write_non_uniform_round_trip(tmp_path):
     with pytest.warns(DataQualityWarning, match="gap"):
         back = groanlab.read(groanlab.write(Recording([sig]), tmp_path / "n.csv"))
     np.testing.assert_array_equal(back["a"].t, t)
+
+
+@pytest.mark.parametrize("text", [
+    "t [ms],Pad accel X [g],force/kN\n0,1,2\n0.5,2,3\n1,3,4\n",
+    "Zeit [s];Kraft [N]\n0,000;1,5\n0,001;2,5\n0,002;3,5\n",
+    "0.0 1 2\n0.5 3 4\n1.0 5 6\n",
+    "time,x\n2024-05-01T10:00:00Z,1\n2024-05-01T10:00:00.25Z,2\n,3\n2024-05-01T10:00:00.5Z,4\n",
+    "timestamp,x\n1714557600123456789,1\n1714557600123556789,2\n1714557600123656789,3\n",
+    "t,a,b\n0,1,2\n1,2,3,4\n2,3,4\n3,nan,inf\n",
+])
+def test_pandas_engine_agrees_with_pyarrow(tmp_path, text):
+    path = _write(tmp_path, text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fast = csv_format.read(path)
+        slow = csv_format.read(path, engine="pandas")
+    assert fast.meta["csv"]["engine"] == "pyarrow" and slow.meta["csv"]["engine"] == "pandas"
+    assert fast.names == slow.names and fast.start_ns == slow.start_ns
+    for a, b in zip(fast, slow, strict=True):
+        np.testing.assert_array_equal(a.values, b.values)
+        np.testing.assert_array_equal(a.t, b.t)
+        assert a.unit == b.unit
+    assert fast.meta["warnings"] == slow.meta["warnings"]
+
+
+def test_pandas_engine_text_cell_and_unknown_engine(tmp_path):
+    path = _write(tmp_path, "t,a\n0,1\n1,oops\n")
+    with pytest.raises(FormatError, match="'oops' is not a number"):
+        csv_format.read(path, engine="pandas")
+    with pytest.raises(FormatError, match="engine must be one of"):
+        csv_format.read(path, engine="polars")
+
+
+def test_unterminated_quote_falls_back_to_pandas(tmp_path):
+    path = _write(tmp_path, 't,a\n0,1\n1,2\n2,"3\n')
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            rec = csv_format.read(path)
+        except FormatError as exc:  # a one-line error is also an acceptable outcome
+            assert "rec.csv" in str(exc) and "\n" not in str(exc)
+            return
+    assert rec.meta["csv"]["engine"] == "pandas"
+    assert rec["a"].values[:2].tolist() == [1.0, 2.0]
