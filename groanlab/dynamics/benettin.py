@@ -1,8 +1,11 @@
 """Benettin's algorithm: the variational equations integrated with RK4, QR every few steps.
 
-One kernel, :func:`benettin_kernel`, written once in plain Python and compiled with
-numba (``benettin_kernel_jit``) when the right-hand side and the Jacobian are numba
-functions; with plain Python callables the same source runs interpreted.
+One kernel, :func:`benettin_kernel`, written once in plain Python. The right-hand side
+and the Jacobian are the globals ``RHS`` and ``JAC`` of the kernel; :func:`bind` makes a
+copy of the kernel with its own ``RHS``/``JAC`` (same code object, new globals), to be
+run interpreted (plain Python callables), compiled by numba (numba functions), or
+compiled and cached on disk (fixed, importable numba functions such as a model's vector
+field: a kernel with function-typed *arguments* could not be cached).
 
 For ``x' = f(t, x, p)`` with Jacobian ``J = df/dx``, ``k`` tangent vectors ``Q`` (d x k,
 orthonormal columns) follow ``Q' = J(t, x) Q`` by the same RK4 step as ``x``. Every
@@ -14,18 +17,22 @@ error (Liouville: ``log det Phi(T) = int tr J dt``).
 
 from __future__ import annotations
 
+import types
+
 import numba
 import numpy as np
 
+#: Placeholders: every bound copy of :func:`benettin_kernel` has its own (see :func:`bind`).
+RHS = JAC = None
 
-def benettin_kernel(rhs, jac, x0, p, t0, dt, n_transient, n_steps, renorm_every, k,
-                    n_history):
-    """Lyapunov exponents of ``x' = rhs(t, x, p)`` by Benettin's method (RK4 + QR).
+
+def benettin_kernel(x0, p, t0, dt, n_transient, n_steps, renorm_every, k, n_history):
+    """Lyapunov exponents of ``x' = RHS(t, x, p)`` by Benettin's method (RK4 + QR).
+
+    ``RHS(t, x, p) -> (d,)`` and ``JAC(t, x, p) -> (d, d)`` are globals (see :func:`bind`).
 
     Parameters
     ----------
-    rhs, jac : callables ``(t, x, p) -> array``
-        Right-hand side (d,) and Jacobian (d, d).
     x0 : array (d,)
         Initial state; ``p`` : parameter array.
     t0, dt : float
@@ -66,15 +73,15 @@ def benettin_kernel(rhs, jac, x0, p, t0, dt, n_transient, n_steps, renorm_every,
     renorms = 0
     half = 0.5 * dt
     for step in range(-n_transient + 1, n_steps + 1):
-        k1 = rhs(t, x, p)
-        k2 = rhs(t + half, x + half * k1, p)
-        k3 = rhs(t + half, x + half * k2, p)
-        k4 = rhs(t + dt, x + dt * k3, p)
+        k1 = RHS(t, x, p)
+        k2 = RHS(t + half, x + half * k1, p)
+        k3 = RHS(t + half, x + half * k2, p)
+        k4 = RHS(t + dt, x + dt * k3, p)
         if step > 0:  # measuring: the tangent vectors ride on the same stages
-            J1 = jac(t, x, p)
-            J2 = jac(t + half, x + half * k1, p)
-            J3 = jac(t + half, x + half * k2, p)
-            J4 = jac(t + dt, x + dt * k3, p)
+            J1 = JAC(t, x, p)
+            J2 = JAC(t + half, x + half * k1, p)
+            J3 = JAC(t + half, x + half * k2, p)
+            J4 = JAC(t + dt, x + dt * k3, p)
             G1 = J1 @ Q
             G2 = J2 @ (Q + half * G1)
             G3 = J3 @ (Q + half * G2)
@@ -103,4 +110,28 @@ def benettin_kernel(rhs, jac, x0, p, t0, dt, n_transient, n_steps, renorm_every,
     return sums, trace_integral, x, n_steps, history[:filled]
 
 
-benettin_kernel_jit = numba.njit(cache=True)(benettin_kernel)
+def bind(rhs, jac, *, jit: bool, cache: bool = False, name: str = "benettin_bound"):
+    """:func:`benettin_kernel` with ``RHS = rhs`` and ``JAC = jac``.
+
+    Parameters
+    ----------
+    rhs, jac : callables ``(t, x, p) -> array``
+        Python functions (``jit=False``) or numba dispatchers (``jit=True``).
+    jit : bool
+        Compile the bound kernel with numba.
+    cache : bool
+        Cache the compiled kernel on disk (only for module-level numba functions that
+        every process can import); ``name`` then names the cache entry uniquely.
+    name : str
+        Qualified name of the bound kernel.
+
+    Returns
+    -------
+    callable
+        ``kernel(x0, p, t0, dt, n_transient, n_steps, renorm_every, k, n_history)``.
+    """
+    bound = types.FunctionType(benettin_kernel.__code__,
+                               {**globals(), "RHS": rhs, "JAC": jac}, name)
+    bound.__qualname__ = name
+    bound.__doc__ = benettin_kernel.__doc__
+    return numba.njit(cache=cache)(bound) if jit else bound

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from groanlab.dynamics.benettin import benettin_kernel, benettin_kernel_jit
+from groanlab.dynamics.benettin import bind
 from groanlab.errors import ParameterError, RecoveryWarning
 
 
@@ -175,12 +175,12 @@ def lyapunov_spectrum(rhs: Callable, jac: Callable, x0: Sequence[float], *,
     backend = "python"
     if jit:
         try:
-            result = benettin_kernel_jit(_jit(rhs), _jit(jac), *args)
+            result = bind(_jit(rhs), _jit(jac), jit=True)(*args)
             backend = "numba"
         except (numba.core.errors.NumbaError, TypeError, ValueError):
             result = None
     if backend == "python":
-        result = benettin_kernel(rhs, jac, *args)
+        result = bind(rhs, jac, jit=False)(*args)
     sums, trace_integral, x_end, done, history = result
     if done < 0:
         raise ParameterError(f"lyapunov: the trajectory diverged during the transient "

@@ -1,0 +1,45 @@
+"""Lyapunov spectra of smooth-law models: steady sliding gives the linearisation's real parts."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from groanlab.dynamics.model_lyapunov import model_lyapunov
+from groanlab.dynamics.stability import stability
+from groanlab.errors import ParameterError
+from groanlab.models import preset
+
+
+def test_stable_sliding_gives_the_real_parts_of_the_sliding_eigenvalues():
+    # mass on a belt with linear friction: alpha F = 1 < c = 5, sliding is stable
+    model = preset("minimal-1dof", friction="linear", alpha=0.1, c=5.0, V=0.01, v_eps=1e-3)
+    linear = stability(model)
+    assert linear.stable
+    s = model_lyapunov(model, duration=300.0, transient=2.0, x0=np.concatenate([linear.q0, [0]]))
+    expected = np.sort(linear.sliding.eigenvalues.real)[::-1]  # a complex pair: Re twice
+    # a rotating pair converges like log(eccentricity) / T: here about 4 / 300 s
+    np.testing.assert_allclose(s.exponents, expected, atol=0.02)
+    assert s.sum == pytest.approx(2 * expected[0], rel=1e-6)
+    assert s.sum == pytest.approx(s.jacobian_trace_mean, rel=1e-6)
+
+
+def test_wei_spectrum_sum_equals_the_mean_jacobian_trace_and_has_the_rigid_zero():
+    model = preset("wei-4dof", F_N=980.0)
+    s = model_lyapunov(model, duration=0.5, transient=0.5)
+    assert len(s.exponents) == 8 and np.all(np.isfinite(s.exponents))
+    assert s.sum == pytest.approx(s.jacobian_trace_mean, rel=1e-4)  # RK4 error, dt = 1e-5 s
+    p = model.params
+    damping_trace = ((p["d1"] + p["c1"]) / p["J1"] + (p["c1"] + p["c2"]) / p["J2"]
+                     + p["c2"] / p["J3"] + p["c3"] / p["J4"])
+    assert s.jacobian_trace_mean < -damping_trace * 0.99  # friction adds damping on average
+
+
+def test_switch_laws_are_refused_and_bad_options_raise():
+    with pytest.raises(ParameterError, match="exact stick"):
+        model_lyapunov(preset("minimal-1dof"), duration=1.0)
+    model = preset("minimal-1dof", friction="linear")
+    with pytest.raises(ParameterError, match="n_exponents"):
+        model_lyapunov(model, duration=1.0, n_exponents=3)
+    with pytest.raises(ParameterError, match="duration"):
+        model_lyapunov(model, duration=0.0)
