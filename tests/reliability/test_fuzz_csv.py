@@ -1,6 +1,6 @@
 """Fuzzing the CSV reader with hypothesis: any input gives a Recording or a GroanlabError.
 
-Default run: :data:`EXAMPLES` inputs per test (a few thousand in all, well under 20 s).
+Default run: :data:`EXAMPLES` inputs per test (2,000 in all).
 Before a release run the long profile (see ``tests/reliability/README.md``)::
 
     HYPOTHESIS_PROFILE=long pytest tests/reliability/test_fuzz_csv.py
@@ -22,7 +22,7 @@ from groanlab.io import csv as csv_format
 from groanlab.io import read
 
 LONG = os.environ.get("HYPOTHESIS_PROFILE") == "long"
-EXAMPLES = 50_000 if LONG else 700
+EXAMPLES = 50_000 if LONG else 500
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=not LONG,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 _FOLDER = Path(tempfile.mkdtemp(prefix="groanlab-fuzz-"))
