@@ -15,85 +15,37 @@ through the sliding speed) a period-2 orbit crosses twice per period; with
 ``Section("maxima")`` of rel_vel it counts the maxima per period, which is how Wei et
 al. read their diagram (a slip peak and a stick hump alternate: "2T").
 
-Crossing states are classified in coordinates that the dynamics cannot drift along: a
-rigid-body mode (the null space of K, as in ``wei-4dof``) moves positions without
-changing the motion, so positions are projected onto the range of K.
+Classification: :func:`groanlab.dynamics.runs.classify_run`.
 """
 
 from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-import scipy.linalg
-
-from groanlab.dynamics.poincare import classify_period
-from groanlab.dynamics.sections import Section, SectionRun, section_run
-from groanlab.engine.simulate import ATOL, RTOL
+from groanlab.dynamics.convergence import check_period
+from groanlab.dynamics.runs import RunSettings, classify_run
+from groanlab.dynamics.sections import section_run
 from groanlab.errors import ParameterError
 from groanlab.models.lumped import Model
 from groanlab.parallel import parallel_map
 from groanlab.progress import bar
-
-#: Section values kept per point in the JSON (the last ones).
-MAX_REPORTED_POINTS = 256
-#: Absolute period tolerance in units of the integrator's atol (SI state units).
-PERIOD_ATOL_FACTOR = 1000.0
-
-
-@dataclass(frozen=True)
-class RunSettings:
-    """How each value is integrated and classified (all times in s)."""
-
-    duration: float = 1.0
-    transient: float = 1.0
-    section: Section = field(default_factory=Section)
-    rtol: float = RTOL
-    atol: float = ATOL
-    max_period: int = 64
-
-    @property
-    def total(self) -> float:
-        """Integrated time per value: transient + recorded duration (s)."""
-        return self.transient + self.duration
-
-
-def invariant_coordinates(model: Model, states: np.ndarray) -> np.ndarray:
-    """States ``[q, q']`` with q projected onto the range of K (rigid-body modes removed)."""
-    n = model.n_dof
-    if states.shape[1] != 2 * n:
-        return states
-    U = scipy.linalg.orth(model.K) if np.any(model.K) else np.zeros((n, 0))
-    return np.column_stack([states[:, :n] @ U, states[:, n:]])
-
-
-def classify_run(model: Model, run: SectionRun, *, max_period: int = 64,
-                 atol: float = ATOL) -> dict[str, Any]:
-    """Period verdict and section values of one run (a point of the diagram).
-
-    ``atol`` is the integrator's absolute tolerance; section coordinates closer than
-    ``PERIOD_ATOL_FACTOR * atol`` count as equal.
-    """
-    verdict = classify_period(invariant_coordinates(model, run.states), max_period=max_period,
-                              atol=PERIOD_ATOL_FACTOR * atol)
-    return {"period": verdict.period, "aperiodic": verdict.aperiodic,
-            "n_section_points": verdict.n_points,
-            "section": run.values[-MAX_REPORTED_POINTS:]}
 
 
 def _model_for(rebuild: Callable, friction: str, changes: Mapping[str, float]) -> Model:
     return rebuild(dict(changes), friction)
 
 
-def _one_value(job: tuple, *, settings: RunSettings, x0) -> dict[str, Any]:
+def _one_value(job: tuple, *, settings: RunSettings, x0,
+               check_convergence: bool = False) -> dict[str, Any]:
     rebuild, friction, changes = job
     model = _model_for(rebuild, friction, changes)
     run = section_run(model, duration=settings.total, transient=settings.transient,
                       section=settings.section, x0=x0, rtol=settings.rtol, atol=settings.atol)
     point = classify_run(model, run, max_period=settings.max_period, atol=settings.atol)
+    if check_convergence:
+        point["convergence"] = check_period(model, settings, x0=x0, base=point)
     point["final_state"] = run.final_state
     point["channel"] = run.channel
     return point
@@ -114,7 +66,7 @@ def sweep_jobs(model: Model, name: str, values: Sequence[float],
 
 def bifurcation(model: Model, name: str, values: Sequence[float], *,
                 settings: RunSettings | None = None, mode: str = "restart", x0=None,
-                scheduler: Any = None, workers: int | None = None,
+                check_convergence: bool = False, scheduler: Any = None, workers: int | None = None,
                 progress: str | None = "bifurcation") -> dict[str, Any]:
     """Bifurcation diagram of ``model`` over parameter ``name``.
 
@@ -132,6 +84,10 @@ def bifurcation(model: Model, name: str, values: Sequence[float], *,
         Fixed initial state per value, or continue from the previous end state.
     x0 : array (2n,), optional
         Initial state (restart: of every value; continuation: of the first).
+    check_convergence : bool
+        Re-run every value with a longer transient, tighter tolerances and less
+        smoothing (:func:`groanlab.dynamics.convergence.check_period`); each point gets
+        ``"convergence": {"converged": ..., "variants": [...]}``.
     scheduler, workers, progress
         Passed to :func:`groanlab.parallel.parallel_map` (restart mode).
 
@@ -147,7 +103,8 @@ def bifurcation(model: Model, name: str, values: Sequence[float], *,
         raise ParameterError(f"mode must be 'restart' or 'continuation', got {mode!r}")
     values = [float(v) for v in values]
     jobs = sweep_jobs(model, name, values)
-    run_one = functools.partial(_one_value, settings=settings, x0=x0)
+    run_one = functools.partial(_one_value, settings=settings, x0=x0,
+                                check_convergence=check_convergence)
     if mode == "restart":
         points = parallel_map(run_one, jobs, scheduler=scheduler, workers=workers,
                               progress=progress)
@@ -155,7 +112,7 @@ def bifurcation(model: Model, name: str, values: Sequence[float], *,
         points, state = [], x0
         with bar(len(jobs), progress) as progress_bar:
             for job in jobs:
-                point = _one_value(job, settings=settings, x0=state)
+                point = run_one(job, x0=state)
                 state = point["final_state"]
                 points.append(point)
                 progress_bar.update(1)
