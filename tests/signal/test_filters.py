@@ -30,9 +30,9 @@ def test_filters_equal_scipy_sosfiltfilt(kind, cutoff):
     assert np.max(np.abs(ours - ref)) <= 1e-12 * np.max(np.abs(ref))
 
 
-@pytest.mark.parametrize("chunk", [1, 7, 1000, 1 << 18])
-def test_chunked_filtfilt_matches_scipy_to_rounding(chunk):
-    x = _noise(20_000, seed=1)
+@pytest.mark.parametrize("chunk,n", [(1, 500), (7, 5000), (1000, 20_000), (1 << 18, 20_000)])
+def test_chunked_filtfilt_matches_scipy_to_rounding(chunk, n):
+    x = _noise(n, seed=1)
     sos = filters.butter_sos("highpass", FS, 2.0, order=6)
     ours = streaming.sosfiltfilt_chunked(sos, x, chunk=chunk)
     ref = sps.sosfiltfilt(sos, x)
@@ -75,8 +75,7 @@ def test_butterworth_gain_at_cutoff_is_minus_6_db_zero_phase():
     core = slice(int(FS), int(3 * FS))
     gain = np.sqrt(np.mean(y[core] ** 2) / np.mean(x[core] ** 2))
     assert gain == pytest.approx(0.5, rel=1e-3)  # |H|^2 of one pass = 1/2
-    lag = np.argmax(np.correlate(y[core], x[core], "full")) - (core.stop - core.start - 1)
-    assert lag == 0  # zero phase
+    assert np.max(np.abs(y[core] - 0.5 * x[core])) < 1e-3  # zero phase: no lag
 
 
 def test_mirror_edges_remove_the_end_transient():

@@ -10,6 +10,7 @@ plots of the median-filtered force by eye.
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -62,12 +63,18 @@ def test_threshold_adapts_to_the_noise():
     assert noisy.n_events == quiet.n_events
 
 
+@functools.cache
+def _load(k: int):
+    data = sio.loadmat(COLAS / f"k{k}Nm_v42.mat")
+    t, force = data["t"].ravel(), data["Fnorm"].ravel()
+    return t, force, force_events(force, 2000.0, t0=t[0])
+
+
 def _colas(k: int):
-    path = COLAS / f"k{k}Nm_v42.mat"
-    if not path.exists():
-        pytest.skip(f"{path} not available")
-    data = sio.loadmat(path)
-    return data["t"].ravel(), data["Fnorm"].ravel()
+    """Times, normalised friction force and the events found, of one v42 file."""
+    if not (COLAS / f"k{k}Nm_v42.mat").exists():
+        pytest.skip(f"{COLAS} not available")
+    return _load(k)
 
 
 def _independent_count(force: np.ndarray, threshold: float, lag: int = 100) -> np.ndarray:
@@ -79,8 +86,7 @@ def _independent_count(force: np.ndarray, threshold: float, lag: int = 100) -> n
 
 @pytest.mark.parametrize("k", [168, 1002, 2254])
 def test_colas_counts_match_an_independent_route(k):
-    t, force = _colas(k)
-    ev = force_events(force, 2000.0, t0=t[0])
+    _, force, ev = _colas(k)
     other = _independent_count(force, ev.threshold)
     assert abs(ev.n_events - other.size) <= max(3, 0.05 * other.size)
     assert np.all(ev.drops >= ev.threshold)
@@ -90,13 +96,12 @@ def test_colas_events_follow_the_stiffness():
     """Loading rate kV grows with k; so do drop and event rate (k 168 -> 1002 N/m)."""
     results = {}
     for k in (168, 1002, 2254):
-        t, force = _colas(k)
-        ev = force_events(force, 2000.0, t0=t[0])
+        t, force, ev = _colas(k)
         slopes = []
         for a, b in ev.stick_phases().intervals:
-            inside = (t > a + 0.05) & (t < b - 0.05)
-            if b - a > 0.3 and inside.sum() > 100:
-                slopes.append(np.polyfit(t[inside], force[inside], 1)[0])
+            lo, hi = np.searchsorted(t, [a + 0.05, b - 0.05])
+            if b - a > 0.3 and hi - lo > 100:
+                slopes.append(np.polyfit(t[lo:hi], force[lo:hi], 1)[0])
         results[k] = (ev, float(np.median(slopes)))
     (ev1, rate1), (ev2, rate2) = results[168], results[1002]
     assert 200 <= ev1.n_events <= 280 and 500 <= ev2.n_events <= 620
@@ -114,8 +119,7 @@ def test_colas_events_follow_the_stiffness():
     (1002, (200, 203), [200.15, 201.15, 201.8, 202.6]),
 ])
 def test_colas_events_match_a_count_by_eye(k, window, by_eye):
-    t, force = _colas(k)
-    ev = force_events(force, 2000.0, t0=t[0])
+    _, _, ev = _colas(k)
     inside = ev.peaks[(ev.peaks > window[0]) & (ev.peaks < window[1])]
     assert inside.size == len(by_eye)
     assert np.max(np.abs(inside - np.array(by_eye))) < 0.08
