@@ -28,7 +28,8 @@ FS, DURATION, TRANSIENT = 4000.0, 4.0, 2.0
 
 
 def rig_recording(path: Path, *, seed: int, noise=(0.05, 0.04), offset=(0.4, -0.25),
-                  drift=(0.02, -0.01), params=None, raw: bool = True) -> Path:
+                  drift=(0.02, -0.01), params=None, raw: bool = True,
+                  duration: float = DURATION, fs: float = FS) -> Path:
     """Write a rig-like CSV of caliper-disc-2dof with the given sensor errors.
 
     ``raw=False`` writes the accelerations in m/s² as ``a_caliper`` and ``a_rotor`` and
@@ -38,7 +39,7 @@ def rig_recording(path: Path, *, seed: int, noise=(0.05, 0.04), offset=(0.4, -0.
                    v_belt=WHEEL_SPEED * FRICTION_RADIUS, **{**STRUCTURE, **(params or {})})
     roles = ("pad_accel", "disc_accel")
     view = simulate_alongside(
-        model, fs=FS, n=int(DURATION * FS) + 1, transient_s=TRANSIENT,
+        model, fs=fs, n=int(duration * fs) + 1, transient_s=TRANSIENT,
         sensor={"noise_rms": dict(zip(roles, noise)), "offset": dict(zip(roles, offset)),
                 "drift": dict(zip(roles, drift)), "bits": 16, "full_scale": 100.0,
                 "seed": seed})
@@ -51,9 +52,9 @@ def rig_recording(path: Path, *, seed: int, noise=(0.05, 0.04), offset=(0.4, -0.
     n = view["pad_accel"].n
     pad_mv = view["pad_accel"].values / STANDARD_GRAVITY * 100.0
     disc_mv = -view["disc_accel"].values / STANDARD_GRAVITY * 50.0
-    sigs = [Signal("pad_raw", pad_mv, "mV", fs=FS), Signal("disc_raw", disc_mv, "mV", fs=FS),
-            Signal("p_brake", PRESSURE_BAR + rng.normal(0, 0.01, n), "bar", fs=FS),
-            Signal("omega_wheel", WHEEL_SPEED + rng.normal(0, 0.002, n), "rad/s", fs=FS)]
+    sigs = [Signal("pad_raw", pad_mv, "mV", fs=fs), Signal("disc_raw", disc_mv, "mV", fs=fs),
+            Signal("p_brake", PRESSURE_BAR + rng.normal(0, 0.01, n), "bar", fs=fs),
+            Signal("omega_wheel", WHEEL_SPEED + rng.normal(0, 0.002, n), "rad/s", fs=fs)]
     write(Recording(sigs), path)
     return path
 
