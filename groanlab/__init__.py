@@ -35,6 +35,13 @@ _API: dict[str, str] = {
     "Analysis": "groanlab.analysis",
     "write_rrd": "groanlab.viz.rerun_log",
     "write_report": "groanlab.viz.report",
+    "validate": "groanlab.validate.compare",
+    "Validation": "groanlab.validate.compare",
+    "fit": "groanlab.validate.calibrate",
+    "load_spec": "groanlab.validate.spec",
+    "ValidationSpec": "groanlab.validate.spec",
+    "sensor_view": "groanlab.validate.sensor",
+    "validate_batch": "groanlab.validate.batch",
 }
 
 __all__ = ["__version__", *_API]
