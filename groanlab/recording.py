@@ -298,7 +298,7 @@ class Signal:
         values = filters.integrate(self.values, fs, highpass_hz=highpass_hz, order=order)
         step = "integrate (trapezoidal)"
         if highpass_hz:
-            step += f", highpass {highpass_hz:g} Hz order {order}"
+            step += f", linear detrend, highpass {highpass_hz:g} Hz order {order}"
         return self.derive(values, step, unit=integrated_unit(self.unit))
 
     def psd(self, **options: Any) -> tuple[np.ndarray, np.ndarray]:
