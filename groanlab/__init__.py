@@ -35,7 +35,7 @@ _API: dict[str, str] = {
     "Analysis": "groanlab.analysis",
     "write_rrd": "groanlab.viz.rerun_log",
     "write_report": "groanlab.viz.report",
-    "validate": "groanlab.validate.compare",
+    "validate_model": "groanlab.validate.compare",
     "Validation": "groanlab.validate.compare",
     "fit": "groanlab.validate.calibrate",
     "load_spec": "groanlab.validate.spec",

@@ -146,9 +146,9 @@ def run(args: argparse.Namespace) -> int:
     spec = load_target(args, rrd=args.rrd, report=args.report, results=args.results)
     if is_batch(spec):
         return _run_batch(args, spec)
-    from groanlab.validate.compare import validate
+    from groanlab.validate.compare import validate_model
 
-    outcome = validate(spec)
+    outcome = validate_model(spec)
     if spec.rrd is not None:
         from groanlab.viz import write_rrd
 

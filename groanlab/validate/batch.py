@@ -24,7 +24,7 @@ from typing import Any
 from groanlab.atomic import atomic_open
 from groanlab.errors import GroanlabError
 from groanlab.parallel import parallel_map
-from groanlab.validate.compare import Validation, validate
+from groanlab.validate.compare import Validation, validate_model
 from groanlab.validate.spec import ValidationSpec
 
 #: ``reporter(validation, folder)``: writes one recording's report.
@@ -83,7 +83,7 @@ def validate_one(recording: Path, *, spec: ValidationSpec, results: Path | None,
     """
     one = replace(spec, recordings=(str(recording),))
     try:
-        outcome = validate(one, recording=recording)
+        outcome = validate_model(one, recording=recording)
         result = dict(outcome.result)
         if spec.report is not None and reporter is not None:
             sub = Path(spec.report) / result_path(Path("."), recording).stem

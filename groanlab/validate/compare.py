@@ -1,6 +1,6 @@
 """Validate a model against a recording: run it alongside, analyse both alike, score, judge.
 
-:func:`validate` is the whole job behind ``groanlab validate``:
+:func:`validate_model` is the whole job behind ``groanlab validate``:
 
 1. read the recording through the spec's channel mapping and window
    (:func:`~groanlab.validate.alongside.measurement`);
@@ -59,7 +59,7 @@ CYCLE_PHASES = 64
 
 @dataclass(frozen=True)
 class Validation:
-    """The outcome of :func:`validate`: the dict plus the objects behind it (for plots).
+    """The outcome of :func:`validate_model`: the dict plus the objects behind it (for plots).
 
     Attributes
     ----------
@@ -285,7 +285,7 @@ def sensor_settings(spec: ValidationSpec, meas_rec: Recording) -> dict[str, Any]
     return settings
 
 
-def validate(spec: ValidationSpec | str | Path, *, recording: str | Path | None = None
+def validate_model(spec: ValidationSpec | str | Path, *, recording: str | Path | None = None
              ) -> Validation:
     """Validate the spec's model against its recording (or ``recording``).
 

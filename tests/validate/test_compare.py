@@ -8,7 +8,7 @@ import warnings
 import pytest
 from validate_rig import PISTON_AREA, PRESSURE_BAR, STRUCTURE
 
-from groanlab.validate.compare import validate
+from groanlab.validate.compare import validate_model
 from groanlab.validate.metrics import METRICS
 from groanlab.validate.spec import load_spec, with_overrides
 
@@ -21,7 +21,7 @@ def outcomes(rig_dir):
              "delta_mu_doubled": {"mu_s": STRUCTURE["mu_k"] + 2 * delta}}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return {name: validate(with_overrides(spec, {"model": {"params": p}}))
+        return {name: validate_model(with_overrides(spec, {"model": {"params": p}}))
                 for name, p in cases.items()}
 
 
