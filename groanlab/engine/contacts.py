@@ -1,0 +1,208 @@
+"""Contact forces and event functions of the switch model (numba).
+
+Modes per contact: 0 smooth law; +1/-1 sliding in that direction under a switch law;
+2 stuck. In stick the friction forces ``lambda_S`` of the stuck set S solve
+``(W_S M^-1 B_S) lambda_S = -W_S a_free`` so that ``w_j . q'' = 0`` for every stuck ``j``.
+"""
+
+from __future__ import annotations
+
+import numba
+
+from groanlab.models.friction import mu_scalar, slip_magnitude
+
+#: Event kinds of :func:`contact_event`.
+EV_SMOOTH, EV_SLIP, EV_STICK, EV_SECTION = 0, 1, 2, 3
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def rel_vel(A, y, j):
+    """Sliding velocity ``w_j . q' + v_drive_j`` of contact ``j`` at state ``y``."""
+    n = A.W.shape[1]
+    vr = A.vd[j]
+    for k in range(n):
+        vr += A.W[j, k] * y[n + k]
+    return vr
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def contact_mu(A, j, v):
+    """mu(v) of contact ``j``'s law (sign(0) = 0 for switch laws)."""
+    c = A.coef
+    return mu_scalar(A.law[j], c[j, 0], c[j, 1], c[j, 2], c[j, 3], v)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def sliding_force(A, j, mode_j, vr):
+    """Friction force of a sliding contact ``j`` (mode 0 smooth, +1/-1 switch-law branch)."""
+    if mode_j == 0:
+        return A.N[j] * contact_mu(A, j, vr)
+    s = float(mode_j)
+    c = A.coef
+    return s * A.N[j] * slip_magnitude(A.law[j], c[j, 0], c[j, 1], c[j, 2], c[j, 3], s * vr)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def accel(A, y, mode, acc, R, work):
+    """Accelerations ``acc = q''`` and contact forces ``R`` at state ``y`` in ``mode``.
+
+    ``work`` is scratch of shape (nc + 2, nc + 1) for the stick forces.
+    """
+    n = acc.size
+    for i in range(n):
+        a = A.a0[i]
+        for k in range(n):
+            a -= A.MiK[i, k] * y[k] + A.MiC[i, k] * y[n + k]
+        acc[i] = a
+    ns = 0
+    for j in range(R.size):
+        if mode[j] != 2:
+            force = sliding_force(A, j, mode[j], rel_vel(A, y, j))
+            R[j] = force
+            for i in range(n):
+                acc[i] += A.MiB[i, j] * force
+        else:
+            ns += 1
+    if ns > 0:
+        stick_forces(A.W, A.MiB, mode, acc, R, work)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def stick_forces(W, MiB, mode, acc, R, work):
+    """Add the constraint forces of the stuck contacts to ``acc`` and write them to ``R``.
+
+    Solves ``(W_S M^-1 B_S) lambda = -W_S acc`` (``acc`` holding the accelerations without
+    the stuck contacts' forces), so that ``w_j . q'' = 0`` for every stuck ``j``.
+    """
+    n = acc.size
+    nc = R.size
+    ns = 0
+    for j in range(nc):
+        if mode[j] == 2:
+            work[nc + 1, ns] = j
+            ns += 1
+    for a in range(ns):
+        ja = int(work[nc + 1, a])
+        rhs = 0.0
+        for k in range(n):
+            rhs -= W[ja, k] * acc[k]
+        work[a, nc] = rhs
+        for b in range(ns):
+            jb = int(work[nc + 1, b])
+            g = 0.0
+            for k in range(n):
+                g += W[ja, k] * MiB[k, jb]
+            work[a, b] = g
+    _solve_small(work, ns, nc)
+    for a in range(ns):
+        ja = int(work[nc + 1, a])
+        lam = work[a, nc]
+        R[ja] = lam
+        for i in range(n):
+            acc[i] += MiB[i, ja] * lam
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _solve_small(work, ns, col):
+    """Gaussian elimination with partial pivoting of ``work[:ns, :ns] x = work[:ns, col]``.
+
+    The solution overwrites ``work[:ns, col]``.
+    """
+    for p in range(ns):
+        best = p
+        for r in range(p + 1, ns):
+            if abs(work[r, p]) > abs(work[best, p]):
+                best = r
+        if best != p:
+            for c in range(ns):
+                work[p, c], work[best, c] = work[best, c], work[p, c]
+            work[p, col], work[best, col] = work[best, col], work[p, col]
+        for r in range(p + 1, ns):
+            f = work[r, p] / work[p, p]
+            for c in range(p, ns):
+                work[r, c] -= f * work[p, c]
+            work[r, col] -= f * work[p, col]
+    for p in range(ns - 1, -1, -1):
+        x = work[p, col]
+        for c in range(p + 1, ns):
+            x -= work[p, c] * work[c, col]
+        work[p, col] = x / work[p, p]
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def contact_event(A, j, kind, y, mode, secn, secc, acc, R, work):
+    """Event function (crossing zero = event) of contact ``j`` or of the section.
+
+    ``EV_SMOOTH``: ``|v_rel| - threshold`` (< 0 stuck); ``EV_SLIP``: ``s v_rel`` (> 0
+    while sliding in direction s); ``EV_STICK``: ``mu_0 N - |lambda|`` (>= 0 while the
+    stick holds); ``EV_SECTION``: ``secn . y - secc``.
+    """
+    if kind == EV_SECTION:
+        g = -secc
+        for k in range(y.size):
+            g += secn[k] * y[k]
+        return g
+    if kind == EV_STICK:
+        accel(A, y, mode, acc, R, work)
+        return A.mu0[j] * A.N[j] - abs(R[j])
+    vr = rel_vel(A, y, j)
+    if kind == EV_SLIP:
+        return float(mode[j]) * vr
+    return abs(vr) - A.thr[j]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def project_stuck(A, y, j):
+    """Make ``v_rel_j = 0`` exactly by the mass-weighted projection of ``q'``."""
+    n = A.W.shape[1]
+    vr = rel_vel(A, y, j)
+    denom = 0.0
+    for a in range(n):
+        for b in range(n):
+            denom += A.W[j, a] * A.Mi[a, b] * A.W[j, b]
+    for a in range(n):
+        corr = 0.0
+        for b in range(n):
+            corr += A.Mi[a, b] * A.W[j, b]
+        y[n + a] -= corr * vr / denom
+
+
+@numba.njit(cache=True, error_model="numpy")
+def settle_modes(A, y, mode, fresh, acc, R, work, initial):
+    """Consistent modes at state ``y``: stuck contacts whose force exceeds mu_0 N start sliding.
+
+    With ``initial``, every switch contact is first set from its sliding velocity (at
+    ``v_rel = 0`` it starts stuck); smooth contacts are mode 0.
+    """
+    nc = R.size
+    if initial:
+        for j in range(nc):
+            if A.switch[j] == 0:
+                mode[j] = 0
+                continue
+            vr = rel_vel(A, y, j)
+            if abs(vr) <= 1e-15 * (1.0 + abs(A.vd[j])):
+                project_stuck(A, y, j)
+                mode[j] = 2
+            else:
+                mode[j] = 1 if vr > 0.0 else -1
+    for _ in range(nc + 1):
+        accel(A, y, mode, acc, R, work)
+        changed = False
+        for j in range(nc):
+            if mode[j] == 2 and abs(R[j]) > A.mu0[j] * A.N[j] * (1.0 + 1e-12):
+                mode[j] = 1 if R[j] > 0.0 else -1
+                fresh[j] = True
+                changed = True
+        if not changed:
+            return
+
+
+@numba.njit(cache=True, error_model="numpy")
+def sample_flags(A, y, mode, flag):
+    """Stick flag per contact: the switch state, or ``|v_rel| < threshold`` (smooth laws)."""
+    for j in range(mode.size):
+        if mode[j] == 0:
+            flag[j] = abs(rel_vel(A, y, j)) < A.thr[j]
+        else:
+            flag[j] = mode[j] == 2

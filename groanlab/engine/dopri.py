@@ -1,0 +1,96 @@
+"""Dormand–Prince 5(4) step, error norm and 4th-order dense output (numba).
+
+Coefficients: J. R. Dormand, P. J. Prince, J. Comput. Appl. Math. 6 (1980) 19-26; the
+dense output is Shampine's continuous extension as used by scipy's ``RK45``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from groanlab.engine.contacts import accel
+
+_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+_A = np.array([
+    [0, 0, 0, 0, 0, 0],
+    [1 / 5, 0, 0, 0, 0, 0],
+    [3 / 40, 9 / 40, 0, 0, 0, 0],
+    [44 / 45, -56 / 15, 32 / 9, 0, 0, 0],
+    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
+    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
+    [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84]])
+_E = np.array([-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+_P = np.array([
+    [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+    [0, 0, 0, 0],
+    [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+    [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+    [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+    [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+    [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423]])
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _field(A, z, mode, K, s, acc, R, work):
+    n = acc.size
+    accel(A, z, mode, acc, R, work)
+    for i in range(n):
+        K[s, i] = z[n + i]
+        K[s, n + i] = acc[i]
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, work):
+    """One step of size ``h`` from ``y`` (slope ``f0``): ``ynew``, error ``err``, slope ``f1``.
+
+    ``K`` (7, 2n) receives the stages (for :func:`interpolant`).
+    """
+    m = y.size
+    for i in range(m):
+        K[0, i] = f0[i]
+    for s in range(1, 7):
+        for i in range(m):
+            acc_i = 0.0
+            for r in range(s):
+                acc_i += _A[s, r] * K[r, i]
+            ynew[i] = y[i] + h * acc_i
+        _field(A, ynew, mode, K, s, acc, R, work)
+    for i in range(m):
+        e = 0.0
+        for s in range(7):
+            e += _E[s] * K[s, i]
+        err[i] = h * e
+        f1[i] = K[6, i]
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def error_norm(err, y, ynew, rtol, atol):
+    """RMS of ``err / (atol + rtol max(|y|, |ynew|))``."""
+    total = 0.0
+    for i in range(y.size):
+        sc = atol + rtol * max(abs(y[i]), abs(ynew[i]))
+        total += (err[i] / sc) ** 2
+    return math.sqrt(total / y.size)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def interpolant(K, Q):
+    """Dense-output coefficients ``Q = K^T P`` (2n, 4) of the last step."""
+    for i in range(K.shape[1]):
+        for j in range(4):
+            acc = 0.0
+            for s in range(7):
+                acc += K[s, i] * _P[s, j]
+            Q[i, j] = acc
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def dense(y0, Q, h, theta, out):
+    """State at ``t0 + theta h`` on the last step's dense output (4th order)."""
+    t2 = theta * theta
+    for i in range(y0.size):
+        out[i] = y0[i] + h * theta * (Q[i, 0] + theta * Q[i, 1] + t2 * Q[i, 2]
+                                      + t2 * theta * Q[i, 3])

@@ -1,0 +1,305 @@
+"""The one numba kernel: adaptive Dormand–Prince 5(4), dense output, switch model, events.
+
+State ``y = [q, q']``. Each contact has a mode: 0 smooth law; +1/-1 sliding in that
+direction under a switch law (the friction force is ``s N |mu|(s v_rel)``, smooth within
+the phase); 2 stuck (switch law; ``v_rel = 0`` exactly, the friction force is the
+constraint force from ``W_S M^-1 (F + B_S lambda) = 0``). Mode changes (slip -> stick when
+``v_rel`` reaches 0 and ``|lambda| <= mu_0 N``, else reversal; stick -> slip when
+``|lambda|`` reaches ``mu_0 N``) are located by Illinois root finding on the dense output
+and the step is then redone up to the event, so nothing is quantised to the output rate.
+Smooth-law stick thresholds and the Poincaré section are located the same way and only
+recorded.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from groanlab.engine.contacts import (
+    EV_SECTION,
+    EV_SLIP,
+    EV_SMOOTH,
+    EV_STICK,
+    accel,
+    contact_event,
+    project_stuck,
+    sample_flags,
+    settle_modes,
+)
+from groanlab.engine.dopri import dense, dopri_step, error_norm, interpolant
+
+#: Indices of the feature vector written by :func:`integrate`.
+F_STICK_TIME, F_RECORDED, F_ONSETS, F_FIRST_ONSET, F_LAST_ONSET, F_VMIN, F_VMAX = range(7)
+F_STEPS, F_REJECTED, F_RHS, F_STATUS, F_TRANSITIONS, F_SECTIONS = range(7, 13)
+N_FEATURES = 13
+STATUS_OK, STATUS_STEP_UNDERFLOW, STATUS_MAX_STEPS = 0, 1, 2
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _root(A, j, kind, y0, Q, h, mode, secn, secc, lo, glo, hi, ghi, ytmp, acc, R, work):
+    """Illinois root of event ``(j, kind)`` on the dense output between theta lo and hi."""
+    side = 0
+    for _ in range(80):
+        th = hi - ghi * (hi - lo) / (ghi - glo) if ghi != glo else 0.5 * (lo + hi)
+        if not (lo < th < hi):
+            th = 0.5 * (lo + hi)
+        dense(y0, Q, h, th, ytmp)
+        g = contact_event(A, j, kind, ytmp, mode, secn, secc, acc, R, work)
+        if (g > 0.0) == (glo > 0.0):
+            lo, glo = th, g
+            if side == -1:
+                ghi *= 0.5
+            side = -1
+        else:
+            hi, ghi = th, g
+            if side == 1:
+                glo *= 0.5
+            side = 1
+        if (hi - lo) * h <= 1e-15 * (1.0 + abs(h)) or g == 0.0:
+            break
+    return hi
+
+
+@numba.njit(cache=True, error_model="numpy")
+def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
+              out_y, out_a, out_r, out_s, ev, secn, secc, secdir, sec, feat):
+    """Integrate from t = 0 to ``t_end`` (s); outputs at ``k / fs`` while ``out_*`` have room.
+
+    Parameters
+    ----------
+    A : ModelArrays
+        The model (:func:`groanlab.engine.arrays.model_arrays`).
+    y0 : ndarray (2n,)
+        Initial state ``[q, q']``.
+    t_end, fs : float
+        End time (s) and output rate (Hz).
+    rtol, atol : float
+        Error tolerances (relative; absolute in the state's SI units).
+    h_max : float
+        Largest step (s).
+    max_steps : int
+        Give up (status 2) after this many steps.
+    t_record : float
+        Features and sections are collected for ``t >= t_record`` (s).
+    out_y, out_a, out_r, out_s : ndarray
+        (ns, 2n) states, (ns, n) accelerations, (ns, nc) contact forces, (ns, nc) stick
+        flags (int8) at the output times; ``ns = 0`` stores none.
+    ev : ndarray (ne, 3)
+        Stick transitions (time, contact, +1 stick onset / -1 slip onset) while room.
+    secn, secc, secdir : ndarray (2n,), float, int
+        Section hyperplane ``secn . y = secc`` and direction (+1 up, -1 down, 0 both);
+        ``secn`` all zero disables it.
+    sec : ndarray (ns_max, 2n + 1)
+        Section points (time, state) while room.
+    feat : ndarray (N_FEATURES,)
+        Features of contact 0 and run statistics (see ``F_*``).
+    """
+    n2 = y0.size
+    n = n2 // 2
+    nc = A.W.shape[0]
+    y = y0.copy()
+    ynew, err, ytmp, yend = np.empty(n2), np.empty(n2), np.empty(n2), np.empty(n2)
+    f0, f1 = np.empty(n2), np.empty(n2)
+    K = np.empty((7, n2))
+    Q = np.empty((n2, 4))
+    acc, R = np.empty(n), np.empty(nc)
+    work = np.empty((nc + 2, nc + 1))
+    mode = np.zeros(nc, dtype=np.int64)
+    fresh = np.zeros(nc, dtype=np.bool_)
+    flag = np.zeros(nc, dtype=np.bool_)  # stuck? (per contact)
+    g0, g1 = np.empty(nc + 1), np.empty(nc + 1)
+    feat[:] = 0.0
+    feat[F_VMIN], feat[F_VMAX] = np.inf, -np.inf
+    feat[F_FIRST_ONSET] = feat[F_LAST_ONSET] = np.nan
+    use_sec = np.any(secn != 0.0)
+    ns_out, ne_cap, nsec_cap = out_y.shape[0], ev.shape[0], sec.shape[0]
+    n_ev = n_sec = 0
+
+    settle_modes(A, y, mode, fresh, acc, R, work, True)
+    sample_flags(A, y, mode, flag)
+    accel(A, y, mode, acc, R, work)
+    f0[:n], f0[n:] = y[n:], acc
+    n_rhs = 1
+    k_out = 0
+    t = 0.0
+    if ns_out > 0:
+        k_out = _emit(A, y, mode, 0, out_y, out_a, out_r, out_s, acc, R, work)
+    stuck_since = 0.0 if flag[0] else np.nan
+
+    sc = np.abs(y) * rtol + atol
+    d0 = math.sqrt(np.mean((y / sc) ** 2))
+    d1 = math.sqrt(np.mean((f0 / sc) ** 2))
+    h = 0.01 * d0 / d1 if d0 > 1e-5 and d1 > 1e-5 else 1e-6
+    h = min(h, h_max, t_end)
+    steps = rejected = 0
+    status = STATUS_OK
+    while t < t_end:
+        if steps >= max_steps:
+            status = STATUS_MAX_STEPS
+            break
+        h = min(h, h_max, t_end - t)
+        if h <= 1e-14 * max(1.0, t):
+            status = STATUS_STEP_UNDERFLOW
+            break
+        dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, work)
+        n_rhs += 6
+        steps += 1
+        e = error_norm(err, y, ynew, rtol, atol)
+        if e > 1.0:
+            rejected += 1
+            h *= max(0.2, 0.9 * e ** -0.2)
+            continue
+        have_q = False
+        # --- switching events of the switch-law contacts
+        th_ev, j_ev = 2.0, -1
+        for j in range(nc):
+            if mode[j] == 0:
+                continue
+            kind = EV_STICK if mode[j] == 2 else EV_SLIP
+            ga = contact_event(A, j, kind, y, mode, secn, secc, acc, R, work)
+            gb = contact_event(A, j, kind, ynew, mode, secn, secc, acc, R, work)
+            if kind == EV_SLIP and fresh[j]:
+                if gb > 0.0:
+                    fresh[j] = False
+                continue
+            hit = (ga > 0.0 and gb <= 0.0) if kind == EV_SLIP else (ga >= 0.0 and gb < 0.0)
+            if hit:
+                if not have_q:
+                    interpolant(K, Q)
+                    have_q = True
+                th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, ga, 1.0, gb,
+                           ytmp, acc, R, work)
+                if th < th_ev:
+                    th_ev, j_ev = th, j
+        th_end = th_ev if j_ev >= 0 else 1.0
+        t_hi = t + th_end * h
+        # --- recorded events: smooth-law stick thresholds (+ contact 0 bookkeeping), section
+        if th_end < 1.0:
+            dense(y, Q, h, th_end, yend)
+        else:
+            yend[:] = ynew
+        for j in range(nc + 1):
+            is_sec = j == nc
+            if is_sec and not use_sec:
+                continue
+            if not is_sec and mode[j] != 0:
+                continue
+            kind = EV_SECTION if is_sec else EV_SMOOTH
+            g0[j] = contact_event(A, j, kind, y, mode, secn, secc, acc, R, work)
+            g1[j] = contact_event(A, j, kind, yend, mode, secn, secc, acc, R, work)
+            if (g0[j] > 0.0) == (g1[j] > 0.0) or g0[j] == 0.0:
+                continue
+            up = g1[j] > 0.0
+            if is_sec and secdir != 0 and up != (secdir > 0):
+                continue
+            if not have_q:
+                interpolant(K, Q)
+                have_q = True
+            th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, g0[j], th_end, g1[j],
+                       ytmp, acc, R, work)
+            t_x = t + th * h
+            if is_sec:
+                if t_x >= t_record:
+                    if n_sec < nsec_cap:
+                        sec[n_sec, 0] = t_x
+                        dense(y, Q, h, th, sec[n_sec, 1:])
+                    n_sec += 1
+            else:
+                onset = not up
+                flag[j] = onset
+                n_ev = _transition(ev, n_ev, ne_cap, feat, t_x, j, onset, t_record)
+                if j == 0:
+                    stuck_since = _stick_time(feat, stuck_since, t_x, onset, t_record)
+        # --- outputs on the dense output of this step
+        if not have_q and k_out < ns_out and k_out / fs <= t_hi + 1e-12 * t_hi:
+            interpolant(K, Q)
+            have_q = True
+        while k_out < ns_out and k_out / fs <= t_hi + 1e-12 * t_hi:
+            dense(y, Q, h, (k_out / fs - t) / h, ytmp)
+            k_out = _emit(A, ytmp, mode, k_out, out_y, out_a, out_r, out_s, acc, R, work)
+        if j_ev >= 0:
+            # redo the step exactly up to the event, then switch the contact's mode
+            dopri_step(A, y, f0, th_ev * h, mode, K, ynew, err, f1, acc, R, work)
+            n_rhs += 6
+            t = t_hi
+            y[:] = ynew
+            was_stuck = mode[j_ev] == 2
+            if was_stuck:
+                accel(A, y, mode, acc, R, work)
+                mode[j_ev] = 1 if R[j_ev] > 0.0 else -1
+                fresh[j_ev] = True
+            else:
+                project_stuck(A, y, j_ev)
+                mode[j_ev] = 2
+            settle_modes(A, y, mode, fresh, acc, R, work, False)
+            onset = mode[j_ev] == 2
+            if onset != was_stuck:
+                n_ev = _transition(ev, n_ev, ne_cap, feat, t, j_ev, onset, t_record)
+                if j_ev == 0:
+                    stuck_since = _stick_time(feat, stuck_since, t, onset, t_record)
+            accel(A, y, mode, acc, R, work)
+            f0[:n], f0[n:] = y[n:], acc
+            n_rhs += 1
+        else:
+            t = t_hi
+            y[:] = ynew
+            f0[:] = f1
+            h *= min(10.0, 0.9 * e ** -0.2) if e > 0.0 else 10.0
+        if t >= t_record and nc > 0:
+            vr = A.vd[0]
+            for k in range(n):
+                vr += A.W[0, k] * y[n + k]
+            feat[F_VMIN] = min(feat[F_VMIN], vr)
+            feat[F_VMAX] = max(feat[F_VMAX], vr)
+    while k_out < ns_out and status == STATUS_OK:  # rounding at the very end
+        k_out = _emit(A, y, mode, k_out, out_y, out_a, out_r, out_s, acc, R, work)
+    if nc > 0 and not math.isnan(stuck_since):
+        feat[F_STICK_TIME] += t - max(stuck_since, t_record)
+    feat[F_RECORDED] = max(t - t_record, 0.0)
+    feat[F_STEPS], feat[F_REJECTED], feat[F_RHS] = steps, rejected, n_rhs
+    feat[F_STATUS], feat[F_TRANSITIONS], feat[F_SECTIONS] = status, n_ev, n_sec
+    return k_out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _emit(A, y, mode, k, out_y, out_a, out_r, out_s, acc, R, work):
+    n = acc.size
+    accel(A, y, mode, acc, R, work)
+    out_y[k] = y
+    out_a[k] = acc
+    out_r[k] = R
+    for j in range(R.size):
+        if mode[j] == 2:
+            out_s[k, j] = 1
+        elif mode[j] == 0:
+            vr = A.vd[j]
+            for i in range(n):
+                vr += A.W[j, i] * y[n + i]
+            out_s[k, j] = 1 if abs(vr) < A.thr[j] else 0
+        else:
+            out_s[k, j] = 0
+    return k + 1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _transition(ev, n_ev, cap, feat, t, j, onset, t_record):
+    if n_ev < cap:
+        ev[n_ev, 0], ev[n_ev, 1], ev[n_ev, 2] = t, j, 1.0 if onset else -1.0
+    if j == 0 and onset and t >= t_record:
+        feat[F_ONSETS] += 1
+        if math.isnan(feat[F_FIRST_ONSET]):
+            feat[F_FIRST_ONSET] = t
+        feat[F_LAST_ONSET] = t
+    return n_ev + 1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _stick_time(feat, stuck_since, t, onset, t_record):
+    if onset:
+        return t
+    if not math.isnan(stuck_since) and t > t_record:
+        feat[F_STICK_TIME] += t - max(stuck_since, t_record)
+    return np.nan

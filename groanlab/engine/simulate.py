@@ -1,0 +1,183 @@
+"""``simulate(model, duration=, fs=)``: a model's response as a :class:`Recording`.
+
+The channels are the model's sensors (named and with roles like a measurement, SI
+units) plus the stick flag ``stick`` (per contact: ``stick``, ``stick_1`` ...), so the
+analysis and the writers work on simulated and measured recordings alike.
+``rec.meta["simulation"]`` holds the located stick/slip transitions, the run statistics
+and the features of :func:`features`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from groanlab.engine.arrays import model_arrays
+from groanlab.engine.kernel import (
+    F_FIRST_ONSET,
+    F_LAST_ONSET,
+    F_ONSETS,
+    F_RECORDED,
+    F_REJECTED,
+    F_RHS,
+    F_STATUS,
+    F_STEPS,
+    F_STICK_TIME,
+    F_TRANSITIONS,
+    F_VMAX,
+    F_VMIN,
+    N_FEATURES,
+    STATUS_OK,
+    integrate,
+)
+from groanlab.errors import GroanlabError, ParameterError
+from groanlab.models.lumped import Model
+from groanlab.recording import Recording, Signal
+from groanlab.signal import spectral
+
+#: Default tolerances of the integrator (relative; absolute in SI state units).
+RTOL, ATOL = 1e-8, 1e-12
+MAX_STEPS = 50_000_000
+MAX_TRANSITIONS = 1_000_000
+
+
+def check_run(*, duration: float, fs: float | None = None, transient: float = 0.0) -> None:
+    """Validate run settings (s, Hz), raising ParameterError naming the culprit."""
+    if not (math.isfinite(duration) and duration > 0):
+        raise ParameterError(f"duration = {duration:g} s must be > 0")
+    if fs is not None and not (math.isfinite(fs) and fs > 0):
+        raise ParameterError(f"fs = {fs:g} Hz must be > 0")
+    if not (math.isfinite(transient) and 0 <= transient < duration):
+        raise ParameterError(f"transient = {transient:g} s must be >= 0 and < duration")
+
+
+def initial_state(model: Model, x0: Any = None) -> np.ndarray:
+    """The state ``[q, q']`` (2n) to start from: ``x0`` checked, or at rest (zeros)."""
+    n2 = 2 * model.n_dof
+    if x0 is None:
+        return np.zeros(n2)
+    y0 = np.array(x0, dtype=np.float64).ravel()
+    if y0.shape != (n2,) or not np.all(np.isfinite(y0)):
+        raise ParameterError(f"x0 must be {n2} finite numbers [q ({', '.join(model.dof_names)})"
+                             f", q'], got shape {np.shape(x0)}")
+    return y0
+
+
+def features_from_vector(feat: np.ndarray) -> dict[str, float]:
+    """Engine features of contact 0 from the kernel's feature vector.
+
+    ``stick_slip_frequency_hz`` is ``(n - 1) / (last - first)`` over the ``n`` stick
+    onsets after the transient (NaN with fewer than 2); ``stick_fraction`` is the time
+    in stick over the recorded time; ``rel_vel_min``/``rel_vel_max`` over the step ends.
+    """
+    onsets = int(feat[F_ONSETS])
+    span = feat[F_LAST_ONSET] - feat[F_FIRST_ONSET]
+    freq = (onsets - 1) / span if onsets >= 2 and span > 0 else float("nan")
+    recorded = feat[F_RECORDED]
+    return {
+        "stick_slip_frequency_hz": float(freq),
+        "stick_fraction": float(feat[F_STICK_TIME] / recorded) if recorded > 0 else float("nan"),
+        "n_stick_phases": onsets,
+        "rel_vel_min": float(feat[F_VMIN]),
+        "rel_vel_max": float(feat[F_VMAX]),
+    }
+
+
+def _check_status(model: Model, feat: np.ndarray) -> None:
+    status = int(feat[F_STATUS])
+    if status != STATUS_OK:
+        why = "step size underflow" if status == 1 else f"more than {MAX_STEPS} steps"
+        raise GroanlabError(f"simulation of model {model.name!r} failed: {why} "
+                            "(check the parameters, or loosen rtol/atol)")
+
+
+def simulate(model: Model, *, duration: float, fs: float, x0: Any = None,
+             transient: float = 0.0, rtol: float = RTOL, atol: float = ATOL,
+             h_max: float | None = None) -> Recording:
+    """Simulate ``model`` from ``x0`` (default: at rest) for ``duration`` seconds.
+
+    Parameters
+    ----------
+    model : Model
+        E.g. ``groanlab.preset("caliper-disc-2dof")``.
+    duration : float
+        Simulated time (s).
+    fs : float
+        Output sample rate (Hz); events are located independently of it.
+    x0 : array_like (2n,), optional
+        Initial state ``[q, q']`` (SI). Default: all zero.
+    transient : float
+        Time (s) excluded from the features in ``meta["simulation"]``.
+    rtol, atol : float
+        Integrator tolerances.
+    h_max : float, optional
+        Largest integration step (s).
+
+    Returns
+    -------
+    Recording
+        Sensor channels and ``stick`` (1 in stick) at ``fs``; ``meta``: ``model``,
+        ``params``, ``friction``, ``synthetic: True``, ``conditions`` (``normal_force`` N,
+        ``sliding_speed`` m/s), ``simulation`` (features, transitions, statistics).
+    """
+    check_run(duration=duration, fs=fs, transient=transient)
+    A = model_arrays(model)
+    y0 = initial_state(model, x0)
+    n, nc = model.n_dof, len(model.contacts)
+    ns = math.floor(duration * fs + 1e-9) + 1
+    t_end = (ns - 1) / fs
+    out_y, out_a = np.zeros((ns, 2 * n)), np.zeros((ns, n))
+    out_r, out_s = np.zeros((ns, nc)), np.zeros((ns, nc), dtype=np.int8)
+    ev = np.zeros((min(MAX_TRANSITIONS, 64 + int(duration * 20000)), 3))
+    feat = np.zeros(N_FEATURES)
+    no_section = np.zeros(2 * n)
+    integrate(A, y0, t_end, float(fs), float(rtol), float(atol),
+              float(h_max) if h_max else np.inf, MAX_STEPS, float(transient),
+              out_y, out_a, out_r, out_s, ev, no_section, 0.0, 0, np.zeros((0, 2 * n + 1)), feat)
+    _check_status(model, feat)
+    n_ev = min(int(feat[F_TRANSITIONS]), ev.shape[0])
+    signals = _channels(model, out_y, out_a, out_r, out_s, float(fs))
+    info = features_from_vector(feat)
+    rel = next((s for s in signals if s.role == "rel_vel"), None)
+    info["dominant_frequency_hz"] = dominant_frequency(rel, transient) if rel else float("nan")
+    simulation = {
+        "features": info,
+        "transitions": {"t": ev[:n_ev, 0].copy(), "contact": ev[:n_ev, 1].astype(int),
+                        "stick_onset": ev[:n_ev, 2] > 0},
+        "steps": int(feat[F_STEPS]), "rejected_steps": int(feat[F_REJECTED]),
+        "rhs_evaluations": int(feat[F_RHS]), "rtol": rtol, "atol": atol,
+        "transient_s": transient, "x0": y0.tolist(),
+    }
+    meta = {"source": f"groanlab.simulate({model.name})", "format": "simulation",
+            "start_ns": None, "model": model.name, "params": dict(model.params),
+            "friction": model.friction, "synthetic": True, "conditions": model.conditions(),
+            "time_source": "simulation", "simulation": simulation}
+    return Recording(signals, meta)
+
+
+def dominant_frequency(sig: Signal, transient: float) -> float:
+    """Frequency (Hz) of the highest Welch PSD peak of ``sig`` after ``transient`` s."""
+    x = sig.values[math.ceil(transient * sig.fs):]
+    if x.size < 16 or not np.any(x != x[0]):
+        return float("nan")
+    f, S = spectral.welch_psd(x, sig.fs, nperseg=min(x.size, max(256, x.size // 4)))
+    return spectral.dominant_frequency(f, S)
+
+
+def _channels(model: Model, Y, Acc, Rf, St, fs: float) -> list[Signal]:
+    n = model.n_dof
+    Q, V = Y[:, :n], Y[:, n:]
+    signals = []
+    history = (f"simulated: {model.name} ({model.friction}), Dormand-Prince 5(4)",)
+    for name, s in model.sensors.items():
+        values = Q @ s.q + V @ s.v + Acc @ s.a + Rf @ s.force + s.offset
+        meta = {"role": s.role} if s.role else {}
+        signals.append(Signal(name, values, s.unit, fs=fs, meta=meta, history=history))
+    for j in range(St.shape[1]):
+        name = "stick" if j == 0 else f"stick_{j}"
+        meta = {"role": "stick"} if j == 0 else {}
+        signals.append(Signal(name, St[:, j].astype(np.float64), "1", fs=fs,
+                              meta={**meta, "contact": j}, history=history))
+    return signals
