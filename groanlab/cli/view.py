@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -38,8 +39,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="channel of the pad acceleration (default: by role)")
     p.add_argument("--disc", metavar="CH", default=None,
                    help="channel of the disc acceleration (default: by role)")
-    p.add_argument("--highpass", metavar="HZ", default="5",
-                   help="cutoff of the filtered accelerations (Hz)")
+    p.add_argument("--highpass", metavar="HZ", default=None,
+                   help="high-pass cutoff (Hz) of the analysis and of the filtered "
+                        "accelerations shown (default: the analysis's, 2 Hz)")
     add_window_args(p)
     add_strict_arg(p)
     out = p.add_mutually_exclusive_group()
@@ -84,6 +86,25 @@ def _alongside(rec, args: argparse.Namespace, pad: str | None):
                               roles=SIMULATED_ROLES)
 
 
+def _analyses(recordings: Mapping[str, Any], args: argparse.Namespace,
+              highpass_hz: float) -> dict[str, Any]:
+    """Analyse each recording alike; one that cannot be analysed is shown unanalysed."""
+    from groanlab.analysis import analyze
+    from groanlab.errors import DataQualityWarning, GroanlabError
+
+    found = {}
+    for kind, rec in recordings.items():
+        if rec is None:
+            continue
+        chosen = {"pad": args.pad, "disc": args.disc} if kind == "measured" else {}
+        try:
+            found[kind] = analyze(rec, highpass_hz=highpass_hz, **chosen)
+        except GroanlabError as exc:
+            warnings.warn(f"{kind} recording not analysed ({exc}); showing its channels "
+                          "only", DataQualityWarning, stacklevel=2)
+    return found
+
+
 def summary_text(data: Mapping[str, Any]) -> str:
     """The human summary: where it went and what was logged."""
     where = {"rrd": f"wrote {safe_text(data['rrd'])}", "spawn": "sent to a native viewer",
@@ -103,9 +124,14 @@ def run(args: argparse.Namespace) -> int:
 
     rec = read(args.recording, format=args.format, strict=args.strict,
                t_from=args.t_from, t_to=args.t_to)
+    from groanlab.viz.content import DEFAULT_HIGHPASS_HZ
+
+    highpass_hz = (DEFAULT_HIGHPASS_HZ if args.highpass is None
+                   else parse_value(args.highpass, "--highpass"))
     simulated = _alongside(rec, args, args.pad)
+    analyses = _analyses({"measured": rec, "simulated": simulated}, args, highpass_hz)
     options = {"measured": rec, "simulated": simulated, "pad": args.pad, "disc": args.disc,
-               "highpass_hz": parse_value(args.highpass, "--highpass")}
+               "analyses": analyses, "highpass_hz": highpass_hz}
     target = _target(args)
     url = None
     if target == "rrd":
@@ -115,6 +141,7 @@ def run(args: argparse.Namespace) -> int:
                                                  web_port=args.web_port,
                                                  grpc_port=args.grpc_port, **options)
     data = {"recording": args.recording, "target": target, "rrd": args.rrd,
+            "analysed": sorted(analyses),
             "url": url if target == "serve_web" else (args.connect or None),
             "model": args.model, "entities": counts, "samples": sum(counts.values())}
     emit(args, data, summary_text)

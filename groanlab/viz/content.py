@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+import groanlab.analysis as analysis_defaults
 from groanlab.errors import GroanlabError
 from groanlab.recording import Recording, Signal
 from groanlab.signal.intervals import runs
@@ -25,9 +26,9 @@ from groanlab.signal.intervals import runs
 #: Roles shown as time traces, in display order (pad and disc first).
 TRACE_ROLES: tuple[str, ...] = ("pad_accel", "disc_accel", "rel_vel")
 
-#: Default high-pass cutoff (Hz) for the "filtered" accelerations: removes offset and
-#: drift below the creep-groan band (roughly 10–500 Hz).
-DEFAULT_HIGHPASS_HZ = 5.0
+#: Default high-pass cutoff (Hz) for the "filtered" accelerations: the analysis's own
+#: (offsets and drift removed, well below the stick-slip frequency).
+DEFAULT_HIGHPASS_HZ = analysis_defaults.DEFAULT_HIGHPASS_HZ
 
 #: Display colours (RGB) per kind of recording, shared by Rerun and matplotlib.
 KIND_COLORS: dict[str, tuple[int, int, int]] = {
@@ -191,6 +192,25 @@ def stick_flag(phases: StickPhases, t: np.ndarray) -> np.ndarray:
     idx = np.searchsorted(starts, t, side="right") - 1
     inside = (idx >= 0) & (t <= ends[np.clip(idx, 0, None)])
     return inside.astype(np.float64)
+
+
+def stick_state(rec: Recording, analysis: Any, phases: StickPhases | None, *,
+                base: Signal | None = None) -> Signal | None:
+    """The 0/1 stick state as a Signal: the analysis's ``stick_signal``, else the stick
+    intervals of the analysis sampled on ``base`` (or the first trace channel), else the
+    recording's ``stick`` channel. ``None`` when there is none of these."""
+    if analysis is not None:
+        sig = _field(analysis, "stick_signal")
+        if isinstance(sig, Signal):
+            return sig
+    if phases is not None and phases.source == "analysis":
+        if base is None:
+            base = next((s for s in rec if s.role in TRACE_ROLES), None)
+        if base is None:
+            return None
+        return base.derive(stick_flag(phases, base.t), "stick state from the stick intervals",
+                           name="stick (analysis)", unit="1", meta={"role": "stick"})
+    return role_signal(rec, "stick")
 
 
 def spectrum(rec: Recording, role: str, analysis: Any = None, *,

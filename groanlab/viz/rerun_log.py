@@ -178,21 +178,14 @@ def log_recording(log: SeriesLog, rec: Recording, *, analysis: Any = None, pad: 
 def _log_stick(log: SeriesLog, rec: Recording, kind: str, analysis: Any,
                vel: Signal | None, used: set[str]) -> None:
     phases = content.stick_phases(rec, analysis)
-    if phases is None:
+    state = content.stick_state(rec, analysis, phases, base=vel)
+    if phases is None or state is None:
         return
     color = content.KIND_COLORS[kind]
-    flag_sig = content.role_signal(rec, "stick")
-    if phases.source == "analysis" or flag_sig is None:
-        base = vel if vel is not None else next(
-            (s for s in rec if s.role in content.TRACE_ROLES), None)
-        if base is None:
-            return
-        t, flag = base.t, content.stick_flag(phases, base.t)
-    else:
-        used.add(flag_sig.name)
-        t, flag = flag_sig.t, flag_sig.values
-    log.series(f"{kind}/stick/state", rec, t, flag, name=f"{kind} stick (1 = stick)",
-               color=color)
+    if state is content.role_signal(rec, "stick"):
+        used.add(state.name)  # the channel itself; else it is also shown as recorded
+    log.series(f"{kind}/stick/state", rec, state.t, state.values,
+               name=f"{kind} stick (1 = stick)", color=color)
     if phases.breakaways.size:
         log.series(f"{kind}/stick/breakaway", rec, phases.breakaways,
                    np.ones(phases.breakaways.size), name=f"{kind} breakaway", color=color,

@@ -93,6 +93,14 @@ def test_view_missing_file_exit_2(tmp_path, capsys):
     assert code == 2 and err.startswith("error:") and "none.csv" in err
 
 
+def _counts_so_far(path):
+    """Row counts of an .rrd a server is still writing (``None`` while mid-frame)."""
+    try:
+        return temporal_row_counts(path) if path.exists() else None
+    except RuntimeError:  # the last frame is not complete yet
+        return None
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -120,7 +128,7 @@ def test_view_connects_to_a_running_rerun_server(tmp_path, capsys, rig_csv):
         assert code == 0
         expected = json.loads(out)["entities"]
         deadline = time.monotonic() + 60
-        while not (saved.exists() and temporal_row_counts(saved) == expected):
+        while _counts_so_far(saved) != expected:
             assert time.monotonic() < deadline, "the server did not save everything"
             time.sleep(0.3)
     finally:
