@@ -29,13 +29,28 @@ sys.modules["make_corpus"] = corpus_generator  # dataclasses look their module u
 _spec.loader.exec_module(corpus_generator)
 Case = corpus_generator.Case
 
-#: verb -> argv for (input file, output folder). Add analyze, simulate -o, validate and
-#: view here as one line each once their modules exist, e.g.
-#: "analyze": lambda path, out: ["analyze", str(path)],
-READING_VERBS: dict[str, Callable[[Path, Path], list[str]]] = {
-    "inspect": lambda path, out: ["inspect", str(path)],
-    "inspect --json": lambda path, out: ["inspect", str(path), "--json"],
-    "inspect --strict": lambda path, out: ["inspect", str(path), "--strict"],
+#: verb -> (argv for an input file and an output folder, exit codes that are results).
+#: A verb joins with one line (``simulate -o`` once it reads a file).
+READING_VERBS: dict[str, tuple[Callable[[Path, Path], list[str]], frozenset[int]]] = {
+    "inspect": (lambda path, out: ["inspect", str(path)], frozenset({0})),
+    "inspect --json": (lambda path, out: ["inspect", str(path), "--json"], frozenset({0})),
+    "inspect --strict": (lambda path, out: ["inspect", str(path), "--strict"], frozenset({0})),
+    "analyze": (lambda path, out: ["analyze", str(path), "--json"], frozenset({0})),
+    "validate": (lambda path, out: ["validate", str(path), "--model", "minimal-1dof",
+                                    "--json"], frozenset({0, 1})),  # 1: validation failed
+    "view": (lambda path, out: ["view", str(path), "--rrd", str(out / "view.rrd")],
+             frozenset({0})),
+}
+
+#: (verb, corpus file) -> why it fails today. Reported as xfail, so the gap stays
+#: visible; remove the entry when the verb is fixed.
+KNOWN_GAPS: dict[tuple[str, str], str] = {
+    ("analyze", "constant_channel.csv"): "analysis error names the channel, not the file",
+    ("analyze", "too_short.csv"): "analysis error names the channel, not the file",
+    ("validate", "constant_channel.csv"): "analysis error names the channel, not the file",
+    ("validate", "too_short.csv"): "analysis error names the channel, not the file",
+    ("validate", "nan_inf_runs.csv"): "'sensor noise_rms must be finite, got nan' "
+                                      "(NaN samples reach the sensor model; no file named)",
 }
 
 
@@ -73,36 +88,45 @@ def test_corpus_covers_issue_10(corpus):
     assert not any(p.exists() for p in corpus if p.name == "missing.csv")
 
 
+def _problem(case: Case, name: str, verb: str, code: int, stderr: str,
+             results: frozenset[int]) -> str | None:
+    lines = stderr.strip().splitlines()
+    errors = [ln for ln in lines if ln.startswith("error: ")]
+    warned = any(ln.startswith("warning: ") for ln in lines)
+    if "Traceback" in stderr or code == 3:
+        return f"internal error / traceback: {stderr.strip()[:300]}"
+    if code == 2:
+        if len(errors) != 1 or any(not ln.startswith(("error: ", "warning: ")) for ln in lines):
+            return f"expected exactly one error line (and warnings), got {lines}"
+        if name not in errors[0]:
+            return f"error does not name the file: {errors[0]}"
+        if case.expect != "error" and verb in ("inspect", "inspect --json"):
+            return f"expected {case.expect}, got {errors[0]}"
+        return None
+    if code in results:
+        if case.expect == "error":
+            return f"expected an error, got exit code {code}"
+        if case.expect == "warn" and not warned:
+            return "expected a warning: line"
+        return None
+    return f"exit code {code}"
+
+
 @pytest.mark.parametrize("verb", [v for v in READING_VERBS if _available(v)])
 def test_every_verb_over_every_bad_input(verb, corpus, tmp_path, capsys):
-    failures = []
+    argv, results = READING_VERBS[verb]
+    failures, known = [], []
     for path, case in corpus.items():
         out = tmp_path / "out" / path.stem
-        strict = "--strict" in verb
-        code, _, stderr = _run(READING_VERBS[verb](path, out), capsys)
-        lines = stderr.strip().splitlines()
-        errors = [ln for ln in lines if ln.startswith("error: ")]
-        problem = None
-        if "Traceback" in stderr or code == 3:
-            problem = f"internal error / traceback: {stderr.strip()[:300]}"
-        elif code == 2:
-            if len(errors) != 1 or len(lines) - len(errors) != sum(
-                    ln.startswith("warning: ") for ln in lines):
-                problem = f"expected exactly one error line, got {lines}"
-            elif path.name not in errors[0]:
-                problem = f"error does not name the file: {errors[0]}"
-            elif case.expect in ("warn", "ok") and verb.startswith("inspect") and not strict:
-                problem = f"expected {case.expect}, got {errors[0]}"
-        elif code == 0:
-            if case.expect == "error":
-                problem = "expected an error, got exit code 0"
-            elif case.expect == "warn" and not any(ln.startswith("warning: ") for ln in lines):
-                problem = "expected a warning: line"
-        else:
-            problem = f"exit code {code}"
-        if problem:
+        code, _, stderr = _run(argv(path, out), capsys)
+        problem = _problem(case, path.name, verb, code, stderr, results)
+        if problem and (verb, path.name) in KNOWN_GAPS:
+            known.append(f"{path.name}: {KNOWN_GAPS[verb, path.name]}")
+        elif problem:
             failures.append(f"{path.name} [{case.what}]: {problem}")
     assert not failures, "\n".join(failures)
+    if known:
+        pytest.xfail("known gaps: " + "; ".join(known))
 
 
 def test_hostile_channel_names_are_escaped_not_interpreted(corpus, capsys):

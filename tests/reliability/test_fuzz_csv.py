@@ -62,8 +62,8 @@ def test_token_tables(rows, delimiter):
 
 
 @FUZZ
-@given(st.text(alphabet=st.sampled_from(list("0123456789.,;\t -+eE#\n\r\"tmsa[]()/:=nNiIfF")
-                                        + ["\x00", "é", "\ufeff"]), max_size=300))
+@given(st.text(alphabet=st.sampled_from([*"0123456789.,;\t -+eE#\n\r\"tmsa[]()/:=nNiIfF",
+                                         "\x00", "é", "\ufeff"]), max_size=300))
 def test_character_soup(text):
     _check(text.encode("utf-8"))
 
