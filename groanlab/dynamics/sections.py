@@ -108,7 +108,8 @@ def _sensor(model: Model, name: str | None, role: str) -> tuple[str, object]:
     return key, model.sensors[key]
 
 
-def _highest_frequency_hz(model: Model) -> float:
+def highest_frequency_hz(model: Model) -> float:
+    """Highest undamped natural frequency sqrt(eig(M^-1 K)) / 2 pi of the model (Hz)."""
     Mi_K = np.linalg.solve(model.M, model.K)
     w2 = np.abs(np.linalg.eigvals(Mi_K))
     return float(np.sqrt(w2.max()) / (2 * np.pi)) if w2.size and w2.max() > 0 else 1.0
@@ -173,7 +174,7 @@ def section_run(model: Model, *, duration: float, transient: float = 0.0,
         states = sec[:, 1:]
         values = states[:, :n] @ sensor.q + states[:, n:] @ sensor.v + sensor.offset
         return SectionRun(sec[:, 0], states, values, name, out_y[-1].copy())
-    fs = section.fs or 40.0 * _highest_frequency_hz(model)
+    fs = section.fs or 40.0 * highest_frequency_hz(model)
     name, sensor = _sensor(model, section.channel, "rel_vel")
     n_out = math.floor(duration * fs + 1e-9) + 1
     out_y, out_a, out_r, _ = _run(model, y0, (n_out - 1) / fs, transient, fs, n_out,
