@@ -1,0 +1,108 @@
+"""Calibration: parameter recovery, uncertainty and identifiability."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+from validate_rig import STRUCTURE, rig_recording, spec_text
+
+from groanlab.errors import GroanlabError
+from groanlab.validate.calibrate import (
+    fit,
+    identifiability,
+    parse_fit,
+    physical_params,
+    write_fitted_spec,
+)
+from groanlab.validate.spec import load_spec, with_overrides
+
+DELTA_MU = STRUCTURE["mu_s"] - STRUCTURE["mu_k"]
+
+
+def test_parse_fit_and_combinations():
+    k1, dmu = parse_fit(["k1=5000:20000", "delta_mu=0.05:0.5:0.3"])
+    assert (k1.name, k1.lower, k1.upper, k1.start) == ("k1", 5000.0, 20000.0, None)
+    assert dmu.start == 0.3
+    for bad in ("k1", "k1=5:1", "k1=a:b", "k1=1:2:3:4"):
+        with pytest.raises(GroanlabError, match="--fit"):
+            parse_fit([bad])
+    with pytest.raises(GroanlabError, match="named twice"):
+        parse_fit(["k1=1:2", "k1=2:3"])
+    base = {"mu_s": 0.6, "mu_k": 0.4, "mu_H": 0.5, "mu_G": 0.3}
+    assert physical_params({"delta_mu": 0.25, "k1": 3.0}, base, "coulomb") == {
+        "mu_s": 0.65, "k1": 3.0}
+    assert physical_params({"delta_mu": 0.1}, base, "stribeck") == {"mu_H": 0.4}
+
+
+def test_identifiability_of_known_jacobians():
+    theta = np.array([2.0, 4.0])
+    # independent columns: 1-sigma = 1/|column| for orthogonal columns
+    ident = identifiability(np.array([[2.0, 0.0], [0.0, 0.5], [0.0, 0.0]]), theta, ["a", "b"])
+    assert ident["non_identifiable"] == []
+    assert ident["uncertainty"]["a"] == pytest.approx(0.5)
+    assert ident["uncertainty"]["b"] == pytest.approx(2.0)
+    # the data see only a - b: proportional columns of opposite sign
+    col = np.array([1.0, -3.0, 0.5])
+    ident = identifiability(np.column_stack([col, -col]), theta, ["a", "b"])
+    assert ident["non_identifiable"] == ["a", "b"]
+    assert ident["condition_number"] == math.inf or ident["condition_number"] > 1e12
+    assert math.isinf(ident["uncertainty"]["a"])
+    # a parameter with no effect at all is flagged alone
+    ident = identifiability(np.column_stack([col, np.zeros(3)]), theta, ["a", "b"])
+    assert ident["non_identifiable"] == ["b"]
+
+
+@pytest.fixture(scope="module")
+def short_rig(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("fit_rig")
+    rig_recording(folder / "rig.csv", seed=5, duration=2.0, fs=2000.0)
+    (folder / "spec.toml").write_text(spec_text("rig.csv"), encoding="utf-8")
+    return folder
+
+
+def test_mu_s_and_mu_k_together_are_flagged_but_their_difference_is_found(short_rig):
+    spec = with_overrides(load_spec(short_rig / "spec.toml"),
+                          {"model": {"params": {"mu_s": 0.66, "mu_k": 0.43}}})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = fit(spec, parse_fit(["mu_s=0.45:0.9", "mu_k=0.2:0.44"]), global_points=0)
+    assert result["identifiability"]["non_identifiable"] == ["mu_k", "mu_s"]
+    assert not result["params"]["mu_s"]["identifiable"]
+    assert math.isinf(result["params"]["mu_k"]["uncertainty"])
+    found = result["model_params"]["mu_s"] - result["model_params"]["mu_k"]
+    assert found == pytest.approx(DELTA_MU, rel=0.05)
+
+
+def test_fitted_spec_is_written_with_paths_relative_to_it(short_rig, tmp_path):
+    spec = load_spec(short_rig / "spec.toml").with_params({"k1": 12345.0})
+    path = write_fitted_spec(spec, tmp_path / "deep" / "fitted.toml")
+    again = load_spec(path)
+    assert again.model.params["k1"] == 12345.0
+    assert [p.resolve() for p in again.recording_paths()] == [(short_rig / "rig.csv").resolve()]
+    assert again.channels["disc_accel"].sign == -1
+    assert not (tmp_path / "deep" / "fitted.toml").read_text().count(str(tmp_path / "deep"))
+
+
+@pytest.mark.slow
+def test_fit_recovers_k1_and_delta_mu_within_5_percent_from_30_percent_off(tmp_path):
+    """The Done-when of issue 6: other noise seed and sensor errors than the fit assumes."""
+    rig_recording(tmp_path / "rig.csv", seed=21, noise=(0.08, 0.06), offset=(0.6, -0.3),
+                  drift=(0.03, 0.02))
+    start = {"k1": 1.3 * STRUCTURE["k1"], "mu_s": STRUCTURE["mu_k"] + 0.7 * DELTA_MU}
+    (tmp_path / "spec.toml").write_text(spec_text("rig.csv", params=start), encoding="utf-8")
+    spec = load_spec(tmp_path / "spec.toml")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = fit(spec, parse_fit(["k1=5000:20000", "delta_mu=0.05:0.5"]), workers=2,
+                     progress=None)
+    params = result["params"]
+    assert params["k1"]["start"] == pytest.approx(13000.0)
+    assert params["delta_mu"]["start"] == pytest.approx(0.7 * DELTA_MU)
+    assert params["k1"]["value"] == pytest.approx(STRUCTURE["k1"], rel=0.05)
+    assert params["delta_mu"]["value"] == pytest.approx(DELTA_MU, rel=0.05)
+    assert params["k1"]["identifiable"] and params["delta_mu"]["identifiable"]
+    for p in params.values():
+        assert 0 < p["uncertainty"] < 0.05 * p["value"]
