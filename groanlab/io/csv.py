@@ -57,6 +57,7 @@ from groanlab.io.csvlayout import (
     Layout,
     decode,
     detect_layout,
+    is_timestamp,
     locate_rows,
     row_line,
 )
@@ -99,22 +100,23 @@ def _declared_rate(layout: Layout, fs: float | None) -> float | None:
     return None
 
 
-def _declared_start(layout: Layout) -> int | None:
-    if isinstance(layout.groanlab.get("start_ns"), int):
-        return layout.groanlab["start_ns"]
+def _declared_start(layout: Layout) -> tuple[int | None, list[str]]:
+    """Absolute start (epoch ns) from the preamble, and notes on values not understood."""
+    declared = layout.groanlab.get("start_ns")
+    if isinstance(declared, int) and not isinstance(declared, bool):
+        return declared, []
     for key in _START_KEYS:
-        text = layout.preamble.get(key)
-        if text is None:
+        text = layout.preamble.get(key, "").strip()
+        if not text:
             continue
-        if re.fullmatch(r"\d+", text.strip()) and key == "start_ns":
-            return int(text)
-        try:
-            stamp = pd.Timestamp(text.strip())
-        except (ValueError, TypeError):
-            raise FormatError(f"{layout.path}: start time {key} = {text!r} is not an "
-                              "ISO 8601 date-time") from None
-        return int((stamp if stamp.tzinfo else stamp.tz_localize("UTC")).value)
-    return None
+        if key == "start_ns" and re.fullmatch(r"\d+", text):
+            return int(text), []
+        if not is_timestamp(text):
+            return None, [f"{layout.path}: preamble {key} = {text[:40]!r} is not an ISO 8601 "
+                          "date-time; start time unknown"]
+        stamp = pd.Timestamp(text)
+        return int((stamp if stamp.tzinfo else stamp.tz_localize("UTC")).value), []
+    return None, []
 
 
 def _time_column(layout: Layout, fs: float | None) -> tuple[Column | None, float | None]:
@@ -227,7 +229,8 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
         lines = ", ".join(str(n) for n, _ in bad[:5]) + (" ..." if len(bad) > 5 else "")
         recovered.append(f"{path}: skipped {len(skipped)} row(s) with the wrong number of "
                          f"fields (expected {layout.n_fields}; line(s) {lines or '?'})")
-    meta: dict[str, Any] = {"start_ns": _declared_start(layout)}
+    start_ns, start_notes = _declared_start(layout)
+    meta: dict[str, Any] = {"start_ns": start_ns}
     roles = layout.groanlab.get("roles")
     roles = roles if isinstance(roles, dict) else {}
     t = None
@@ -251,7 +254,7 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
                                   t_from=t_from, t_to=t_to, exact_fs=layout.groanlab.get("fs"),
                                   locate=lambda i: f"line {row_line(layout, i)}")
     warned = quality.announce(recovered + built.recovered, RecoveryWarning)
-    warned += quality.announce([*layout.notes, *renamed, *built.problems])
+    warned += quality.announce([*layout.notes, *start_notes, *renamed, *built.problems])
     meta.update(warnings=warned, csv={"delimiter": layout.delimiter, "decimal": layout.decimal,
                                       "header": layout.has_header, "engine": body.engine})
     if isinstance(layout.groanlab.get("conditions"), dict):

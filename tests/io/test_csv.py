@@ -329,3 +329,11 @@ def test_unterminated_quote_falls_back_to_pandas(tmp_path):
             return
     assert rec.meta["csv"]["engine"] == "pandas"
     assert rec["a"].values[:2].tolist() == [1.0, 2.0]
+
+
+def test_declared_start_time_in_preamble(tmp_path):
+    rec = groanlab.read(_write(tmp_path, "# start = 2024-05-01T10:00:00.5Z\nt,a\n0,1\n1,2\n"))
+    assert rec.start_ns == 1714557600500000000
+    with pytest.warns(DataQualityWarning, match="start = 'button pressed' is not an ISO 8601"):
+        rec = groanlab.read(_write(tmp_path, "start: button pressed\nt,a\n0,1\n1,2\n", "b.csv"))
+    assert rec.start_ns is None
