@@ -45,6 +45,10 @@ from groanlab.signal.intervals import (
     white_noise_sigma,
 )
 
+#: Smallest noise sigma, as a share of the relative-acceleration RMS: in noise-free
+#: (simulated) data the high-pass leaves residues of about this size in stick.
+NOISE_FLOOR_SHARE = 0.01
+
 #: Fewest samples stick detection works on.
 MIN_SAMPLES = 64
 
@@ -353,7 +357,7 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     if scale == 0.0:
         raise GroanlabError("stick detection: pad and disc move identically (no relative "
                             "motion): constant or duplicated channels?")
-    floor = 1e-9 * scale
+    floor = NOISE_FLOOR_SHARE * scale
     sigma = max(white_noise_sigma(rel_acc), floor)
     sizes = {"enter_n": max(1, round(enter_s * fs)), "min_stick": max(1, round(min_stick_s * fs)),
              "min_slip": max(1, round(min_slip_s * fs))}

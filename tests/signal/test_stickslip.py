@@ -46,6 +46,30 @@ def test_stick_phases_match_the_exact_ones(case):
     assert 0.5 < found.confidence <= 1.0
 
 
+def test_noise_free_recordings_work_too():
+    truth = rig_recording(noise_ratio=0.0, pad_offset=0.0, disc_offset=0.0, drift=0.0,
+                          common=0.0)
+    found = stick_phases(truth.pad, truth.disc, truth.fs)
+    assert abs(found.stick_fraction - truth.stick.mean()) <= 0.005
+    assert np.max(np.abs(found.breakaways - truth.breakaways)) <= 2e-4
+    assert found.confidence > 0.9
+
+
+@pytest.mark.slow
+def test_simulated_switch_model_agrees():
+    """One code path: the detector on a simulated preset against its own stick state."""
+    presets = pytest.importorskip("groanlab.models.presets")
+    engine = pytest.importorskip("groanlab.engine.simulate")
+    rec = engine.simulate(presets.preset("caliper-disc-2dof"), duration=5.0, fs=10_000.0)
+    switch = rec.by_role("stick").values > 0.5
+    found = stick_phases(rec.by_role("pad_accel").values, rec.by_role("disc_accel").values,
+                         rec.by_role("pad_accel").fs)
+    assert abs(found.stick_fraction - switch.mean()) <= 0.002
+    truth = stick_from_mask(switch, rec.by_role("stick").fs)
+    assert found.breakaways.size == truth.breakaways.size >= 1
+    assert np.max(np.abs(found.breakaways - truth.breakaways)) <= 2e-4
+
+
 def test_mean_durations_and_counts():
     truth = rig_recording()
     found = stick_phases(truth.pad, truth.disc, truth.fs)
