@@ -78,3 +78,16 @@ def test_pass_rules():
     assert m.passes("stick_fraction_difference", -0.04, 0.05)
     assert not m.passes("stick_slip_frequency_error", math.nan, 0.05)
     assert not m.passes("stick_slip_frequency_error", math.inf, 0.05)
+
+
+def test_docs_list_every_metric_with_its_default_tolerance():
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "validation-spec.md").read_text()
+    rows = {line.split("|")[1].strip().strip("`"): line for line in doc.splitlines()
+            if line.startswith("| `")}
+    for name, definition in m.METRICS.items():
+        assert name in rows, f"docs/validation-spec.md lacks metric {name}"
+        cells = [c.strip() for c in rows[name].split("|")]
+        assert f"{definition.tolerance:g}" in cells, name
+        assert definition.unit in cells, name
