@@ -24,7 +24,7 @@ from groanlab.recording import Recording, Signal
 from groanlab.signal.intervals import runs
 
 #: Roles shown as time traces, in display order (pad and disc first).
-TRACE_ROLES: tuple[str, ...] = ("pad_accel", "disc_accel", "rel_vel")
+TRACE_ROLES: tuple[str, ...] = ("pad_accel", "disc_accel", "rel_vel", "friction_force")
 
 #: Default high-pass cutoff (Hz) for the "filtered" accelerations: the analysis's own
 #: (offsets and drift removed, well below the stick-slip frequency).

@@ -20,7 +20,7 @@ from groanlab.viz import content
 
 _LABELS = {"pad_accel": "pad acceleration", "disc_accel": "disc acceleration",
            "rel_vel": "relative velocity", "pad_vel": "pad velocity",
-           "pad_disp": "pad displacement"}
+           "pad_disp": "pad displacement", "friction_force": "friction force"}
 
 
 def _figure(rows: int = 1, cols: int = 1, *, height: float = 2.4, width: float = 8.0,

@@ -98,6 +98,7 @@ def test_report_without_validation_has_no_junit(tmp_path):
     assert json.loads(written["results"].read_text())["verdict"] is None
     html = written["report"].read_text()
     assert "no validation" in html and 'data-missing="stick"' in html
+    assert 'href="junit.xml"' not in html
 
 
 def test_report_dir_cannot_escape(tmp_path):

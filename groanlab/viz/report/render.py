@@ -78,12 +78,13 @@ def _figures(measured: Recording | None, simulated: Recording | None,
              analyses: Mapping[str, Any]) -> tuple[list[dict], list[tuple[str, str]]]:
     pair = {"measured": measured, "simulated": simulated}
     makers: list[tuple[str, str, Callable[[], Any]]] = [
-        ("traces", "Time traces: pad and disc acceleration, relative velocity",
+        ("traces", "Time traces: pad and disc acceleration, relative velocity, friction force",
          lambda: plots.time_traces(**pair)),
-        ("psd_pad", "Welch PSD of the pad acceleration",
-         lambda: plots.psd_overlay(**pair, analyses=analyses, role="pad_accel")),
-        ("psd_disc", "Welch PSD of the disc acceleration",
-         lambda: plots.psd_overlay(**pair, analyses=analyses, role="disc_accel")),
+        *((f"psd_{part}", f"Welch PSD of the {what}",
+           lambda role=role: plots.psd_overlay(**pair, analyses=analyses, role=role))
+          for part, role, what in (("pad", "pad_accel", "pad acceleration"),
+                                   ("disc", "disc_accel", "disc acceleration"),
+                                   ("force", "friction_force", "friction force"))),
         ("stick", "Stick phases and breakaways",
          lambda: plots.stick_timeline(**pair, analyses=analyses)),
         ("phase", "Phase portrait (limit cycle)",
@@ -149,6 +150,7 @@ def report_context(*, title: str, measured: Recording | None, simulated: Recordi
                   and not isinstance(v, Mapping | list)],
         "params": [(k, format_value(v)) for k, v in (model.get("params") or {}).items()],
         "software": software_versions((validation or {}).get("software")),
+        "has_junit": validation is not None,
     }
 
 
