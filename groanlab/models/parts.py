@@ -101,17 +101,19 @@ def body_sensors(prefix: str, n: int, i: int, *, scale: float = 1.0, frame_veloc
     }
 
 
-def contact_sensors(geometry: ContactGeometry, *, scale: float = 1.0,
+def contact_sensors(geometry: ContactGeometry, *, scale: float = 1.0, n_contacts: int = 1,
                     torque_arm: float | None = None) -> dict[str, Sensor]:
     """``rel_vel`` (times ``scale``, in m/s) and ``friction_force`` (N) of contact 0.
 
     ``torque_arm`` adds ``friction_torque`` = arm x R (N m) for torsional presets.
     """
+    first = np.zeros(n_contacts)
+    first[0] = 1.0
     out = {
         "rel_vel": Sensor("rel_vel", "m/s", v=geometry.w * scale,
                           offset=geometry.v_drive * scale),
-        "friction_force": Sensor("friction_force", "N", force=np.array([1.0])),
+        "friction_force": Sensor("friction_force", "N", force=first),
     }
     if torque_arm is not None:
-        out["friction_torque"] = Sensor(None, "N m", force=np.array([torque_arm]))
+        out["friction_torque"] = Sensor(None, "N m", force=first * torque_arm)
     return out
