@@ -30,7 +30,7 @@ from _util import peak_rss, report, timed
 FS = 10_000.0
 HEADER = ["t [s]", "Pad accel X [m/s^2]", "Disc accel X [m/s^2]", "friction force [N]",
           "brake pressure [bar]"]
-BYTES_PER_ROW = 66  # measured on the generated text: used only to size the file
+BYTES_PER_ROW = 53  # of the generated text at 242 MB (measured 53.2); sizes the file only
 
 
 def make_file(path: Path, megabytes: float) -> int:

@@ -7,6 +7,8 @@ import warnings
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import groanlab
 from groanlab.errors import (
@@ -337,3 +339,27 @@ def test_declared_start_time_in_preamble(tmp_path):
     with pytest.warns(DataQualityWarning, match="start = 'button pressed' is not an ISO 8601"):
         rec = groanlab.read(_write(tmp_path, "start: button pressed\nt,a\n0,1\n1,2\n", "b.csv"))
     assert rec.start_ns is None
+
+
+_NAME_CHARS = st.characters(codec="utf-8", exclude_categories=("Cc", "Cs", "Zl", "Zp"))
+
+
+@settings(max_examples=40, deadline=None)
+@given(names=st.lists(st.text(_NAME_CHARS, min_size=1, max_size=12).map(str.strip).filter(
+           lambda s: s and not s.startswith(("#", "%", "//"))), min_size=1, max_size=4,
+           unique=True),
+       unit=st.sampled_from(["", "m/s^2", "N", "Pa", "rad/s", "1"]),
+       values=st.lists(st.floats(-1e300, 1e300, allow_nan=False, width=64),
+                       min_size=3, max_size=30))
+def test_round_trip_property(tmp_path_factory, names, unit, values):
+    v = np.asarray(values)
+    sigs = [Signal(n, v * (k + 1), unit, fs=100.0) for k, n in enumerate(names)]
+    path = tmp_path_factory.mktemp("rt") / "p.csv"
+    groanlab.write(Recording(sigs, {"start_ns": 10**18}), path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DataQualityWarning)  # constant/clipped values
+        back = csv_format.read(path)
+    assert back.names == names and back.start_ns == 10**18
+    for a, b in zip(sigs, back, strict=True):
+        np.testing.assert_array_equal(a.values, b.values)
+        assert b.unit == a.unit and b.fs == 100.0
