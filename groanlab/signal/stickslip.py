@@ -151,15 +151,21 @@ def _is_flat(a: np.ndarray, limit: float) -> bool:
     """True unless a parabola fitted to ``a`` varies by more than ``limit`` across it.
 
     A slip acceleration passing through zero (a ramp) or touching it (a parabola) leaves a
-    brief quiet run that is not stick; noise around zero in stick fits a flat curve.
+    brief quiet run that is not stick; noise around zero in stick fits a flat curve. The
+    least-squares parabola is ``b1 u + b2 (u² - m)`` in the discrete orthogonal basis
+    of the centred sample index ``u``.
     """
     n = a.size
     if n < 4:
         return True
-    u = np.linspace(-1.0, 1.0, n)
-    coef = np.polynomial.legendre.legfit(u, a, 2)
-    fitted = np.polynomial.legendre.legval(u, coef)
-    return float(np.ptp(fitted)) <= limit
+    u = np.arange(n) - (n - 1) / 2
+    p2 = u * u - (n * n - 1) / 12.0
+    b1 = float(np.dot(a, u) / np.dot(u, u))
+    b2 = float(np.dot(a, p2) / np.dot(p2, p2))
+    ends = u[[0, -1]]
+    points = [*ends, -b1 / (2 * b2)] if b2 and abs(b1 / (2 * b2)) < ends[-1] else list(ends)
+    values = [b1 * x + b2 * x * x for x in points]
+    return max(values) - min(values) <= limit
 
 
 def _quiet_runs(a: np.ndarray, sigma: float, *, enter_sigma: float, exit_sigma: float,
