@@ -47,7 +47,7 @@ def _column_pieces(out: ChannelColumns, what: str) -> list[tuple[str, np.ndarray
     shared = times if order is None else times[order]
     units = mcap_cdr.FIELD_UNITS.get(mcap_cdr.canonical_type(out.schema), {})
     pieces = []
-    for path in list(out.columns):
+    for path in out.paths():
         idx, values = out.column(path)
         if idx is None:
             t_ns, values = shared, (values if order is None else values[order])
@@ -101,7 +101,7 @@ def assemble(outputs: list[ChannelColumns], *, what: str,
     report : callable
         Called with a message when something was dropped (a recovery).
     """
-    pieces = [p for out in outputs if out.columns for p in _column_pieces(out, what)]
+    pieces = [p for out in outputs if out.log_ns for p in _column_pieces(out, what)]
     batched = [(out.topic, _batch_groups(out.batches)) for out in outputs if out.batches]
     firsts = [int(t[0]) for _, t, *_ in pieces if t.size]
     firsts += [min(b.t0_ns for b in out.batches) for out in outputs if out.batches]

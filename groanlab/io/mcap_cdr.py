@@ -79,16 +79,17 @@ def fast_decodable(schema_name: str) -> bool:
 
 @dataclass(frozen=True)
 class Decoded:
-    """Columns decoded from a batch of messages.
+    """Fields decoded from a batch of messages.
 
     ``ok`` marks the messages decoded here (the others need the general decoder);
-    ``stamp_ns`` is the header stamp (``None`` for types without a header) and
-    ``columns`` maps field path -> float64 values of the ``ok`` messages.
+    ``stamp_ns`` is the header stamp (``None`` for types without a header); row ``k`` of
+    ``block`` (float64) holds field ``fields[k]`` of the ``ok`` messages.
     """
 
     ok: np.ndarray
     stamp_ns: np.ndarray | None
-    columns: dict[str, np.ndarray]
+    fields: tuple[str, ...]
+    block: np.ndarray
 
 
 # ===================================================================== numba kernels
@@ -185,16 +186,14 @@ def decode_fast(schema_name: str, buf: np.ndarray, offs: np.ndarray,
         stamp = np.zeros(n, dtype=np.int64)
         raw = np.empty((len(fields), n), dtype=np.uint64)
         _stamped_kernel(buf, offs, lens, len(fields), stamp, raw, ok)
-        values = _kept(raw, ok)
-        return Decoded(ok, stamp[ok], dict(zip(fields, values, strict=True)))
+        return Decoded(ok, stamp[ok], tuple(fields), _kept(raw, ok))
     n_values = _multiarray_count(buf, offs, lens)
     data_offset = np.zeros(n, dtype=np.int64)
     raw = np.empty((n_values, n), dtype=np.uint64)
     _multiarray_kernel(buf, offs, lens, n_values, data_offset, raw, ok)
-    values = _kept(raw, ok)
-    cols = {"layout.data_offset": data_offset[ok].astype(np.float64)}
-    cols.update({f"data[{k}]": values[k] for k in range(n_values)})
-    return Decoded(ok, None, cols)
+    block = np.vstack([data_offset[ok].astype(np.float64), _kept(raw, ok)])
+    fields = ("layout.data_offset", *(f"data[{k}]" for k in range(n_values)))
+    return Decoded(ok, None, fields, block)
 
 
 def _kept(raw: np.ndarray, ok: np.ndarray) -> np.ndarray:

@@ -35,6 +35,11 @@ STAMP_FIELDS = (("header.stamp.sec", "header.stamp.nanosec"),
                 ("timestamp.sec", "timestamp.nsec"))
 
 
+#: Largest output preallocated from the summary's message count (bytes); pages that are
+#: never written are never committed, so an overestimate costs address space only.
+PREALLOCATE_BYTES = 4 << 30
+
+
 class UnsupportedEncoding(GroanlabError):
     """A channel whose message encoding or schema groanlab cannot decode."""
 
@@ -55,9 +60,13 @@ class ChannelColumns:
     stamp_ns: list[np.ndarray] = field(default_factory=list)
     columns: dict[str, list[tuple[int, np.ndarray | None, np.ndarray]]] = field(
         default_factory=dict)
+    blocks: list[tuple[int, tuple[str, ...], np.ndarray]] = field(default_factory=list)
     batches: list[mcap_batched.Batch] = field(default_factory=list)
     rejected: int = 0
     first_error: str = ""
+    expected: int | None = None
+    _whole: dict[str, np.ndarray] = field(default_factory=dict)
+    _filled: tuple[tuple[str, ...], np.ndarray, int] | None = None
 
     def add(self, log_ns: np.ndarray, stamp_ns: np.ndarray | None,
             columns: dict[str, tuple[np.ndarray | None, np.ndarray]]) -> None:
@@ -74,11 +83,77 @@ class ChannelColumns:
             self.columns.setdefault(path, []).append((piece, idx, values))
         self.n_messages += log_ns.size
 
+    def add_block(self, log_ns: np.ndarray, stamp_ns: np.ndarray | None,
+                  fields: tuple[str, ...], block: np.ndarray) -> None:
+        """Append messages that all have ``fields``, row ``k`` of ``block`` holding field k.
+
+        With ``expected`` known, blocks are copied straight into one preallocated
+        (fields, expected) array; anything unexpected (other fields, more messages)
+        falls back to keeping the blocks.
+        """
+        fits = not self.columns and not self.blocks and self.expected is not None
+        if fits and self._filled is None and self.n_messages == 0 and \
+                8 * len(fields) * self.expected <= PREALLOCATE_BYTES:
+            try:
+                self._filled = (fields, np.empty((len(fields), self.expected)), 0)
+            except MemoryError:
+                self._filled = None
+        if fits and self._filled is not None:
+            have, whole, at = self._filled
+            if have == fields and at + block.shape[1] <= whole.shape[1]:
+                whole[:, at:at + block.shape[1]] = block
+                self._filled = (have, whole, at + block.shape[1])
+                self.add(log_ns, stamp_ns, {})
+                return
+        self._spill()
+        self.add(log_ns, stamp_ns, {})
+        self.blocks.append((len(self.log_ns) - 1, fields, block))
+
+    def _spill(self) -> None:
+        """Turn the preallocated array into ordinary pieces (indices from message 0)."""
+        if self._filled is None:
+            return
+        fields, whole, at = self._filled
+        self._filled = None
+        if at:
+            self.blocks.insert(0, (0, fields, whole[:, :at]))
+
+    def paths(self) -> list[str]:
+        """Every field path decoded, merging blocks into whole columns first.
+
+        When every piece is a block of the same fields, the blocks are copied one by
+        one into one (fields, messages) array and released as they go, so the peak
+        memory is the result plus one chunk's block.
+        """
+        if self._filled is not None and not self.blocks and not self.columns:
+            fields, whole, at = self._filled
+            self._whole = dict(zip(fields, whole[:, :at], strict=True))
+            self._filled = None
+        self._spill()
+        if self.blocks:
+            same = {fields for _, fields, _ in self.blocks}
+            if len(same) == 1 and len(self.blocks) == len(self.log_ns) and not self.columns:
+                fields = same.pop()
+                whole = np.empty((len(fields), self.n_messages))
+                at = 0
+                while self.blocks:
+                    _, _, block = self.blocks.pop(0)
+                    whole[:, at:at + block.shape[1]] = block
+                    at += block.shape[1]
+                self._whole = dict(zip(fields, whole, strict=True))
+            for piece, fields, block in self.blocks:
+                for k, path in enumerate(fields):
+                    self.columns.setdefault(path, []).append((piece, None, block[k]))
+            self.blocks.clear()
+        return [*self._whole, *self.columns]
+
     def column(self, path: str) -> tuple[np.ndarray | None, np.ndarray]:
         """(message indices or ``None`` when every message has ``path``, values).
 
         The pieces of ``path`` are released (each column is assembled once).
         """
+        if path in self._whole:
+            return None, self._whole.pop(path)
         pieces = self.columns.pop(path)
         values = np.concatenate([v for _, _, v in pieces])
         if len(pieces) == len(self.log_ns) and all(idx is None for _, idx, _ in pieces):
@@ -201,10 +276,14 @@ def _looks_batched(payload: bytes) -> bool:
 class ChannelDecoder:
     """Decodes one channel's messages, chunk by chunk, into a :class:`ChannelColumns`."""
 
-    def __init__(self, channel: ChannelRecord, schema: SchemaRecord | None, what: str) -> None:
-        self.channel, self.what = channel, what
+    def __init__(self, channel: ChannelRecord, schema: SchemaRecord | None, what: str, *,
+                 fields: set[str] | None = None, expected: int | None = None) -> None:
+        """``fields``: the field paths to keep (``None``: all); ``expected``: the number of
+        messages the summary counts for this channel (preallocates the fast path's output).
+        """
+        self.channel, self.what, self.fields = channel, what, fields
         name = schema.name if schema is not None else ""
-        self.out = ChannelColumns(channel.topic, name)
+        self.out = ChannelColumns(channel.topic, name, expected=expected)
         enc = channel.message_encoding
         self.batched = mcap_cdr.canonical_type(name) == mcap_batched.SCHEMA_NAME
         self.fast = (enc == "cdr" and schema is not None and schema.encoding == "ros2msg"
@@ -223,8 +302,11 @@ class ChannelDecoder:
             return
         if self.fast:
             dec = mcap_cdr.decode_fast(self.out.schema, buf, offs, lens)
-            self.out.add(log_ns[dec.ok], dec.stamp_ns,
-                         {path: (None, values) for path, values in dec.columns.items()})
+            fields, block = dec.fields, dec.block
+            if self.fields is not None:
+                keep = [k for k, f in enumerate(fields) if f in self.fields]
+                fields, block = tuple(fields[k] for k in keep), block[keep]
+            self.out.add_block(log_ns[dec.ok], dec.stamp_ns, fields, block)
             rest = ~dec.ok
             offs, lens, log_ns = offs[rest], lens[rest], log_ns[rest]
         if offs.size:

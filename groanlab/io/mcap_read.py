@@ -35,6 +35,8 @@ class _Session:
     what: str
     topics: set[str] | None
     strict: bool
+    fields: dict[str, set[str]] | None = None
+    whole_file: bool = True
     decoders: dict[int, ChannelDecoder] = field(default_factory=dict)
     unreadable: dict[str, str] = field(default_factory=dict)
     skipped: set[int] = field(default_factory=set)
@@ -52,13 +54,29 @@ class _Session:
             self.skipped.add(cid)
             return None
         try:
-            dec = ChannelDecoder(chan, self.layout.schemas.get(chan.schema_id), self.what)
+            dec = ChannelDecoder(
+                chan, self.layout.schemas.get(chan.schema_id), self.what,
+                fields=None if self.fields is None else self.fields.get(chan.topic),
+                expected=self.expected_count(cid))
         except UnsupportedEncoding as exc:
             self.unreadable[chan.topic] = str(exc)
             self.skipped.add(cid)
             return None
         self.decoders[cid] = dec
         return dec
+
+    def expected_count(self, cid: int) -> int | None:
+        """The summary's message count of channel ``cid`` when it is plausible for this file.
+
+        A count is trusted (to preallocate output) only for a whole-file read and only
+        if that many message records could fit in the file's chunks.
+        """
+        count = self.layout.message_counts.get(cid)
+        if count is None or not self.whole_file:
+            return None
+        room = self.buf.size + sum(min(c.uncompressed_size, records.MAX_CHUNK_BYTES)
+                                   for c in self.layout.chunks)
+        return count if count <= room // (9 + records.MESSAGE_PREFIX + 4) else None
 
     def run(self, buf: np.ndarray, recs: tuple[np.ndarray, ...], *, nested: bool) -> None:
         """Decode the message records ``recs`` located in ``buf``."""
@@ -131,8 +149,15 @@ def read_mcap(path: str | os.PathLike, *, channels: list[str] | None = None,
     what = str(path)
     buf = map_file(path)
     layout = records.read_layout(buf, what)
-    topics = None if channels is None else {c.rpartition(":")[0] for c in channels}
-    session = _Session(buf, layout, what, topics, strict)
+    fields: dict[str, set[str]] | None = None
+    if channels is not None:
+        fields = {}
+        for name in channels:
+            topic, _, field_path = name.rpartition(":")
+            fields.setdefault(topic, set()).add(field_path)
+    topics = None if fields is None else set(fields)
+    session = _Session(buf, layout, what, topics, strict, fields,
+                       whole_file=t_from is None and t_to is None)
     chosen = select_chunks(layout.chunks, t_from, t_to)
     for chunk in chosen:
         session.chunk(chunk)

@@ -98,6 +98,7 @@ class McapLayout:
     loose: list[tuple[np.ndarray, ...]] = field(default_factory=list)
     damage: list[str] = field(default_factory=list)
     indexed: bool = False
+    message_counts: dict[int, int] = field(default_factory=dict)
 
 
 # ===================================================================== numba scanning
@@ -261,6 +262,8 @@ def _summary_layout(buf: np.ndarray, view: memoryview, what: str) -> McapLayout 
     try:
         collect_definitions(layout, view, records, f"{what} (summary)")
         ops, offs, lens = records[:3]
+        for i in np.flatnonzero(ops == OP_STATISTICS):
+            layout.message_counts = _channel_counts(view, int(offs[i]), int(lens[i]), what)
         for i in np.flatnonzero(ops == OP_CHUNK_INDEX):
             cur = _Cursor(view, int(offs[i]), int(offs[i] + lens[i]), f"{what}: chunk index")
             _, _, chunk_offset, chunk_length = cur.unpack("QQQQ")
@@ -273,6 +276,15 @@ def _summary_layout(buf: np.ndarray, view: memoryview, what: str) -> McapLayout 
     if not layout.chunks:
         return None  # messages outside chunks: only a linear scan finds them
     return layout
+
+
+def _channel_counts(view: memoryview, off: int, length: int, what: str) -> dict[int, int]:
+    """Channel id -> message count from a Statistics record."""
+    cur = _Cursor(view, off, off + length, f"{what}: statistics")
+    cur.unpack("QHIIIIQQ")
+    (size,) = cur.unpack("I")
+    pairs = cur.take(size)
+    return {cid: count for cid, count in struct.iter_unpack("<HQ", pairs[:size - size % 10])}
 
 
 def _linear_layout(buf: np.ndarray, view: memoryview, what: str) -> McapLayout:

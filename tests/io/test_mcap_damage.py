@@ -269,3 +269,36 @@ def test_unchunked_file_without_summary(tmp_path):
     np.testing.assert_array_equal(rec["/pad/imu:linear_acceleration.x"].values, np.arange(30.0))
     assert any(f"file truncated at byte {cut}" in w and "read 30 complete messages" in w
                for w in caught)
+
+
+def _mixed_imu_file(path, tail_every: int, garbage_every: int) -> None:
+    """100 Imu messages; every ``tail_every``-th has 8 stray trailing bytes (the fast path
+    declines it, mcap_ros2 decodes it) and every ``garbage_every``-th is garbage (0: none)."""
+    t_ns = T0_NS + np.arange(100, dtype=np.int64) * 1_000_000
+    rows = imu_payloads(t_ns, {"linear_acceleration.x": np.arange(100.0)}, "pad")
+    with open(path, "wb") as fh:
+        writer = McapWriter(fh, chunk_size=2048)
+        writer.start()
+        sid = writer.register_schema("sensor_msgs/msg/Imu", "ros2msg", IMU_SCHEMA_TEXT.encode())
+        cid = writer.register_channel("/pad/imu", "cdr", sid)
+        for i, row in enumerate(rows):
+            data = row.tobytes() + (b"\x00" * 8 if tail_every and i % tail_every == 3 else b"")
+            if garbage_every and i % garbage_every == 5:
+                data = b"\x00\x01\x00\x00\x01"
+            writer.add_message(cid, log_time=int(t_ns[i]), publish_time=0, data=data)
+        writer.finish()
+
+
+def test_fast_and_general_paths_mix_in_one_topic(tmp_path):
+    path = tmp_path / "mixed.mcap"
+    _mixed_imu_file(path, tail_every=10, garbage_every=0)
+    rec, caught = _read(path)
+    np.testing.assert_array_equal(rec["/pad/imu:linear_acceleration.x"].values, np.arange(100.0))
+    assert not caught
+    _mixed_imu_file(path, tail_every=0, garbage_every=20)
+    rec, caught = _read(path)
+    kept = [i for i in range(100) if i % 20 != 5]
+    np.testing.assert_array_equal(rec["/pad/imu:linear_acceleration.x"].values, kept)
+    np.testing.assert_allclose(rec["/pad/imu:linear_acceleration.x"].t, np.array(kept) * 1e-3)
+    assert any("topic /pad/imu: skipped 5 messages that do not match schema" in w
+               for w in caught)
