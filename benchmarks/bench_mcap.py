@@ -21,6 +21,7 @@ import itertools
 import json
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -55,6 +56,13 @@ def _library_decode(path: Path, factory, limit: int | None, to_numpy: bool = Fal
     return n
 
 
+def _cpu_seconds(fn) -> float:
+    """CPU time of one call (s): robust to other load on a shared machine, unlike wall time."""
+    start = time.process_time()
+    fn()
+    return time.process_time() - start
+
+
 def _imu_recording(n: int) -> Recording:
     fs = 10_000.0
     t = np.arange(n) / fs
@@ -82,8 +90,9 @@ def bench_imu(folder: Path, n: int) -> None:
     report(f"Imu {n} msgs{note}", ours_s, base_s, baseline="mcap_ros2 iter_decoded_messages",
            ours_bytes=peak_memory(lambda: mcap.read(path)),
            base_bytes=peak_memory(lambda: _library_decode(path, Ros2DecoderFactory(), limit)))
-    print(f"  groanlab {n / ours_s / 1e6:.2f} M messages/s, mcap_ros2 "
-          f"{n / base_s / 1e6:.3f} M messages/s")
+    cpu = _cpu_seconds(lambda: mcap.read(path))
+    print(f"  groanlab {n / ours_s / 1e6:.2f} M messages/s wall, {n / cpu / 1e6:.2f} M per "
+          f"CPU-second; mcap_ros2 {n / base_s / 1e6:.4f} M messages/s wall")
 
 
 def bench_batched(folder: Path, seconds: float) -> None:
@@ -103,7 +112,8 @@ def bench_batched(folder: Path, seconds: float) -> None:
                "samples", ours_s, base_s, baseline="mcap_ros2 + np.asarray",
                ours_bytes=peak_memory(lambda p=path: mcap.read(p)), size_bytes=payload)
         print(f"  memory copy of the same bytes {copy_s:.3f} s: groanlab is "
-              f"{ours_s / copy_s:.1f}x a memory copy ({payload / 2**20 / copy_s:.0f} MB/s)")
+              f"{ours_s / copy_s:.1f}x a memory copy ({payload / 2**20 / copy_s:.0f} MB/s); "
+              f"groanlab CPU {_cpu_seconds(lambda p=path: mcap.read(p)):.3f} s")
 
 
 def bench_json(folder: Path, seconds: float) -> None:
