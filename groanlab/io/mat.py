@@ -89,6 +89,9 @@ def _load_v73(path: Path) -> dict[str, Any]:
             if key.startswith("#"):  # '#refs#', '#subsystem#': MATLAB internals
                 continue
             name = f"{prefix}{key}"
+            if "MATLAB_sparse" in item.attrs or "MATLAB_empty" in item.attrs:
+                out[name] = None  # sparse matrices and empty arrays are not signals
+                continue
             if isinstance(item, h5py.Group):
                 visit(item, f"{name}.")
                 continue

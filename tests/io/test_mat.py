@@ -129,3 +129,19 @@ def test_truncated_file_is_a_clear_error(tmp_path, compress):
     cut.write_bytes(data[: len(data) - 7])
     with pytest.raises(FormatError, match=r"cut\.mat: unreadable MATLAB file"):
         groanlab.read(cut)
+
+
+def test_v73_sparse_and_empty_are_skipped(tmp_path):
+    path = _save_v73(tmp_path / "sp.mat", {"t": T, "x": np.cos(T)})
+    with h5py.File(path, "a") as fh:
+        sparse = fh.create_group("S")
+        sparse.attrs["MATLAB_class"] = np.bytes_("double")
+        sparse.attrs["MATLAB_sparse"] = np.uint64(N)
+        sparse.create_dataset("data", data=np.ones(N))
+        sparse.create_dataset("ir", data=np.arange(N, dtype=np.uint64))
+        empty = fh.create_dataset("E", data=np.array([0, 0], dtype=np.uint64))
+        empty.attrs["MATLAB_class"] = np.bytes_("double")
+        empty.attrs["MATLAB_empty"] = np.uint8(1)
+    rec = groanlab.read(path)
+    assert rec.names == ["x"]
+    assert {"S", "E"} <= set(rec.meta["skipped_variables"])
