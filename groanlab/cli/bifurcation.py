@@ -1,0 +1,103 @@
+"""``groanlab bifurcation PRESET --sweep NAME=A:B:N``: Poincaré sections over a parameter.
+
+::
+
+    groanlab bifurcation PRESET --sweep NAME=A:B:N [--transient S] [--duration S]
+                         [--set NAME=VALUE ...] [--friction LAW]
+                         [--section crossing|maxima] [--channel NAME] [--level X]
+                         [--continuation | --restart] [--check-convergence]
+                         [--scheduler tcp://HOST:PORT] [--workers N] [-o plot.png] [--json]
+
+JSON: ``{"param": "F_N", "points": [{"value": 980.0, "period": 2, "aperiodic": false,
+"section": [...]}, ...]}`` with ``"period": null, "aperiodic": true`` where no period is
+found (DESIGN.md "Contracts").
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Mapping
+from typing import Any
+
+from groanlab.cli.common import add_set_args, emit, fmt, parse_range, parse_sets, save_figure
+
+HELP = "bifurcation diagram: Poincare sections and period n / aperiodic over one parameter"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Sweep, run lengths, section, mode, convergence, scale-out, plot."""
+    p.add_argument("preset", metavar="PRESET", help="model preset (groanlab models lists them)")
+    p.add_argument("--sweep", required=True, metavar="NAME=A:B:N",
+                   help="swept parameter and its N values, e.g. F_N=300:2000:171")
+    p.add_argument("--transient", type=float, default=1.0, metavar="S",
+                   help="time integrated before section points are kept (s, default 1)")
+    p.add_argument("--duration", type=float, default=1.0, metavar="S",
+                   help="time over which section points are kept (s, default 1)")
+    add_set_args(p)
+    p.add_argument("--friction", metavar="LAW", help="friction law (default: the preset's)")
+    p.add_argument("--section", choices=("crossing", "maxima"), default="crossing",
+                   help="crossing: rel_vel rising through the sliding speed (default); "
+                        "maxima: local maxima of --channel (default rel_vel)")
+    p.add_argument("--channel", metavar="NAME",
+                   help="channel reported at crossings (default pad_disp) or whose maxima "
+                        "are the section")
+    p.add_argument("--level", type=float, metavar="X",
+                   help="maxima: keep only maxima above X (SI of the channel)")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--continuation", dest="mode", action="store_const",
+                      const="continuation", help="start each value from the previous end state")
+    mode.add_argument("--restart", dest="mode", action="store_const", const="restart",
+                      help="start every value at rest (default; runs in parallel)")
+    p.add_argument("--check-convergence", action="store_true",
+                   help="re-run each value with a longer transient, tighter tolerance and "
+                        "less smoothing; report whether the period held")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run the values on this Dask distributed scheduler")
+    p.add_argument("--workers", type=int, metavar="N", help="local worker processes")
+    p.add_argument("-o", "--output", metavar="FILE.png", help="plot of the diagram")
+
+
+def human_summary(data: Mapping[str, Any]) -> str:
+    """One line per value: period and section spread."""
+    lines = [f"{data['model']}: bifurcation over {data['param']} ({data['mode']}, section "
+             f"{data['settings']['section']['kind']}, channel {data['channel']})"]
+    for p in data["points"]:
+        period = "aperiodic" if p["aperiodic"] else f"period {p['period']}"
+        conv = p.get("convergence")
+        held = "" if conv is None else ("  converged" if conv["converged"] else
+                                        "  NOT converged: " + ", ".join(
+                                            f"{v['name']} -> {v['period']}"
+                                            for v in conv["variants"]))
+        lines.append(f"  {data['param']} = {fmt(p['value']):>10}  {period:<10} "
+                     f"({p['n_section_points']} points){held}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the sweep, print it, plot it with ``-o``."""
+    import numpy as np
+
+    from groanlab.dynamics.bifurcation import bifurcation
+    from groanlab.dynamics.runs import RunSettings
+    from groanlab.dynamics.sections import Section
+    from groanlab.errors import GroanlabError
+    from groanlab.models import preset
+
+    name, start, stop, n = parse_range(args.sweep)
+    if args.level is not None and args.section != "maxima":
+        raise GroanlabError("--level applies to --section maxima")
+    model = preset(args.preset, friction=args.friction, **parse_sets(args.params))
+    section = Section(args.section, channel=args.channel, level=args.level)
+    settings = RunSettings(duration=args.duration, transient=args.transient, section=section)
+    result = bifurcation(model, name, np.linspace(start, stop, n), settings=settings,
+                         mode=args.mode or "restart", check_convergence=args.check_convergence,
+                         scheduler=args.scheduler, workers=args.workers)
+    if args.output:
+        from groanlab.viz.plots import bifurcation_diagram
+
+        unit = model.sensors[result["channel"]].unit if result["channel"] else ""
+        save_figure(bifurcation_diagram(result, section_label=f"{result['channel']} ({unit})"),
+                    args.output)
+        result["plot"] = args.output
+    emit(args, result, human_summary)
+    return 0

@@ -1,0 +1,77 @@
+"""``groanlab study PRESET --sweep NAME=A:B:N``: stick-slip features against one parameter.
+
+::
+
+    groanlab study PRESET --sweep k1=5000:40000:8 [--duration S] [--transient S]
+                   [--set NAME=VALUE ...] [--friction LAW] [--scheduler tcp://HOST:PORT]
+                   [--workers N] [-o plot.png] [--json]
+
+Columns: stick-slip frequency (Hz), stick fraction, mean stick duration (s), amplitude
+(half peak-to-peak of pad_disp), dominant frequency (Hz), as in the student project's
+parameter studies.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Mapping
+from typing import Any
+
+from groanlab.cli.common import add_set_args, emit, fmt, parse_range, parse_sets, save_figure
+
+HELP = "parameter study: stick-slip frequency, stick duration, amplitude against a parameter"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Sweep, run lengths, parameters, scale-out, plot."""
+    p.add_argument("preset", metavar="PRESET", help="model preset (groanlab models lists them)")
+    p.add_argument("--sweep", required=True, metavar="NAME=A:B:N",
+                   help="parameter and its N values, e.g. k1=5000:40000:8")
+    p.add_argument("--duration", type=float, default=30.0, metavar="S",
+                   help="simulated time per value (s, default 30)")
+    p.add_argument("--transient", type=float, default=15.0, metavar="S",
+                   help="time excluded from the features (s, default 15)")
+    add_set_args(p)
+    p.add_argument("--friction", metavar="LAW", help="friction law (default: the preset's)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run the values on this Dask distributed scheduler")
+    p.add_argument("--workers", type=int, metavar="N", help="local worker processes")
+    p.add_argument("-o", "--output", metavar="FILE.png", help="plot of the study")
+
+
+def human_summary(data: Mapping[str, Any]) -> str:
+    """A table: one row per value."""
+    lines = [f"{data['model']}: study over {data['param']} "
+             f"({data['duration']} s per value, transient {data['transient']} s)",
+             f"  {data['param']:>10}  {'f_ss (Hz)':>10}  {'stick':>7}  {'stick (s)':>10}  "
+             f"{'amplitude':>10}  {'f_dom (Hz)':>10}"]
+    for p in data["points"]:
+        lines.append(f"  {fmt(p['value']):>10}  {fmt(p['stick_slip_frequency_hz']):>10}  "
+                     f"{fmt(p['stick_fraction'], digits=3):>7}  {fmt(p['mean_stick_s']):>10}  "
+                     f"{fmt(p['amplitude']):>10}  {fmt(p['dominant_frequency_hz']):>10}"
+                     + ("" if p["stick_slip"] else "  (no stick-slip)"))
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the study, print the table, plot it with ``-o``."""
+    import numpy as np
+
+    from groanlab.dynamics.study import COLUMNS, parameter_study
+    from groanlab.models import preset
+
+    name, start, stop, n = parse_range(args.sweep)
+    model = preset(args.preset, friction=args.friction, **parse_sets(args.params))
+    result = parameter_study(model, name, np.linspace(start, stop, n), duration=args.duration,
+                             transient=args.transient, scheduler=args.scheduler,
+                             workers=args.workers)
+    if args.output:
+        from groanlab.viz.plots import parameter_study as draw
+
+        series = {c: [p[c] for p in result["points"]] for c in COLUMNS}
+        units = {**COLUMNS, "amplitude": result["points"][0].get("amplitude_unit") or ""}
+        save_figure(draw([p["value"] for p in result["points"]], series, param=name,
+                         units=units), args.output)
+        result["plot"] = args.output
+    emit(args, result, human_summary)
+    return 0
