@@ -124,3 +124,14 @@ def fmt(value: Any, unit: str = "", digits: int = 4) -> str:
     if isinstance(value, int | float):
         return f"{value:.{digits}g}{' ' + unit if unit else ''}"
     return str(value)
+
+
+def save_figure(fig: Any, path: str) -> None:
+    """Write a matplotlib figure atomically; the format follows the suffix (png/pdf/svg)."""
+    from groanlab.atomic import atomic_path
+
+    suffix = str(path).rsplit(".", 1)[-1].lower()
+    if suffix not in ("png", "pdf", "svg"):
+        raise GroanlabError(f"-o {path}: plots are written as .png, .pdf or .svg")
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format=suffix, dpi=120)
