@@ -157,3 +157,16 @@ def test_friction_force_route_on_measured_data():
     assert result["stick_slip_frequency_hz"] == pytest.approx(1 / result["mean_force_period_s"],
                                                               rel=0.02)
     assert result.channels == {"friction_force": "Fnorm"}
+
+
+@pytest.mark.slow
+def test_minutes_of_intermittent_groan():
+    """170 s at 10 kHz: three groan episodes separated by 20 s and 30 s holds."""
+    truth = rig_recording(duration=120.0, holds=[(300, 20.0), (900, 30.0)])
+    result = analyze(_rec(truth))
+    assert result["stick_fraction"] == pytest.approx(truth.stick.mean(), abs=0.02)
+    assert result.breakaways.size == truth.breakaways.size
+    assert np.max(np.abs(result.breakaways - truth.breakaways)) <= 1e-3
+    assert [e.n_cycles for e in result.episodes] == [300, 600, 891]
+    for ep, group in zip(result.episodes, np.split(truth.breakaways, [300, 900])):
+        assert ep.stick_slip_frequency_hz == pytest.approx(_rate(group), rel=0.01)
