@@ -51,6 +51,19 @@ _API: dict[str, str] = {
     "ValidationSpec": "groanlab.validate.spec",
     "sensor_view": "groanlab.validate.sensor",
     "validate_batch": "groanlab.validate.batch",
+    "parallel_map": "groanlab.parallel",
+    "stability": "groanlab.dynamics.stability",
+    "stability_map": "groanlab.dynamics.stability",
+    "classify_period": "groanlab.dynamics.poincare",
+    "Section": "groanlab.dynamics.sections",
+    "section_run": "groanlab.dynamics.sections",
+    "RunSettings": "groanlab.dynamics.runs",
+    "bifurcation": "groanlab.dynamics.bifurcation",
+    "lyapunov_spectrum": "groanlab.dynamics.lyapunov",
+    "model_lyapunov": "groanlab.dynamics.model_lyapunov",
+    "check_period": "groanlab.dynamics.convergence",
+    "check_chaos": "groanlab.dynamics.convergence",
+    "parameter_study": "groanlab.dynamics.study",
 }
 
 __all__ = ["__version__", *_API]
