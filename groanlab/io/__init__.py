@@ -124,7 +124,8 @@ def read(path: str | os.PathLike, *, format: str | None = None,
             try:
                 rec = mod.read(path, channels=names, t_from=t_from, t_to=t_to, strict=True)
             except RecoveryWarning as w:
-                raise FormatError(f"{path}: {w} (--strict)") from None
+                text = str(w) if str(w).startswith(str(path)) else f"{path}: {w}"
+                raise FormatError(f"{text} (--strict)") from None
     else:
         rec = mod.read(path, channels=names, t_from=t_from, t_to=t_to, strict=False)
     rec = rec.replace(source=str(path), format=mod.NAME)
