@@ -51,6 +51,8 @@ from groanlab.validate.spec import ValidationSpec, load_spec
 
 #: Harmonics of the stick-slip frequency covered by the default PSD band.
 PSD_BAND_HARMONICS = 10
+#: Welch segments the PSD comparison averages at least (50 % overlap: about twice as many).
+PSD_MIN_SEGMENTS = 4
 #: Cycles of the stick-slip motion in one NRMSE alignment window.
 NRMSE_WINDOW_CYCLES = 3
 #: Phase points of the averaged limit cycle.
@@ -140,7 +142,9 @@ def metric_values(meas: Observation, sim: Observation, *,
             out[f"rms_ratio_{role}"] = (mx.rms_ratio(sim.accel[role], meas.accel[role]),
                                         mx.rms(meas.accel[role]), mx.rms(sim.accel[role]))
     pad_m, pad_s = meas.accel["pad_accel"], sim.accel["pad_accel"]
-    nperseg = min(pad_m.size, pad_s.size, 2 ** int(np.ceil(np.log2(meas.fs))))
+    n = min(pad_m.size, pad_s.size)
+    nperseg = min(2 ** int(np.ceil(np.log2(meas.fs))),
+                  2 ** int(np.log2(max(n // PSD_MIN_SEGMENTS, 8))))
     f, s_m = welch_psd(pad_m, meas.fs, nperseg=nperseg)
     _, s_s = welch_psd(pad_s, sim.fs, nperseg=nperseg)
     out["psd_log_spectral_distance"] = (mx.log_spectral_distance(f, s_s, s_m, band=band),

@@ -88,7 +88,11 @@ def test_fitted_spec_is_written_with_paths_relative_to_it(short_rig, tmp_path):
 
 @pytest.mark.slow
 def test_fit_recovers_k1_and_delta_mu_within_5_percent_from_30_percent_off(tmp_path):
-    """The Done-when of issue 6: other noise seed and sensor errors than the fit assumes."""
+    """The Done-when of issue 6: other noise seed and sensor errors than the fit assumes.
+
+    The fit assumes white noise at the measured floor drawn with seed 0 and no offset or
+    drift; the recording has seed 21, larger noise, offsets and drift on both sensors.
+    """
     rig_recording(tmp_path / "rig.csv", seed=21, noise=(0.08, 0.06), offset=(0.6, -0.3),
                   drift=(0.03, 0.02))
     start = {"k1": 1.3 * STRUCTURE["k1"], "mu_s": STRUCTURE["mu_k"] + 0.7 * DELTA_MU}
