@@ -40,6 +40,8 @@ def human_summary(info: Mapping[str, Any]) -> str:
         f"  time source  {safe_text(info.get('time_source') or '-')}",
         f"  channels     {len(chans)}",
     ]
+    if info.get("warnings"):
+        lines.insert(-1, f"  warnings     {len(info['warnings'])} (printed above as 'warning:')")
     if chans:
         rows = [("name", "samples", "rate", "unit", "role")]
         for c in chans:

@@ -67,6 +67,8 @@ def test_warnings_go_to_stderr_and_json(tmp_path, capsys):
     info = json.loads(captured.out)
     assert any("gap" in w for w in info["warnings"])
     assert captured.err.startswith("warning: ") and "gap" in captured.err
+    assert main(["inspect", str(path)]) == 0
+    assert "warnings     1 (printed above as 'warning:')" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("make, message", [
