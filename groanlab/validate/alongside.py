@@ -22,6 +22,7 @@ from groanlab.errors import ChannelError, GroanlabError, ParameterError
 from groanlab.io import read
 from groanlab.models.lumped import Model
 from groanlab.models.presets import preset
+from groanlab.models.toml import load_model
 from groanlab.recording import Recording
 from groanlab.validate.sensor import SENSOR_ROLES, sensor_view
 from groanlab.validate.spec import ModelSpec, ValidationSpec
@@ -97,8 +98,6 @@ def base_model(model: ModelSpec) -> Model:
     """The preset or user model of the spec with its friction law (no overrides yet)."""
     if model.preset is not None:
         return preset(model.preset, friction=model.friction)
-    from groanlab.models.lumped import load_model  # user TOML models (issue 4)
-
     built = load_model(model.file)
     return built.with_params(friction=model.friction) if model.friction else built
 

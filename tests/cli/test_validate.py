@@ -126,3 +126,15 @@ def test_fit_recovers_k1_and_writes_a_spec_that_validates(rig, capsys, tmp_path)
     code, out, err = run(["validate", str(fitted), "--json"], capsys)
     assert code == 0, err
     assert json.loads(out)["model"]["params"]["k1"] == pytest.approx(k1["value"])
+
+
+def test_a_user_model_toml_validates_like_its_preset(rig, capsys, tmp_path):
+    from groanlab.models.presets import preset
+    from groanlab.models.toml import save_model
+
+    model_file = tmp_path / "my_caliper.toml"
+    save_model(preset("caliper-disc-2dof", F=10.0, v_belt=0.02, **STRUCTURE), model_file)
+    code, out, err = run(["validate", str(rig / "si.csv"), "--model", str(model_file),
+                          "--pad", "a_caliper", "--disc", "a_rotor", "--json"], capsys)
+    assert code == 0, err
+    assert json.loads(out)["model"]["params"]["k1"] == STRUCTURE["k1"]
