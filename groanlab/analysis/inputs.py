@@ -69,7 +69,8 @@ def _find(rec: Recording, name: str | None, roles: tuple[str, ...]) -> Signal | 
 
 
 def _kind(sig: Signal, what: str) -> str:
-    kind = KINDS.get(sig.unit) or ROLE_KINDS.get(sig.role or "")
+    """``"accel"`` or ``"vel"`` from the unit (from the role only if the unit is empty)."""
+    kind = KINDS.get(sig.unit) or (ROLE_KINDS.get(sig.role or "") if not sig.unit else None)
     if kind is None:
         raise GroanlabError(f"{what} channel {sig.name!r}: unit {sig.unit!r} is neither "
                             "m/s^2 nor m/s (calibrate it with a channel mapping)")

@@ -2,11 +2,14 @@
 
 ::
 
-    groanlab analyze rig.mcap [--pad CH] [--disc CH] [--force CH] [--from S] [--to S]
-                     [--highpass HZ] [--set NAME=VALUE ...] [--rrd FILE] [--json] [--strict]
+    groanlab analyze rig.mcap [--pad CH] [--disc CH] [--force CH] [--channels MAP.toml]
+                     [--from S] [--to S] [--highpass HZ] [--set NAME=VALUE ...]
+                     [--rrd FILE] [--json] [--strict]
 
-Channels are taken by role when not named. ``--set`` passes analysis options
-(``groanlab.analysis.OPTIONS``, e.g. ``--set exit_sigma=6 min_stick_s=0.002``).
+Channels are taken by role when not named. ``--channels`` reads a channel mapping with
+calibration (the ``[channels]`` table of a validation spec: role -> channel name or
+``{source, sensitivity, sensitivity_unit, sign, ...}``). ``--set`` passes analysis
+options (``groanlab.analysis.OPTIONS``, e.g. ``--set exit_sigma=6 min_stick_s=0.002``).
 """
 
 from __future__ import annotations
@@ -35,6 +38,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--pad", metavar="CH", help="pad acceleration (or velocity) channel")
     p.add_argument("--disc", metavar="CH", help="disc acceleration (or velocity) channel")
     p.add_argument("--force", metavar="CH", help="friction-force channel")
+    p.add_argument("--channels", metavar="MAP.toml",
+                   help="channel mapping with calibration: a TOML file whose [channels] "
+                        "table maps roles to channels (e.g. a validation spec)")
     add_window_args(p)
     p.add_argument("--highpass", metavar="HZ", default=None,
                    help="high-pass cutoff for offsets, drift and integration (Hz, default "
@@ -76,10 +82,29 @@ def human_summary(data: Mapping[str, Any]) -> str:
     lines += [_episode_line(ep) for ep in data["episodes"][:20]]
     if len(data["episodes"]) > 20:
         lines.append(f"    ... {len(data['episodes']) - 20} more (see --json)")
-    lines += [f"  warning: {safe_text(w)}" for w in data["warnings"]]
+    # warnings reach stderr as they arise (one ``warning:`` line each); JSON lists them
     if data.get("rrd"):
         lines.append(f"  wrote {safe_text(data['rrd'])}")
     return "\n".join(lines)
+
+
+def load_mapping(path: str) -> dict[str, Any]:
+    """The ``[channels]`` table of a TOML file (or the whole file if it has none)."""
+    import tomllib
+    from pathlib import Path
+
+    from groanlab.errors import GroanlabError
+
+    try:
+        doc = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise GroanlabError(f"--channels {path}: no such file") from None
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise GroanlabError(f"--channels {path}: not a readable TOML file ({exc})") from None
+    table = doc.get("channels", doc)
+    if not isinstance(table, dict) or not table:
+        raise GroanlabError(f"--channels {path}: no [channels] table (role = channel)")
+    return table
 
 
 def run(args: argparse.Namespace) -> int:
@@ -90,7 +115,8 @@ def run(args: argparse.Namespace) -> int:
     highpass_hz = (DEFAULT_HIGHPASS_HZ if args.highpass is None
                    else parse_value(args.highpass, "--highpass"))
     options = parse_sets(args.params)
-    rec = read(args.recording, strict=args.strict)
+    mapping = load_mapping(args.channels) if args.channels else None
+    rec = read(args.recording, channels=mapping, strict=args.strict)
     result = analyze(rec, pad=args.pad, disc=args.disc, force=args.force, t_from=args.t_from,
                      t_to=args.t_to, highpass_hz=highpass_hz, **options)
     data = {"recording": args.recording, **result.to_dict()}

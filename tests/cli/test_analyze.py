@@ -81,6 +81,24 @@ def test_bad_input_is_one_line_and_exit_2(recordings, capsys, args, message):
     assert err.startswith("error: ") and message in err and err.count("\n") == 1
 
 
+def test_channel_mapping_calibrates(truth, tmp_path, capsys):
+    g = 9.80665
+    volts = truth.pad / g * 10.2e-3  # a 10.2 mV/g accelerometer's output in V
+    rec = Recording([Signal("Pad accel X", volts, unit="V", fs=truth.fs),
+                     Signal("Disc accel X", -truth.disc, unit="m/s^2", fs=truth.fs)])
+    path = groanlab.write(rec, tmp_path / "raw.csv")
+    assert main(["analyze", str(path)]) == 2  # volts are not an acceleration
+    assert "neither m/s^2 nor m/s" in capsys.readouterr().err
+    mapping = tmp_path / "map.toml"
+    mapping.write_text('[channels.pad_accel]\nsource = "Pad accel X"\nsensitivity = 10.2\n'
+                       'sensitivity_unit = "mV/g"\n[channels.disc_accel]\n'
+                       'source = "Disc accel X"\nsign = -1\n')
+    data = _json(["analyze", str(path), "--channels", str(mapping)], capsys)
+    assert data["stick_fraction"] == pytest.approx(truth.stick.mean(), abs=0.02)
+    assert main(["analyze", str(path), "--channels", str(tmp_path / "none.toml")]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
 def test_missing_file(tmp_path, capsys):
     assert main(["analyze", str(tmp_path / "none.csv")]) == 2
     assert "no such file" in capsys.readouterr().err
