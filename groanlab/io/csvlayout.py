@@ -10,7 +10,8 @@
   ``//``, and free text written by a logger. ``key = value`` and ``key: value`` pairs in
   them are kept (``fs = 10000``, ``sample_rate: 10 kHz``, ``start = 2024-05-01T10:00Z``),
   and a ``# groanlab {...}`` line carries the JSON written by groanlab's CSV writer;
-- the **header** (or none: then columns are named ``column 1``, ``column 2`` ...);
+- the **header** (or none: then columns are named ``column 1``, ``column 2`` ...), and
+  a row of units under it (``s, g, bar`` or ``[s], [g]``), as data loggers export;
 - per column the channel name and unit from ``name [unit]``, ``name (unit)`` or
   ``name/unit`` (only when the unit is one :mod:`groanlab.units` knows).
 
@@ -210,13 +211,27 @@ def parse_preamble(lines: list[str]) -> tuple[dict[str, str], dict[str, Any], st
     return pairs, meta, problem
 
 
-def _columns(header: list[str] | None, n: int, rows: list[list[str]], decimal: str
-             ) -> tuple[Column, ...]:
+def _bare_unit(text: str) -> str:
+    t = text.strip()
+    return t[1:-1].strip() if len(t) >= 2 and t[0] + t[-1] in ("[]", "()") else t
+
+
+def _is_unit_row(fields: list[str]) -> bool:
+    """True for a row of units under the names (``s, g, bar``; ``[s], [g]``; blanks)."""
+    units = [_bare_unit(f) for f in fields]
+    return any(units) and all(not u or si_unit(u) is not None for u in units)
+
+
+def _columns(header: list[str] | None, n: int, rows: list[list[str]], decimal: str,
+             unit_row: list[str] | None = None) -> tuple[Column, ...]:
     cols = []
     for i in range(n):
         raw = header[i] if header is not None else ""
         name, unit = split_unit(raw) if raw else (f"column {i + 1}", "")
         name = name or f"column {i + 1}"
+        if unit_row is not None and _bare_unit(unit_row[i]):
+            unit = _bare_unit(unit_row[i])
+            raw = f"{raw} [{unit}]"
         values = [r[i].strip() for r in rows if len(r) == n]
         real = [v for v in values if v.lower() not in _SPECIAL]
         if real and all(is_timestamp(v) for v in real):
@@ -267,14 +282,20 @@ def detect_layout(path: Path) -> Layout:
     data_line = split[first][0]
     header = None
     pre_end = data_line
+    unit_row = None
     if first > 0 and len(split[first - 1][1]) == n and not _is_data(split[first - 1][1], n,
                                                                      decimal):
         header = split[first - 1][1]
         pre_end = split[first - 1][0]
+        above = split[first - 2][1] if first > 1 else None
+        if above is not None and len(above) == n and _is_unit_row(header) and \
+                not _is_data(above, n, decimal):
+            header, unit_row = above, header  # names on one row, units on the next
+            pre_end = split[first - 2][0]
     pairs, meta, problem = parse_preamble(lines[:pre_end] + [ln for ln in lines[pre_end:data_line]
                                                        if is_comment(ln)])
     rows = [f for _, f in split[first:first + 200]]
-    return Layout(path, delimiter, decimal, _columns(header, n, rows, decimal),
+    return Layout(path, delimiter, decimal, _columns(header, n, rows, decimal, unit_row),
                   header is not None, data_line, pairs, meta, encoding,
                   (f"{path}: {problem}",) if problem else ())
 

@@ -363,3 +363,13 @@ def test_round_trip_property(tmp_path_factory, names, unit, values):
     for a, b in zip(sigs, back, strict=True):
         np.testing.assert_array_equal(a.values, b.values)
         assert b.unit == a.unit and b.fs == 100.0
+
+
+def test_units_on_their_own_row(tmp_path):
+    text = "Time;Pad accel;Pressure\n[ms];[g];[bar]\n0;1,0;2\n1;2,0;3\n2;3,0;4\n"
+    rec = groanlab.read(_write(tmp_path, text))
+    assert rec.names == ["Pad accel", "Pressure"]
+    np.testing.assert_allclose(rec["Pad accel"].values, np.array([1, 2, 3]) * STANDARD_GRAVITY)
+    np.testing.assert_allclose(rec["Pressure"].values, [2e5, 3e5, 4e5])
+    assert rec["Pad accel"].fs == pytest.approx(1000.0)
+    assert rec["Pad accel"].meta["header"] == "Pad accel [g]"
