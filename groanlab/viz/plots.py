@@ -18,6 +18,10 @@ from groanlab.errors import GroanlabError
 from groanlab.recording import Recording
 from groanlab.viz import content
 
+#: Above this many stick phases a timeline's bars are embedded as an image (a vector
+#: drawing of thousands of sub-pixel bars would be megabytes of SVG).
+MAX_VECTOR_PHASES = 500
+
 _LABELS = {"pad_accel": "pad acceleration", "disc_accel": "disc acceleration",
            "rel_vel": "relative velocity", "pad_vel": "pad velocity",
            "pad_disp": "pad displacement", "friction_force": "friction force"}
@@ -136,9 +140,11 @@ def stick_timeline(measured: Recording | None = None, simulated: Recording | Non
     ax = axes[0, 0]
     for y, (kind, phases, _duration) in enumerate(rows):
         spans = [(a, max(b - a, 0.0)) for a, b in phases.intervals]
-        ax.broken_barh(spans, (y - 0.35, 0.7), color=_colour(kind), label=f"{kind} stick")
+        many = phases.n > MAX_VECTOR_PHASES  # thousands of bars: drawn as pixels
+        ax.broken_barh(spans, (y - 0.35, 0.7), color=_colour(kind), label=f"{kind} stick",
+                       rasterized=many)
         ax.plot(phases.breakaways, np.full(phases.breakaways.size, y + 0.42), "v",
-                color=_colour(kind), ms=4, label=f"{kind} breakaway")
+                color=_colour(kind), ms=4, label=f"{kind} breakaway", rasterized=many)
     ax.set_yticks(range(len(rows)), [kind for kind, _, _ in rows])
     ax.set_ylim(-0.7, len(rows) - 0.2)
     ax.set_xlim(0, max(duration for _, _, duration in rows) or 1.0)
