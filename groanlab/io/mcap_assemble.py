@@ -1,7 +1,8 @@
 """Turning decoded MCAP columns into Signals: times, units, uniform bases.
 
 Sample times: a message's header stamp when every message of the channel has a
-non-zero one (``time_source = "header.stamp"``), else its log time (``"log_time"``);
+non-zero one (``time_source`` names its field: ``"header.stamp"``, ``"stamp"``,
+``"timestamp"``), else its log time (``"log_time"``);
 a SampleBatch's samples are at ``t0_ns + i / sample_rate`` (``"t0_ns"``). Times are
 float seconds from the earliest sample of the recording (``meta["start_ns"]``).
 Consecutive batches that continue each other (same rate, next ``t0_ns`` within 1 % of
@@ -29,7 +30,7 @@ def _message_times(out: ChannelColumns, what: str) -> tuple[np.ndarray, str]:
     stamp = np.concatenate(out.stamp_ns) if out.stamp_ns else np.empty(0, np.int64)
     has_stamp = stamp.size and np.all(stamp >= 0)
     if has_stamp and np.any(stamp > 0):
-        return stamp, "header.stamp"
+        return stamp, out.stamp_field or "header.stamp"
     if has_stamp:
         warnings.warn(f"{what}: topic {out.topic}: every header stamp is zero; using log time",
                       DataQualityWarning, stacklevel=4)

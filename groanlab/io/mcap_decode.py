@@ -65,6 +65,7 @@ class ChannelColumns:
     rejected: int = 0
     first_error: str = ""
     expected: int | None = None
+    stamp_field: str = ""
     _whole: dict[str, np.ndarray] = field(default_factory=dict)
     _filled: tuple[tuple[str, ...], np.ndarray, int] | None = None
 
@@ -205,11 +206,13 @@ def _is_repeated(fd: Any) -> bool:
     return fd.label == fd.LABEL_REPEATED
 
 
-def _split_stamp(flat: dict[str, float]) -> int:
+def _split_stamp(flat: dict[str, float]) -> tuple[int, str]:
+    """(stamp ns or -1, the stamp's field path without ``.sec``), removing its fields."""
     for sec, nsec in STAMP_FIELDS:
         if sec in flat and nsec in flat:
-            return int(flat.pop(sec)) * 1_000_000_000 + int(flat.pop(nsec))
-    return -1
+            return (int(flat.pop(sec)) * 1_000_000_000 + int(flat.pop(nsec)),
+                    sec.rpartition(".")[0])
+    return -1, ""
 
 
 # ===================================================================== decoders
@@ -307,6 +310,8 @@ class ChannelDecoder:
                 keep = [k for k, f in enumerate(fields) if f in self.fields]
                 fields, block = tuple(fields[k] for k in keep), block[keep]
             self.out.add_block(log_ns[dec.ok], dec.stamp_ns, fields, block)
+            if dec.stamp_ns is not None:
+                self.out.stamp_field = "header.stamp"
             rest = ~dec.ok
             offs, lens, log_ns = offs[rest], lens[rest], log_ns[rest]
         if offs.size:
@@ -325,7 +330,9 @@ class ChannelDecoder:
                 continue
             flat: dict[str, float] = {}
             flatten(obj, "", flat)
-            stamps.append(_split_stamp(flat))
+            stamp, stamp_field = _split_stamp(flat)
+            stamps.append(stamp)
+            self.out.stamp_field = self.out.stamp_field or stamp_field
             row = len(kept)
             kept.append(i)
             for path, value in flat.items():

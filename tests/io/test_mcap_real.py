@@ -41,7 +41,8 @@ def test_talker_rosout_numbers_and_stamps(real_mcap):
     np.testing.assert_array_equal(rec["/rosout:level"].values, [m.level for m in logs])
     np.testing.assert_array_equal(rec["/rosout:line"].values, [m.line for m in logs])
     stamps = [m.stamp.sec * 10**9 + m.stamp.nanosec for m in logs]
-    assert rec.start_ns == min(stamps) and rec.meta["time_source"] == "header.stamp"
+    assert rec.start_ns == min(stamps)
+    assert rec.meta["time_source"] == "stamp"  # rcl_interfaces/Log has its own stamp field
     np.testing.assert_allclose(rec["/rosout:level"].t, (np.array(stamps) - min(stamps)) * 1e-9)
 
 
