@@ -138,3 +138,25 @@ def test_a_user_model_toml_validates_like_its_preset(rig, capsys, tmp_path):
                           "--pad", "a_caliper", "--disc", "a_rotor", "--json"], capsys)
     assert code == 0, err
     assert json.loads(out)["model"]["params"]["k1"] == STRUCTURE["k1"]
+
+
+def test_batch_from_a_glob_with_reports_index_and_resume(capsys, tmp_path):
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    for i in range(2):
+        rig_recording(runs / f"run{i}.csv", seed=30 + i, raw=False, duration=2.0, fs=2000.0)
+    args = ["validate", str(runs / "*.csv"), "--model", "caliper-disc-2dof",
+            "--set", *(f"{k}={v}" for k, v in STRUCTURE.items()), "F=10", "v_belt=0.02",
+            "--pad", "a_caliper", "--disc", "a_rotor", "--report", str(tmp_path / "rep"),
+            "--workers", "1"]
+    code, out, err = run(args, capsys)
+    assert code == 0, err
+    assert out.splitlines()[-1] == "2/2 pass, 0 fail, 0 error; verdict: PASS"
+    index = (tmp_path / "rep" / "index.html").read_text(encoding="utf-8")
+    reports = sorted((tmp_path / "rep").glob("run*/report.html"))
+    assert len(reports) == 2
+    for report in reports:
+        assert report.parent.name in index
+    code, out, err = run([*args, "--json"], capsys)
+    data = json.loads(out)
+    assert code == 0 and data["n_resumed"] == 2 and data["n_pass"] == 2
