@@ -45,6 +45,9 @@ class Preset:
         ``normal_force`` / ``sliding_speed`` -> parameter name.
     source : str
         Paper the preset comes from.
+    run : tuple of float
+        Default run ``(duration s, output rate Hz)`` showing several stick-slip cycles
+        (used by ``groanlab simulate`` when not given).
     """
 
     name: str
@@ -54,6 +57,7 @@ class Preset:
     law_defaults: Mapping[str, Mapping[str, float]]
     operating: Mapping[str, str]
     source: str
+    run: tuple[float, float]
     chosen_law_values: tuple[str, ...] = field(default=())
 
     @property
@@ -179,6 +183,7 @@ def describe(name: str) -> dict[str, Any]:
         "source": spec.source,
         "friction": spec.default_law,
         "operating": dict(spec.operating),
+        "default_run": {"duration_s": spec.run[0], "fs_hz": spec.run[1]},
         "params": [{"name": p.name, "default": p.default, "unit": p.unit, "doc": p.doc,
                     "chosen": p.chosen} for p in spec.params],
         "friction_params": {

@@ -109,7 +109,7 @@ def _torsion(kind: str, *names_defaults: tuple[str, float, str]) -> tuple[Preset
 
 PRESET_INFO = {
     "seemann-hetzler-2dof": dict(
-        build=seemann_hetzler_2dof,
+        build=seemann_hetzler_2dof, run=(1.0, 20000.0),
         params=(_P("m", 0.5, "kg", "pad + reduced caliper mass, per pad", strict=True,
                    chosen=True),
                 _P("c2", 1e6, "N/m", "pad support stiffness", chosen=True),
@@ -130,7 +130,7 @@ PRESET_INFO = {
         source="W. Seemann, H. Hetzler, Vehicle brake vibrations at very low driving "
                "velocities (Univ. Karlsruhe)"),
     "wei-4dof": dict(
-        build=wei_4dof,
+        build=wei_4dof, run=(0.5, 20000.0),
         params=_inertias(("J1", 0.0018, "final drive and half axle"),
                          ("J2", 0.1094, "brake rotor, hubs, rims"),
                          ("J3", 6.25, "tyre and vehicle mass"),

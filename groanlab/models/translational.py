@@ -148,7 +148,7 @@ def _masses(*specs: tuple[str, float, str, bool]) -> tuple[PresetParam, ...]:
 
 PRESET_INFO = {
     "minimal-1dof": dict(
-        build=minimal_1dof,
+        build=minimal_1dof, run=(10.0, 1000.0),
         params=(_P("m", 5.0, "kg", "pad/caliper mass", strict=True, chosen=True),
                 _P("k", 10000.0, "N/m", "support stiffness", chosen=True),
                 _P("c", 1.0, "N s/m", "support damping", chosen=True),
@@ -156,7 +156,7 @@ PRESET_INFO = {
                 _P("V", 0.001, "m/s", "belt (disc surface) speed", chosen=True)),
         operating={"normal_force": "F", "sliding_speed": "V"}),
     "caliper-disc-2dof": dict(
-        build=caliper_disc_2dof,
+        build=caliper_disc_2dof, run=(40.0, 1000.0),
         params=_masses(("m1", 5.0, "caliper, wheel carrier, axle", False),
                        ("m2", 5.0, "brake disc, wheel, tyre", False),
                        ("k1", 10000.0, "stiffness of system I (to the chassis)", False),
@@ -166,7 +166,7 @@ PRESET_INFO = {
         + _CREEP_DRIVE,
         operating={"normal_force": "F", "sliding_speed": "v_belt"}),
     "wheel-2dof": dict(
-        build=wheel_2dof,
+        build=wheel_2dof, run=(40.0, 1000.0),
         params=_masses(("m1", 8.0, "rim", True), ("m2", 5.0, "brake disc and inner wheel", True),
                        ("k1", 2000.0, "tyre stiffness", True),
                        ("k2", 50000.0, "spoke stiffness", True),
@@ -174,7 +174,7 @@ PRESET_INFO = {
         + _CREEP_DRIVE,
         operating={"normal_force": "F", "sliding_speed": "v_belt"}),
     "caliper-wheel-3dof": dict(
-        build=caliper_wheel_3dof,
+        build=caliper_wheel_3dof, run=(40.0, 1000.0),
         params=_masses(("m1", 5.0, "caliper, wheel carrier, axle", False),
                        ("m2", 5.0, "brake disc", True), ("m3", 8.0, "tyre", True),
                        ("k1", 10000.0, "axle stiffness", False),

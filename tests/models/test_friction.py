@@ -1,0 +1,59 @@
+"""Friction laws: formulas, slopes, conventions and parameter checks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from groanlab.errors import ParameterError
+from groanlab.models.friction import LAWS, dmu_dv, law_spec, mu
+
+V = np.array([-0.3, -0.02, -1e-4, 1e-4, 0.003, 0.02, 0.3])
+
+
+@pytest.mark.parametrize("name", list(LAWS))
+def test_laws_are_odd_and_slopes_match_finite_differences(name):
+    assert np.allclose(mu(name, -V), -mu(name, V))
+    h = 1e-7
+    numeric = (mu(name, V + h) - mu(name, V - h)) / (2 * h)
+    assert np.allclose(dmu_dv(name, V), numeric, rtol=1e-5, atol=1e-6)
+
+
+def test_formulas_at_printed_points():
+    # Wei eq. 4 with the paper's values: mu -> mu_k / xi = mu_s for small v > 0 (before tanh)
+    v = 0.5
+    expected = 0.39 * (1 + (1 / 0.65 - 1) * np.exp(-2 * v)) * np.tanh(50 * v)
+    assert mu("tanh-exp", v) == pytest.approx(expected, rel=1e-14)
+    # Stribeck eq. 9 decays from mu_H to mu_G (convention c_mu >= 0)
+    assert mu("stribeck", 1e-12, mu_H=0.6, mu_G=0.4, c_mu=20) == pytest.approx(0.6)
+    assert mu("stribeck", 10.0, mu_H=0.6, mu_G=0.4, c_mu=20) == pytest.approx(0.4)
+    assert mu("stribeck", 0.05, mu_H=0.6, mu_G=0.4, c_mu=20) == pytest.approx(
+        0.2 * np.exp(-1.0) + 0.4, rel=1e-14)
+    # Coulomb slides at mu_k; the stick force is the constraint (mu(0) = 0)
+    assert mu("coulomb", [-1.0, 0.0, 2.0]).tolist() == [-0.4, 0.0, 0.4]
+    # linear: mu_s - alpha v outside the steep segment, continuous at v_eps
+    c = {"mu_s": 0.6, "alpha": 100.0, "v_eps": 1e-4}
+    assert mu("linear", 1e-3, **c) == pytest.approx(0.5)
+    assert mu("linear", 1e-4 - 1e-15, **c) == pytest.approx(mu("linear", 1e-4, **c), abs=1e-9)
+    assert mu("linear", 0.01, **c) == 0.0  # clipped at 0 beyond mu_s / alpha
+
+
+def test_stick_thresholds_are_documented_values():
+    wei = law_spec("tanh-exp")
+    assert wei.stick_threshold(wei.coefficients(wei.defaults())) == pytest.approx(2 / 50)
+    lin = law_spec("linear")
+    assert lin.stick_threshold(lin.coefficients(lin.defaults())) == lin.defaults()["v_eps"]
+    assert law_spec("coulomb").kind == "switch" and law_spec("stribeck").kind == "switch"
+
+
+def test_bad_coefficients_name_the_parameter():
+    with pytest.raises(ParameterError, match="mu_k"):
+        mu("coulomb", 0.1, mu_s=0.3, mu_k=0.5)
+    with pytest.raises(ParameterError, match="sigma"):
+        mu("tanh-exp", 0.1, sigma=0.0)
+    with pytest.raises(ParameterError, match="c_mu"):
+        mu("stribeck", 0.1, c_mu=-1.0)
+    with pytest.raises(ParameterError, match="mu_x"):
+        mu("coulomb", 0.1, mu_x=1.0)
+    with pytest.raises(ParameterError, match="unknown friction law 'lugre'"):
+        mu("lugre", 0.1)
