@@ -160,11 +160,13 @@ def _uniform_recording(n=5000, fs=10_000.0) -> Recording:
     ], {"start_ns": T0_NS})
 
 
-@pytest.mark.parametrize("schema", ["batched", "json-batched"])
-def test_batched_round_trip(tmp_path, schema):
+@pytest.mark.parametrize(("schema", "compression"), [
+    ("batched", "zstd"), ("batched", "lz4"), ("batched", "none"), ("json-batched", "zstd")])
+def test_batched_round_trip(tmp_path, schema, compression):
     rec = _uniform_recording()
     path = tmp_path / f"{schema}.mcap"
-    mcap.write(rec, path, schema=schema, batch_samples=700, topic="/rig/batch")
+    mcap.write(rec, path, schema=schema, batch_samples=700, topic="/rig/batch",
+               compression=compression, chunk_size=20_000)
     back = mcap.read(path)
     assert back.names == ["/rig/batch:pad_accel", "/rig/batch:disc_accel"]
     assert back.start_ns == T0_NS
@@ -173,6 +175,7 @@ def test_batched_round_trip(tmp_path, schema):
         got = back[f"/rig/batch:{sig.name}"]
         np.testing.assert_array_equal(got.values, sig.values)
         assert got.fs == sig.fs and got.t0 == 0.0 and got.unit == "m/s^2"
+    assert back.meta["mcap"]["chunks"] > 1
 
 
 def test_batched_units_converted_to_si(tmp_path):
