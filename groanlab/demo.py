@@ -1,0 +1,148 @@
+"""``groanlab demo``: the main job on the bundled example recordings, step by step.
+
+Each step is a real ``groanlab`` command (shown as it would be typed) run in this
+process: inspect a recording, analyse it, validate the three versions of the synthetic
+rig recording (CSV, MCAP per-sample Imu, MCAP batched) against the model that made them
+— each with a Rerun ``.rrd`` and an HTML/JSON/JUnit report —, and find the stick-slip
+events of a measured Colas 2019 friction signal. An index page links the reports.
+
+The recordings come from the source tree's ``recordings/`` folder; when groanlab is
+installed without it, the synthetic ones are made afresh (:mod:`groanlab.examples`) in
+the output folder. No step needs the network.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import shlex
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from groanlab.cli import main as cli_main
+from groanlab.errors import GroanlabError
+from groanlab.examples import SPECS, write_examples
+from groanlab.viz import write_index
+
+DEFAULT_OUT = Path("groanlab-demo")
+SOURCE_RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+COLAS_EXAMPLE = Path("colas2019") / "k1002Nm_v42_excerpt30s.mat"
+
+
+@dataclass(frozen=True)
+class Step:
+    """One demo step: a title and the ``groanlab`` arguments it runs."""
+
+    title: str
+    argv: list[str]
+
+    @property
+    def command(self) -> str:
+        """The step as a user would type it."""
+        return "groanlab " + shlex.join(self.argv)
+
+
+def recordings_folder(out: Path) -> Path:
+    """The bundled recordings, or freshly made synthetic ones under ``out/recordings``."""
+    if all((SOURCE_RECORDINGS / name).is_file() for name in SPECS):
+        return SOURCE_RECORDINGS
+    folder = out / "recordings"
+    write_examples(folder)
+    return folder
+
+
+def steps(recordings: Path, out: Path) -> list[Step]:
+    """The demo's commands, in order (the one list)."""
+    batched = recordings / "rig_caliper_disc_batched.mcap"
+    plan = [
+        Step("what is in a recording", ["inspect", str(batched)]),
+        Step("stick phases and spectrum of the rig recording",
+             ["analyze", str(batched), "--rrd", str(out / "analysis_rig.rrd")]),
+    ]
+    for spec in SPECS:
+        name = Path(spec).stem
+        plan.append(Step(f"validate {name} against its model",
+                         ["validate", str(recordings / spec), "--rrd", str(out / f"{name}.rrd"),
+                          "--report", str(out / name)]))
+    colas = recordings / COLAS_EXAMPLE
+    if colas.is_file():
+        plan.append(Step("stick-slip events in measured data (Colas et al. 2019)",
+                         ["analyze", str(colas)]))
+    return plan
+
+
+def run_step(step: Step, *, as_json: bool) -> tuple[int, Any]:
+    """Run one step; with ``as_json`` capture and parse its JSON instead of printing."""
+    if not as_json:
+        return cli_main(step.argv), None
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer):
+        code = cli_main([*step.argv, "--json"])
+    text = buffer.getvalue().strip()
+    return code, json.loads(text) if text else None
+
+
+def write_reports_index(out: Path) -> Path:
+    """``out/index.html`` linking every validation report the demo wrote."""
+    entries = []
+    for spec in SPECS:
+        name = Path(spec).stem
+        results = out / name / "results.json"
+        validation = json.loads(results.read_text(encoding="utf-8")) if results.is_file() else None
+        entries.append({"name": name, "validation": validation,
+                        "report": out / name / "report.html" if validation else None,
+                        "error": None if validation else "no report written"})
+    return write_index(out, entries)
+
+
+def run_demo(out: Path = DEFAULT_OUT, *, as_json: bool = False,
+             echo: Callable[[str], None] = print) -> dict[str, Any]:
+    """Run every step; return a summary (the JSON of ``groanlab demo --json``).
+
+    Returns
+    -------
+    dict
+        ``{"out": str, "steps": [{"title", "command", "exit_code", "result"}], "outputs":
+        {"rrd": [...], "reports": [...], "index": str}, "exit_code": int}``
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise GroanlabError(f"--out {out}: exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    recordings = recordings_folder(out)
+    done = []
+    for step in steps(recordings, out):
+        if not as_json:
+            echo(f"\n== {step.title}\n$ {step.command}")
+        code, result = run_step(step, as_json=as_json)
+        done.append({"title": step.title, "command": step.command, "exit_code": code,
+                     "result": result})
+    index = write_reports_index(out)
+    codes = [s["exit_code"] for s in done]
+    exit_code = 2 if any(c >= 2 for c in codes) else (1 if any(codes) else 0)
+    return {
+        "out": str(out),
+        "recordings": str(recordings),
+        "steps": done,
+        "outputs": {"rrd": sorted(str(p) for p in out.glob("*.rrd")),
+                    "reports": [str(out / Path(s).stem / "report.html") for s in SPECS],
+                    "index": str(index)},
+        "exit_code": exit_code,
+    }
+
+
+def where_it_went(summary: dict[str, Any]) -> str:
+    """The closing lines of the human demo: what was written and how to open it."""
+    outputs = summary["outputs"]
+    lines = ["", "== where everything went", f"output folder: {summary['out']}",
+             f"reports:  open {outputs['index']} in a browser (links every report)"]
+    lines += [f"          {r}" for r in outputs["reports"]]
+    lines.append("rerun:    rerun FILE.rrd opens one in the Rerun viewer (installed with groanlab):")
+    lines += [f"          {r}" for r in outputs["rrd"]]
+    failed = [s["command"] for s in summary["steps"] if s["exit_code"]]
+    lines.append("every step succeeded" if not failed else
+                 "steps that did not pass: " + "; ".join(failed))
+    return "\n".join(lines)
