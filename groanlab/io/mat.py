@@ -37,6 +37,8 @@ NAME = "mat"
 SUFFIXES = (".mat",)
 
 _HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
+#: Most values one variable may hold (8 GB as float64): larger claims are refused.
+MAX_VALUES = 10**9
 _TIME_NAMES = ("t", "time", "times", "timestamp", "zeit")
 _RATE_NAMES = ("fs", "sample_rate", "sampling_rate", "samplerate", "srate")
 
@@ -54,6 +56,15 @@ def _is_hdf5(path: Path) -> bool:
     return head.startswith(_HDF5_MAGIC) or head[512:520] == _HDF5_MAGIC
 
 
+def _check_size(path: Path, name: str, shape: Sequence[int]) -> None:
+    """Refuse a variable claiming more than :data:`MAX_VALUES` values before reading it."""
+    size = int(np.prod(np.asarray(shape, dtype=np.float64)))
+    if size > MAX_VALUES:
+        raise FormatError(f"{path}: variable {name!r} claims {size:.3g} values (shape "
+                          f"{tuple(shape)}), above the limit of {MAX_VALUES:.0e}; refused "
+                          "before reading (damaged or a decompression bomb)")
+
+
 def _flatten_v5(name: str, value: Any) -> Iterator[tuple[str, Any]]:
     if isinstance(value, dict):
         for key, sub in value.items():
@@ -66,6 +77,8 @@ def _load_v5(path: Path) -> dict[str, Any]:
     import scipy.io
 
     try:
+        for name, shape, _ in scipy.io.whosmat(path):  # headers only: refuse bombs first
+            _check_size(path, name, shape)
         data = scipy.io.loadmat(path, simplify_cells=True)
     except (ValueError, TypeError, OSError, NotImplementedError, IndexError, KeyError,
             AttributeError, EOFError, OverflowError, MemoryError, UnicodeDecodeError,
@@ -101,6 +114,7 @@ def _load_v73(path: Path) -> dict[str, Any]:
                     item.dtype.kind not in "fiub":
                 out[name] = None
                 continue
+            _check_size(path, name, item.shape)
             out[name] = np.asarray(item[()]).T  # MATLAB is column-major: undo h5py's view
 
     try:

@@ -145,3 +145,21 @@ def test_v73_sparse_and_empty_are_skipped(tmp_path):
     rec = groanlab.read(path)
     assert rec.names == ["x"]
     assert {"S", "E"} <= set(rec.meta["skipped_variables"])
+
+
+def test_v73_decompression_bomb_refused_before_reading(tmp_path):
+    path = _save_v73(tmp_path / "bomb.mat", {"t": T, "x": np.cos(T)})
+    with h5py.File(path, "a") as fh:  # 2e9 zeros that compress to almost nothing
+        ds = fh.create_dataset("huge", shape=(1, 2_000_000_000), dtype="f8",
+                               chunks=(1, 1 << 20), compression="gzip")
+        ds.attrs["MATLAB_class"] = np.bytes_("double")
+    assert path.stat().st_size < 1 << 20
+    with pytest.raises(FormatError, match=r"variable 'huge' claims 2e\+09 values .*refused"):
+        groanlab.read(path)
+
+
+def test_v5_size_claim_refused(tmp_path, monkeypatch):
+    path = _save_v5(tmp_path / "big.mat", {"t": T, "x": np.cos(T)})
+    monkeypatch.setattr(mat_format, "MAX_VALUES", N - 1)
+    with pytest.raises(FormatError, match=r"variable '(t|x)' claims 500 values"):
+        groanlab.read(path)
