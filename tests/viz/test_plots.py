@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -175,8 +176,9 @@ def test_plots_do_not_touch_pyplot():
             "stick_slip_recording as r; p.time_traces(r(synthetic=False)).savefig("
             "__import__('io').BytesIO(), format='png'); print('matplotlib.pyplot' in "
             "sys.modules)")
+    root = Path(__file__).resolve().parents[2]
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True)
+                         check=True, cwd=root)
     assert out.stdout.strip() == "False"
 
 

@@ -134,3 +134,23 @@ def test_bad_output_folder_and_empty_input(tmp_path):
         write_report(blocker, measured=stick_slip_recording(synthetic=False))
     with pytest.raises(GroanlabError, match="give a measured"):
         write_report(tmp_path / "r")
+
+
+def test_calibration_column_and_control_characters(tmp_path):
+    """Calibrated channels show how raw values became SI; names with control characters
+    (a damaged logger) still give valid XML and escaped HTML."""
+    from groanlab.channels import Channel, apply_mapping
+
+    raw = stick_slip_recording(synthetic=False)
+    rec = apply_mapping(raw, {"pad_accel": Channel("pad_accel", "Pad accel X", factor=2.0,
+                                                   sign=-1)})
+    validation = validation_result()
+    validation["metrics"]["bell\x07metric"] = {"value": 1.0, "tolerance": 0.5, "pass": False,
+                                               "unit": "m\x00s"}
+    written = write_report(tmp_path, measured=rec, validation=validation)
+    html = written["report"].read_text()
+    assert "<td>Pad accel X, x 2, sign flipped</td>" in html
+    cases = ET.parse(written["junit"]).getroot().iter("testcase")
+    assert "bell\ufffdmetric" in {c.attrib["name"] for c in cases}
+    assert json.loads(written["results"].read_text())["metrics"]["bell\x07metric"]["unit"] \
+        == "m\x00s"
