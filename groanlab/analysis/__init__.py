@@ -31,8 +31,8 @@ from groanlab.errors import DataQualityWarning, ParameterError
 from groanlab.recording import Recording, Signal
 from groanlab.signal import filters, slipevents, spectral, stickslip
 
-#: Default high-pass cutoff (Hz): offsets/drift removal and integration drift control.
-#: It must lie well below the stick-slip frequency (a factor of about ten).
+#: Default high-pass cutoff (Hz) of the integration drift control; stick detection
+#: removes offsets with a running median over ``1 / highpass_hz`` seconds.
 DEFAULT_HIGHPASS_HZ = 2.0
 
 #: Keyword options of :func:`analyze` and their defaults (the one list).
@@ -151,7 +151,7 @@ def _stick(inp: Inputs, opt: Mapping[str, Any], highpass_hz: float) -> tuple[
         disc = inp.disc.values if inp.disc is not None else None
         phases = stickslip.stick_phases(
             inp.pad.values, disc, inp.fs, kind=inp.pad_kind, t0=inp.pad.t0,
-            highpass_hz=highpass_hz, order=opt["order"], enter_sigma=opt["enter_sigma"],
+            baseline_s=1.0 / highpass_hz, enter_sigma=opt["enter_sigma"],
             exit_sigma=opt["exit_sigma"], enter_s=opt["enter_s"],
             min_stick_s=opt["min_stick_s"], min_slip_s=opt["min_slip_s"],
             level_tolerance=opt["level_tolerance"])
@@ -247,8 +247,9 @@ def analyze(rec: Recording, *, pad: str | None = None, disc: str | None = None,
     t_from, t_to : float, optional
         Analysis window (s from the recording start).
     highpass_hz : float
-        Cutoff (Hz) of the zero-phase high-pass that removes offsets and drift before
-        stick detection and after each integration; well below the stick-slip frequency.
+        Cutoff (Hz) of the zero-phase high-pass after each integration (pad
+        displacement); stick detection removes offsets and drift with a running median
+        over ``1 / highpass_hz`` seconds.
     **options
         See :data:`OPTIONS` (thresholds, minimum durations, spectral settings, episode
         grouping). Unknown names raise :class:`~groanlab.errors.ParameterError`.

@@ -43,8 +43,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "table maps roles to channels (e.g. a validation spec)")
     add_window_args(p)
     p.add_argument("--highpass", metavar="HZ", default=None,
-                   help="high-pass cutoff for offsets, drift and integration (Hz, default "
-                        "2); keep it well below the stick-slip frequency")
+                   help="high-pass cutoff of the integration drift control (Hz, default 2); "
+                        "stick detection removes offsets over 1/HZ seconds")
     add_set_args(p)
     p.add_argument("--rrd", metavar="FILE",
                    help="also write the recording and its analysis to a Rerun .rrd file")

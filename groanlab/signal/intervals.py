@@ -7,7 +7,7 @@ arrays, one entry per sample.
 from __future__ import annotations
 
 import numpy as np
-from scipy import special
+from scipy import ndimage, special
 
 
 def cycle_rate(times: np.ndarray, duration: float) -> float:
@@ -81,3 +81,31 @@ def white_noise_sigma(x: np.ndarray) -> float:
     """Sigma of the white noise on ``x``, from second differences (smooth motion cancels)."""
     d2 = np.diff(np.asarray(x, dtype=np.float64), n=2)
     return robust_sigma(d2) / np.sqrt(6.0)
+
+
+def rolling_median(x: np.ndarray, window: int, *, blocks: int = 9) -> np.ndarray:
+    """A running median of ``x`` over about ``window`` samples, at the cost of a few sorts.
+
+    The median of each block of ``window // blocks`` samples, then the running median of
+    ``blocks`` consecutive block medians, interpolated linearly back to every sample:
+    a robust, slowly varying baseline (offset and drift) that ignores short pulses.
+
+    Parameters
+    ----------
+    x : ndarray
+        Samples (1-D).
+    window : int
+        Length (samples) the median runs over.
+    blocks : int
+        Blocks per window (odd).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    block = max(1, int(window) // blocks)
+    n_blocks = -(-x.size // block)
+    padded = np.full(n_blocks * block, np.nan)
+    padded[:x.size] = x
+    medians = np.nanmedian(padded.reshape(n_blocks, block), axis=1)
+    smooth = ndimage.median_filter(medians, size=min(blocks, n_blocks) | 1, mode="mirror")
+    centres = (np.arange(n_blocks) + 0.5) * block - 0.5
+    centres[-1] = (n_blocks - 1) * block + (x.size - (n_blocks - 1) * block - 1) / 2
+    return np.interp(np.arange(x.size), centres, smooth)

@@ -6,7 +6,8 @@ difference). With Coulomb friction the relative acceleration in stick is exactly
 a sharper criterion than the velocity, so the detector works on the relative
 acceleration ``a = pad - disc`` (velocities are differentiated first):
 
-1. offsets and slow drift are removed by a zero-phase high-pass (mirror edges);
+1. offsets and slow drift are removed by a running median over ``baseline_s`` (robust
+   to the slip pulses; unlike a high-pass it leaves long stick phases at zero);
 2. the noise floor ``sigma`` is measured from the signal itself, from second
    differences (which cancel the smooth motion);
 3. hysteresis: a stick phase starts where ``|a|`` stays below ``enter_sigma * sigma``
@@ -35,12 +36,12 @@ import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
 from groanlab.errors import GroanlabError
-from groanlab.signal.filters import highpass
 from groanlab.signal.intervals import (
     clean_runs,
     cycle_rate,
     mask_from_runs,
     robust_sigma,
+    rolling_median,
     runs,
     white_noise_sigma,
 )
@@ -198,7 +199,7 @@ def _breakaway_onset(mag: np.ndarray, start: int, stop: int, sigma: float) -> in
 
 
 def relative_motion(pad: np.ndarray, disc: np.ndarray | None, fs: float, *, kind: str,
-                    highpass_hz: float, order: int = 4) -> tuple[np.ndarray, np.ndarray]:
+                    baseline_s: float) -> tuple[np.ndarray, np.ndarray]:
     """Relative acceleration of pad against disc, and the raw difference of the channels.
 
     Parameters
@@ -209,15 +210,15 @@ def relative_motion(pad: np.ndarray, disc: np.ndarray | None, fs: float, *, kind
         Sample rate (Hz).
     kind : {"accel", "vel"}
         Whether the channels are accelerations (m/s²) or velocities (m/s).
-    highpass_hz : float
-        Cutoff (Hz) of the zero-phase high-pass that removes offsets and drift.
-    order : int
-        Butterworth order.
+    baseline_s : float
+        Length (s) of the running median that removes offsets and drift. Unlike a
+        high-pass it leaves stick phases at exactly zero between slip pulses, however
+        long the stick phases are.
 
     Returns
     -------
     rel_acc : ndarray
-        m/s², offset and drift removed by the high-pass.
+        m/s², offset and drift removed.
     raw : ndarray
         ``pad - disc`` as recorded (m/s²; velocities are differentiated).
     """
@@ -227,8 +228,7 @@ def relative_motion(pad: np.ndarray, disc: np.ndarray | None, fs: float, *, kind
         raw = np.gradient(raw, 1.0 / fs)
     elif kind != "accel":
         raise GroanlabError(f"stick detection: kind must be 'accel' or 'vel', got {kind!r}")
-    rel_acc = highpass(raw, fs, highpass_hz, order=order, edges="mirror")
-    return rel_acc, raw
+    return raw - rolling_median(raw, max(3, round(baseline_s * fs))), raw
 
 
 def anchor_levels(x: np.ndarray, bounds: np.ndarray, *, piece: int | None = None) -> np.ndarray:
@@ -313,8 +313,8 @@ def _check_pair(pad: np.ndarray, disc: np.ndarray | None, fs: float) -> None:
 
 
 def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
-                 kind: str = "accel", t0: float = 0.0, highpass_hz: float = 1.0,
-                 order: int = 4, enter_sigma: float = 3.0, exit_sigma: float = 5.0,
+                 kind: str = "accel", t0: float = 0.0, baseline_s: float = 0.5,
+                 enter_sigma: float = 3.0, exit_sigma: float = 5.0,
                  enter_s: float = 5e-4, min_stick_s: float = 1e-3, min_slip_s: float = 1e-3,
                  level_tolerance: float = 0.1) -> StickPhases:
     """Stick phases of the pad on the disc from their accelerations or velocities.
@@ -332,10 +332,9 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
         What the channels are.
     t0 : float
         Time of the first sample (s from the recording start).
-    highpass_hz : float
-        Zero-phase high-pass (Hz) that removes offsets and drift from the difference.
-    order : int
-        Butterworth order of that high-pass.
+    baseline_s : float
+        Length (s) of the running median that removes offsets and drift in the first
+        pass; several stick-slip cycles long.
     enter_sigma, exit_sigma : float
         Hysteresis thresholds in noise sigmas: stick starts below ``enter_sigma`` and
         ends above ``exit_sigma``.
@@ -357,8 +356,9 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     if not 0 < enter_sigma <= exit_sigma:
         raise GroanlabError(f"stick detection: need 0 < enter_sigma <= exit_sigma, got "
                             f"{enter_sigma} and {exit_sigma}")
-    rel_acc, raw = relative_motion(pad, disc, fs, kind=kind, highpass_hz=highpass_hz,
-                                   order=order)
+    if not (np.isfinite(baseline_s) and baseline_s > 0):
+        raise GroanlabError(f"stick detection: baseline_s must be > 0, got {baseline_s}")
+    rel_acc, raw = relative_motion(pad, disc, fs, kind=kind, baseline_s=baseline_s)
     scale = float(np.sqrt(np.mean(rel_acc**2)))
     if scale == 0.0:
         raise GroanlabError("stick detection: pad and disc move identically (no relative "

@@ -23,6 +23,7 @@ CASES = {
     "random static friction": {"mu_s": (0.56, 0.64), "seed": 3},
     "wide static friction": {"mu_s": (0.52, 0.7), "seed": 7},
     "slow drive": {"v_b": 0.03, "seed": 11, "mu_s": (0.58, 0.62)},
+    "long sticks, 2.5 Hz": {"v_b": 0.005, "duration": 12.0, "seed": 13},
 }
 
 
@@ -44,6 +45,18 @@ def test_stick_phases_match_the_exact_ones(case):
     starts = found.intervals[1:, 0]  # the first phase starts with the recording
     assert np.max(np.abs(starts - truth.stick_starts[:starts.size])) <= 1e-3
     assert 0.5 < found.confidence <= 1.0
+
+
+def test_rolling_median_ignores_pulses_and_follows_drift():
+    from groanlab.signal.intervals import rolling_median
+
+    n = 100_000
+    x = np.full(n, 0.7) + 1e-5 * np.arange(n)  # offset and drift
+    pulses = np.zeros(n)
+    for start in range(500, n, 2000):
+        pulses[start:start + 600] = 20 * np.sin(np.linspace(0, 3 * np.pi, 600))
+    base = rolling_median(x + pulses, 10_000)
+    assert np.max(np.abs(base - x)) < 0.05  # 30 % of the time in pulses of +-20
 
 
 def test_noise_free_recordings_work_too():
