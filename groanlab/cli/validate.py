@@ -113,12 +113,22 @@ def _human_batch(summary: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def write_one_report(outcome, folder: Path) -> None:
-    """Batch reporter: one recording's HTML/JSON/JUnit report into ``folder``."""
+def write_one_report(outcome, folder: Path) -> Path:
+    """One recording's HTML/JSON/JUnit report into ``folder``; returns ``folder``."""
     from groanlab.viz import write_report
 
     write_report(folder, measured=outcome.measured, simulated=outcome.simulated,
                  analyses=outcome.analyses, validation=outcome.result)
+    return folder
+
+
+def write_batch_report(outcome, root: Path) -> Path:
+    """Batch reporter: the report in the recording's own sanitised sub-folder of ``root``."""
+    from groanlab.viz.report import report_dir
+
+    path = Path(outcome.result["recording"]["path"])
+    name = f"{path.parent.name}_{path.name}" if path.parent.name else path.name
+    return write_one_report(outcome, report_dir(root, name))
 
 
 def _run_batch(args: argparse.Namespace, spec) -> int:
@@ -130,7 +140,7 @@ def _run_batch(args: argparse.Namespace, spec) -> int:
         results = Path(spec.report) / "results"
     summary = validate_batch(spec, results=results, scheduler=args.scheduler,
                              workers=args.workers, progress="validate",
-                             reporter=write_one_report if spec.report else None)
+                             reporter=write_batch_report if spec.report else None)
     if spec.report is not None:
         write_index(spec.report, [
             {"name": Path(r["recording"]["path"]).name, "validation": r,

@@ -27,8 +27,8 @@ from groanlab.parallel import parallel_map
 from groanlab.validate.compare import Validation, validate_model
 from groanlab.validate.spec import ValidationSpec
 
-#: ``reporter(validation, folder)``: writes one recording's report.
-Reporter = Callable[[Validation, Path], None]
+#: ``reporter(validation, report_root) -> folder``: writes one recording's report.
+Reporter = Callable[[Validation, Path], Path]
 
 #: Version of the stored per-recording result files; bump when their meaning changes.
 RESULT_VERSION = 1
@@ -78,17 +78,16 @@ def validate_one(recording: Path, *, spec: ValidationSpec, results: Path | None,
     """Validate one recording of a batch; errors become an ``"error"`` verdict.
 
     Stores the result in ``results`` (atomically) and, when the spec names a report
-    folder and a ``reporter`` is given, calls ``reporter(outcome, folder)`` with the
-    recording's own subfolder of it (reports live in a higher layer: groanlab.viz).
+    folder and a ``reporter`` is given, calls ``reporter(outcome, folder)``, which writes
+    the recording's report inside that folder and returns where (reports live in a
+    higher layer: groanlab.viz).
     """
     one = replace(spec, recordings=(str(recording),))
     try:
         outcome = validate_model(one, recording=recording)
         result = dict(outcome.result)
         if spec.report is not None and reporter is not None:
-            sub = Path(spec.report) / result_path(Path("."), recording).stem
-            reporter(outcome, sub)
-            result["report"] = str(sub)
+            result["report"] = str(reporter(outcome, Path(spec.report)))
     except GroanlabError as exc:
         result = {"verdict": "error", "error": " ".join(str(exc).split()),
                   "recording": {"path": str(recording)}, "metrics": {}}
@@ -123,8 +122,9 @@ def validate_batch(spec: ValidationSpec, *, results: str | Path | None = None,
     scheduler, workers, progress
         As for :func:`groanlab.parallel.parallel_map`.
     reporter : callable, optional
-        ``reporter(validation, folder)`` writes one recording's report (picklable: a
-        module-level function); called when the spec names a report folder.
+        ``reporter(validation, report_root) -> folder`` writes one recording's report
+        into its own folder under the spec's report folder and returns it (picklable: a
+        module-level function).
 
     Returns
     -------

@@ -153,7 +153,7 @@ def test_batch_from_a_glob_with_reports_index_and_resume(capsys, tmp_path):
     assert code == 0, err
     assert out.splitlines()[-1] == "2/2 pass, 0 fail, 0 error; verdict: PASS"
     index = (tmp_path / "rep" / "index.html").read_text(encoding="utf-8")
-    reports = sorted((tmp_path / "rep").glob("run*/report.html"))
+    reports = sorted((tmp_path / "rep").glob("runs_run*/report.html"))
     assert len(reports) == 2
     for report in reports:
         assert report.parent.name in index
