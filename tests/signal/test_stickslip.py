@@ -69,14 +69,19 @@ def test_noise_free_recordings_work_too():
 
 
 @pytest.mark.slow
-def test_simulated_switch_model_agrees():
-    """One code path: the detector on a simulated preset against its own stick state."""
+@pytest.mark.parametrize("name", ["caliper-disc-2dof", "minimal-1dof", "seemann-hetzler-2dof"])
+def test_simulated_switch_model_agrees(name):
+    """One code path: the detector on a simulated preset against its own stick state.
+
+    (Presets whose friction law has a true stick; the tanh-smoothed law of wei-4dof has
+    none: its relative acceleration stays large where |rel_vel| is small.)
+    """
     presets = pytest.importorskip("groanlab.models.presets")
     engine = pytest.importorskip("groanlab.engine.simulate")
-    rec = engine.simulate(presets.preset("caliper-disc-2dof"), duration=5.0, fs=10_000.0)
+    rec = engine.simulate(presets.preset(name), duration=5.0, fs=10_000.0)
     switch = rec.by_role("stick").values > 0.5
-    found = stick_phases(rec.by_role("pad_accel").values, rec.by_role("disc_accel").values,
-                         rec.by_role("pad_accel").fs)
+    disc = rec.by_role("disc_accel").values if "disc_accel" in rec.roles else None
+    found = stick_phases(rec.by_role("pad_accel").values, disc, rec.by_role("pad_accel").fs)
     assert abs(found.stick_fraction - switch.mean()) <= 0.002
     truth = stick_from_mask(switch, rec.by_role("stick").fs)
     assert found.breakaways.size == truth.breakaways.size >= 1
