@@ -140,7 +140,8 @@ def where_it_went(summary: dict[str, Any]) -> str:
     lines = ["", "== where everything went", f"output folder: {summary['out']}",
              f"reports:  open {outputs['index']} in a browser (links every report)"]
     lines += [f"          {r}" for r in outputs["reports"]]
-    lines.append("rerun:    rerun FILE.rrd opens one in the Rerun viewer (installed with groanlab):")
+    lines.append("rerun:    `rerun FILE.rrd` opens one in the Rerun viewer (it comes with "
+                 "groanlab):")
     lines += [f"          {r}" for r in outputs["rrd"]]
     failed = [s["command"] for s in summary["steps"] if s["exit_code"]]
     lines.append("every step succeeded" if not failed else

@@ -116,7 +116,8 @@ class Signal:
             raise GroanlabError(f"channel {self.name!r}: give exactly one of fs or time")
         if self.fs is not None:
             if not np.isfinite(self.fs) or self.fs <= 0:
-                raise GroanlabError(f"channel {self.name!r}: sample rate must be > 0, got {self.fs}")
+                raise GroanlabError(
+                    f"channel {self.name!r}: sample rate must be > 0, got {self.fs}")
             object.__setattr__(self, "fs", float(self.fs))
             object.__setattr__(self, "t0", float(self.t0))
         else:

@@ -18,7 +18,8 @@ LAYERS = {
     "groanlab.engine": 3,
     "groanlab.dynamics": 4, "groanlab.validate": 4,
     "groanlab.viz": 5,
-    "groanlab.cli": 6, "groanlab.demo": 6, "groanlab.examples": 6, "groanlab.__main__": 6,
+    "groanlab.cli": 6, "groanlab.demo": 6, "groanlab.examples": 6, "groanlab.reference": 6,
+    "groanlab.__main__": 6,
 }
 
 

@@ -1,0 +1,27 @@
+"""The README: its first commands, and its tables generated from the registries."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from groanlab.reference import TABLES, render
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def test_readme_starts_with_setup_plus_demo_then_the_tests():
+    text = README.read_text(encoding="utf-8")
+    block = text.split("```bash\n", 1)[1].split("```", 1)[0].strip().splitlines()
+    assert block == ['pip install -e ".[dev]" && groanlab demo', "pytest"]
+
+
+def test_readme_tables_match_the_registries():
+    text = README.read_text(encoding="utf-8")
+    for name in TABLES:
+        assert f"<!-- begin: {name} -->" in text, name
+    assert render(text) == text, "run: python -m groanlab.reference README.md"
+
+
+def test_ci_runs_the_readme_test_command():
+    ci = (README.parent / ".ci" / "run").read_text(encoding="utf-8")
+    assert ci.rstrip().splitlines()[-1] == "pytest"
