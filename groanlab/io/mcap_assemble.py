@@ -43,12 +43,20 @@ def _column_pieces(out: ChannelColumns, what: str) -> list[tuple[str, np.ndarray
 
     Fields present in every message share one time array (and one ordering).
     """
+    paths = out.paths()
+    if not paths:
+        return []
     times, source = _message_times(out, what)
     order = np.argsort(times, kind="stable") if np.any(np.diff(times) < 0) else None
     shared = times if order is None else times[order]
+    repeats = int(np.count_nonzero(np.diff(shared) == 0))
+    if repeats:
+        warnings.warn(f"{what}: topic {out.topic}: {repeats} messages repeat the time of the "
+                      f"one before ({source}); kept as recorded", DataQualityWarning,
+                      stacklevel=4)
     units = mcap_cdr.FIELD_UNITS.get(mcap_cdr.canonical_type(out.schema), {})
     pieces = []
-    for path in out.paths():
+    for path in paths:
         idx, values = out.column(path)
         if idx is None:
             t_ns, values = shared, (values if order is None else values[order])
@@ -69,8 +77,22 @@ def _batch_groups(batches: list[Batch]) -> dict[str, tuple[str, list[tuple[Batch
     return groups
 
 
+def _in_window(items: list[tuple[Batch, int]], start_ns: int,
+               window: tuple[float | None, float | None]) -> list[tuple[Batch, int]]:
+    """The batches with a sample inside ``window`` (s from ``start_ns``; None: open)."""
+    lo = -np.inf if window[0] is None else window[0]
+    hi = np.inf if window[1] is None else window[1]
+    kept = []
+    for batch, row in items:
+        first = (batch.t0_ns - start_ns) * 1e-9
+        last = first + (batch.values.shape[1] - 1) / batch.sample_rate
+        if last >= lo and first <= hi:
+            kept.append((batch, row))
+    return kept
+
+
 def _batch_signal(name: str, unit: str, items: list[tuple[Batch, int]],
-                  start_ns: int) -> Signal:
+                  start_ns: int, what: str) -> Signal:
     values = np.concatenate([b.values[row] for b, row in items])
     values, si = to_si(values, unit)
     meta = {"time_source": "t0_ns", "raw_unit": unit}
@@ -84,13 +106,16 @@ def _batch_signal(name: str, unit: str, items: list[tuple[Batch, int]],
     if contiguous:
         return Signal(name, values, si, fs=first.sample_rate,
                       t0=(first.t0_ns - start_ns) * 1e-9, meta=meta)
+    warnings.warn(f"{what}: {name}: SampleBatch messages do not continue each other (gaps, "
+                  "overlaps or rate changes); explicit sample times kept, nothing interpolated",
+                  DataQualityWarning, stacklevel=4)
     t = np.concatenate([(b.t0_ns - start_ns) * 1e-9 + np.arange(b.values.shape[1]) /
                         b.sample_rate for b, _ in items])
     return Signal.from_times(name, t, values, unit=si, meta=meta)
 
 
-def assemble(outputs: list[ChannelColumns], *, what: str,
-             report: Callable[[str], None]) -> Recording:
+def assemble(outputs: list[ChannelColumns], *, what: str, report: Callable[[str], None],
+             window: tuple[float | None, float | None] = (None, None)) -> Recording:
     """A Recording of every channel decoded in ``outputs``.
 
     Parameters
@@ -101,6 +126,10 @@ def assemble(outputs: list[ChannelColumns], *, what: str,
         The file, for messages.
     report : callable
         Called with a message when something was dropped (a recovery).
+    window : (float or None, float or None)
+        The time window that will be applied (s from the start): batches wholly outside
+        it (decoded only because their chunk was) are dropped before their time bases
+        are joined.
     """
     pieces = [p for out in outputs if out.log_ns for p in _column_pieces(out, what)]
     batched = [(out.topic, _batch_groups(out.batches)) for out in outputs if out.batches]
@@ -122,7 +151,9 @@ def assemble(outputs: list[ChannelColumns], *, what: str,
                        else Signal(name, values, si, time=t, meta=meta))
     for topic, groups in batched:
         for name, (unit, items) in groups.items():
-            signals.append(_batch_signal(f"{topic}:{name}", unit, items, start_ns))
+            kept = _in_window(items, start_ns, window)
+            if kept:
+                signals.append(_batch_signal(f"{topic}:{name}", unit, kept, start_ns, what))
     names: set[str] = set()
     unique = []
     for sig in signals:

@@ -165,7 +165,7 @@ def read_mcap(path: str | os.PathLike, *, channels: list[str] | None = None,
         session.run(buf, loose, nested=False)
     _report_damage(session)
     rec = assemble([d.out for d in session.decoders.values()], what=what,
-                   report=session.recover)
+                   report=session.recover, window=(t_from, t_to))
     if channels is not None:
         unreadable = sorted(topics & session.unreadable.keys())
         if unreadable:

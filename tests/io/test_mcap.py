@@ -11,8 +11,8 @@ from mcap.writer import Writer as McapWriter
 from mcap_ros2.decoder import DecoderFactory
 from mcap_ros2.writer import Writer as Ros2Writer
 
-from groanlab.errors import ChannelError, GroanlabError
-from groanlab.io import mcap
+from groanlab.errors import ChannelError, DataQualityWarning, GroanlabError
+from groanlab.io import mcap, mcap_batched
 from groanlab.io.mcap_write import IMU_SCHEMA_TEXT
 from groanlab.recording import Recording, Signal
 
@@ -237,7 +237,7 @@ def test_time_window_reads_only_overlapping_chunks(tmp_path):
     assert stats["messages_decoded"] < all_stats["messages_decoded"] / 4
     sig, ref = part["/groanlab/batch:pad_accel"], full["/groanlab/batch:pad_accel"].window(2.0, 2.5)
     np.testing.assert_array_equal(sig.values, ref.values)
-    assert sig.t0 == pytest.approx(2.0) and sig.n == 5001
+    assert sig.t0 == pytest.approx(2.0) and sig.n == 5001 and sig.fs == 10_000.0
 
 
 def test_channel_selection_decodes_only_its_topics(imu_file, tmp_path):
@@ -288,3 +288,36 @@ def test_protobuf_messages(tmp_path):
         writer.finish()
     rec = mcap.read(path)
     np.testing.assert_array_equal(rec["/brake/pressure:value"].values, 1e5 * np.arange(5))
+
+
+def test_gaps_and_repeated_times_are_reported_not_interpolated(tmp_path):
+    path = tmp_path / "gap.mcap"
+    with open(path, "wb") as fh:
+        writer = McapWriter(fh)
+        writer.start()
+        sid = writer.register_schema(mcap_batched.SCHEMA_NAME, "ros2msg",
+                                     mcap_batched.SCHEMA_TEXT.encode())
+        cid = writer.register_channel("/b", "cdr", sid)
+        for t0_ns in (T0_NS, T0_NS + 10**7, T0_NS + 3 * 10**7):  # 10 ms batches, one missing
+            block = np.arange(10.0).reshape(1, 10) + t0_ns
+            writer.add_message(cid, log_time=t0_ns, publish_time=t0_ns,
+                               data=mcap_batched.encode(t0_ns, 1000.0, ["a"], ["m"], block))
+        writer.finish()
+    with pytest.warns(DataQualityWarning, match="/b:a: SampleBatch messages do not continue"):
+        back = mcap.read(path)
+    sig = back["/b:a"]
+    assert not sig.is_uniform and sig.n == 30
+    np.testing.assert_allclose(sig.t[[9, 10, 19, 20]], [0.009, 0.010, 0.019, 0.030])
+    path = tmp_path / "dup.mcap"
+    with open(path, "wb") as fh:
+        writer = McapWriter(fh)
+        writer.start()
+        cid = writer.register_channel("/j", "json", writer.register_schema("j", "jsonschema",
+                                                                           b"{}"))
+        for i, t in enumerate([0, 10, 10, 20]):
+            writer.add_message(cid, log_time=T0_NS + t, publish_time=0,
+                               data=json.dumps({"x": i}).encode())
+        writer.finish()
+    with pytest.warns(DataQualityWarning, match="1 messages repeat the time"):
+        back = mcap.read(path)
+    np.testing.assert_array_equal(back["/j:x"].values, [0, 1, 2, 3])
