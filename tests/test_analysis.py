@@ -9,6 +9,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 
 sys.path.insert(0, str(Path(__file__).parent / "signal"))
 from rig_generator import rig_recording
@@ -170,3 +173,21 @@ def test_minutes_of_intermittent_groan():
     assert [e.n_cycles for e in result.episodes] == [300, 600, 891]
     for ep, group in zip(result.episodes, np.split(truth.breakaways, [300, 900])):
         assert ep.stick_slip_frequency_hz == pytest.approx(_rate(group), rel=0.01)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(pad=hnp.arrays(np.float64, st.integers(1, 3000),
+                      elements=st.floats(-1e4, 1e4) | st.just(float("nan"))),
+       fs=st.sampled_from([100.0, 2000.0, 10_000.0]))
+def test_analyze_returns_bounded_numbers_or_a_clear_error(pad, fs):
+    rec = Recording([Signal("pad", pad, unit="m/s^2", fs=fs, meta={"role": "pad_accel"})])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            result = analyze(rec)
+        except GroanlabError:
+            return
+    fraction = result["stick_fraction"]
+    assert np.isnan(fraction) or 0.0 <= fraction <= 1.0
+    assert result["stick_slip_frequency_hz"] >= 0
+    json.dumps(to_jsonable(result.to_dict()), allow_nan=False)
