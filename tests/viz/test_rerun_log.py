@@ -201,3 +201,41 @@ def test_analysis_object_with_stick_phases_and_psd(tmp_path, measured):
     assert bar["buffer"] == list(np.arange(11.0))
     assert f"| n\\_stick\\_phases | {phases.n_stick_phases} |" in text_document(
         path, "measured/info")
+
+
+def _blueprint(path: Path) -> dict[str, dict]:
+    """Blueprint entity path -> {column: first value} from the .rrd's blueprint store."""
+    reader = rrc.RrdReader(path)
+    found: dict[str, dict] = {}
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        batch = chunk.to_record_batch()
+        row = found.setdefault(chunk.entity_path.lstrip("/"), {})
+        for name in batch.schema.names:
+            values = batch.column(name).to_pylist()
+            if values and isinstance(values[0], list) and values[0]:
+                row[name.split(":")[-1]] = values[0]
+    return found
+
+
+def test_default_blueprint_stacks_measured_over_simulated_and_shows_everything(written):
+    path, measured, _, _ = written
+    bp = _blueprint(path)
+    names = {p: row["display_name"][0] for p, row in bp.items() if "display_name" in row}
+    root = next(row for row in bp.values() if "contents" in row
+                and all(c.startswith("container/") for c in row["contents"]))
+    left, right = (bp[c]["contents"] for c in root["contents"])
+    assert [names[v] for v in left][:6] == [
+        "pad acceleration · measured", "pad acceleration · simulated",
+        "disc acceleration · measured", "disc acceleration · simulated",
+        "relative velocity", "stick phases"]
+    assert [names[v] for v in right][:3] == [
+        "PSD pad acceleration ((m/s^2)^2/Hz over Hz)",
+        "PSD disc acceleration ((m/s^2)^2/Hz over Hz)", "metrics"]
+    for view in left:
+        ranges = bp[f"{view}/VisibleTimeRanges"]["ranges"]
+        assert {r["timeline"] for r in ranges} == {"time", "timestamp"}
+        assert all(r["range"] == {"start": None, "end": None} for r in ranges)  # infinite
+    lo, hi = bp[f"{left[0]}/ScalarAxis"]["range"][0]
+    pad = measured.by_role("pad_accel").values
+    assert lo < pad.min() and hi > pad.max()
+    assert bp["time_panel"]["timeline"] == ["time"]
