@@ -3,8 +3,9 @@
 groanlab's :class:`~groanlab.viz.rerun_log.SeriesLog` sends each signal as one column
 batch. The baseline is the naive loop, one ``set_time`` + ``rr.log(Scalars)`` per sample.
 The loop is far too slow to run 10 million times, so it runs on a subsample of
-``BASELINE_ROWS`` rows and its time is extrapolated linearly to 10 million (per-row cost
-is constant: every call does the same work). Both log to an .rrd file in a temporary
+``BASELINE_ROWS`` rows and its time is extrapolated linearly to 10 million (every call
+does the same work; the per-row cost is printed for half and all of the subsample so
+the linearity can be checked). Both log to an .rrd file in a temporary
 folder, not to a viewer. Peak memory is tracemalloc's (Python allocations, which include
 the numpy/arrow buffers passed in; Rerun's own Rust buffers are not seen), plus the
 process's peak RSS.
