@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from groanlab.errors import FormatError, RecoveryWarning
-from groanlab.io import columns, quality
+from groanlab.io import columns, matcheck, quality
 from groanlab.recording import Recording
 
 NAME = "mat"
@@ -66,9 +66,16 @@ def _check_size(path: Path, name: str, shape: Sequence[int]) -> None:
 
 
 def _flatten_v5(name: str, value: Any) -> Iterator[tuple[str, Any]]:
-    if isinstance(value, dict):
-        for key, sub in value.items():
-            yield from _flatten_v5(f"{name}.{key}", sub)
+    """``struct.field`` names for the fields of 1x1 structs (nested too); others as they are."""
+    if isinstance(value, np.ndarray) and value.dtype.names:
+        if value.size != 1:
+            yield name, None  # a struct array is not one signal
+            return
+        record = value.reshape(-1)[0]
+        for key in value.dtype.names:
+            yield from _flatten_v5(f"{name}.{key}", record[key])
+    elif isinstance(value, np.ndarray) and value.dtype == object and value.size == 1:
+        yield from _flatten_v5(name, value.reshape(-1)[0])  # a struct field's wrapper
     else:
         yield name, value
 
@@ -77,12 +84,15 @@ def _load_v5(path: Path) -> dict[str, Any]:
     import scipy.io
 
     try:
+        matcheck.check_v5(path, max_bytes=8 * MAX_VALUES + (1 << 20))  # before scipy
         for name, shape, _ in scipy.io.whosmat(path):  # headers only: refuse bombs first
             _check_size(path, name, shape)
-        data = scipy.io.loadmat(path, simplify_cells=True)
-    except (ValueError, TypeError, OSError, NotImplementedError, IndexError, KeyError,
-            AttributeError, EOFError, OverflowError, MemoryError, UnicodeDecodeError,
-            scipy.io.matlab.MatReadError) as exc:
+        # struct_as_record=True: scipy 1.17's mat_struct path (struct_as_record=False, as
+        # implied by simplify_cells) crashed the interpreter on damaged files
+        data = scipy.io.loadmat(path, squeeze_me=True, struct_as_record=True)
+    except FormatError:
+        raise
+    except Exception as exc:  # a damaged file makes scipy's parser raise almost anything
         raise FormatError(f"{path}: unreadable MATLAB file ({type(exc).__name__}: "
                           f"{str(exc).splitlines()[0] if str(exc) else 'damaged'})") from None
     out: dict[str, Any] = {}

@@ -112,7 +112,7 @@ def test_no_time_no_rate_and_garbage(tmp_path):
         groanlab.read(_save_v5(tmp_path / "x.mat", {"x": T}))
     bad = tmp_path / "bad.mat"
     bad.write_bytes(b"MATLAB 5.0 MAT-file" + b"\x00" * 200 + b"\xff" * 100)
-    with pytest.raises(FormatError, match=r"bad\.mat: unreadable MATLAB file"):
+    with pytest.raises(FormatError, match=r"bad\.mat: (damaged|unreadable) MATLAB file"):
         groanlab.read(bad)
     h5 = tmp_path / "bad73.mat"
     h5.write_bytes(b"\x00" * 512 + b"\x89HDF\r\n\x1a\n" + b"\x00" * 64)
@@ -127,7 +127,7 @@ def test_truncated_file_is_a_clear_error(tmp_path, compress):
     data = full.read_bytes()
     cut = tmp_path / "cut.mat"
     cut.write_bytes(data[: len(data) - 7])
-    with pytest.raises(FormatError, match=r"cut\.mat: unreadable MATLAB file"):
+    with pytest.raises(FormatError, match=r"cut\.mat: (damaged|unreadable) MATLAB file"):
         groanlab.read(cut)
 
 
