@@ -91,10 +91,22 @@ class LyapunovSpectrum:
                 "notes": list(self.notes)}
 
 
+#: Compiled kernels of user functions already seen in this process: (rhs, jac) -> kernel.
+_COMPILED: dict[tuple[Callable, Callable], Callable] = {}
+
+
 def _jit(fn: Callable) -> Callable:
     if isinstance(fn, numba.core.registry.CPUDispatcher):
         return fn
     return numba.njit(fn)
+
+
+def _compiled_kernel(rhs: Callable, jac: Callable) -> Callable:
+    """The numba kernel bound to ``rhs``/``jac``, compiled once per process."""
+    key = (rhs, jac)
+    if key not in _COMPILED:
+        _COMPILED[key] = bind(_jit(rhs), _jit(jac), jit=True)
+    return _COMPILED[key]
 
 
 def _check_positive(name: str, value: float) -> float:
@@ -175,7 +187,7 @@ def lyapunov_spectrum(rhs: Callable, jac: Callable, x0: Sequence[float], *,
     backend = "python"
     if jit:
         try:
-            result = bind(_jit(rhs), _jit(jac), jit=True)(*args)
+            result = _compiled_kernel(rhs, jac)(*args)
             backend = "numba"
         except (numba.core.errors.NumbaError, TypeError, ValueError):
             result = None
