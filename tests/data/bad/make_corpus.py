@@ -136,6 +136,10 @@ def make_corpus(out: Path) -> dict[str, Case]:
     (out / "good.mat").unlink()
     add(Case("truncated.mat", "error", "a MAT file cut short"), whole[: len(whole) // 2])
     add(Case("mat_named.csv", "warn", "a MAT file named .csv"), whole)
+    flipped = bytearray(whole)
+    flipped[176] = 233  # type code of the first data element (scipy 1.17 segfaulted)
+    add(Case("mat_bad_type.mat", "error", "a MAT element with an invalid type code"),
+        bytes(flipped))
     scipy.io.savemat(out / "no_time.mat", {"x": x, "label": "rig"})
     cases["no_time.mat"] = Case("no_time.mat", "error", "no time vector, no rate")
     _add_truncated_mcap(out, cases)
