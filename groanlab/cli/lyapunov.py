@@ -59,12 +59,22 @@ def run(args: argparse.Namespace) -> int:
     """Compute the spectrum and print it."""
     from groanlab.dynamics.convergence import chaos_verdict, check_chaos
     from groanlab.dynamics.model_lyapunov import model_lyapunov
-    from groanlab.models import preset
+    from groanlab.dynamics.switch_lyapunov import switch_lyapunov
+    from groanlab.errors import GroanlabError
+    from groanlab.models import LAWS, preset
 
     model = preset(args.preset, friction=args.friction, **parse_sets(args.params))
     k = 1 if args.max_only else None
-    spectrum = model_lyapunov(model, duration=args.duration, transient=args.transient,
-                              dt=args.dt, n_exponents=k)
+    switch = any(LAWS[c.law].kind == "switch" for c in model.contacts)
+    if switch and (args.max_only or args.check_convergence):
+        raise GroanlabError("--max-only and --check-convergence need a smooth friction law "
+                            "(--friction tanh-exp or linear)")
+    if switch:
+        spectrum = switch_lyapunov(model, duration=args.duration, transient=args.transient,
+                                   dt=args.dt)
+    else:
+        spectrum = model_lyapunov(model, duration=args.duration, transient=args.transient,
+                                  dt=args.dt, n_exponents=k)
     data = {"model": model.name, "params": dict(model.params), **spectrum.to_dict(),
             **chaos_verdict(spectrum)}
     if args.check_convergence:

@@ -87,7 +87,8 @@ def chaos_verdict(spectrum: LyapunovSpectrum) -> dict[str, Any]:
         drift = float(np.max(half) - np.min(half))
     else:
         drift = float("inf")
-    scale = float(np.max(np.abs(spectrum.exponents)))
+    finite = spectrum.exponents[np.isfinite(spectrum.exponents)]
+    scale = float(np.max(np.abs(finite))) if finite.size else 0.0
     threshold = max(3.0 * drift, CHAOS_FLOOR * scale)
     maximal = spectrum.maximal
     return {"verdict": "chaotic" if maximal > threshold else "regular",

@@ -82,6 +82,7 @@ class LyapunovSpectrum:
     def to_dict(self) -> dict:
         """The JSON of ``groanlab lyapunov``."""
         return {"exponents": list(self.exponents),
+                "collapsed_dimensions": int(np.sum(np.isneginf(self.exponents))),
                 "jacobian_trace_mean": self.jacobian_trace_mean, "sum": self.sum,
                 "full_spectrum": len(self.exponents) == len(self.final_state),
                 "duration": self.duration, "transient": self.transient, "dt": self.dt,

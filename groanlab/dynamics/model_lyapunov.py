@@ -99,7 +99,8 @@ def model_lyapunov(model: Model, *, duration: float, transient: float = 0.0,
     for j, contact in enumerate(model.contacts):
         if LAWS[contact.law].kind != "smooth":
             raise ParameterError(f"model {model.name!r} contact {j}: friction law "
-                                 f"{contact.law!r} has exact stick; use switch_lyapunov")
+                                 f"{contact.law!r} has exact stick; use "
+                                 "groanlab.dynamics.switch_lyapunov.switch_lyapunov")
     A = model_arrays(model)
     z0 = initial_state(model, x0)
     step = float(dt) if dt is not None else stable_step(model, A)

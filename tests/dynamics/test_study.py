@@ -19,7 +19,7 @@ def test_stick_slip_frequency_rises_with_k1():
     rho, _ = scipy.stats.spearmanr(values, frequency)
     assert rho > 0.9  # rising; measured 0.93: one outlier at k1 = 20000 N/m (0.47 Hz)
     assert frequency[-1] > 5 * frequency[0]
-    slope, intercept, r, *_ = scipy.stats.linregress(values, frequency)
+    slope, _, r, *_ = scipy.stats.linregress(values, frequency)
     assert slope > 0 and r > 0.9
 
 
