@@ -7,7 +7,8 @@
 
 ``--fit NAME=LOW:HIGH[:START]`` names a model parameter or a combination
 (``delta_mu = mu_s - mu_k`` at fixed ``mu_k``); the start is the model's value (from
-``--set`` or the spec) unless given. Parameters the data cannot identify are flagged.
+``--set`` or the spec) unless given. Parameters the data cannot identify are flagged,
+and the fitted model is validated against the recording (``validation`` in the JSON).
 """
 
 from __future__ import annotations
@@ -49,6 +50,9 @@ def _human(data: dict[str, Any]) -> str:
     if data["identifiability"]["non_identifiable"]:
         lines.append("only combinations of the flagged parameters are determined: fit one "
                      "combination (e.g. delta_mu = mu_s - mu_k) and fix the rest")
+    check = data["validation"]
+    lines.append(f"the fitted model validates: {check['verdict'].upper()}"
+                 + (f" (failed: {', '.join(check['failed'])})" if check["failed"] else ""))
     if data.get("spec_written"):
         lines.append(f"wrote {data['spec_written']}")
     return "\n".join(lines)
@@ -58,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
     """Fit and report; write the fitted spec with ``-o``."""
     from groanlab.errors import GroanlabError
     from groanlab.validate.calibrate import fit, parse_fit, write_fitted_spec
+    from groanlab.validate.compare import validate_model
 
     params = parse_fit(args.fit)
     spec = load_target(args)
@@ -66,6 +71,9 @@ def run(args: argparse.Namespace) -> int:
     result = fit(spec, params, global_points=args.global_points, scheduler=args.scheduler,
                  workers=args.workers, progress="fit")
     fitted_spec = result.pop("spec")
+    check = validate_model(fitted_spec)
+    result["validation"] = {"verdict": check.result["verdict"],
+                            "failed": check.result["failed"]}
     if args.output:
         result["spec_written"] = str(write_fitted_spec(fitted_spec, args.output))
     emit(args, result, _human)

@@ -102,15 +102,17 @@ def parse_fit(items: Sequence[str]) -> list[FitParameter]:
 
 def physical_params(values: Mapping[str, float], base: Mapping[str, float],
                     friction: str) -> dict[str, float]:
-    """Model parameters for fitted ``values``, combinations resolved against ``base``."""
-    out: dict[str, float] = {}
+    """Model parameters for fitted ``values``, combinations resolved against ``base``.
+
+    A combination's reference parameter takes its fitted value when it is fitted too
+    (``delta_mu`` with ``mu_k``: ``mu_s = mu_k + delta_mu`` for the trial's ``mu_k``).
+    """
+    out = {name: float(v) for name, v in values.items() if name not in COMBINATIONS}
     for name, value in values.items():
         combo = COMBINATIONS.get(name)
-        if combo is None:
-            out[name] = float(value)
-            continue
-        target, ref = combo[friction]
-        out[target] = float(base[ref]) + float(value)
+        if combo is not None:
+            target, ref = combo[friction]
+            out[target] = out.get(ref, float(base[ref])) + float(value)
     return out
 
 

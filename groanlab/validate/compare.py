@@ -113,7 +113,9 @@ def psd_band(spec: ValidationSpec, measured: Observation) -> tuple[float, float]
     f0 = measured.features.get("stick_slip_frequency_hz") or 0.0
     if not (math.isfinite(f0) and f0 > 0):
         f0 = measured.features.get("dominant_frequency_hz") or measured.fs / 20
-    return measured.highpass_hz, min(measured.fs / 2, PSD_BAND_HARMONICS * f0)
+    low, nyquist = measured.highpass_hz, measured.fs / 2
+    high = min(nyquist, PSD_BAND_HARMONICS * f0)
+    return low, high if high > low else min(nyquist, PSD_BAND_HARMONICS * low)
 
 
 def metric_values(meas: Observation, sim: Observation, *,
@@ -199,8 +201,8 @@ def score(meas: Observation, sim: Observation, spec: ValidationSpec, *,
             "description": definition.description,
             "measured": measured, "model": model,
         }
-    table["psd_log_spectral_distance"]["band_hz"] = list(band) \
-        if "psd_log_spectral_distance" in table else None
+    if "psd_log_spectral_distance" in table:
+        table["psd_log_spectral_distance"]["band_hz"] = list(band)
     return table
 
 

@@ -110,3 +110,9 @@ def test_fit_recovers_k1_and_delta_mu_within_5_percent_from_30_percent_off(tmp_p
     assert params["k1"]["identifiable"] and params["delta_mu"]["identifiable"]
     for p in params.values():
         assert 0 < p["uncertainty"] < 0.05 * p["value"]
+
+
+def test_a_combination_follows_its_fitted_reference():
+    base = {"mu_s": 0.6, "mu_k": 0.4}
+    assert physical_params({"delta_mu": 0.2, "mu_k": 0.3}, base, "coulomb") == pytest.approx(
+        {"mu_k": 0.3, "mu_s": 0.5})

@@ -78,3 +78,15 @@ def test_result_is_json_in_the_design_shape(outcomes):
     assert back["model"]["friction"] == "coulomb"
     assert back["recording"]["fs_hz"] == 4000.0
     assert set(back["software"]) >= {"groanlab", "numpy", "scipy"}
+
+
+def test_disabled_metrics_are_left_out_and_tolerances_apply(rig_dir):
+    spec = with_overrides(load_spec(rig_dir / "spec.toml"), {"metrics": {
+        "psd_log_spectral_distance": {"enabled": False},
+        "stick_fraction_difference": 1e-9}})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = validate_model(spec).result
+    assert "psd_log_spectral_distance" not in result["metrics"]
+    assert result["metrics"]["stick_fraction_difference"]["tolerance"] == 1e-9
+    assert result["failed"] == ["stick_fraction_difference"]
