@@ -36,8 +36,10 @@ READING_VERBS: dict[str, tuple[Callable[[Path, Path], list[str]], frozenset[int]
     "inspect --json": (lambda path, out: ["inspect", str(path), "--json"], frozenset({0})),
     "inspect --strict": (lambda path, out: ["inspect", str(path), "--strict"], frozenset({0})),
     "analyze": (lambda path, out: ["analyze", str(path), "--json"], frozenset({0})),
+    # 1: validation failed. Slow (simulates a model per file; clipped_channel.csv took
+    # 113 s on the shared machine): run with `pytest -m slow`.
     "validate": (lambda path, out: ["validate", str(path), "--model", "minimal-1dof",
-                                    "--json"], frozenset({0, 1})),  # 1: validation failed
+                                    "--json"], frozenset({0, 1})),
     "view": (lambda path, out: ["view", str(path), "--rrd", str(out / "view.rrd")],
              frozenset({0})),
 }
@@ -112,7 +114,13 @@ def _problem(case: Case, name: str, verb: str, code: int, stderr: str,
     return f"exit code {code}"
 
 
-@pytest.mark.parametrize("verb", [v for v in READING_VERBS if _available(v)])
+#: Verbs whose run over the corpus is too slow for the default test run.
+SLOW_VERBS = {"validate"}
+
+
+@pytest.mark.parametrize("verb", [
+    pytest.param(v, marks=pytest.mark.slow) if v in SLOW_VERBS else v
+    for v in READING_VERBS if _available(v)])
 def test_every_verb_over_every_bad_input(verb, corpus, tmp_path, capsys):
     argv, results = READING_VERBS[verb]
     failures, known = [], []
