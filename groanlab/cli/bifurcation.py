@@ -19,22 +19,28 @@ import argparse
 from collections.abc import Mapping
 from typing import Any
 
-from groanlab.cli.common import add_set_args, emit, fmt, parse_range, parse_sets, save_figure
+from groanlab.cli.common import (
+    add_model_args,
+    add_scale_out_args,
+    emit,
+    fmt,
+    parse_range,
+    parse_sets,
+    save_figure,
+)
 
 HELP = "bifurcation diagram: Poincare sections and period n / aperiodic over one parameter"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Sweep, run lengths, section, mode, convergence, scale-out, plot."""
-    p.add_argument("preset", metavar="PRESET", help="model preset (groanlab models lists them)")
+    add_model_args(p)
     p.add_argument("--sweep", required=True, metavar="NAME=A:B:N",
                    help="swept parameter and its N values, e.g. F_N=300:2000:171")
     p.add_argument("--transient", type=float, default=1.0, metavar="S",
                    help="time integrated before section points are kept (s, default 1)")
     p.add_argument("--duration", type=float, default=1.0, metavar="S",
                    help="time over which section points are kept (s, default 1)")
-    add_set_args(p)
-    p.add_argument("--friction", metavar="LAW", help="friction law (default: the preset's)")
     p.add_argument("--section", choices=("crossing", "maxima"), default="crossing",
                    help="crossing: rel_vel rising through the sliding speed (default); "
                         "maxima: local maxima of --channel (default rel_vel)")
@@ -51,9 +57,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--check-convergence", action="store_true",
                    help="re-run each value with a longer transient, tighter tolerance and "
                         "less smoothing; report whether the period held")
-    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                   help="run the values on this Dask distributed scheduler")
-    p.add_argument("--workers", type=int, metavar="N", help="local worker processes")
+    add_scale_out_args(p)
     p.add_argument("-o", "--output", metavar="FILE.png", help="plot of the diagram")
 
 

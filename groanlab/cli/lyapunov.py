@@ -15,16 +15,14 @@ import argparse
 from collections.abc import Mapping
 from typing import Any
 
-from groanlab.cli.common import add_set_args, emit, fmt, parse_sets
+from groanlab.cli.common import add_model_args, emit, fmt, parse_sets
 
 HELP = "Lyapunov spectrum (Benettin/QR) or maximal exponent of a model's trajectory"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """``PRESET``, parameters, run lengths, step, ``--max-only``, convergence."""
-    p.add_argument("preset", metavar="PRESET", help="model preset (groanlab models lists them)")
-    add_set_args(p)
-    p.add_argument("--friction", metavar="LAW", help="friction law (default: the preset's)")
+    add_model_args(p)
     p.add_argument("--duration", type=float, default=2.0, metavar="S",
                    help="time over which the exponents are averaged (s, default 2)")
     p.add_argument("--transient", type=float, default=1.0, metavar="S",

@@ -17,16 +17,14 @@ import argparse
 from collections.abc import Mapping
 from typing import Any
 
-from groanlab.cli.common import add_set_args, emit, fmt, parse_range, parse_sets, save_figure
+from groanlab.cli.common import add_model_args, emit, fmt, parse_range, parse_sets, save_figure
 
 HELP = "linear stability of steady sliding: eigenvalues, frequencies, Hurwitz, stability maps"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """``PRESET``, ``--set``, ``--friction``, ``--rho``, ``--map``, ``-o``."""
-    p.add_argument("preset", metavar="PRESET", help="model preset (groanlab models lists them)")
-    add_set_args(p)
-    p.add_argument("--friction", metavar="LAW", help="friction law (default: the preset's)")
+    add_model_args(p)
     p.add_argument("--rho", type=float, metavar="R",
                    help="friction slope dmu/dv_rel at steady sliding (s/m) instead of the law's")
     p.add_argument("--map", nargs=2, metavar="P=A:B:N",

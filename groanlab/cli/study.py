@@ -17,25 +17,29 @@ import argparse
 from collections.abc import Mapping
 from typing import Any
 
-from groanlab.cli.common import add_set_args, emit, fmt, parse_range, parse_sets, save_figure
+from groanlab.cli.common import (
+    add_model_args,
+    add_scale_out_args,
+    emit,
+    fmt,
+    parse_range,
+    parse_sets,
+    save_figure,
+)
 
 HELP = "parameter study: stick-slip frequency, stick duration, amplitude against a parameter"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Sweep, run lengths, parameters, scale-out, plot."""
-    p.add_argument("preset", metavar="PRESET", help="model preset (groanlab models lists them)")
+    add_model_args(p)
     p.add_argument("--sweep", required=True, metavar="NAME=A:B:N",
                    help="parameter and its N values, e.g. k1=5000:40000:8")
     p.add_argument("--duration", type=float, default=30.0, metavar="S",
                    help="simulated time per value (s, default 30)")
     p.add_argument("--transient", type=float, default=15.0, metavar="S",
                    help="time excluded from the features (s, default 15)")
-    add_set_args(p)
-    p.add_argument("--friction", metavar="LAW", help="friction law (default: the preset's)")
-    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                   help="run the values on this Dask distributed scheduler")
-    p.add_argument("--workers", type=int, metavar="N", help="local worker processes")
+    add_scale_out_args(p)
     p.add_argument("-o", "--output", metavar="FILE.png", help="plot of the study")
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from seemann_hetzler import eq13
 
 from groanlab.dynamics.polynomial import characteristic_polynomial
 from groanlab.dynamics.stability import stability, stability_map
@@ -26,18 +27,9 @@ def test_seemann_hetzler_preset_polynomial_is_eq13():
     p = preset("seemann-hetzler-2dof").params
     rho = -0.02
     A = stability(preset("seemann-hetzler-2dof"), rho=rho).sliding
-    w1, w2 = np.sqrt(p["c1"] / p["J"]), np.sqrt(p["c2"] / p["m"])
-    D1, D2 = p["d1"] / (2 * p["J"] * w1), p["d2"] / (2 * p["m"] * w2)
-    J, m, N, b = p["J"], p["m"], p["N"], p["b"]
-    eq13 = [1.0,
-            (J * rho * N + 2 * rho * N * b**2 * m + 2 * D1 * w1 * J * m + 2 * J * D2 * w2 * m)
-            / (J * m),
-            (4 * rho * N * b**2 * D2 * w2 * m + w1**2 * J * m + 4 * D1 * w1 * J * D2 * w2 * m
-             + 2 * D1 * w1 * J * rho * N + w2**2 * m * J) / (J * m),
-            (w1**2 * J * rho * N + 2 * w2**2 * m * rho * N * b**2 + 2 * w1**2 * J * D2 * w2 * m
-             + 2 * w2**2 * m * D1 * w1 * J) / (J * m),
-            w1**2 * w2**2]
-    np.testing.assert_allclose(A.hurwitz["coefficients"], eq13, rtol=1e-9)
+    names = ("J", "m", "c1", "c2", "d1", "d2", "b", "N")
+    expected = eq13(**{k: p[k] for k in names}, rho=rho)
+    np.testing.assert_allclose(A.hurwitz["coefficients"], expected, rtol=1e-9)
 
 
 def test_seemann_hetzler_map_over_d1_and_rho_hurwitz_border_equals_eigenvalue_border():
