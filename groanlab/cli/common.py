@@ -135,3 +135,17 @@ def save_figure(fig: Any, path: str) -> None:
         raise GroanlabError(f"-o {path}: plots are written as .png, .pdf or .svg")
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format=suffix, dpi=120)
+
+
+def add_model_args(p: argparse.ArgumentParser) -> None:
+    """``PRESET``, ``--set NAME=VALUE ...`` and ``--friction LAW``: the model to analyse."""
+    p.add_argument("preset", metavar="PRESET", help="model preset (groanlab models lists them)")
+    add_set_args(p)
+    p.add_argument("--friction", metavar="LAW", help="friction law (default: the preset's)")
+
+
+def add_scale_out_args(p: argparse.ArgumentParser) -> None:
+    """``--scheduler tcp://HOST:PORT`` and ``--workers N`` for sweeps."""
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run the values on this Dask distributed scheduler")
+    p.add_argument("--workers", type=int, metavar="N", help="local worker processes")
