@@ -2,12 +2,14 @@
 
 Modes per contact: 0 smooth law; +1/-1 sliding in that direction under a switch law;
 2 stuck. In stick the friction forces ``lambda_S`` of the stuck set S solve
-``(W_S M^-1 B_S) lambda_S = -W_S a_free`` so that ``w_j . q'' = 0`` for every stuck ``j``.
+``(W_S M^-1 B_S) lambda_S = -W_S a_free`` so that ``w_j . q'' = 0`` for every stuck ``j``;
+the solution is precomputed as a gain matrix whenever the modes change.
 """
 
 from __future__ import annotations
 
 import numba
+import numpy as np
 
 from groanlab.models.friction import mu_scalar, slip_magnitude
 
@@ -43,19 +45,23 @@ def sliding_force(A, j, mode_j, vr):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def accel(A, y, mode, acc, R, work):
+def accel(A, y, mode, acc, R, gain):
     """Accelerations ``acc = q''`` and contact forces ``R`` at state ``y`` in ``mode``.
 
-    ``work`` is scratch of shape (nc + 2, nc + 1) for the stick forces.
+    ``gain`` (nc, n) holds the stick gains of the current stuck set (:func:`stick_gain`):
+    the constraint force of stuck contact ``j`` is ``gain[j] . a_free``, with ``a_free``
+    the accelerations without the stuck contacts' forces. No solve, no call: the hot path
+    stays a few loops.
     """
     n = acc.size
+    nc = R.size
     for i in range(n):
         a = A.a0[i]
         for k in range(n):
             a -= A.MiK[i, k] * y[k] + A.MiC[i, k] * y[n + k]
         acc[i] = a
     ns = 0
-    for j in range(R.size):
+    for j in range(nc):
         if mode[j] != 2:
             force = sliding_force(A, j, mode[j], rel_vel(A, y, j))
             R[j] = force
@@ -64,73 +70,41 @@ def accel(A, y, mode, acc, R, work):
         else:
             ns += 1
     if ns > 0:
-        stick_forces(A.W, A.MiB, mode, acc, R, work)
+        for j in range(nc):
+            if mode[j] == 2:
+                lam = 0.0
+                for k in range(n):
+                    lam += gain[j, k] * acc[k]
+                R[j] = lam
+        for j in range(nc):
+            if mode[j] == 2:
+                for i in range(n):
+                    acc[i] += A.MiB[i, j] * R[j]
 
 
 @numba.njit(cache=True, error_model="numpy")
-def stick_forces(W, MiB, mode, acc, R, work):
-    """Add the constraint forces of the stuck contacts to ``acc`` and write them to ``R``.
+def stick_gain(A, mode, gain):
+    """Stick gains of the stuck set S = {j: mode[j] == 2}: ``gain_S = -(W_S M^-1 B_S)^-1 W_S``.
 
-    Solves ``(W_S M^-1 B_S) lambda = -W_S acc`` (``acc`` holding the accelerations without
-    the stuck contacts' forces), so that ``w_j . q'' = 0`` for every stuck ``j``.
+    Then ``lambda_S = gain_S . a_free`` makes ``w_j . q'' = 0`` for every stuck ``j``.
+    Rows of contacts not stuck are zero.
     """
-    n = acc.size
-    nc = R.size
-    ns = 0
-    for j in range(nc):
-        if mode[j] == 2:
-            work[nc + 1, ns] = j
-            ns += 1
-    for a in range(ns):
-        ja = int(work[nc + 1, a])
-        rhs = 0.0
-        for k in range(n):
-            rhs -= W[ja, k] * acc[k]
-        work[a, nc] = rhs
-        for b in range(ns):
-            jb = int(work[nc + 1, b])
-            g = 0.0
-            for k in range(n):
-                g += W[ja, k] * MiB[k, jb]
-            work[a, b] = g
-    _solve_small(work, ns, nc)
-    for a in range(ns):
-        ja = int(work[nc + 1, a])
-        lam = work[a, nc]
-        R[ja] = lam
-        for i in range(n):
-            acc[i] += MiB[i, ja] * lam
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _solve_small(work, ns, col):
-    """Gaussian elimination with partial pivoting of ``work[:ns, :ns] x = work[:ns, col]``.
-
-    The solution overwrites ``work[:ns, col]``.
-    """
-    for p in range(ns):
-        best = p
-        for r in range(p + 1, ns):
-            if abs(work[r, p]) > abs(work[best, p]):
-                best = r
-        if best != p:
-            for c in range(ns):
-                work[p, c], work[best, c] = work[best, c], work[p, c]
-            work[p, col], work[best, col] = work[best, col], work[p, col]
-        for r in range(p + 1, ns):
-            f = work[r, p] / work[p, p]
-            for c in range(p, ns):
-                work[r, c] -= f * work[p, c]
-            work[r, col] -= f * work[p, col]
-    for p in range(ns - 1, -1, -1):
-        x = work[p, col]
-        for c in range(p + 1, ns):
-            x -= work[p, c] * work[c, col]
-        work[p, col] = x / work[p, p]
+    gain[:, :] = 0.0
+    stuck = np.flatnonzero(mode == 2)
+    if stuck.size == 0:
+        return
+    G = np.empty((stuck.size, stuck.size))
+    for a in range(stuck.size):
+        for b in range(stuck.size):
+            G[a, b] = A.W[stuck[a]] @ A.MiB[:, stuck[b]]
+    Ginv = np.linalg.inv(G)
+    for a in range(stuck.size):
+        for b in range(stuck.size):
+            gain[stuck[a]] -= Ginv[a, b] * A.W[stuck[b]]
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def contact_event(A, j, kind, y, mode, secn, secc, acc, R, work):
+def contact_event(A, j, kind, y, mode, secn, secc, acc, R, gain):
     """Event function (crossing zero = event) of contact ``j`` or of the section.
 
     ``EV_SMOOTH``: ``|v_rel| - threshold`` (< 0 stuck); ``EV_SLIP``: ``s v_rel`` (> 0
@@ -143,7 +117,7 @@ def contact_event(A, j, kind, y, mode, secn, secc, acc, R, work):
             g += secn[k] * y[k]
         return g
     if kind == EV_STICK:
-        accel(A, y, mode, acc, R, work)
+        accel(A, y, mode, acc, R, gain)
         return A.mu0[j] * A.N[j] - abs(R[j])
     vr = rel_vel(A, y, j)
     if kind == EV_SLIP:
@@ -168,7 +142,7 @@ def project_stuck(A, y, j):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def settle_modes(A, y, mode, fresh, acc, R, work, initial):
+def settle_modes(A, y, mode, fresh, acc, R, gain, initial):
     """Consistent modes at state ``y``: stuck contacts whose force exceeds mu_0 N start sliding.
 
     With ``initial``, every switch contact is first set from its sliding velocity (at
@@ -187,7 +161,8 @@ def settle_modes(A, y, mode, fresh, acc, R, work, initial):
             else:
                 mode[j] = 1 if vr > 0.0 else -1
     for _ in range(nc + 1):
-        accel(A, y, mode, acc, R, work)
+        stick_gain(A, mode, gain)
+        accel(A, y, mode, acc, R, gain)
         changed = False
         for j in range(nc):
             if mode[j] == 2 and abs(R[j]) > A.mu0[j] * A.N[j] * (1.0 + 1e-12):

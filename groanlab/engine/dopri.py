@@ -34,16 +34,16 @@ _P = np.array([
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _field(A, z, mode, K, s, acc, R, work):
+def _field(A, z, mode, K, s, acc, R, gain):
     n = acc.size
-    accel(A, z, mode, acc, R, work)
+    accel(A, z, mode, acc, R, gain)
     for i in range(n):
         K[s, i] = z[n + i]
         K[s, n + i] = acc[i]
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, work):
+def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain):
     """One step of size ``h`` from ``y`` (slope ``f0``): ``ynew``, error ``err``, slope ``f1``.
 
     ``K`` (7, 2n) receives the stages (for :func:`interpolant`).
@@ -57,7 +57,7 @@ def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, work):
             for r in range(s):
                 acc_i += _A[s, r] * K[r, i]
             ynew[i] = y[i] + h * acc_i
-        _field(A, ynew, mode, K, s, acc, R, work)
+        _field(A, ynew, mode, K, s, acc, R, gain)
     for i in range(m):
         e = 0.0
         for s in range(7):

@@ -39,7 +39,7 @@ STATUS_OK, STATUS_STEP_UNDERFLOW, STATUS_MAX_STEPS = 0, 1, 2
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _root(A, j, kind, y0, Q, h, mode, secn, secc, lo, glo, hi, ghi, ytmp, acc, R, work):
+def _root(A, j, kind, y0, Q, h, mode, secn, secc, lo, glo, hi, ghi, ytmp, acc, R, gain):
     """Illinois root of event ``(j, kind)`` on the dense output between theta lo and hi."""
     side = 0
     for _ in range(80):
@@ -47,7 +47,7 @@ def _root(A, j, kind, y0, Q, h, mode, secn, secc, lo, glo, hi, ghi, ytmp, acc, R
         if not (lo < th < hi):
             th = 0.5 * (lo + hi)
         dense(y0, Q, h, th, ytmp)
-        g = contact_event(A, j, kind, ytmp, mode, secn, secc, acc, R, work)
+        g = contact_event(A, j, kind, ytmp, mode, secn, secc, acc, R, gain)
         if (g > 0.0) == (glo > 0.0):
             lo, glo = th, g
             if side == -1:
@@ -106,7 +106,7 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
     K = np.empty((7, n2))
     Q = np.empty((n2, 4))
     acc, R = np.empty(n), np.empty(nc)
-    work = np.empty((nc + 2, nc + 1))
+    gain = np.zeros((nc, n))
     mode = np.zeros(nc, dtype=np.int64)
     fresh = np.zeros(nc, dtype=np.bool_)
     flag = np.zeros(nc, dtype=np.bool_)  # stuck? (per contact)
@@ -118,15 +118,15 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
     ns_out, ne_cap, nsec_cap = out_y.shape[0], ev.shape[0], sec.shape[0]
     n_ev = n_sec = 0
 
-    settle_modes(A, y, mode, fresh, acc, R, work, True)
+    settle_modes(A, y, mode, fresh, acc, R, gain, True)
     sample_flags(A, y, mode, flag)
-    accel(A, y, mode, acc, R, work)
+    accel(A, y, mode, acc, R, gain)
     f0[:n], f0[n:] = y[n:], acc
     n_rhs = 1
     k_out = 0
     t = 0.0
     if ns_out > 0:
-        k_out = _emit(A, y, mode, 0, out_y, out_a, out_r, out_s, acc, R, work)
+        k_out = _emit(A, y, mode, 0, out_y, out_a, out_r, out_s, acc, R, gain)
     stuck_since = 0.0 if flag[0] else np.nan
 
     sc = np.abs(y) * rtol + atol
@@ -144,7 +144,7 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
         if h <= 1e-14 * max(1.0, t):
             status = STATUS_STEP_UNDERFLOW
             break
-        dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, work)
+        dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain)
         n_rhs += 6
         steps += 1
         e = error_norm(err, y, ynew, rtol, atol)
@@ -159,8 +159,8 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
             if mode[j] == 0:
                 continue
             kind = EV_STICK if mode[j] == 2 else EV_SLIP
-            ga = contact_event(A, j, kind, y, mode, secn, secc, acc, R, work)
-            gb = contact_event(A, j, kind, ynew, mode, secn, secc, acc, R, work)
+            ga = contact_event(A, j, kind, y, mode, secn, secc, acc, R, gain)
+            gb = contact_event(A, j, kind, ynew, mode, secn, secc, acc, R, gain)
             if kind == EV_SLIP and fresh[j]:
                 if gb > 0.0:
                     fresh[j] = False
@@ -171,7 +171,7 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
                     interpolant(K, Q)
                     have_q = True
                 th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, ga, 1.0, gb,
-                           ytmp, acc, R, work)
+                           ytmp, acc, R, gain)
                 if th < th_ev:
                     th_ev, j_ev = th, j
         th_end = th_ev if j_ev >= 0 else 1.0
@@ -188,8 +188,8 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
             if not is_sec and mode[j] != 0:
                 continue
             kind = EV_SECTION if is_sec else EV_SMOOTH
-            g0[j] = contact_event(A, j, kind, y, mode, secn, secc, acc, R, work)
-            g1[j] = contact_event(A, j, kind, yend, mode, secn, secc, acc, R, work)
+            g0[j] = contact_event(A, j, kind, y, mode, secn, secc, acc, R, gain)
+            g1[j] = contact_event(A, j, kind, yend, mode, secn, secc, acc, R, gain)
             if (g0[j] > 0.0) == (g1[j] > 0.0) or g0[j] == 0.0:
                 continue
             up = g1[j] > 0.0
@@ -199,7 +199,7 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
                 interpolant(K, Q)
                 have_q = True
             th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, g0[j], th_end, g1[j],
-                       ytmp, acc, R, work)
+                       ytmp, acc, R, gain)
             t_x = t + th * h
             if is_sec:
                 if t_x >= t_record:
@@ -219,28 +219,28 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
             have_q = True
         while k_out < ns_out and k_out / fs <= t_hi + 1e-12 * t_hi:
             dense(y, Q, h, (k_out / fs - t) / h, ytmp)
-            k_out = _emit(A, ytmp, mode, k_out, out_y, out_a, out_r, out_s, acc, R, work)
+            k_out = _emit(A, ytmp, mode, k_out, out_y, out_a, out_r, out_s, acc, R, gain)
         if j_ev >= 0:
             # redo the step exactly up to the event, then switch the contact's mode
-            dopri_step(A, y, f0, th_ev * h, mode, K, ynew, err, f1, acc, R, work)
+            dopri_step(A, y, f0, th_ev * h, mode, K, ynew, err, f1, acc, R, gain)
             n_rhs += 6
             t = t_hi
             y[:] = ynew
             was_stuck = mode[j_ev] == 2
             if was_stuck:
-                accel(A, y, mode, acc, R, work)
+                accel(A, y, mode, acc, R, gain)
                 mode[j_ev] = 1 if R[j_ev] > 0.0 else -1
                 fresh[j_ev] = True
             else:
                 project_stuck(A, y, j_ev)
                 mode[j_ev] = 2
-            settle_modes(A, y, mode, fresh, acc, R, work, False)
+            settle_modes(A, y, mode, fresh, acc, R, gain, False)
             onset = mode[j_ev] == 2
             if onset != was_stuck:
                 n_ev = _transition(ev, n_ev, ne_cap, feat, t, j_ev, onset, t_record)
                 if j_ev == 0:
                     stuck_since = _stick_time(feat, stuck_since, t, onset, t_record)
-            accel(A, y, mode, acc, R, work)
+            accel(A, y, mode, acc, R, gain)
             f0[:n], f0[n:] = y[n:], acc
             n_rhs += 1
         else:
@@ -255,7 +255,7 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
             feat[F_VMIN] = min(feat[F_VMIN], vr)
             feat[F_VMAX] = max(feat[F_VMAX], vr)
     while k_out < ns_out and status == STATUS_OK:  # rounding at the very end
-        k_out = _emit(A, y, mode, k_out, out_y, out_a, out_r, out_s, acc, R, work)
+        k_out = _emit(A, y, mode, k_out, out_y, out_a, out_r, out_s, acc, R, gain)
     if nc > 0 and not math.isnan(stuck_since):
         feat[F_STICK_TIME] += t - max(stuck_since, t_record)
     feat[F_RECORDED] = max(t - t_record, 0.0)
@@ -265,9 +265,9 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _emit(A, y, mode, k, out_y, out_a, out_r, out_s, acc, R, work):
+def _emit(A, y, mode, k, out_y, out_a, out_r, out_s, acc, R, gain):
     n = acc.size
-    accel(A, y, mode, acc, R, work)
+    accel(A, y, mode, acc, R, gain)
     out_y[k] = y
     out_a[k] = acc
     out_r[k] = R

@@ -1,0 +1,159 @@
+"""The simulation engine against scipy's solve_ivp (Python right-hand side), at matched accuracy.
+
+Run: ``python benchmarks/bench_engine.py [--runs 1000] [--ensemble-duration 2]``
+
+1. Per trajectory, ``wei-4dof`` (0.2 s) and a 1-DOF stick-slip oscillator
+   (``minimal-1dof`` with the smooth ``tanh-exp`` law, 1 s): the error of ``rel_vel`` on
+   the output grid against a DOP853 rtol 1e-12 reference, for the engine and for
+   ``solve_ivp`` RK45 and LSODA over a ladder of tolerances; each baseline is timed at the
+   cheapest tolerance whose error is at most the engine's (matched accuracy).
+2. A warm ensemble of ``wei-4dof`` runs (F_N = 300..2000 N, features only) on every core.
+3. Right-hand-side evaluations per second: the numba ``rhs`` in a loop, the engine's
+   evaluations per second inside the integrator, and the Python right-hand side.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+from scipy.integrate import solve_ivp
+
+import groanlab as gl
+from groanlab.engine.arrays import model_arrays, rhs
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _util import report, timed
+
+LADDER = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
+
+
+def python_rhs(model):
+    """A plain Python right-hand side (numpy on small arrays), as a scipy user writes it."""
+    (c,) = model.contacts
+    Mi = np.linalg.inv(model.M)
+    MiK, MiC, MiB = Mi @ model.K, Mi @ model.C, Mi @ c.B
+    co = c.coefficients
+    n = model.n_dof
+
+    def f(t, z):
+        v = z[n:]
+        vr = c.w @ v + c.v_drive
+        mu = co["mu_k"] * (1 + (1 / co["xi"] - 1) * math.exp(-co["alpha"] * abs(vr))) * \
+            math.tanh(co["sigma"] * vr)
+        return np.concatenate([v, -MiK @ z[:n] - MiC @ v + MiB * (mu * c.normal_force)])
+    return f
+
+
+def rel_vel_of(model, Z):
+    (c,) = model.contacts
+    return Z[:, model.n_dof:] @ c.w + c.v_drive
+
+
+def case(label, model, duration, fs):
+    t = np.arange(math.floor(duration * fs) + 1) / fs
+    f = python_rhs(model)
+    z0 = np.zeros(2 * model.n_dof)
+    ref = solve_ivp(f, (0, t[-1]), z0, method="DOP853", rtol=1e-12, atol=1e-15, t_eval=t)
+    v_ref = rel_vel_of(model, ref.y.T)
+    scale = np.ptp(v_ref)
+
+    def err(v):
+        return float(np.max(np.abs(v - v_ref)) / scale)
+
+    gl.simulate(model, duration=duration, fs=fs, rtol=1e-6, atol=1e-9)  # compile / warm
+    rtol_e = 1e-8
+    ours_s, rec = timed(lambda: gl.simulate(model, duration=duration, fs=fs, rtol=rtol_e,
+                                            atol=rtol_e * 1e-4), repeat=3)
+    e_ours = err(rec["rel_vel"].values / _rel_scale(model))
+    print(f"{label}: engine rtol {rtol_e:g}: error {e_ours:.2e} of the rel_vel range, "
+          f"{rec.meta['simulation']['steps']} steps")
+    for method in ("RK45", "LSODA"):
+        chosen = None
+        for rtol in LADDER:
+            start = time.perf_counter()
+            sol = solve_ivp(f, (0, t[-1]), z0, method=method, rtol=rtol, atol=rtol * 1e-4,
+                            t_eval=t)
+            elapsed = time.perf_counter() - start
+            e = err(rel_vel_of(model, sol.y.T))
+            if e <= e_ours:
+                chosen = (rtol, elapsed, e, sol.nfev)
+                break
+            chosen = (rtol, elapsed, e, sol.nfev)
+            if elapsed > 120:
+                break
+        rtol, base_s, e, nfev = chosen
+        matched = "matched" if e <= e_ours else "NOT matched (most accurate tried)"
+        report(f"{label} vs {method}", ours_s, base_s,
+               baseline=f"solve_ivp {method} rtol {rtol:g} (error {e:.2e}, {matched}, "
+                        f"{nfev} evaluations)")
+
+
+def _rel_scale(model):
+    # rel_vel sensors are in m/s at the friction radius; the state-space v_rel is w.q' + v_d
+    sensor = model.sensors["rel_vel"]
+    (c,) = model.contacts
+    return float(sensor.offset / c.v_drive)
+
+
+@numba.njit(cache=True)
+def _rhs_loop(A, z, out, count):
+    total = 0.0
+    for i in range(count):
+        z[5] = 1e-9 * i
+        rhs(z, A, out)
+        total += out[6]
+    return total
+
+
+def rhs_rates(model):
+    A = model_arrays(model)
+    z, out = np.zeros(2 * model.n_dof), np.zeros(2 * model.n_dof)
+    _rhs_loop(A, z, out, 10)
+    count = 5_000_000
+    loop_s, _ = timed(lambda: _rhs_loop(A, z, out, count), repeat=3)
+    f = python_rhs(model)
+    py_count = 20_000
+    py_s, _ = timed(lambda: [f(0.0, z) for _ in range(py_count)], repeat=3)
+    rec = gl.simulate(model, duration=0.2, fs=1000.0)
+    sim_s, rec = timed(lambda: gl.simulate(model, duration=0.2, fs=1000.0), repeat=3)
+    n_rhs = rec.meta["simulation"]["rhs_evaluations"]
+    print(f"rhs evaluations/s: numba rhs loop {count / loop_s / 1e6:.1f} M/s, inside the "
+          f"integrator {n_rhs / sim_s / 1e6:.2f} M/s, Python rhs {py_count / py_s / 1e6:.3f} "
+          f"M/s (ratio loop/Python x{(count / loop_s) / (py_count / py_s):.0f})")
+
+
+def ensemble(runs, duration):
+    model = gl.preset("wei-4dof")
+    values = np.linspace(300.0, 2000.0, runs)
+    gl.simulate_ensemble(model, param="F_N", values=values[:2], duration=0.01)  # compile
+    start = time.perf_counter()
+    out = gl.simulate_ensemble(model, param="F_N", values=values, duration=duration,
+                               transient=duration / 2, rtol=1e-6, atol=1e-10)
+    elapsed = time.perf_counter() - start
+    freq = out["features"]["stick_slip_frequency_hz"]
+    print(f"ensemble: {runs} runs of wei-4dof x {duration:g} s (rtol 1e-6) on "
+          f"{numba.get_num_threads()} threads: {elapsed:.2f} s ({elapsed / runs * 1e3:.1f} ms "
+          f"per run; target 1000 x 2 s in < 15 s); stick-slip frequency "
+          f"{np.nanmin(freq):.0f}-{np.nanmax(freq):.0f} Hz")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=1000)
+    parser.add_argument("--ensemble-duration", type=float, default=2.0)
+    args = parser.parse_args(argv)
+    case("wei-4dof 0.2 s", gl.preset("wei-4dof"), 0.2, 20000.0)
+    case("1-DOF stick-slip (tanh-exp) 1 s", gl.preset("minimal-1dof", friction="tanh-exp"),
+         1.0, 2000.0)
+    rhs_rates(gl.preset("wei-4dof"))
+    ensemble(args.runs, args.ensemble_duration)
+
+
+if __name__ == "__main__":
+    main()
