@@ -29,7 +29,7 @@ import numpy as np
 from groanlab.analysis.inputs import Inputs, pick_inputs
 from groanlab.errors import DataQualityWarning, ParameterError
 from groanlab.recording import Recording, Signal
-from groanlab.signal import filters, slipevents, spectral, stickslip
+from groanlab.signal import filters, phases, slipevents, spectral, stickslip
 
 #: Default high-pass cutoff (Hz) of the integration drift control; stick detection
 #: removes offsets with a running median over ``1 / highpass_hz`` seconds.
@@ -88,7 +88,7 @@ class Analysis:
     """
 
     features: Mapping[str, Any]
-    stick: stickslip.StickPhases | None = None
+    stick: phases.StickPhases | None = None
     force_events: slipevents.ForceEvents | None = None
     harmonics: Mapping[str, Any] = field(default_factory=dict)
     episodes: tuple[slipevents.Episode, ...] = ()
@@ -146,7 +146,7 @@ def _options(given: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _stick(inp: Inputs, opt: Mapping[str, Any], highpass_hz: float) -> tuple[
-        stickslip.StickPhases | None, str]:
+        phases.StickPhases | None, str]:
     if inp.pad is not None and inp.pad_kind in ("accel", "vel"):
         disc = inp.disc.values if inp.disc is not None else None
         phases = stickslip.stick_phases(

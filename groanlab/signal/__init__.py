@@ -1,6 +1,8 @@
 """Pure array functions for signal processing: no groanlab objects, only numpy arrays.
 
-``filters`` (high/low/band-pass, detrend, integration), ``spectral`` (PSD, spectrogram,
-peaks, r200, centroid) and ``stickslip`` (stick phases, stick-slip events, episodes).
-:class:`groanlab.recording.Signal` wraps them as thin methods.
+``filters`` (high/low/band-pass, detrend, integration), ``streaming`` (chunked zero-phase
+filter and Welch PSD for long signals), ``spectral`` (PSD, spectrogram, peaks, r200,
+centroid), ``stickslip`` (stick phases from pad and disc), ``slipevents`` (friction-force
+drops, groan episodes), ``phases`` (the StickPhases result) and ``intervals`` (runs,
+robust noise levels). :class:`groanlab.recording.Signal` wraps them as thin methods.
 """

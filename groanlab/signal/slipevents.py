@@ -30,7 +30,7 @@ from scipy import ndimage
 
 from groanlab.errors import GroanlabError
 from groanlab.signal.intervals import cycle_rate, mask_from_runs, robust_sigma, runs
-from groanlab.signal.stickslip import StickPhases
+from groanlab.signal.phases import StickPhases
 
 
 @dataclass(frozen=True)
