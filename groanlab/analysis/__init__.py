@@ -149,13 +149,13 @@ def _stick(inp: Inputs, opt: Mapping[str, Any], highpass_hz: float) -> tuple[
         phases.StickPhases | None, str]:
     if inp.pad is not None and inp.pad_kind in ("accel", "vel"):
         disc = inp.disc.values if inp.disc is not None else None
-        phases = stickslip.stick_phases(
+        found = stickslip.stick_phases(
             inp.pad.values, disc, inp.fs, kind=inp.pad_kind, t0=inp.pad.t0,
             baseline_s=1.0 / highpass_hz, enter_sigma=opt["enter_sigma"],
             exit_sigma=opt["exit_sigma"], enter_s=opt["enter_s"],
             min_stick_s=opt["min_stick_s"], min_slip_s=opt["min_slip_s"],
             level_tolerance=opt["level_tolerance"])
-        return phases, "pad-disc relative acceleration" if inp.pad_kind == "accel" else (
+        return found, "pad-disc relative acceleration" if inp.pad_kind == "accel" else (
             "pad-disc relative velocity")
     if inp.stick_flag is not None:
         sig = inp.stick_flag
