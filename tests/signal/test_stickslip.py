@@ -24,6 +24,8 @@ CASES = {
     "wide static friction": {"mu_s": (0.52, 0.7), "seed": 7},
     "slow drive": {"v_b": 0.03, "seed": 11, "mu_s": (0.58, 0.62)},
     "long sticks, 2.5 Hz": {"v_b": 0.005, "duration": 12.0, "seed": 13},
+    "130 Hz groan at 50 kHz": {"k": 4e6, "v_b": 0.02, "fs": 50_000.0, "duration": 1.0,
+                               "full_scale": 2000.0, "seed": 17},
 }
 
 
