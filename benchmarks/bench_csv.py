@@ -10,9 +10,10 @@ then, side by side in one process, times
   time-base and value checks, Signals;
 - ``pandas.read_csv(path)``: the default (C) engine, parse only;
 
-and prints the ratio. Peak memory is measured for each in a fresh process
-(``ru_maxrss``, every allocator counted, pyarrow's pool included), as the extra
-resident memory over the imports.
+and prints the ratio; for reference also ``pandas.read_csv(engine="pyarrow")`` and
+groanlab's own reader with its pandas fallback engine. Peak memory is measured for
+each in a fresh process (``VmHWM``, every allocator counted, pyarrow's pool included),
+as the extra resident memory over the imports.
 """
 
 from __future__ import annotations
@@ -81,6 +82,10 @@ def main(argv: list[str] | None = None) -> int:
         arrow_s, _ = timed(lambda: pd.read_csv(path, engine="pyarrow"), repeat=args.repeat)
         report("read CSV (for reference)", ours_s, arrow_s,
                baseline="pandas.read_csv(engine='pyarrow')")
+        fallback_s, _ = timed(lambda: csv_format.read(path, engine="pandas"),
+                              repeat=args.repeat)
+        report("read CSV, groanlab engines", ours_s, fallback_s,
+               baseline="groanlab engine='pandas'")
     return 0
 
 

@@ -27,6 +27,8 @@ from groanlab.errors import DataQualityWarning, GroanlabError
 
 #: A backward time step shorter than this many median sample intervals may be sorted.
 SORTABLE_STEPS = 10
+#: Intervals used for the median sample interval of a long recording.
+MEDIAN_SAMPLE = 100_000
 #: A sample interval longer than this many median intervals is reported as a gap.
 GAP_FACTOR = 3.0
 #: A channel pinned at its extreme for at least this share of samples, in runs of
@@ -77,6 +79,17 @@ def epoch_ns(values: np.ndarray, scale: float | None) -> np.ndarray | None:
     return np.round(values * (scale * 1e9)).astype(np.int64)
 
 
+def typical_step(forward: np.ndarray) -> float:
+    """Median of the positive sample intervals ``forward`` (s).
+
+    Over at most :data:`MEDIAN_SAMPLE` evenly strided intervals: the median of a
+    strided sample of a long recording is as good a reference step and costs a
+    fraction of a full partition.
+    """
+    stride = max(1, forward.size // MEDIAN_SAMPLE)
+    return float(np.median(forward[::stride]))
+
+
 def order_time(t: np.ndarray, *, where: str, locate: Callable[[int], str] | None = None
                ) -> tuple[np.ndarray | None, str | None]:
     """The permutation that sorts ``t`` (``None`` if already in order) and a message.
@@ -100,7 +113,7 @@ def order_time(t: np.ndarray, *, where: str, locate: Callable[[int], str] | None
     if back.size == 0:
         return None, None
     forward = dt[dt > 0]
-    step = float(np.median(forward)) if forward.size else 0.0
+    step = typical_step(forward) if forward.size else 0.0
     worst = int(back[np.argmin(dt[back])])
     jump = float(-dt[worst])
     if step == 0.0 or jump > SORTABLE_STEPS * step:
@@ -126,7 +139,7 @@ def time_problems(t: np.ndarray, *, where: str) -> list[str]:
                    "(kept as recorded)")
     forward = dt[dt > 0]
     if forward.size:
-        step = float(np.median(forward))
+        step = typical_step(forward)
         gaps = np.flatnonzero(dt > GAP_FACTOR * step)
         if gaps.size:
             longest = int(gaps[np.argmax(dt[gaps])])
