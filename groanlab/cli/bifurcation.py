@@ -97,10 +97,14 @@ def run(args: argparse.Namespace) -> int:
                          mode=args.mode or "restart", check_convergence=args.check_convergence,
                          scheduler=args.scheduler, workers=args.workers)
     if args.output:
+        from groanlab.models.presets import preset_spec
         from groanlab.viz.plots import bifurcation_diagram
 
         unit = model.sensors[result["channel"]].unit if result["channel"] else ""
-        save_figure(bifurcation_diagram(result, section_label=f"{result['channel']} ({unit})"),
+        param_unit = next((q.unit for q in preset_spec(args.preset).params if q.name == name),
+                          "")
+        save_figure(bifurcation_diagram(result, unit=param_unit,
+                                        section_label=f"{result['channel']} ({unit})"),
                     args.output)
         result["plot"] = args.output
     emit(args, result, human_summary)
