@@ -72,8 +72,10 @@ def human_summary(data: Mapping[str, Any]) -> str:
                                         "  NOT converged: " + ", ".join(
                                             f"{v['name']} -> {v['period']}"
                                             for v in conv["variants"]))
+        few = (" - too few to test periods above "
+               f"{p['max_period_checked']}: record longer") if p["aperiodic"] else ""
         lines.append(f"  {data['param']} = {fmt(p['value']):>10}  {period:<10} "
-                     f"({p['n_section_points']} points){held}")
+                     f"({p['n_section_points']} points{few}){held}")
     return "\n".join(lines)
 
 

@@ -61,6 +61,7 @@ def classify_run(model: Model, run: SectionRun, *, max_period: int = 64,
                               atol=PERIOD_ATOL_FACTOR * atol)
     return {"period": verdict.period, "aperiodic": verdict.aperiodic,
             "n_section_points": verdict.n_points,
+            "max_period_checked": verdict.max_period_checked,
             "section": run.values[-MAX_REPORTED_POINTS:]}
 
 
