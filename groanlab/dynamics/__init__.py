@@ -1,0 +1,4 @@
+"""Nonlinear dynamics of models: stability, sections, bifurcation, Lyapunov, studies.
+
+See docs/architecture.md "Dynamics (layer 4)".
+"""
