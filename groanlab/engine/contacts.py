@@ -50,25 +50,36 @@ def accel(A, y, mode, acc, R, gain):
 
     ``gain`` (nc, n) holds the stick gains of the current stuck set (:func:`stick_gain`):
     the constraint force of stuck contact ``j`` is ``gain[j] . a_free``, with ``a_free``
-    the accelerations without the stuck contacts' forces. No solve, no call: the hot path
-    stays a few loops.
+    the accelerations without the stuck contacts' forces. The model's arrays are bound to
+    locals once (a named-tuple field read inside a loop costs a reference-count pair).
     """
+    MiK, MiC, a0, MiB, W, vd, N, law, coef = (A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N,
+                                              A.law, A.coef)
     n = acc.size
     nc = R.size
-    for i in range(n):
-        a = A.a0[i]
-        for k in range(n):
-            a -= A.MiK[i, k] * y[k] + A.MiC[i, k] * y[n + k]
-        acc[i] = a
     ns = 0
-    for j in range(nc):
+    for j in range(nc):  # sliding forces first: each array is then written once per entry
         if mode[j] != 2:
-            force = sliding_force(A, j, mode[j], rel_vel(A, y, j))
-            R[j] = force
-            for i in range(n):
-                acc[i] += A.MiB[i, j] * force
+            vr = vd[j]
+            for k in range(n):
+                vr += W[j, k] * y[n + k]
+            if mode[j] == 0:
+                R[j] = N[j] * mu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2],
+                                        coef[j, 3], vr)
+            else:
+                s = float(mode[j])
+                R[j] = s * N[j] * slip_magnitude(law[j], coef[j, 0], coef[j, 1], coef[j, 2],
+                                                 coef[j, 3], s * vr)
         else:
+            R[j] = 0.0
             ns += 1
+    for i in range(n):
+        a = a0[i]
+        for k in range(n):
+            a -= MiK[i, k] * y[k] + MiC[i, k] * y[n + k]
+        for j in range(nc):
+            a += MiB[i, j] * R[j]
+        acc[i] = a
     if ns > 0:
         for j in range(nc):
             if mode[j] == 2:
@@ -79,7 +90,13 @@ def accel(A, y, mode, acc, R, gain):
         for j in range(nc):
             if mode[j] == 2:
                 for i in range(n):
-                    acc[i] += A.MiB[i, j] * R[j]
+                    acc[i] += MiB[i, j] * R[j]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def forces(A, y, mode, acc, R, gain):
+    """:func:`accel` as a called (not inlined) function, for the cold paths."""
+    accel(A, y, mode, acc, R, gain)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -103,22 +120,29 @@ def stick_gain(A, mode, gain):
             gain[stuck[a]] -= Ginv[a, b] * A.W[stuck[b]]
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def contact_event(A, j, kind, y, mode, secn, secc, acc, R, gain):
     """Event function (crossing zero = event) of contact ``j`` or of the section.
 
     ``EV_SMOOTH``: ``|v_rel| - threshold`` (< 0 stuck); ``EV_SLIP``: ``s v_rel`` (> 0
     while sliding in direction s); ``EV_STICK``: ``mu_0 N - |lambda|`` (>= 0 while the
-    stick holds); ``EV_SECTION``: ``secn . y - secc``.
+    stick holds); ``EV_SECTION``: ``secn . y - secc``. Not inlined: only
+    :func:`light_event` is evaluated on every step.
     """
+    if kind == EV_STICK:
+        forces(A, y, mode, acc, R, gain)
+        return A.mu0[j] * A.N[j] - abs(R[j])
+    return light_event(A, j, kind, y, mode, secn, secc)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def light_event(A, j, kind, y, mode, secn, secc):
+    """:func:`contact_event` for the kinds that need no forces (smooth, slip, section)."""
     if kind == EV_SECTION:
         g = -secc
         for k in range(y.size):
             g += secn[k] * y[k]
         return g
-    if kind == EV_STICK:
-        accel(A, y, mode, acc, R, gain)
-        return A.mu0[j] * A.N[j] - abs(R[j])
     vr = rel_vel(A, y, j)
     if kind == EV_SLIP:
         return float(mode[j]) * vr
@@ -162,7 +186,7 @@ def settle_modes(A, y, mode, fresh, acc, R, gain, initial):
                 mode[j] = 1 if vr > 0.0 else -1
     for _ in range(nc + 1):
         stick_gain(A, mode, gain)
-        accel(A, y, mode, acc, R, gain)
+        forces(A, y, mode, acc, R, gain)
         changed = False
         for j in range(nc):
             if mode[j] == 2 and abs(R[j]) > A.mu0[j] * A.N[j] * (1.0 + 1e-12):

@@ -42,7 +42,7 @@ def _field(A, z, mode, K, s, acc, R, gain):
         K[s, n + i] = acc[i]
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain):
     """One step of size ``h`` from ``y`` (slope ``f0``): ``ynew``, error ``err``, slope ``f1``.
 

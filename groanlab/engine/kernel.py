@@ -23,8 +23,9 @@ from groanlab.engine.contacts import (
     EV_SLIP,
     EV_SMOOTH,
     EV_STICK,
-    accel,
     contact_event,
+    forces,
+    light_event,
     project_stuck,
     sample_flags,
     settle_modes,
@@ -120,7 +121,7 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
 
     settle_modes(A, y, mode, fresh, acc, R, gain, True)
     sample_flags(A, y, mode, flag)
-    accel(A, y, mode, acc, R, gain)
+    forces(A, y, mode, acc, R, gain)
     f0[:n], f0[n:] = y[n:], acc
     n_rhs = 1
     k_out = 0
@@ -159,8 +160,12 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
             if mode[j] == 0:
                 continue
             kind = EV_STICK if mode[j] == 2 else EV_SLIP
-            ga = contact_event(A, j, kind, y, mode, secn, secc, acc, R, gain)
-            gb = contact_event(A, j, kind, ynew, mode, secn, secc, acc, R, gain)
+            if kind == EV_SLIP:
+                ga = light_event(A, j, kind, y, mode, secn, secc)
+                gb = light_event(A, j, kind, ynew, mode, secn, secc)
+            else:
+                ga = contact_event(A, j, kind, y, mode, secn, secc, acc, R, gain)
+                gb = contact_event(A, j, kind, ynew, mode, secn, secc, acc, R, gain)
             if kind == EV_SLIP and fresh[j]:
                 if gb > 0.0:
                     fresh[j] = False
@@ -188,8 +193,8 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
             if not is_sec and mode[j] != 0:
                 continue
             kind = EV_SECTION if is_sec else EV_SMOOTH
-            g0[j] = contact_event(A, j, kind, y, mode, secn, secc, acc, R, gain)
-            g1[j] = contact_event(A, j, kind, yend, mode, secn, secc, acc, R, gain)
+            g0[j] = light_event(A, j, kind, y, mode, secn, secc)
+            g1[j] = light_event(A, j, kind, yend, mode, secn, secc)
             if (g0[j] > 0.0) == (g1[j] > 0.0) or g0[j] == 0.0:
                 continue
             up = g1[j] > 0.0
@@ -228,7 +233,7 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
             y[:] = ynew
             was_stuck = mode[j_ev] == 2
             if was_stuck:
-                accel(A, y, mode, acc, R, gain)
+                forces(A, y, mode, acc, R, gain)
                 mode[j_ev] = 1 if R[j_ev] > 0.0 else -1
                 fresh[j_ev] = True
             else:
@@ -240,7 +245,7 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
                 n_ev = _transition(ev, n_ev, ne_cap, feat, t, j_ev, onset, t_record)
                 if j_ev == 0:
                     stuck_since = _stick_time(feat, stuck_since, t, onset, t_record)
-            accel(A, y, mode, acc, R, gain)
+            forces(A, y, mode, acc, R, gain)
             f0[:n], f0[n:] = y[n:], acc
             n_rhs += 1
         else:
@@ -267,7 +272,7 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
 @numba.njit(cache=True, error_model="numpy")
 def _emit(A, y, mode, k, out_y, out_a, out_r, out_s, acc, R, gain):
     n = acc.size
-    accel(A, y, mode, acc, R, gain)
+    forces(A, y, mode, acc, R, gain)
     out_y[k] = y
     out_a[k] = acc
     out_r[k] = R
