@@ -129,6 +129,10 @@ class Signal:
             object.__setattr__(self, "time", time)
             object.__setattr__(self, "t0", float(time[0]) if time.size else 0.0)
 
+    def __reduce__(self):  # meta is a read-only proxy, which pickle cannot copy
+        return (type(self), (self.name, self.values, self.unit, self.fs, self.t0, self.time,
+                             dict(self.meta), self.history))
+
     # ----------------------------------------------------------------- construction
     @classmethod
     def from_times(cls, name: str, t: Any, values: Any, **kwargs: Any) -> Signal:
@@ -364,6 +368,9 @@ class Recording:
             ordered[sig.name] = sig
         object.__setattr__(self, "signals", MappingProxyType(ordered))
         object.__setattr__(self, "meta", MappingProxyType(dict(meta or {})))
+
+    def __reduce__(self):  # so recordings travel to worker processes (pickle)
+        return (type(self), (list(self.signals.values()), dict(self.meta)))
 
     # ----------------------------------------------------------------- access
     def __getitem__(self, name: str) -> Signal:

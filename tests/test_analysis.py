@@ -17,8 +17,8 @@ sys.path.insert(0, str(Path(__file__).parent / "signal"))
 from rig_generator import rig_recording
 
 from groanlab.analysis import OPTIONS, Analysis, analyze
-from groanlab.cli.common import to_jsonable
 from groanlab.errors import GroanlabError, ParameterError
+from groanlab.jsonable import to_jsonable
 from groanlab.recording import Recording, Signal
 
 KEYS = ("stick_slip_frequency_hz", "stick_fraction", "n_stick_phases", "mean_stick_s",

@@ -16,6 +16,7 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from groanlab.errors import GroanlabError
+from groanlab.jsonable import to_jsonable
 
 
 def add_window_args(p: argparse.ArgumentParser) -> None:
@@ -74,30 +75,6 @@ def parse_range(item: str) -> tuple[str, float, float, int]:
     if n < 1:
         raise GroanlabError(f"range {name}: N must be >= 1, got {n}")
     return name.strip(), start, stop, n
-
-
-def to_jsonable(obj: Any) -> Any:
-    """Convert numpy scalars/arrays, complex numbers, paths and NaN for ``json.dumps``."""
-    import numpy as np
-
-    if isinstance(obj, Mapping):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple | set):
-        return [to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return to_jsonable(obj.tolist())
-    if isinstance(obj, complex | np.complexfloating):
-        return [to_jsonable(float(obj.real)), to_jsonable(float(obj.imag))]
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, float | np.floating):
-        value = float(obj)
-        return value if math.isfinite(value) else None
-    if obj is None or isinstance(obj, str | int | bool):
-        return obj
-    return str(obj)
 
 
 def emit(args: argparse.Namespace, data: Mapping[str, Any],

@@ -15,7 +15,6 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
-import math
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
@@ -23,6 +22,7 @@ from typing import Any
 
 from groanlab.atomic import atomic_open
 from groanlab.errors import GroanlabError
+from groanlab.jsonable import to_jsonable
 from groanlab.parallel import parallel_map
 from groanlab.validate.compare import Validation, validate_model
 from groanlab.validate.spec import ValidationSpec
@@ -34,28 +34,12 @@ Reporter = Callable[[Validation, Path], Path]
 RESULT_VERSION = 1
 
 
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if obj is None or isinstance(obj, str | int | bool):
-        return obj
-    if hasattr(obj, "item"):  # numpy scalar
-        return _jsonable(obj.item())
-    if hasattr(obj, "tolist"):
-        return _jsonable(obj.tolist())
-    return str(obj)
-
-
 def spec_fingerprint(spec: ValidationSpec) -> str:
     """A hash of everything in the spec that changes a result (not the recording list)."""
     raw = {k: v for k, v in spec.raw.items() if k not in ("recording", "outputs")}
     resolved = {"model": str(spec.model), "metrics": str(sorted(spec.metrics.items())),
                 "channels": str(spec.channels), "raw": raw, "version": RESULT_VERSION}
-    text = json.dumps(_jsonable(resolved), sort_keys=True)
+    text = json.dumps(to_jsonable(resolved), sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -92,7 +76,7 @@ def validate_one(recording: Path, *, spec: ValidationSpec, results: Path | None,
         result = {"verdict": "error", "error": " ".join(str(exc).split()),
                   "recording": {"path": str(recording)}, "metrics": {}}
     result["spec_fingerprint"] = fingerprint
-    result = _jsonable(result)
+    result = to_jsonable(result)
     if results is not None:
         with atomic_open(result_path(results, recording), "w", encoding="utf-8") as fh:
             json.dump(result, fh, indent=1, allow_nan=False)

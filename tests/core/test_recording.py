@@ -131,3 +131,16 @@ def test_merge_aligns_on_absolute_time():
 ])
 def test_guess_role(name, role):
     assert guess_role(name) == role
+
+
+def test_signals_and_recordings_pickle_for_worker_processes():
+    import pickle
+
+    rec = Recording([ramp("a", meta={"role": "pad_accel"}),
+                     Signal("n", [1.0, 2.0], time=[0.0, 0.3], history=("x",))],
+                    {"source": "f.csv", "start_ns": 7})
+    back = pickle.loads(pickle.dumps(rec))
+    assert back.names == rec.names and back.meta["start_ns"] == 7
+    assert back["a"].role == "pad_accel" and back["a"].fs == 100.0
+    np.testing.assert_array_equal(back["n"].t, [0.0, 0.3])
+    assert back["n"].history == ("x",)

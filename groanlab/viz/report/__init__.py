@@ -15,16 +15,14 @@ file is written atomically; nothing is written outside the chosen folder.
 from __future__ import annotations
 
 import json
-import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from groanlab.atomic import atomic_open
 from groanlab.errors import GroanlabError
+from groanlab.jsonable import to_jsonable
 from groanlab.recording import Recording
 from groanlab.viz.content import safe_filename, verdict_line
 from groanlab.viz.report.junit import junit_xml
@@ -34,23 +32,6 @@ REPORT_FILE = "report.html"
 RESULTS_FILE = "results.json"
 JUNIT_FILE = "junit.xml"
 INDEX_FILE = "index.html"
-
-
-def _plain(obj: Any) -> Any:
-    """JSON-ready copy: numpy to Python, complex as ``[re, im]``, NaN/inf as ``None``."""
-    if isinstance(obj, Mapping):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, np.ndarray | list | tuple):
-        return [_plain(v) for v in (obj.tolist() if isinstance(obj, np.ndarray) else obj)]
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, complex):
-        return [_plain(obj.real), _plain(obj.imag)]
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if obj is None or isinstance(obj, str | int | bool):
-        return obj
-    return str(obj)
 
 
 def _output_dir(out_dir: str | os.PathLike) -> Path:
@@ -121,7 +102,7 @@ def write_report(out_dir: str | os.PathLike, *, measured: Recording | None = Non
         kind: (a if isinstance(a, Mapping) else a.to_dict())
         for kind, a in (analyses or {}).items()})
     with atomic_open(written["results"], "w", encoding="utf-8") as fh:
-        json.dump(_plain(document), fh, indent=2, allow_nan=False)
+        json.dump(to_jsonable(document), fh, indent=2, allow_nan=False)
         fh.write("\n")
     if result is not None:
         written["junit"] = out / JUNIT_FILE
