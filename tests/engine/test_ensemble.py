@@ -1,0 +1,47 @@
+"""Sections and ensembles: same numbers as single runs, sections located exactly."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import groanlab as gl
+
+
+def test_ensemble_features_equal_single_runs():
+    model = gl.preset("minimal-1dof")
+    values = [8.0, 10.0, 12.0]
+    out = gl.simulate_ensemble(model, param="F", values=values, duration=6.0, transient=2.0)
+    for i, v in enumerate(values):
+        rec = gl.simulate(model.with_params(F=v), duration=6.0, fs=100.0, transient=2.0)
+        f = rec.meta["simulation"]["features"]
+        assert out["features"]["stick_slip_frequency_hz"][i] == pytest.approx(
+            f["stick_slip_frequency_hz"], rel=1e-12)
+        assert out["features"]["stick_fraction"][i] == pytest.approx(f["stick_fraction"],
+                                                                     rel=1e-12)
+
+
+def test_sections_of_the_coulomb_belt_are_one_per_period():
+    p = {"m": 2.0, "k": 8000.0, "F": 50.0, "V": 0.01, "mu_s": 0.5, "mu_k": 0.3}
+    model = gl.preset("minimal-1dof", c=0.0, **p)
+    out = gl.simulate_sections(model, duration=2.0, transient=0.3)
+    w = math.sqrt(p["k"] / p["m"])
+    delta = 0.2 * p["F"] / p["k"]
+    period = 2 * delta / p["V"] + (math.pi + 2 * math.atan(p["V"] / (w * delta))) / w
+    assert out["n_crossings"] >= 3
+    assert np.allclose(np.diff(out["t"]), period, rtol=1e-7)
+    # on the section w.q' = 0 (rel_vel through V, rising): the pad at rest, to the accuracy
+    # of the 4th-order dense output (the velocity scale is V = 0.01 m/s)
+    assert np.allclose(out["states"][:, 1], 0.0, atol=1e-6)
+    # the same point of the limit cycle every period
+    assert np.allclose(out["states"][:, 0], out["states"][0, 0], rtol=1e-5)
+
+
+def test_bad_ensemble_input():
+    model = gl.preset("minimal-1dof")
+    with pytest.raises(gl.ParameterError, match="zz"):
+        gl.simulate_ensemble(model, param="zz", values=[1.0], duration=1.0)
+    with pytest.raises(gl.ParameterError, match="section normal"):
+        gl.simulate_sections(model, duration=1.0, section={"normal": [1.0]})
