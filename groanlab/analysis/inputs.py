@@ -82,7 +82,7 @@ def _prepared(sig: Signal, *, where: str, notes: list[str], required: bool) -> S
     values = np.asarray(sig.values, dtype=np.float64)
     finite = np.isfinite(values)
     problems = value_problems(sig.name, values, sig.t, where=where)
-    label = f"channel {sig.name!r}"
+    label = f"{where}: channel {sig.name!r}"
     if sig.n < MIN_SAMPLES or finite.sum() < MIN_SAMPLES:
         raise GroanlabError(f"{label}: {int(finite.sum())} finite samples in the window are "
                             f"too few to analyse (need at least {MIN_SAMPLES})")

@@ -78,9 +78,13 @@ def robust_sigma(x: np.ndarray, *, keep: float = 0.8) -> float:
 
 
 def white_noise_sigma(x: np.ndarray) -> float:
-    """Sigma of the white noise on ``x``, from second differences (smooth motion cancels)."""
+    """Sigma of the white noise on ``x``, from second differences (smooth motion cancels).
+
+    Non-finite samples (NaN/inf runs) are left out; ``0.0`` when nothing finite is left.
+    """
     d2 = np.diff(np.asarray(x, dtype=np.float64), n=2)
-    return robust_sigma(d2) / np.sqrt(6.0)
+    d2 = d2[np.isfinite(d2)]
+    return robust_sigma(d2) / np.sqrt(6.0) if d2.size else 0.0
 
 
 def rolling_median(x: np.ndarray, window: int, *, blocks: int = 9) -> np.ndarray:

@@ -46,14 +46,7 @@ READING_VERBS: dict[str, tuple[Callable[[Path, Path], list[str]], frozenset[int]
 
 #: (verb, corpus file) -> why it fails today. Reported as xfail, so the gap stays
 #: visible; remove the entry when the verb is fixed.
-KNOWN_GAPS: dict[tuple[str, str], str] = {
-    ("analyze", "constant_channel.csv"): "analysis error names the channel, not the file",
-    ("analyze", "too_short.csv"): "analysis error names the channel, not the file",
-    ("validate", "constant_channel.csv"): "analysis error names the channel, not the file",
-    ("validate", "too_short.csv"): "analysis error names the channel, not the file",
-    ("validate", "nan_inf_runs.csv"): "'sensor noise_rms must be finite, got nan' "
-                                      "(NaN samples reach the sensor model; no file named)",
-}
+KNOWN_GAPS: dict[tuple[str, str], str] = {}
 
 
 def _available(verb: str) -> bool:
