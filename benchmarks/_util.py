@@ -47,6 +47,26 @@ def timed(fn: Callable[[], T], *, repeat: int = 3, warmup: int = 0) -> tuple[flo
     return best, result
 
 
+def side_by_side(ours: Callable[[], T], base: Callable[[], Any], *, repeat: int = 3
+                 ) -> tuple[float, float, T]:
+    """Best wall times (s) of ``ours`` and ``base``, run alternately, and ours' result.
+
+    Alternating (ours, base, ours, base ...) exposes both to the same background load,
+    which on a shared machine changes more between consecutive blocks of runs than
+    between neighbouring runs.
+    """
+    if repeat < 1:
+        raise ValueError("repeat must be >= 1")
+    best_ours = best_base = float("inf")
+    result: Any = None
+    for _ in range(repeat):
+        seconds, result = timed(ours, repeat=1)
+        best_ours = min(best_ours, seconds)
+        seconds, _ = timed(base, repeat=1)
+        best_base = min(best_base, seconds)
+    return best_ours, best_base, result
+
+
 def peak_memory(fn: Callable[[], Any]) -> int:
     """Peak memory allocated through Python's allocators while ``fn()`` runs (bytes).
 

@@ -4,7 +4,7 @@
 
 Generates a rig-like CSV of about ``--mb`` MB in a temporary folder (a ``t [s]``
 column at 10 kHz and four channels with units in the header, 9 significant digits),
-then, side by side in one process, times
+then, side by side in one process (runs alternating, best of ``--repeat``), times
 
 - ``groanlab.io.csv.read(path)``: layout sniffing, pyarrow parse, unit conversion,
   time-base and value checks, Signals;
@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _util import peak_rss, report, timed
+from _util import peak_rss, report, side_by_side
 
 FS = 10_000.0
 HEADER = ["t [s]", "Pad accel X [m/s^2]", "Disc accel X [m/s^2]", "friction force [N]",
@@ -66,8 +66,9 @@ def main(argv: list[str] | None = None) -> int:
         path = Path(folder) / "rig.csv"
         size = make_file(path, args.mb)
         print(f"file: {size / 2**20:.0f} MB, {len(HEADER)} columns", flush=True)
-        ours_s, rec = timed(lambda: csv_format.read(path), repeat=args.repeat)
-        base_s, df = timed(lambda: pd.read_csv(path), repeat=args.repeat)
+        ours_s, base_s, rec = side_by_side(lambda: csv_format.read(path),
+                                           lambda: pd.read_csv(path), repeat=args.repeat)
+        df = pd.read_csv(path)
         # same numbers as pandas, in SI (bar -> Pa)
         assert rec["Pad accel X"].n == len(df)
         assert np.array_equal(rec["Pad accel X"].values, df["Pad accel X [m/s^2]"].to_numpy())
@@ -79,12 +80,15 @@ def main(argv: list[str] | None = None) -> int:
         report("read CSV", ours_s, base_s, baseline="pandas.read_csv (C engine)",
                ours_bytes=ours_mem[1] - ours_mem[0], base_bytes=base_mem[1] - base_mem[0],
                size_bytes=size)
-        arrow_s, _ = timed(lambda: pd.read_csv(path, engine="pyarrow"), repeat=args.repeat)
-        report("read CSV (for reference)", ours_s, arrow_s,
+        ours2_s, arrow_s, _ = side_by_side(lambda: csv_format.read(path),
+                                           lambda: pd.read_csv(path, engine="pyarrow"),
+                                           repeat=args.repeat)
+        report("read CSV (for reference)", ours2_s, arrow_s,
                baseline="pandas.read_csv(engine='pyarrow')")
-        fallback_s, _ = timed(lambda: csv_format.read(path, engine="pandas"),
-                              repeat=args.repeat)
-        report("read CSV, groanlab engines", ours_s, fallback_s,
+        ours3_s, fallback_s, _ = side_by_side(lambda: csv_format.read(path),
+                                              lambda: csv_format.read(path, engine="pandas"),
+                                              repeat=args.repeat)
+        report("read CSV, groanlab engines", ours3_s, fallback_s,
                baseline="groanlab engine='pandas'")
     return 0
 
