@@ -113,7 +113,10 @@ def stick_gain(A, mode, gain):
     G = np.empty((stuck.size, stuck.size))
     for a in range(stuck.size):
         for b in range(stuck.size):
-            G[a, b] = A.W[stuck[a]] @ A.MiB[:, stuck[b]]
+            g = 0.0
+            for k in range(A.W.shape[1]):
+                g += A.W[stuck[a], k] * A.MiB[k, stuck[b]]
+            G[a, b] = g
     Ginv = np.linalg.inv(G)
     for a in range(stuck.size):
         for b in range(stuck.size):
