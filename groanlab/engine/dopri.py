@@ -12,6 +12,7 @@ import numba
 import numpy as np
 
 from groanlab.engine.contacts import accel
+from groanlab.models.friction import mu_scalar
 
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
 _A = np.array([
@@ -58,6 +59,52 @@ def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain):
                 acc_i += _A[s, r] * K[r, i]
             ynew[i] = y[i] + h * acc_i
         _field(A, ynew, mode, K, s, acc, R, gain)
+    for i in range(m):
+        e = 0.0
+        for s in range(7):
+            e += _E[s] * K[s, i]
+        err[i] = h * e
+        f1[i] = K[6, i]
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _smooth_field(MiK, MiC, a0, MiB, W, vd, N, law, coef, z, K, s, R):
+    """Stage ``s`` of :func:`smooth_step`: :func:`accel` with every contact in mode 0."""
+    n = a0.size
+    for j in range(vd.size):
+        vr = vd[j]
+        for k in range(n):
+            vr += W[j, k] * z[n + k]
+        R[j] = N[j] * mu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
+    for i in range(n):
+        a = a0[i]
+        for k in range(n):
+            a -= MiK[i, k] * z[k] + MiC[i, k] * z[n + k]
+        for j in range(vd.size):
+            a += MiB[i, j] * R[j]
+        K[s, i] = z[n + i]
+        K[s, n + i] = a
+
+
+@numba.njit(cache=True, error_model="numpy")
+def smooth_step(A, y, f0, h, K, ynew, err, f1, R):
+    """:func:`dopri_step` for a model without switch laws (every mode 0), same arithmetic.
+
+    The model's arrays are bound to locals once and the field is inlined: no mode
+    tests, no stick forces, no calls inside the step.
+    """
+    MiK, MiC, a0, MiB, W, vd, N, law, coef = (A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N,
+                                              A.law, A.coef)
+    m = y.size
+    for i in range(m):
+        K[0, i] = f0[i]
+    for s in range(1, 7):
+        for i in range(m):
+            acc_i = 0.0
+            for r in range(s):
+                acc_i += _A[s, r] * K[r, i]
+            ynew[i] = y[i] + h * acc_i
+        _smooth_field(MiK, MiC, a0, MiB, W, vd, N, law, coef, ynew, K, s, R)
     for i in range(m):
         e = 0.0
         for s in range(7):

@@ -30,7 +30,7 @@ from groanlab.engine.contacts import (
     sample_flags,
     settle_modes,
 )
-from groanlab.engine.dopri import dense, dopri_step, error_norm, interpolant
+from groanlab.engine.dopri import dense, dopri_step, error_norm, interpolant, smooth_step
 
 #: Indices of the feature vector written by :func:`integrate`.
 F_STICK_TIME, F_RECORDED, F_ONSETS, F_FIRST_ONSET, F_LAST_ONSET, F_VMIN, F_VMAX = range(7)
@@ -116,6 +116,7 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
     feat[F_VMIN], feat[F_VMAX] = np.inf, -np.inf
     feat[F_FIRST_ONSET] = feat[F_LAST_ONSET] = np.nan
     use_sec = np.any(secn != 0.0)
+    all_smooth = not np.any(A.switch != 0)
     ns_out, ne_cap, nsec_cap = out_y.shape[0], ev.shape[0], sec.shape[0]
     n_ev = n_sec = 0
 
@@ -145,7 +146,10 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
         if h <= 1e-14 * max(1.0, t):
             status = STATUS_STEP_UNDERFLOW
             break
-        dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain)
+        if all_smooth:
+            smooth_step(A, y, f0, h, K, ynew, err, f1, R)
+        else:
+            dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain)
         n_rhs += 6
         steps += 1
         e = error_norm(err, y, ynew, rtol, atol)
