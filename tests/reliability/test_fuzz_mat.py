@@ -1,10 +1,10 @@
 """Fuzzing the MAT reader with damaged copies of valid files, in a child process.
 
 scipy's compiled MAT v5 reader crashed the interpreter (segmentation fault) on a data
-element with an invalid type code; ``groanlab.io.matcheck`` now refuses such files
-first. The mutations run in a child process so that a regression fails this test
-instead of killing the test session. ``HYPOTHESIS_PROFILE=long`` (see README) runs
-about 65 times more inputs.
+element with an invalid type code, and on a real array flagged complex;
+``groanlab.io.matcheck`` now refuses such files first. The mutations run in a child
+process so that a regression fails this test instead of killing the test session.
+``HYPOTHESIS_PROFILE=long`` (see README) runs about 65 times more inputs.
 """
 
 from __future__ import annotations
@@ -36,10 +36,13 @@ CHILD = textwrap.dedent("""
         scipy.io.savemat(path, {"t": t, "x": np.sin(t), "s": {"a": t, "b": "txt"},
                                 "c": [[1, "a"]]}, do_compression=compress)
         bases.append(path.read_bytes())
-    # the crash found first: the type code of the first data element flipped
+    # the crashes found so far: the type code of the first data element flipped, and
+    # the complex flag set on a real array (scipy read a missing imaginary part)
     flipped = bytearray(bases[0])
     flipped[176] = 233
-    cases = [bytes(flipped)]
+    complex_flag = bytearray(bases[0])
+    complex_flag[145] |= 0x08
+    cases = [bytes(flipped), bytes(complex_flag)]
     for i in range(n):
         data = bytearray(bases[i % 2])
         for _ in range(int(rng.integers(1, 6))):
@@ -72,4 +75,4 @@ def test_damaged_mat_files_never_crash(tmp_path):
                                   f"{tmp_path / 'last.mat'}: {proc.stderr[-2000:]}")
     outcomes = json.loads(proc.stdout.strip().splitlines()[-1])
     assert set(outcomes) <= {"ok", "error"}, outcomes
-    assert outcomes["error"] >= 1 and sum(outcomes.values()) == MUTANTS + 1
+    assert outcomes["error"] >= 2 and sum(outcomes.values()) == MUTANTS + 2
