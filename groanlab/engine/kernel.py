@@ -117,6 +117,7 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
     feat[F_FIRST_ONSET] = feat[F_LAST_ONSET] = np.nan
     use_sec = np.any(secn != 0.0)
     all_smooth = not np.any(A.switch != 0)
+    W, vd, thr = A.W, A.vd, A.thr  # bound once: a field read in the loop costs a refcount pair
     ns_out, ne_cap, nsec_cap = out_y.shape[0], ev.shape[0], sec.shape[0]
     n_ev = n_sec = 0
 
@@ -189,7 +190,8 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
         if th_end < 1.0:
             dense(y, Q, h, th_end, yend)
         else:
-            yend[:] = ynew
+            for i in range(n2):
+                yend[i] = ynew[i]
         for j in range(nc + 1):
             is_sec = j == nc
             if is_sec and not use_sec:
@@ -197,8 +199,8 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
             if not is_sec and mode[j] != 0:
                 continue
             kind = EV_SECTION if is_sec else EV_SMOOTH
-            g0[j] = light_event(A, j, kind, y, mode, secn, secc)
-            g1[j] = light_event(A, j, kind, yend, mode, secn, secc)
+            g0[j] = _recorded_event(W, vd, thr, j, is_sec, y, secn, secc)
+            g1[j] = _recorded_event(W, vd, thr, j, is_sec, yend, secn, secc)
             if (g0[j] > 0.0) == (g1[j] > 0.0) or g0[j] == 0.0:
                 continue
             up = g1[j] > 0.0
@@ -254,13 +256,14 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
             n_rhs += 1
         else:
             t = t_hi
-            y[:] = ynew
-            f0[:] = f1
+            for i in range(n2):
+                y[i] = ynew[i]
+                f0[i] = f1[i]
             h *= min(10.0, 0.9 * e ** -0.2) if e > 0.0 else 10.0
         if t >= t_record and nc > 0:
-            vr = A.vd[0]
+            vr = vd[0]
             for k in range(n):
-                vr += A.W[0, k] * y[n + k]
+                vr += W[0, k] * y[n + k]
             feat[F_VMIN] = min(feat[F_VMIN], vr)
             feat[F_VMAX] = max(feat[F_VMAX], vr)
     while k_out < ns_out and status == STATUS_OK:  # rounding at the very end
@@ -271,6 +274,21 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
     feat[F_STEPS], feat[F_REJECTED], feat[F_RHS] = steps, rejected, n_rhs
     feat[F_STATUS], feat[F_TRANSITIONS], feat[F_SECTIONS] = status, n_ev, n_sec
     return k_out
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _recorded_event(W, vd, thr, j, is_sec, y, secn, secc):
+    """:func:`light_event` of a smooth contact ``j`` or (``is_sec``) the section, on arrays."""
+    if is_sec:
+        g = -secc
+        for k in range(y.size):
+            g += secn[k] * y[k]
+        return g
+    n = W.shape[1]
+    vr = vd[j]
+    for k in range(n):
+        vr += W[j, k] * y[n + k]
+    return abs(vr) - thr[j]
 
 
 @numba.njit(cache=True, error_model="numpy")
