@@ -86,15 +86,14 @@ def _smooth_field(MiK, MiC, a0, MiB, W, vd, N, law, coef, z, K, s, R):
         K[s, n + i] = a
 
 
-@numba.njit(cache=True, error_model="numpy")
-def smooth_step(A, y, f0, h, K, ynew, err, f1, R):
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def smooth_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, ynew, err, f1, R):
     """:func:`dopri_step` for a model without switch laws (every mode 0), same arithmetic.
 
-    The model's arrays are bound to locals once and the field is inlined: no mode
-    tests, no stick forces, no calls inside the step.
+    Takes the model's arrays (:class:`~groanlab.engine.arrays.ModelArrays` fields) bound
+    once by the caller and is inlined into it with the field: no mode tests, no stick
+    forces, no calls (whose arguments, the arrays' fields, cost more than a stage).
     """
-    MiK, MiC, a0, MiB, W, vd, N, law, coef = (A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N,
-                                              A.law, A.coef)
     m = y.size
     for i in range(m):
         K[0, i] = f0[i]

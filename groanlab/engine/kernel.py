@@ -117,7 +117,9 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
     feat[F_FIRST_ONSET] = feat[F_LAST_ONSET] = np.nan
     use_sec = np.any(secn != 0.0)
     all_smooth = not np.any(A.switch != 0)
-    W, vd, thr = A.W, A.vd, A.thr  # bound once: a field read in the loop costs a refcount pair
+    # bound once: a field read in the loop costs a reference-count pair
+    MiK, MiC, a0, MiB, W, vd, N, law, coef, thr = (A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N,
+                                                   A.law, A.coef, A.thr)
     ns_out, ne_cap, nsec_cap = out_y.shape[0], ev.shape[0], sec.shape[0]
     n_ev = n_sec = 0
 
@@ -148,7 +150,7 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
             status = STATUS_STEP_UNDERFLOW
             break
         if all_smooth:
-            smooth_step(A, y, f0, h, K, ynew, err, f1, R)
+            smooth_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, ynew, err, f1, R)
         else:
             dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain)
         n_rhs += 6
