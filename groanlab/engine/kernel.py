@@ -201,8 +201,19 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
             if not is_sec and mode[j] != 0:
                 continue
             kind = EV_SECTION if is_sec else EV_SMOOTH
-            g0[j] = _recorded_event(W, vd, thr, j, is_sec, y, secn, secc)
-            g1[j] = _recorded_event(W, vd, thr, j, is_sec, yend, secn, secc)
+            # light_event written out: an inlined call increfs every array argument
+            if is_sec:
+                ga = gb = -secc
+                for k in range(n2):
+                    ga += secn[k] * y[k]
+                    gb += secn[k] * yend[k]
+            else:
+                va = vb = vd[j]
+                for k in range(n):
+                    va += W[j, k] * y[n + k]
+                    vb += W[j, k] * yend[n + k]
+                ga, gb = abs(va) - thr[j], abs(vb) - thr[j]
+            g0[j], g1[j] = ga, gb
             if (g0[j] > 0.0) == (g1[j] > 0.0) or g0[j] == 0.0:
                 continue
             up = g1[j] > 0.0
@@ -276,21 +287,6 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
     feat[F_STEPS], feat[F_REJECTED], feat[F_RHS] = steps, rejected, n_rhs
     feat[F_STATUS], feat[F_TRANSITIONS], feat[F_SECTIONS] = status, n_ev, n_sec
     return k_out
-
-
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def _recorded_event(W, vd, thr, j, is_sec, y, secn, secc):
-    """:func:`light_event` of a smooth contact ``j`` or (``is_sec``) the section, on arrays."""
-    if is_sec:
-        g = -secc
-        for k in range(y.size):
-            g += secn[k] * y[k]
-        return g
-    n = W.shape[1]
-    vr = vd[j]
-    for k in range(n):
-        vr += W[j, k] * y[n + k]
-    return abs(vr) - thr[j]
 
 
 @numba.njit(cache=True, error_model="numpy")
