@@ -23,6 +23,7 @@ from groanlab.engine.contacts import (
     EV_SLIP,
     EV_SMOOTH,
     EV_STICK,
+    accel,
     contact_event,
     forces,
     light_event,
@@ -291,19 +292,27 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
 
 @numba.njit(cache=True, error_model="numpy")
 def _emit(A, y, mode, k, out_y, out_a, out_r, out_s, acc, R, gain):
+    """Store state, accelerations, forces and stick flags at output ``k``; return ``k + 1``.
+
+    Row copies are loops and the fields are read once (a slice assignment or a field
+    read per contact costs more than the forces themselves).
+    """
     n = acc.size
-    forces(A, y, mode, acc, R, gain)
-    out_y[k] = y
-    out_a[k] = acc
-    out_r[k] = R
+    accel(A, y, mode, acc, R, gain)
+    W, vd, thr = A.W, A.vd, A.thr
+    for i in range(y.size):
+        out_y[k, i] = y[i]
+    for i in range(n):
+        out_a[k, i] = acc[i]
     for j in range(R.size):
+        out_r[k, j] = R[j]
         if mode[j] == 2:
             out_s[k, j] = 1
         elif mode[j] == 0:
-            vr = A.vd[j]
+            vr = vd[j]
             for i in range(n):
-                vr += A.W[j, i] * y[n + i]
-            out_s[k, j] = 1 if abs(vr) < A.thr[j] else 0
+                vr += W[j, i] * y[n + i]
+            out_s[k, j] = 1 if abs(vr) < thr[j] else 0
         else:
             out_s[k, j] = 0
     return k + 1
