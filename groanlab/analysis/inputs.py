@@ -17,7 +17,7 @@ import numpy as np
 from groanlab.errors import ChannelError, GroanlabError
 from groanlab.io.quality import value_problems
 from groanlab.recording import Recording, Signal
-from groanlab.signal.filters import highpass
+from groanlab.signal.filters import fill_nonfinite, highpass
 
 #: Fewest samples a channel needs to be analysed.
 MIN_SAMPLES = 64
@@ -94,9 +94,8 @@ def _prepared(sig: Signal, *, where: str, notes: list[str], required: bool) -> S
         return None
     notes.extend(problems)
     if not finite.all():
-        t = sig.t
-        values = np.interp(t, t[finite], values[finite])
-        sig = sig.derive(values, f"{int((~finite).sum())} NaN/inf samples interpolated")
+        sig = sig.derive(fill_nonfinite(values, sig.t),
+                         f"{int((~finite).sum())} NaN/inf samples interpolated")
     if not sig.is_uniform:
         notes.append(f"{label}: non-uniform time base resampled to {sig.rate:.6g} Hz")
         sig = sig.resample(sig.rate)

@@ -13,6 +13,21 @@ from groanlab.errors import GroanlabError
 from groanlab.signal.streaming import filtfilt_padlen, sosfiltfilt_chunked
 
 
+def fill_nonfinite(x: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``x`` with its NaN/inf samples replaced by linear interpolation over time ``t`` (s).
+
+    Runs at the ends take the nearest finite value. ``x`` is returned unchanged (not
+    copied) when every sample is finite; at least one must be.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    finite = np.isfinite(x)
+    if finite.all():
+        return x
+    if not finite.any():
+        raise GroanlabError("no finite sample to interpolate from")
+    return np.interp(t, t[finite], x[finite])
+
+
 def butter_sos(kind: str, fs: float, cutoff: float | tuple[float, float], *,
                order: int = 4) -> np.ndarray:
     """Second-order sections of a digital Butterworth filter.

@@ -15,7 +15,7 @@ import numpy as np
 
 from groanlab.analysis import Analysis
 from groanlab.recording import Recording
-from groanlab.signal.filters import highpass
+from groanlab.signal.filters import fill_nonfinite, highpass
 from groanlab.validate.sensor import SENSOR_ROLES
 
 
@@ -58,7 +58,8 @@ def observe(analysis: Analysis, rec: Recording) -> Observation:
     for role in SENSOR_ROLES:
         if role in rec.roles:
             sig = rec.by_role(role)
-            accel[role] = highpass(sig.values, fs, cutoff, order=order, edges="mirror")
+            values = fill_nonfinite(sig.values, sig.t)  # as the analysis did
+            accel[role] = highpass(values, fs, cutoff, order=order, edges="mirror")
     stick = analysis.stick
     rel_vel = None if stick is None else stick.rel_vel
     t0 = rec.by_role("pad_accel").t0

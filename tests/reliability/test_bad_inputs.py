@@ -46,10 +46,7 @@ READING_VERBS: dict[str, tuple[Callable[[Path, Path], list[str]], frozenset[int]
 
 #: (verb, corpus file) -> why it fails today. Reported as xfail, so the gap stays
 #: visible; remove the entry when the verb is fixed.
-KNOWN_GAPS: dict[tuple[str, str], str] = {
-    ("validate", "nan_inf_runs.csv"): "'highpass: signal contains NaN or infinite samples' "
-                                      "names neither file nor channel (seen 00:12 UTC)",
-}
+KNOWN_GAPS: dict[tuple[str, str], str] = {}
 
 
 def _available(verb: str) -> bool:

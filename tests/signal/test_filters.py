@@ -151,3 +151,13 @@ def test_integrate_twice_gives_displacement_of_a_sine():
 def test_bad_arguments_raise_groanlab_error(call):
     with pytest.raises(GroanlabError):
         call()
+
+
+def test_fill_nonfinite_interpolates_runs_and_keeps_finite_input():
+    from groanlab.signal.filters import fill_nonfinite
+
+    t = np.arange(6, dtype=float)
+    x = np.array([np.nan, 1.0, np.inf, np.nan, 4.0, np.nan])
+    np.testing.assert_array_equal(fill_nonfinite(x, t), [1.0, 1.0, 2.0, 3.0, 4.0, 4.0])
+    y = np.arange(3.0)
+    assert fill_nonfinite(y, t[:3]) is y
