@@ -227,7 +227,7 @@ def _read_mutated(blob: bytes, tmp_path, cut: int, flips) -> None:
         pass
 
 
-@settings(max_examples=300, deadline=None,
+@settings(max_examples=2000, deadline=None,  # "a few thousand inputs in CI" (issue 10)
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(mutation=_mutations())
 def test_truncations_and_bit_flips_raise_only_groanlab_errors(small_mcap, tmp_path, mutation):
@@ -235,7 +235,7 @@ def test_truncations_and_bit_flips_raise_only_groanlab_errors(small_mcap, tmp_pa
 
 
 @pytest.mark.slow
-@settings(max_examples=5000, deadline=None,
+@settings(max_examples=50000, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(mutation=_mutations())
 def test_fuzz_long_run(small_mcap, tmp_path, mutation):
