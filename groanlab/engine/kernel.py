@@ -42,14 +42,34 @@ STATUS_OK, STATUS_STEP_UNDERFLOW, STATUS_MAX_STEPS = 0, 1, 2
 
 @numba.njit(cache=True, error_model="numpy")
 def _root(A, j, kind, y0, Q, h, mode, secn, secc, lo, glo, hi, ghi, ytmp, acc, R, gain):
-    """Illinois root of event ``(j, kind)`` on the dense output between theta lo and hi."""
+    """Illinois root of event ``(j, kind)`` on the dense output between theta lo and hi.
+
+    The force-free kinds are :func:`light_event` written out on arrays bound once (a call
+    per iteration would pass, and reference-count, every array of the model).
+    """
+    W, vd, thr = A.W, A.vd, A.thr
+    n2 = y0.size
+    n = n2 // 2
     side = 0
     for _ in range(80):
         th = hi - ghi * (hi - lo) / (ghi - glo) if ghi != glo else 0.5 * (lo + hi)
         if not (lo < th < hi):
             th = 0.5 * (lo + hi)
-        dense(y0, Q, h, th, ytmp)
-        g = contact_event(A, j, kind, ytmp, mode, secn, secc, acc, R, gain)
+        t2 = th * th
+        for i in range(n2):  # dense() written out
+            ytmp[i] = y0[i] + h * th * (Q[i, 0] + th * Q[i, 1] + t2 * Q[i, 2]
+                                        + t2 * th * Q[i, 3])
+        if kind == EV_STICK:
+            g = contact_event(A, j, kind, ytmp, mode, secn, secc, acc, R, gain)
+        elif kind == EV_SECTION:
+            g = -secc
+            for k in range(n2):
+                g += secn[k] * ytmp[k]
+        else:
+            vr = vd[j]
+            for k in range(n):
+                vr += W[j, k] * ytmp[n + k]
+            g = float(mode[j]) * vr if kind == EV_SLIP else abs(vr) - thr[j]
         if (g > 0.0) == (glo > 0.0):
             lo, glo = th, g
             if side == -1:
