@@ -565,6 +565,18 @@ _ROLE_PATTERNS: tuple[tuple[str, str], ...] = (
 )
 
 
+#: Role -> the SI units a channel of that role can have (roles not listed: any unit).
+_ROLE_UNITS: dict[str, tuple[str, ...]] = {
+    "pad_accel": ("m/s^2",), "disc_accel": ("m/s^2",), "pad_vel": ("m/s",),
+    "disc_vel": ("m/s",), "pad_disp": ("m",), "disc_disp": ("m",), "rel_vel": ("m/s", "rad/s"),
+    "brake_pressure": ("Pa",), "wheel_speed": ("rad/s", "m/s"),
+}
+
+
+#: Units of raw sensor output: they fit any role (a calibration makes them SI).
+_RAW_UNITS = ("", "V", "mV", "pC", "1")
+
+
 def guess_role(name: str, unit: str = "") -> str | None:
     """Guess a channel's role from its name (and unit); ``None`` when unsure.
 
@@ -577,6 +589,9 @@ def guess_role(name: str, unit: str = "") -> str | None:
     """
     low = name.lower()
     for role, pattern in _ROLE_PATTERNS:
+        expected = _ROLE_UNITS.get(role)
+        if expected and unit not in (*expected, *_RAW_UNITS):
+            continue  # e.g. a pad IMU's angular_velocity (rad/s) is not pad_vel (m/s)
         if re.search(pattern, low):
             return role
     if unit == "m/s^2" and "pad" in low:

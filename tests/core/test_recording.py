@@ -144,3 +144,14 @@ def test_signals_and_recordings_pickle_for_worker_processes():
     assert back["a"].role == "pad_accel" and back["a"].fs == 100.0
     np.testing.assert_array_equal(back["n"].t, [0.0, 0.3])
     assert back["n"].history == ("x",)
+
+
+@pytest.mark.parametrize("name,unit,role", [
+    ("/pad/imu:angular_velocity.x", "rad/s", None),
+    ("/pad/imu:linear_acceleration.x", "m/s^2", "pad_accel"),
+    ("pad vel", "m/s", "pad_vel"),
+    ("Pad accel X", "V", "pad_accel"),   # raw output: the analysis asks for a calibration
+    ("pad accel", "N", None),
+])
+def test_guess_role_checks_the_unit(name, unit, role):
+    assert guess_role(name, unit) == role
