@@ -25,3 +25,13 @@ def test_readme_tables_match_the_registries():
 def test_ci_runs_the_readme_test_command():
     ci = (README.parent / ".ci" / "run").read_text(encoding="utf-8")
     assert ci.rstrip().splitlines()[-1] == "pytest"
+
+
+def test_readme_python_api_example_runs(tmp_path, monkeypatch):
+    text = README.read_text(encoding="utf-8")
+    code = text.split("## The Python API in ten lines", 1)[1].split("```python\n", 1)[1]
+    code = code.split("```", 1)[0]
+    (tmp_path / "recordings").symlink_to(README.parent / "recordings")
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "README.md", "exec"), {})
+    assert (tmp_path / "sim.mcap").stat().st_size > 0
