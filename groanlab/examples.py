@@ -46,15 +46,29 @@ SENSOR = {"noise_fraction": 0.05, "offset": {"pad_accel": 0.3, "disc_accel": -0.
           "drift": 0.02, "bits": 16, "full_scale": 20.0}
 PAD_SENSITIVITY_MV_PER_G = 10.2
 
-_PARAMS_TOML = "{ k1 = 1.0e6, k2 = 2.0e5, v_belt = 0.001 }"
+def _params_toml(*, with_force: bool) -> str:
+    """:data:`RIG_PARAMS` as a TOML inline table (without F when it comes from pressure)."""
+    keep = {k: v for k, v in RIG_PARAMS.items() if with_force or k != "F"}
+    return "{ " + ", ".join(f"{k} = {v!r}" for k, v in keep.items()) + " }"
+
+
+def _spec(what: str, name: str, recording: str, channels: str, *, pressure: bool) -> str:
+    """A validation spec for one example recording (TOML text)."""
+    text = (f"# Validate the synthetic rig recording ({what}) against the model that made it.\n"
+            f"# Run: groanlab validate recordings/{name}\n"
+            f'recording = "{recording}"\n\n{channels}\n'
+            f'[model]\npreset = "caliper-disc-2dof"\n'
+            f"params = {_params_toml(with_force=not pressure)}\n")
+    if pressure:
+        text += (f"\n[conditions]\npiston_area = {PISTON_AREA!r}"
+                 "       # m²: normal force = mean brake pressure x piston area\n")
+    return text
+
 
 #: Validation spec file -> its TOML text (each names its recording). The one list of examples.
 SPECS: dict[str, str] = {
-    "rig_caliper_disc_csv.toml": f'''\
-# Validate the synthetic rig recording (CSV) against the model that made it.
-# Run: groanlab validate recordings/rig_caliper_disc_csv.toml
-recording = "rig_caliper_disc.csv"
-
+    "rig_caliper_disc_csv.toml": _spec("CSV", "rig_caliper_disc_csv.toml",
+                                       "rig_caliper_disc.csv", f"""\
 [channels.pad_accel]
 source = "Pad accel X"
 sensitivity = {PAD_SENSITIVITY_MV_PER_G}        # the CSV holds the accelerometer's output in V
@@ -66,44 +80,22 @@ sign = -1                 # this sensor was mounted against the direction of tra
 
 [channels]
 brake_pressure = "Brake pressure"
-
-[model]
-preset = "caliper-disc-2dof"
-params = {_PARAMS_TOML}
-
-[conditions]
-piston_area = {PISTON_AREA:g}       # m²: normal force = mean brake pressure x piston area
-''',
-    "rig_caliper_disc_imu.toml": f'''\
-# Validate the synthetic rig recording (MCAP, one ROS 2 sensor_msgs/msg/Imu per sample).
-# Run: groanlab validate recordings/rig_caliper_disc_imu.toml
-recording = "rig_caliper_disc_imu.mcap"
-
+""", pressure=True),
+    "rig_caliper_disc_imu.toml": _spec(
+        "MCAP, one ROS 2 sensor_msgs/msg/Imu per sample", "rig_caliper_disc_imu.toml",
+        "rig_caliper_disc_imu.mcap", """\
 [channels]
 pad_accel = "/pad/imu:linear_acceleration.x"
 disc_accel = "/disc/imu:linear_acceleration.x"
-
-[model]
-preset = "caliper-disc-2dof"
-params = {{ k1 = 1.0e6, k2 = 2.0e5, v_belt = 0.001, F = {RIG_PARAMS["F"]} }}
-''',
-    "rig_caliper_disc_batched.toml": f'''\
-# Validate the synthetic rig recording (MCAP, groanlab's batched schema).
-# Run: groanlab validate recordings/rig_caliper_disc_batched.toml
-recording = "rig_caliper_disc_batched.mcap"
-
+""", pressure=False),
+    "rig_caliper_disc_batched.toml": _spec(
+        "MCAP, groanlab's batched schema", "rig_caliper_disc_batched.toml",
+        "rig_caliper_disc_batched.mcap", """\
 [channels]
 pad_accel = "/groanlab/batch:Pad accel X"
 disc_accel = "/groanlab/batch:Disc accel X"
 brake_pressure = "/groanlab/batch:Brake pressure"
-
-[model]
-preset = "caliper-disc-2dof"
-params = {_PARAMS_TOML}
-
-[conditions]
-piston_area = {PISTON_AREA:g}       # m²: normal force = mean brake pressure x piston area
-''',
+""", pressure=True),
 }
 
 
