@@ -26,7 +26,6 @@ from groanlab.engine.contacts import (
     accel,
     contact_event,
     forces,
-    light_event,
     project_stuck,
     sample_flags,
     settle_modes,
@@ -188,9 +187,12 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
             if mode[j] == 0:
                 continue
             kind = EV_STICK if mode[j] == 2 else EV_SLIP
-            if kind == EV_SLIP:
-                ga = light_event(A, j, kind, y, mode, secn, secc)
-                gb = light_event(A, j, kind, ynew, mode, secn, secc)
+            if kind == EV_SLIP:  # light_event written out (see the recorded events)
+                va = vb = vd[j]
+                for k in range(n):
+                    va += W[j, k] * y[n + k]
+                    vb += W[j, k] * ynew[n + k]
+                ga, gb = float(mode[j]) * va, float(mode[j]) * vb
             else:
                 ga = contact_event(A, j, kind, y, mode, secn, secc, acc, R, gain)
                 gb = contact_event(A, j, kind, ynew, mode, secn, secc, acc, R, gain)
