@@ -50,11 +50,18 @@ def accel(A, y, mode, acc, R, gain):
 
     ``gain`` (nc, n) holds the stick gains of the current stuck set (:func:`stick_gain`):
     the constraint force of stuck contact ``j`` is ``gain[j] . a_free``, with ``a_free``
-    the accelerations without the stuck contacts' forces. The model's arrays are bound to
-    locals once (a named-tuple field read inside a loop costs a reference-count pair).
+    the accelerations without the stuck contacts' forces.
     """
-    MiK, MiC, a0, MiB, W, vd, N, law, coef = (A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N,
-                                              A.law, A.coef)
+    accel_on(A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N, A.law, A.coef, y, mode, acc, R, gain)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def accel_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, mode, acc, R, gain):
+    """:func:`accel` on the model's arrays, bound once by the caller.
+
+    A named-tuple field read costs a reference-count pair (two atomic operations); a
+    caller with a loop of evaluations binds the fields before it.
+    """
     n = acc.size
     nc = R.size
     ns = 0

@@ -11,7 +11,7 @@ import math
 import numba
 import numpy as np
 
-from groanlab.engine.contacts import accel
+from groanlab.engine.contacts import accel_on
 from groanlab.models.friction import mu_scalar
 
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
@@ -35,9 +35,9 @@ _P = np.array([
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _field(A, z, mode, K, s, acc, R, gain):
+def _field(MiK, MiC, a0, MiB, W, vd, N, law, coef, z, mode, K, s, acc, R, gain):
     n = acc.size
-    accel(A, z, mode, acc, R, gain)
+    accel_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, z, mode, acc, R, gain)
     for i in range(n):
         K[s, i] = z[n + i]
         K[s, n + i] = acc[i]
@@ -49,6 +49,8 @@ def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain):
 
     ``K`` (7, 2n) receives the stages (for :func:`interpolant`).
     """
+    MiK, MiC, a0, MiB, W, vd, N, law, coef = (A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N,
+                                              A.law, A.coef)
     m = y.size
     for i in range(m):
         K[0, i] = f0[i]
@@ -58,7 +60,7 @@ def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain):
             for r in range(s):
                 acc_i += _A[s, r] * K[r, i]
             ynew[i] = y[i] + h * acc_i
-        _field(A, ynew, mode, K, s, acc, R, gain)
+        _field(MiK, MiC, a0, MiB, W, vd, N, law, coef, ynew, mode, K, s, acc, R, gain)
     for i in range(m):
         e = 0.0
         for s in range(7):
