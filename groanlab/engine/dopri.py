@@ -34,15 +34,6 @@ _P = np.array([
     [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423]])
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def _field(MiK, MiC, a0, MiB, W, vd, N, law, coef, z, mode, K, s, acc, R, gain):
-    n = acc.size
-    accel_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, z, mode, acc, R, gain)
-    for i in range(n):
-        K[s, i] = z[n + i]
-        K[s, n + i] = acc[i]
-
-
 @numba.njit(cache=True, error_model="numpy")
 def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain):
     """One step of size ``h`` from ``y`` (slope ``f0``): ``ynew``, error ``err``, slope ``f1``.
@@ -52,6 +43,7 @@ def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain):
     MiK, MiC, a0, MiB, W, vd, N, law, coef = (A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N,
                                               A.law, A.coef)
     m = y.size
+    n = acc.size
     for i in range(m):
         K[0, i] = f0[i]
     for s in range(1, 7):
@@ -60,7 +52,10 @@ def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain):
             for r in range(s):
                 acc_i += _A[s, r] * K[r, i]
             ynew[i] = y[i] + h * acc_i
-        _field(MiK, MiC, a0, MiB, W, vd, N, law, coef, ynew, mode, K, s, acc, R, gain)
+        accel_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, ynew, mode, acc, R, gain)
+        for i in range(n):
+            K[s, i] = ynew[n + i]
+            K[s, n + i] = acc[i]
     for i in range(m):
         e = 0.0
         for s in range(7):
