@@ -18,7 +18,7 @@ Each case says what a reading verb must do with it:
 
 from __future__ import annotations
 
-import sys
+import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -181,6 +181,9 @@ def shared_cases() -> dict[Path, Case]:
 
 
 if __name__ == "__main__":
-    target = Path(sys.argv[1]) if len(sys.argv) > 1 else Path.cwd() / "bad-corpus"
-    for name, case in make_corpus(target).items():
+    parser = argparse.ArgumentParser(description="Write the bad-input corpus into DIR and "
+                                     "list what each file exercises.")
+    parser.add_argument("dir", nargs="?", type=Path, default=Path.cwd() / "bad-corpus",
+                        help="output folder (default: ./bad-corpus)")
+    for name, case in make_corpus(parser.parse_args().dir).items():
         print(f"{case.expect:5}  {name:28}  {case.what}")
