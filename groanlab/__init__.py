@@ -13,6 +13,10 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from groanlab import kernel_cache
+
+kernel_cache.refresh()  # before any module with cached numba kernels is imported
+
 __version__ = "0.1.0"
 
 #: Public name -> module that defines it. The one list of the public API.

@@ -13,6 +13,7 @@ PKG = Path(groanlab.__file__).parent
 LAYERS = {
     "groanlab.errors": 0, "groanlab.units": 0, "groanlab.atomic": 0, "groanlab.signal": 0,
     "groanlab.parallel": 0, "groanlab.progress": 0, "groanlab.jsonable": 0,
+    "groanlab.kernel_cache": 0,
     "groanlab.recording": 1,
     "groanlab.channels": 2, "groanlab.io": 2, "groanlab.models": 2, "groanlab.analysis": 2,
     "groanlab.engine": 3,
@@ -73,4 +74,4 @@ def test_package_init_imports_nothing_heavy():
     tree = ast.parse((PKG / "__init__.py").read_text(encoding="utf-8"))
     top_imports = [n for n in tree.body if isinstance(n, ast.Import | ast.ImportFrom)]
     names = {a.name for n in top_imports for a in n.names}
-    assert names <= {"annotations", "importlib", "Any"}, names
+    assert names <= {"annotations", "importlib", "Any", "kernel_cache"}, names
