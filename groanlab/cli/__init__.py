@@ -41,17 +41,6 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"error: {self.prog}: {message}\n")
 
 
-def _available_verbs() -> dict[str, object]:
-    mods = {}
-    for verb, modname in VERBS.items():
-        try:
-            mods[verb] = importlib.import_module(f"groanlab.cli.{modname}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"groanlab.cli.{modname}":
-                raise
-    return mods
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every available verb."""
     from groanlab import __version__
@@ -61,7 +50,8 @@ def build_parser() -> argparse.ArgumentParser:
         "oscillators, validate models against measurements."))
     parser.add_argument("--version", action="version", version=f"groanlab {__version__}")
     sub = parser.add_subparsers(dest="verb", metavar="VERB", parser_class=_Parser)
-    for verb, mod in _available_verbs().items():
+    for verb, modname in VERBS.items():
+        mod = importlib.import_module(f"groanlab.cli.{modname}")
         p = sub.add_parser(verb, help=mod.HELP, description=mod.HELP)
         mod.add_arguments(p)
         p.add_argument("--json", action="store_true",
