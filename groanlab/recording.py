@@ -588,6 +588,8 @@ def guess_role(name: str, unit: str = "") -> str | None:
         SI unit, used to tell accelerations from velocities when the name is vague.
     """
     low = name.lower()
+    if "covariance" in low:
+        return None  # e.g. an IMU's angular_velocity_covariance[0] is no disc_vel
     for role, pattern in _ROLE_PATTERNS:
         expected = _ROLE_UNITS.get(role)
         if expected and unit not in (*expected, *_RAW_UNITS):

@@ -152,6 +152,8 @@ def test_signals_and_recordings_pickle_for_worker_processes():
     ("pad vel", "m/s", "pad_vel"),
     ("Pad accel X", "V", "pad_accel"),   # raw output: the analysis asks for a calibration
     ("pad accel", "N", None),
+    ("/disc/imu:angular_velocity_covariance[0]", "", None),   # IMU covariance, not disc_vel
+    ("/pad/imu:linear_acceleration_covariance[0]", "", None),
 ])
 def test_guess_role_checks_the_unit(name, unit, role):
     assert guess_role(name, unit) == role
