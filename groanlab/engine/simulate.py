@@ -128,8 +128,12 @@ def simulate(model: Model, *, duration: float, fs: float, x0: Any = None,
     n, nc = model.n_dof, len(model.contacts)
     ns = math.floor(duration * fs + 1e-9) + 1
     t_end = (ns - 1) / fs
-    out_y, out_a = np.zeros((ns, 2 * n)), np.zeros((ns, n))
-    out_r, out_s = np.zeros((ns, nc)), np.zeros((ns, nc), dtype=np.int8)
+    try:
+        out_y, out_a = np.zeros((ns, 2 * n)), np.zeros((ns, n))
+        out_r, out_s = np.zeros((ns, nc)), np.zeros((ns, nc), dtype=np.int8)
+    except MemoryError:
+        raise ParameterError(f"duration = {duration:g} s at fs = {fs:g} Hz is {ns:,} samples: "
+                             "too many to hold in memory (shorten the run or lower fs)") from None
     ev = np.zeros((min(MAX_TRANSITIONS, 64 + int(duration * 20000)), 3))
     feat = np.zeros(N_FEATURES)
     no_section = np.zeros(2 * n)

@@ -92,3 +92,9 @@ def test_bad_run_settings_name_the_setting():
         gl.simulate(m, duration=1.0, fs=100.0, x0=[0.0])
     with pytest.raises(TypeError):
         gl.simulate(m, 1.0, 100.0)
+
+
+def test_a_run_too_long_for_memory_is_a_parameter_error():
+    m = gl.preset("minimal-1dof")  # 1e15 samples x 16 bytes: beyond any address space
+    with pytest.raises(gl.ParameterError, match="too many to hold in memory"):
+        gl.simulate(m, duration=1e12, fs=1000.0)
