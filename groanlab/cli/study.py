@@ -53,8 +53,15 @@ def human_summary(data: Mapping[str, Any]) -> str:
         lines.append(f"  {fmt(p['value']):>10}  {fmt(p['stick_slip_frequency_hz']):>10}  "
                      f"{fmt(p['stick_fraction'], digits=3):>7}  {fmt(p['mean_stick_s']):>10}  "
                      f"{fmt(p['amplitude']):>10}  {fmt(p['dominant_frequency_hz']):>10}"
-                     + ("" if p["stick_slip"] else "  (no stick-slip)"))
+                     + _row_note(p))
     return "\n".join(lines)
+
+
+def _row_note(point: Mapping[str, Any]) -> str:
+    """``(failed: why)`` for a run that failed, ``(no stick-slip)`` for one that slid."""
+    if point.get("error"):
+        return f"  (failed: {point['error']})"
+    return "" if point["stick_slip"] else "  (no stick-slip)"
 
 
 def run(args: argparse.Namespace) -> int:

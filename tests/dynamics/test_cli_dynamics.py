@@ -49,6 +49,14 @@ def test_lyapunov_json_and_study_table(capsys):
     assert "V" in capsys.readouterr().out
 
 
+def test_study_table_says_failed_not_no_stick_slip_when_a_run_fails(capsys):
+    # 1e12 s at the default rate cannot be held in memory: each run fails at once
+    assert main(["study", "minimal-1dof", "--sweep", "F=5:6:2", "--duration", "1e12",
+                 "--transient", "1", "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("(failed: duration = 1e+12 s") == 2 and "no stick-slip" not in out
+
+
 @pytest.mark.parametrize("argv, message", [
     (["stability", "nope"], "unknown preset"),
     (["stability", "minimal-1dof", "-o", "x.png"], "--map"),
