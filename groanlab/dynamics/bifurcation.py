@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 from groanlab.dynamics.convergence import check_period
 from groanlab.dynamics.runs import RunSettings, classify_run
@@ -51,8 +51,19 @@ def _one_value(job: tuple, *, settings: RunSettings, x0,
     return point
 
 
+class SweepJob(NamedTuple):
+    """One value of a sweep: the model's builder, friction law and parameter changes."""
+
+    rebuild: Callable
+    friction: str
+    params: Mapping[str, float]
+
+    def __repr__(self) -> str:  # names the failing value in parallel_map's errors
+        return ", ".join(f"{k}={v:g}" for k, v in self.params.items())
+
+
 def sweep_jobs(model: Model, name: str, values: Sequence[float],
-               fixed: Mapping[str, float] | None = None) -> list[tuple]:
+               fixed: Mapping[str, float] | None = None) -> list[SweepJob]:
     """Picklable per-value jobs ``(rebuild, friction, params)`` for a parameter sweep."""
     if model.rebuild is None:
         raise ParameterError(f"model {model.name!r} was not built from parameters; it cannot "
@@ -61,7 +72,7 @@ def sweep_jobs(model: Model, name: str, values: Sequence[float],
         raise ParameterError(f"model {model.name!r} has no parameter {name!r} (known: "
                              f"{', '.join(model.params)})")
     base = dict(fixed or {})
-    return [(model.rebuild, model.friction, {**base, name: float(v)}) for v in values]
+    return [SweepJob(model.rebuild, model.friction, {**base, name: float(v)}) for v in values]
 
 
 def bifurcation(model: Model, name: str, values: Sequence[float], *,

@@ -72,3 +72,17 @@ def test_bad_sweeps_raise():
         bifurcation(model, "nope", [1.0])
     with pytest.raises(ParameterError, match="mode"):
         bifurcation(model, "F", [1.0], mode="sideways")
+
+
+def _fail_for(job):
+    raise ParameterError("no periodic orbit")
+
+
+def test_a_failing_sweep_value_is_named_by_its_parameter_in_the_error():
+    from groanlab.dynamics.bifurcation import sweep_jobs
+    from groanlab.parallel import parallel_map
+
+    jobs = sweep_jobs(preset("minimal-1dof"), "F", [5.0, 6.0])
+    assert repr(jobs[1]) == "F=6"
+    with pytest.raises(ParameterError, match=r"^item 0 \(F=5\): no periodic orbit$"):
+        parallel_map(_fail_for, jobs, scheduler="serial", progress=None)
