@@ -68,6 +68,9 @@ def detect_format(path: str | os.PathLike, format: str | None = None) -> ModuleT
     with open(path, "rb") as fh:
         head = fh.read(SNIFF_BYTES)
     by_suffix = READERS.get(path.suffix.lower())
+    if by_suffix is None and path.suffix.lower() == ".toml":
+        raise FormatError(f"{path}: a TOML file (validation spec or model), not a recording; "
+                          "give the recording it names")
     if by_suffix is not None and by_suffix.sniff(head):
         return by_suffix
     for mod in FORMATS.values():

@@ -177,6 +177,13 @@ def test_wrong_suffix_is_read_by_content(made, tmp_path):
     assert rec.meta["format"] == name
 
 
+def test_a_spec_toml_given_as_recording_says_so(tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text('recording = "rig.csv"\n[model]\npreset = "minimal-1dof"\n')
+    with pytest.raises(groanlab.FormatError, match=r"spec\.toml: a TOML file .*not a recording"):
+        groanlab.read(spec)
+
+
 # ----------------------------------------------------------------- inspect == read
 def _versions(tmp_path: Path) -> dict[str, Path]:
     if "mcap" not in FORMATS or not hasattr(FORMATS["mcap"], "write"):
