@@ -22,6 +22,8 @@ _CONTACT_KEYS = {"a", "b", "v_drive", "normal_force", "law"}
 
 
 def _number(x: Any, values: Mapping[str, float], what: str) -> float:
+    if x is None:
+        raise ParameterError(f"{what}: missing (a number or a name in [params])")
     if isinstance(x, str):
         try:
             return float(values[x])

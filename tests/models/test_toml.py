@@ -85,6 +85,9 @@ def test_element_form_frames_and_errors(tmp_path):
     (tmp_path / "typo.toml").write_text(ELEMENTS.replace('k = "k"', 'k = "kk"'))
     with pytest.raises(ParameterError, match="'kk'"):
         gl.load_model(tmp_path / "typo.toml")
+    (tmp_path / "nomass.toml").write_text(ELEMENTS.replace("m = 5.0", "mass = 5.0"))
+    with pytest.raises(ParameterError, match=r"mass 'pad': m: missing \(a number"):
+        gl.load_model(tmp_path / "nomass.toml")
     (tmp_path / "junk.toml").write_text("name = [")
     with pytest.raises(GroanlabError, match="not a valid TOML"):
         gl.load_model(tmp_path / "junk.toml")
