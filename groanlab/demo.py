@@ -111,7 +111,10 @@ def run_demo(out: Path = DEFAULT_OUT, *, as_json: bool = False,
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise GroanlabError(f"--out {out}: exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise GroanlabError(f"--out {out}: cannot create the folder ({exc.strerror})") from None
     recordings = recordings_folder(out)
     done = []
     for step in steps(recordings, out):

@@ -52,6 +52,14 @@ def test_demo_refuses_a_file_as_output_folder(tmp_path, capsys):
     assert capsys.readouterr().err.startswith("error: --out")
 
 
+def test_demo_output_folder_that_cannot_be_made_is_a_one_line_error(tmp_path, capsys):
+    parent = tmp_path / "file"
+    parent.write_text("x")  # a folder under a file: NotADirectoryError from mkdir
+    assert main(["demo", "--out", str(parent / "sub")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --out") and "cannot create the folder" in err
+
+
 def test_bundled_rig_recordings_are_what_the_recipe_makes(tmp_path):
     """recordings/make_recordings.py regenerates the shipped files sample for sample."""
     write_examples(tmp_path)
