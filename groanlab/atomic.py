@@ -12,6 +12,35 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+from groanlab.errors import GroanlabError
+
+
+def make_folder(path: str | os.PathLike, *, output: str | os.PathLike | None = None) -> Path:
+    """Create the folder ``path`` and its parents (if missing) and return it.
+
+    Parameters
+    ----------
+    path : path-like
+        The folder.
+    output : path-like, optional
+        What the folder is for (an output file or option), named in the error.
+
+    Raises
+    ------
+    GroanlabError
+        The folder cannot be made: a file is in the way, no permission, ...
+    """
+    folder = Path(path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise GroanlabError(f"{output or folder}: cannot create the folder {folder} "
+                            "(a file is in the way)") from None
+    except OSError as exc:
+        raise GroanlabError(f"{output or folder}: cannot create the folder {folder} "
+                            f"({exc.strerror or exc})") from None
+    return folder
+
 
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
@@ -28,7 +57,7 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     ...     df.to_csv(tmp)
     """
     final = Path(path)
-    final.parent.mkdir(parents=True, exist_ok=True)
+    make_folder(final.parent, output=final)
     fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
     os.close(fd)
     tmp_path = Path(tmp)

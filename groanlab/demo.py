@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from groanlab.atomic import make_folder
 from groanlab.cli import main as cli_main
 from groanlab.errors import GroanlabError
 from groanlab.examples import SPECS, write_examples
@@ -111,10 +112,7 @@ def run_demo(out: Path = DEFAULT_OUT, *, as_json: bool = False,
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise GroanlabError(f"--out {out}: exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise GroanlabError(f"--out {out}: cannot create the folder ({exc.strerror})") from None
+    make_folder(out, output="--out")
     recordings = recordings_folder(out)
     done = []
     for step in steps(recordings, out):

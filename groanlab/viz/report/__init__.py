@@ -20,7 +20,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from groanlab.atomic import atomic_open
+from groanlab.atomic import atomic_open, make_folder
 from groanlab.errors import GroanlabError
 from groanlab.jsonable import to_jsonable
 from groanlab.recording import Recording
@@ -38,8 +38,7 @@ def _output_dir(out_dir: str | os.PathLike) -> Path:
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise GroanlabError(f"--report {out}: exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
-    return out
+    return make_folder(out, output="--report")
 
 
 def report_dir(out_dir: str | os.PathLike, name: str) -> Path:
