@@ -111,6 +111,8 @@ def read(path: str | os.PathLike, *, format: str | None = None,
     Recording
     """
     path = Path(path)
+    if t_from is not None and t_to is not None and t_to < t_from:
+        raise GroanlabError(f"time window --from {t_from:g} s is after --to {t_to:g} s")
     mod = detect_format(path, format)
     if format is not None:
         _check_input(path)

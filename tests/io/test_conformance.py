@@ -177,6 +177,12 @@ def test_wrong_suffix_is_read_by_content(made, tmp_path):
     assert rec.meta["format"] == name
 
 
+def test_a_window_ending_before_it_starts_is_refused_for_every_format(made):
+    _name, path = made
+    with pytest.raises(groanlab.GroanlabError, match=r"--from 0\.3 s is after --to 0\.1 s"):
+        groanlab.read(path, t_from=0.3, t_to=0.1)
+
+
 def test_a_spec_toml_given_as_recording_says_so(tmp_path):
     spec = tmp_path / "spec.toml"
     spec.write_text('recording = "rig.csv"\n[model]\npreset = "minimal-1dof"\n')
