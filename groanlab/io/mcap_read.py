@@ -175,6 +175,8 @@ def read_mcap(path: str | os.PathLike, *, channels: list[str] | None = None,
             known = _available_names(path)
             raise ChannelError(f"{what}: no channel {missing[0]!r} (channels: "
                                f"{_first_few(known, ', ', limit=100) or 'none'})")
+    if not len(rec) and not session.whole_file and (t_from, t_to) != (0.0, 0.0):
+        _check_window_has_samples(path, t_from, t_to)
     _check_readable(session, rec)
     if channels is not None:
         rec = rec.select(channels)
@@ -184,6 +186,17 @@ def read_mcap(path: str | os.PathLike, *, channels: list[str] | None = None,
     return rec.window(t_from, t_to).replace(mcap=stats,
                                             warnings=[*rec.meta.get("warnings", []),
                                                       *layout.damage])
+
+
+def _check_window_has_samples(path: str | os.PathLike, t_from: float | None,
+                              t_to: float | None) -> None:
+    """ChannelError when the file has numeric channels but none in the window (s)."""
+    names = _available_names(path)
+    if names and not names[0].startswith("none readable"):
+        lo = "start" if t_from is None else f"{t_from:g} s"
+        hi = "end" if t_to is None else f"{t_to:g} s"
+        raise ChannelError(f"{path}: no samples in the time window {lo} .. {hi} "
+                           f"(the file has channels: {_first_few(names, ', ')})")
 
 
 def _available_names(path: str | os.PathLike) -> list[str]:

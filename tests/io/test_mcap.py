@@ -240,6 +240,14 @@ def test_time_window_reads_only_overlapping_chunks(tmp_path):
     assert sig.t0 == pytest.approx(2.0) and sig.n == 5001 and sig.fs == 10_000.0
 
 
+def test_a_window_after_the_end_says_so_not_no_numeric_channels(tmp_path):
+    path = tmp_path / "short.mcap"
+    mcap.write(_uniform_recording(n=1000), path)  # 0.1 s at 10 kHz
+    with pytest.raises(GroanlabError, match=r"no samples in the time window 10 s \.\. 20 s "
+                                            r"\(the file has channels: /groanlab/batch:"):
+        mcap.read(path, t_from=10.0, t_to=20.0)
+
+
 def test_channel_selection_decodes_only_its_topics(imu_file, tmp_path):
     rec = _uniform_recording(n=1000)
     path = tmp_path / "two.mcap"
