@@ -14,7 +14,8 @@ DEFAULT_RUN = (2.0, 10000.0)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    """``MODEL``, ``--set``, ``--friction``, ``--duration``, ``--fs``, ``--transient``, ``-o``."""
+    """``MODEL``, ``--set``, ``--friction``, ``--duration``, ``--fs``, ``--transient``,
+    ``--method``, ``--rtol``, ``--atol``, ``-o``."""
     p.add_argument("model", metavar="PRESET|MODEL.toml",
                    help="a preset name (groanlab models lists them) or a TOML model file")
     add_set_args(p)
@@ -29,6 +30,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         f"{DEFAULT_RUN[1]:g} Hz for TOML models); events are located exactly")
     p.add_argument("--transient", type=float, default=None, metavar="S",
                    help="initial time left out of the features (default: a quarter of --duration)")
+    p.add_argument("--method", choices=("auto", "dopri5", "rodas5p"), default="auto",
+                   help="integrator: auto (Dormand-Prince, Rodas5P where a smooth law makes "
+                        "the run stiff), dopri5, or rodas5p (smooth laws only)")
+    p.add_argument("--rtol", type=float, default=None, metavar="TOL",
+                   help="relative tolerance of the integrator (default 1e-8)")
+    p.add_argument("--atol", type=float, default=None, metavar="TOL",
+                   help="absolute tolerance in SI state units (default 1e-12)")
     p.add_argument("-o", "--output", metavar="OUT", default=None,
                    help="write the simulated recording (.csv, .mcap ...) via groanlab.write")
 
@@ -49,7 +57,9 @@ def result(model, rec, *, duration: float, fs: float, transient: float,
     sim = rec.meta["simulation"]
     return {"model": model.name, "friction": model.friction, "params": dict(model.params),
             "conditions": model.conditions(), "duration_s": duration, "fs_hz": fs,
-            "transient_s": transient, **sim["features"], "steps": sim["steps"],
+            "transient_s": transient, **sim["features"], "method": sim["method"],
+            "rtol": sim["rtol"], "atol": sim["atol"], "steps": sim["steps"],
+            "rodas_steps": sim["rodas_steps"], "rejected_steps": sim["rejected_steps"],
             "rhs_evaluations": sim["rhs_evaluations"], "output": output}
 
 
@@ -58,12 +68,15 @@ def human(d: Mapping[str, Any]) -> str:
     cond = d["conditions"]
     return "\n".join([
         f"{d['model']} ({d['friction']}), {fmt(d['duration_s'], 's')} at {fmt(d['fs_hz'], 'Hz')}",
+        f"  features after         {fmt(d['transient_s'], 's')} (transient left out)",
         f"  normal force           {fmt(cond.get('normal_force'), 'N')}",
         f"  sliding speed          {fmt(cond.get('sliding_speed'), 'm/s')}",
         f"  stick-slip frequency   {fmt(d['stick_slip_frequency_hz'], 'Hz')}",
         f"  stick fraction         {fmt(d['stick_fraction'])}",
         f"  stick phases           {d['n_stick_phases']}",
         f"  dominant frequency     {fmt(d['dominant_frequency_hz'], 'Hz')} (rel_vel)",
+        f"  integrator             {d['method']}, {d['steps']} steps "
+        f"({d['rodas_steps']} Rodas5P), rtol {d['rtol']:g}",
         f"  written                {d['output'] or '-'}",
     ])
 
@@ -71,6 +84,7 @@ def human(d: Mapping[str, Any]) -> str:
 def run(args: argparse.Namespace) -> int:
     """Simulate, optionally write the recording, print the features."""
     from groanlab.engine.simulate import simulate
+    from groanlab.errors import ParameterError
     from groanlab.io import write
     from groanlab.models.presets import PRESETS
 
@@ -80,7 +94,12 @@ def run(args: argparse.Namespace) -> int:
     duration = run_duration if args.duration is None else args.duration
     fs = run_fs if args.fs is None else args.fs
     transient = duration / 4 if args.transient is None else args.transient
-    rec = simulate(model, duration=duration, fs=fs, transient=transient)
+    tolerances = {k: v for k, v in (("rtol", args.rtol), ("atol", args.atol)) if v is not None}
+    for name, value in tolerances.items():
+        if not (value > 0 and value < 1):
+            raise ParameterError(f"--{name} {value:g} must be > 0 and < 1")
+    rec = simulate(model, duration=duration, fs=fs, transient=transient, method=args.method,
+                   **tolerances)
     output = None
     if args.output:
         output = str(write(rec, args.output))

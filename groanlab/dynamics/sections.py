@@ -23,7 +23,15 @@ import numpy as np
 from groanlab.dynamics.poincare import local_maxima
 from groanlab.engine.arrays import model_arrays
 from groanlab.engine.kernel import F_SECTIONS, F_STATUS, N_FEATURES, STATUS_OK, integrate
-from groanlab.engine.simulate import ATOL, MAX_STEPS, RTOL, check_run, initial_state
+from groanlab.engine.simulate import (
+    ATOL,
+    MAX_STEPS,
+    METHODS,
+    RTOL,
+    check_run,
+    initial_state,
+    resolve_method,
+)
 from groanlab.errors import GroanlabError, ParameterError
 from groanlab.models.lumped import Model
 
@@ -123,7 +131,8 @@ def _run(model: Model, y0: np.ndarray, duration: float, transient: float, fs: fl
     out_r, out_s = np.zeros((n_out, nc)), np.zeros((n_out, nc), dtype=np.int8)
     sec = np.zeros((MAX_SECTION_POINTS if np.any(secn) else 0, 2 * n + 1))
     feat = np.zeros(N_FEATURES)
-    integrate(A, y0, duration, float(fs), float(rtol), float(atol), np.inf, MAX_STEPS,
+    method = METHODS[resolve_method(model)][0]
+    integrate(A, y0, duration, float(fs), float(rtol), float(atol), np.inf, MAX_STEPS, method,
               float(transient), out_y, out_a, out_r, out_s, np.zeros((0, 3)), secn, 0.0,
               int(direction), sec, feat)
     if int(feat[F_STATUS]) != STATUS_OK:

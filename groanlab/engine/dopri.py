@@ -65,7 +65,7 @@ def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _smooth_field(MiK, MiC, a0, MiB, W, vd, N, law, coef, z, K, s, R):
+def smooth_field(MiK, MiC, a0, MiB, W, vd, N, law, coef, z, K, s, R):
     """Stage ``s`` of :func:`smooth_step`: :func:`accel` with every contact in mode 0."""
     n = a0.size
     for j in range(vd.size):
@@ -100,7 +100,7 @@ def smooth_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, ynew, err, 
             for r in range(s):
                 acc_i += _A[s, r] * K[r, i]
             ynew[i] = y[i] + h * acc_i
-        _smooth_field(MiK, MiC, a0, MiB, W, vd, N, law, coef, ynew, K, s, R)
+        smooth_field(MiK, MiC, a0, MiB, W, vd, N, law, coef, ynew, K, s, R)
     for i in range(m):
         e = 0.0
         for s in range(7):
@@ -137,3 +137,25 @@ def dense(y0, Q, h, theta, out):
     for i in range(y0.size):
         out[i] = y0[i] + h * theta * (Q[i, 0] + theta * Q[i, 1] + t2 * Q[i, 2]
                                       + t2 * theta * Q[i, 3])
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def stiffness_ratio(K):
+    """``h rho`` of the last step: Hairer's estimate of the stiffness met (DOPRI5's ``iasti``).
+
+    ``rho = |f(y7) - f(y6)| / |y7 - y6|`` from the last two stages, both at ``t + h``
+    (E. Hairer, G. Wanner, *Solving ODEs II*, sec. IV.2): about the largest eigenvalue
+    magnitude the step has met; ``h rho`` near the stability boundary (3.3) means the
+    step is limited by stability, not by accuracy.
+    """
+    num = den = 0.0
+    for i in range(K.shape[1]):
+        d = K[6, i] - K[5, i]
+        num += d * d
+        dy = 0.0
+        for s in range(6):
+            dy += (_A[6, s] - _A[5, s]) * K[s, i]
+        den += dy * dy
+    if den == 0.0:
+        return 0.0
+    return math.sqrt(num / den)

@@ -23,11 +23,13 @@ from groanlab.engine.kernel import F_SECTIONS, F_STATUS, N_FEATURES, integrate
 from groanlab.engine.simulate import (
     ATOL,
     MAX_STEPS,
+    METHODS,
     RTOL,
     _check_status,
     check_run,
     features_from_vector,
     initial_state,
+    resolve_method,
 )
 from groanlab.errors import ParameterError
 from groanlab.models.lumped import Model
@@ -72,7 +74,7 @@ def _section(model: Model, section: Section | Mapping[str, Any] | None) -> Secti
 def simulate_sections(model: Model, *, duration: float, transient: float = 0.0,
                       section: Section | Mapping[str, Any] | None = None, x0: Any = None,
                       max_points: int = 100_000, rtol: float = RTOL,
-                      atol: float = ATOL) -> dict[str, Any]:
+                      atol: float = ATOL, method: str = "auto") -> dict[str, Any]:
     """Section crossings after ``transient`` of one run of ``duration`` seconds.
 
     Parameters
@@ -87,6 +89,11 @@ def simulate_sections(model: Model, *, duration: float, transient: float = 0.0,
         Initial state (default at rest).
     max_points : int
         Crossings kept (later ones are counted, not stored).
+    rtol, atol : float
+        Integrator tolerances.
+    method : str
+        ``"auto"``, ``"dopri5"`` or ``"rodas5p"``
+        (:func:`~groanlab.engine.simulate.resolve_method`).
 
     Returns
     -------
@@ -96,7 +103,7 @@ def simulate_sections(model: Model, *, duration: float, transient: float = 0.0,
     """
     result = simulate_ensemble(model, param=None, values=[None], duration=duration,
                                transient=transient, section=section, x0=x0,
-                               max_points=max_points, rtol=rtol, atol=atol)
+                               max_points=max_points, rtol=rtol, atol=atol, method=method)
     pts = result["sections"][0]
     return {"t": pts[:, 0], "states": pts[:, 1:], "n_crossings": result["n_crossings"][0],
             "features": {k: v[0] for k, v in result["features"].items()},
@@ -109,12 +116,13 @@ def _stack(models: Sequence[Model]) -> ModelArrays:
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
-def _run_all(S, y0, t_end, rtol, atol, max_steps, t_record, secn, secc, secdir, secs, feats):
+def _run_all(S, y0, t_end, rtol, atol, max_steps, method, t_record, secn, secc, secdir, secs,
+             feats):
     n2 = y0.shape[1]
     for r in numba.prange(y0.shape[0]):
         A = ModelArrays(S.Mi[r], S.MiK[r], S.MiC[r], S.a0[r], S.MiB[r], S.W[r], S.vd[r],
                         S.N[r], S.law[r], S.coef[r], S.mu0[r], S.thr[r], S.switch[r])
-        integrate(A, y0[r], t_end, 1.0, rtol, atol, np.inf, max_steps, t_record,
+        integrate(A, y0[r], t_end, 1.0, rtol, atol, np.inf, max_steps, method, t_record,
                   np.zeros((0, n2)), np.zeros((0, n2 // 2)), np.zeros((0, S.W.shape[1])),
                   np.zeros((0, S.W.shape[1]), dtype=np.int8), np.zeros((0, 3)),
                   secn, secc, secdir, secs[r], feats[r])
@@ -124,7 +132,7 @@ def simulate_ensemble(model: Model, *, param: str | None, values: Sequence[Any],
                       duration: float, transient: float = 0.0,
                       section: Section | Mapping[str, Any] | None = None, x0: Any = None,
                       max_points: int = 1000, rtol: float = RTOL,
-                      atol: float = ATOL) -> dict[str, Any]:
+                      atol: float = ATOL, method: str = "auto") -> dict[str, Any]:
     """One run per value of ``param``, in parallel; features and section points per run.
 
     Parameters
@@ -137,7 +145,7 @@ def simulate_ensemble(model: Model, *, param: str | None, values: Sequence[Any],
         Parameter values (or ``None`` entries with ``param=None``).
     duration, transient : float
         Simulated time and the part excluded from features and sections (s).
-    section, x0, max_points, rtol, atol
+    section, x0, max_points, rtol, atol, method
         As :func:`simulate_sections` (``max_points`` per run).
 
     Returns
@@ -157,7 +165,8 @@ def simulate_ensemble(model: Model, *, param: str | None, values: Sequence[Any],
     y0 = np.stack([initial_state(m, x0) for m in models])
     secs = np.zeros((len(models), max(int(max_points), 1), 1 + 2 * model.n_dof))
     feats = np.zeros((len(models), N_FEATURES))
-    _run_all(S, y0, float(duration), float(rtol), float(atol), MAX_STEPS, float(transient),
+    code = METHODS[resolve_method(model, method)][0]
+    _run_all(S, y0, float(duration), float(rtol), float(atol), MAX_STEPS, code, float(transient),
              sec.normal, sec.offset, sec.direction, secs, feats)
     for m, f in zip(models, feats):
         if f[F_STATUS] != 0:

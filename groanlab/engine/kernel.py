@@ -23,20 +23,38 @@ from groanlab.engine.contacts import (
     EV_SLIP,
     EV_SMOOTH,
     EV_STICK,
-    accel,
+    accel_on,
     contact_event,
     forces,
     project_stuck,
     sample_flags,
     settle_modes,
 )
-from groanlab.engine.dopri import dense, dopri_step, error_norm, interpolant, smooth_step
+from groanlab.engine.dopri import (
+    dense,
+    dopri_step,
+    error_norm,
+    interpolant,
+    smooth_step,
+    stiffness_ratio,
+)
+from groanlab.engine.rodas import STAGES, rodas_interpolant, rodas_step, spectral_radius_step
 
 #: Indices of the feature vector written by :func:`integrate`.
 F_STICK_TIME, F_RECORDED, F_ONSETS, F_FIRST_ONSET, F_LAST_ONSET, F_VMIN, F_VMAX = range(7)
-F_STEPS, F_REJECTED, F_RHS, F_STATUS, F_TRANSITIONS, F_SECTIONS = range(7, 13)
-N_FEATURES = 13
+F_STEPS, F_REJECTED, F_RHS, F_STATUS, F_TRANSITIONS, F_SECTIONS, F_STIFF_STEPS = range(7, 14)
+N_FEATURES = 14
 STATUS_OK, STATUS_STEP_UNDERFLOW, STATUS_MAX_STEPS = 0, 1, 2
+#: Integration methods of :func:`integrate` (``method``).
+METHOD_DOPRI, METHOD_RODAS, METHOD_AUTO = 0, 1, 2
+#: Method switch of METHOD_AUTO: Dormand-Prince -> Rodas5P after STIFF_STEPS accepted
+#: steps with ``h rho`` above STIFF_HR (the step is stability-bound; Hairer's DOPRI5
+#: test, its count reset by STEADY_STEPS steps in a row below), back after CALM_STEPS
+#: Rodas5P steps in a row with ``h rho`` below CALM_HR (an explicit step of that size is
+#: well inside its stability region).
+STIFF_HR, STIFF_STEPS, STEADY_STEPS = 3.0, 15, 6
+CALM_HR, CALM_STEPS = 1.5, 10
+RADIUS_EVERY = 4
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -85,7 +103,7 @@ def _root(A, j, kind, y0, Q, h, mode, secn, secc, lo, glo, hi, ghi, ytmp, acc, R
 
 
 @numba.njit(cache=True, error_model="numpy")
-def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
+def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_record,
               out_y, out_a, out_r, out_s, ev, secn, secc, secdir, sec, feat):
     """Integrate from t = 0 to ``t_end`` (s); outputs at ``k / fs`` while ``out_*`` have room.
 
@@ -103,6 +121,11 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
         Largest step (s).
     max_steps : int
         Give up (status 2) after this many steps.
+    method : int
+        :data:`METHOD_DOPRI`; for a model whose contacts all use smooth laws (else
+        ignored) also :data:`METHOD_RODAS` (Rodas5P, :mod:`~groanlab.engine.rodas`) or
+        :data:`METHOD_AUTO`, which switches between the two where the trajectory turns
+        stiff (stick phases) and back (see ``STIFF_*``), as LSODA does between Adams and BDF.
     t_record : float
         Features and sections are collected for ``t >= t_record`` (s).
     out_y, out_a, out_r, out_s : ndarray
@@ -124,7 +147,11 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
     y = y0.copy()
     ynew, err, ytmp, yend = np.empty(n2), np.empty(n2), np.empty(n2), np.empty(n2)
     f0, f1 = np.empty(n2), np.empty(n2)
-    K = np.empty((7, n2))
+    K = np.empty((STAGES, n2))
+    F = np.empty((STAGES, n2))
+    G = np.empty((n, n))
+    piv = np.zeros(n, dtype=np.int64)
+    bv = np.empty(n)
     Q = np.empty((n2, 4))
     acc, R = np.empty(n), np.empty(nc)
     gain = np.zeros((nc, n))
@@ -137,6 +164,12 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
     feat[F_FIRST_ONSET] = feat[F_LAST_ONSET] = np.nan
     use_sec = np.any(secn != 0.0)
     all_smooth = not np.any(A.switch != 0)
+    rodas = all_smooth and method == METHOD_RODAS  # the method of the next step
+    auto = all_smooth and method == METHOD_AUTO
+    n_stiff = n_steady = n_calm = stiff_steps = stiff_steps_total = 0
+    p_iter, Jp = np.empty(n2), np.empty(n2)
+    for i in range(n2):
+        p_iter[i] = (1.0 + 0.1 * i) / math.sqrt(n2 * (1.0 + 0.1 * n2) ** 2)
     # bound once: a field read in the loop costs a reference-count pair
     MiK, MiC, a0, MiB, W, vd, N, law, coef, thr = (A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N,
                                                    A.law, A.coef, A.thr)
@@ -160,6 +193,7 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
     h = 0.01 * d0 / d1 if d0 > 1e-5 and d1 > 1e-5 else 1e-6
     h = min(h, h_max, t_end)
     steps = rejected = 0
+    just_rejected = False
     status = STATUS_OK
     while t < t_end:
         if steps >= max_steps:
@@ -169,16 +203,28 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
         if h <= 1e-14 * max(1.0, t):
             status = STATUS_STEP_UNDERFLOW
             break
-        if all_smooth:
-            smooth_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, ynew, err, f1, R)
+        if rodas:
+            regular = rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, F, G,
+                                 piv, ytmp, bv, ynew, err, f1, R)
+            n_rhs += STAGES
+            steps += 1
+            if not regular:  # singular stage matrix: a smaller step
+                rejected += 1
+                h *= 0.25
+                continue
         else:
-            dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain)
-        n_rhs += 6
-        steps += 1
+            if all_smooth:
+                smooth_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, ynew, err,
+                            f1, R)
+            else:
+                dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain)
+            n_rhs += 6
+            steps += 1
         e = error_norm(err, y, ynew, rtol, atol)
         if e > 1.0:
             rejected += 1
             h *= max(0.2, 0.9 * e ** -0.2)
+            just_rejected = True
             continue
         have_q = False
         # --- switching events of the switch-law contacts
@@ -203,7 +249,7 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
             hit = (ga > 0.0 and gb <= 0.0) if kind == EV_SLIP else (ga >= 0.0 and gb < 0.0)
             if hit:
                 if not have_q:
-                    interpolant(K, Q)
+                    _interpolant(rodas, K, y, ynew, h, Q)
                     have_q = True
                 th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, ga, 1.0, gb,
                            ytmp, acc, R, gain)
@@ -243,7 +289,7 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
             if is_sec and secdir != 0 and up != (secdir > 0):
                 continue
             if not have_q:
-                interpolant(K, Q)
+                _interpolant(rodas, K, y, ynew, h, Q)
                 have_q = True
             th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, g0[j], th_end, g1[j],
                        ytmp, acc, R, gain)
@@ -262,11 +308,12 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
                     stuck_since = _stick_time(feat, stuck_since, t_x, onset, t_record)
         # --- outputs on the dense output of this step
         if not have_q and k_out < ns_out and k_out / fs <= t_hi + 1e-12 * t_hi:
-            interpolant(K, Q)
+            _interpolant(rodas, K, y, ynew, h, Q)
             have_q = True
         while k_out < ns_out and k_out / fs <= t_hi + 1e-12 * t_hi:
             dense(y, Q, h, (k_out / fs - t) / h, ytmp)
-            k_out = _emit(A, ytmp, mode, k_out, out_y, out_a, out_r, out_s, acc, R, gain)
+            k_out = _emit_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, thr, ytmp, mode, k_out,
+                             out_y, out_a, out_r, out_s, acc, R, gain)
         if j_ev >= 0:
             # redo the step exactly up to the event, then switch the contact's mode
             dopri_step(A, y, f0, th_ev * h, mode, K, ynew, err, f1, acc, R, gain)
@@ -295,7 +342,34 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
             for i in range(n2):
                 y[i] = ynew[i]
                 f0[i] = f1[i]
-            h *= min(10.0, 0.9 * e ** -0.2) if e > 0.0 else 10.0
+            if rodas:
+                stiff_steps += 1
+            if auto:  # method switch on the accepted step of size h
+                if rodas:
+                    rho = spectral_radius_step(MiK, MiC, MiB, W, vd, N, law, coef, y, p_iter,
+                                               Jp)
+                    n_calm = n_calm + 1 if h * rho < CALM_HR else 0
+                    if n_calm >= CALM_STEPS:
+                        rodas, n_calm, n_stiff = False, 0, 0
+                else:
+                    hr = stiffness_ratio(K)
+                    if stiff_steps_total % RADIUS_EVERY == 0:  # Hairer's test misses stiffness
+                        # at round-off level (tight atol): the Jacobian's radius as well
+                        hr = max(hr, h * spectral_radius_step(MiK, MiC, MiB, W, vd, N, law,
+                                                              coef, y, p_iter, Jp))
+                    stiff_steps_total += 1
+                    if hr > STIFF_HR:
+                        n_stiff, n_steady = n_stiff + 1, 0
+                    else:
+                        n_steady += 1
+                        if n_steady >= STEADY_STEPS:
+                            n_stiff = 0
+                    if n_stiff >= STIFF_STEPS:
+                        rodas, n_calm, n_stiff = True, 0, 0
+            # no growth right after a rejection (Hairer & Wanner's DOPRI5)
+            fac = min(10.0, 0.9 * e ** -0.2) if e > 0.0 else 10.0
+            h *= min(fac, 1.0) if just_rejected else fac
+            just_rejected = False
         if t >= t_record and nc > 0:
             vr = vd[0]
             for k in range(n):
@@ -309,19 +383,35 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, t_record,
     feat[F_RECORDED] = max(t - t_record, 0.0)
     feat[F_STEPS], feat[F_REJECTED], feat[F_RHS] = steps, rejected, n_rhs
     feat[F_STATUS], feat[F_TRANSITIONS], feat[F_SECTIONS] = status, n_ev, n_sec
+    feat[F_STIFF_STEPS] = stiff_steps
     return k_out
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _interpolant(rodas, K, y, ynew, h, Q):
+    """Dense-output coefficients ``Q`` of the last step of either method."""
+    if rodas:
+        rodas_interpolant(K, y, ynew, h, Q)
+    else:
+        interpolant(K, Q)
 
 
 @numba.njit(cache=True, error_model="numpy")
 def _emit(A, y, mode, k, out_y, out_a, out_r, out_s, acc, R, gain):
-    """Store state, accelerations, forces and stick flags at output ``k``; return ``k + 1``.
+    """Store state, accelerations, forces and stick flags at output ``k``; return ``k + 1``."""
+    return _emit_on(A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N, A.law, A.coef, A.thr, y, mode,
+                    k, out_y, out_a, out_r, out_s, acc, R, gain)
 
-    Row copies are loops and the fields are read once (a slice assignment or a field
-    read per contact costs more than the forces themselves).
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _emit_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, thr, y, mode, k, out_y, out_a, out_r,
+             out_s, acc, R, gain):
+    """:func:`_emit` on the model's arrays bound once by the caller (inlined in the loop).
+
+    Row copies are loops (a slice assignment costs more than the forces themselves).
     """
     n = acc.size
-    accel(A, y, mode, acc, R, gain)
-    W, vd, thr = A.W, A.vd, A.thr
+    accel_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, mode, acc, R, gain)
     for i in range(y.size):
         out_y[k, i] = y[i]
     for i in range(n):

@@ -25,9 +25,13 @@ from groanlab.engine.kernel import (
     F_STATUS,
     F_STEPS,
     F_STICK_TIME,
+    F_STIFF_STEPS,
     F_TRANSITIONS,
     F_VMAX,
     F_VMIN,
+    METHOD_AUTO,
+    METHOD_DOPRI,
+    METHOD_RODAS,
     N_FEATURES,
     STATUS_OK,
     integrate,
@@ -41,6 +45,36 @@ from groanlab.signal import spectral
 RTOL, ATOL = 1e-8, 1e-12
 MAX_STEPS = 50_000_000
 MAX_TRANSITIONS = 1_000_000
+#: Integration methods (``method=``): name -> (kernel code, description).
+METHODS = {
+    "auto": (METHOD_AUTO, "Dormand-Prince 5(4), Rodas5P where stiff"),
+    "dopri5": (METHOD_DOPRI, "Dormand-Prince 5(4)"),
+    "rodas5p": (METHOD_RODAS, "Rosenbrock Rodas5P"),
+}
+
+
+def resolve_method(model: Model, method: str = "auto") -> str:
+    """The integration method a run of ``model`` uses: ``"auto"``, ``"dopri5"`` or ``"rodas5p"``.
+
+    ``"auto"`` (the default): for a model whose contacts all use smooth laws (or that has
+    none), the kernel runs Dormand-Prince and switches to Rodas5P (linearly implicit,
+    L-stable) where the steps become stability-bound -- the stick phases, where the steep
+    slope of the law through ``v_rel = 0`` makes the system stiff -- and back when they
+    are not
+    (:mod:`groanlab.engine.kernel`, ``STIFF_*``). A model with a switch law (Coulomb,
+    Stribeck) always runs Dormand-Prince with the exact switch model, so ``"auto"``
+    resolves to ``"dopri5"`` there and ``"rodas5p"`` is refused.
+    """
+    if method not in METHODS:
+        raise ParameterError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
+    smooth = all(c.law_kind == "smooth" for c in model.contacts)
+    if method == "auto":
+        return "auto" if smooth else "dopri5"
+    if method == "rodas5p" and not smooth:
+        raise ParameterError(f"method rodas5p needs smooth friction laws on every contact; "
+                             f"model {model.name!r} uses {model.friction!r} (exact stick: "
+                             "method dopri5 or auto)")
+    return method
 
 
 def check_run(*, duration: float, fs: float | None = None, transient: float = 0.0) -> None:
@@ -95,7 +129,7 @@ def _check_status(model: Model, feat: np.ndarray) -> None:
 
 def simulate(model: Model, *, duration: float, fs: float, x0: Any = None,
              transient: float = 0.0, rtol: float = RTOL, atol: float = ATOL,
-             h_max: float | None = None) -> Recording:
+             h_max: float | None = None, method: str = "auto") -> Recording:
     """Simulate ``model`` from ``x0`` (default: at rest) for ``duration`` seconds.
 
     Parameters
@@ -114,6 +148,9 @@ def simulate(model: Model, *, duration: float, fs: float, x0: Any = None,
         Integrator tolerances.
     h_max : float, optional
         Largest integration step (s).
+    method : str
+        ``"auto"`` (default), ``"dopri5"`` or ``"rodas5p"`` (:func:`resolve_method`).
+        ``meta["simulation"]`` records it and the number of Rodas5P steps.
 
     Returns
     -------
@@ -123,6 +160,7 @@ def simulate(model: Model, *, duration: float, fs: float, x0: Any = None,
         ``sliding_speed`` m/s), ``simulation`` (features, transitions, statistics).
     """
     check_run(duration=duration, fs=fs, transient=transient)
+    method = resolve_method(model, method)
     A = model_arrays(model)
     y0 = initial_state(model, x0)
     n, nc = model.n_dof, len(model.contacts)
@@ -138,11 +176,11 @@ def simulate(model: Model, *, duration: float, fs: float, x0: Any = None,
     feat = np.zeros(N_FEATURES)
     no_section = np.zeros(2 * n)
     integrate(A, y0, t_end, float(fs), float(rtol), float(atol),
-              float(h_max) if h_max else np.inf, MAX_STEPS, float(transient),
+              float(h_max) if h_max else np.inf, MAX_STEPS, METHODS[method][0], float(transient),
               out_y, out_a, out_r, out_s, ev, no_section, 0.0, 0, np.zeros((0, 2 * n + 1)), feat)
     _check_status(model, feat)
     n_ev = min(int(feat[F_TRANSITIONS]), ev.shape[0])
-    signals = _channels(model, out_y, out_a, out_r, out_s, float(fs))
+    signals = _channels(model, out_y, out_a, out_r, out_s, float(fs), METHODS[method][1])
     info = features_from_vector(feat)
     rel = next((s for s in signals if s.role == "rel_vel"), None)
     info["dominant_frequency_hz"] = dominant_frequency(rel, transient) if rel else float("nan")
@@ -151,7 +189,8 @@ def simulate(model: Model, *, duration: float, fs: float, x0: Any = None,
         "transitions": {"t": ev[:n_ev, 0].copy(), "contact": ev[:n_ev, 1].astype(int),
                         "stick_onset": ev[:n_ev, 2] > 0},
         "steps": int(feat[F_STEPS]), "rejected_steps": int(feat[F_REJECTED]),
-        "rhs_evaluations": int(feat[F_RHS]), "rtol": rtol, "atol": atol,
+        "rodas_steps": int(feat[F_STIFF_STEPS]),
+        "rhs_evaluations": int(feat[F_RHS]), "method": method, "rtol": rtol, "atol": atol,
         "transient_s": transient, "x0": y0.tolist(),
     }
     meta = {"source": f"groanlab.simulate({model.name})", "format": "simulation",
@@ -170,11 +209,11 @@ def dominant_frequency(sig: Signal, transient: float) -> float:
     return spectral.dominant_frequency(f, S)
 
 
-def _channels(model: Model, Y, Acc, Rf, St, fs: float) -> list[Signal]:
+def _channels(model: Model, Y, Acc, Rf, St, fs: float, method: str) -> list[Signal]:
     n = model.n_dof
     Q, V = Y[:, :n], Y[:, n:]
     signals = []
-    history = (f"simulated: {model.name} ({model.friction}), Dormand-Prince 5(4)",)
+    history = (f"simulated: {model.name} ({model.friction}), {method}",)
     for name, s in model.sensors.items():
         values = Q @ s.q + V @ s.v + Acc @ s.a + Rf @ s.force + s.offset
         meta = {"role": s.role} if s.role else {}

@@ -89,6 +89,11 @@ class Contact:
         return law_spec(self.law).coefficients(self.coefficients)
 
     @property
+    def law_kind(self) -> str:
+        """How the law treats stick: ``"switch"``, ``"smooth"`` or ``"state"`` (LawSpec.kind)."""
+        return law_spec(self.law).kind
+
+    @property
     def stick_threshold(self) -> float:
         """|v_rel| below which a smooth law counts as stuck (0: switch-model state)."""
         return law_spec(self.law).stick_threshold(self.packed_coefficients)
