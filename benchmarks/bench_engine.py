@@ -2,11 +2,15 @@
 
 Run: ``python benchmarks/bench_engine.py [--runs 1000] [--ensemble-duration 2]``
 
-1. Per trajectory, ``wei-4dof`` (0.2 s) and a 1-DOF stick-slip oscillator
-   (``minimal-1dof`` with the smooth ``tanh-exp`` law, 1 s): the error of ``rel_vel`` on
-   the output grid against a DOP853 rtol 1e-12 reference, for the engine and for
-   ``solve_ivp`` RK45 and LSODA over a ladder of tolerances; each baseline is timed at the
-   cheapest tolerance whose error is at most the engine's (matched accuracy).
+1. Per trajectory, a work-precision comparison: ``wei-4dof`` (0.2 s at 20 kHz) and a
+   1-DOF stick-slip oscillator (``minimal-1dof`` with the smooth ``tanh-exp`` law, 1 s at
+   2 kHz). The error is the largest deviation of ``rel_vel`` on the output grid from a
+   DOP853 rtol 1e-12 reference, over the range of ``rel_vel``. The engine
+   (``groanlab.simulate``, default ``method="auto"``: the whole call, recording and
+   features included) and ``solve_ivp`` RK45 and LSODA each run over the same tolerance
+   ladder (three per decade, ``atol = rtol 1e-4``); for each target error every method
+   is charged its cheapest run that reaches it (matched accuracy), and the ratio of
+   those times is printed.
 2. A warm ensemble of ``wei-4dof`` runs (F_N = 300..2000 N, features only) on every core.
 3. Right-hand-side evaluations per second: the numba ``rhs`` in a loop, the engine's
    evaluations per second inside the integrator, and the Python right-hand side.
@@ -30,7 +34,10 @@ from groanlab.engine.arrays import model_arrays, rhs
 sys.path.insert(0, str(Path(__file__).parent))
 from _util import report, timed
 
-LADDER = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
+#: Tolerances tried by every method (three per decade).
+LADDER = tuple(10.0 ** (-k / 3) for k in range(15, 34))
+#: Target errors (max |rel_vel - reference| / range of rel_vel).
+TARGETS = (1e-5, 1e-6, 1e-7, 1e-8)
 
 
 def python_rhs(model):
@@ -56,6 +63,7 @@ def rel_vel_of(model, Z):
 
 
 def case(label, model, duration, fs):
+    """Work-precision of the engine and of solve_ivp RK45/LSODA; ratios at matched error."""
     t = np.arange(math.floor(duration * fs) + 1) / fs
     f = python_rhs(model)
     z0 = np.zeros(2 * model.n_dof)
@@ -66,32 +74,52 @@ def case(label, model, duration, fs):
     def err(v):
         return float(np.max(np.abs(v - v_ref)) / scale)
 
-    gl.simulate(model, duration=duration, fs=fs, rtol=1e-6, atol=1e-9)  # compile / warm
-    rtol_e = 1e-8
-    ours_s, rec = timed(lambda: gl.simulate(model, duration=duration, fs=fs, rtol=rtol_e,
-                                            atol=rtol_e * 1e-4), repeat=3)
-    e_ours = err(rec["rel_vel"].values / _rel_scale(model))
-    print(f"{label}: engine rtol {rtol_e:g}: error {e_ours:.2e} of the rel_vel range, "
-          f"{rec.meta['simulation']['steps']} steps")
+    def engine(rtol):
+        rec = gl.simulate(model, duration=duration, fs=fs, rtol=rtol, atol=rtol * 1e-4)
+        return err(rec["rel_vel"].values / _rel_scale(model)), rec.meta["simulation"]
+
+    def baseline(method, rtol):
+        sol = solve_ivp(f, (0, t[-1]), z0, method=method, rtol=rtol, atol=rtol * 1e-4,
+                        t_eval=t)
+        return err(rel_vel_of(model, sol.y.T)), sol
+
+    gl.simulate(model, duration=duration, fs=fs)  # compile / warm
+    curves = {"engine": [], "RK45": [], "LSODA": []}
+    smallest = min(TARGETS)
+    for rtol in LADDER:
+        seconds, (e, sim) = timed(lambda rtol=rtol: engine(rtol), repeat=5)
+        curves["engine"].append((rtol, e, seconds,
+                                 f"{sim['method']}, {sim['steps']} steps "
+                                 f"({sim['rodas_steps']} Rodas5P)"))
+        if e < smallest / 3:
+            break
     for method in ("RK45", "LSODA"):
-        chosen = None
         for rtol in LADDER:
-            start = time.perf_counter()
-            sol = solve_ivp(f, (0, t[-1]), z0, method=method, rtol=rtol, atol=rtol * 1e-4,
-                            t_eval=t)
-            elapsed = time.perf_counter() - start
-            e = err(rel_vel_of(model, sol.y.T))
-            if e <= e_ours:
-                chosen = (rtol, elapsed, e, sol.nfev)
+            first, (e, sol) = timed(lambda m=method, rtol=rtol: baseline(m, rtol), repeat=1)
+            seconds = first if first > 0.5 else min(
+                first, timed(lambda m=method, rtol=rtol: baseline(m, rtol), repeat=2)[0])
+            curves[method].append((rtol, e, seconds, f"{sol.nfev} evaluations"))
+            if e < smallest / 3 or seconds > 60:
                 break
-            chosen = (rtol, elapsed, e, sol.nfev)
-            if elapsed > 120:
-                break
-        rtol, base_s, e, nfev = chosen
-        matched = "matched" if e <= e_ours else "NOT matched (most accurate tried)"
-        report(f"{label} vs {method}", ours_s, base_s,
-               baseline=f"solve_ivp {method} rtol {rtol:g} (error {e:.2e}, {matched}, "
-                        f"{nfev} evaluations)")
+    for name, points in curves.items():
+        print(f"{label}: {name:6s} " + "; ".join(
+            f"rtol {r:.1e}: error {e:.1e} in {s * 1e3:.1f} ms" for r, e, s, _ in points))
+    for target in TARGETS:
+        best = {}
+        for name, points in curves.items():
+            ok = [p for p in points if p[1] <= target]
+            best[name] = min(ok, key=lambda p: p[2]) if ok else None
+        if best["engine"] is None:
+            continue
+        r, e, ours_s, what = best["engine"]
+        print(f"{label}, error <= {target:.0e}: engine rtol {r:.1e} (error {e:.1e}, {what})")
+        for method in ("RK45", "LSODA"):
+            if best[method] is None:
+                print(f"  vs {method}: not reached on the ladder")
+                continue
+            rb, eb, base_s, what_b = best[method]
+            report(f"  {label} vs {method} at error <= {target:.0e}", ours_s, base_s,
+                   baseline=f"solve_ivp {method} rtol {rb:.1e} (error {eb:.1e}, {what_b})")
 
 
 def _rel_scale(model):

@@ -120,8 +120,12 @@ def _run_all(S, y0, t_end, rtol, atol, max_steps, method, t_record, secn, secc, 
              feats):
     n2 = y0.shape[1]
     for r in numba.prange(y0.shape[0]):
-        A = ModelArrays(S.Mi[r], S.MiK[r], S.MiC[r], S.a0[r], S.MiB[r], S.W[r], S.vd[r],
-                        S.N[r], S.law[r], S.coef[r], S.mu0[r], S.thr[r], S.switch[r])
+        # copies, not views: a view shares its parent's reference count, whose atomic
+        # updates in the kernel would then contend between the threads
+        A = ModelArrays(S.Mi[r].copy(), S.MiK[r].copy(), S.MiC[r].copy(), S.a0[r].copy(),
+                        S.MiB[r].copy(), S.W[r].copy(), S.vd[r].copy(), S.N[r].copy(),
+                        S.law[r].copy(), S.coef[r].copy(), S.mu0[r].copy(), S.thr[r].copy(),
+                        S.switch[r].copy())
         integrate(A, y0[r], t_end, 1.0, rtol, atol, np.inf, max_steps, method, t_record,
                   np.zeros((0, n2)), np.zeros((0, n2 // 2)), np.zeros((0, S.W.shape[1])),
                   np.zeros((0, S.W.shape[1]), dtype=np.int8), np.zeros((0, 3)),

@@ -47,14 +47,14 @@ N_FEATURES = 14
 STATUS_OK, STATUS_STEP_UNDERFLOW, STATUS_MAX_STEPS = 0, 1, 2
 #: Integration methods of :func:`integrate` (``method``).
 METHOD_DOPRI, METHOD_RODAS, METHOD_AUTO = 0, 1, 2
-#: Method switch of METHOD_AUTO: Dormand-Prince -> Rodas5P after STIFF_STEPS accepted
-#: steps with ``h rho`` above STIFF_HR (the step is stability-bound; Hairer's DOPRI5
-#: test, its count reset by STEADY_STEPS steps in a row below), back after CALM_STEPS
-#: Rodas5P steps in a row with ``h rho`` below CALM_HR (an explicit step of that size is
-#: well inside its stability region).
-STIFF_HR, STIFF_STEPS, STEADY_STEPS = 3.0, 15, 6
+#: Method switch of METHOD_AUTO: every CHECK_EVERY-th accepted Dormand-Prince step is
+#: tested for stiffness, ``h rho > STIFF_HR`` (the step is stability-bound; ``rho`` from
+#: Hairer's DOPRI5 test and from the Jacobian's spectral radius); after STIFF_CHECKS such
+#: tests (the count reset by STEADY_CHECKS in a row below) the kernel goes to Rodas5P, and
+#: back after CALM_STEPS Rodas5P steps in a row with ``h rho < CALM_HR`` (an explicit step
+#: of that size is well inside its stability region).
+STIFF_HR, CHECK_EVERY, STIFF_CHECKS, STEADY_CHECKS = 3.0, 4, 4, 2
 CALM_HR, CALM_STEPS = 1.5, 10
-RADIUS_EVERY = 4
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -102,7 +102,7 @@ def _root(A, j, kind, y0, Q, h, mode, secn, secc, lo, glo, hi, ghi, ytmp, acc, R
     return hi
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_record,
               out_y, out_a, out_r, out_s, ev, secn, secc, secdir, sec, feat):
     """Integrate from t = 0 to ``t_end`` (s); outputs at ``k / fs`` while ``out_*`` have room.
@@ -166,7 +166,8 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_record,
     all_smooth = not np.any(A.switch != 0)
     rodas = all_smooth and method == METHOD_RODAS  # the method of the next step
     auto = all_smooth and method == METHOD_AUTO
-    n_stiff = n_steady = n_calm = stiff_steps = stiff_steps_total = 0
+    n_stiff = n_steady = n_calm = stiff_steps = 0
+    n_explicit = CHECK_EVERY  # steps to the next stiffness check
     p_iter, Jp = np.empty(n2), np.empty(n2)
     for i in range(n2):
         p_iter[i] = (1.0 + 0.1 * i) / math.sqrt(n2 * (1.0 + 0.1 * n2) ** 2)
@@ -352,20 +353,21 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_record,
                     if n_calm >= CALM_STEPS:
                         rodas, n_calm, n_stiff = False, 0, 0
                 else:
-                    hr = stiffness_ratio(K)
-                    if stiff_steps_total % RADIUS_EVERY == 0:  # Hairer's test misses stiffness
-                        # at round-off level (tight atol): the Jacobian's radius as well
-                        hr = max(hr, h * spectral_radius_step(MiK, MiC, MiB, W, vd, N, law,
-                                                              coef, y, p_iter, Jp))
-                    stiff_steps_total += 1
-                    if hr > STIFF_HR:
-                        n_stiff, n_steady = n_stiff + 1, 0
-                    else:
-                        n_steady += 1
-                        if n_steady >= STEADY_STEPS:
-                            n_stiff = 0
-                    if n_stiff >= STIFF_STEPS:
-                        rodas, n_calm, n_stiff = True, 0, 0
+                    n_explicit -= 1
+                    if n_explicit <= 0:
+                        n_explicit = CHECK_EVERY
+                        # Hairer's test, and the Jacobian's radius: Hairer's test misses
+                        # stiffness at round-off level (tight atol)
+                        hr = max(stiffness_ratio(K), h * spectral_radius_step(
+                            MiK, MiC, MiB, W, vd, N, law, coef, y, p_iter, Jp))
+                        if hr > STIFF_HR:
+                            n_stiff, n_steady = n_stiff + 1, 0
+                        else:
+                            n_steady += 1
+                            if n_steady >= STEADY_CHECKS:
+                                n_stiff = 0
+                        if n_stiff >= STIFF_CHECKS:
+                            rodas, n_calm, n_stiff = True, 0, 0
             # no growth right after a rejection (Hairer & Wanner's DOPRI5)
             fac = min(10.0, 0.9 * e ** -0.2) if e > 0.0 else 10.0
             h *= min(fac, 1.0) if just_rejected else fac
