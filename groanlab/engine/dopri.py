@@ -67,8 +67,8 @@ def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain):
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def smooth_field(MiK, MiC, a0, MiB, W, vd, N, law, coef, z, K, s, R):
     """Stage ``s`` of :func:`smooth_step`: :func:`accel` with every contact in mode 0."""
-    n = a0.size
-    for j in range(vd.size):
+    n = z.size // 2  # sizes from the work arrays: constants in a sized kernel
+    for j in range(R.size):
         vr = vd[j]
         for k in range(n):
             vr += W[j, k] * z[n + k]
@@ -77,7 +77,7 @@ def smooth_field(MiK, MiC, a0, MiB, W, vd, N, law, coef, z, K, s, R):
         a = a0[i]
         for k in range(n):
             a -= MiK[i, k] * z[k] + MiC[i, k] * z[n + k]
-        for j in range(vd.size):
+        for j in range(R.size):
             a += MiB[i, j] * R[j]
         K[s, i] = z[n + i]
         K[s, n + i] = a

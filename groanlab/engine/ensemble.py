@@ -5,13 +5,15 @@
 direction; the default section is the upward crossing of ``rel_vel`` (contact 0)
 through its drive value ``v_drive`` (``w . q' = 0`` rising), i.e. once per stick-slip
 cycle of a period-1 orbit. ``simulate_ensemble(model, param=, values=, ...)`` runs one
-simulation per value in parallel over the cores (numba ``prange``) and returns the
-engine features and section points of each run, so 1000 runs fit in memory.
+simulation per value in parallel over the cores (threads; the kernel releases the GIL)
+and returns the engine features and section points of each run, so 1000 runs fit in
+memory.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -19,7 +21,7 @@ import numba
 import numpy as np
 
 from groanlab.engine.arrays import ModelArrays, model_arrays
-from groanlab.engine.kernel import F_SECTIONS, F_STATUS, N_FEATURES, integrate
+from groanlab.engine.kernel import F_SECTIONS, F_STATUS, N_FEATURES, kernel_for
 from groanlab.engine.simulate import (
     ATOL,
     MAX_STEPS,
@@ -110,26 +112,32 @@ def simulate_sections(model: Model, *, duration: float, transient: float = 0.0,
             "dof_names": list(model.dof_names)}
 
 
-def _stack(models: Sequence[Model]) -> ModelArrays:
-    arrays = [model_arrays(m) for m in models]
-    return ModelArrays(*(np.ascontiguousarray(np.stack(f)) for f in zip(*arrays)))
+def _run_all(arrays: Sequence[ModelArrays], y0: np.ndarray, t_end: float, rtol: float,
+             atol: float, method: int, t_record: float, sec: Section, secs: np.ndarray,
+             feats: np.ndarray) -> None:
+    """Run the kernel once per model on a pool of threads (the kernel releases the GIL).
 
+    ``numba.get_num_threads()`` threads (``NUMBA_NUM_THREADS``), each calling the kernel
+    specialised for this model shape (:func:`~groanlab.engine.kernel.kernel_for`).
+    """
+    n2, nc = y0.shape[1], arrays[0].W.shape[0]
+    kernel = kernel_for(n2, nc)
+    no_y, no_a = np.zeros((0, n2)), np.zeros((0, n2 // 2))
+    no_r, no_s, no_ev = np.zeros((0, nc)), np.zeros((0, nc), dtype=np.int8), np.zeros((0, 3))
 
-@numba.njit(cache=True, parallel=True, error_model="numpy")
-def _run_all(S, y0, t_end, rtol, atol, max_steps, method, t_record, secn, secc, secdir, secs,
-             feats):
-    n2 = y0.shape[1]
-    for r in numba.prange(y0.shape[0]):
-        # copies, not views: a view shares its parent's reference count, whose atomic
-        # updates in the kernel would then contend between the threads
-        A = ModelArrays(S.Mi[r].copy(), S.MiK[r].copy(), S.MiC[r].copy(), S.a0[r].copy(),
-                        S.MiB[r].copy(), S.W[r].copy(), S.vd[r].copy(), S.N[r].copy(),
-                        S.law[r].copy(), S.coef[r].copy(), S.mu0[r].copy(), S.thr[r].copy(),
-                        S.switch[r].copy())
-        integrate(A, y0[r], t_end, 1.0, rtol, atol, np.inf, max_steps, method, t_record,
-                  np.zeros((0, n2)), np.zeros((0, n2 // 2)), np.zeros((0, S.W.shape[1])),
-                  np.zeros((0, S.W.shape[1]), dtype=np.int8), np.zeros((0, 3)),
-                  secn, secc, secdir, secs[r], feats[r])
+    def run(r: int) -> None:
+        kernel(arrays[r], y0[r], t_end, 1.0, rtol, atol, np.inf, MAX_STEPS, method, t_record,
+               no_y, no_a, no_r, no_s, no_ev, sec.normal, sec.offset, sec.direction,
+               secs[r], feats[r])
+
+    threads = max(1, min(numba.get_num_threads(), len(arrays)))
+    if threads == 1:
+        for r in range(len(arrays)):
+            run(r)
+        return
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        for _ in pool.map(run, range(len(arrays))):
+            pass
 
 
 def simulate_ensemble(model: Model, *, param: str | None, values: Sequence[Any],
@@ -165,13 +173,13 @@ def simulate_ensemble(model: Model, *, param: str | None, values: Sequence[Any],
     if not models:
         raise ParameterError("ensemble: no parameter values")
     sec = _section(model, section)
-    S = _stack(models)
+    arrays = [model_arrays(m) for m in models]
     y0 = np.stack([initial_state(m, x0) for m in models])
     secs = np.zeros((len(models), max(int(max_points), 1), 1 + 2 * model.n_dof))
     feats = np.zeros((len(models), N_FEATURES))
     code = METHODS[resolve_method(model, method)][0]
-    _run_all(S, y0, float(duration), float(rtol), float(atol), MAX_STEPS, code, float(transient),
-             sec.normal, sec.offset, sec.direction, secs, feats)
+    _run_all(arrays, y0, float(duration), float(rtol), float(atol), code, float(transient), sec,
+             secs, feats)
     for m, f in zip(models, feats):
         if f[F_STATUS] != 0:
             _check_status(m, f)

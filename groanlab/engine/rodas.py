@@ -132,9 +132,9 @@ def rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, F, G, piv, u
     int64), ``u`` (2n), ``bv`` (n) and ``R`` (nc) are work space. Returns False if the
     stage matrix is singular (the caller then shrinks the step).
     """
-    m = y.size
+    m = y.size  # sizes from the work arrays: constants in a sized kernel
     n = m // 2
-    nc = vd.size
+    nc = R.size
     g = h * _GAMMA
     inv_h = 1.0 / h
     # G = I - g Jv + g^2 MiK, with Jv = -MiC + sum_j s_j MiB_j w_j^T at y

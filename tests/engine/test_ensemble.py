@@ -45,3 +45,20 @@ def test_bad_ensemble_input():
         gl.simulate_ensemble(model, param="zz", values=[1.0], duration=1.0)
     with pytest.raises(gl.ParameterError, match="section normal"):
         gl.simulate_sections(model, duration=1.0, section={"normal": [1.0]})
+
+
+def test_kernels_of_every_model_shape_agree_with_single_runs_in_one_process():
+    # one kernel is compiled (and cached) per shape (2n states, nc contacts); running
+    # several shapes in one process must not mix them up
+    cases = [("minimal-1dof", "F", [9.0, 11.0], 4.0), ("caliper-wheel-3dof", "F", [10.0], 8.0),
+             ("wei-4dof", "F_N", [900.0, 1100.0], 0.1), ("wheel-2dof", "F", [10.0], 8.0)]
+    for name, param, values, duration in cases:
+        model = gl.preset(name)
+        out = gl.simulate_ensemble(model, param=param, values=values, duration=duration,
+                                   transient=duration / 4)
+        for i, v in enumerate(values):
+            rec = gl.simulate(model.with_params(**{param: v}), duration=duration, fs=50.0,
+                              transient=duration / 4)
+            f = rec.meta["simulation"]["features"]
+            for key in ("stick_fraction", "n_stick_phases", "rel_vel_max"):
+                assert out["features"][key][i] == pytest.approx(f[key], rel=1e-12), (name, key)
