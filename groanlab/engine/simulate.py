@@ -210,14 +210,17 @@ def dominant_frequency(sig: Signal, transient: float) -> float:
 
 
 def _channels(model: Model, Y, Acc, Rf, St, fs: float, method: str) -> list[Signal]:
-    n = model.n_dof
-    Q, V = Y[:, :n], Y[:, n:]
-    signals = []
+    """The sensors' read-outs (one matrix product for all of them) and the stick flags."""
     history = (f"simulated: {model.name} ({model.friction}), {method}",)
-    for name, s in model.sensors.items():
-        values = Q @ s.q + V @ s.v + Acc @ s.a + Rf @ s.force + s.offset
+    sensors = list(model.sensors.items())
+    weights = np.array([np.concatenate([s.q, s.v, s.a, s.force]) for _, s in sensors]).T
+    offsets = np.array([s.offset for _, s in sensors])
+    values = np.hstack([Y, Acc, Rf]) @ weights + offsets if sensors else None
+    signals = []
+    for i, (name, s) in enumerate(sensors):
         meta = {"role": s.role} if s.role else {}
-        signals.append(Signal(name, values, s.unit, fs=fs, meta=meta, history=history))
+        signals.append(Signal(name, np.ascontiguousarray(values[:, i]), s.unit, fs=fs,
+                              meta=meta, history=history))
     for j in range(St.shape[1]):
         name = "stick" if j == 0 else f"stick_{j}"
         meta = {"role": "stick"} if j == 0 else {}

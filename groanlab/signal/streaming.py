@@ -16,6 +16,8 @@ memory-mapped array, and they return the same numbers as scipy to rounding:
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import scipy.fft
 from scipy import signal as sps
@@ -123,6 +125,14 @@ def _segment_detrend(block: np.ndarray, kind: str) -> np.ndarray:
     raise GroanlabError(f"detrend must be 'constant', 'linear' or 'none', got {kind!r}")
 
 
+@functools.lru_cache(maxsize=64)
+def _window(name: str, n: int) -> np.ndarray:
+    """``scipy.signal.get_window(name, n)``, kept (read-only) for the next call."""
+    win = sps.get_window(name, n)
+    win.flags.writeable = False
+    return win
+
+
 def welch_chunked(x: np.ndarray, fs: float, *, nperseg: int, noverlap: int | None = None,
                   window: str = "hann", detrend: str = "constant", nfft: int | None = None,
                   block_bytes: int = WELCH_BLOCK_BYTES,
@@ -169,7 +179,7 @@ def welch_chunked(x: np.ndarray, fs: float, *, nperseg: int, noverlap: int | Non
     nfft = nperseg if nfft is None else int(nfft)
     if nfft < nperseg:
         raise GroanlabError(f"Welch: nfft {nfft} must be >= nperseg {nperseg}")
-    win = sps.get_window(window, nperseg)
+    win = _window(window, nperseg)
     step = nperseg - noverlap
     n_seg = (n - noverlap) // step
     per_block = max(1, block_bytes // (8 * nperseg))
