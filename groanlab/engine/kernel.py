@@ -428,7 +428,7 @@ def _emit(A, y, mode, k, out_y, out_a, out_r, out_s, acc, R, gain):
                     k, out_y, out_a, out_r, out_s, acc, R, gain)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _emit_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, thr, y, mode, k, out_y, out_a, out_r,
              out_s, acc, R, gain):
     """:func:`_emit` on the model's arrays bound once by the caller (inlined in the loop).
