@@ -9,6 +9,11 @@ constraint force from ``W_S M^-1 (F + B_S lambda) = 0``). Mode changes (slip -> 
 and the step is then redone up to the event, so nothing is quantised to the output rate.
 Smooth-law stick thresholds and the Poincaré section are located the same way and only
 recorded.
+
+For models whose contacts all use smooth laws the step can also be Rodas5P
+(:mod:`groanlab.engine.rodas`), chosen per step by the stiffness switch of
+``METHOD_AUTO``; both methods' dense output has the same form, so events and outputs are
+one code path. One source, compiled per model shape by :func:`kernel_for`.
 """
 
 from __future__ import annotations
