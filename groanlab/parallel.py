@@ -155,7 +155,7 @@ def _raise_for_item(index: int, item: Any, exc: BaseException, text: str) -> Non
 
 
 def _short_repr(item: Any, limit: int = 80) -> str:
-    text = repr(item)
+    text = os.fspath(item) if isinstance(item, os.PathLike) else repr(item)
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 

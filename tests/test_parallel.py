@@ -60,6 +60,18 @@ def test_groanlab_error_keeps_class_and_gets_item_in_message():
         parallel_map(bad_parameter_on_three, range(6), scheduler="serial")
 
 
+def refuse_paths(path):
+    raise GroanlabError(f"cannot read {path.name}")
+
+
+def test_a_path_item_is_named_by_its_path_not_its_repr(tmp_path):
+    item = tmp_path / "run 1.csv"
+    with pytest.raises(GroanlabError) as info:
+        parallel_map(refuse_paths, [item], scheduler="serial")
+    assert str(info.value) == f"item 0 ({item}): cannot read run 1.csv"
+    assert "PosixPath" not in str(info.value) and "WindowsPath" not in str(info.value)
+
+
 @pytest.mark.parametrize("kwargs, match", [
     ({"workers": 0}, "workers"), ({"chunksize": 0}, "chunksize"),
     ({"scheduler": "nowhere"}, "scheduler"), ({"scheduler": 3.5}, "scheduler"),

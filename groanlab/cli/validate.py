@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from groanlab.cli.common import add_set_args, add_window_args, emit, fmt, parse_sets, safe_text
+from groanlab.errors import GroanlabError
 
 HELP = "validate a model against a recording (or a batch): metrics, verdict, report"
 
@@ -148,6 +149,11 @@ def _run_batch(args: argparse.Namespace, spec) -> int:
              "error": r.get("error")} for r in summary["results"]])
     data = {k: v for k, v in summary.items() if k != "results"}
     emit(args, data, _human_batch)
+    if summary["n_recordings"] and summary["n_error"] == summary["n_recordings"]:
+        # nothing could be validated: bad input (exit 2), not a failed validation (1)
+        first = next(r for r in summary["recordings"] if r["verdict"] == "error")
+        raise GroanlabError(f"no recording of the batch could be validated "
+                            f"({summary['n_error']} errors; first: {first['error']})")
     return 0 if summary["verdict"] == "pass" else 1
 
 

@@ -161,3 +161,20 @@ def test_batch_from_a_glob_with_reports_index_and_resume(capsys, tmp_path):
     code, out, err = run([*args, "--json"], capsys)
     data = json.loads(out)
     assert code == 0 and data["n_resumed"] == 2 and data["n_pass"] == 2
+
+
+def test_a_batch_where_no_recording_can_be_read_exits_2_and_keeps_the_index(capsys, tmp_path):
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    for i in range(2):
+        (runs / f"broken{i}.csv").write_bytes(b"\x00\x01 not a csv \xff" * 20)
+    args = ["validate", str(runs / "*.csv"), "--model", "caliper-disc-2dof",
+            "--pad", "a_caliper", "--disc", "a_rotor", "--report", str(tmp_path / "rep"),
+            "--workers", "1"]
+    code, out, err = run(args, capsys)
+    assert code == 2
+    assert err.startswith("error: ") and len(err.strip().splitlines()) == 1
+    assert "no recording of the batch could be validated (2 errors; first: " in err
+    assert "broken0.csv" in err
+    assert (tmp_path / "rep" / "index.html").exists()
+    assert "0/2 pass, 0 fail, 2 error" in out
