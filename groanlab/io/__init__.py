@@ -74,7 +74,9 @@ def detect_format(path: str | os.PathLike, format: str | None = None) -> ModuleT
     if by_suffix is not None and by_suffix.sniff(head):
         return by_suffix
     for mod in FORMATS.values():
-        if mod is not by_suffix and mod.sniff(head):
+        # a stricter test where the suffix does not vouch for the format (CSV: numbers,
+        # not any text)
+        if mod is not by_suffix and getattr(mod, "sniff_content", mod.sniff)(head):
             if by_suffix is not None or path.suffix:
                 warnings.warn(f"{path}: suffix {path.suffix!r} but the content is "
                               f"{mod.NAME}; reading it as {mod.NAME}", RecoveryWarning,

@@ -82,6 +82,32 @@ def sniff(head: bytes) -> bool:
     return bool(text.strip())
 
 
+_NUMBER = re.compile(r"[+-]?(\d+([.,]\d*)?|[.,]\d+)([eE][+-]?\d+)?|nan|NaN|inf|-inf")
+
+
+def sniff_content(head: bytes) -> bool:
+    """True if ``head`` looks like a table of numbers, for a file whose suffix is not CSV's.
+
+    Text alone (a README, a script) is not enough: at least two of the first lines must
+    split on a delimiter into two or more fields, most of them numbers.
+    """
+    if not sniff(head):
+        return False
+    text, _ = decode(head, "head")
+    rows = 0
+    for line in text.splitlines()[:50]:
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        fields = [f for f in re.split(r"[,;\t ]+", line) if f]
+        numeric = sum(1 for f in fields if _NUMBER.fullmatch(f))
+        if len(fields) >= 2 and numeric * 2 > len(fields):
+            rows += 1
+            if rows >= 2:
+                return True
+    return False
+
+
 def _declared_rate(layout: Layout, fs: float | None) -> float | None:
     if fs is not None:
         return float(fs)

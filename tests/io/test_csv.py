@@ -373,3 +373,17 @@ def test_units_on_their_own_row(tmp_path):
     np.testing.assert_allclose(rec["Pressure"].values, [2e5, 3e5, 4e5])
     assert rec["Pad accel"].fs == pytest.approx(1000.0)
     assert rec["Pad accel"].meta["header"] == "Pad accel [g]"
+
+
+def test_text_that_is_not_a_table_under_another_suffix_is_not_taken_for_csv(tmp_path):
+    notes = tmp_path / "NOTES.md"
+    notes.write_text("# Rig notes\n\nRun 3 had a loose sensor, see the log.\n"
+                     "Pad 2, disc 1; 40 km/h, 3 bar.\n", encoding="utf-8")
+    with pytest.raises(FormatError, match=r"not a recording groanlab can read \(suffix '.md'"):
+        groanlab.read(notes)
+    table = tmp_path / "run.dat"
+    table.write_text("t [s],a [g]\n0.000,0.10\n0.001,0.20\n0.002,0.15\n", encoding="utf-8")
+    with pytest.warns(RecoveryWarning, match="suffix '.dat' but the content is csv"):
+        rec = groanlab.read(table)
+    assert rec["a"].values.size == 3
+    assert csv_format.sniff_content(b"1;2,5\n3;4,5\n") and not csv_format.sniff_content(b"a b\n")
