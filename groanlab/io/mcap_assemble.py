@@ -92,10 +92,10 @@ def _in_window(items: list[tuple[Batch, int]], start_ns: int,
 
 
 def _batch_signal(name: str, unit: str, items: list[tuple[Batch, int]],
-                  start_ns: int, what: str) -> Signal:
+                  start_ns: int, what: str, role: str | None = None) -> Signal:
     values = np.concatenate([b.values[row] for b, row in items])
     values, si = to_si(values, unit)
-    meta = {"time_source": "t0_ns", "raw_unit": unit}
+    meta = {"time_source": "t0_ns", "raw_unit": unit, **({"role": role} if role else {})}
     first = items[0][0]
     contiguous = all(
         b.sample_rate == a.sample_rate and abs(
@@ -132,7 +132,8 @@ def assemble(outputs: list[ChannelColumns], *, what: str, report: Callable[[str]
         are joined.
     """
     pieces = [p for out in outputs if out.log_ns for p in _column_pieces(out, what)]
-    batched = [(out.topic, _batch_groups(out.batches)) for out in outputs if out.batches]
+    batched = [(out.topic, _batch_groups(out.batches), out.roles) for out in outputs
+               if out.batches]
     firsts = [int(t[0]) for _, t, *_ in pieces if t.size]
     firsts += [min(b.t0_ns for b in out.batches) for out in outputs if out.batches]
     start_ns = min(firsts, default=0)
@@ -149,11 +150,13 @@ def assemble(outputs: list[ChannelColumns], *, what: str, report: Callable[[str]
         meta = {"time_source": source, "raw_unit": unit}
         signals.append(Signal(name, values, si, fs=fs, t0=float(t[0]), meta=meta) if fs
                        else Signal(name, values, si, time=t, meta=meta))
-    for topic, groups in batched:
+    for topic, groups, roles in batched:
         for name, (unit, items) in groups.items():
             kept = _in_window(items, start_ns, window)
             if kept:
-                signals.append(_batch_signal(f"{topic}:{name}", unit, kept, start_ns, what))
+                # the writer's roles (channel metadata groanlab.roles), if it stored them
+                signals.append(_batch_signal(f"{topic}:{name}", unit, kept, start_ns, what,
+                                             roles.get(name)))
     names: set[str] = set()
     unique = []
     for sig in signals:

@@ -11,6 +11,7 @@ with ``data`` either flat (channel-major) or one list per channel.
 
 from __future__ import annotations
 
+import json
 import struct
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -142,3 +143,28 @@ def _batch(t0_ns: int, rate: float, names: tuple[str, ...], units: tuple[str, ..
         raise FormatError(f"{what}: SampleBatch data of {block.size} values do not split "
                           f"into {len(names)} channels")
     return Batch(t0_ns, rate, names, units, block.reshape(len(names), -1))
+
+
+#: Channel metadata key of groanlab's batched channels: JSON ``{row name: role}``.
+ROLES_KEY = "groanlab.roles"
+
+
+def roles_metadata(roles: dict[str, str]) -> dict[str, str]:
+    """The Channel metadata map that records the rows' roles (empty when none is known)."""
+    return {ROLES_KEY: json.dumps(roles, sort_keys=True)} if roles else {}
+
+
+def roles_from_metadata(metadata) -> dict[str, str]:
+    """Row name -> role from a Channel record's metadata pairs (unknown roles dropped)."""
+    from groanlab.recording import ROLES
+
+    text = dict(metadata).get(ROLES_KEY)
+    if not text:
+        return {}
+    try:
+        roles = json.loads(text)
+    except ValueError:
+        return {}
+    if not isinstance(roles, dict):
+        return {}
+    return {str(k): v for k, v in roles.items() if isinstance(v, str) and v in ROLES}

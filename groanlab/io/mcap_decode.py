@@ -66,6 +66,7 @@ class ChannelColumns:
     first_error: str = ""
     expected: int | None = None
     stamp_field: str = ""
+    roles: dict[str, str] = field(default_factory=dict)  # batch row name -> role
     _whole: dict[str, np.ndarray] = field(default_factory=dict)
     _filled: tuple[tuple[str, ...], np.ndarray, int] | None = None
 
@@ -286,7 +287,8 @@ class ChannelDecoder:
         """
         self.channel, self.what, self.fields = channel, what, fields
         name = schema.name if schema is not None else ""
-        self.out = ChannelColumns(channel.topic, name, expected=expected)
+        self.out = ChannelColumns(channel.topic, name, expected=expected,
+                                  roles=mcap_batched.roles_from_metadata(channel.metadata))
         enc = channel.message_encoding
         self.batched = mcap_cdr.canonical_type(name) == mcap_batched.SCHEMA_NAME
         self.fast = (enc == "cdr" and schema is not None and schema.encoding == "ros2msg"

@@ -55,12 +55,14 @@ class SchemaRecord:
 
 @dataclass(frozen=True)
 class ChannelRecord:
-    """An MCAP Channel record: ``id``, ``schema_id``, ``topic``, ``message_encoding``."""
+    """An MCAP Channel record: ``id``, ``schema_id``, ``topic``, ``message_encoding``,
+    ``metadata`` (its key/value map, in file order)."""
 
     id: int
     schema_id: int
     topic: str
     message_encoding: str
+    metadata: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -188,10 +190,19 @@ def parse_schema(buf: memoryview, off: int, length: int, what: str) -> SchemaRec
 
 
 def parse_channel(buf: memoryview, off: int, length: int, what: str) -> ChannelRecord:
-    """Parse a Channel record's content (its metadata map is not needed and skipped)."""
+    """Parse a Channel record's content, its metadata map included (key/value strings)."""
     cur = _Cursor(buf, off, off + length, what)
     cid, schema_id = cur.unpack("HH")
-    return ChannelRecord(cid, schema_id, cur.string(), cur.string())
+    topic, encoding = cur.string(), cur.string()
+    metadata: list[tuple[str, str]] = []
+    try:  # the map only carries hints (groanlab's roles): a damaged one is ignored
+        (n,) = cur.unpack("I")
+        end = min(cur.pos + n, off + length)
+        while cur.pos < end:
+            metadata.append((cur.string(), cur.string()))
+    except FormatError:
+        metadata = []
+    return ChannelRecord(cid, schema_id, topic, encoding, tuple(metadata))
 
 
 def _chunk_ref(buf: memoryview, number: int, offset: int, length: int, file_size: int,

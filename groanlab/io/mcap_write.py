@@ -92,8 +92,10 @@ def write_batched(rec: Recording, path: str | os.PathLike, *, encoding: str,
                   else json.dumps(_JSON_SCHEMA).encode()))
         for k, group in enumerate(groups):
             name = topic if len(groups) == 1 else f"{topic}{k}"
+            roles = {s.name: s.role for s in group if s.role}
             cid = writer.register_channel(topic=name, message_encoding=encoding,
-                                          schema_id=schema_id)
+                                          schema_id=schema_id,
+                                          metadata=mcap_batched.roles_metadata(roles))
             _write_group(writer, cid, group, start_ns, batch_samples, encoding)
         writer.finish()
 

@@ -178,6 +178,40 @@ def test_batched_round_trip(tmp_path, schema, compression):
     assert back.meta["mcap"]["chunks"] > 1
 
 
+@pytest.mark.parametrize("schema", ["batched", "json-batched"])
+def test_batched_channels_keep_their_roles(tmp_path, schema):
+    rec = Recording([
+        Signal("a_caliper", np.linspace(0, 1, 50), "m/s^2", fs=100.0, meta={"role": "pad_accel"}),
+        Signal("a_rotor", np.linspace(1, 0, 50), "m/s^2", fs=100.0, meta={"role": "disc_accel"}),
+        Signal("temperature", np.ones(50), "1", fs=100.0)], {"start_ns": T0_NS})
+    path = tmp_path / "roles.mcap"
+    mcap.write(rec, path, schema=schema)
+    back = mcap.read(path)
+    assert back.roles == {"pad_accel": "/groanlab/batch:a_caliper",
+                            "disc_accel": "/groanlab/batch:a_rotor"}
+    with open(path, "rb") as fh:  # stored where other tools see it: the channel metadata
+        (channel,) = make_reader(fh).get_summary().channels.values()
+    assert json.loads(channel.metadata[mcap_batched.ROLES_KEY]) == {
+        "a_caliper": "pad_accel", "a_rotor": "disc_accel"}
+
+
+def test_channel_metadata_that_is_damaged_or_foreign_is_ignored():
+    from groanlab.io.mcap_records import parse_channel
+
+    head = (b"\x01\x00\x01\x00" + len(b"/t").to_bytes(4, "little") + b"/t"
+            + len(b"cdr").to_bytes(4, "little") + b"cdr")
+    pairs = (len(b"k").to_bytes(4, "little") + b"k" + len(b"v").to_bytes(4, "little") + b"v")
+    good = head + len(pairs).to_bytes(4, "little") + pairs
+    assert parse_channel(memoryview(good), 0, len(good), "x").metadata == (("k", "v"),)
+    cut = good[:-1]  # the map runs past the record: ignored, the channel kept
+    channel = parse_channel(memoryview(cut), 0, len(cut), "x")
+    assert channel.topic == "/t" and channel.metadata == ()
+    assert mcap_batched.roles_from_metadata([(mcap_batched.ROLES_KEY, "{not json")]) == {}
+    assert mcap_batched.roles_from_metadata(
+        [(mcap_batched.ROLES_KEY, '{"a": "pad_accel", "b": "no-such-role"}')]) == {
+        "a": "pad_accel"}
+
+
 def test_batched_units_converted_to_si(tmp_path):
     rec = Recording([Signal("acc", [1.0, 2.0, 3.0], "g", fs=100.0)], {"start_ns": 0})
     path = tmp_path / "g.mcap"
