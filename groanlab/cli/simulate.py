@@ -84,7 +84,6 @@ def human(d: Mapping[str, Any]) -> str:
 def run(args: argparse.Namespace) -> int:
     """Simulate, optionally write the recording, print the features."""
     from groanlab.engine.simulate import simulate
-    from groanlab.errors import ParameterError
     from groanlab.io import write
     from groanlab.models.presets import PRESETS
 
@@ -95,9 +94,6 @@ def run(args: argparse.Namespace) -> int:
     fs = run_fs if args.fs is None else args.fs
     transient = duration / 4 if args.transient is None else args.transient
     tolerances = {k: v for k, v in (("rtol", args.rtol), ("atol", args.atol)) if v is not None}
-    for name, value in tolerances.items():
-        if not (value > 0 and value < 1):
-            raise ParameterError(f"--{name} {value:g} must be > 0 and < 1")
     rec = simulate(model, duration=duration, fs=fs, transient=transient, method=args.method,
                    **tolerances)
     output = None

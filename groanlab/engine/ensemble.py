@@ -167,7 +167,7 @@ def simulate_ensemble(model: Model, *, param: str | None, values: Sequence[Any],
         frequency, stick fraction, number of stick phases, rel_vel extrema),
         ``sections`` (list of (k_i, 1 + 2n) arrays: time, state), ``n_crossings``.
     """
-    check_run(duration=duration, transient=transient)
+    check_run(duration=duration, transient=transient, rtol=rtol, atol=atol)
     models = [model if param is None else model.with_params(**{param: float(v)})
               for v in values]
     if not models:

@@ -77,8 +77,12 @@ def resolve_method(model: Model, method: str = "auto") -> str:
     return method
 
 
-def check_run(*, duration: float, fs: float | None = None, transient: float = 0.0) -> None:
-    """Validate run settings (s, Hz), raising ParameterError naming the culprit."""
+def check_run(*, duration: float, fs: float | None = None, transient: float = 0.0,
+              rtol: float | None = None, atol: float | None = None) -> None:
+    """Validate run settings (s, Hz, tolerances), raising ParameterError naming the culprit."""
+    for name, value in (("rtol", rtol), ("atol", atol)):
+        if value is not None and not (0 < value < 1):
+            raise ParameterError(f"{name} = {value:g} must be > 0 and < 1")
     if not (math.isfinite(duration) and duration > 0):
         raise ParameterError(f"duration = {duration:g} s must be > 0")
     if fs is not None and not (math.isfinite(fs) and fs > 0):
@@ -159,7 +163,7 @@ def simulate(model: Model, *, duration: float, fs: float, x0: Any = None,
         ``params``, ``friction``, ``synthetic: True``, ``conditions`` (``normal_force`` N,
         ``sliding_speed`` m/s), ``simulation`` (features, transitions, statistics).
     """
-    check_run(duration=duration, fs=fs, transient=transient)
+    check_run(duration=duration, fs=fs, transient=transient, rtol=rtol, atol=atol)
     method = resolve_method(model, method)
     A = model_arrays(model)
     y0 = initial_state(model, x0)

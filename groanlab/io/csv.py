@@ -91,9 +91,10 @@ def sniff_content(head: bytes) -> bool:
     Text alone (a README, a script) is not enough: at least two of the first lines must
     split on a delimiter into two or more fields, most of them numbers.
     """
-    if not sniff(head):
+    try:
+        text, _ = decode(head, "head")
+    except FormatError:
         return False
-    text, _ = decode(head, "head")
     rows = 0
     for line in text.splitlines()[:50]:
         line = line.strip()

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from groanlab.errors import FormatError
+from groanlab.recording import ROLES
 
 SCHEMA_NAME = "groanlab_msgs/msg/SampleBatch"
 
@@ -156,8 +157,6 @@ def roles_metadata(roles: dict[str, str]) -> dict[str, str]:
 
 def roles_from_metadata(metadata) -> dict[str, str]:
     """Row name -> role from a Channel record's metadata pairs (unknown roles dropped)."""
-    from groanlab.recording import ROLES
-
     text = dict(metadata).get(ROLES_KEY)
     if not text:
         return {}

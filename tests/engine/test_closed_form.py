@@ -92,6 +92,10 @@ def test_bad_run_settings_name_the_setting():
         gl.simulate(m, duration=1.0, fs=100.0, x0=[0.0])
     with pytest.raises(TypeError):
         gl.simulate(m, 1.0, 100.0)
+    with pytest.raises(gl.ParameterError, match="rtol = 0 must be > 0"):
+        gl.simulate(m, duration=1.0, fs=100.0, rtol=0.0)
+    with pytest.raises(gl.ParameterError, match="atol = -1 must be > 0"):
+        gl.simulate_ensemble(m, param="F", values=[10.0], duration=1.0, atol=-1.0)
 
 
 def test_a_run_too_long_for_memory_is_a_parameter_error():
