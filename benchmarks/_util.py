@@ -47,6 +47,29 @@ def timed(fn: Callable[[], T], *, repeat: int = 3, warmup: int = 0) -> tuple[flo
     return best, result
 
 
+def per_call(fn: Callable[[], T], *, repeat: int = 5, block_s: float = 0.02
+             ) -> tuple[float, T]:
+    """Best time per call of ``fn`` (s) in blocks of consecutive calls, and a result.
+
+    As :mod:`timeit`'s autorange: each block runs ``fn`` enough times in a row to last
+    about ``block_s`` (at least once), after a ``gc.collect()``; the best of ``repeat``
+    blocks, divided by the calls per block. For calls of a millisecond or less, which a
+    ``gc.collect()`` before every call would time with caches it had just evicted (the
+    state of a loop of runs -- a fit, a sweep -- is the steady one). Slow calls (one per
+    block) are timed as :func:`timed` does.
+    """
+    first, result = timed(fn, repeat=1)
+    calls = max(1, int(block_s / max(first, 1e-9)))
+    best = first if calls == 1 else float("inf")
+    for _ in range(repeat):
+        gc.collect()
+        start = time.perf_counter()
+        for _ in range(calls):
+            result = fn()
+        best = min(best, (time.perf_counter() - start) / calls)
+    return best, result
+
+
 def side_by_side(ours: Callable[[], T], base: Callable[[], Any], *, repeat: int = 3
                  ) -> tuple[float, float, T]:
     """Best wall times (s) of ``ours`` and ``base``, run alternately, and ours' result.

@@ -5,12 +5,14 @@ Run: ``python benchmarks/bench_engine.py [--runs 1000] [--ensemble-duration 2]``
 1. Per trajectory, a work-precision comparison: ``wei-4dof`` (0.2 s at 20 kHz) and a
    1-DOF stick-slip oscillator (``minimal-1dof`` with the smooth ``tanh-exp`` law, 1 s at
    2 kHz). The error is the largest deviation of ``rel_vel`` on the output grid from a
-   DOP853 rtol 1e-12 reference, over the range of ``rel_vel``. The engine
-   (``groanlab.simulate``, default ``method="auto"``: the whole call, recording and
-   features included) and ``solve_ivp`` RK45 and LSODA each run over the same tolerance
-   ladder (three per decade, ``atol = rtol 1e-4``); for each target error every method
-   is charged its cheapest run that reaches it (matched accuracy), and the ratio of
-   those times is printed.
+   DOP853 rtol 1e-12 reference, over the range of ``rel_vel``. The engine, twice
+   (``groanlab.simulate``: the whole call, recording and features included; and
+   ``groanlab.trajectory``: the states on the grid, as ``solve_ivp`` returns them; both
+   with the default ``method="auto"``), and ``solve_ivp`` RK45 and LSODA each run over
+   the same tolerance ladder (three per decade, ``atol = rtol 1e-4``); for each target
+   error every method is charged its cheapest run that reaches it (matched accuracy),
+   and the ratio of those times is printed. Times are per call in blocks of consecutive
+   calls (``_util.per_call``, as ``timeit``), the same for every method.
 2. A warm ensemble of ``wei-4dof`` runs (F_N = 300..2000 N, features only) on every core.
 3. Right-hand-side evaluations per second: the numba ``rhs`` in a loop, the engine's
    evaluations per second inside the integrator, and the Python right-hand side.
@@ -32,7 +34,7 @@ import groanlab as gl
 from groanlab.engine.arrays import model_arrays, rhs
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _util import report, timed
+from _util import per_call, report, timed
 
 #: Tolerances tried by every method (three per decade).
 LADDER = tuple(10.0 ** (-k / 3) for k in range(15, 34))
@@ -74,30 +76,38 @@ def case(label, model, duration, fs):
     def err(v):
         return float(np.max(np.abs(v - v_ref)) / scale)
 
+    # each run returns (error, statistics) from a result computed in the timed call only
     def engine(rtol):
         rec = gl.simulate(model, duration=duration, fs=fs, rtol=rtol, atol=rtol * 1e-4)
-        return err(rec["rel_vel"].values / _rel_scale(model)), rec.meta["simulation"]
+        return lambda: (err(rec["rel_vel"].values / _rel_scale(model)), rec.meta["simulation"])
+
+    def states(rtol):
+        tr = gl.trajectory(model, duration=duration, fs=fs, rtol=rtol, atol=rtol * 1e-4)
+        return lambda: (err(rel_vel_of(model, tr.y)), tr.stats)
 
     def baseline(method, rtol):
         sol = solve_ivp(f, (0, t[-1]), z0, method=method, rtol=rtol, atol=rtol * 1e-4,
                         t_eval=t)
-        return err(rel_vel_of(model, sol.y.T)), sol
+        return lambda: (err(rel_vel_of(model, sol.y.T)), sol)
 
     gl.simulate(model, duration=duration, fs=fs)  # compile / warm
-    curves = {"engine": [], "RK45": [], "LSODA": []}
+    curves = {"simulate": [], "trajectory": [], "RK45": [], "LSODA": []}
     smallest = min(TARGETS)
-    for rtol in LADDER:
-        seconds, (e, sim) = timed(lambda rtol=rtol: engine(rtol), repeat=5)
-        curves["engine"].append((rtol, e, seconds,
+    for name, run in (("simulate", engine), ("trajectory", states)):
+        for rtol in LADDER:
+            seconds, done = per_call(lambda rtol=rtol, run=run: run(rtol))
+            e, sim = done()
+            curves[name].append((rtol, e, seconds,
                                  f"{sim['method']}, {sim['steps']} steps "
                                  f"({sim['rodas_steps']} Rodas5P)"))
-        if e < smallest / 3:
-            break
+            if e < smallest / 3:
+                break
     for method in ("RK45", "LSODA"):
         for rtol in LADDER:
-            first, (e, sol) = timed(lambda m=method, rtol=rtol: baseline(m, rtol), repeat=1)
-            seconds = first if first > 0.5 else min(
-                first, timed(lambda m=method, rtol=rtol: baseline(m, rtol), repeat=2)[0])
+            first, done = timed(lambda m=method, rtol=rtol: baseline(m, rtol), repeat=1)
+            seconds = first if first > 0.5 else min(first, per_call(
+                lambda m=method, rtol=rtol: baseline(m, rtol), repeat=2)[0])
+            e, sol = done()
             curves[method].append((rtol, e, seconds, f"{sol.nfev} evaluations"))
             if e < smallest / 3 or seconds > 60:
                 break
@@ -109,17 +119,20 @@ def case(label, model, duration, fs):
         for name, points in curves.items():
             ok = [p for p in points if p[1] <= target]
             best[name] = min(ok, key=lambda p: p[2]) if ok else None
-        if best["engine"] is None:
-            continue
-        r, e, ours_s, what = best["engine"]
-        print(f"{label}, error <= {target:.0e}: engine rtol {r:.1e} (error {e:.1e}, {what})")
-        for method in ("RK45", "LSODA"):
-            if best[method] is None:
-                print(f"  vs {method}: not reached on the ladder")
+        for ours in ("simulate", "trajectory"):
+            if best[ours] is None:
                 continue
-            rb, eb, base_s, what_b = best[method]
-            report(f"  {label} vs {method} at error <= {target:.0e}", ours_s, base_s,
-                   baseline=f"solve_ivp {method} rtol {rb:.1e} (error {eb:.1e}, {what_b})")
+            r, e, ours_s, what = best[ours]
+            print(f"{label}, error <= {target:.0e}: gl.{ours} rtol {r:.1e} (error {e:.1e}, "
+                  f"{what})")
+            for method in ("RK45", "LSODA"):
+                if best[method] is None:
+                    print(f"  vs {method}: not reached on the ladder")
+                    continue
+                rb, eb, base_s, what_b = best[method]
+                report(f"  {label}: gl.{ours} vs {method} at error <= {target:.0e}", ours_s,
+                       base_s, baseline=f"solve_ivp {method} rtol {rb:.1e} (error {eb:.1e}, "
+                       f"{what_b})")
 
 
 def _rel_scale(model):

@@ -42,6 +42,8 @@ _API: dict[str, str] = {
     "load_model": "groanlab.models.toml",
     "save_model": "groanlab.models.toml",
     "simulate": "groanlab.engine.simulate",
+    "trajectory": "groanlab.engine.simulate",
+    "Trajectory": "groanlab.engine.simulate",
     "simulate_sections": "groanlab.engine.ensemble",
     "simulate_ensemble": "groanlab.engine.ensemble",
     "analyze": "groanlab.analysis",

@@ -10,6 +10,7 @@ steady states, stability and Lyapunov exponents.
 
 from __future__ import annotations
 
+import weakref
 from typing import NamedTuple
 
 import numba
@@ -47,8 +48,15 @@ class ModelArrays(NamedTuple):
     switch: np.ndarray
 
 
+#: Packed arrays per model (models and their arrays are immutable, so packing once is safe).
+_PACKED: weakref.WeakKeyDictionary[Model, ModelArrays] = weakref.WeakKeyDictionary()
+
+
 def model_arrays(model: Model) -> ModelArrays:
-    """Pack ``model`` for the kernels.
+    """Pack ``model`` for the kernels (once per model object; the result is cached).
+
+    Models are immutable, so the packed arrays are shared by every run of the model:
+    treat them as read-only.
 
     Raises
     ------
@@ -56,6 +64,13 @@ def model_arrays(model: Model) -> ModelArrays:
         If a contact's friction force does not oppose its own sliding
         (``w . M^-1 B >= 0``), which would make sticking ill-posed.
     """
+    packed = _PACKED.get(model)
+    if packed is None:
+        packed = _PACKED[model] = _pack(model)
+    return packed
+
+
+def _pack(model: Model) -> ModelArrays:
     Mi = np.linalg.inv(model.M)
     nc = len(model.contacts)
     n = model.n_dof

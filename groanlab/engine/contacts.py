@@ -106,12 +106,13 @@ def forces(A, y, mode, acc, R, gain):
     accel(A, y, mode, acc, R, gain)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", _nrt=True)
 def stick_gain(A, mode, gain):
     """Stick gains of the stuck set S = {j: mode[j] == 2}: ``gain_S = -(W_S M^-1 B_S)^-1 W_S``.
 
     Then ``lambda_S = gain_S . a_free`` makes ``w_j . q'' = 0`` for every stuck ``j``.
-    Rows of contacts not stuck are zero.
+    Rows of contacts not stuck are zero. Allocates (``_nrt=True``: also when called from
+    the kernel's loop, which is compiled without reference counting).
     """
     gain[:, :] = 0.0
     stuck = np.flatnonzero(mode == 2)

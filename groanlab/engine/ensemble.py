@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 from groanlab.engine.arrays import ModelArrays, model_arrays
-from groanlab.engine.kernel import F_SECTIONS, F_STATUS, N_FEATURES, kernel_for
+from groanlab.engine.kernel import F_SECTIONS, F_STATUS, N_FEATURES, integrate_shaped, shape_of
 from groanlab.engine.simulate import (
     ATOL,
     MAX_STEPS,
@@ -118,17 +118,17 @@ def _run_all(arrays: Sequence[ModelArrays], y0: np.ndarray, t_end: float, rtol: 
     """Run the kernel once per model on a pool of threads (the kernel releases the GIL).
 
     ``numba.get_num_threads()`` threads (``NUMBA_NUM_THREADS``), each calling the kernel
-    specialised for this model shape (:func:`~groanlab.engine.kernel.kernel_for`).
+    specialised for this model shape (:func:`~groanlab.engine.kernel.shape_of`).
     """
     n2, nc = y0.shape[1], arrays[0].W.shape[0]
-    kernel = kernel_for(n2, nc)
+    shape = shape_of(n2, nc)
     no_y, no_a = np.zeros((0, n2)), np.zeros((0, n2 // 2))
     no_r, no_s, no_ev = np.zeros((0, nc)), np.zeros((0, nc), dtype=np.int8), np.zeros((0, 3))
 
     def run(r: int) -> None:
-        kernel(arrays[r], y0[r], t_end, 1.0, rtol, atol, np.inf, MAX_STEPS, method, t_record,
-               no_y, no_a, no_r, no_s, no_ev, sec.normal, sec.offset, sec.direction,
-               secs[r], feats[r])
+        integrate_shaped(arrays[r], y0[r], t_end, 1.0, rtol, atol, np.inf, MAX_STEPS, method,
+                         t_record, no_y, no_a, no_r, no_s, no_ev, sec.normal, sec.offset,
+                         sec.direction, secs[r], feats[r], *shape)
 
     threads = max(1, min(numba.get_num_threads(), len(arrays)))
     if threads == 1:

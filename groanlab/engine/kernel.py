@@ -13,12 +13,12 @@ recorded.
 For models whose contacts all use smooth laws the step can also be Rodas5P
 (:mod:`groanlab.engine.rodas`), chosen per step by the stiffness switch of
 ``METHOD_AUTO``; both methods' dense output has the same form, so events and outputs are
-one code path. One source, compiled per model shape by :func:`kernel_for`.
+one code path. One source, compiled per model shape (:func:`shape_of`), without numba's
+reference counting and with its work arrays on the stack (:func:`integrate_shaped`).
 """
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numba
@@ -45,6 +45,8 @@ from groanlab.engine.dopri import (
     stiffness_ratio,
 )
 from groanlab.engine.rodas import STAGES, rodas_interpolant, rodas_step, spectral_radius_step
+from groanlab.engine.stack import MAX_ELEMENTS, stack_array
+from groanlab.errors import ParameterError
 
 #: Indices of the feature vector written by :func:`integrate`.
 F_STICK_TIME, F_RECORDED, F_ONSETS, F_FIRST_ONSET, F_LAST_ONSET, F_VMIN, F_VMAX = range(7)
@@ -135,7 +137,8 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_record,
         Features and sections are collected for ``t >= t_record`` (s).
     out_y, out_a, out_r, out_s : ndarray
         (ns, 2n) states, (ns, n) accelerations, (ns, nc) contact forces, (ns, nc) stick
-        flags (int8) at the output times; ``ns = 0`` stores none.
+        flags (int8) at the output times; ``ns = 0`` stores none. ``out_a`` and ``out_r``
+        with no rows: states and stick flags only (a trajectory; cheaper per sample).
     ev : ndarray (ne, 3)
         Stick transitions (time, contact, +1 stick onset / -1 slip onset) while room.
     secn, secc, secdir : ndarray (2n,), float, int
@@ -145,276 +148,315 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_record,
         Section points (time, state) while room.
     feat : ndarray (N_FEATURES,)
         Features of contact 0 and run statistics (see ``F_*``).
+
+    Returns
+    -------
+    int
+        Number of output samples written.
     """
-    return kernel_for(y0.size, A.W.shape[0])(
-        A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_record, out_y, out_a, out_r,
-        out_s, ev, secn, secc, secdir, sec, feat)
+    return integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_record,
+                            out_y, out_a, out_r, out_s, ev, secn, secc, secdir, sec, feat,
+                            *shape_of(y0.size, A.W.shape[0]))
 
 
-@functools.cache
-def kernel_for(n2: int, nc: int):
-    """:func:`integrate` compiled for ``n2`` state variables and ``nc`` contacts.
+def shape_of(n2: int, nc: int) -> tuple[tuple, tuple]:
+    """The shape arguments of :func:`integrate_shaped` for 2n states and nc contacts.
 
-    The sizes are constants of the compiled code (closure constants; numba's cache keys
-    them, so each specialisation is compiled once per machine): the work arrays have
-    constant shapes, every loop over states and contacts a constant trip count, which
-    LLVM unrolls and keeps in registers (about 20 % less time per step than one
-    kernel for every size, measured on ``wei-4dof``). The inlined helpers take their
-    sizes from these work arrays, not from the model's arrays.
+    Tuples of that length: their lengths are compile-time constants of the compiled
+    kernel (numba specialises on tuple types and caches each specialisation), so every
+    loop over states and contacts has a constant trip count, which LLVM unrolls and keeps
+    in registers (about 20 % less time per step than one kernel for every size, measured
+    on ``wei-4dof``).
     """
-    N2, NC = int(n2), int(nc)
+    n = int(n2) // 2
+    if n * n > MAX_ELEMENTS:
+        raise ParameterError(f"a model with {n} degrees of freedom is too large for the "
+                             f"engine (at most {math.isqrt(MAX_ELEMENTS)}: its work arrays "
+                             "are on the stack)")
+    return (0,) * int(n2), (0,) * int(nc)
 
-    @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
-    def integrate_sized(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_record,
-                        out_y, out_a, out_r, out_s, ev, secn, secc, secdir, sec, feat):
-        n2, n, nc = N2, N2 // 2, NC  # constants of this specialisation
-        y = np.empty(n2)
-        for i in range(n2):
-            y[i] = y0[i]
-        ynew, err, ytmp, yend = np.empty(n2), np.empty(n2), np.empty(n2), np.empty(n2)
-        f0, f1 = np.empty(n2), np.empty(n2)
-        K = np.empty((STAGES, n2))
-        F = np.empty((STAGES, n2))
-        G = np.empty((n, n))
-        piv = np.zeros(n, dtype=np.int64)
-        bv = np.empty(n)
-        Q = np.empty((n2, 4))
-        acc, R = np.empty(n), np.empty(nc)
-        gain = np.zeros((nc, n))
-        mode = np.zeros(nc, dtype=np.int64)
-        fresh = np.zeros(nc, dtype=np.bool_)
-        flag = np.zeros(nc, dtype=np.bool_)  # stuck? (per contact)
-        g0, g1 = np.empty(nc + 1), np.empty(nc + 1)
-        feat[:] = 0.0
-        feat[F_VMIN], feat[F_VMAX] = np.inf, -np.inf
-        feat[F_FIRST_ONSET] = feat[F_LAST_ONSET] = np.nan
-        use_sec = np.any(secn != 0.0)
-        all_smooth = not np.any(A.switch != 0)
-        rodas = all_smooth and method == METHOD_RODAS  # the method of the next step
-        auto = all_smooth and method == METHOD_AUTO
-        n_stiff = n_steady = n_calm = stiff_steps = 0
-        n_explicit = CHECK_EVERY  # steps to the next stiffness check
-        p_iter, Jp = np.empty(n2), np.empty(n2)
-        for i in range(n2):
-            p_iter[i] = (1.0 + 0.1 * i) / math.sqrt(n2 * (1.0 + 0.1 * n2) ** 2)
-        # bound once: a field read in the loop costs a reference-count pair
-        MiK, MiC, a0, MiB, W, vd, N, law, coef, thr = (A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N,
-                                                       A.law, A.coef, A.thr)
-        ns_out, ne_cap, nsec_cap = out_y.shape[0], ev.shape[0], sec.shape[0]
-        n_ev = n_sec = 0
 
-        settle_modes(A, y, mode, fresh, acc, R, gain, True)
-        sample_flags(A, y, mode, flag)
-        forces(A, y, mode, acc, R, gain)
-        f0[:n], f0[n:] = y[n:], acc
-        n_rhs = 1
-        k_out = 0
-        t = 0.0
-        if ns_out > 0:
-            k_out = _emit(A, y, mode, 0, out_y, out_a, out_r, out_s, acc, R, gain)
-        stuck_since = 0.0 if flag[0] else np.nan
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"}, _nrt=False)
+def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_record,
+                     out_y, out_a, out_r, out_s, ev, secn, secc, secdir, sec, feat,
+                     state_shape, contact_shape):
+    """:func:`integrate` with the shape arguments of :func:`shape_of` (releases the GIL).
 
-        sc = np.abs(y) * rtol + atol
-        d0 = math.sqrt(np.mean((y / sc) ** 2))
-        d1 = math.sqrt(np.mean((f0 / sc) ** 2))
-        h = 0.01 * d0 / d1 if d0 > 1e-5 and d1 > 1e-5 else 1e-6
-        h = min(h, h_max, t_end)
-        steps = rejected = 0
-        just_rejected = False
-        status = STATUS_OK
-        while t < t_end:
-            if steps >= max_steps:
-                status = STATUS_MAX_STEPS
-                break
-            h = min(h, h_max, t_end - t)
-            if h <= 1e-14 * max(1.0, t):
-                status = STATUS_STEP_UNDERFLOW
-                break
-            if rodas:
-                regular = rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, F, G,
-                                     piv, ytmp, bv, ynew, err, f1, R)
-                n_rhs += STAGES
-                steps += 1
-                if not regular:  # singular stage matrix: a smaller step
-                    rejected += 1
-                    h *= 0.25
-                    continue
-            else:
-                if all_smooth:
-                    smooth_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, ynew, err,
-                                f1, R)
-                else:
-                    dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain)
-                n_rhs += 6
-                steps += 1
-            e = error_norm(err, y, ynew, rtol, atol)
-            if e > 1.0:
+    Compiled without numba's reference counting (``_nrt=False``): every helper inlined
+    into the loop would otherwise increment and decrement the reference count of each
+    array it is passed, two atomic operations per array and call that numba's pruning
+    pass does not remove from a function this size (measured: 62 -> 14 ns per
+    acceleration evaluation of ``minimal-1dof``). So nothing here allocates: the work
+    arrays are on the stack (:func:`~groanlab.engine.stack.stack_array`), and the
+    cold-path helpers it calls inherit the setting, except the stick gain's inverse,
+    which sets ``_nrt=True`` itself.
+    """
+    n2, nc = len(state_shape), len(contact_shape)  # constants of this specialisation
+    n = n2 // 2
+    # work arrays sized by tuples (compile-time lengths): 2n states, n DOF, nc (+ 1) contacts
+    s2, s1, c = state_shape, state_shape[::2], contact_shape
+    c1 = contact_shape + (0,)  # noqa: RUF005 (a concatenation numba types by length)
+    y, ynew, err = (stack_array(1, s2, np.float64)[0], stack_array(1, s2, np.float64)[0],
+                    stack_array(1, s2, np.float64)[0])
+    ytmp, yend = stack_array(1, s2, np.float64)[0], stack_array(1, s2, np.float64)[0]
+    f0, f1 = stack_array(1, s2, np.float64)[0], stack_array(1, s2, np.float64)[0]
+    p_iter, Jp = stack_array(1, s2, np.float64)[0], stack_array(1, s2, np.float64)[0]
+    K, F, Q = (stack_array(STAGES, s2, np.float64), stack_array(STAGES, s2, np.float64),
+               stack_array(s2, 4, np.float64))
+    G, piv = stack_array(s1, s1, np.float64), stack_array(1, s1, np.int64)[0]
+    acc, bv = stack_array(1, s1, np.float64)[0], stack_array(1, s1, np.float64)[0]
+    R, gain = stack_array(1, c, np.float64)[0], stack_array(c, s1, np.float64)
+    g0, g1 = stack_array(1, c1, np.float64)[0], stack_array(1, c1, np.float64)[0]
+    mode = stack_array(1, c, np.int64)[0]
+    fresh, flag = stack_array(1, c, np.bool_)[0], stack_array(1, c, np.bool_)[0]
+    for i in range(n2):
+        y[i] = y0[i]
+    feat[:] = 0.0
+    feat[F_VMIN], feat[F_VMAX] = np.inf, -np.inf
+    feat[F_FIRST_ONSET] = feat[F_LAST_ONSET] = np.nan
+    use_sec = False
+    for i in range(n2):
+        use_sec = use_sec or secn[i] != 0.0
+    all_smooth = True
+    for j in range(nc):
+        all_smooth = all_smooth and A.switch[j] == 0
+    rodas = all_smooth and method == METHOD_RODAS  # the method of the next step
+    auto = all_smooth and method == METHOD_AUTO
+    n_stiff = n_steady = n_calm = stiff_steps = 0
+    n_explicit = CHECK_EVERY  # steps to the next stiffness check
+    for i in range(n2):
+        p_iter[i] = (1.0 + 0.1 * i) / math.sqrt(n2 * (1.0 + 0.1 * n2) ** 2)
+    # bound once: a field read in the loop costs a reference-count pair
+    MiK, MiC, a0, MiB, W, vd, N, law, coef, thr = (A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N,
+                                                   A.law, A.coef, A.thr)
+    ns_out, ne_cap, nsec_cap = out_y.shape[0], ev.shape[0], sec.shape[0]
+    n_ev = n_sec = 0
+
+    settle_modes(A, y, mode, fresh, acc, R, gain, True)
+    sample_flags(A, y, mode, flag)
+    forces(A, y, mode, acc, R, gain)
+    _slope(y, acc, f0)
+    n_rhs = 1
+    k_out = 0
+    t = 0.0
+    if ns_out > 0:
+        k_out = _emit(A, y, mode, 0, out_y, out_a, out_r, out_s, acc, R, gain)
+    stuck_since = 0.0 if flag[0] else np.nan
+
+    d0 = d1 = 0.0  # Hairer's initial step: norms of y and y' scaled by the tolerances
+    for i in range(n2):
+        sc = abs(y[i]) * rtol + atol
+        d0 += (y[i] / sc) ** 2
+        d1 += (f0[i] / sc) ** 2
+    d0, d1 = math.sqrt(d0 / n2), math.sqrt(d1 / n2)
+    h = 0.01 * d0 / d1 if d0 > 1e-5 and d1 > 1e-5 else 1e-6
+    h = min(h, h_max, t_end)
+    steps = rejected = 0
+    just_rejected = False
+    status = STATUS_OK
+    while t < t_end:
+        if steps >= max_steps:
+            status = STATUS_MAX_STEPS
+            break
+        h = min(h, h_max, t_end - t)
+        if h <= 1e-14 * max(1.0, t):
+            status = STATUS_STEP_UNDERFLOW
+            break
+        if rodas:
+            regular = rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, F, G,
+                                 piv, ytmp, bv, ynew, err, f1, R)
+            n_rhs += STAGES
+            steps += 1
+            if not regular:  # singular stage matrix: a smaller step
                 rejected += 1
-                h *= max(0.2, 0.9 * e ** -0.2)
-                just_rejected = True
+                h *= 0.25
                 continue
-            have_q = False
-            # --- switching events of the switch-law contacts
-            th_ev, j_ev = 2.0, -1
-            for j in range(nc):
-                if mode[j] == 0:
-                    continue
-                kind = EV_STICK if mode[j] == 2 else EV_SLIP
-                if kind == EV_SLIP:  # light_event written out (see the recorded events)
-                    va = vb = vd[j]
-                    for k in range(n):
-                        va += W[j, k] * y[n + k]
-                        vb += W[j, k] * ynew[n + k]
-                    ga, gb = float(mode[j]) * va, float(mode[j]) * vb
-                else:
-                    ga = contact_event(A, j, kind, y, mode, secn, secc, acc, R, gain)
-                    gb = contact_event(A, j, kind, ynew, mode, secn, secc, acc, R, gain)
-                if kind == EV_SLIP and fresh[j]:
-                    if gb > 0.0:
-                        fresh[j] = False
-                    continue
-                hit = (ga > 0.0 and gb <= 0.0) if kind == EV_SLIP else (ga >= 0.0 and gb < 0.0)
-                if hit:
-                    if not have_q:
-                        _interpolant(rodas, K, y, ynew, h, Q)
-                        have_q = True
-                    th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, ga, 1.0, gb,
-                               ytmp, acc, R, gain)
-                    if th < th_ev:
-                        th_ev, j_ev = th, j
-            th_end = th_ev if j_ev >= 0 else 1.0
-            t_hi = t + th_end * h
-            # --- recorded events: smooth-law stick thresholds (+ contact 0 bookkeeping), section
-            if th_end < 1.0:
-                dense(y, Q, h, th_end, yend)
+        else:
+            if all_smooth:
+                smooth_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, ynew, err,
+                            f1, R)
             else:
-                for i in range(n2):
-                    yend[i] = ynew[i]
-            for j in range(nc + 1):
-                is_sec = j == nc
-                if is_sec and not use_sec:
-                    continue
-                if not is_sec and mode[j] != 0:
-                    continue
-                kind = EV_SECTION if is_sec else EV_SMOOTH
-                # light_event written out: an inlined call increfs every array argument
-                if is_sec:
-                    ga = gb = -secc
-                    for k in range(n2):
-                        ga += secn[k] * y[k]
-                        gb += secn[k] * yend[k]
-                else:
-                    va = vb = vd[j]
-                    for k in range(n):
-                        va += W[j, k] * y[n + k]
-                        vb += W[j, k] * yend[n + k]
-                    ga, gb = abs(va) - thr[j], abs(vb) - thr[j]
-                g0[j], g1[j] = ga, gb
-                if (g0[j] > 0.0) == (g1[j] > 0.0) or g0[j] == 0.0:
-                    continue
-                up = g1[j] > 0.0
-                if is_sec and secdir != 0 and up != (secdir > 0):
-                    continue
+                dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain)
+            n_rhs += 6
+            steps += 1
+        e = error_norm(err, y, ynew, rtol, atol)
+        if e > 1.0:
+            rejected += 1
+            h *= max(0.2, 0.9 * e ** -0.2)
+            just_rejected = True
+            continue
+        have_q = False
+        # --- switching events of the switch-law contacts
+        th_ev, j_ev = 2.0, -1
+        for j in range(nc):
+            if mode[j] == 0:
+                continue
+            kind = EV_STICK if mode[j] == 2 else EV_SLIP
+            if kind == EV_SLIP:  # light_event written out (see the recorded events)
+                va = vb = vd[j]
+                for k in range(n):
+                    va += W[j, k] * y[n + k]
+                    vb += W[j, k] * ynew[n + k]
+                ga, gb = float(mode[j]) * va, float(mode[j]) * vb
+            else:
+                ga = contact_event(A, j, kind, y, mode, secn, secc, acc, R, gain)
+                gb = contact_event(A, j, kind, ynew, mode, secn, secc, acc, R, gain)
+            if kind == EV_SLIP and fresh[j]:
+                if gb > 0.0:
+                    fresh[j] = False
+                continue
+            hit = (ga > 0.0 and gb <= 0.0) if kind == EV_SLIP else (ga >= 0.0 and gb < 0.0)
+            if hit:
                 if not have_q:
                     _interpolant(rodas, K, y, ynew, h, Q)
                     have_q = True
-                th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, g0[j], th_end, g1[j],
+                th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, ga, 1.0, gb,
                            ytmp, acc, R, gain)
-                t_x = t + th * h
-                if is_sec:
-                    if t_x >= t_record:
-                        if n_sec < nsec_cap:
-                            sec[n_sec, 0] = t_x
-                            dense(y, Q, h, th, sec[n_sec, 1:])
-                        n_sec += 1
-                else:
-                    onset = not up
-                    flag[j] = onset
-                    n_ev = _transition(ev, n_ev, ne_cap, feat, t_x, j, onset, t_record)
-                    if j == 0:
-                        stuck_since = _stick_time(feat, stuck_since, t_x, onset, t_record)
-            # --- outputs on the dense output of this step
-            if not have_q and k_out < ns_out and k_out / fs <= t_hi + 1e-12 * t_hi:
+                if th < th_ev:
+                    th_ev, j_ev = th, j
+        th_end = th_ev if j_ev >= 0 else 1.0
+        t_hi = t + th_end * h
+        # --- recorded events: smooth-law stick thresholds (+ contact 0 bookkeeping), section
+        if th_end < 1.0:
+            dense(y, Q, h, th_end, yend)
+        else:
+            for i in range(n2):
+                yend[i] = ynew[i]
+        for j in range(nc + 1):
+            is_sec = j == nc
+            if is_sec and not use_sec:
+                continue
+            if not is_sec and mode[j] != 0:
+                continue
+            kind = EV_SECTION if is_sec else EV_SMOOTH
+            # light_event written out: an inlined call increfs every array argument
+            if is_sec:
+                ga = gb = -secc
+                for k in range(n2):
+                    ga += secn[k] * y[k]
+                    gb += secn[k] * yend[k]
+            else:
+                va = vb = vd[j]
+                for k in range(n):
+                    va += W[j, k] * y[n + k]
+                    vb += W[j, k] * yend[n + k]
+                ga, gb = abs(va) - thr[j], abs(vb) - thr[j]
+            g0[j], g1[j] = ga, gb
+            if (g0[j] > 0.0) == (g1[j] > 0.0) or g0[j] == 0.0:
+                continue
+            up = g1[j] > 0.0
+            if is_sec and secdir != 0 and up != (secdir > 0):
+                continue
+            if not have_q:
                 _interpolant(rodas, K, y, ynew, h, Q)
                 have_q = True
-            while k_out < ns_out and k_out / fs <= t_hi + 1e-12 * t_hi:
-                dense(y, Q, h, (k_out / fs - t) / h, ytmp)
-                k_out = _emit_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, thr, ytmp, mode, k_out,
-                                 out_y, out_a, out_r, out_s, acc, R, gain)
-            if j_ev >= 0:
-                # redo the step exactly up to the event, then switch the contact's mode
-                dopri_step(A, y, f0, th_ev * h, mode, K, ynew, err, f1, acc, R, gain)
-                n_rhs += 6
-                t = t_hi
-                y[:] = ynew
-                was_stuck = mode[j_ev] == 2
-                if was_stuck:
-                    forces(A, y, mode, acc, R, gain)
-                    mode[j_ev] = 1 if R[j_ev] > 0.0 else -1
-                    fresh[j_ev] = True
-                else:
-                    project_stuck(A, y, j_ev)
-                    mode[j_ev] = 2
-                settle_modes(A, y, mode, fresh, acc, R, gain, False)
-                onset = mode[j_ev] == 2
-                if onset != was_stuck:
-                    n_ev = _transition(ev, n_ev, ne_cap, feat, t, j_ev, onset, t_record)
-                    if j_ev == 0:
-                        stuck_since = _stick_time(feat, stuck_since, t, onset, t_record)
-                forces(A, y, mode, acc, R, gain)
-                f0[:n], f0[n:] = y[n:], acc
-                n_rhs += 1
+            th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, g0[j], th_end, g1[j],
+                       ytmp, acc, R, gain)
+            t_x = t + th * h
+            if is_sec:
+                if t_x >= t_record:
+                    if n_sec < nsec_cap:
+                        sec[n_sec, 0] = t_x
+                        dense(y, Q, h, th, sec[n_sec, 1:])
+                    n_sec += 1
             else:
-                t = t_hi
-                for i in range(n2):
-                    y[i] = ynew[i]
-                    f0[i] = f1[i]
+                onset = not up
+                flag[j] = onset
+                n_ev = _transition(ev, n_ev, ne_cap, feat, t_x, j, onset, t_record)
+                if j == 0:
+                    stuck_since = _stick_time(feat, stuck_since, t_x, onset, t_record)
+        # --- outputs on the dense output of this step
+        if not have_q and k_out < ns_out and k_out / fs <= t_hi + 1e-12 * t_hi:
+            _interpolant(rodas, K, y, ynew, h, Q)
+            have_q = True
+        while k_out < ns_out and k_out / fs <= t_hi + 1e-12 * t_hi:
+            dense(y, Q, h, (k_out / fs - t) / h, ytmp)
+            k_out = _emit_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, thr, ytmp, mode, k_out,
+                             out_y, out_a, out_r, out_s, acc, R, gain)
+        if j_ev >= 0:
+            # redo the step exactly up to the event, then switch the contact's mode
+            dopri_step(A, y, f0, th_ev * h, mode, K, ynew, err, f1, acc, R, gain)
+            n_rhs += 6
+            t = t_hi
+            for i in range(n2):
+                y[i] = ynew[i]
+            was_stuck = mode[j_ev] == 2
+            if was_stuck:
+                forces(A, y, mode, acc, R, gain)
+                mode[j_ev] = 1 if R[j_ev] > 0.0 else -1
+                fresh[j_ev] = True
+            else:
+                project_stuck(A, y, j_ev)
+                mode[j_ev] = 2
+            settle_modes(A, y, mode, fresh, acc, R, gain, False)
+            onset = mode[j_ev] == 2
+            if onset != was_stuck:
+                n_ev = _transition(ev, n_ev, ne_cap, feat, t, j_ev, onset, t_record)
+                if j_ev == 0:
+                    stuck_since = _stick_time(feat, stuck_since, t, onset, t_record)
+            forces(A, y, mode, acc, R, gain)
+            _slope(y, acc, f0)
+            n_rhs += 1
+        else:
+            t = t_hi
+            for i in range(n2):
+                y[i] = ynew[i]
+                f0[i] = f1[i]
+            if rodas:
+                stiff_steps += 1
+            if auto:  # method switch on the accepted step of size h
                 if rodas:
-                    stiff_steps += 1
-                if auto:  # method switch on the accepted step of size h
-                    if rodas:
-                        rho = spectral_radius_step(MiK, MiC, MiB, W, vd, N, law, coef, y, p_iter,
-                                                   Jp)
-                        n_calm = n_calm + 1 if h * rho < CALM_HR else 0
-                        if n_calm >= CALM_STEPS:
-                            rodas, n_calm, n_stiff = False, 0, 0
-                    else:
-                        n_explicit -= 1
-                        if n_explicit <= 0:
-                            n_explicit = CHECK_EVERY
-                            # Hairer's test, and the Jacobian's radius: Hairer's test misses
-                            # stiffness at round-off level (tight atol)
-                            hr = max(stiffness_ratio(K), h * spectral_radius_step(
-                                MiK, MiC, MiB, W, vd, N, law, coef, y, p_iter, Jp))
-                            if hr > STIFF_HR:
-                                n_stiff, n_steady = n_stiff + 1, 0
-                            else:
-                                n_steady += 1
-                                if n_steady >= STEADY_CHECKS:
-                                    n_stiff = 0
-                            if n_stiff >= STIFF_CHECKS:
-                                rodas, n_calm, n_stiff = True, 0, 0
-                # no growth right after a rejection (Hairer & Wanner's DOPRI5)
-                fac = min(10.0, 0.9 * e ** -0.2) if e > 0.0 else 10.0
-                h *= min(fac, 1.0) if just_rejected else fac
-                just_rejected = False
-            if t >= t_record and nc > 0:
-                vr = vd[0]
-                for k in range(n):
-                    vr += W[0, k] * y[n + k]
-                feat[F_VMIN] = min(feat[F_VMIN], vr)
-                feat[F_VMAX] = max(feat[F_VMAX], vr)
-        while k_out < ns_out and status == STATUS_OK:  # rounding at the very end
-            k_out = _emit(A, y, mode, k_out, out_y, out_a, out_r, out_s, acc, R, gain)
-        if nc > 0 and not math.isnan(stuck_since):
-            feat[F_STICK_TIME] += t - max(stuck_since, t_record)
-        feat[F_RECORDED] = max(t - t_record, 0.0)
-        feat[F_STEPS], feat[F_REJECTED], feat[F_RHS] = steps, rejected, n_rhs
-        feat[F_STATUS], feat[F_TRANSITIONS], feat[F_SECTIONS] = status, n_ev, n_sec
-        feat[F_STIFF_STEPS] = stiff_steps
-        return k_out
+                    rho = spectral_radius_step(MiK, MiC, MiB, W, vd, N, law, coef, y, p_iter,
+                                               Jp)
+                    n_calm = n_calm + 1 if h * rho < CALM_HR else 0
+                    if n_calm >= CALM_STEPS:
+                        rodas, n_calm, n_stiff = False, 0, 0
+                else:
+                    n_explicit -= 1
+                    if n_explicit <= 0:
+                        n_explicit = CHECK_EVERY
+                        # Hairer's test, and the Jacobian's radius: Hairer's test misses
+                        # stiffness at round-off level (tight atol)
+                        hr = max(stiffness_ratio(K), h * spectral_radius_step(
+                            MiK, MiC, MiB, W, vd, N, law, coef, y, p_iter, Jp))
+                        if hr > STIFF_HR:
+                            n_stiff, n_steady = n_stiff + 1, 0
+                        else:
+                            n_steady += 1
+                            if n_steady >= STEADY_CHECKS:
+                                n_stiff = 0
+                        if n_stiff >= STIFF_CHECKS:
+                            rodas, n_calm, n_stiff = True, 0, 0
+            # no growth right after a rejection (Hairer & Wanner's DOPRI5)
+            fac = min(10.0, 0.9 * e ** -0.2) if e > 0.0 else 10.0
+            h *= min(fac, 1.0) if just_rejected else fac
+            just_rejected = False
+        if t >= t_record and nc > 0:
+            vr = vd[0]
+            for k in range(n):
+                vr += W[0, k] * y[n + k]
+            feat[F_VMIN] = min(feat[F_VMIN], vr)
+            feat[F_VMAX] = max(feat[F_VMAX], vr)
+    while k_out < ns_out and status == STATUS_OK:  # rounding at the very end
+        k_out = _emit(A, y, mode, k_out, out_y, out_a, out_r, out_s, acc, R, gain)
+    if nc > 0 and not math.isnan(stuck_since):
+        feat[F_STICK_TIME] += t - max(stuck_since, t_record)
+    feat[F_RECORDED] = max(t - t_record, 0.0)
+    feat[F_STEPS], feat[F_REJECTED], feat[F_RHS] = steps, rejected, n_rhs
+    feat[F_STATUS], feat[F_TRANSITIONS], feat[F_SECTIONS] = status, n_ev, n_sec
+    feat[F_STIFF_STEPS] = stiff_steps
+    return k_out
 
-    return integrate_sized
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _slope(y, acc, f):
+    """``f = [q', q'']`` from the state and the accelerations (a loop: a slice assignment
+    checks for overlap and may allocate a copy)."""
+    n = acc.size
+    for i in range(n):
+        f[i] = y[n + i]
+        f[n + i] = acc[i]
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -438,16 +480,21 @@ def _emit_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, thr, y, mode, k, out_y, out
              out_s, acc, R, gain):
     """:func:`_emit` on the model's arrays bound once by the caller (inlined in the loop).
 
-    Row copies are loops (a slice assignment costs more than the forces themselves).
+    With ``out_a`` of no rows (a trajectory: states and stick flags only) the
+    accelerations and forces are not evaluated. Row copies are loops (a slice assignment
+    costs more than the forces themselves).
     """
     n = acc.size
-    accel_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, mode, acc, R, gain)
+    full = out_a.shape[0] > 0
+    if full:
+        accel_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, mode, acc, R, gain)
+        for i in range(n):
+            out_a[k, i] = acc[i]
     for i in range(y.size):
         out_y[k, i] = y[i]
-    for i in range(n):
-        out_a[k, i] = acc[i]
     for j in range(R.size):
-        out_r[k, j] = R[j]
+        if full:
+            out_r[k, j] = R[j]
         if mode[j] == 2:
             out_s[k, j] = 1
         elif mode[j] == 0:

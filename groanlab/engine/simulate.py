@@ -10,6 +10,7 @@ and the features of :func:`features`.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -131,6 +132,122 @@ def _check_status(model: Model, feat: np.ndarray) -> None:
                             "(check the parameters, or loosen rtol/atol)")
 
 
+@dataclass(frozen=True)
+class Trajectory:
+    """A run's states on its output grid, without a recording or features (:func:`trajectory`).
+
+    Attributes
+    ----------
+    t : ndarray (ns,)
+        Output times ``k / fs`` (s).
+    y : ndarray (ns, 2n)
+        States ``[q, q']`` (SI: m or rad, m/s or rad/s) at ``t``.
+    stick : ndarray (ns, nc) of int8
+        1 where contact ``j`` is stuck (switch laws) or below its stick threshold.
+    dof_names : tuple of str
+        Names of the n coordinates.
+    stats : dict
+        ``method``, ``steps``, ``rejected_steps``, ``rodas_steps``, ``rhs_evaluations``.
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    stick: np.ndarray
+    dof_names: tuple[str, ...]
+    stats: dict[str, Any]
+
+    @property
+    def q(self) -> np.ndarray:
+        """Coordinates (ns, n)."""
+        return self.y[:, :len(self.dof_names)]
+
+    @property
+    def v(self) -> np.ndarray:
+        """Velocities (ns, n)."""
+        return self.y[:, len(self.dof_names):]
+
+
+def trajectory(model: Model, *, duration: float, fs: float, x0: Any = None,
+               rtol: float = RTOL, atol: float = ATOL, h_max: float | None = None,
+               method: str = "auto") -> Trajectory:
+    """The states of ``model`` from ``x0`` (default: at rest) on a grid of rate ``fs``.
+
+    The same integration as :func:`simulate` (same steps, same states), without what a
+    :class:`Recording` adds per sample (accelerations, forces, sensor channels) or per
+    run (features, the dominant frequency): for loops over many runs (fits, sweeps)
+    and comparisons with ``scipy.integrate.solve_ivp``, whose ``sol.y`` it matches.
+
+    Parameters
+    ----------
+    model : Model
+    duration : float
+        Simulated time (s).
+    fs : float
+        Output rate (Hz).
+    x0, rtol, atol, h_max, method
+        As :func:`simulate`.
+
+    Returns
+    -------
+    Trajectory
+    """
+    run = _run(model, duration=duration, fs=fs, x0=x0, transient=0.0, rtol=rtol, atol=atol,
+               h_max=h_max, method=method, full=False, transitions=False)
+    return Trajectory(np.arange(run.out_y.shape[0]) / float(fs), run.out_y, run.out_s,
+                      tuple(model.dof_names), _statistics(run))
+
+
+@dataclass(frozen=True)
+class _KernelRun:
+    out_y: np.ndarray
+    out_a: np.ndarray
+    out_r: np.ndarray
+    out_s: np.ndarray
+    ev: np.ndarray
+    feat: np.ndarray
+    method: str
+    y0: np.ndarray
+
+
+def _run(model: Model, *, duration: float, fs: float, x0: Any, transient: float, rtol: float,
+         atol: float, h_max: float | None, method: str, full: bool,
+         transitions: bool) -> _KernelRun:
+    """Check the settings, run the kernel on a grid of rate ``fs``, check its status."""
+    check_run(duration=duration, fs=fs, transient=transient, rtol=rtol, atol=atol)
+    method = resolve_method(model, method)
+    A = model_arrays(model)
+    y0 = initial_state(model, x0)
+    n, nc = model.n_dof, len(model.contacts)
+    ns = math.floor(duration * fs + 1e-9) + 1
+    t_end = (ns - 1) / fs
+    rows = ns if full else 0
+    try:
+        out_y, out_s = np.empty((ns, 2 * n)), np.empty((ns, nc), dtype=np.int8)
+        out_a, out_r = np.empty((rows, n)), np.empty((rows, nc))
+    except MemoryError:
+        raise ParameterError(f"duration = {duration:g} s at fs = {fs:g} Hz is {ns:,} samples: "
+                             "too many to hold in memory (shorten the run or lower fs)") from None
+    ev = np.empty((min(MAX_TRANSITIONS, 64 + int(duration * 20000)) if transitions else 0, 3))
+    feat = np.empty(N_FEATURES)
+    no_section = np.zeros(2 * n)
+    written = integrate(A, y0, t_end, float(fs), float(rtol), float(atol),
+                        float(h_max) if h_max else np.inf, MAX_STEPS, METHODS[method][0],
+                        float(transient), out_y, out_a, out_r, out_s, ev, no_section, 0.0, 0,
+                        np.zeros((0, 2 * n + 1)), feat)
+    _check_status(model, feat)
+    if written < ns:  # cannot happen for a run that ended well; never hand out garbage
+        raise GroanlabError(f"simulation of model {model.name!r} wrote {written} of {ns} "
+                            "samples")
+    return _KernelRun(out_y, out_a, out_r, out_s, ev, feat, method, y0)
+
+
+def _statistics(run: _KernelRun) -> dict[str, Any]:
+    feat = run.feat
+    return {"method": run.method, "steps": int(feat[F_STEPS]),
+            "rejected_steps": int(feat[F_REJECTED]), "rodas_steps": int(feat[F_STIFF_STEPS]),
+            "rhs_evaluations": int(feat[F_RHS])}
+
+
 def simulate(model: Model, *, duration: float, fs: float, x0: Any = None,
              transient: float = 0.0, rtol: float = RTOL, atol: float = ATOL,
              h_max: float | None = None, method: str = "auto") -> Recording:
@@ -162,40 +279,29 @@ def simulate(model: Model, *, duration: float, fs: float, x0: Any = None,
         Sensor channels and ``stick`` (1 in stick) at ``fs``; ``meta``: ``model``,
         ``params``, ``friction``, ``synthetic: True``, ``conditions`` (``normal_force`` N,
         ``sliding_speed`` m/s), ``simulation`` (features, transitions, statistics).
+
+    See Also
+    --------
+    trajectory : the states only (no recording, no features), for loops over many runs.
     """
-    check_run(duration=duration, fs=fs, transient=transient, rtol=rtol, atol=atol)
-    method = resolve_method(model, method)
-    A = model_arrays(model)
-    y0 = initial_state(model, x0)
-    n, nc = model.n_dof, len(model.contacts)
-    ns = math.floor(duration * fs + 1e-9) + 1
-    t_end = (ns - 1) / fs
-    try:
-        out_y, out_a = np.zeros((ns, 2 * n)), np.zeros((ns, n))
-        out_r, out_s = np.zeros((ns, nc)), np.zeros((ns, nc), dtype=np.int8)
-    except MemoryError:
-        raise ParameterError(f"duration = {duration:g} s at fs = {fs:g} Hz is {ns:,} samples: "
-                             "too many to hold in memory (shorten the run or lower fs)") from None
-    ev = np.zeros((min(MAX_TRANSITIONS, 64 + int(duration * 20000)), 3))
-    feat = np.zeros(N_FEATURES)
-    no_section = np.zeros(2 * n)
-    integrate(A, y0, t_end, float(fs), float(rtol), float(atol),
-              float(h_max) if h_max else np.inf, MAX_STEPS, METHODS[method][0], float(transient),
-              out_y, out_a, out_r, out_s, ev, no_section, 0.0, 0, np.zeros((0, 2 * n + 1)), feat)
-    _check_status(model, feat)
+    run = _run(model, duration=duration, fs=fs, x0=x0, transient=transient, rtol=rtol,
+               atol=atol, h_max=h_max, method=method, full=True, transitions=True)
+    feat, ev = run.feat, run.ev
     n_ev = min(int(feat[F_TRANSITIONS]), ev.shape[0])
-    signals = _channels(model, out_y, out_a, out_r, out_s, float(fs), METHODS[method][1])
+    signals = _channels(model, run.out_y, run.out_a, run.out_r, run.out_s, float(fs),
+                        METHODS[run.method][1])
     info = features_from_vector(feat)
     rel = next((s for s in signals if s.role == "rel_vel"), None)
     info["dominant_frequency_hz"] = dominant_frequency(rel, transient) if rel else float("nan")
+    stats = _statistics(run)
     simulation = {
         "features": info,
         "transitions": {"t": ev[:n_ev, 0].copy(), "contact": ev[:n_ev, 1].astype(int),
                         "stick_onset": ev[:n_ev, 2] > 0},
-        "steps": int(feat[F_STEPS]), "rejected_steps": int(feat[F_REJECTED]),
-        "rodas_steps": int(feat[F_STIFF_STEPS]),
-        "rhs_evaluations": int(feat[F_RHS]), "method": method, "rtol": rtol, "atol": atol,
-        "transient_s": transient, "x0": y0.tolist(),
+        "steps": stats["steps"], "rejected_steps": stats["rejected_steps"],
+        "rodas_steps": stats["rodas_steps"], "rhs_evaluations": stats["rhs_evaluations"],
+        "method": run.method, "rtol": rtol, "atol": atol, "transient_s": transient,
+        "x0": run.y0.tolist(),
     }
     meta = {"source": f"groanlab.simulate({model.name})", "format": "simulation",
             "start_ns": None, "model": model.name, "params": dict(model.params),
