@@ -32,6 +32,18 @@ def sources_digest() -> str:
     return digest.hexdigest()
 
 
+def cache_folders() -> list[Path]:
+    """Where numba caches the kernels: ``__pycache__`` next to the sources, and the folders
+    under ``NUMBA_CACHE_DIR`` when that is set (numba then caches there instead)."""
+    folders = [ROOT / pkg / "__pycache__" for pkg in KERNEL_PACKAGES]
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        from numba.core import caching, config  # only then: numba is slow to import
+
+        folders += [Path(config.CACHE_DIR) / caching._CacheLocator.get_suitable_cache_subpath(
+            str(ROOT / pkg / "__init__.py")) for pkg in KERNEL_PACKAGES]
+    return folders
+
+
 def refresh() -> None:
     """Clear the cached kernels if any kernel source changed since they were cached."""
     global _refreshed
@@ -45,8 +57,8 @@ def refresh() -> None:
     except OSError:
         pass
     try:
-        for pkg in KERNEL_PACKAGES:
-            for cached in (ROOT / pkg / "__pycache__").glob("*.nb[ic]"):
+        for folder in cache_folders():
+            for cached in folder.glob("*.nb[ic]"):
                 cached.unlink(missing_ok=True)
         STAMP.parent.mkdir(exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=STAMP.parent, prefix=".stamp.")

@@ -61,7 +61,11 @@ METHOD_DOPRI, METHOD_RODAS, METHOD_AUTO = 0, 1, 2
 #: tests (the count reset by STEADY_CHECKS in a row below) the kernel goes to Rodas5P, and
 #: back after CALM_STEPS Rodas5P steps in a row with ``h rho < CALM_HR`` (an explicit step
 #: of that size is well inside its stability region).
+#: While the checks find ``h rho < STIFF_HR / 4`` the gap between them doubles, up to
+#: MAX_CHECK_GAP steps (a check costs about a fifth of a step), and returns to CHECK_EVERY
+#: as soon as one finds more.
 STIFF_HR, CHECK_EVERY, STIFF_CHECKS, STEADY_CHECKS = 3.0, 4, 4, 2
+MAX_CHECK_GAP = 32
 CALM_HR, CALM_STEPS = 1.5, 10
 
 
@@ -223,7 +227,7 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
     rodas = all_smooth and method == METHOD_RODAS  # the method of the next step
     auto = all_smooth and method == METHOD_AUTO
     n_stiff = n_steady = n_calm = stiff_steps = 0
-    n_explicit = CHECK_EVERY  # steps to the next stiffness check
+    n_explicit = check_gap = CHECK_EVERY  # steps to the next stiffness check; their gap
     for i in range(n2):
         p_iter[i] = (1.0 + 0.1 * i) / math.sqrt(n2 * (1.0 + 0.1 * n2) ** 2)
     # bound once: a field read in the loop costs a reference-count pair
@@ -414,11 +418,13 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
                 else:
                     n_explicit -= 1
                     if n_explicit <= 0:
-                        n_explicit = CHECK_EVERY
                         # Hairer's test, and the Jacobian's radius: Hairer's test misses
                         # stiffness at round-off level (tight atol)
                         hr = max(stiffness_ratio(K), h * spectral_radius_step(
                             MiK, MiC, MiB, W, vd, N, law, coef, y, p_iter, Jp))
+                        calm = hr < 0.25 * STIFF_HR
+                        check_gap = min(2 * check_gap, MAX_CHECK_GAP) if calm else CHECK_EVERY
+                        n_explicit = check_gap
                         if hr > STIFF_HR:
                             n_stiff, n_steady = n_stiff + 1, 0
                         else:
@@ -428,7 +434,7 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
                         if n_stiff >= STIFF_CHECKS:
                             rodas, n_calm, n_stiff = True, 0, 0
             # no growth right after a rejection (Hairer & Wanner's DOPRI5)
-            fac = min(10.0, 0.9 * e ** -0.2) if e > 0.0 else 10.0
+            fac = min(10.0, 0.9 * math.exp(-0.2 * math.log(e))) if e > 0.0 else 10.0
             h *= min(fac, 1.0) if just_rejected else fac
             just_rejected = False
         if t >= t_record and nc > 0:

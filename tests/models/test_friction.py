@@ -57,3 +57,17 @@ def test_bad_coefficients_name_the_parameter():
         mu("coulomb", 0.1, mu_x=1.0)
     with pytest.raises(ParameterError, match="unknown friction law 'lugre'"):
         mu("lugre", 0.1)
+
+
+def test_tanh_by_exp_matches_libm_tanh_to_round_off():
+    from groanlab.models.friction import tanh_by_exp
+
+    x = np.concatenate([np.linspace(-40.0, 40.0, 400_001), np.geomspace(1e-300, 1.0, 2000),
+                        -np.geomspace(1e-300, 1.0, 2000), [0.0, -0.0, np.inf, -np.inf]])
+    ours = np.array([tanh_by_exp(v) for v in x])
+    assert np.max(np.abs(ours - np.tanh(x))) <= 2.3e-16
+    assert np.array_equal(np.sign(ours), np.sign(x))
+    tiny = np.abs(x) < 1e-8
+    assert np.array_equal(ours[tiny], x[tiny])
+    assert tanh_by_exp(25.0) == 1.0 and tanh_by_exp(-25.0) == -1.0
+    assert np.isnan(tanh_by_exp(np.nan))
