@@ -8,6 +8,9 @@ from typing import Any
 
 from groanlab.cli.common import add_set_args, emit, fmt, parse_sets
 
+#: ``engine.simulate.METHODS`` (not imported here: the command line starts without numba).
+METHOD_NAMES = ("auto", "dopri5", "rodas5p", "dop853")
+
 HELP = "simulate a preset or a TOML model; print stick-slip frequency, stick fraction, spectrum"
 #: Default (duration s, fs Hz) of a TOML model (presets declare their own).
 DEFAULT_RUN = (2.0, 10000.0)
@@ -30,9 +33,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         f"{DEFAULT_RUN[1]:g} Hz for TOML models); events are located exactly")
     p.add_argument("--transient", type=float, default=None, metavar="S",
                    help="initial time left out of the features (default: a quarter of --duration)")
-    p.add_argument("--method", choices=("auto", "dopri5", "rodas5p"), default="auto",
-                   help="integrator: auto (Dormand-Prince, Rodas5P where a smooth law makes "
-                        "the run stiff), dopri5, or rodas5p (smooth laws only)")
+    p.add_argument("--method", choices=METHOD_NAMES, default="auto",
+                   help="integrator: auto (Dormand-Prince 5(4), or DOP853 at rtol <= 1e-10; "
+                        "Rodas5P where a smooth law makes the run stiff), dopri5, or "
+                        "rodas5p, dop853 (smooth laws only)")
     p.add_argument("--rtol", type=float, default=None, metavar="TOL",
                    help="relative tolerance of the integrator (default 1e-8)")
     p.add_argument("--atol", type=float, default=None, metavar="TOL",

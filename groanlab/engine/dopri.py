@@ -34,6 +34,18 @@ _P = np.array([
     [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423]])
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def stage_input(y, K, A, s, h, out):
+    """``out = y + h sum_{r < s} A[s, r] K[r]``: where an explicit method's stage ``s`` is
+    evaluated (``A`` its tableau; the newest stage is added last, so the sum of the older
+    ones is ready before it)."""
+    for i in range(y.size):
+        acc = 0.0
+        for r in range(s):
+            acc += A[s, r] * K[r, i]
+        out[i] = y[i] + h * acc
+
+
 @numba.njit(cache=True, error_model="numpy")
 def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain):
     """One step of size ``h`` from ``y`` (slope ``f0``): ``ynew``, error ``err``, slope ``f1``.
@@ -47,11 +59,7 @@ def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain):
     for i in range(m):
         K[0, i] = f0[i]
     for s in range(1, 7):
-        for i in range(m):
-            acc_i = 0.0
-            for r in range(s):
-                acc_i += _A[s, r] * K[r, i]
-            ynew[i] = y[i] + h * acc_i
+        stage_input(y, K, _A, s, h, ynew)
         accel_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, ynew, mode, acc, R, gain)
         for i in range(n):
             K[s, i] = ynew[n + i]
@@ -95,11 +103,7 @@ def smooth_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, ynew, err, 
     for i in range(m):
         K[0, i] = f0[i]
     for s in range(1, 7):
-        for i in range(m):
-            acc_i = 0.0
-            for r in range(s):
-                acc_i += _A[s, r] * K[r, i]
-            ynew[i] = y[i] + h * acc_i
+        stage_input(y, K, _A, s, h, ynew)
         smooth_field(MiK, MiC, a0, MiB, W, vd, N, law, coef, ynew, K, s, R)
     for i in range(m):
         e = 0.0
@@ -121,22 +125,28 @@ def error_norm(err, y, ynew, rtol, atol):
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def interpolant(K, Q):
-    """Dense-output coefficients ``Q = K^T P`` (2n, 4) of the last step."""
-    for i in range(K.shape[1]):
+    """Dense-output coefficients ``Q = K^T P`` of the last step (columns 0-3; the higher
+    ones, used by DOP853's 7th-order output, are set to zero)."""
+    for i in range(Q.shape[0]):
         for j in range(4):
             acc = 0.0
             for s in range(7):
                 acc += K[s, i] * _P[s, j]
             Q[i, j] = acc
+        for j in range(4, Q.shape[1]):
+            Q[i, j] = 0.0
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def dense(y0, Q, h, theta, out):
-    """State at ``t0 + theta h`` on the last step's dense output (4th order)."""
-    t2 = theta * theta
+    """State ``y0 + h theta (Q0 + theta Q1 + ...)`` at ``t0 + theta h`` on the last step's
+    dense output (Horner over the columns of ``Q``: 4th order, or DOP853's 7th)."""
+    last = Q.shape[1] - 1
     for i in range(y0.size):
-        out[i] = y0[i] + h * theta * (Q[i, 0] + theta * Q[i, 1] + t2 * Q[i, 2]
-                                      + t2 * theta * Q[i, 3])
+        p = Q[i, last]
+        for j in range(last - 1, -1, -1):
+            p = p * theta + Q[i, j]
+        out[i] = y0[i] + h * theta * p
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")

@@ -36,6 +36,15 @@ from groanlab.engine.contacts import (
     sample_flags,
     settle_modes,
 )
+from groanlab.engine.dop853 import (
+    DENSE_TERMS,
+    HIGH_ORDER_RTOL,
+    STAGES_DENSE,
+    dop853_error,
+    dop853_interpolant,
+    dop853_step,
+)
+from groanlab.engine.dop853 import STAGES as DOP853_STAGES
 from groanlab.engine.dopri import (
     dense,
     dopri_step,
@@ -54,7 +63,7 @@ F_STEPS, F_REJECTED, F_RHS, F_STATUS, F_TRANSITIONS, F_SECTIONS, F_STIFF_STEPS =
 N_FEATURES = 14
 STATUS_OK, STATUS_STEP_UNDERFLOW, STATUS_MAX_STEPS = 0, 1, 2
 #: Integration methods of :func:`integrate` (``method``).
-METHOD_DOPRI, METHOD_RODAS, METHOD_AUTO = 0, 1, 2
+METHOD_DOPRI, METHOD_RODAS, METHOD_AUTO, METHOD_DOP853 = 0, 1, 2, 3
 #: Method switch of METHOD_AUTO: every CHECK_EVERY-th accepted Dormand-Prince step is
 #: tested for stiffness, ``h rho > STIFF_HR`` (the step is stability-bound; ``rho`` from
 #: Hairer's DOPRI5 test and from the Jacobian's spectral radius); after STIFF_CHECKS such
@@ -84,10 +93,12 @@ def _root(A, j, kind, y0, Q, h, mode, secn, secc, lo, glo, hi, ghi, ytmp, acc, R
         th = hi - ghi * (hi - lo) / (ghi - glo) if ghi != glo else 0.5 * (lo + hi)
         if not (lo < th < hi):
             th = 0.5 * (lo + hi)
-        t2 = th * th
+        last = Q.shape[1] - 1
         for i in range(n2):  # dense() written out
-            ytmp[i] = y0[i] + h * th * (Q[i, 0] + th * Q[i, 1] + t2 * Q[i, 2]
-                                        + t2 * th * Q[i, 3])
+            p = Q[i, last]
+            for c in range(last - 1, -1, -1):
+                p = p * th + Q[i, c]
+            ytmp[i] = y0[i] + h * th * p
         if kind == EV_STICK:
             g = contact_event(A, j, kind, ytmp, mode, secn, secc, acc, R, gain)
         elif kind == EV_SECTION:
@@ -205,8 +216,8 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
     ytmp, yend = stack_array(1, s2, np.float64)[0], stack_array(1, s2, np.float64)[0]
     f0, f1 = stack_array(1, s2, np.float64)[0], stack_array(1, s2, np.float64)[0]
     p_iter, Jp = stack_array(1, s2, np.float64)[0], stack_array(1, s2, np.float64)[0]
-    K, F, Q = (stack_array(STAGES, s2, np.float64), stack_array(STAGES, s2, np.float64),
-               stack_array(s2, 4, np.float64))
+    K, F, Q = (stack_array(STAGES_DENSE, s2, np.float64), stack_array(STAGES, s2, np.float64),
+               stack_array(s2, DENSE_TERMS, np.float64))
     G, piv = stack_array(s1, s1, np.float64), stack_array(1, s1, np.int64)[0]
     acc, bv = stack_array(1, s1, np.float64)[0], stack_array(1, s1, np.float64)[0]
     R, gain = stack_array(1, c, np.float64)[0], stack_array(c, s1, np.float64)
@@ -226,6 +237,8 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
         all_smooth = all_smooth and A.switch[j] == 0
     rodas = all_smooth and method == METHOD_RODAS  # the method of the next step
     auto = all_smooth and method == METHOD_AUTO
+    # the explicit method: DOP853 (smooth laws: asked for, or auto at tight tolerances)
+    high = all_smooth and (method == METHOD_DOP853 or (auto and rtol <= HIGH_ORDER_RTOL))
     n_stiff = n_steady = n_calm = stiff_steps = 0
     n_explicit = check_gap = CHECK_EVERY  # steps to the next stiffness check; their gap
     for i in range(n2):
@@ -275,6 +288,10 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
                 rejected += 1
                 h *= 0.25
                 continue
+        elif high:
+            dop853_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, ynew, f1, R)
+            n_rhs += DOP853_STAGES
+            steps += 1
         else:
             if all_smooth:
                 smooth_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, ynew, err,
@@ -283,10 +300,15 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
                 dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain)
             n_rhs += 6
             steps += 1
-        e = error_norm(err, y, ynew, rtol, atol)
+        eighth = high and not rodas  # the step was DOP853's (error exponent 1/8, not 1/5)
+        if eighth:
+            e = dop853_error(K, h, y, ynew, rtol, atol)
+        else:
+            e = error_norm(err, y, ynew, rtol, atol)
+        expo = -0.125 if eighth else -0.2
         if e > 1.0:
             rejected += 1
-            h *= max(0.2, 0.9 * e ** -0.2)
+            h *= max(0.2, 0.9 * math.exp(expo * math.log(e)))
             just_rejected = True
             continue
         have_q = False
@@ -312,7 +334,8 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
             hit = (ga > 0.0 and gb <= 0.0) if kind == EV_SLIP else (ga >= 0.0 and gb < 0.0)
             if hit:
                 if not have_q:
-                    _interpolant(rodas, K, y, ynew, h, Q)
+                    n_rhs += _interpolant(rodas, eighth, MiK, MiC, a0, MiB, W, vd, N, law,
+                                          coef, K, y, ynew, h, Q, ytmp, F, R)
                     have_q = True
                 th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, ga, 1.0, gb,
                            ytmp, acc, R, gain)
@@ -352,7 +375,8 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
             if is_sec and secdir != 0 and up != (secdir > 0):
                 continue
             if not have_q:
-                _interpolant(rodas, K, y, ynew, h, Q)
+                n_rhs += _interpolant(rodas, eighth, MiK, MiC, a0, MiB, W, vd, N, law, coef, K, y,
+                                        ynew, h, Q, ytmp, F, R)
                 have_q = True
             th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, g0[j], th_end, g1[j],
                        ytmp, acc, R, gain)
@@ -371,7 +395,8 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
                     stuck_since = _stick_time(feat, stuck_since, t_x, onset, t_record)
         # --- outputs on the dense output of this step
         if not have_q and k_out < ns_out and k_out / fs <= t_hi + 1e-12 * t_hi:
-            _interpolant(rodas, K, y, ynew, h, Q)
+            n_rhs += _interpolant(rodas, eighth, MiK, MiC, a0, MiB, W, vd, N, law, coef, K, y,
+                                    ynew, h, Q, ytmp, F, R)
             have_q = True
         while k_out < ns_out and k_out / fs <= t_hi + 1e-12 * t_hi:
             dense(y, Q, h, (k_out / fs - t) / h, ytmp)
@@ -420,8 +445,10 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
                     if n_explicit <= 0:
                         # Hairer's test, and the Jacobian's radius: Hairer's test misses
                         # stiffness at round-off level (tight atol)
-                        hr = max(stiffness_ratio(K), h * spectral_radius_step(
-                            MiK, MiC, MiB, W, vd, N, law, coef, y, p_iter, Jp))
+                        hr = h * spectral_radius_step(MiK, MiC, MiB, W, vd, N, law, coef, y,
+                                                      p_iter, Jp)
+                        if not eighth:  # Hairer's test is written for DOPRI5's stages
+                            hr = max(hr, stiffness_ratio(K))
                         calm = hr < 0.25 * STIFF_HR
                         check_gap = min(2 * check_gap, MAX_CHECK_GAP) if calm else CHECK_EVERY
                         n_explicit = check_gap
@@ -434,7 +461,7 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
                         if n_stiff >= STIFF_CHECKS:
                             rodas, n_calm, n_stiff = True, 0, 0
             # no growth right after a rejection (Hairer & Wanner's DOPRI5)
-            fac = min(10.0, 0.9 * math.exp(-0.2 * math.log(e))) if e > 0.0 else 10.0
+            fac = min(10.0, 0.9 * math.exp(expo * math.log(e))) if e > 0.0 else 10.0
             h *= min(fac, 1.0) if just_rejected else fac
             just_rejected = False
         if t >= t_record and nc > 0:
@@ -466,12 +493,21 @@ def _slope(y, acc, f):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _interpolant(rodas, K, y, ynew, h, Q):
-    """Dense-output coefficients ``Q`` of the last step of either method."""
+def _interpolant(rodas, eighth, MiK, MiC, a0, MiB, W, vd, N, law, coef, K, y, ynew, h, Q, ytmp,
+                 F, R):
+    """Dense-output coefficients ``Q`` of the last step of whichever method took it.
+
+    Returns the number of right-hand-side evaluations this took (DOP853's three extra
+    stages; none for the others).
+    """
     if rodas:
         rodas_interpolant(K, y, ynew, h, Q)
-    else:
-        interpolant(K, Q)
+        return 0
+    if eighth:
+        dop853_interpolant(MiK, MiC, a0, MiB, W, vd, N, law, coef, K, y, ynew, h, Q, ytmp, F, R)
+        return STAGES_DENSE - DOP853_STAGES - 1
+    interpolant(K, Q)
+    return 0
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -208,6 +208,8 @@ def rodas_interpolant(K, y, ynew, h, Q):
         Q[i, 1] = (d2 - d1) / h
         Q[i, 2] = (d3 - d2) / h
         Q[i, 3] = -d3 / h
+        for j in range(4, Q.shape[1]):
+            Q[i, j] = 0.0
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")

@@ -31,6 +31,7 @@ from groanlab.engine.kernel import (
     F_VMAX,
     F_VMIN,
     METHOD_AUTO,
+    METHOD_DOP853,
     METHOD_DOPRI,
     METHOD_RODAS,
     N_FEATURES,
@@ -51,28 +52,31 @@ METHODS = {
     "auto": (METHOD_AUTO, "Dormand-Prince 5(4), Rodas5P where stiff"),
     "dopri5": (METHOD_DOPRI, "Dormand-Prince 5(4)"),
     "rodas5p": (METHOD_RODAS, "Rosenbrock Rodas5P"),
+    "dop853": (METHOD_DOP853, "Dormand-Prince 8(5,3)"),
 }
+#: Methods that need smooth friction laws on every contact.
+SMOOTH_ONLY = ("rodas5p", "dop853")
 
 
 def resolve_method(model: Model, method: str = "auto") -> str:
-    """The integration method a run of ``model`` uses: ``"auto"``, ``"dopri5"`` or ``"rodas5p"``.
+    """The integration method a run of ``model`` uses (a key of :data:`METHODS`).
 
     ``"auto"`` (the default): for a model whose contacts all use smooth laws (or that has
-    none), the kernel runs Dormand-Prince and switches to Rodas5P (linearly implicit,
-    L-stable) where the steps become stability-bound -- the stick phases, where the steep
-    slope of the law through ``v_rel = 0`` makes the system stiff -- and back when they
-    are not
+    none), the kernel runs an explicit method -- Dormand-Prince 5(4), or DOP853 (8th
+    order) when ``rtol <= 1e-10`` -- and switches to Rodas5P (linearly implicit, L-stable)
+    where the steps become stability-bound -- the stick phases, where the steep slope of
+    the law through ``v_rel = 0`` makes the system stiff -- and back when they are not
     (:mod:`groanlab.engine.kernel`, ``STIFF_*``). A model with a switch law (Coulomb,
-    Stribeck) always runs Dormand-Prince with the exact switch model, so ``"auto"``
-    resolves to ``"dopri5"`` there and ``"rodas5p"`` is refused.
+    Stribeck) always runs Dormand-Prince 5(4) with the exact switch model, so ``"auto"``
+    resolves to ``"dopri5"`` there and ``"rodas5p"`` and ``"dop853"`` are refused.
     """
     if method not in METHODS:
         raise ParameterError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
     smooth = all(c.law_kind == "smooth" for c in model.contacts)
     if method == "auto":
         return "auto" if smooth else "dopri5"
-    if method == "rodas5p" and not smooth:
-        raise ParameterError(f"method rodas5p needs smooth friction laws on every contact; "
+    if method in SMOOTH_ONLY and not smooth:
+        raise ParameterError(f"method {method} needs smooth friction laws on every contact; "
                              f"model {model.name!r} uses {model.friction!r} (exact stick: "
                              "method dopri5 or auto)")
     return method
@@ -270,7 +274,8 @@ def simulate(model: Model, *, duration: float, fs: float, x0: Any = None,
     h_max : float, optional
         Largest integration step (s).
     method : str
-        ``"auto"`` (default), ``"dopri5"`` or ``"rodas5p"`` (:func:`resolve_method`).
+        ``"auto"`` (default), ``"dopri5"``, ``"rodas5p"`` or ``"dop853"``
+        (:func:`resolve_method`).
         ``meta["simulation"]`` records it and the number of Rodas5P steps.
 
     Returns

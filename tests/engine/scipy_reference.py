@@ -3,7 +3,8 @@
 ``switch_run`` is a from-scratch switch model for one contact with a Coulomb or Stribeck
 law (solve_ivp with terminal events: v_rel = 0 in slip, |lambda| = mu_s N in stick);
 ``wei_run`` integrates Wei's eqs. 3-8 written out by hand with the tanh-exp law. Both
-return the stick onsets and the time in stick after a transient.
+return the stick onsets and the time in stick after a transient. ``linear_2dof`` and
+``eigen_solution`` are a damped linear model without contacts and its exact free response.
 """
 
 from __future__ import annotations
@@ -14,6 +15,27 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 RTOL, ATOL = 1e-11, 1e-14
+
+
+def linear_2dof():
+    """Two coupled damped oscillators, no contact; sensors ``q0`` (m) and ``v1`` (m/s)."""
+    from groanlab.models.lumped import Model, Sensor
+
+    M = np.array([[2.0, 0.3], [0.3, 1.0]])
+    K = np.array([[3000.0, -1000.0], [-1000.0, 1500.0]])
+    C = np.array([[1.2, -0.4], [-0.4, 0.8]])
+    sensors = {"q0": Sensor(None, "m", q=[1.0, 0.0]), "v1": Sensor(None, "m/s", v=[0.0, 1.0])}
+    return Model("linear-2dof", ("a", "b"), M, C, K, np.zeros(2), (), sensors)
+
+
+def eigen_solution(model, x0, t):
+    """Exact free response ``expm(A t) x0`` (len(t), 2n) of a model without contacts."""
+    import scipy.linalg
+
+    n = model.n_dof
+    A = np.block([[np.zeros((n, n)), np.eye(n)],
+                  [-np.linalg.solve(model.M, model.K), -np.linalg.solve(model.M, model.C)]])
+    return np.array([scipy.linalg.expm(A * ti) @ x0 for ti in t])
 
 
 def switch_run(model, *, duration: float, transient: float):

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import scipy.linalg
 from scipy.integrate import solve_ivp
+from scipy_reference import eigen_solution
 
 import groanlab as gl
 from groanlab.engine.simulate import resolve_method
@@ -23,13 +23,6 @@ def _stiff_linear_model():
     return Model("stiff-linear-2dof", ("a", "b"), M, C, K, np.zeros(2), (), sensors)
 
 
-def _exact(model, x0, t):
-    n = model.n_dof
-    A = np.block([[np.zeros((n, n)), np.eye(n)],
-                  [-np.linalg.solve(model.M, model.K), -np.linalg.solve(model.M, model.C)]])
-    return np.array([scipy.linalg.expm(A * ti) @ x0 for ti in t])
-
-
 @pytest.mark.parametrize("method", ["rodas5p", "auto"])
 def test_stiff_linear_free_response_matches_the_eigen_solution(method):
     model = _stiff_linear_model()
@@ -38,7 +31,7 @@ def test_stiff_linear_free_response_matches_the_eigen_solution(method):
     # alone does not see it: the switch also checks the Jacobian's spectral radius
     rec = gl.simulate(model, duration=0.5, fs=2000.0, x0=x0, rtol=1e-11, atol=1e-15,
                       method=method)
-    exact = _exact(model, x0, rec["q0"].t[::25])
+    exact = eigen_solution(model, x0, rec["q0"].t[::25])
     for col, name in enumerate(("q0", "q1", "v0", "v1")):
         scale = np.max(np.abs(exact[:, col]))
         err = np.max(np.abs(rec[name].values[::25] - exact[:, col])) / scale
@@ -56,7 +49,7 @@ def test_rodas_error_falls_with_the_tolerance_and_its_dense_output_is_accurate()
         # output at 20 kHz: most samples fall inside steps, on the dense output
         rec = gl.simulate(model, duration=0.2, fs=20000.0, x0=x0, rtol=rtol, atol=rtol * 1e-4,
                           method="rodas5p")
-        exact = _exact(model, x0, rec["q0"].t[::7])
+        exact = eigen_solution(model, x0, rec["q0"].t[::7])
         errors.append(np.max(np.abs(rec["q0"].values[::7] - exact[:, 0])) / 1e-3)
         steps.append(rec.meta["simulation"]["steps"])
     assert errors[0] > errors[1] > errors[2]

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import scipy.linalg
+from scipy_reference import eigen_solution, linear_2dof
 
 import groanlab as gl
-from groanlab.models.lumped import Model, Sensor
 
 
 @pytest.mark.parametrize("friction", ["coulomb", "tanh-exp"])
@@ -31,16 +30,10 @@ def test_trajectory_is_the_simulation_s_states_and_stick_flags(friction):
 
 
 def test_trajectory_of_a_linear_model_is_its_eigen_solution():
-    M = np.array([[2.0, 0.3], [0.3, 1.0]])
-    K = np.array([[3000.0, -1000.0], [-1000.0, 1500.0]])
-    C = np.array([[1.2, -0.4], [-0.4, 0.8]])
-    model = Model("linear-2dof", ("a", "b"), M, C, K, np.zeros(2), (),
-                  {"q0": Sensor(None, "m", q=[1.0, 0.0])})
+    model = linear_2dof()
     x0 = np.array([1e-3, -2e-3, 0.05, 0.01])
     tr = gl.trajectory(model, duration=0.5, fs=2000.0, x0=x0, rtol=1e-12, atol=1e-15)
-    A = np.block([[np.zeros((2, 2)), np.eye(2)],
-                  [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]])
-    exact = np.array([scipy.linalg.expm(A * t) @ x0 for t in tr.t[::50]])
+    exact = eigen_solution(model, x0, tr.t[::50])
     err = np.max(np.abs(tr.y[::50] - exact), axis=0) / np.max(np.abs(exact), axis=0)
     assert np.all(err < 1e-8), err
 
