@@ -9,9 +9,10 @@ Run: ``python benchmarks/bench_engine.py [--runs 1000] [--ensemble-duration 2]``
    (``groanlab.simulate``: the whole call, recording and features included; and
    ``groanlab.trajectory``: the states on the grid, as ``solve_ivp`` returns them; both
    with the default ``method="auto"``), and ``solve_ivp`` RK45 and LSODA each run over
-   the same tolerance ladder (three per decade, ``atol = rtol 1e-4``); for each target
-   error every method is charged its cheapest run that reaches it (matched accuracy),
-   and the ratio of those times is printed. Times are per call in blocks of consecutive
+   the whole of the same tolerance ladder (three per decade from 1e-5 to 1e-11, ``atol =
+   rtol 1e-4``; a tighter tolerance can be cheaper where ``auto`` changes method); for
+   each target error every method is charged its cheapest run that reaches it (matched
+   accuracy), and the ratio of those times is printed. Times are per call in blocks of consecutive
    calls (``_util.per_call``, as ``timeit``), the same for every method.
 2. A warm ensemble of ``wei-4dof`` runs (F_N = 300..2000 N, features only) on every core.
 3. Right-hand-side evaluations per second: the numba ``rhs`` in a loop, the engine's
@@ -92,7 +93,6 @@ def case(label, model, duration, fs):
 
     gl.simulate(model, duration=duration, fs=fs)  # compile / warm
     curves = {"simulate": [], "trajectory": [], "RK45": [], "LSODA": []}
-    smallest = min(TARGETS)
     for name, run in (("simulate", engine), ("trajectory", states)):
         for rtol in LADDER:
             seconds, done = per_call(lambda rtol=rtol, run=run: run(rtol))
@@ -100,8 +100,6 @@ def case(label, model, duration, fs):
             curves[name].append((rtol, e, seconds,
                                  f"{sim['method']}, {sim['steps']} steps "
                                  f"({sim['rodas_steps']} Rodas5P)"))
-            if e < smallest / 3:
-                break
     for method in ("RK45", "LSODA"):
         for rtol in LADDER:
             first, done = timed(lambda m=method, rtol=rtol: baseline(m, rtol), repeat=1)
@@ -109,7 +107,7 @@ def case(label, model, duration, fs):
                 lambda m=method, rtol=rtol: baseline(m, rtol), repeat=2)[0])
             e, sol = done()
             curves[method].append((rtol, e, seconds, f"{sol.nfev} evaluations"))
-            if e < smallest / 3 or seconds > 60:
+            if seconds > 60:
                 break
     for name, points in curves.items():
         print(f"{label}: {name:6s} " + "; ".join(

@@ -70,10 +70,13 @@ METHOD_DOPRI, METHOD_RODAS, METHOD_AUTO, METHOD_DOP853 = 0, 1, 2, 3
 #: tests (the count reset by STEADY_CHECKS in a row below) the kernel goes to Rodas5P, and
 #: back after CALM_STEPS Rodas5P steps in a row with ``h rho < CALM_HR`` (an explicit step
 #: of that size is well inside its stability region).
+#: STIFF_HR = 2 (below Dormand-Prince's boundary of about 3.3): steps that hover near the
+#: boundary in stick phases switch too (3 missed many at tight tolerances: 1 s of the
+#: stiff 1-DOF belt at rtol 1e-9 took 1,738 steps, 939 with 2).
 #: While the checks find ``h rho < STIFF_HR / 4`` the gap between them doubles, up to
 #: MAX_CHECK_GAP steps (a check costs about a fifth of a step), and returns to CHECK_EVERY
 #: as soon as one finds more.
-STIFF_HR, CHECK_EVERY, STIFF_CHECKS, STEADY_CHECKS = 3.0, 4, 4, 2
+STIFF_HR, CHECK_EVERY, STIFF_CHECKS, STEADY_CHECKS = 2.0, 4, 4, 2
 MAX_CHECK_GAP = 32
 CALM_HR, CALM_STEPS = 1.5, 10
 
