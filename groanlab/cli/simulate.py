@@ -34,7 +34,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--transient", type=float, default=None, metavar="S",
                    help="initial time left out of the features (default: a quarter of --duration)")
     p.add_argument("--method", choices=METHOD_NAMES, default="auto",
-                   help="integrator: auto (Dormand-Prince 5(4), or DOP853 at rtol <= 1e-10; "
+                   help="integrator: auto (Dormand-Prince 5(4), or DOP853 at rtol <= 5e-9; "
                         "Rodas5P where a smooth law makes the run stiff), dopri5, or "
                         "rodas5p, dop853 (smooth laws only)")
     p.add_argument("--rtol", type=float, default=None, metavar="TOL",

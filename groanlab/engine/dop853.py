@@ -27,11 +27,14 @@ from groanlab.engine.dopri import smooth_field, stage_input
 STAGES = _coefficients.N_STAGES
 #: Stages of a step with its dense output.
 STAGES_DENSE = _coefficients.N_STAGES_EXTENDED
+#: Where DOP853's stability region meets the negative real axis (h lambda; Dormand-Prince
+#: 5(4): 3.31), which scales the stiffness switch of ``method="auto"``.
+STABILITY_BOUNDARY = 6.3939
 #: ``method="auto"`` uses DOP853 instead of Dormand–Prince 5(4) at this rtol and below:
 #: measured on ``wei-4dof`` and a stiff 1-DOF belt (``benchmarks/bench_engine.py``), DOP853
-#: reaches a given error faster there; at looser tolerances Dormand-Prince does (the
-#: friction laws' steep transitions cap what the higher order gains).
-HIGH_ORDER_RTOL = 1e-10
+#: reaches a given error faster there; at looser tolerances, the default 1e-8 included,
+#: Dormand-Prince does (the friction laws' steep transitions cap the higher order's gain).
+HIGH_ORDER_RTOL = 5e-9
 
 _A = np.ascontiguousarray(_coefficients.A, dtype=np.float64)  # (16, 16), extra stages too
 _B = np.ascontiguousarray(_coefficients.B, dtype=np.float64)

@@ -14,6 +14,9 @@ import numpy as np
 from groanlab.engine.contacts import accel_on
 from groanlab.models.friction import mu_scalar
 
+#: Where the stability region of Dormand-Prince 5(4) meets the negative real axis (h lambda).
+STABILITY_BOUNDARY = 3.3068
+
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
 _A = np.array([
     [0, 0, 0, 0, 0, 0],

@@ -12,9 +12,11 @@ recorded.
 
 For models whose contacts all use smooth laws the step can also be Rodas5P
 (:mod:`groanlab.engine.rodas`), chosen per step by the stiffness switch of
-``METHOD_AUTO``; both methods' dense output has the same form, so events and outputs are
-one code path. One source, compiled per model shape (:func:`shape_of`), without numba's
-reference counting and with its work arrays on the stack (:func:`integrate_shaped`).
+``METHOD_AUTO``, or DOP853 (:mod:`groanlab.engine.dop853`, 8th order, for tight
+tolerances); every method's dense output has the same form (``Q``, up to 7 terms), so
+events and outputs are one code path. One source, compiled per model shape
+(:func:`shape_of`), without numba's reference counting and with its work arrays on the
+stack (:func:`integrate_shaped`).
 """
 
 from __future__ import annotations
@@ -44,7 +46,9 @@ from groanlab.engine.dop853 import (
     dop853_interpolant,
     dop853_step,
 )
+from groanlab.engine.dop853 import STABILITY_BOUNDARY as DOP853_BOUNDARY
 from groanlab.engine.dop853 import STAGES as DOP853_STAGES
+from groanlab.engine.dopri import STABILITY_BOUNDARY as DOPRI5_BOUNDARY
 from groanlab.engine.dopri import (
     dense,
     dopri_step,
@@ -70,6 +74,8 @@ METHOD_DOPRI, METHOD_RODAS, METHOD_AUTO, METHOD_DOP853 = 0, 1, 2, 3
 #: tests (the count reset by STEADY_CHECKS in a row below) the kernel goes to Rodas5P, and
 #: back after CALM_STEPS Rodas5P steps in a row with ``h rho < CALM_HR`` (an explicit step
 #: of that size is well inside its stability region).
+#: The thresholds are Dormand-Prince's; with DOP853 as the explicit method they scale by
+#: the ratio of the two methods' stability boundaries on the negative real axis.
 #: STIFF_HR = 2 (below Dormand-Prince's boundary of about 3.3): steps that hover near the
 #: boundary in stick phases switch too (3 missed many at tight tolerances: 1 s of the
 #: stiff 1-DOF belt at rtol 1e-9 took 1,738 steps, 939 with 2).
@@ -148,9 +154,11 @@ def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_record,
         Give up (status 2) after this many steps.
     method : int
         :data:`METHOD_DOPRI`; for a model whose contacts all use smooth laws (else
-        ignored) also :data:`METHOD_RODAS` (Rodas5P, :mod:`~groanlab.engine.rodas`) or
-        :data:`METHOD_AUTO`, which switches between the two where the trajectory turns
-        stiff (stick phases) and back (see ``STIFF_*``), as LSODA does between Adams and BDF.
+        ignored) also :data:`METHOD_RODAS` (Rodas5P, :mod:`~groanlab.engine.rodas`),
+        :data:`METHOD_DOP853` (:mod:`~groanlab.engine.dop853`) or :data:`METHOD_AUTO`,
+        which switches between an explicit method (Dormand-Prince, or DOP853 at ``rtol <=
+        HIGH_ORDER_RTOL``) and Rodas5P where the trajectory turns stiff (stick phases)
+        and back (see ``STIFF_*``), as LSODA does between Adams and BDF.
     t_record : float
         Features and sections are collected for ``t >= t_record`` (s).
     out_y, out_a, out_r, out_s : ndarray
@@ -242,6 +250,8 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
     auto = all_smooth and method == METHOD_AUTO
     # the explicit method: DOP853 (smooth laws: asked for, or auto at tight tolerances)
     high = all_smooth and (method == METHOD_DOP853 or (auto and rtol <= HIGH_ORDER_RTOL))
+    # the switch's thresholds are written for Dormand-Prince; DOP853 reaches further
+    reach = DOP853_BOUNDARY / DOPRI5_BOUNDARY if high else 1.0
     n_stiff = n_steady = n_calm = stiff_steps = 0
     n_explicit = check_gap = CHECK_EVERY  # steps to the next stiffness check; their gap
     for i in range(n2):
@@ -250,6 +260,7 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
     MiK, MiC, a0, MiB, W, vd, N, law, coef, thr = (A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N,
                                                    A.law, A.coef, A.thr)
     ns_out, ne_cap, nsec_cap = out_y.shape[0], ev.shape[0], sec.shape[0]
+    dt_out = 1.0 / fs
     n_ev = n_sec = 0
 
     settle_modes(A, y, mode, fresh, acc, R, gain, True)
@@ -397,14 +408,18 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
                 if j == 0:
                     stuck_since = _stick_time(feat, stuck_since, t_x, onset, t_record)
         # --- outputs on the dense output of this step
-        if not have_q and k_out < ns_out and k_out / fs <= t_hi + 1e-12 * t_hi:
-            n_rhs += _interpolant(rodas, eighth, MiK, MiC, a0, MiB, W, vd, N, law, coef, K, y,
-                                    ynew, h, Q, ytmp, F, R)
-            have_q = True
-        while k_out < ns_out and k_out / fs <= t_hi + 1e-12 * t_hi:
-            dense(y, Q, h, (k_out / fs - t) / h, ytmp)
-            k_out = _emit_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, thr, ytmp, mode, k_out,
-                             out_y, out_a, out_r, out_s, acc, R, gain)
+        t_out = k_out * dt_out  # the next output time (k / fs to within one rounding)
+        if k_out < ns_out and t_out <= t_hi + 1e-12 * t_hi:
+            if not have_q:
+                n_rhs += _interpolant(rodas, eighth, MiK, MiC, a0, MiB, W, vd, N, law, coef, K,
+                                      y, ynew, h, Q, ytmp, F, R)
+                have_q = True
+            inv_h = 1.0 / h
+            while k_out < ns_out and t_out <= t_hi + 1e-12 * t_hi:
+                dense(y, Q, h, (t_out - t) * inv_h, ytmp)
+                k_out = _emit_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, thr, ytmp, mode,
+                                 k_out, out_y, out_a, out_r, out_s, acc, R, gain)
+                t_out = k_out * dt_out
         if j_ev >= 0:
             # redo the step exactly up to the event, then switch the contact's mode
             dopri_step(A, y, f0, th_ev * h, mode, K, ynew, err, f1, acc, R, gain)
@@ -440,7 +455,7 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
                 if rodas:
                     rho = spectral_radius_step(MiK, MiC, MiB, W, vd, N, law, coef, y, p_iter,
                                                Jp)
-                    n_calm = n_calm + 1 if h * rho < CALM_HR else 0
+                    n_calm = n_calm + 1 if h * rho < CALM_HR * reach else 0
                     if n_calm >= CALM_STEPS:
                         rodas, n_calm, n_stiff = False, 0, 0
                 else:
@@ -452,10 +467,10 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
                                                       p_iter, Jp)
                         if not eighth:  # Hairer's test is written for DOPRI5's stages
                             hr = max(hr, stiffness_ratio(K))
-                        calm = hr < 0.25 * STIFF_HR
+                        calm = hr < 0.25 * STIFF_HR * reach
                         check_gap = min(2 * check_gap, MAX_CHECK_GAP) if calm else CHECK_EVERY
                         n_explicit = check_gap
-                        if hr > STIFF_HR:
+                        if hr > STIFF_HR * reach:
                             n_stiff, n_steady = n_stiff + 1, 0
                         else:
                             n_steady += 1

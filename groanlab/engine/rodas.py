@@ -77,7 +77,9 @@ _H = np.array([
 def _factor(G, piv):
     """LU with partial pivoting of ``G`` (n x n) in place; ``piv`` the row swaps.
 
-    Returns False if ``G`` is singular (a zero pivot).
+    The diagonal holds the reciprocals of U's pivots, so that each of the eight solves
+    per step multiplies instead of dividing. Returns False if ``G`` is singular (a zero
+    pivot).
     """
     n = G.shape[0]
     for k in range(n):
@@ -98,12 +100,14 @@ def _factor(G, piv):
             lik = G[i, k]
             for j in range(k + 1, n):
                 G[i, j] -= lik * G[k, j]
+        G[k, k] = inv
     return True
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _solve(G, piv, b):
-    """Solve ``LU x = b`` in place on ``b`` (the factors of :func:`_factor`)."""
+    """Solve ``LU x = b`` in place on ``b`` (the factors and reciprocal pivots of
+    :func:`_factor`)."""
     n = G.shape[0]
     for k in range(n):
         p = piv[k]
@@ -118,7 +122,7 @@ def _solve(G, piv, b):
         s = b[i]
         for j in range(i + 1, n):
             s -= G[i, j] * b[j]
-        b[i] = s / G[i, i]
+        b[i] = s * G[i, i]  # the pivot's reciprocal (see _factor)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")

@@ -63,7 +63,7 @@ def resolve_method(model: Model, method: str = "auto") -> str:
 
     ``"auto"`` (the default): for a model whose contacts all use smooth laws (or that has
     none), the kernel runs an explicit method -- Dormand-Prince 5(4), or DOP853 (8th
-    order) when ``rtol <= 1e-10`` -- and switches to Rodas5P (linearly implicit, L-stable)
+    order) when ``rtol <= 5e-9`` -- and switches to Rodas5P (linearly implicit, L-stable)
     where the steps become stability-bound -- the stick phases, where the steep slope of
     the law through ``v_rel = 0`` makes the system stiff -- and back when they are not
     (:mod:`groanlab.engine.kernel`, ``STIFF_*``). A model with a switch law (Coulomb,

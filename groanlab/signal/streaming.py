@@ -94,7 +94,8 @@ def sosfiltfilt_chunked(sos: np.ndarray, x: np.ndarray, *, chunk: int = DEFAULT_
     first = float(x[0])
     last = float(x[n - 1])
     left = 2.0 * first - np.asarray(x[edge:0:-1], dtype=np.float64)
-    right = 2.0 * last - np.asarray(x[n - 2:n - edge - 2:-1], dtype=np.float64)
+    # x[n-2], ..., x[n-1-edge] (a negative slice stop would wrap round when n = edge + 1)
+    right = 2.0 * last - np.asarray(x[n - 1 - edge:n - 1][::-1], dtype=np.float64)
     zi_unit = sps.sosfilt_zi(sos)
 
     # forward pass: left extension, the signal chunk by chunk, right extension

@@ -64,16 +64,38 @@ def test_takes_the_evaluations_and_reaches_the_states_of_scipy_s_dop853():
 
 def test_auto_uses_dop853_only_at_tight_tolerances_and_agrees_with_dopri5():
     model = gl.preset("wei-4dof")
-    loose = gl.trajectory(model, duration=0.02, fs=20000.0, rtol=10 * HIGH_ORDER_RTOL)
-    tight = gl.trajectory(model, duration=0.02, fs=20000.0, rtol=HIGH_ORDER_RTOL,
-                          atol=HIGH_ORDER_RTOL * 1e-4)
-    dp5 = gl.trajectory(model, duration=0.02, fs=20000.0, rtol=HIGH_ORDER_RTOL,
-                        atol=HIGH_ORDER_RTOL * 1e-4, method="dopri5")
-    per_step = {k: r.stats["rhs_evaluations"] / r.stats["steps"]
-                for k, r in (("loose", loose), ("tight", tight), ("dp5", dp5))}
+    run = {}
+    for key, rtol, method in (("loose", 10 * HIGH_ORDER_RTOL, "auto"),
+                              ("tight", HIGH_ORDER_RTOL / 100, "auto"),
+                              ("dp5", HIGH_ORDER_RTOL / 100, "dopri5")):
+        run[key] = gl.trajectory(model, duration=0.02, fs=20000.0, rtol=rtol,
+                                 atol=rtol * 1e-4, method=method)
+    per_step = {k: r.stats["rhs_evaluations"] / r.stats["steps"] for k, r in run.items()}
     assert per_step["loose"] < 7 and per_step["dp5"] < 7 and per_step["tight"] > 12
-    scale = np.ptp(dp5.v, axis=0)
-    assert np.all(np.max(np.abs(tight.v - dp5.v), axis=0) / scale < 1e-7)
+    # the stiffness switch scales with DOP853's larger stability region: no needless Rodas5P
+    assert run["tight"].stats["rodas_steps"] == 0
+    tight, dp5 = run["tight"].v, run["dp5"].v
+    assert np.all(np.max(np.abs(tight - dp5), axis=0) / np.ptp(dp5, axis=0) < 1e-7)
+
+
+def test_stability_boundaries_of_the_explicit_methods_are_their_tableaux_s():
+    from scipy.integrate._ivp import dop853_coefficients as c
+
+    from groanlab.engine import dop853, dopri
+
+    def boundary(A, b):
+        """First x < 0 with |R(x)| > 1, R(z) = 1 + z b.(I - z A)^-1 1 (bisection)."""
+        def grows(x):
+            return abs(1 + x * b @ np.linalg.solve(np.eye(b.size) - x * A, np.ones(b.size))) > 1
+        lo, hi = -0.1, -10.0
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if grows(mid) else (mid, hi)
+        return -lo
+
+    assert boundary(c.A[:12, :12], c.B) == pytest.approx(dop853.STABILITY_BOUNDARY, abs=1e-3)
+    assert boundary(np.asarray(dopri._A[:6, :6]), np.asarray(dopri._A[6, :6])) == \
+        pytest.approx(dopri.STABILITY_BOUNDARY, abs=1e-3)
 
 
 def test_sections_on_the_seventh_order_dense_output_match_dopri5():

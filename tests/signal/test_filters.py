@@ -40,6 +40,17 @@ def test_chunked_filtfilt_matches_scipy_to_rounding(chunk, n):
     assert np.max(np.abs(ours - ref)) <= 1e-9 * np.max(np.abs(ref))
 
 
+@pytest.mark.parametrize("extra", [1, 2, 3])
+def test_chunked_filtfilt_of_the_shortest_signals_matches_scipy(extra):
+    # n = padlen + 1 made the right-hand extension's slice wrap round to empty (found by
+    # the property test: a ValueError, not a GroanlabError, for 16 samples)
+    sos = filters.butter_sos("lowpass", FS, 100.0, order=4)
+    x = _noise(filters.filtfilt_padlen(sos) + extra, seed=3)
+    ours = streaming.sosfiltfilt_chunked(sos, x, chunk=5)
+    ref = sps.sosfiltfilt(sos, x)
+    assert np.max(np.abs(ours - ref)) <= 1e-9 * np.max(np.abs(ref))
+
+
 def test_chunked_filtfilt_on_memory_maps(tmp_path):
     x = _noise(300_001, seed=2)
     src = tmp_path / "x.npy"
