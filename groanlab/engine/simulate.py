@@ -49,7 +49,7 @@ MAX_STEPS = 50_000_000
 MAX_TRANSITIONS = 1_000_000
 #: Integration methods (``method=``): name -> (kernel code, description).
 METHODS = {
-    "auto": (METHOD_AUTO, "Dormand-Prince 5(4), Rodas5P where stiff"),
+    "auto": (METHOD_AUTO, "Dormand-Prince 5(4) (DOP853 at rtol <= 5e-9), Rodas5P where stiff"),
     "dopri5": (METHOD_DOPRI, "Dormand-Prince 5(4)"),
     "rodas5p": (METHOD_RODAS, "Rosenbrock Rodas5P"),
     "dop853": (METHOD_DOP853, "Dormand-Prince 8(5,3)"),
