@@ -78,11 +78,13 @@ METHOD_DOPRI, METHOD_RODAS, METHOD_AUTO, METHOD_DOP853 = 0, 1, 2, 3
 #: the ratio of the two methods' stability boundaries on the negative real axis.
 #: STIFF_HR = 2 (below Dormand-Prince's boundary of about 3.3): steps that hover near the
 #: boundary in stick phases switch too (3 missed many at tight tolerances: 1 s of the
-#: stiff 1-DOF belt at rtol 1e-9 took 1,738 steps, 939 with 2).
+#: stiff 1-DOF belt at rtol 1e-9 took 1,738 steps, 939 with 2). STIFF_CHECKS = 2 (was 4):
+#: the switch comes a few steps sooner at each stick onset (the same run 0.32 -> 0.31 ms,
+#: 1e-6 of the range 0.13 -> 0.11 ms).
 #: While the checks find ``h rho < STIFF_HR / 4`` the gap between them doubles, up to
 #: MAX_CHECK_GAP steps (a check costs about a fifth of a step), and returns to CHECK_EVERY
 #: as soon as one finds more.
-STIFF_HR, CHECK_EVERY, STIFF_CHECKS, STEADY_CHECKS = 2.0, 4, 4, 2
+STIFF_HR, CHECK_EVERY, STIFF_CHECKS, STEADY_CHECKS = 2.0, 4, 2, 2
 MAX_CHECK_GAP = 32
 CALM_HR, CALM_STEPS = 1.5, 10
 
