@@ -59,8 +59,9 @@ def accel(A, y, mode, acc, R, gain):
 def accel_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, mode, acc, R, gain):
     """:func:`accel` on the model's arrays, bound once by the caller.
 
-    A named-tuple field read costs a reference-count pair (two atomic operations); a
-    caller with a loop of evaluations binds the fields before it.
+    In code compiled with numba's reference counting a named-tuple field read costs a
+    reference-count pair (two atomic operations), so a caller with a loop of evaluations
+    binds the fields before it (the kernel itself is compiled without).
     """
     n = acc.size
     nc = R.size

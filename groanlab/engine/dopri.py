@@ -100,7 +100,7 @@ def smooth_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, ynew, err, 
 
     Takes the model's arrays (:class:`~groanlab.engine.arrays.ModelArrays` fields) bound
     once by the caller and is inlined into it with the field: no mode tests, no stick
-    forces, no calls (whose arguments, the arrays' fields, cost more than a stage).
+    forces, no calls.
     """
     m = y.size
     for i in range(m):

@@ -34,6 +34,7 @@ from groanlab.engine.contacts import (
     accel_on,
     contact_event,
     forces,
+    light_event,
     project_stuck,
     sample_flags,
     settle_modes,
@@ -91,36 +92,14 @@ CALM_HR, CALM_STEPS = 1.5, 10
 
 @numba.njit(cache=True, error_model="numpy")
 def _root(A, j, kind, y0, Q, h, mode, secn, secc, lo, glo, hi, ghi, ytmp, acc, R, gain):
-    """Illinois root of event ``(j, kind)`` on the dense output between theta lo and hi.
-
-    The force-free kinds are :func:`light_event` written out on arrays bound once (a call
-    per iteration would pass, and reference-count, every array of the model).
-    """
-    W, vd, thr = A.W, A.vd, A.thr
-    n2 = y0.size
-    n = n2 // 2
+    """Illinois root of event ``(j, kind)`` on the dense output between theta lo and hi."""
     side = 0
     for _ in range(80):
         th = hi - ghi * (hi - lo) / (ghi - glo) if ghi != glo else 0.5 * (lo + hi)
         if not (lo < th < hi):
             th = 0.5 * (lo + hi)
-        last = Q.shape[1] - 1
-        for i in range(n2):  # dense() written out
-            p = Q[i, last]
-            for c in range(last - 1, -1, -1):
-                p = p * th + Q[i, c]
-            ytmp[i] = y0[i] + h * th * p
-        if kind == EV_STICK:
-            g = contact_event(A, j, kind, ytmp, mode, secn, secc, acc, R, gain)
-        elif kind == EV_SECTION:
-            g = -secc
-            for k in range(n2):
-                g += secn[k] * ytmp[k]
-        else:
-            vr = vd[j]
-            for k in range(n):
-                vr += W[j, k] * ytmp[n + k]
-            g = float(mode[j]) * vr if kind == EV_SLIP else abs(vr) - thr[j]
+        dense(y0, Q, h, th, ytmp)
+        g = contact_event(A, j, kind, ytmp, mode, secn, secc, acc, R, gain)
         if (g > 0.0) == (glo > 0.0):
             lo, glo = th, g
             if side == -1:
@@ -221,9 +200,8 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
     """
     n2, nc = len(state_shape), len(contact_shape)  # constants of this specialisation
     n = n2 // 2
-    # work arrays sized by tuples (compile-time lengths): 2n states, n DOF, nc (+ 1) contacts
+    # work arrays sized by tuples (compile-time lengths): 2n states, n DOF, nc contacts
     s2, s1, c = state_shape, state_shape[::2], contact_shape
-    c1 = contact_shape + (0,)  # noqa: RUF005 (a concatenation numba types by length)
     y, ynew, err = (stack_array(1, s2, np.float64)[0], stack_array(1, s2, np.float64)[0],
                     stack_array(1, s2, np.float64)[0])
     ytmp, yend = stack_array(1, s2, np.float64)[0], stack_array(1, s2, np.float64)[0]
@@ -234,7 +212,6 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
     G, piv = stack_array(s1, s1, np.float64), stack_array(1, s1, np.int64)[0]
     acc, bv = stack_array(1, s1, np.float64)[0], stack_array(1, s1, np.float64)[0]
     R, gain = stack_array(1, c, np.float64)[0], stack_array(c, s1, np.float64)
-    g0, g1 = stack_array(1, c1, np.float64)[0], stack_array(1, c1, np.float64)[0]
     mode = stack_array(1, c, np.int64)[0]
     fresh, flag = stack_array(1, c, np.bool_)[0], stack_array(1, c, np.bool_)[0]
     for i in range(n2):
@@ -258,7 +235,7 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
     n_explicit = check_gap = CHECK_EVERY  # steps to the next stiffness check; their gap
     for i in range(n2):
         p_iter[i] = (1.0 + 0.1 * i) / math.sqrt(n2 * (1.0 + 0.1 * n2) ** 2)
-    # bound once: a field read in the loop costs a reference-count pair
+    # the model's arrays bound once, for the inlined helpers that take them one by one
     MiK, MiC, a0, MiB, W, vd, N, law, coef, thr = (A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N,
                                                    A.law, A.coef, A.thr)
     ns_out, ne_cap, nsec_cap = out_y.shape[0], ev.shape[0], sec.shape[0]
@@ -334,12 +311,9 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
             if mode[j] == 0:
                 continue
             kind = EV_STICK if mode[j] == 2 else EV_SLIP
-            if kind == EV_SLIP:  # light_event written out (see the recorded events)
-                va = vb = vd[j]
-                for k in range(n):
-                    va += W[j, k] * y[n + k]
-                    vb += W[j, k] * ynew[n + k]
-                ga, gb = float(mode[j]) * va, float(mode[j]) * vb
+            if kind == EV_SLIP:
+                ga = light_event(A, j, kind, y, mode, secn, secc)
+                gb = light_event(A, j, kind, ynew, mode, secn, secc)
             else:
                 ga = contact_event(A, j, kind, y, mode, secn, secc, acc, R, gain)
                 gb = contact_event(A, j, kind, ynew, mode, secn, secc, acc, R, gain)
@@ -372,29 +346,18 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
             if not is_sec and mode[j] != 0:
                 continue
             kind = EV_SECTION if is_sec else EV_SMOOTH
-            # light_event written out: an inlined call increfs every array argument
-            if is_sec:
-                ga = gb = -secc
-                for k in range(n2):
-                    ga += secn[k] * y[k]
-                    gb += secn[k] * yend[k]
-            else:
-                va = vb = vd[j]
-                for k in range(n):
-                    va += W[j, k] * y[n + k]
-                    vb += W[j, k] * yend[n + k]
-                ga, gb = abs(va) - thr[j], abs(vb) - thr[j]
-            g0[j], g1[j] = ga, gb
-            if (g0[j] > 0.0) == (g1[j] > 0.0) or g0[j] == 0.0:
+            ga = light_event(A, j, kind, y, mode, secn, secc)
+            gb = light_event(A, j, kind, yend, mode, secn, secc)
+            if (ga > 0.0) == (gb > 0.0) or ga == 0.0:
                 continue
-            up = g1[j] > 0.0
+            up = gb > 0.0
             if is_sec and secdir != 0 and up != (secdir > 0):
                 continue
             if not have_q:
                 n_rhs += _interpolant(rodas, eighth, MiK, MiC, a0, MiB, W, vd, N, law, coef, K, y,
                                         ynew, h, Q, ytmp, F, R)
                 have_q = True
-            th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, g0[j], th_end, g1[j],
+            th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, ga, th_end, gb,
                        ytmp, acc, R, gain)
             t_x = t + th * h
             if is_sec:
@@ -499,7 +462,6 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
     feat[F_STATUS], feat[F_TRANSITIONS], feat[F_SECTIONS] = status, n_ev, n_sec
     feat[F_STIFF_STEPS] = stiff_steps
     return k_out
-
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")

@@ -298,15 +298,12 @@ def simulate(model: Model, *, duration: float, fs: float, x0: Any = None,
     info = features_from_vector(feat)
     rel = next((s for s in signals if s.role == "rel_vel"), None)
     info["dominant_frequency_hz"] = dominant_frequency(rel, transient) if rel else float("nan")
-    stats = _statistics(run)
     simulation = {
         "features": info,
         "transitions": {"t": ev[:n_ev, 0].copy(), "contact": ev[:n_ev, 1].astype(int),
                         "stick_onset": ev[:n_ev, 2] > 0},
-        "steps": stats["steps"], "rejected_steps": stats["rejected_steps"],
-        "rodas_steps": stats["rodas_steps"], "rhs_evaluations": stats["rhs_evaluations"],
-        "method": run.method, "rtol": rtol, "atol": atol, "transient_s": transient,
-        "x0": run.y0.tolist(),
+        **_statistics(run),  # method, steps, rejected_steps, rodas_steps, rhs_evaluations
+        "rtol": rtol, "atol": atol, "transient_s": transient, "x0": run.y0.tolist(),
     }
     meta = {"source": f"groanlab.simulate({model.name})", "format": "simulation",
             "start_ns": None, "model": model.name, "params": dict(model.params),
