@@ -12,7 +12,7 @@ import numba
 import numpy as np
 
 from groanlab.engine.contacts import accel_on
-from groanlab.models.friction import mu_scalar
+from groanlab.models.friction import mu_and_slope, mu_scalar
 
 #: Where the stability region of Dormand-Prince 5(4) meets the negative real axis (h lambda).
 STABILITY_BOUNDARY = 3.3068
@@ -84,6 +84,28 @@ def smooth_field(MiK, MiC, a0, MiB, W, vd, N, law, coef, z, K, s, R):
         for k in range(n):
             vr += W[j, k] * z[n + k]
         R[j] = N[j] * mu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
+    field_of_forces(MiK, MiC, a0, MiB, z, K, s, R)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def smooth_field_slope(MiK, MiC, a0, MiB, W, vd, N, law, coef, z, K, s, R, S):
+    """:func:`smooth_field`, and each contact's force slope ``S_j = N_j mu_j'(v_rel)`` at
+    ``z`` (N s/m), from the same exponentials."""
+    n = z.size // 2
+    for j in range(R.size):
+        vr = vd[j]
+        for k in range(n):
+            vr += W[j, k] * z[n + k]
+        mu, dmu = mu_and_slope(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
+        R[j] = N[j] * mu
+        S[j] = N[j] * dmu
+    field_of_forces(MiK, MiC, a0, MiB, z, K, s, R)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def field_of_forces(MiK, MiC, a0, MiB, z, K, s, R):
+    """Row ``s`` of ``K`` = ``[q', q'']`` at ``z`` with the contact forces ``R`` (N)."""
+    n = z.size // 2
     for i in range(n):
         a = a0[i]
         for k in range(n):

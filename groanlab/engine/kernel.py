@@ -58,7 +58,13 @@ from groanlab.engine.dopri import (
     smooth_step,
     stiffness_ratio,
 )
-from groanlab.engine.rodas import STAGES, rodas_interpolant, rodas_step, spectral_radius_step
+from groanlab.engine.rodas import (
+    STAGES,
+    contact_slopes,
+    rodas_interpolant,
+    rodas_step,
+    spectral_radius_step,
+)
 from groanlab.engine.stack import MAX_ELEMENTS, stack_array
 from groanlab.errors import ParameterError
 
@@ -73,8 +79,12 @@ METHOD_DOPRI, METHOD_RODAS, METHOD_AUTO, METHOD_DOP853 = 0, 1, 2, 3
 #: tested for stiffness, ``h rho > STIFF_HR`` (the step is stability-bound; ``rho`` from
 #: Hairer's DOPRI5 test and from the Jacobian's spectral radius); after STIFF_CHECKS such
 #: tests (the count reset by STEADY_CHECKS in a row below) the kernel goes to Rodas5P, and
-#: back after CALM_STEPS Rodas5P steps in a row with ``h rho < CALM_HR`` (an explicit step
-#: of that size is well inside its stability region).
+#: back after CALM_STEPS Rodas5P steps in a row with ``h rho < CALM_HR``.
+#: CALM_HR = 0.75: the explicit method's stable step (about 3.3 / rho for Dormand-Prince)
+#: must be over four Rodas5P steps -- an explicit step costs 1.5-2 Rodas5P steps on small
+#: models, and its accuracy limit is often below its stability limit (with 1.5, the stiff
+#: 1-DOF belt at rtol 1e-9 left Rodas5P in the slip take-off, where DOP853 then stepped no
+#: longer: 283 -> 267 us in the kernel; wei-4dof unchanged).
 #: The thresholds are Dormand-Prince's; with DOP853 as the explicit method they scale by
 #: the ratio of the two methods' stability boundaries on the negative real axis.
 #: STIFF_HR = 2 (below Dormand-Prince's boundary of about 3.3): steps that hover near the
@@ -87,7 +97,7 @@ METHOD_DOPRI, METHOD_RODAS, METHOD_AUTO, METHOD_DOP853 = 0, 1, 2, 3
 #: as soon as one finds more.
 STIFF_HR, CHECK_EVERY, STIFF_CHECKS, STEADY_CHECKS = 2.0, 4, 2, 2
 MAX_CHECK_GAP = 32
-CALM_HR, CALM_STEPS = 1.5, 10
+CALM_HR, CALM_STEPS = 0.75, 10
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -212,6 +222,8 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
     G, piv = stack_array(s1, s1, np.float64), stack_array(1, s1, np.int64)[0]
     acc, bv = stack_array(1, s1, np.float64)[0], stack_array(1, s1, np.float64)[0]
     R, gain = stack_array(1, c, np.float64)[0], stack_array(c, s1, np.float64)
+    # contacts' force slopes N mu'(v_rel) at y (valid while slope_at_y) and at ynew
+    S, S1 = stack_array(1, c, np.float64)[0], stack_array(1, c, np.float64)[0]
     mode = stack_array(1, c, np.int64)[0]
     fresh, flag = stack_array(1, c, np.bool_)[0], stack_array(1, c, np.bool_)[0]
     for i in range(n2):
@@ -263,6 +275,7 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
     h = min(h, h_max, t_end)
     steps = rejected = 0
     just_rejected = False
+    slope_at_y = False  # S holds the slopes at y (Rodas5P's Jacobian, the stiffness test)
     status = STATUS_OK
     while t < t_end:
         if steps >= max_steps:
@@ -273,8 +286,11 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
             status = STATUS_STEP_UNDERFLOW
             break
         if rodas:
-            regular = rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, F, G,
-                                 piv, ytmp, bv, ynew, err, f1, R)
+            if not slope_at_y:
+                contact_slopes(W, vd, N, law, coef, y, S)
+                slope_at_y = True
+            regular = rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, S, h, K, F,
+                                 G, piv, ytmp, bv, ynew, err, f1, S1, R)
             n_rhs += STAGES
             steps += 1
             if not regular:  # singular stage matrix: a smaller step
@@ -386,6 +402,7 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
                                  k_out, out_y, out_a, out_r, out_s, acc, R, gain)
                 t_out = k_out * dt_out
         if j_ev >= 0:
+            slope_at_y = False
             # redo the step exactly up to the event, then switch the contact's mode
             dopri_step(A, y, f0, th_ev * h, mode, K, ynew, err, f1, acc, R, gain)
             n_rhs += 6
@@ -414,12 +431,14 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
             for i in range(n2):
                 y[i] = ynew[i]
                 f0[i] = f1[i]
+            slope_at_y = rodas  # a Rodas5P step evaluated the slopes at its end
             if rodas:
                 stiff_steps += 1
+                for j in range(nc):
+                    S[j] = S1[j]
             if auto:  # method switch on the accepted step of size h
                 if rodas:
-                    rho = spectral_radius_step(MiK, MiC, MiB, W, vd, N, law, coef, y, p_iter,
-                                               Jp)
+                    rho = spectral_radius_step(MiK, MiC, MiB, W, S, p_iter, Jp)
                     n_calm = n_calm + 1 if h * rho < CALM_HR * reach else 0
                     if n_calm >= CALM_STEPS:
                         rodas, n_calm, n_stiff = False, 0, 0
@@ -428,8 +447,9 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
                     if n_explicit <= 0:
                         # Hairer's test, and the Jacobian's radius: Hairer's test misses
                         # stiffness at round-off level (tight atol)
-                        hr = h * spectral_radius_step(MiK, MiC, MiB, W, vd, N, law, coef, y,
-                                                      p_iter, Jp)
+                        contact_slopes(W, vd, N, law, coef, y, S)
+                        slope_at_y = True
+                        hr = h * spectral_radius_step(MiK, MiC, MiB, W, S, p_iter, Jp)
                         if not eighth:  # Hairer's test is written for DOPRI5's stages
                             hr = max(hr, stiffness_ratio(K))
                         calm = hr < 0.25 * STIFF_HR * reach

@@ -32,7 +32,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from groanlab.engine.dopri import smooth_field
+from groanlab.engine.dopri import smooth_field, smooth_field_slope
 from groanlab.models.friction import dmu_scalar
 
 #: Stages of the method.
@@ -126,15 +126,18 @@ def _solve(G, piv, b):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, F, G, piv, u, bv,
-               ynew, err, f1, R):
+def rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, S, h, K, F, G, piv, u, bv,
+               ynew, err, f1, S1, R):
     """One Rodas5P step of size ``h`` from ``y`` (slope ``f0``): ``ynew``, ``err``, ``f1``.
 
     Same contract as :func:`groanlab.engine.dopri.smooth_step` (every contact on its
-    smooth law; the model's arrays bound by the caller): ``K`` (8, 2n) receives the stage
-    increments (for :func:`rodas_interpolant`), ``F`` (8, 2n), ``G`` (n, n), ``piv`` (n,
-    int64), ``u`` (2n), ``bv`` (n) and ``R`` (nc) are work space. Returns False if the
-    stage matrix is singular (the caller then shrinks the step).
+    smooth law; the model's arrays bound by the caller). ``S`` (nc) holds the contacts'
+    force slopes at ``y`` (:func:`contact_slopes`; the Jacobian), ``S1`` receives them at
+    ``ynew`` (from the evaluation of ``f1``: the next step's, shared exponentials).
+    ``K`` (8, 2n) receives the stage increments (for :func:`rodas_interpolant`), ``F``
+    (8, 2n), ``G`` (n, n), ``piv`` (n, int64), ``u`` (2n), ``bv`` (n) and ``R`` (nc) are
+    work space. Returns False if the stage matrix is singular (the caller then shrinks
+    the step).
     """
     m = y.size  # sizes from the work arrays: constants in a sized kernel
     n = m // 2
@@ -147,12 +150,8 @@ def rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, F, G, piv, u
             G[i, k] = g * MiC[i, k] + g * g * MiK[i, k]
         G[i, i] += 1.0
     for j in range(nc):
-        vr = vd[j]
-        for k in range(n):
-            vr += W[j, k] * y[n + k]
-        s = N[j] * dmu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
         for i in range(n):
-            gb = g * s * MiB[i, j]
+            gb = g * S[j] * MiB[i, j]
             for k in range(n):
                 G[i, k] -= gb * W[j, k]
     if not _factor(G, piv):
@@ -189,10 +188,21 @@ def rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, F, G, piv, u
             acc += _A[last, r] * K[r, i]
         ynew[i] = acc + K[last, i]
         err[i] = K[last, i]
-    smooth_field(MiK, MiC, a0, MiB, W, vd, N, law, coef, ynew, F, 0, R)
+    smooth_field_slope(MiK, MiC, a0, MiB, W, vd, N, law, coef, ynew, F, 0, R, S1)
     for i in range(m):
         f1[i] = F[0, i]
     return True
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def contact_slopes(W, vd, N, law, coef, y, S):
+    """``S_j = N_j mu_j'(v_rel_j)`` at ``y`` (N s/m): the friction part of the Jacobian."""
+    n = y.size // 2
+    for j in range(S.size):
+        vr = vd[j]
+        for k in range(n):
+            vr += W[j, k] * y[n + k]
+        S[j] = N[j] * dmu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -217,14 +227,16 @@ def rodas_interpolant(K, y, ynew, h, Q):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def spectral_radius_step(MiK, MiC, MiB, W, vd, N, law, coef, y, p, Jp):
-    """One power iteration on the Jacobian at ``y``: ``p <- J p / |J p|``; returns ``|J p|`` (1/s).
+def spectral_radius_step(MiK, MiC, MiB, W, S, p, Jp):
+    """One power iteration on the Jacobian at a state: ``p <- J p / |J p|``; returns
+    ``|J p|`` (1/s).
 
+    ``S`` holds the contacts' force slopes at that state (:func:`contact_slopes`).
     Called once per step with the same ``p`` (unit 2n-vector), it tracks the largest
     eigenvalue magnitude of ``J`` along the trajectory (for complex pairs, a value of
     that order): the stiffness test of the method switch in the kernel.
     """
-    m = y.size
+    m = p.size
     n = m // 2
     for i in range(n):
         Jp[i] = p[n + i]
@@ -232,15 +244,12 @@ def spectral_radius_step(MiK, MiC, MiB, W, vd, N, law, coef, y, p, Jp):
         for k in range(n):
             acc -= MiK[i, k] * p[k] + MiC[i, k] * p[n + k]
         Jp[n + i] = acc
-    for j in range(vd.size):
-        vr = vd[j]
+    for j in range(S.size):
         wp = 0.0
         for k in range(n):
-            vr += W[j, k] * y[n + k]
             wp += W[j, k] * p[n + k]
-        s = N[j] * dmu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
         for i in range(n):
-            Jp[n + i] += MiB[i, j] * s * wp
+            Jp[n + i] += MiB[i, j] * S[j] * wp
     norm = 0.0
     for i in range(m):
         norm += Jp[i] * Jp[i]

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -197,12 +197,11 @@ def trajectory(model: Model, *, duration: float, fs: float, x0: Any = None,
     """
     run = _run(model, duration=duration, fs=fs, x0=x0, transient=0.0, rtol=rtol, atol=atol,
                h_max=h_max, method=method, full=False, transitions=False)
-    return Trajectory(np.arange(run.out_y.shape[0]) / float(fs), run.out_y, run.out_s,
-                      tuple(model.dof_names), _statistics(run))
+    t = np.arange(run.out_y.shape[0]) / float(fs)  # as a Signal's t (the kernel's to 1 ulp)
+    return Trajectory(t, run.out_y, run.out_s, tuple(model.dof_names), _statistics(run))
 
 
-@dataclass(frozen=True)
-class _KernelRun:
+class _KernelRun(NamedTuple):  # a named tuple: built in a tenth of a frozen dataclass's time
     out_y: np.ndarray
     out_a: np.ndarray
     out_r: np.ndarray

@@ -62,6 +62,8 @@ def tanh_by_exp(x: float) -> float:
     """
     if abs(x) < 1e-8:  # tanh(x) = x to 3e-25 relative; (1 - e) would round to 0
         return x
+    if abs(x) > 19.0:  # e < 5.6e-17: (1 - e) / (1 + e) rounds to exactly 1; no exp needed
+        return math.copysign(1.0, x)
     e = math.exp(-2.0 * abs(x))
     return math.copysign((1.0 - e) / (1.0 + e), x)
 
@@ -93,6 +95,19 @@ def slip_magnitude_slope(law: int, c0: float, c1: float, c2: float, c3: float, u
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
+def _tanh_exp(c0: float, c1: float, c2: float, c3: float, v: float) -> tuple[float, float]:
+    """``(mu, d mu / d v)`` of the ``tanh-exp`` law at ``v`` (coefficients ``mu_k, xi, alpha,
+    sigma``), from one pair of exponentials (inlined: a caller of one of them gets only
+    its arithmetic)."""
+    d = 1.0 / c1 - 1.0
+    e = math.exp(-c2 * abs(v))
+    th = tanh_by_exp(c3 * v)
+    sgn = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+    mu = c0 * (1.0 + d * e) * th
+    return mu, c0 * (d * (-c2 * sgn) * e * th + (1.0 + d * e) * c3 * (1.0 - th * th))
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def mu_scalar(law: int, c0: float, c1: float, c2: float, c3: float, v: float) -> float:
     """Friction coefficient at sliding velocity ``v`` (sign(0) = 0 for switch laws)."""
     if law == COULOMB or law == STRIBECK:
@@ -101,7 +116,7 @@ def mu_scalar(law: int, c0: float, c1: float, c2: float, c3: float, v: float) ->
         s = 1.0 if v > 0.0 else -1.0
         return s * slip_magnitude(law, c0, c1, c2, c3, abs(v))
     if law == TANH_EXP:
-        return c0 * (1.0 + (1.0 / c1 - 1.0) * math.exp(-c2 * abs(v))) * tanh_by_exp(c3 * v)
+        return _tanh_exp(c0, c1, c2, c3, v)[0]
     # LINEAR
     if abs(v) < c2:
         return (c0 - c1 * c2) * v / c2
@@ -115,16 +130,22 @@ def dmu_scalar(law: int, c0: float, c1: float, c2: float, c3: float, v: float) -
     if law == COULOMB or law == STRIBECK:
         return slip_magnitude_slope(law, c0, c1, c2, c3, abs(v))
     if law == TANH_EXP:
-        e = math.exp(-c2 * abs(v))
-        th = tanh_by_exp(c3 * v)
-        sgn = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-        return c0 * ((1.0 / c1 - 1.0) * (-c2 * sgn) * e * th
-                       + (1.0 + (1.0 / c1 - 1.0) * e) * c3 * (1.0 - th * th))
+        return _tanh_exp(c0, c1, c2, c3, v)[1]
     if abs(v) < c2:
         return (c0 - c1 * c2) / c2
     if c0 - c1 * abs(v) <= 0.0:
         return 0.0
     return -c1
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def mu_and_slope(law: int, c0: float, c1: float, c2: float, c3: float, v: float
+                 ) -> tuple[float, float]:
+    """``(mu_scalar, dmu_scalar)`` at ``v``, sharing the exponentials of ``tanh-exp``: for
+    the stiff integrator, which needs the slope at the end of every step it takes."""
+    if law == TANH_EXP:
+        return _tanh_exp(c0, c1, c2, c3, v)
+    return mu_scalar(law, c0, c1, c2, c3, v), dmu_scalar(law, c0, c1, c2, c3, v)
 
 
 @numba.njit(cache=True, error_model="numpy")
