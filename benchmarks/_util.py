@@ -147,6 +147,11 @@ def _mb(n: int | None) -> str:
     return "-" if n is None else f"{n / 2**20:.1f} MB"
 
 
+def _duration(seconds: float) -> str:
+    """``0.412 s``, or in ms below 0.1 s (sub-millisecond runs keep three digits)."""
+    return f"{seconds:.3f} s" if seconds >= 0.1 else f"{seconds * 1e3:.3g} ms"
+
+
 def report(name: str, ours_s: float, base_s: float, *, baseline: str = "baseline",
            ours_bytes: int | None = None, base_bytes: int | None = None,
            size_bytes: int | None = None) -> dict[str, Any]:
@@ -172,7 +177,7 @@ def report(name: str, ours_s: float, base_s: float, *, baseline: str = "baseline
         baseline time / our time (> 1: groanlab is faster).
     """
     speedup = base_s / ours_s if ours_s > 0 else float("inf")
-    line = (f"{name}: groanlab {ours_s:.3f} s, {baseline} {base_s:.3f} s, "
+    line = (f"{name}: groanlab {_duration(ours_s)}, {baseline} {_duration(base_s)}, "
             f"speedup x{speedup:.2f}")
     if size_bytes:
         line += f" ({size_bytes / 2**20 / ours_s:.0f} MB/s)"

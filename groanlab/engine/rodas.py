@@ -24,7 +24,8 @@ each 2n x 2n stage system is reduced to one n x n system::
 
     (I - g Jv + g^2 M^-1 K) k_v = g (r_v - g M^-1 K r_q),   k_q = g (r_q + k_v),   g = h gamma
 
-so one LU of an n x n matrix per step serves all eight stages.
+(factored divided by g: ``(I / g - Jv + g M^-1 K) k_v = r_v - g M^-1 K r_q``), so one LU
+of an n x n matrix per step serves all eight stages.
 """
 
 from __future__ import annotations
@@ -144,14 +145,16 @@ def rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, S, h, K, F, G, piv
     nc = R.size
     g = h * _GAMMA
     inv_h = 1.0 / h
-    # G = I - g Jv + g^2 MiK, with Jv = -MiC + sum_j s_j MiB_j w_j^T at y
+    # G = I / g - Jv + g MiK, with Jv = -MiC + sum_j S_j MiB_j w_j^T at y: the reduced
+    # stage matrix over g, so that each stage solves for k_v directly (one product less
+    # on the chain of dependent operations that is a stage)
     for i in range(n):
         for k in range(n):
-            G[i, k] = g * MiC[i, k] + g * g * MiK[i, k]
-        G[i, i] += 1.0
+            G[i, k] = MiC[i, k] + g * MiK[i, k]
+        G[i, i] += 1.0 / g
     for j in range(nc):
         for i in range(n):
-            gb = g * S[j] * MiB[i, j]
+            gb = S[j] * MiB[i, j]
             for k in range(n):
                 G[i, k] -= gb * W[j, k]
     if not _factor(G, piv):
@@ -176,7 +179,7 @@ def rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, S, h, K, F, G, piv
             acc = u[n + i]
             for k in range(n):
                 acc -= g * MiK[i, k] * u[k]
-            bv[i] = g * acc
+            bv[i] = acc
         _solve(G, piv, bv)
         for i in range(n):
             K[s, n + i] = bv[i]

@@ -52,19 +52,53 @@ COULOMB, STRIBECK, TANH_EXP, LINEAR = 0, 1, 2, 3
 N_COEF = 4
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def tanh_by_exp(x: float) -> float:
-    """tanh(x) as ``sign(x) (1 - e) / (1 + e)`` with ``e = exp(-2 |x|)``.
+#: ``tanh(x) = x + x t Q(t)``, ``t = x^2``, for ``|x| <= 1``: Q's coefficients (constant term
+#: first), the degree-14 Chebyshev interpolant of ``(tanh(sqrt t) / sqrt t - 1) / t`` on
+#: [0, 1], within 5.6e-17 of it. Computed with mpmath at 50 digits::
+#:
+#:     q = lambda t: (mp.tanh(mp.sqrt(t)) / mp.sqrt(t) - 1) / t if t else -mp.mpf(1) / 3
+#:     _TANH_Q = tuple(float(c) for c in reversed(mp.chebyfit(q, [0, 1], 15)))
+_TANH_Q = (-0.33333333333333326, 0.13333333333330813, -0.05396825396636394,
+           0.02186948847999737, -0.00886323465252544, 0.0035921197425441464,
+           -0.0014557829138450453, 0.0005898067307783174, -0.00023845344045191568,
+           9.540778823530722e-05, -3.679721325874468e-05, 1.2889423623414145e-05,
+           -3.6986096809521603e-06, 7.386981472384082e-07, -7.41114097654018e-08)
 
-    Within 2.3e-16 of ``math.tanh`` (absolute; measured on [-1, 1] and beyond), and with
-    a much shorter dependency chain than libm's ``tanh``: the kernels' steps are
-    latency-bound, and a Dormand-Prince step of ``wei-4dof`` takes 188 instead of 297 ns.
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _tanh_near_zero(x: float) -> float:
+    """tanh(x) for ``|x| <= 1`` from :data:`_TANH_Q` (Estrin's scheme: depth four in t)."""
+    c = _TANH_Q
+    t = x * x
+    t2 = t * t
+    t4 = t2 * t2
+    t8 = t4 * t4
+    a0, a1 = c[0] + c[1] * t, c[2] + c[3] * t
+    a2, a3 = c[4] + c[5] * t, c[6] + c[7] * t
+    a4, a5 = c[8] + c[9] * t, c[10] + c[11] * t
+    a6, a7 = c[12] + c[13] * t, c[14]
+    b0, b1, b2, b3 = a0 + a1 * t2, a2 + a3 * t2, a4 + a5 * t2, a6 + a7 * t2
+    return x + (x * t) * ((b0 + b1 * t4) + (b2 + b3 * t4) * t8)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def fast_tanh(x: float) -> float:
+    """tanh(x) with a short dependency chain: the kernels' steps are latency-bound.
+
+    ``|x| <= 1`` (the stick phases of a smooth law): a polynomial, within 2.1e-16
+    (relative) of the exact value, as libm's ``tanh`` (2.7e-16, both measured against
+    mpmath); beyond: ``sign(x) (1 - e) / (1 + e)``, ``e = exp(-2 |x|)``, within 2.3e-16
+    (absolute) of libm; ``|x| > 19``: exactly +-1, as ``(1 - e) / (1 + e)`` rounds there.
+    libm's ``tanh`` had the longest latency of a step; an evaluation of the ``tanh-exp``
+    law in a dependent chain takes 15 ns near ``v = 0`` (22.7 with the ``exp`` form for
+    every ``x``), and a Dormand-Prince step of ``wei-4dof`` 188 instead of 297 ns.
     """
-    if abs(x) < 1e-8:  # tanh(x) = x to 3e-25 relative; (1 - e) would round to 0
-        return x
-    if abs(x) > 19.0:  # e < 5.6e-17: (1 - e) / (1 + e) rounds to exactly 1; no exp needed
+    ax = abs(x)
+    if ax <= 1.0:
+        return _tanh_near_zero(x)
+    if ax > 19.0:  # e < 5.6e-17: (1 - e) / (1 + e) rounds to exactly 1; no exp needed
         return math.copysign(1.0, x)
-    e = math.exp(-2.0 * abs(x))
+    e = math.exp(-2.0 * ax)
     return math.copysign((1.0 - e) / (1.0 + e), x)
 
 
@@ -101,7 +135,7 @@ def _tanh_exp(c0: float, c1: float, c2: float, c3: float, v: float) -> tuple[flo
     its arithmetic)."""
     d = 1.0 / c1 - 1.0
     e = math.exp(-c2 * abs(v))
-    th = tanh_by_exp(c3 * v)
+    th = fast_tanh(c3 * v)
     sgn = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
     mu = c0 * (1.0 + d * e) * th
     return mu, c0 * (d * (-c2 * sgn) * e * th + (1.0 + d * e) * c3 * (1.0 - th * th))

@@ -59,15 +59,20 @@ def test_bad_coefficients_name_the_parameter():
         mu("lugre", 0.1)
 
 
-def test_tanh_by_exp_matches_libm_tanh_to_round_off():
-    from groanlab.models.friction import tanh_by_exp
+def test_fast_tanh_matches_libm_tanh_to_round_off():
+    from groanlab.models.friction import fast_tanh
 
     x = np.concatenate([np.linspace(-40.0, 40.0, 400_001), np.geomspace(1e-300, 1.0, 2000),
-                        -np.geomspace(1e-300, 1.0, 2000), [0.0, -0.0, np.inf, -np.inf]])
-    ours = np.array([tanh_by_exp(v) for v in x])
-    assert np.max(np.abs(ours - np.tanh(x))) <= 2.3e-16
+                        -np.geomspace(1e-300, 1.0, 2000), np.linspace(-1.0, 1.0, 200_001),
+                        np.nextafter(1.0, [0.0, 2.0]), [0.0, -0.0, np.inf, -np.inf]])
+    ours = np.array([fast_tanh(v) for v in x])
+    exact = np.tanh(x)
+    assert np.max(np.abs(ours - exact)) <= 2.3e-16
+    near = np.abs(x) <= 1.0  # the polynomial: relative error, as libm's own (< 2.7e-16)
+    assert np.max(np.abs(ours[near] - exact[near]) / np.maximum(np.abs(exact[near]), 1e-300)
+                  ) <= 5e-16
     assert np.array_equal(np.sign(ours), np.sign(x))
     tiny = np.abs(x) < 1e-8
     assert np.array_equal(ours[tiny], x[tiny])
-    assert tanh_by_exp(25.0) == 1.0 and tanh_by_exp(-25.0) == -1.0
-    assert np.isnan(tanh_by_exp(np.nan))
+    assert fast_tanh(25.0) == 1.0 and fast_tanh(-25.0) == -1.0
+    assert np.isnan(fast_tanh(np.nan))
