@@ -76,60 +76,66 @@ def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def smooth_field(MiK, MiC, a0, MiB, W, vd, N, law, coef, z, K, s, R):
-    """Stage ``s`` of :func:`smooth_step`: :func:`accel` with every contact in mode 0."""
+def smooth_field(MiK, MiC, a0, MiBN, W, vd, law, coef, z, K, s, R):
+    """Stage ``s`` of :func:`smooth_step`: :func:`accel` with every contact in mode 0.
+
+    The smooth path takes ``MiBN = M^-1 B diag(N)`` (the kernel's, the accelerations per
+    unit friction coefficient) and leaves the coefficients ``mu_j`` in ``R``: one product
+    less in the chain of dependent operations that is a stage.
+    """
     n = z.size // 2  # sizes from the work arrays: constants in a sized kernel
     for j in range(R.size):
         vr = vd[j]
         for k in range(n):
             vr += W[j, k] * z[n + k]
-        R[j] = N[j] * mu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
-    field_of_forces(MiK, MiC, a0, MiB, z, K, s, R)
+        R[j] = mu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
+    field_of_forces(MiK, MiC, a0, MiBN, z, K, s, R)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def smooth_field_slope(MiK, MiC, a0, MiB, W, vd, N, law, coef, z, K, s, R, S):
-    """:func:`smooth_field`, and each contact's force slope ``S_j = N_j mu_j'(v_rel)`` at
-    ``z`` (N s/m), from the same exponentials."""
+def smooth_field_slope(MiK, MiC, a0, MiBN, W, vd, law, coef, z, K, s, R, S):
+    """:func:`smooth_field`, and each contact's slope ``S_j = mu_j'(v_rel)`` at ``z`` (s/m
+    or s/rad), from the same exponentials."""
     n = z.size // 2
     for j in range(R.size):
         vr = vd[j]
         for k in range(n):
             vr += W[j, k] * z[n + k]
         mu, dmu = mu_and_slope(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
-        R[j] = N[j] * mu
-        S[j] = N[j] * dmu
-    field_of_forces(MiK, MiC, a0, MiB, z, K, s, R)
+        R[j] = mu
+        S[j] = dmu
+    field_of_forces(MiK, MiC, a0, MiBN, z, K, s, R)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def field_of_forces(MiK, MiC, a0, MiB, z, K, s, R):
-    """Row ``s`` of ``K`` = ``[q', q'']`` at ``z`` with the contact forces ``R`` (N)."""
+def field_of_forces(MiK, MiC, a0, MiBN, z, K, s, R):
+    """Row ``s`` of ``K`` = ``[q', q'']`` at ``z``, the contacts adding ``MiBN R`` (``R``
+    their friction coefficients)."""
     n = z.size // 2
     for i in range(n):
         a = a0[i]
         for k in range(n):
             a -= MiK[i, k] * z[k] + MiC[i, k] * z[n + k]
         for j in range(R.size):
-            a += MiB[i, j] * R[j]
+            a += MiBN[i, j] * R[j]
         K[s, i] = z[n + i]
         K[s, n + i] = a
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def smooth_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, ynew, err, f1, R):
+def smooth_step(MiK, MiC, a0, MiBN, W, vd, law, coef, y, f0, h, K, ynew, err, f1, R):
     """:func:`dopri_step` for a model without switch laws (every mode 0), same arithmetic.
 
     Takes the model's arrays (:class:`~groanlab.engine.arrays.ModelArrays` fields) bound
-    once by the caller and is inlined into it with the field: no mode tests, no stick
-    forces, no calls.
+    once by the caller, ``MiBN`` as :func:`smooth_field`, and is inlined into it: no mode
+    tests, no stick forces, no calls.
     """
     m = y.size
     for i in range(m):
         K[0, i] = f0[i]
     for s in range(1, 7):
         stage_input(y, K, _A, s, h, ynew)
-        smooth_field(MiK, MiC, a0, MiB, W, vd, N, law, coef, ynew, K, s, R)
+        smooth_field(MiK, MiC, a0, MiBN, W, vd, law, coef, ynew, K, s, R)
     for i in range(m):
         e = 0.0
         for s in range(7):

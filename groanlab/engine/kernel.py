@@ -222,7 +222,7 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
     G, piv = stack_array(s1, s1, np.float64), stack_array(1, s1, np.int64)[0]
     acc, bv = stack_array(1, s1, np.float64)[0], stack_array(1, s1, np.float64)[0]
     R, gain = stack_array(1, c, np.float64)[0], stack_array(c, s1, np.float64)
-    # contacts' force slopes N mu'(v_rel) at y (valid while slope_at_y) and at ynew
+    # contacts' slopes mu'(v_rel) at y (valid while slope_at_y) and at ynew
     S, S1 = stack_array(1, c, np.float64)[0], stack_array(1, c, np.float64)[0]
     mode = stack_array(1, c, np.int64)[0]
     fresh, flag = stack_array(1, c, np.bool_)[0], stack_array(1, c, np.bool_)[0]
@@ -251,6 +251,11 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
     MiK, MiC, a0, MiB, W, vd, N, law, coef, thr = (A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N,
                                                    A.law, A.coef, A.thr)
     ns_out, ne_cap, nsec_cap = out_y.shape[0], ev.shape[0], sec.shape[0]
+    # the smooth path's input matrix: M^-1 B diag(N), accelerations per unit coefficient
+    MiBN = stack_array(s1, c, np.float64)
+    for i in range(n):
+        for j in range(nc):
+            MiBN[i, j] = MiB[i, j] * N[j]
     dt_out = 1.0 / fs
     n_ev = n_sec = 0
 
@@ -287,9 +292,9 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
             break
         if rodas:
             if not slope_at_y:
-                contact_slopes(W, vd, N, law, coef, y, S)
+                contact_slopes(W, vd, law, coef, y, S)
                 slope_at_y = True
-            regular = rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, S, h, K, F,
+            regular = rodas_step(MiK, MiC, a0, MiBN, W, vd, law, coef, y, f0, S, h, K, F,
                                  G, piv, ytmp, bv, ynew, err, f1, S1, R)
             n_rhs += STAGES
             steps += 1
@@ -298,12 +303,12 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
                 h *= 0.25
                 continue
         elif high:
-            dop853_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, ynew, f1, R)
+            dop853_step(MiK, MiC, a0, MiBN, W, vd, law, coef, y, f0, h, K, ynew, f1, R)
             n_rhs += DOP853_STAGES
             steps += 1
         else:
             if all_smooth:
-                smooth_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, h, K, ynew, err,
+                smooth_step(MiK, MiC, a0, MiBN, W, vd, law, coef, y, f0, h, K, ynew, err,
                             f1, R)
             else:
                 dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain)
@@ -340,7 +345,7 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
             hit = (ga > 0.0 and gb <= 0.0) if kind == EV_SLIP else (ga >= 0.0 and gb < 0.0)
             if hit:
                 if not have_q:
-                    n_rhs += _interpolant(rodas, eighth, MiK, MiC, a0, MiB, W, vd, N, law,
+                    n_rhs += _interpolant(rodas, eighth, MiK, MiC, a0, MiBN, W, vd, law,
                                           coef, K, y, ynew, h, Q, ytmp, F, R)
                     have_q = True
                 th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, ga, 1.0, gb,
@@ -370,7 +375,7 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
             if is_sec and secdir != 0 and up != (secdir > 0):
                 continue
             if not have_q:
-                n_rhs += _interpolant(rodas, eighth, MiK, MiC, a0, MiB, W, vd, N, law, coef, K, y,
+                n_rhs += _interpolant(rodas, eighth, MiK, MiC, a0, MiBN, W, vd, law, coef, K, y,
                                         ynew, h, Q, ytmp, F, R)
                 have_q = True
             th = _root(A, j, kind, y, Q, h, mode, secn, secc, 0.0, ga, th_end, gb,
@@ -392,7 +397,7 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
         t_out = k_out * dt_out  # the next output time (k / fs to within one rounding)
         if k_out < ns_out and t_out <= t_hi + 1e-12 * t_hi:
             if not have_q:
-                n_rhs += _interpolant(rodas, eighth, MiK, MiC, a0, MiB, W, vd, N, law, coef, K,
+                n_rhs += _interpolant(rodas, eighth, MiK, MiC, a0, MiBN, W, vd, law, coef, K,
                                       y, ynew, h, Q, ytmp, F, R)
                 have_q = True
             inv_h = 1.0 / h
@@ -438,7 +443,7 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
                     S[j] = S1[j]
             if auto:  # method switch on the accepted step of size h
                 if rodas:
-                    rho = spectral_radius_step(MiK, MiC, MiB, W, S, p_iter, Jp)
+                    rho = spectral_radius_step(MiK, MiC, MiBN, W, S, p_iter, Jp)
                     n_calm = n_calm + 1 if h * rho < CALM_HR * reach else 0
                     if n_calm >= CALM_STEPS:
                         rodas, n_calm, n_stiff = False, 0, 0
@@ -447,9 +452,9 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
                     if n_explicit <= 0:
                         # Hairer's test, and the Jacobian's radius: Hairer's test misses
                         # stiffness at round-off level (tight atol)
-                        contact_slopes(W, vd, N, law, coef, y, S)
+                        contact_slopes(W, vd, law, coef, y, S)
                         slope_at_y = True
-                        hr = h * spectral_radius_step(MiK, MiC, MiB, W, S, p_iter, Jp)
+                        hr = h * spectral_radius_step(MiK, MiC, MiBN, W, S, p_iter, Jp)
                         if not eighth:  # Hairer's test is written for DOPRI5's stages
                             hr = max(hr, stiffness_ratio(K))
                         calm = hr < 0.25 * STIFF_HR * reach
@@ -495,7 +500,7 @@ def _slope(y, acc, f):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _interpolant(rodas, eighth, MiK, MiC, a0, MiB, W, vd, N, law, coef, K, y, ynew, h, Q, ytmp,
+def _interpolant(rodas, eighth, MiK, MiC, a0, MiBN, W, vd, law, coef, K, y, ynew, h, Q, ytmp,
                  F, R):
     """Dense-output coefficients ``Q`` of the last step of whichever method took it.
 
@@ -506,7 +511,7 @@ def _interpolant(rodas, eighth, MiK, MiC, a0, MiB, W, vd, N, law, coef, K, y, yn
         rodas_interpolant(K, y, ynew, h, Q)
         return 0
     if eighth:
-        dop853_interpolant(MiK, MiC, a0, MiB, W, vd, N, law, coef, K, y, ynew, h, Q, ytmp, F, R)
+        dop853_interpolant(MiK, MiC, a0, MiBN, W, vd, law, coef, K, y, ynew, h, Q, ytmp, F, R)
         return STAGES_DENSE - DOP853_STAGES - 1
     interpolant(K, Q)
     return 0

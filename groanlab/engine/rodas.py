@@ -127,13 +127,13 @@ def _solve(G, piv, b):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, S, h, K, F, G, piv, u, bv,
+def rodas_step(MiK, MiC, a0, MiBN, W, vd, law, coef, y, f0, S, h, K, F, G, piv, u, bv,
                ynew, err, f1, S1, R):
     """One Rodas5P step of size ``h`` from ``y`` (slope ``f0``): ``ynew``, ``err``, ``f1``.
 
     Same contract as :func:`groanlab.engine.dopri.smooth_step` (every contact on its
-    smooth law; the model's arrays bound by the caller). ``S`` (nc) holds the contacts'
-    force slopes at ``y`` (:func:`contact_slopes`; the Jacobian), ``S1`` receives them at
+    smooth law; the model's arrays bound by the caller, ``MiBN`` as there). ``S`` (nc)
+    holds the laws' slopes at ``y`` (:func:`contact_slopes`; the Jacobian), ``S1`` them at
     ``ynew`` (from the evaluation of ``f1``: the next step's, shared exponentials).
     ``K`` (8, 2n) receives the stage increments (for :func:`rodas_interpolant`), ``F``
     (8, 2n), ``G`` (n, n), ``piv`` (n, int64), ``u`` (2n), ``bv`` (n) and ``R`` (nc) are
@@ -154,7 +154,7 @@ def rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, S, h, K, F, G, piv
         G[i, i] += 1.0 / g
     for j in range(nc):
         for i in range(n):
-            gb = S[j] * MiB[i, j]
+            gb = S[j] * MiBN[i, j]
             for k in range(n):
                 G[i, k] -= gb * W[j, k]
     if not _factor(G, piv):
@@ -168,7 +168,7 @@ def rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, S, h, K, F, G, piv
                 for r in range(s):
                     acc += _A[s, r] * K[r, i]
                 u[i] = acc
-            smooth_field(MiK, MiC, a0, MiB, W, vd, N, law, coef, u, F, s, R)
+            smooth_field(MiK, MiC, a0, MiBN, W, vd, law, coef, u, F, s, R)
         # right-hand side r = f(u) + sum_r C[s, r] / h k_r, then the reduced solve
         for i in range(m):
             acc = 0.0
@@ -191,21 +191,22 @@ def rodas_step(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, f0, S, h, K, F, G, piv
             acc += _A[last, r] * K[r, i]
         ynew[i] = acc + K[last, i]
         err[i] = K[last, i]
-    smooth_field_slope(MiK, MiC, a0, MiB, W, vd, N, law, coef, ynew, F, 0, R, S1)
+    smooth_field_slope(MiK, MiC, a0, MiBN, W, vd, law, coef, ynew, F, 0, R, S1)
     for i in range(m):
         f1[i] = F[0, i]
     return True
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def contact_slopes(W, vd, N, law, coef, y, S):
-    """``S_j = N_j mu_j'(v_rel_j)`` at ``y`` (N s/m): the friction part of the Jacobian."""
+def contact_slopes(W, vd, law, coef, y, S):
+    """``S_j = mu_j'(v_rel_j)`` at ``y`` (s/m or s/rad): with ``MiBN``, the friction part
+    of the Jacobian."""
     n = y.size // 2
     for j in range(S.size):
         vr = vd[j]
         for k in range(n):
             vr += W[j, k] * y[n + k]
-        S[j] = N[j] * dmu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
+        S[j] = dmu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -230,11 +231,12 @@ def rodas_interpolant(K, y, ynew, h, Q):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def spectral_radius_step(MiK, MiC, MiB, W, S, p, Jp):
+def spectral_radius_step(MiK, MiC, MiBN, W, S, p, Jp):
     """One power iteration on the Jacobian at a state: ``p <- J p / |J p|``; returns
     ``|J p|`` (1/s).
 
-    ``S`` holds the contacts' force slopes at that state (:func:`contact_slopes`).
+    ``S`` holds the laws' slopes at that state (:func:`contact_slopes`), ``MiBN`` is
+    ``M^-1 B diag(N)``.
     Called once per step with the same ``p`` (unit 2n-vector), it tracks the largest
     eigenvalue magnitude of ``J`` along the trajectory (for complex pairs, a value of
     that order): the stiffness test of the method switch in the kernel.
@@ -252,7 +254,7 @@ def spectral_radius_step(MiK, MiC, MiB, W, S, p, Jp):
         for k in range(n):
             wp += W[j, k] * p[n + k]
         for i in range(n):
-            Jp[n + i] += MiB[i, j] * S[j] * wp
+            Jp[n + i] += MiBN[i, j] * S[j] * wp
     norm = 0.0
     for i in range(m):
         norm += Jp[i] * Jp[i]
