@@ -89,7 +89,7 @@ def smooth_field(MiK, MiC, a0, MiBN, W, vd, law, coef, z, K, s, R):
         for k in range(n):
             vr += W[j, k] * z[n + k]
         R[j] = mu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
-    field_of_forces(MiK, MiC, a0, MiBN, z, K, s, R)
+    field_of_coefficients(MiK, MiC, a0, MiBN, z, K, s, R)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -104,11 +104,11 @@ def smooth_field_slope(MiK, MiC, a0, MiBN, W, vd, law, coef, z, K, s, R, S):
         mu, dmu = mu_and_slope(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
         R[j] = mu
         S[j] = dmu
-    field_of_forces(MiK, MiC, a0, MiBN, z, K, s, R)
+    field_of_coefficients(MiK, MiC, a0, MiBN, z, K, s, R)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def field_of_forces(MiK, MiC, a0, MiBN, z, K, s, R):
+def field_of_coefficients(MiK, MiC, a0, MiBN, z, K, s, R):
     """Row ``s`` of ``K`` = ``[q', q'']`` at ``z``, the contacts adding ``MiBN R`` (``R``
     their friction coefficients)."""
     n = z.size // 2

@@ -145,7 +145,7 @@ def rodas_step(MiK, MiC, a0, MiBN, W, vd, law, coef, y, f0, S, h, K, F, G, piv, 
     nc = R.size
     g = h * _GAMMA
     inv_h = 1.0 / h
-    # G = I / g - Jv + g MiK, with Jv = -MiC + sum_j S_j MiB_j w_j^T at y: the reduced
+    # G = I / g - Jv + g MiK, with Jv = -MiC + sum_j S_j MiBN_j w_j^T at y: the reduced
     # stage matrix over g, so that each stage solves for k_v directly (one product less
     # on the chain of dependent operations that is a stage)
     for i in range(n):
