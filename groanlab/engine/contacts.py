@@ -20,10 +20,17 @@ EV_SMOOTH, EV_SLIP, EV_STICK, EV_SECTION = 0, 1, 2, 3
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def rel_vel(A, y, j):
     """Sliding velocity ``w_j . q' + v_drive_j`` of contact ``j`` at state ``y``."""
-    n = A.W.shape[1]
-    vr = A.vd[j]
+    return rel_vel_on(A.W, A.vd, y, j)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def rel_vel_on(W, vd, y, j):
+    """:func:`rel_vel` on the model's arrays ``W``, ``vd`` bound once by the caller (the
+    size from ``y``: a constant where ``y`` is one of the sized kernel's work arrays)."""
+    n = y.size // 2
+    vr = vd[j]
     for k in range(n):
-        vr += A.W[j, k] * y[n + k]
+        vr += W[j, k] * y[n + k]
     return vr
 
 
@@ -68,9 +75,7 @@ def accel_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, mode, acc, R, gain):
     ns = 0
     for j in range(nc):  # sliding forces first: each array is then written once per entry
         if mode[j] != 2:
-            vr = vd[j]
-            for k in range(n):
-                vr += W[j, k] * y[n + k]
+            vr = rel_vel_on(W, vd, y, j)
             if mode[j] == 0:
                 R[j] = N[j] * mu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2],
                                         coef[j, 3], vr)

@@ -11,7 +11,7 @@ import math
 import numba
 import numpy as np
 
-from groanlab.engine.contacts import accel_on
+from groanlab.engine.contacts import accel_on, rel_vel_on
 from groanlab.models.friction import mu_and_slope, mu_scalar
 
 #: Where the stability region of Dormand-Prince 5(4) meets the negative real axis (h lambda).
@@ -83,11 +83,8 @@ def smooth_field(MiK, MiC, a0, MiBN, W, vd, law, coef, z, K, s, R):
     unit friction coefficient) and leaves the coefficients ``mu_j`` in ``R``: one product
     less in the chain of dependent operations that is a stage.
     """
-    n = z.size // 2  # sizes from the work arrays: constants in a sized kernel
     for j in range(R.size):
-        vr = vd[j]
-        for k in range(n):
-            vr += W[j, k] * z[n + k]
+        vr = rel_vel_on(W, vd, z, j)
         R[j] = mu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
     field_of_coefficients(MiK, MiC, a0, MiBN, z, K, s, R)
 
@@ -96,11 +93,8 @@ def smooth_field(MiK, MiC, a0, MiBN, W, vd, law, coef, z, K, s, R):
 def smooth_field_slope(MiK, MiC, a0, MiBN, W, vd, law, coef, z, K, s, R, S):
     """:func:`smooth_field`, and each contact's slope ``S_j = mu_j'(v_rel)`` at ``z`` (s/m
     or s/rad), from the same exponentials."""
-    n = z.size // 2
     for j in range(R.size):
-        vr = vd[j]
-        for k in range(n):
-            vr += W[j, k] * z[n + k]
+        vr = rel_vel_on(W, vd, z, j)
         mu, dmu = mu_and_slope(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
         R[j] = mu
         S[j] = dmu

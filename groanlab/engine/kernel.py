@@ -36,6 +36,7 @@ from groanlab.engine.contacts import (
     forces,
     light_event,
     project_stuck,
+    rel_vel_on,
     sample_flags,
     settle_modes,
 )
@@ -473,9 +474,7 @@ def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_r
             h *= min(fac, 1.0) if just_rejected else fac
             just_rejected = False
         if t >= t_record and nc > 0:
-            vr = vd[0]
-            for k in range(n):
-                vr += W[0, k] * y[n + k]
+            vr = rel_vel_on(W, vd, y, 0)
             feat[F_VMIN] = min(feat[F_VMIN], vr)
             feat[F_VMAX] = max(feat[F_VMAX], vr)
     while k_out < ns_out and status == STATUS_OK:  # rounding at the very end
@@ -547,10 +546,7 @@ def _emit_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, thr, y, mode, k, out_y, out
         if mode[j] == 2:
             out_s[k, j] = 1
         elif mode[j] == 0:
-            vr = vd[j]
-            for i in range(n):
-                vr += W[j, i] * y[n + i]
-            out_s[k, j] = 1 if abs(vr) < thr[j] else 0
+            out_s[k, j] = 1 if abs(rel_vel_on(W, vd, y, j)) < thr[j] else 0
         else:
             out_s[k, j] = 0
     return k + 1

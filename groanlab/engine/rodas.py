@@ -33,6 +33,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from groanlab.engine.contacts import rel_vel_on
 from groanlab.engine.dopri import smooth_field, smooth_field_slope
 from groanlab.models.friction import dmu_scalar
 
@@ -201,11 +202,8 @@ def rodas_step(MiK, MiC, a0, MiBN, W, vd, law, coef, y, f0, S, h, K, F, G, piv, 
 def contact_slopes(W, vd, law, coef, y, S):
     """``S_j = mu_j'(v_rel_j)`` at ``y`` (s/m or s/rad): with ``MiBN``, the friction part
     of the Jacobian."""
-    n = y.size // 2
     for j in range(S.size):
-        vr = vd[j]
-        for k in range(n):
-            vr += W[j, k] * y[n + k]
+        vr = rel_vel_on(W, vd, y, j)
         S[j] = dmu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
 
 
