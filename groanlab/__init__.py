@@ -11,13 +11,17 @@ starts fast::
 from __future__ import annotations
 
 import importlib
+import importlib.metadata
 from typing import Any
 
 from groanlab import kernel_cache
 
 kernel_cache.refresh()  # before any module with cached numba kernels is imported
 
-__version__ = "0.1.0"
+try:
+    __version__ = importlib.metadata.version("groanlab")
+except importlib.metadata.PackageNotFoundError:  # a source tree that is not installed
+    __version__ = "0+unknown"
 
 #: Public name -> module that defines it. The one list of the public API.
 _API: dict[str, str] = {

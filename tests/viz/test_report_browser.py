@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from PIL import Image
 
 from groanlab.viz.report import write_report
 
 from .chromium import headless_page
 from .conftest import stick_slip_recording, validation_result
+
+#: Drives a real browser, viewer or kernel (still run in CI).
+pytestmark = pytest.mark.system
 
 HOSTILE = ("<script>alert(1)</script>", "../../x")
 

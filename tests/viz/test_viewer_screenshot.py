@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from PIL import Image
 
 from groanlab.viz import rerun_log
@@ -10,6 +11,9 @@ from groanlab.viz.content import KIND_COLORS
 
 from .conftest import stick_slip_recording, validation_result
 from .rrd_reading import rerun_cli
+
+#: Drives a real browser, viewer or kernel (still run in CI).
+pytestmark = pytest.mark.system
 
 
 def colour_fraction(pixels: np.ndarray, rgb: tuple[int, int, int], *, tol: int = 12) -> float:
