@@ -25,11 +25,14 @@ from typing import Any
 
 from groanlab.channels import Channel, apply_mapping, parse_mapping
 from groanlab.errors import FormatError, GroanlabError, RecoveryWarning
-from groanlab.io import csv, mat, mcap
+from groanlab.io import csv, hdf5, lvm, mat, mcap, mdf, tdms, uff, wav
 from groanlab.recording import Recording, guess_role
 
 #: Format name -> reader module. The one list of formats: docs and --help use it.
-FORMATS: dict[str, ModuleType] = {mod.NAME: mod for mod in (csv, mcap, mat)}
+#: Order matters where contents overlap: UFF before CSV (an ASCII UFF is text of numbers),
+#: the HDF5 layout before MAT (v7.3 is HDF5 too; MAT's sniff accepts any HDF5).
+FORMATS: dict[str, ModuleType] = {mod.NAME: mod for mod in (uff, lvm, csv, mcap, hdf5, mat, tdms,
+                                                            mdf, wav)}
 
 #: Suffix -> reader module.
 READERS: dict[str, ModuleType] = {sfx: mod for mod in FORMATS.values() for sfx in mod.SUFFIXES}

@@ -140,9 +140,67 @@ def build_signals(t: np.ndarray | None, columns: Mapping[str, tuple[np.ndarray, 
             abs(exact_fs - rate) <= 1e-9 * exact_fs:
         rate = float(exact_fs)
     t0 = float(t[0]) if t.size else 0.0
+    base = {"fs": rate, "t0": t0} if rate is not None else {"time": t}
+    _append_signals(built, {k: (v[lo:hi], u, m) for k, (v, u, m) in cols.items()}, base,
+                    t=t, where=where)
+    return built
+
+
+def _append_signals(built: Built, cols: Mapping[str, tuple[np.ndarray, str, dict]],
+                    base: Mapping[str, Any], *, t: np.ndarray | None, where: str) -> None:
+    """Convert each column to SI, check its values and append it to ``built``."""
     for name, (values, unit, meta) in cols.items():
-        values, si = to_si(values[lo:hi], unit)
+        values, si = to_si(values, unit)
         built.problems += quality.value_problems(name, values, t, where=where)
-        base = {"fs": rate, "t0": t0} if rate is not None else {"time": t}
         built.signals.append(Signal(name, values, si, meta=meta, **base))
+
+
+def uniform_window(n: int, fs: float, t0: float, t_from: float | None,
+                   t_to: float | None) -> tuple[int, int]:
+    """Index range ``lo:hi`` of the samples ``t0 + i / fs`` (i < n) within the window."""
+    if t_from is not None and t_to is not None and t_to < t_from:
+        raise GroanlabError(f"time window --from {t_from:g} s is after --to {t_to:g} s")
+    slack = 1e-9  # sample intervals: a bound on a sample is inside the window
+    lo = 0 if t_from is None else int(np.ceil((t_from - t0) * fs - slack))
+    hi = n if t_to is None else int(np.floor((t_to - t0) * fs + slack)) + 1
+    lo, hi = min(max(lo, 0), n), min(max(hi, 0), n)
+    return lo, max(lo, hi)
+
+
+def build_uniform(columns: Mapping[str, tuple[np.ndarray, str, dict]], *, where: str,
+                  fs: float, t0: float = 0.0, t_from: float | None = None,
+                  t_to: float | None = None) -> Built:
+    """Signals sampled at the rate ``fs`` stated by the file, first sample at ``t0``.
+
+    The uniform counterpart of :func:`build_signals` for formats that store a sample
+    interval instead of times (TDMS ``wf_increment``, UFF 58, WAV, HDF5 ``rate_hz``):
+    no time vector is built, the window is cut by index.
+
+    Parameters
+    ----------
+    columns : mapping
+        Channel name -> (values, unit as recorded, signal meta), all of one length.
+    where : str
+        The file, named in messages.
+    fs : float
+        Sample rate (Hz), > 0.
+    t0 : float
+        Time of the first sample (s from the recording start).
+    t_from, t_to : float, optional
+        Time window (s).
+    """
+    if not (np.isfinite(fs) and fs > 0):
+        raise GroanlabError(f"{where}: sample rate {fs:g} Hz must be finite and > 0")
+    if not np.isfinite(t0) or abs(t0) > MAX_TIME_S:
+        raise GroanlabError(f"{where}: first sample at {t0:g} s is out of range")
+    cols = {name: (np.asarray(v, dtype=np.float64), unit, meta)
+            for name, (v, unit, meta) in columns.items()}
+    n = min((v.size for v, _, _ in cols.values()), default=0)
+    if n / fs > MAX_TIME_S:
+        raise GroanlabError(f"{where}: {n} samples at {fs:g} Hz last {n / fs:.3g} s "
+                            f"(at most {MAX_TIME_S:.0e} s)")
+    lo, hi = uniform_window(n, fs, t0, t_from, t_to)
+    built = Built([])
+    _append_signals(built, {k: (v[lo:hi], u, m) for k, (v, u, m) in cols.items()},
+                    {"fs": float(fs), "t0": t0 + lo / fs}, t=None, where=where)
     return built

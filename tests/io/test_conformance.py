@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.io
+from daq_makers import make_lvm, make_mdf, make_tdms, make_uff
 
 import groanlab
 from groanlab.errors import ChannelError
@@ -51,7 +52,9 @@ def _make_mat(rec: Recording, path: Path) -> Path:
 
 
 #: Formats without a writer: how to make a file holding :func:`reference`.
-MAKERS: dict[str, Callable[[Recording, Path], Path]] = {"mat": _make_mat}
+#: TDMS, MDF and UFF files are written by npTDMS, asammdf and pyuff themselves.
+MAKERS: dict[str, Callable[[Recording, Path], Path]] = {
+    "mat": _make_mat, "tdms": make_tdms, "mdf": make_mdf, "uff": make_uff, "lvm": make_lvm}
 
 
 def make_file(name: str, tmp_path: Path) -> Path:
