@@ -43,13 +43,16 @@ def human_summary(info: Mapping[str, Any]) -> str:
     if info.get("warnings"):
         lines.insert(-1, f"  warnings     {len(info['warnings'])} (printed above as 'warning:')")
     if chans:
-        rows = [("name", "samples", "rate", "unit", "role")]
+        converted = any(c.get("unit_in_file", c["unit"]) != c["unit"] for c in chans)
+        rows = [("name", "samples", "rate", "unit", "role")
+                + (("unit in file",) if converted else ())]
         for c in chans:
             rate = fmt(c["rate_hz"], "Hz") + ("" if c["uniform"] else " (mean)")
             role = (c["role"] or "-") + ("?" if c.get("role_guessed") else "")
             rows.append((safe_text(c["name"]), str(c["samples"]), rate,
-                         safe_text(c["unit"]) or "-", safe_text(role)))
-        widths = [max(len(r[i]) for r in rows) for i in range(5)]
+                         safe_text(c["unit"]) or "-", safe_text(role))
+                        + ((safe_text(c.get("unit_in_file", "")) or "-",) if converted else ()))
+        widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
         lines.append("")
         for r in rows:
             lines.append("  " + "  ".join(cell.ljust(w) for cell, w in zip(r, widths,

@@ -38,6 +38,10 @@ FORMATS: dict[str, ModuleType] = {mod.NAME: mod for mod in (uff, lvm, csv, mcap,
 READERS: dict[str, ModuleType] = {sfx: mod for mod in FORMATS.values() for sfx in mod.SUFFIXES}
 
 SNIFF_BYTES = 4096
+#: Formats whose content test is loose (any text of numbers): a file with their suffix
+#: whose content carries another format's signature (an ASCII UFF, an LVM header named
+#: .txt) is read as that format.
+_LOOSE = (csv,)
 
 
 def _check_input(path: Path) -> None:
@@ -74,7 +78,9 @@ def detect_format(path: str | os.PathLike, format: str | None = None) -> ModuleT
     if by_suffix is None and path.suffix.lower() == ".toml":
         raise FormatError(f"{path}: a TOML file (validation spec or model), not a recording; "
                           "give the recording it names")
-    if by_suffix is not None and by_suffix.sniff(head):
+    if by_suffix is not None and by_suffix.sniff(head) and not (
+            by_suffix in _LOOSE and any(m.sniff(head) for m in FORMATS.values()
+                                        if m not in _LOOSE)):
         return by_suffix
     for mod in FORMATS.values():
         # a stricter test where the suffix does not vouch for the format (CSV: numbers,
@@ -186,8 +192,9 @@ def inspect(path: str | os.PathLike, *, format: str | None = None,
     -------
     dict
         ``{"path", "format", "duration_s", "start_ns", "time_source", "channels": [{"name",
-        "samples", "rate_hz", "uniform", "unit", "role", "t_start_s", "t_end_s"}]}``
-        (the JSON of ``groanlab inspect``).
+        "samples", "rate_hz", "uniform", "unit", "unit_in_file", "role", "t_start_s",
+        "t_end_s"}]}`` (the JSON of ``groanlab inspect``). ``unit`` is the SI unit of the
+        values as read, ``unit_in_file`` the unit text the producing tool wrote.
     """
     rec = read(path, format=format, strict=strict)
     return summarize(rec)
@@ -209,6 +216,7 @@ def summarize(rec: Recording) -> dict[str, Any]:
                 "rate_hz": s.rate,
                 "uniform": s.is_uniform,
                 "unit": s.unit,
+                "unit_in_file": s.meta.get("raw_unit", s.unit),
                 "role": s.role,
                 "t_start_s": s.t0,
                 "t_end_s": s.t_end,
