@@ -160,6 +160,12 @@ def _runs(mask: np.ndarray) -> tuple[int, int, int]:
     return int(mask.sum()), int(ends[k] - starts[k]), int(starts[k])
 
 
+def _count_equal(values: np.ndarray, x: float, chunk: int = 1 << 16) -> int:
+    """How many of ``values`` equal ``x``, counted in cache-sized pieces (no large mask)."""
+    return sum(int(np.count_nonzero(values[i:i + chunk] == x))
+               for i in range(0, values.size, chunk))
+
+
 def value_problems(name: str, values: np.ndarray, t: np.ndarray | None = None,
                    *, where: str) -> list[str]:
     """Messages about NaN/inf runs, a constant or a clipped channel.
@@ -177,9 +183,13 @@ def value_problems(name: str, values: np.ndarray, t: np.ndarray | None = None,
     """
     out = []
     label = f"{where}: channel {name!r}"
-    finite_mask = np.isfinite(values)
-    clean = bool(finite_mask.all())
+    lo = hi = 0.0
+    if values.size:
+        lo, hi = float(values.min()), float(values.max())
+    # min and max propagate NaN and keep inf: both finite means every value is
+    clean = bool(np.isfinite(lo) and np.isfinite(hi))
     if not clean:
+        finite_mask = np.isfinite(values)
         for what, mask in (("NaN", np.isnan(values)), ("inf", np.isinf(values))):
             count, longest, start = _runs(mask)
             if count:
@@ -188,17 +198,17 @@ def value_problems(name: str, values: np.ndarray, t: np.ndarray | None = None,
                            "(kept as recorded)")
     finite = values if clean else values[finite_mask]
     if finite.size >= 2:
-        lo, hi = float(finite.min()), float(finite.max())
+        if not clean:
+            lo, hi = float(finite.min()), float(finite.max())
         if lo == hi:
             out.append(f"{label}: constant ({lo:g}) over {finite.size} samples")
         elif np.unique(finite[:4096]).size > 16:  # not a flag or a counter
             for extreme in (lo, hi):
                 if extreme == 0.0:  # exactly zero is rest (a stick phase), not saturation
                     continue
-                pinned = values == extreme
-                if np.count_nonzero(pinned) < max(CLIP_RUN, CLIP_SHARE * values.size):
+                if _count_equal(values, extreme) < max(CLIP_RUN, CLIP_SHARE * values.size):
                     continue
-                count, longest, _ = _runs(pinned)
+                count, longest, _ = _runs(values == extreme)
                 if longest >= CLIP_RUN:
                     out.append(f"{label}: looks clipped: {count} samples pinned at "
                                f"{extreme:g} (runs up to {longest})")
