@@ -3,10 +3,12 @@
 Both engines return the same :class:`Body`: value columns as float64 arrays, the time
 column as raw values with a mask of rows that have one, and the text of skipped rows.
 
-- ``"pyarrow"`` (default): pyarrow's multi-threaded CSV parser; rows with the wrong
-  number of fields are skipped through its invalid-row handler; a cell that is not a
-  number is an error naming line and column (the line is found by a scan of the file,
-  on this error path only).
+- ``"pyarrow"`` (default): pyarrow's multi-threaded CSV parser. A file with rows of the
+  wrong number of fields is read again on the calling thread with an invalid-row handler
+  that skips them: pyarrow's worker threads never hold the Python handler (its last
+  reference dropped on a worker thread at interpreter exit aborts the process). A cell
+  that is not a number is an error naming line and column (the line is found by a scan
+  of the file, on this error path only).
 - ``"pandas"``: ``pandas.read_csv`` with the C engine, used when pyarrow cannot parse a
   file (e.g. an unterminated quote) or on request. Rows with too many fields are
   skipped (reported from pandas' own warnings); rows with too few are filled with NaN,
@@ -82,36 +84,71 @@ def _source(layout: Layout) -> tuple[Any, str, str]:
 
 def _parse_arrow(layout: Layout, cols: list[Column], time: Column | None) -> Body:
     import pyarrow as pa
-    import pyarrow.compute as pac
-    import pyarrow.csv as pacsv
-
-    skipped: list[str] = []
-
-    def on_invalid(row: Any) -> str:
-        if not row.text.lstrip().startswith(COMMENT_PREFIXES):
-            skipped.append(row.text)
-        return "skip"
 
     types = {f"c{c.index}": pa.float64() for c in cols}
     time_key = None if time is None else f"c{time.index}"
     if time is not None:
         types[time_key] = (pa.string() if time.kind == "timestamp"
                            else pa.int64() if time.epoch_integer else pa.float64())
-    source, delimiter, encoding = _source(layout)
+    skipped: list[str] = []
     try:
-        table = pacsv.read_csv(
+        try:
+            table = _read_arrow(layout, types, None)
+        except pa.ArrowInvalid as exc:
+            if not _WRONG_FIELD_COUNT.search(str(exc)):
+                raise
+            table = _read_arrow(layout, types, skipped)
+    except pa.ArrowInvalid as exc:
+        raise_cell_error(layout, str(exc))
+    return _body(table, types, time_key, time, skipped)
+
+
+#: pyarrow's message for a row with the wrong number of fields.
+_WRONG_FIELD_COUNT = re.compile(r"Expected \d+ columns, got \d+")
+
+
+def _read_arrow(layout: Layout, types: dict[str, Any], skipped: list[str] | None):
+    """One pyarrow read of the columns ``types``.
+
+    ``skipped=None``: multi-threaded, a row with the wrong number of fields is an error.
+    Otherwise such rows are skipped (their text appended to ``skipped``, comment lines
+    left out) by a Python handler on the calling thread only (``use_threads=False``),
+    and the options holding the handler are released here, with the GIL held.
+    """
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    def on_invalid(row: Any) -> str:
+        if not row.text.lstrip().startswith(COMMENT_PREFIXES):
+            skipped.append(row.text)
+        return "skip"
+
+    source, delimiter, encoding = _source(layout)
+    if isinstance(source, io.BytesIO):  # a Python file would be read from I/O threads
+        source = pa.BufferReader(source.getbuffer())
+    parse_options = pacsv.ParseOptions(
+        delimiter=delimiter, invalid_row_handler=None if skipped is None else on_invalid)
+    try:
+        return pacsv.read_csv(
             source,
             read_options=pacsv.ReadOptions(
                 skip_rows=layout.data_line, encoding=encoding, block_size=1 << 20,
-                column_names=[f"c{i}" for i in range(layout.n_fields)]),
-            parse_options=pacsv.ParseOptions(delimiter=delimiter,
-                                             invalid_row_handler=on_invalid),
+                column_names=[f"c{i}" for i in range(layout.n_fields)],
+                use_threads=skipped is None),
+            parse_options=parse_options,
             convert_options=pacsv.ConvertOptions(column_types=types,
                                                  include_columns=list(types),
                                                  strings_can_be_null=True,
                                                  decimal_point=layout.decimal))
-    except pa.ArrowInvalid as exc:
-        raise_cell_error(layout, str(exc))
+    finally:
+        del parse_options
+
+
+def _body(table: Any, types: dict[str, Any], time_key: str | None, time: Column | None,
+          skipped: list[str]) -> Body:
+    """The :class:`Body` of a pyarrow table, one column converted at a time."""
+    import pyarrow.compute as pac
+
     body = Body({}, skipped=skipped)
     for key in types:
         column = table.column(key)
