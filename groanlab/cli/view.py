@@ -52,10 +52,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                      help="send to a running viewer (default rerun+http://127.0.0.1:9876/proxy)")
     out.add_argument("--serve-web", action="store_true",
                      help="serve the bundled web viewer and keep serving until Ctrl-C")
-    p.add_argument("--web-port", metavar="PORT", type=int, default=None,
+    p.add_argument("--web-port", metavar="PORT", default=None,
                    help="HTTP port of --serve-web (default 9090)")
-    p.add_argument("--grpc-port", metavar="PORT", type=int, default=None,
+    p.add_argument("--grpc-port", metavar="PORT", default=None,
                    help="gRPC port the --serve-web viewer reads from (default 9876)")
+    p.add_argument("--bind", metavar="ADDR", default="127.0.0.1",
+                   help="IP address the --serve-web ports listen on (default 127.0.0.1: "
+                        "this machine only; 0.0.0.0 opens them to the network)")
 
 
 def _target(args: argparse.Namespace) -> str:
@@ -109,7 +112,8 @@ def summary_text(data: Mapping[str, Any]) -> str:
     """The human summary: where it went and what was logged."""
     where = {"rrd": f"wrote {safe_text(data['rrd'])}", "spawn": "sent to a native viewer",
              "connect": f"sent to {safe_text(data['url'] or 'the default viewer')}",
-             "serve_web": f"serving the web viewer (data at {safe_text(data['url'])})"}
+             "serve_web": f"serving the web viewer at {safe_text(data.get('web_url'))} "
+                          f"(data at {safe_text(data['url'])})"}
     lines = [f"{where[data['target']]}: {data['samples']} samples in "
              f"{len(data['entities'])} series from {safe_text(data['recording'])}"]
     if data.get("model"):
@@ -133,28 +137,55 @@ def run(args: argparse.Namespace) -> int:
     options = {"measured": rec, "simulated": simulated, "pad": args.pad, "disc": args.disc,
                "analyses": analyses, "highpass_hz": highpass_hz}
     target = _target(args)
-    url = None
+    served = None
     if target == "rrd":
         counts = rerun_log.write_rrd(args.rrd, **options)
     else:
-        stream, url, counts = rerun_log.log_live(target, url=args.connect or None,
-                                                 web_port=args.web_port,
-                                                 grpc_port=args.grpc_port, **options)
+        stream, served, counts = rerun_log.log_live(target, url=args.connect or None,
+                                                    **_serve_options(args), **options)
     data = {"recording": args.recording, "target": target, "rrd": args.rrd,
             "analysed": sorted(analyses),
-            "url": url if target == "serve_web" else (args.connect or None),
+            "url": served.grpc_url if served else (args.connect or None),
             "model": args.model, "entities": counts, "samples": sum(counts.values())}
-    emit(args, data, summary_text)
-    if target == "serve_web":
-        sys.stdout.flush()
-        serve_until_interrupted(stream)
+    if served is not None:
+        data.update(web_url=served.web_url, bind=served.bind)
+    try:
+        emit(args, data, summary_text)
+        if served is not None:
+            sys.stdout.flush()
+            serve_until_interrupted(stream, served)
+    finally:
+        if served is not None:
+            served.stop()
     return 0
 
 
-def serve_until_interrupted(stream, *, poll_s: float = 0.5) -> None:
-    """Keep the stream (and the web viewer it serves) alive until Ctrl-C."""
+def _serve_options(args: argparse.Namespace) -> dict[str, Any]:
+    """``--bind``, ``--web-port``, ``--grpc-port`` checked (a warning off loopback)."""
+    from groanlab.viz.web_viewer import check_bind, check_port, is_loopback
+
+    if not args.serve_web:
+        return {}
+    bind = check_bind(args.bind)
+    if not is_loopback(bind):
+        from groanlab.errors import GroanlabWarning
+
+        warnings.warn(f"--bind {bind}: the web viewer and the recording's data are open "
+                      "to every machine that can reach this one", GroanlabWarning,
+                      stacklevel=2)
+    return {"bind": bind,
+            "web_port": None if args.web_port is None else check_port(args.web_port,
+                                                                       "--web-port"),
+            "grpc_port": None if args.grpc_port is None else check_port(args.grpc_port,
+                                                                         "--grpc-port")}
+
+
+def serve_until_interrupted(stream, served, *, poll_s: float = 0.5) -> None:
+    """Keep the web viewer serving until Ctrl-C (or until its server ends)."""
     try:
-        while True:
+        while served.running():
             time.sleep(poll_s)
     except KeyboardInterrupt:
+        pass
+    finally:
         stream.disconnect()

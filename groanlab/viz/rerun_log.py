@@ -351,27 +351,28 @@ def write_rrd(path: str | os.PathLike, *, measured: Recording | None = None,
 
 
 def log_live(target: str, *, url: str | None = None, web_port: int | None = None,
-             grpc_port: int | None = None, open_browser: bool = True,
+             grpc_port: int | None = None, bind: str = "127.0.0.1",
              measured: Recording | None = None, simulated: Recording | None = None,
              analyses: Mapping[str, Any] | None = None,
              validation: Mapping[str, Any] | None = None, pad: str | None = None,
              disc: str | None = None,
              highpass_hz: float = content.DEFAULT_HIGHPASS_HZ
-             ) -> tuple[Any, str | None, dict[str, int]]:
+             ) -> tuple[Any, Any, dict[str, int]]:
     """Log to a live viewer: ``"spawn"`` a native one, ``"connect"`` to ``url``, or
     ``"serve_web"`` the bundled web viewer (HTTP on ``web_port``, default 9090, reading
-    from a gRPC server on ``grpc_port``, default 9876). Other arguments as for
+    from a gRPC server on ``grpc_port``, default 9876, both bound to ``bind``, default
+    loopback; :func:`groanlab.viz.web_viewer.start_web_viewer`). Other arguments as for
     :func:`log_all`.
 
     Returns
     -------
-    stream, url, counts
-        The stream (keep it alive while serving), for ``serve_web`` the gRPC URL the web
-        viewer reads from, and entity path -> samples logged.
+    stream, served, counts
+        The stream, for ``serve_web`` the running
+        :class:`~groanlab.viz.web_viewer.WebViewer` (stop it when done; else None),
+        and entity path -> samples logged.
     """
     if target not in LIVE_TARGETS:
         raise GroanlabError(f"unknown live target {target!r} (known: {', '.join(LIVE_TARGETS)})")
-    rr = _rr()
     src = (measured or simulated)
     stream = new_stream(Path(src.meta.get("source") or "recording").name if src else None)
     served = None
@@ -382,9 +383,16 @@ def log_live(target: str, *, url: str | None = None, web_port: int | None = None
             raise GroanlabError(f"--connect {url}: expected rerun+http://HOST:PORT/proxy")
         stream.connect_grpc(url)
     else:
-        served = stream.serve_grpc(grpc_port=grpc_port)
-        rr.serve_web_viewer(web_port=web_port, open_browser=open_browser, connect_to=served)
-    counts = log_all(stream, measured=measured, simulated=simulated, analyses=analyses,
-                     validation=validation, pad=pad, disc=disc, highpass_hz=highpass_hz)
-    stream.flush()
+        from groanlab.viz.web_viewer import start_web_viewer
+
+        served = start_web_viewer(bind=bind, web_port=web_port, grpc_port=grpc_port)
+        stream.connect_grpc(served.grpc_url)
+    try:
+        counts = log_all(stream, measured=measured, simulated=simulated, analyses=analyses,
+                         validation=validation, pad=pad, disc=disc, highpass_hz=highpass_hz)
+        stream.flush()
+    except BaseException:
+        if served is not None:
+            served.stop()
+        raise
     return stream, served, counts

@@ -137,8 +137,20 @@ def test_view_connects_to_a_running_rerun_server(tmp_path, capsys, rig_csv):
     assert temporal_row_counts(saved) == expected
 
 
+def _listening_sockets(pid: int) -> dict[int, list[str]]:
+    """Local addresses every process of the tree ``pid`` listens on, as ``ss -ltnp`` sees
+    them (pid -> ["ADDR:PORT", ...])."""
+    import psutil
+
+    pids = [pid, *(c.pid for c in psutil.Process(pid).children(recursive=True))]
+    lines = subprocess.run(["ss", "-H", "-ltnp"], capture_output=True, text=True,
+                           check=True).stdout.splitlines()
+    return {p: [line.split()[3] for line in lines if f"pid={p}," in line] for p in pids}
+
+
 def test_view_serves_the_web_viewer_until_interrupted(tmp_path, rig_csv):
-    """``--serve-web`` serves the bundled web viewer over HTTP; Ctrl-C ends it cleanly."""
+    """``--serve-web`` serves the bundled web viewer over HTTP, every port it opens on
+    127.0.0.1 only (the address it prints); Ctrl-C ends it and its server cleanly."""
     import sys
     import urllib.request
 
@@ -157,6 +169,9 @@ def test_view_serves_the_web_viewer_until_interrupted(tmp_path, rig_csv):
                 assert time.monotonic() < deadline and proc.poll() is None, proc.stderr.read()
                 time.sleep(0.3)
         assert b"<html" in page.lower() and b"rerun" in page.lower()
+        listening = _listening_sockets(proc.pid)
+        addresses = sorted(a for found in listening.values() for a in found)
+        assert addresses == sorted([f"127.0.0.1:{web}", f"127.0.0.1:{grpc}"]), listening
         lines = []  # the JSON summary is printed once everything is logged
         while not lines or lines[-1] != "}\n":
             lines.append(proc.stdout.readline())
@@ -166,5 +181,45 @@ def test_view_serves_the_web_viewer_until_interrupted(tmp_path, rig_csv):
         _, err = proc.communicate(timeout=30)
     assert proc.returncode == 0, err
     data = json.loads("".join(lines))
-    assert data["target"] == "serve_web" and data["url"].endswith(f":{grpc}/proxy")
+    assert data["target"] == "serve_web"
+    assert data["url"] == f"rerun+http://127.0.0.1:{grpc}/proxy" and data["bind"] == "127.0.0.1"
+    assert data["web_url"].startswith(f"http://127.0.0.1:{web}/?url=")
+    still = subprocess.run(["ss", "-H", "-ltn"], capture_output=True, text=True).stdout
+    assert not any(a.endswith((f":{web}", f":{grpc}"))  # its server ended with it
+                   for a in (line.split()[3] for line in still.splitlines()))
     assert data["samples"] == sum(data["entities"].values()) > 0
+
+
+@pytest.mark.parametrize(("flags", "named"), [
+    (["--bind", "example.org"], "--bind"),
+    (["--web-port", "70000"], "--web-port"),
+    (["--grpc-port", "x"], "--grpc-port"),
+])
+def test_view_refuses_a_bad_bind_address_or_port(capsys, rig_csv, flags, named):
+    code = main(["view", str(rig_csv), "--serve-web", *flags])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith(f"error: {named}"), err
+
+
+def test_view_refuses_a_busy_grpc_port(capsys, rig_csv):
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        code = main(["view", str(rig_csv), "--serve-web", "--grpc-port", str(port),
+                     "--web-port", str(_free_port())])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and err[-1].startswith(f"error: --grpc-port {port}: cannot listen"), err
+
+
+def test_a_bind_address_off_loopback_is_warned_about():
+    import argparse
+
+    from groanlab.cli.view import _serve_options
+    from groanlab.errors import GroanlabWarning
+
+    args = argparse.Namespace(serve_web=True, bind="0.0.0.0", web_port="9100", grpc_port=None)
+    with pytest.warns(GroanlabWarning, match="open to every machine"):
+        assert _serve_options(args) == {"bind": "0.0.0.0", "web_port": 9100, "grpc_port": None}
+    args.bind = "::1"
+    assert _serve_options(args)["bind"] == "::1"  # loopback: no warning (pytest's default)
