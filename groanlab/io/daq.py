@@ -7,6 +7,9 @@ from __future__ import annotations
 
 import contextlib
 import datetime as dt
+import logging
+import sys
+import traceback
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -49,7 +52,52 @@ def library_errors(path: Path, what: str) -> Iterator[None]:
     except GroanlabError:
         raise
     except Exception as exc:  # libraries raise ValueError, KeyError, struct.error ... on damage
+        # drop the half-built objects the traceback holds now (their __del__ may fail
+        # on a damaged file: see quiet_finalizers), not when the error is printed
+        traceback.clear_frames(exc.__traceback__)
         raise unreadable(path, what, exc) from None
+
+
+class _Collector(logging.Handler):
+    def __init__(self) -> None:
+        super().__init__(logging.WARNING)
+        self.messages: list[str] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.messages.append(record.getMessage())
+
+
+@contextlib.contextmanager
+def library_log(prefix: str) -> Iterator[list[str]]:
+    """Collect what the loggers named ``prefix*`` report (WARNING and above) instead of
+    letting them print; yields the list the messages are appended to."""
+    collector = _Collector()
+    names = [n for n in logging.Logger.manager.loggerDict if n.split(".")[0] == prefix]
+    saved = []
+    for name in [prefix, *names]:
+        log = logging.getLogger(name)
+        saved.append((log, log.handlers[:], log.propagate))
+        log.handlers, log.propagate = [collector], False
+    try:
+        yield collector.messages
+    finally:
+        for log, handlers, propagate in saved:
+            log.handlers, log.propagate = handlers, propagate
+
+
+@contextlib.contextmanager
+def quiet_finalizers() -> Iterator[None]:
+    """Silence errors raised in ``__del__`` of objects a library half-built from a damaged
+    file (they would print ``Exception ignored in ...`` tracebacks)."""
+    hook = sys.unraisablehook
+    sys.unraisablehook = lambda _: None
+    try:
+        yield
+    finally:
+        import gc
+
+        gc.collect()
+        sys.unraisablehook = hook
 
 
 def unique_name(name: str, taken: set[str], qualifier: str) -> str:

@@ -57,15 +57,19 @@ class _Piece:
     x0: float = 0.0
     start: dt.datetime | None = None
     unit: str = ""
+    declared: int | None = None  # the header's Samples
 
 
-def _decode(path: Path) -> list[str]:
+def _decode(path: Path) -> tuple[list[str], bool]:
+    """The file's lines, without a last line cut short, and whether one was."""
     raw = path.read_bytes()
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:
         text = raw.decode("cp1252", errors="replace")  # LabVIEW on Windows
-    return text.splitlines()
+    lines = text.splitlines()
+    cut = bool(lines) and not text.endswith(("\n", "\r")) and lines[-1].strip() != ""
+    return (lines[:-1] if cut else lines), cut
 
 
 def _number(text: str, decimal: str) -> float:
@@ -146,8 +150,9 @@ class _Parser:
                 return vals[slot - 1] if slot - 1 < len(vals) else default
             name = names[slot].strip() if slot < len(names) and names[slot].strip() \
                 else f"channel {k + 1}"
-            dx = cell("Delta_X")
+            dx, count = cell("Delta_X"), cell("Samples").strip()
             pieces[name] = _Piece([], delta_x=_number(dx, self.decimal) if dx else None,
+                                  declared=int(count) if count.isdigit() else None,
                                   x0=_number(cell("X0", "0"), self.decimal),
                                   start=_stamp(cell("Date"), cell("Time"), self.decimal),
                                   unit=cell("Y_Unit_Label").strip())
@@ -218,7 +223,8 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     Recording
     """
     path = Path(path)
-    lines = _decode(path)
+    lines, cut = _decode(path)
+    recovered = [f"{path}: last line cut short (no line end): dropped"] if cut else []
     if not lines or not lines[0].startswith(_MAGIC.decode()):
         raise FormatError(f"{path}: not an LVM file (no 'LabVIEW Measurement' line)")
     parser = _Parser(path, lines)
@@ -229,6 +235,13 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
                 by_name.setdefault(name, []).append(piece)
     if not by_name:
         raise FormatError(f"{path}: LVM file without data rows")
+    for name, parts in by_name.items():
+        held = sum(len(p.values) for p in parts)
+        if all(p.declared is not None for p in parts) and \
+                held < sum(p.declared for p in parts):
+            recovered.append(f"{path}: channel {name!r}: the header declares "
+                             f"{sum(p.declared for p in parts)} samples, the file holds {held} "
+                             "(cut short); read what is there")
     bases: list[tuple[Any, ...]] = []  # (times, rate, t0, dx, table): channels sharing times
     for name in daq.wanted(path, [n for n in by_name if n.lower() != "comment"], channels):
         parts = by_name[name]
@@ -252,4 +265,4 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
                             parser.x_columns != "No" else "X0 + Delta_X"}
     if start is not None:
         meta["lvm_start_local"] = start.isoformat()
-    return daq.finish(path, built, meta)
+    return daq.finish(path, built, meta, recovered=recovered)

@@ -113,7 +113,8 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     Recording
     """
     path = Path(path)
-    with daq.library_errors(path, "MDF"):
+    with daq.quiet_finalizers(), daq.library_log("asammdf"), \
+            daq.library_errors(path, "MDF"):
         groups, skipped, start_ns = _load(path, channels)
     if not groups:
         raise FormatError(f"{path}: no numeric channel with samples"

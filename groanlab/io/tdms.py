@@ -133,10 +133,13 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     from nptdms import TdmsFile
 
     path = Path(path)
-    with daq.library_errors(path, "TDMS"), TdmsFile.open(path, raw_timestamps=True) as tdms:
+    with daq.library_log("nptdms") as logged, daq.library_errors(path, "TDMS"), \
+            TdmsFile.open(path, raw_timestamps=True) as tdms:
         found, skipped = _catalogue(path, tdms)
         names = daq.wanted(path, list(found), channels)
         pieces = {n: _channel(path, n, *found[n]) for n in names}
+    # npTDMS reads a damaged last segment up to the damage and says so
+    recovered = [f"{path}: {msg} (npTDMS)" for msg in dict.fromkeys(logged)]
     starts = [s for _, s in pieces.values() if s is not None]
     start_ns = min(starts) if starts else None
     built = []
@@ -156,4 +159,4 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
                             else "time channel"}
     if skipped:
         meta["skipped_channels"] = skipped
-    return daq.finish(path, built, meta)
+    return daq.finish(path, built, meta, recovered=recovered)

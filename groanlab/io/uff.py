@@ -100,7 +100,8 @@ def _load(path: Path) -> tuple[list[int], list[dict[str, Any]]]:
         uff = pyuff.UFF(str(path))
         types = [int(t) for t in uff.get_set_types()]
         if not types:
-            raise FormatError(f"{path}: no UFF dataset found")
+            raise FormatError(f"{path}: no complete UFF dataset (a -1 line, a dataset "
+                              "number ... a closing -1): cut short or not UFF")
         sets = [i for i, t in enumerate(types) if t == 58]
         if not sets:
             raise FormatError(f"{path}: {_named(types)}: no time history")
@@ -180,9 +181,15 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
             built.append(columns.build_signals(t, table, where=str(path), t_from=t_from,
                                                t_to=t_to))
     meta: dict[str, Any] = {"start_ns": None, "time_source": "dataset 58 abscissa"}
+    recovered = []
+    with open(path, "rb") as fh:
+        fh.seek(max(0, path.stat().st_size - 64))
+        if not fh.read().rstrip().endswith(b"-1"):
+            recovered.append(f"{path}: the last dataset has no closing -1 (file cut short); "
+                             f"read the {len(types)} complete dataset(s) before it")
     others = [t for t in types if t != 58]
     if others or spectra:
         meta["skipped_datasets"] = [_named([t]) for t in dict.fromkeys(others)] + [
             f"UFF 58 function type {f} ({FUNCTION_NAMES.get(f, 'unknown')})"
             for f in dict.fromkeys(spectra)]
-    return daq.finish(path, built, meta)
+    return daq.finish(path, built, meta, recovered=recovered)

@@ -143,6 +143,7 @@ def make_corpus(out: Path) -> dict[str, Case]:
     scipy.io.savemat(out / "no_time.mat", {"x": x, "label": "rig"})
     cases["no_time.mat"] = Case("no_time.mat", "error", "no time vector, no rate")
     _add_truncated_mcap(out, cases)
+    _add_daq(out, add)
     (out / "a_directory.csv").mkdir(exist_ok=True)
     cases["a_directory.csv"] = Case("a_directory.csv", "error", "a directory, not a file")
     (out / "missing.csv").unlink(missing_ok=True)
@@ -165,6 +166,18 @@ def _add_truncated_mcap(out: Path, cases: dict[str, Case]) -> None:
     full.unlink()
     (out / "truncated.mcap").write_bytes(data[: int(len(data) * 0.6)])
     cases["truncated.mcap"] = Case("truncated.mcap", "warn", "an MCAP cut mid-chunk")
+
+
+def _add_daq(out: Path, add) -> None:
+    """Damaged TDMS, MDF 4, UFF, LVM, WAV and HDF5 files (``daq_cases.py`` beside this)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("daq_cases", Path(__file__).with_name(
+        "daq_cases.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    module.add_daq_cases(out, lambda name, expect, what, data: add(Case(name, expect, what),
+                                                                   data))
 
 
 def shared_cases() -> dict[Path, Case]:
