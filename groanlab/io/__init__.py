@@ -38,10 +38,11 @@ FORMATS: dict[str, ModuleType] = {mod.NAME: mod for mod in (uff, lvm, csv, mcap,
 READERS: dict[str, ModuleType] = {sfx: mod for mod in FORMATS.values() for sfx in mod.SUFFIXES}
 
 SNIFF_BYTES = 4096
-#: Formats whose content test is loose (any text of numbers): a file with their suffix
-#: whose content carries another format's signature (an ASCII UFF, an LVM header named
-#: .txt) is read as that format.
-_LOOSE = (csv,)
+#: Formats whose content test is loose (CSV: any text of numbers; MAT: any HDF5, as v7.3
+#: is HDF5): a file with their suffix whose content carries another format's signature
+#: (an ASCII UFF or an LVM header named .txt, groanlab's HDF5 layout named .mat) is read
+#: as that format.
+_LOOSE = (csv, mat)
 
 
 def _check_input(path: Path) -> None:

@@ -70,9 +70,12 @@ def _catalogue(path: Path, tdms: Any) -> tuple[dict[str, tuple[Any, Any]], list[
     found: dict[str, tuple[Any, Any]] = {}
     skipped: list[str] = []
     for group in tdms.groups():
+        time_ch = _time_channel(group)
         for ch in group.channels():
             name = f"{group.name}/{ch.name}"
             daq.check_samples(path, name, len(ch))
+            if ch is time_ch and "wf_increment" not in ch.properties:
+                continue  # the time base of its group's channels
             if _is_numeric(ch) and len(ch) > 0:
                 found[name] = (ch, group)
             else:
