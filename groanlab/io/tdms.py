@@ -70,9 +70,12 @@ def _catalogue(path: Path, tdms: Any) -> tuple[dict[str, tuple[Any, Any]], list[
     found: dict[str, tuple[Any, Any]] = {}
     skipped: list[str] = []
     for group in tdms.groups():
+        time_ch = _time_channel(group)
         for ch in group.channels():
             name = f"{group.name}/{ch.name}"
             daq.check_samples(path, name, len(ch))
+            if ch is time_ch and "wf_increment" not in ch.properties:
+                continue  # the time base of its group's channels
             if _is_numeric(ch) and len(ch) > 0:
                 found[name] = (ch, group)
             else:
@@ -133,10 +136,13 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     from nptdms import TdmsFile
 
     path = Path(path)
-    with daq.library_errors(path, "TDMS"), TdmsFile.open(path, raw_timestamps=True) as tdms:
+    with daq.library_log("nptdms") as logged, daq.library_errors(path, "TDMS"), \
+            TdmsFile.open(path, raw_timestamps=True) as tdms:
         found, skipped = _catalogue(path, tdms)
         names = daq.wanted(path, list(found), channels)
         pieces = {n: _channel(path, n, *found[n]) for n in names}
+    # npTDMS reads a damaged last segment up to the damage and says so
+    recovered = [f"{path}: {msg} (npTDMS)" for msg in dict.fromkeys(logged)]
     starts = [s for _, s in pieces.values() if s is not None]
     start_ns = min(starts) if starts else None
     built = []
@@ -156,4 +162,4 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
                             else "time channel"}
     if skipped:
         meta["skipped_channels"] = skipped
-    return daq.finish(path, built, meta)
+    return daq.finish(path, built, meta, recovered=recovered)
