@@ -17,7 +17,7 @@ import numpy as np
 
 from groanlab.errors import ChannelError, GroanlabError
 from groanlab.recording import ROLES, Recording, Signal
-from groanlab.units import STANDARD_GRAVITY, si_unit
+from groanlab.units import STANDARD_GRAVITY, conversion
 
 #: Sensitivity units: name -> (raw unit the sensitivity refers to, SI per physical unit).
 #: A raw value r with sensitivity s gives r / s physical units; the factor converts the
@@ -169,15 +169,16 @@ class Channel:
             return values * scale / self.sensitivity * si_per_unit, _role_unit(self.role, "")
         unit = self.unit
         if unit:
-            known = si_unit(unit)
+            known = conversion(unit)
             if known is None:
                 raise GroanlabError(f"role {self.role}: unknown unit {unit!r}")
-            return values * known[1], known[0]
+            return known.apply(values), known.unit
         return values, first.unit
 
 
 _ROLE_UNITS = {"accel": "m/s^2", "vel": "m/s", "disp": "m", "friction_force": "N",
-               "brake_pressure": "Pa", "wheel_speed": "rad/s", "stick": "1"}
+               "brake_pressure": "Pa", "wheel_speed": "rad/s", "vehicle_speed": "m/s",
+               "microphone": "Pa", "temperature": "K", "stick": "1"}
 
 
 def _role_unit(role: str, fallback: str) -> str:

@@ -37,8 +37,14 @@ ROLES: tuple[str, ...] = (
     "friction_force",
     "brake_pressure",
     "wheel_speed",
+    "vehicle_speed",
+    "microphone",
+    "temperature",
     "stick",
 )
+
+#: ``"Pad accel X [m/s^2]"``, ``"t (ms)"``: a channel name followed by its unit.
+_NAME_WITH_UNIT = re.compile(r"^(?P<name>.*?)\s*[\[(](?P<unit>[^\[\]()]*)[\])]\s*$")
 
 #: Relative tolerance on sample spacing below which a time base counts as uniform.
 UNIFORM_RTOL = 1e-6
@@ -377,7 +383,16 @@ class Recording:
         try:
             return self.signals[name]
         except KeyError:
-            raise ChannelError(self._missing(name)) from None
+            pass
+        for sig in self:  # the name as the file's header writes it, unit and all
+            if sig.meta.get("header") == name:
+                return sig
+        m = _NAME_WITH_UNIT.match(name)
+        sig = self.signals.get(m.group("name")) if m else None
+        if sig is not None and m.group("unit").strip() in (
+                sig.unit, sig.meta.get("raw_unit"), sig.meta.get("unit_original")):
+            return sig
+        raise ChannelError(self._missing(name))
 
     def _missing(self, name: str) -> str:
         known = ", ".join(self.signals) or "none"
@@ -553,15 +568,22 @@ def _shift(sig: Signal, dt: float) -> Signal:
 _ROLE_PATTERNS: tuple[tuple[str, str], ...] = (
     ("stick", r"\bstick(_flag)?\b"),
     ("rel_vel", r"rel(ative)?[ _.-]?vel|v_?rel|slip[ _-]?vel"),
+    ("microphone", r"(^|[^a-z])mic(rophone)?([^a-z]|$)|microphone|mikrofon|sound[ _]?press"
+                   r"|\bspl\b"),
+    ("temperature", r"temp|(^|[^a-z])t_?(disc|disk|rotor|pad|brake|caliper)([^a-z]|$)"),
     ("brake_pressure", r"press|\bp_?brake|\bbar\b"),
-    ("wheel_speed", r"wheel.*(speed|vel|rpm)|\brpm\b|omega"),
+    ("wheel_speed", r"wheel.*(speed|vel|rpm)|\bn_?wheel|\brpm\b|omega"),
+    ("vehicle_speed", r"vehicle[ _]?(speed|vel)|\bv_?(veh|vehicle|car|fzg)\b|car[ _]?speed"
+                      r"|fahrzeug"),
     ("friction_force", r"fric|force|fnorm|torque|\bf_?b\b"),
-    ("pad_accel", r"(pad|caliper|calliper|brake_?pad).*(acc|linear_acceleration)|^a_?pad"),
-    ("disc_accel", r"(disc|disk|rotor).*(acc|linear_acceleration)|^a_?disc"),
-    ("pad_vel", r"(pad|caliper).*vel|^v_?pad"),
+    ("pad_vel", r"(pad|caliper|calliper).*vel|^v_?pad"),
     ("disc_vel", r"(disc|disk|rotor).*vel|^v_?disc"),
-    ("pad_disp", r"(pad|caliper).*(disp|pos)|^x_?pad"),
+    ("pad_disp", r"(pad|caliper|calliper).*(disp|pos)|^x_?pad"),
     ("disc_disp", r"(disc|disk|rotor).*(disp|pos)|^x_?disc"),
+    ("pad_accel", r"(pad|caliper|calliper).*(acc|linear_acceleration)"
+                  r"|acc.*(pad|caliper|calliper)|^a_?pad"),
+    ("disc_accel", r"(disc|disk|rotor).*(acc|linear_acceleration)|acc.*(disc|disk|rotor)"
+                   r"|^a_?disc"),
 )
 
 
@@ -569,7 +591,8 @@ _ROLE_PATTERNS: tuple[tuple[str, str], ...] = (
 _ROLE_UNITS: dict[str, tuple[str, ...]] = {
     "pad_accel": ("m/s^2",), "disc_accel": ("m/s^2",), "pad_vel": ("m/s",),
     "disc_vel": ("m/s",), "pad_disp": ("m",), "disc_disp": ("m",), "rel_vel": ("m/s", "rad/s"),
-    "brake_pressure": ("Pa",), "wheel_speed": ("rad/s", "m/s"),
+    "brake_pressure": ("Pa",), "wheel_speed": ("rad/s", "m/s"), "vehicle_speed": ("m/s",),
+    "microphone": ("Pa",), "temperature": ("K",),
 }
 
 
@@ -596,8 +619,8 @@ def guess_role(name: str, unit: str = "") -> str | None:
             continue  # e.g. a pad IMU's angular_velocity (rad/s) is not pad_vel (m/s)
         if re.search(pattern, low):
             return role
-    if unit == "m/s^2" and "pad" in low:
+    if unit == "m/s^2" and re.search(r"pad|caliper|calliper", low):
         return "pad_accel"
-    if unit == "m/s^2" and ("disc" in low or "disk" in low):
+    if unit == "m/s^2" and re.search(r"disc|disk|rotor", low):
         return "disc_accel"
-    return None
+    return None  # e.g. a knuckle accelerometer: name it with --pad or --disc

@@ -15,8 +15,9 @@ import numpy as np
 
 from groanlab.errors import ChannelError, GroanlabError
 from groanlab.io import quality
+from groanlab.io.csvlayout import split_unit
 from groanlab.recording import Signal, uniform_rate
-from groanlab.units import to_si
+from groanlab.units import conversion, is_si
 
 #: Longest time from the first sample groanlab accepts (s): about 30,000 years.
 MAX_TIME_S = 1e12
@@ -63,9 +64,13 @@ def seconds_from_start(values: np.ndarray, scale: float | None, *, shift: bool =
     return (t - offset if offset else t), None, offset
 
 
-def select(available: Mapping[str, Any], channels: Sequence[str] | None, *, where: str
-           ) -> dict[str, Any]:
+def select(available: Mapping[str, Any], channels: Sequence[str] | None, *, where: str,
+           aliases: Mapping[str, str] | None = None) -> dict[str, Any]:
     """The entries of ``available`` named in ``channels`` (all when ``None``), in that order.
+
+    A name is found as listed, as the file writes it (``aliases``: header -> name, e.g.
+    ``"Pad accel X [m/s^2]"`` -> ``"Pad accel X"``), or with a trailing ``[unit]`` /
+    ``(unit)`` of a known unit left off.
 
     Raises
     ------
@@ -74,11 +79,26 @@ def select(available: Mapping[str, Any], channels: Sequence[str] | None, *, wher
     """
     if channels is None:
         return dict(available)
-    missing = [n for n in channels if n not in available]
-    if missing:
-        raise ChannelError(f"{where}: no channel {missing[0]!r} "
-                           f"(channels: {', '.join(available) or 'none'})")
-    return {n: available[n] for n in channels}
+    found = {}
+    for requested in channels:
+        name = resolve_name(requested, available, aliases)
+        if name is None:
+            raise ChannelError(f"{where}: no channel {requested!r} "
+                               f"(channels: {', '.join(available) or 'none'})")
+        found[name] = available[name]
+    return found
+
+
+def resolve_name(requested: str, available: Mapping[str, Any],
+                 aliases: Mapping[str, str] | None = None) -> str | None:
+    """The name in ``available`` that ``requested`` means (see :func:`select`), or None."""
+    if requested in available:
+        return requested
+    alias = (aliases or {}).get(requested)
+    if alias in available:
+        return alias
+    bare, unit = split_unit(requested)
+    return bare if bare in available and conversion(unit) is not None else None
 
 
 def window_bounds(t: np.ndarray, t_from: float | None, t_to: float | None) -> tuple[int, int]:
@@ -91,9 +111,11 @@ def window_bounds(t: np.ndarray, t_from: float | None, t_to: float | None) -> tu
 
 
 def build_signals(t: np.ndarray | None, columns: Mapping[str, tuple[np.ndarray, str, dict]],
-                  *, where: str, fs: float | None = None, t_from: float | None = None,
+                  *, where: str, fs: float | None = None, t0: float = 0.0,
+                  t_from: float | None = None,
                   t_to: float | None = None, exact_fs: Any = None,
-                  locate: Callable[[int], str] | None = None) -> Built:
+                  locate: Callable[[int], str] | None = None,
+                  resolution: float | None = None) -> Built:
     """Signals from value columns on the time axis ``t`` (or the uniform rate ``fs``).
 
     Parameters
@@ -106,6 +128,8 @@ def build_signals(t: np.ndarray | None, columns: Mapping[str, tuple[np.ndarray, 
         The file, named in messages.
     fs : float, optional
         Uniform sample rate (Hz) when there is no time vector.
+    t0 : float
+        Time of the first sample (s) on the uniform base of ``fs``.
     t_from, t_to : float, optional
         Time window (s).
     exact_fs : float, optional
@@ -113,6 +137,9 @@ def build_signals(t: np.ndarray | None, columns: Mapping[str, tuple[np.ndarray, 
         ``t`` when the two agree to 1e-9.
     locate : callable, optional
         Sample index -> its place in the file, for the error on unsortable times.
+    resolution : float, optional
+        Smallest digit (s) the times were printed with: times within it of a uniform
+        grid are that grid (:func:`printed_uniform_rate`).
     """
     built = Built([])
     cols = {name: (np.asarray(v, dtype=np.float64), unit, meta)
@@ -121,7 +148,7 @@ def build_signals(t: np.ndarray | None, columns: Mapping[str, tuple[np.ndarray, 
         if fs is None:
             raise GroanlabError(f"{where}: no time vector and no sample rate")
         n = min((v.size for v, _, _ in cols.values()), default=0)
-        t = np.arange(n) / fs
+        t = t0 + np.arange(n) / fs
     else:
         span = float(np.max(np.abs(t))) if t.size else 0.0
         if not np.isfinite(span) or span > MAX_TIME_S:
@@ -136,13 +163,57 @@ def build_signals(t: np.ndarray | None, columns: Mapping[str, tuple[np.ndarray, 
     t = t[lo:hi]
     built.problems += quality.time_problems(t, where=where)
     rate = fs if fs is not None else uniform_rate(t)
+    if rate is None:
+        rate = printed_uniform_rate(t, resolution)
     if rate is not None and isinstance(exact_fs, int | float) and \
             abs(exact_fs - rate) <= 1e-9 * exact_fs:
         rate = float(exact_fs)
     t0 = float(t[0]) if t.size else 0.0
     for name, (values, unit, meta) in cols.items():
-        values, si = to_si(values[lo:hi], unit)
+        known = conversion(unit)
+        values = values[lo:hi] if known is None else known.apply(values[lo:hi])
+        si = unit if known is None else known.unit
+        if unit and known is None:
+            built.problems.append(f"{where}: channel {name!r}: unit {unit!r} is not one "
+                                  "groanlab can convert to SI; kept as written")
         built.problems += quality.value_problems(name, values, t, where=where)
         base = {"fs": rate, "t0": t0} if rate is not None else {"time": t}
+        meta = {**meta, "unit_original": unit, "unit_si": is_si(si)}
         built.signals.append(Signal(name, values, si, meta=meta, **base))
     return built
+
+
+def printed_uniform_rate(t: np.ndarray, resolution: float | None) -> float | None:
+    """Rate (Hz) of a uniform time base printed with limited precision, or ``None``.
+
+    Times printed to a digit ``resolution`` (e.g. ms with 5 decimals: 1e-8 s) lie
+    within half that digit of the true grid; the grid through the first and last
+    sample is then within one digit of every sample. The rate comes from the whole
+    span, and is a whole number of Hz when that is within the span's uncertainty
+    (two digits over the span).
+
+    Parameters
+    ----------
+    t : ndarray
+        Sample times (s), sorted.
+    resolution : float or None
+        The printed digit (s); ``None``: unknown, no decision.
+    """
+    if resolution is None or not resolution > 0 or t.size < 3:
+        return None
+    span = float(t[-1] - t[0])
+    step = span / (t.size - 1)
+    if not step > 4 * resolution:
+        return None  # printed too coarsely to tell a grid from jitter
+    eps = 8 * np.finfo(np.float64).eps * max(abs(float(t[0])), abs(float(t[-1])))
+    worst = 0.0
+    for lo in range(0, t.size, 1 << 20):  # in blocks: no index array the size of t
+        k = np.arange(lo, min(t.size, lo + (1 << 20)))
+        worst = max(worst, float(np.max(np.abs(t[k] - (t[0] + k * step)))))
+    if worst > resolution + eps:
+        return None
+    rate = 1.0 / step
+    whole = round(rate)
+    if whole >= 1 and abs(rate - whole) <= rate * 2 * resolution / span:
+        rate = float(whole)
+    return rate

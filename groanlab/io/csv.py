@@ -43,6 +43,7 @@ import json
 import os
 import re
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -53,24 +54,28 @@ from groanlab.atomic import atomic_open
 from groanlab.errors import FormatError, GroanlabError, RecoveryWarning
 from groanlab.io import columns, csvparse, quality
 from groanlab.io.csvlayout import (
+    INTERVAL_KEYS,
+    RATE_KEYS,
+    START_KEYS,
+    WHITESPACE,
     Column,
     Layout,
     decode,
     detect_layout,
     is_timestamp,
+    key_and_unit,
     locate_rows,
     row_line,
 )
-from groanlab.recording import Recording
-from groanlab.units import si_unit, time_scale
+from groanlab.recording import Recording, uniform_rate
+from groanlab.units import rate_hz, time_scale
 
 NAME = "csv"
 SUFFIXES = (".csv", ".tsv", ".txt")
 
 _TIME_NAME = re.compile(r"^(t|time|times|timestamp|time ?stamp|zeit|datetime|date ?time|"
                         r"elapsed( time)?|sec|seconds)(?:[_ ](?P<unit>s|ms|us|ns))?$", re.I)
-_RATE_KEYS = ("fs", "sample_rate", "sampling_rate", "samplerate", "sampling_frequency")
-_START_KEYS = ("start_ns", "start", "start_time")
+_TIME_PREFIX = re.compile(r"^(time|zeit)\b", re.I)  # "Zeit  1 - Standardmessrate"
 
 
 def sniff(head: bytes) -> bool:
@@ -109,22 +114,44 @@ def sniff_content(head: bytes) -> bool:
     return False
 
 
-def _declared_rate(layout: Layout, fs: float | None) -> float | None:
-    if fs is not None:
-        return float(fs)
-    for key in _RATE_KEYS:
-        text = layout.preamble.get(key)
-        if text is None:
-            continue
-        m = re.fullmatch(r"([+-]?[\d.]+(?:[eE][+-]?\d+)?)\s*([A-Za-z]*)", text.strip())
-        known = si_unit(m.group(2)) if m and m.group(2) else ("Hz", 1.0)
-        if not m or known is None or known[0] != "Hz":
-            raise FormatError(f"{layout.path}: sample rate {key} = {text!r} is not a rate in Hz")
-        rate = float(m.group(1)) * known[1]
-        if not np.isfinite(rate) or rate <= 0:
-            raise FormatError(f"{layout.path}: sample rate {key} = {text!r} must be > 0")
-        return rate
-    return None
+def _parse_rate(layout: Layout, key: str, text: str) -> float:
+    """The rate (Hz) a preamble entry declares (a rate, or an interval, with units)."""
+    base, key_unit = key_and_unit(key)
+    interval = base in INTERVAL_KEYS
+    value = text.strip()
+    if layout.delimiter not in (WHITESPACE, ",") and layout.delimiter in value:
+        value = value.split(layout.delimiter)[0].strip()  # one value per channel
+    elif layout.delimiter == "," and re.fullmatch(r"[^,]+(,[^,]+)+", value) and \
+            not re.fullmatch(r"\d+,\d+\s*\D*", value):
+        value = value.split(",")[0].strip()
+    m = re.fullmatch(r"([+-]?(?:\d+[.,]?\d*|[.,]\d+)(?:[eE][+-]?\d+)?)\s*(\S*)", value)
+    what = "sample interval" if interval else "rate in Hz"
+    problem = f"{layout.path}: sample rate {key} = {text!r} is not a {what}"
+    if not m:
+        raise FormatError(problem)
+    try:
+        rate = rate_hz(float(m.group(1).replace(",", ".")), m.group(2) or key_unit,
+                       interval=interval)
+    except (GroanlabError, ZeroDivisionError):
+        raise FormatError(problem) from None
+    if not np.isfinite(rate) or rate <= 0:
+        raise FormatError(f"{layout.path}: sample rate {key} = {text!r} must be > 0")
+    return rate
+
+
+def _declared_rate(layout: Layout) -> tuple[float | None, str]:
+    """The rate (Hz) the preamble declares and where (``"Messrate = 25600 Hz"``).
+
+    Raises
+    ------
+    FormatError
+        For a rate key whose value is not a rate (or interval) with a known unit.
+    """
+    for key, text in layout.preamble.items():
+        base, _ = key_and_unit(key)
+        if base in RATE_KEYS or base in INTERVAL_KEYS:
+            return _parse_rate(layout, key, text), f"{key} = {text}"
+    return None, ""
 
 
 def _declared_start(layout: Layout) -> tuple[int | None, list[str]]:
@@ -132,7 +159,7 @@ def _declared_start(layout: Layout) -> tuple[int | None, list[str]]:
     declared = layout.groanlab.get("start_ns")
     if isinstance(declared, int) and not isinstance(declared, bool):
         return declared, []
-    for key in _START_KEYS:
+    for key in START_KEYS:
         text = layout.preamble.get(key, "").strip()
         if not text:
             continue
@@ -146,27 +173,50 @@ def _declared_start(layout: Layout) -> tuple[int | None, list[str]]:
     return None, []
 
 
-def _time_column(layout: Layout, fs: float | None) -> tuple[Column | None, float | None]:
-    """The time column (or ``None``) and its seconds per unit (``None``: not stated)."""
-    for col in layout.columns:
-        m = _TIME_NAME.match(col.name.strip())
-        if m and col.kind != "text":
-            unit = col.unit or m.group("unit") or ""
-            try:
-                return col, (time_scale(unit) if unit else None)
-            except GroanlabError:
-                raise FormatError(f"{layout.path}: time column {col.header!r}: {unit!r} is "
-                                  "not a unit of time (use s, ms, us or ns)") from None
-    if fs is None and not layout.has_header and layout.columns[0].kind != "text":
-        return layout.columns[0], None
-    return None, None
+def _is_time_name(col: Column) -> bool:
+    return col.kind != "text" and bool(_TIME_NAME.match(col.name.strip())
+                                       or _TIME_PREFIX.match(col.name.strip()))
 
 
-def _time_seconds(layout: Layout, time: Column, body: csvparse.Body, scale: float | None
-                  ) -> tuple[np.ndarray, np.ndarray, int | None, dict[str, Any]]:
-    """Seconds from the first sample, the rows kept, ``start_ns`` and time metadata."""
-    keep = body.time_valid.copy()
-    values = body.time[keep]
+def _time_columns(layout: Layout, rate: float | None, time_column: str | None
+                  ) -> list[Column]:
+    """The time column(s): the one named, else every time-named one (one per channel
+    group, as some loggers write a time column before each pair of channels), else the
+    first column of a file without header and rate; ``[]`` for none."""
+    if time_column is not None:
+        named = {c.name: c for c in layout.columns}
+        name = columns.resolve_name(time_column, named,
+                                    {c.header: c.name for c in layout.columns})
+        if name is None or named[name].kind == "text":
+            listed = ", ".join(repr(c.name) for c in layout.columns if c.kind != "text")
+            raise FormatError(f"{layout.path}: no column {time_column!r} to take the time "
+                              f"from (columns: {listed or 'none'})")
+        return [named[name]]
+    found = [c for c in layout.columns if _is_time_name(c)]
+    if found:
+        return [found[0], *[c for c in found[1:] if c.kind == "number" and
+                            not c.epoch_integer]]
+    if rate is None and not layout.has_header and layout.columns[0].kind != "text":
+        return [layout.columns[0]]
+    return []
+
+
+def _scale(layout: Layout, time: Column) -> float | None:
+    """Seconds per unit of the time column (``None``: not stated)."""
+    m = _TIME_NAME.match(time.name.strip())
+    unit = time.unit or (m.group("unit") if m else None) or ""
+    try:
+        return time_scale(unit) if unit else None
+    except GroanlabError:
+        raise FormatError(f"{layout.path}: time column {time.header!r}: {unit!r} is "
+                          "not a unit of time (use s, ms, us or ns)") from None
+
+
+def _time_seconds(layout: Layout, time: Column, raw: np.ndarray, valid: np.ndarray,
+                  scale: float | None) -> tuple[np.ndarray, np.ndarray, int | None, str]:
+    """Times as read (s; relative ones not shifted), the rows kept, ``start_ns``, source."""
+    keep = valid.copy()
+    values = raw[keep]
     label = f"column {time.header or time.name!r}"
     if time.kind == "timestamp":
         try:
@@ -179,24 +229,97 @@ def _time_seconds(layout: Layout, time: Column, body: csvparse.Body, scale: floa
         ns = stamps.asi8[~missing]
         if values.size == 0:
             raise FormatError(f"{layout.path}: time {label} has no values")
-        t, start, offset = (ns - ns.min()) * 1e-9, int(ns.min()), 0.0
-        source = f"{label} (ISO 8601, UTC)"
+        return (ns - ns.min()) * 1e-9, keep, int(ns.min()), f"{label} (ISO 8601, UTC)"
+    if values.dtype.kind == "f":
+        finite = np.isfinite(values)
+        keep[np.flatnonzero(keep)[~finite]] = False
+        values = values[finite]
+    if values.size == 0:
+        raise FormatError(f"{layout.path}: time {label} has no values")
+    t, start, _ = columns.seconds_from_start(values, scale, shift=False)
+    unit = time.unit or ("unit not stated" if start is not None else "unit not stated: s")
+    return t, keep, start, f"{label} ({'epoch' if start is not None else 'relative'}, {unit})"
+
+
+@dataclass
+class _Group:
+    """Channels on one time column (most files have one group)."""
+
+    time: Column | None
+    channels: dict[str, Column]
+    t: np.ndarray | None = None
+    keep: np.ndarray | None = None
+    start: int | None = None
+    source: str = ""
+    resolution: float | None = None
+
+
+def _groups(times: list[Column], by_name: dict[str, Column]) -> list[_Group]:
+    """Channels grouped by the time column left of them (the first one for those before)."""
+    groups = [_Group(t, {}) for t in times] or [_Group(None, {})]
+    for name, col in by_name.items():
+        k = max([i for i, t in enumerate(times) if t.index < col.index], default=0)
+        groups[k].channels[name] = col
+    return [groups[0], *[g for g in groups[1:] if g.channels]]
+
+
+def _timed_groups(layout: Layout, groups: list[_Group], body: csvparse.Body
+                  ) -> tuple[list[_Group], dict[str, Any]]:
+    """Each group's times from the recording start; groups on equal times merged."""
+    for k, g in enumerate(groups):
+        if g.time is None:
+            continue
+        if k == 0:
+            raw, valid = body.time, body.time_valid
+        else:
+            raw = body.values.pop(g.time.index)
+            valid = np.isfinite(raw)
+        scale = _scale(layout, g.time)
+        g.t, g.keep, g.start, g.source = _time_seconds(layout, g.time, raw, valid, scale)
+        if g.time.resolution is not None and (g.start is None or scale is not None):
+            g.resolution = g.time.resolution * (scale or 1.0)
+    extra: dict[str, Any] = {}
+    timed = [g for g in groups if g.t is not None]
+    if not timed:
+        return groups, extra
+    starts = [g.start for g in timed if g.start is not None]
+    if starts and len(starts) == len(timed):
+        first = min(starts)
+        for g in timed:
+            g.t = g.t + (g.start - first) * 1e-9 if g.start != first else g.t
+            g.start = first
+    elif layout.groanlab.get("format") != "groanlab-csv":  # groanlab writes times from 0
+        offset = min(float(g.t.min()) for g in timed)
+        if offset != 0.0:
+            for g in timed:
+                g.t = g.t - offset
+            extra["time_offset_s"] = offset
+    merged = [groups[0]]
+    for g in groups[1:]:
+        head = merged[0]
+        if head.t is not None and np.array_equal(g.t, head.t) and \
+                np.array_equal(g.keep, head.keep):
+            head.channels.update(g.channels)  # a repeated, identical time column
+        else:
+            merged.append(g)
+    return merged, extra
+
+
+def _given_rate_note(layout: Layout, fs: float, group: _Group,
+                     declared: tuple[float | None, str]) -> str | None:
+    """The warning when a given rate overrides a different one found in the file."""
+    if group.t is not None:
+        found = (uniform_rate(group.t) or columns.printed_uniform_rate(group.t,
+                                                                        group.resolution))
+        if found is None and group.t.size > 1:
+            found = (group.t.size - 1) / float(group.t[-1] - group.t[0] or np.inf)
+        where = f"the time column {group.time.header or group.time.name!r}"
     else:
-        if values.dtype.kind == "f":
-            finite = np.isfinite(values)
-            keep[np.flatnonzero(keep)[~finite]] = False
-            values = values[finite]
-        if values.size == 0:
-            raise FormatError(f"{layout.path}: time {label} has no values")
-        # groanlab's writer stores times from the recording start: keep them as written
-        t, start, offset = columns.seconds_from_start(
-            values, scale, shift=layout.groanlab.get("format") != "groanlab-csv")
-        unit = time.unit or ("unit not stated" if start is not None else "unit not stated: s")
-        source = f"{label} ({'epoch' if start is not None else 'relative'}, {unit})"
-    extra: dict[str, Any] = {"time_source": source}
-    if offset != 0.0:
-        extra["time_offset_s"] = offset
-    return t, keep, start, extra
+        found, where = declared[0], f"the file's {declared[1]!r}"
+    if found is None or abs(found - fs) <= 1e-6 * fs:
+        return None
+    return (f"{layout.path}: the given rate fs = {fs:g} Hz overrides {found:.9g} Hz "
+            f"of {where}")
 
 
 def _unique_names(cols: list[Column], where: Path) -> tuple[list[str], list[str]]:
@@ -214,7 +337,8 @@ def _unique_names(cols: list[Column], where: Path) -> tuple[list[str], list[str]
 
 def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
          t_from: float | None = None, t_to: float | None = None, strict: bool = False,
-         fs: float | None = None, engine: str = "pyarrow") -> Recording:
+         fs: float | None = None, time_column: str | None = None,
+         engine: str = "pyarrow") -> Recording:
     """Read a CSV/TSV recording (see the module docstring for what is understood).
 
     Parameters
@@ -222,14 +346,18 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     path : path-like
         The file.
     channels : sequence of str, optional
-        Channel names (headers without their unit) to keep; default every numeric one.
+        Channel names to keep (as listed, or as the header writes them, unit and all);
+        default every numeric one.
     t_from, t_to : float, optional
         Time window in seconds from the first sample.
     strict : bool
         Skipped rows and sorted times raise instead of warning (via
         :func:`groanlab.io.read`, which turns :class:`RecoveryWarning` into errors).
     fs : float, optional
-        Sample rate (Hz) of a file without a time column (overrides the preamble).
+        Sample rate (Hz): the samples are on a uniform base at this rate, whatever the
+        file declares or its time column says (a warning when they differ).
+    time_column : str, optional
+        The column holding the time (default: found by name).
     engine : {"pyarrow", "pandas"}
         Parser (:mod:`groanlab.io.csvparse`); pyarrow falls back to pandas' C engine for
         a file it cannot parse.
@@ -240,55 +368,100 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     """
     path = Path(path)
     layout = detect_layout(path)
-    rate = _declared_rate(layout, fs)
-    time, scale = _time_column(layout, rate)
-    if time is None and rate is None:
+    if fs is not None and not (np.isfinite(fs) and fs > 0):
+        raise GroanlabError(f"{path}: sample rate fs = {fs!r} must be a number > 0 (Hz)")
+    try:
+        declared = _declared_rate(layout)
+        problem = None
+    except FormatError as exc:
+        declared, problem = (None, ""), exc
+    times = _time_columns(layout, fs if fs is not None else declared[0], time_column)
+    if not times and fs is None and declared[0] is None:
+        if problem is not None:
+            raise problem
         raise FormatError(f"{path}: no time column (name one 't', 'time' or 'timestamp', "
                           "e.g. 't [s]') and no sample rate (add a line '# fs = 10000')")
-    numeric = [c for c in layout.columns if c.kind == "number" and c is not time]
+    numeric = [c for c in layout.columns if c.kind == "number" and c not in times]
     names, renamed = _unique_names(numeric, path)
-    by_name = columns.select(dict(zip(names, numeric, strict=True)), channels, where=str(path))
-    body = csvparse.parse(layout, list(by_name.values()), time, engine=engine)
-    data, skipped = body.values, body.skipped
+    named = dict(zip(names, numeric, strict=True))
+    by_name = columns.select(named, channels, where=str(path),
+                             aliases={c.header: n for n, c in named.items() if c.header})
+    groups = _groups(times, by_name)
+    body = csvparse.parse(layout, list(by_name.values()) + [g.time for g in groups[1:]],
+                          times[0] if times else None, engine=engine)
     recovered = []
-    if skipped:
+    if body.skipped:
         bad = locate_rows(layout, ragged=True)
         lines = ", ".join(str(n) for n, _ in bad[:5]) + (" ..." if len(bad) > 5 else "")
-        recovered.append(f"{path}: skipped {len(skipped)} row(s) with the wrong number of "
-                         f"fields (expected {layout.n_fields}; line(s) {lines or '?'})")
+        recovered.append(f"{path}: skipped {len(body.skipped)} row(s) with the wrong number "
+                         f"of fields (expected {layout.n_fields}; line(s) {lines or '?'})")
     start_ns, start_notes = _declared_start(layout)
-    meta: dict[str, Any] = {"start_ns": start_ns}
+    groups, meta = _timed_groups(layout, groups, body)
+    meta["start_ns"] = groups[0].start if groups[0].start is not None else start_ns
     roles = layout.groanlab.get("roles")
     roles = roles if isinstance(roles, dict) else {}
-    t = None
-    if time is not None:
-        t, keep, start_ns, extra = _time_seconds(layout, time, body, scale)
-        meta.update(extra)
-        meta["start_ns"] = start_ns if start_ns is not None else meta["start_ns"]
-        if not keep.all():
-            recovered.append(f"{path}: skipped {int((~keep).sum())} row(s) without a time "
-                             f"(first at line {row_line(layout, int(np.argmin(keep)))})")
-            data = {k: v[keep] for k, v in data.items()}
-    else:
-        meta["time_source"] = "declared sample rate"
-    table = {}
-    for name, col in by_name.items():
-        sig_meta = {"header": col.header, "raw_unit": col.unit}
-        if isinstance(roles.get(name), str):
-            sig_meta["role"] = roles[name]
-        table[name] = (data[col.index], col.unit, sig_meta)
-    built = columns.build_signals(t, table, where=str(path), fs=None if t is not None else rate,
-                                  t_from=t_from, t_to=t_to, exact_fs=layout.groanlab.get("fs"),
-                                  locate=lambda i: f"line {row_line(layout, i)}")
-    warned = quality.announce(recovered + built.recovered, RecoveryWarning)
-    warned += quality.announce([*layout.notes, *start_notes, *renamed, *built.problems])
+    rate = fs if fs is not None else (None if times else declared[0])
+    notes: list[str] = []
+    signals = []
+    for g in groups:
+        table, dropped = _group_table(g, body, roles)
+        if dropped:
+            recovered.append(f"{path}: skipped {dropped} row(s) without a time (first at "
+                             f"line {row_line(layout, int(np.argmin(g.keep)))})")
+        if fs is not None and (note := _given_rate_note(layout, fs, g, declared)):
+            notes.append(note)
+        built = columns.build_signals(
+            g.t if rate is None else None, table, where=str(path), fs=rate,
+            t0=0.0 if g.t is None or rate is None else float(g.t[0]), t_from=t_from,
+            t_to=t_to, exact_fs=layout.groanlab.get("fs"), resolution=g.resolution,
+            locate=lambda i: f"line {row_line(layout, i)}")
+        signals += built.signals
+        recovered += built.recovered
+        notes += built.problems
+    meta["time_source"] = _time_source(groups, fs, times)
+    warned = quality.announce(recovered, RecoveryWarning)
+    warned += quality.announce([*layout.notes, *start_notes, *renamed, *notes])
     meta.update(warnings=warned, csv={"delimiter": layout.delimiter, "decimal": layout.decimal,
                                       "header": layout.has_header, "engine": body.engine})
+    if declared[0] is not None:
+        meta["declared_rate_hz"] = declared[0]
     if isinstance(layout.groanlab.get("conditions"), dict):
         meta["conditions"] = layout.groanlab["conditions"]
     if layout.preamble:
         meta["preamble"] = dict(layout.preamble)
-    return Recording(built.signals, meta)
+    return Recording(signals, meta)
+
+
+def _group_table(g: _Group, body: csvparse.Body, roles: dict[str, Any]
+                 ) -> tuple[dict[str, tuple[np.ndarray, str, dict]], int]:
+    """Name -> (values, unit, meta) of a group's channels on its kept rows, and the
+    number of rows dropped for want of a time that hold a value."""
+    table = {}
+    dropped = 0
+    lost = None if g.keep is None or g.keep.all() else ~g.keep
+    for name, col in g.channels.items():
+        values = body.values[col.index]
+        sig_meta = {"header": col.header, "raw_unit": col.unit}
+        if col.description:
+            sig_meta["description"] = col.description
+        if isinstance(roles.get(name), str):
+            sig_meta["role"] = roles[name]
+        if lost is not None:
+            dropped = max(dropped, int(np.count_nonzero(lost & ~np.isnan(values))))
+            values = values[g.keep]
+        table[name] = (values, col.unit, sig_meta)
+    if lost is not None and not g.channels:
+        dropped = int(lost.sum())
+    return table, dropped
+
+
+def _time_source(groups: list[_Group], fs: float | None, times: list[Column]) -> str:
+    if fs is not None:
+        return f"given sample rate ({fs:g} Hz)"
+    if not times:
+        return "declared sample rate"
+    sources = [g.source for g in groups if g.source]
+    return sources[0] if len(sources) == 1 else "; ".join(sources)
 
 
 def write(rec: Recording, path: str | os.PathLike, *, delimiter: str = ",") -> Path:

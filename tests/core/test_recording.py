@@ -127,7 +127,8 @@ def test_merge_aligns_on_absolute_time():
 @pytest.mark.parametrize("name,role", [
     ("Pad accel X [m/s^2]", "pad_accel"), ("/pad/imu:linear_acceleration.x", "pad_accel"),
     ("disc_acc", "disc_accel"), ("Fnorm", "friction_force"), ("brake pressure", "brake_pressure"),
-    ("wheel speed", "wheel_speed"), ("rel_vel", "rel_vel"), ("temperature", None),
+    ("wheel speed", "wheel_speed"), ("rel_vel", "rel_vel"), ("temperature", "temperature"),
+    ("coolant flow", None),
 ])
 def test_guess_role(name, role):
     assert guess_role(name) == role
