@@ -18,6 +18,7 @@ from groanlab.errors import ChannelError, GroanlabError
 from groanlab.io.quality import value_problems
 from groanlab.recording import Recording, Signal
 from groanlab.signal.filters import fill_nonfinite, highpass
+from groanlab.units import is_si
 
 #: Fewest samples a channel needs to be analysed.
 MIN_SAMPLES = 64
@@ -77,6 +78,15 @@ def _kind(sig: Signal, what: str) -> str:
     return kind
 
 
+def _require_si(sig: Signal | None, where: str) -> Signal | None:
+    """``sig`` unless its unit is one groanlab could not convert to SI (then an error)."""
+    if sig is not None and sig.unit and not is_si(sig.unit):
+        raise GroanlabError(f"{where}: channel {sig.name!r} is in {sig.unit!r}, which "
+                            "groanlab cannot convert to SI; give its unit in a channel "
+                            "mapping (--channels) or correct the header")
+    return sig
+
+
 def _prepared(sig: Signal, *, where: str, notes: list[str], required: bool) -> Signal | None:
     """``sig`` checked and uniform; ``None`` (with a note) if unusable and not required."""
     values = np.asarray(sig.values, dtype=np.float64)
@@ -121,10 +131,12 @@ def pick_inputs(rec: Recording, *, pad: str | None = None, disc: str | None = No
              "pad_disp": _find(rec, None, ("pad_disp",)),
              "rel_vel": _find(rec, None, ("rel_vel",)),
              "stick": _find(rec, None, ("stick",))}
+    for sig in found.values():
+        _require_si(sig, where)
     pad_sig = found["pad"]
     pad_kind = None if pad_sig is None else _kind(pad_sig, "pad")
     disc_roles = ("disc_accel", "disc_vel") if pad_kind != "vel" else ("disc_vel", "disc_accel")
-    disc_sig = _find(rec, disc, disc_roles)
+    disc_sig = _require_si(_find(rec, disc, disc_roles), where)
     if disc_sig is not None and pad_sig is not None and _kind(disc_sig, "disc") != pad_kind:
         raise GroanlabError(f"disc channel {disc_sig.name!r} is a {_kind(disc_sig, 'disc')} "
                             f"but pad channel {pad_sig.name!r} a {pad_kind}")

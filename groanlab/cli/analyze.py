@@ -3,7 +3,8 @@
 ::
 
     groanlab analyze rig.mcap [--pad CH] [--disc CH] [--force CH] [--channels MAP.toml]
-                     [--from S] [--to S] [--highpass HZ] [--set NAME=VALUE ...]
+                     [--from S] [--to S] [--fs HZ] [--time-column NAME]
+                     [--highpass HZ] [--set NAME=VALUE ...]
                      [--rrd FILE] [--json] [--strict]
 
 Channels are taken by role when not named. ``--channels`` reads a channel mapping with
@@ -19,6 +20,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from groanlab.cli.common import (
+    add_read_args,
     add_set_args,
     add_strict_arg,
     add_window_args,
@@ -42,6 +44,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="channel mapping with calibration: a TOML file whose [channels] "
                         "table maps roles to channels (e.g. a validation spec)")
     add_window_args(p)
+    add_read_args(p)
     p.add_argument("--highpass", metavar="HZ", default=None,
                    help="high-pass cutoff of the integration drift control (Hz, default 2); "
                         "stick detection removes offsets over 1/HZ seconds")
@@ -116,7 +119,8 @@ def run(args: argparse.Namespace) -> int:
                    else parse_value(args.highpass, "--highpass"))
     options = parse_sets(args.params)
     mapping = load_mapping(args.channels) if args.channels else None
-    rec = read(args.recording, channels=mapping, strict=args.strict)
+    rec = read(args.recording, channels=mapping, strict=args.strict, fs=args.fs,
+               time_column=args.time_column)
     result = analyze(rec, pad=args.pad, disc=args.disc, force=args.force, t_from=args.t_from,
                      t_to=args.t_to, highpass_hz=highpass_hz, **options)
     data = {"recording": args.recording, **result.to_dict()}

@@ -33,6 +33,26 @@ def add_set_args(p: argparse.ArgumentParser) -> None:
                    metavar="NAME=VALUE", help="set parameters, e.g. --set k1=2e4 F=15")
 
 
+def positive_hz(text: str) -> float:
+    """An ``--fs`` value: a finite rate > 0 (Hz), else an argparse error."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number (Hz)") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite rate > 0 (Hz)")
+    return value
+
+
+def add_read_args(p: argparse.ArgumentParser) -> None:
+    """``--fs HZ`` and ``--time-column NAME``: how a recording's time base is read."""
+    p.add_argument("--fs", type=positive_hz, metavar="HZ", default=None,
+                   help="sample rate of the recording (Hz): for files without a time "
+                        "column or rate; overrides the file's rate (warning if different)")
+    p.add_argument("--time-column", metavar="NAME", default=None,
+                   help="the column (CSV) or variable (MAT, e.g. t_NI) holding the time")
+
+
 def add_strict_arg(p: argparse.ArgumentParser) -> None:
     """``--strict``: recoveries from damaged input become errors."""
     p.add_argument("--strict", action="store_true",

@@ -19,7 +19,15 @@ import glob
 from pathlib import Path
 from typing import Any
 
-from groanlab.cli.common import add_set_args, add_window_args, emit, fmt, parse_sets, safe_text
+from groanlab.cli.common import (
+    add_read_args,
+    add_set_args,
+    add_window_args,
+    emit,
+    fmt,
+    parse_sets,
+    safe_text,
+)
 from groanlab.errors import GroanlabError
 
 HELP = "validate a model against a recording (or a batch): metrics, verdict, report"
@@ -36,6 +44,7 @@ def add_model_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--pad", metavar="CH", help="pad accelerometer channel")
     p.add_argument("--disc", metavar="CH", help="disc accelerometer channel")
     add_window_args(p)
+    add_read_args(p)
     p.add_argument("--highpass", dest="highpass_hz", type=float, metavar="HZ",
                    help="high-pass cutoff of the analysis (Hz)")
     p.add_argument("--scheduler", metavar="ADDR",
@@ -64,7 +73,7 @@ def load_target(args: argparse.Namespace, **outputs: str | None):
     overrides = command_line_overrides(
         model=args.model, friction=args.friction, params=parse_sets(args.params),
         pad=args.pad, disc=args.disc, t_from=args.t_from, t_to=args.t_to,
-        highpass_hz=args.highpass_hz, **outputs)
+        highpass_hz=args.highpass_hz, fs=args.fs, time_column=args.time_column, **outputs)
     target = args.target
     if target.lower().endswith(".toml") and not glob.has_magic(target):
         return with_overrides(load_spec(target), overrides)

@@ -10,6 +10,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from groanlab.cli.common import (
+    add_read_args,
     add_set_args,
     add_strict_arg,
     add_window_args,
@@ -30,6 +31,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("recording", metavar="RECORDING", help="recording (CSV/TSV, MCAP, MAT ...)")
     p.add_argument("--format", metavar="NAME", default=None,
                    help="read as this format instead of guessing from suffix and content")
+    add_read_args(p)
     p.add_argument("--model", metavar="PRESET", default=None,
                    help="also simulate this model preset at the recording's rate and length")
     add_set_args(p)
@@ -123,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
     from groanlab.viz import rerun_log
 
     rec = read(args.recording, format=args.format, strict=args.strict,
-               t_from=args.t_from, t_to=args.t_to)
+               t_from=args.t_from, t_to=args.t_to, fs=args.fs, time_column=args.time_column)
     from groanlab.viz.content import DEFAULT_HIGHPASS_HZ
 
     highpass_hz = (DEFAULT_HIGHPASS_HZ if args.highpass is None

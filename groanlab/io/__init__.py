@@ -27,6 +27,7 @@ from groanlab.channels import Channel, apply_mapping, parse_mapping
 from groanlab.errors import FormatError, GroanlabError, RecoveryWarning
 from groanlab.io import csv, mat, mcap
 from groanlab.recording import Recording, guess_role
+from groanlab.units import is_si
 
 #: Format name -> reader module. The one list of formats: docs and --help use it.
 FORMATS: dict[str, ModuleType] = {mod.NAME: mod for mod in (csv, mcap, mat)}
@@ -90,7 +91,8 @@ def detect_format(path: str | os.PathLike, format: str | None = None) -> ModuleT
 def read(path: str | os.PathLike, *, format: str | None = None,
          channels: Sequence[str] | Mapping[str, Any] | None = None,
          t_from: float | None = None, t_to: float | None = None,
-         strict: bool = False) -> Recording:
+         strict: bool = False, fs: float | None = None,
+         time_column: str | None = None) -> Recording:
     """Read a recording.
 
     Parameters
@@ -107,6 +109,12 @@ def read(path: str | os.PathLike, *, format: str | None = None,
         Time window (s from the recording start). MCAP reads it through the index.
     strict : bool
         Turn recoveries (e.g. a truncated file read up to the damage) into errors.
+    fs : float, optional
+        Sample rate (Hz) for formats whose time base may be missing or declared (CSV,
+        MAT): it overrides the file's, with a warning when they differ.
+    time_column : str, optional
+        The column or variable holding the time (CSV, MAT), instead of the one found
+        by name.
 
     Returns
     -------
@@ -125,20 +133,36 @@ def read(path: str | os.PathLike, *, format: str | None = None,
             n for ch in mapping.values() for n in ch.sources))
     else:
         names = None if channels is None else list(channels)
+    timing = _timing_options(mod, path, fs=fs, time_column=time_column)
     if strict:
         with warnings.catch_warnings():
             warnings.simplefilter("error", RecoveryWarning)
             try:
-                rec = mod.read(path, channels=names, t_from=t_from, t_to=t_to, strict=True)
+                rec = mod.read(path, channels=names, t_from=t_from, t_to=t_to, strict=True,
+                               **timing)
             except RecoveryWarning as w:
                 text = str(w) if str(w).startswith(str(path)) else f"{path}: {w}"
                 raise FormatError(f"{text} (--strict)") from None
     else:
-        rec = mod.read(path, channels=names, t_from=t_from, t_to=t_to, strict=False)
+        rec = mod.read(path, channels=names, t_from=t_from, t_to=t_to, strict=False,
+                       **timing)
     rec = rec.replace(source=str(path), format=mod.NAME)
     if mapping is not None:
         return apply_mapping(rec, mapping)
     return _with_guessed_roles(rec)
+
+
+def _timing_options(mod: ModuleType, path: Path, **given: Any) -> dict[str, Any]:
+    """The ``fs`` / ``time_column`` options given, checked against what ``mod`` reads."""
+    import inspect as _inspect
+
+    options = {k: v for k, v in given.items() if v is not None}
+    accepted = _inspect.signature(mod.read).parameters
+    for key in options:
+        if key not in accepted:
+            raise GroanlabError(f"{path}: {mod.NAME} recordings carry their own time "
+                                f"stamps; --{key.replace('_', '-')} does not apply")
+    return options
 
 
 def _with_guessed_roles(rec: Recording) -> Recording:
@@ -176,17 +200,20 @@ def write(rec: Recording, path: str | os.PathLike, *, format: str | None = None,
 
 
 def inspect(path: str | os.PathLike, *, format: str | None = None,
-            strict: bool = False) -> dict[str, Any]:
+            strict: bool = False, fs: float | None = None,
+            time_column: str | None = None) -> dict[str, Any]:
     """Summary of a recording: format, duration, start time and every numeric channel.
 
     Returns
     -------
     dict
         ``{"path", "format", "duration_s", "start_ns", "time_source", "channels": [{"name",
-        "samples", "rate_hz", "uniform", "unit", "role", "t_start_s", "t_end_s"}]}``
+        "samples", "rate_hz", "uniform", "unit", "unit_original", "unit_si", "role",
+        "t_start_s", "t_end_s"}]}`` (``unit`` SI after conversion; ``unit_si`` false for
+        a unit groanlab could not convert, or none)
         (the JSON of ``groanlab inspect``).
     """
-    rec = read(path, format=format, strict=strict)
+    rec = read(path, format=format, strict=strict, fs=fs, time_column=time_column)
     return summarize(rec)
 
 
@@ -206,6 +233,8 @@ def summarize(rec: Recording) -> dict[str, Any]:
                 "rate_hz": s.rate,
                 "uniform": s.is_uniform,
                 "unit": s.unit,
+                "unit_original": s.meta.get("unit_original", s.meta.get("raw_unit", s.unit)),
+                "unit_si": is_si(s.unit),
                 "role": s.role,
                 "t_start_s": s.t0,
                 "t_end_s": s.t_end,

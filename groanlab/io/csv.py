@@ -418,7 +418,7 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
         signals += built.signals
         recovered += built.recovered
         notes += built.problems
-    meta["time_source"] = _time_source(groups, fs, times)
+    meta["time_source"] = _time_source(groups, fs, times, declared)
     warned = quality.announce(recovered, RecoveryWarning)
     warned += quality.announce([*layout.notes, *start_notes, *renamed, *notes])
     meta.update(warnings=warned, csv={"delimiter": layout.delimiter, "decimal": layout.decimal,
@@ -455,11 +455,12 @@ def _group_table(g: _Group, body: csvparse.Body, roles: dict[str, Any]
     return table, dropped
 
 
-def _time_source(groups: list[_Group], fs: float | None, times: list[Column]) -> str:
+def _time_source(groups: list[_Group], fs: float | None, times: list[Column],
+                 declared: tuple[float | None, str]) -> str:
     if fs is not None:
         return f"given sample rate ({fs:g} Hz)"
     if not times:
-        return "declared sample rate"
+        return f"declared sample rate ({declared[1]})"
     sources = [g.source for g in groups if g.source]
     return sources[0] if len(sources) == 1 else "; ".join(sources)
 

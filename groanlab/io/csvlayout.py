@@ -261,6 +261,12 @@ def _label_row(fields: list[str]) -> str | None:
     return key if ok else None
 
 
+def _is_known_pair(line: str) -> bool:
+    """True for ``key: value`` / ``key = value`` with a known preamble key (a rate ...)."""
+    m = _KEY_VALUE.match(line.strip().lstrip("#%/"))
+    return bool(m) and _label(m.group("key")) is not None
+
+
 def _is_data(fields: list[str], n: int, decimal: str) -> bool:
     if len(fields) != n or _label(fields[0]) is not None:
         return False
@@ -271,7 +277,10 @@ def _is_data(fields: list[str], n: int, decimal: str) -> bool:
 
 
 def _pair(text: str, delimiter: str) -> tuple[str, str] | None:
-    """``key;value`` (the file's delimiter), ``key = value`` or ``key: value``, or None."""
+    """``key = value``, ``key: value`` or ``key;value`` (the file's delimiter), or None."""
+    m = _KEY_VALUE.match(text)
+    if m:
+        return m.group("key"), m.group("value")
     if delimiter != WHITESPACE and delimiter in text:
         fields = split_fields(text, delimiter)
         while fields and not fields[-1]:
@@ -281,8 +290,7 @@ def _pair(text: str, delimiter: str) -> tuple[str, str] | None:
             values = fields[1:]
             same = all(v == values[0] for v in values)
             return fields[0], values[0] if same else delimiter.join(values)
-    m = _KEY_VALUE.match(text)
-    return (m.group("key"), m.group("value")) if m else None
+    return None
 
 
 def parse_preamble(lines: list[str], delimiter: str = WHITESPACE
@@ -411,9 +419,10 @@ def _apply_labels(header: _Header, labels: dict[str, list[str]], n: int) -> dict
         real = [v for v in values if v]
         if real:
             info[key] = real[0] if all(v == real[0] for v in real) else ",".join(real)
-    if any(len(r) == n for k, r in labels.items() if k in NAME_LABELS) and \
-            not header.has_header:
-        header.has_header = header.x_column = True
+    named = [r for k, r in labels.items() if k in NAME_LABELS]
+    if named and not header.has_header:
+        header.has_header = True
+        header.x_column = any(len(r) == n for r in named)
     return info
 
 
@@ -537,6 +546,7 @@ def _find_layout(path: Path, lines: list[str], encoding: str, *, complete: bool
         if label is not None and len(fields) in (n, n + 1):
             labels.setdefault(label, fields)
         elif len(fields) == n and not _is_data(fields, n, decimal) and not labels and \
+                not _is_known_pair(lines[line_no]) and \
                 len(header_rows) < 3 and (not header_rows or line_no == pre_end - 1) and \
                 sum(1 for f in fields if f) * 2 >= n:
             header_rows.insert(0, fields)

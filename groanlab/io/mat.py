@@ -9,6 +9,8 @@ How variables become channels:
   ``meta["time_offset_s"]``;
 - without a time vector, a **declared rate**: a scalar ``fs``, ``Fs``, ``sample_rate``,
   ``sampling_rate``, ``samplerate`` or ``srate`` (Hz);
+- ``read(path, time_column="t_NI")`` names the time vector (any name, ``struct.field``
+  too); ``read(path, fs=...)`` puts the samples on a uniform base at that rate;
 - every real numeric vector with as many samples as the time vector (or, with a rate,
   as the longest vectors) is a channel named after its variable; a struct's fields are
   flattened as ``struct.field`` (nested: ``a.b.c``); an N x k matrix whose N matches
@@ -171,7 +173,8 @@ def _find(names: Sequence[str], wanted: Sequence[str]) -> str | None:
 
 def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
          t_from: float | None = None, t_to: float | None = None,
-         strict: bool = False) -> Recording:
+         strict: bool = False, fs: float | None = None,
+         time_column: str | None = None) -> Recording:
     """Read a MATLAB .mat recording (see the module docstring for the variables used).
 
     Parameters
@@ -184,6 +187,12 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
         Time window (s from the first sample).
     strict : bool
         Sorted times (a recovery) raise instead of warning, via :func:`groanlab.io.read`.
+    fs : float, optional
+        Sample rate (Hz): the samples are on a uniform base at this rate, whatever a
+        scalar rate or the time vector says (a warning when they differ).
+    time_column : str, optional
+        The variable holding the time (e.g. ``t_NI`` or ``data.time``), instead of the
+        one found by name.
 
     Returns
     -------
@@ -192,8 +201,16 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     path = Path(path)
     hdf5 = _is_hdf5(path)
     vectors, scalars, skipped = _vectors(_load_v73(path) if hdf5 else _load_v5(path))
-    time_name = _find(list(vectors), _TIME_NAMES)
+    if fs is not None and not (np.isfinite(fs) and fs > 0):
+        raise FormatError(f"{path}: sample rate fs = {fs!r} must be a number > 0 (Hz)")
+    time_name = _find(list(vectors), _TIME_NAMES) if time_column is None else time_column
+    if time_name is not None and time_name not in vectors:
+        raise FormatError(f"{path}: no vector {time_name!r} to take the time from "
+                          f"(vectors: {', '.join(sorted(vectors)) or 'none'})")
     rate_name = _find(list(scalars), _RATE_NAMES) if time_name is None else None
+    if time_name is None and rate_name is None and fs is not None:
+        rate_name = "fs"
+        scalars = {**scalars, rate_name: fs}
     meta: dict[str, Any] = {"start_ns": None, "mat_version": "7.3" if hdf5 else "5"}
     if time_name is not None:
         n = vectors[time_name].size
@@ -226,15 +243,28 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
             meta["time_offset_s"] = offset
     else:
         meta["time_source"] = f"declared sample rate {rate_name!r}"
-    fs = None
+    rate = None
     if rate_name is not None:
-        fs = scalars[rate_name]
-        if not np.isfinite(fs) or fs <= 0:
-            raise FormatError(f"{path}: sample rate {rate_name!r} = {fs:g} must be > 0")
+        rate = scalars[rate_name]
+        if not np.isfinite(rate) or rate <= 0:
+            raise FormatError(f"{path}: sample rate {rate_name!r} = {rate:g} must be > 0")
+    notes = []
+    if fs is not None:
+        found = rate if t is None else (t.size - 1) / float(t.max() - t.min() or np.inf)
+        where = f"variable {rate_name!r}" if t is None else f"time vector {time_name!r}"
+        if found is not None and abs(found - fs) > 1e-6 * fs:
+            notes.append(f"{path}: the given rate fs = {fs:g} Hz overrides {found:.9g} Hz "
+                         f"of the {where}")
+        meta["time_source"] = f"given sample rate ({fs:g} Hz)"
+        rate, t0 = fs, (0.0 if t is None else float(t.min()))
+        t = None
+    else:
+        t0 = 0.0
     table = {k: (v, "", {"variable": k}) for k, v in wanted.items()}
-    built = columns.build_signals(t, table, where=str(path), fs=fs, t_from=t_from, t_to=t_to)
+    built = columns.build_signals(t, table, where=str(path), fs=rate, t0=t0, t_from=t_from,
+                                  t_to=t_to)
     meta["warnings"] = (quality.announce(recovered + built.recovered, RecoveryWarning)
-                        + quality.announce(built.problems))
+                        + quality.announce(notes + built.problems))
     if skipped:
         meta["skipped_variables"] = sorted(skipped)
     return Recording(built.signals, meta)

@@ -36,7 +36,8 @@ def measurement(spec: ValidationSpec, path: str | Path) -> Recording:
     GroanlabError
         Missing file, unreadable format, missing channel, or no pad accelerometer.
     """
-    rec = read(path, format=spec.format, channels=spec.channels)
+    rec = read(path, format=spec.format, channels=spec.channels, fs=spec.fs,
+               time_column=spec.time_column)
     if "pad_accel" not in rec.roles:
         raise ChannelError(f"{path}: no pad_accel channel (map one in [channels] or with "
                            f"--pad; roles found: {', '.join(rec.roles) or 'none'})")

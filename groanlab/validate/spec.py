@@ -11,6 +11,8 @@ key                        type      meaning (default)
 =========================  ========  =====================================================
 ``recording``              str/list  recording path(s) or glob(s), relative to the spec
 ``format``                 str       reader format name (guessed from suffix/content)
+``fs``                     float     sample rate of the recording, Hz (the file's)
+``time_column``            str       column/variable holding the time (found by name)
 ``[channels.ROLE]``        str/table ``source``, ``sensitivity``, ``sensitivity_unit``,
                                      ``factor``, ``unit``, ``sign``, ``axis`` (see
                                      :class:`groanlab.channels.Channel`); roles guessed
@@ -63,8 +65,8 @@ from groanlab.validate.tomlcheck import (
     get_table,
 )
 
-_TOP = ("recording", "format", "channels", "analysis", "model", "conditions", "sensor",
-        "metrics", "outputs")
+_TOP = ("recording", "format", "fs", "time_column", "channels", "analysis", "model",
+        "conditions", "sensor", "metrics", "outputs")
 _ANALYSIS = ("from", "to", "highpass_hz", "segments", "options")
 _MODEL = ("preset", "file", "friction", "transient_s", "params")
 _CONDITIONS = ("normal_force", "piston_area", "sliding_speed", "friction_radius")
@@ -111,6 +113,8 @@ class ValidationSpec:
     recordings: tuple[str, ...]
     model: ModelSpec
     format: str | None = None
+    fs: float | None = None
+    time_column: str | None = None
     channels: dict[str, Channel] | None = None
     t_from: float | None = None
     t_to: float | None = None
@@ -193,6 +197,7 @@ def command_line_overrides(*, model: str | None = None, friction: str | None = N
                            params: dict[str, float] | None = None, pad: str | None = None,
                            disc: str | None = None, t_from: float | None = None,
                            t_to: float | None = None, highpass_hz: float | None = None,
+                           fs: float | None = None, time_column: str | None = None,
                            rrd: str | None = None, report: str | None = None,
                            results: str | None = None) -> dict[str, Any]:
     """The spec tables for the command-line options that were given.
@@ -200,7 +205,8 @@ def command_line_overrides(*, model: str | None = None, friction: str | None = N
     ``model`` ending in ``.toml`` is a user model file, else a preset name. Paths are
     made absolute (relative to the working folder), so they mean what the user typed.
     """
-    out: dict[str, Any] = {}
+    out: dict[str, Any] = {k: v for k, v in (("fs", fs), ("time_column", time_column))
+                           if v is not None}
 
     def put(table: str, key: str, value: Any) -> None:
         if value is not None:
@@ -269,6 +275,8 @@ def _check(doc: TomlDoc, base: Path, *, source: Path | None) -> ValidationSpec:
     return ValidationSpec(
         recordings=recordings, model=_model(doc, get_table(doc, data, (), "model"), base),
         format=get_str(doc, data, (), "format"), channels=channels,
+        fs=get_number(doc, data, (), "fs", positive=True),
+        time_column=get_str(doc, data, (), "time_column"),
         t_from=t_from, t_to=t_to,
         highpass_hz=get_number(doc, analysis, a, "highpass_hz", positive=True),
         segments=get_int(doc, analysis, a, "segments", DEFAULT_SEGMENTS),

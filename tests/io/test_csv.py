@@ -102,7 +102,7 @@ def test_declared_rate_without_time_column(tmp_path, line):
     rec = groanlab.read(path)
     assert rec["Pad accel"].fs == 10000.0
     assert rec["Pad accel"].t0 == 0.0 and rec.duration == pytest.approx(2e-4)
-    assert rec.meta["time_source"] == "declared sample rate"
+    assert rec.meta["time_source"].startswith("declared sample rate (")
 
 
 def test_rate_keyword_of_the_csv_module(tmp_path):
