@@ -55,7 +55,7 @@ def test_every_real_file_is_covered():
 @pytest.mark.parametrize("name", sorted(EXPECTED))
 def test_inspect_names_units_rates(name, capsys):
     info = _inspect(REAL_DAQ / name, capsys)
-    got = [(c["name"], c["unit"], c["unit_in_file"], c["samples"]) for c in info["channels"]]
+    got = [(c["name"], c["unit"], c["unit_original"], c["samples"]) for c in info["channels"]]
     assert got == [e[:4] for e in EXPECTED[name]]
     for c, e in zip(info["channels"], EXPECTED[name], strict=True):
         assert c["uniform"] and c["rate_hz"] == pytest.approx(e[4], rel=1e-12)
