@@ -16,6 +16,7 @@ LAYERS = {
     "groanlab.kernel_cache": 0,
     "groanlab.recording": 1,
     "groanlab.channels": 2, "groanlab.io": 2, "groanlab.models": 2, "groanlab.analysis": 2,
+    "groanlab.testbench": 2,
     "groanlab.engine": 3,
     "groanlab.dynamics": 4, "groanlab.validate": 4,
     "groanlab.viz": 5,

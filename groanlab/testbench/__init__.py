@@ -1,0 +1,24 @@
+"""groanlab's independent test bench: reference recordings with a known truth.
+
+Nothing here is built on :mod:`groanlab.engine` or :mod:`groanlab.models`: the equations
+of motion (:mod:`~groanlab.testbench.topologies`), the friction laws
+(:mod:`~groanlab.testbench.laws`) and the switched integrator
+(:mod:`~groanlab.testbench.switching`, ``scipy.integrate.solve_ivp`` with stick/slip
+events) are written separately from the papers, so recordings made here test groanlab
+without sharing its assumptions. The truth (:class:`Truth`) comes from the integrator's
+own stick flags.
+
+- :func:`generate` — one run of a topology (``minimal-1dof``, ``caliper-disc-2dof``,
+  ``seemann-hetzler-2dof``, ``wei-4dof``) with Coulomb or Stribeck friction, continuous
+  or bursty groan, or steady sliding; returns a :class:`BenchRun`.
+"""
+
+from __future__ import annotations
+
+from groanlab.testbench.generator import BenchRun, generate
+from groanlab.testbench.laws import LAW_PARAMS, SwitchLaw, switch_law
+from groanlab.testbench.topologies import TOPOLOGIES, Topology, scaled_params, topology
+from groanlab.testbench.truth import GROAN_BAND_HZ, Truth
+
+__all__ = ["GROAN_BAND_HZ", "LAW_PARAMS", "TOPOLOGIES", "BenchRun", "SwitchLaw", "Topology",
+           "Truth", "generate", "scaled_params", "switch_law", "topology"]
