@@ -11,14 +11,19 @@ own stick flags.
 - :func:`generate` — one run of a topology (``minimal-1dof``, ``caliper-disc-2dof``,
   ``seemann-hetzler-2dof``, ``wei-4dof``) with Coulomb or Stribeck friction, continuous
   or bursty groan, or steady sliding; returns a :class:`BenchRun`.
+- :func:`measure` — what a sensor and converter (:class:`Chain`: mounting resonance,
+  anti-alias filter, clock error, noise at an SNR, hum, offset, drift, unit,
+  quantisation, printed time stamps) make of a truth; returns :class:`Measured`.
 """
 
 from __future__ import annotations
 
+from groanlab.testbench.chain import Chain, Measured, measure
 from groanlab.testbench.generator import BenchRun, generate
 from groanlab.testbench.laws import LAW_PARAMS, SwitchLaw, switch_law
 from groanlab.testbench.topologies import TOPOLOGIES, Topology, scaled_params, topology
 from groanlab.testbench.truth import GROAN_BAND_HZ, Truth
 
-__all__ = ["GROAN_BAND_HZ", "LAW_PARAMS", "TOPOLOGIES", "BenchRun", "SwitchLaw", "Topology",
-           "Truth", "generate", "scaled_params", "switch_law", "topology"]
+__all__ = ["GROAN_BAND_HZ", "LAW_PARAMS", "TOPOLOGIES", "BenchRun", "Chain", "Measured",
+           "SwitchLaw", "Topology", "Truth", "generate", "measure", "scaled_params",
+           "switch_law", "topology"]
