@@ -14,16 +14,23 @@ own stick flags.
 - :func:`measure` — what a sensor and converter (:class:`Chain`: mounting resonance,
   anti-alias filter, clock error, noise at an SNR, hum, offset, drift, unit,
   quantisation, printed time stamps) make of a truth; returns :class:`Measured`.
+- :func:`matrix` — the test matrix's case descriptions (deterministic from a seed);
+  :func:`make_case` runs one, :func:`write_case` / :func:`write_matrix` write recordings
+  with a truth JSON beside each (``python benchmarks/make_matrix.py OUT/``).
 """
 
 from __future__ import annotations
 
 from groanlab.testbench.chain import Chain, Measured, measure
+from groanlab.testbench.files import write_case, write_matrix
 from groanlab.testbench.generator import BenchRun, generate
 from groanlab.testbench.laws import LAW_PARAMS, SwitchLaw, switch_law
+from groanlab.testbench.make import CaseData, make_case
+from groanlab.testbench.matrix import CHAINS, DESIGNS, Case, matrix
 from groanlab.testbench.topologies import TOPOLOGIES, Topology, scaled_params, topology
 from groanlab.testbench.truth import GROAN_BAND_HZ, Truth
 
-__all__ = ["GROAN_BAND_HZ", "LAW_PARAMS", "TOPOLOGIES", "BenchRun", "Chain", "Measured",
-           "SwitchLaw", "Topology", "Truth", "generate", "measure", "scaled_params",
-           "switch_law", "topology"]
+__all__ = ["CHAINS", "DESIGNS", "GROAN_BAND_HZ", "LAW_PARAMS", "TOPOLOGIES", "BenchRun", "Case",
+           "CaseData", "Chain", "Measured", "SwitchLaw", "Topology", "Truth", "generate",
+           "make_case", "matrix", "measure", "scaled_params", "switch_law", "topology",
+           "write_case", "write_matrix"]

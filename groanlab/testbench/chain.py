@@ -113,8 +113,8 @@ class Chain:
             raise ParameterError(f"chain: unit must be 'm/s^2' or 'g', not {self.unit!r}")
         if self.snr_db is not None and self.noise_rms_m_s2 is not None:
             raise ParameterError("chain: give snr_db or noise_rms_m_s2, not both")
-        if self.bits is not None and not (self.full_scale and self.full_scale > 0):
-            raise ParameterError("chain: bits needs a full_scale > 0")
+        if self.full_scale is not None and not self.full_scale > 0:
+            raise ParameterError("chain: full_scale must be > 0")
         if not 0 < self.antialias_fraction < 0.5:
             raise ParameterError("chain: antialias_fraction must be in (0, 0.5)")
         if not 0 <= self.pink_fraction <= 1:
@@ -282,6 +282,8 @@ def measure(truth: np.ndarray, fs_truth: float, chain: Chain, *, seed: int = 0) 
     -------
     Measured
     """
+    if chain.bits is not None and chain.full_scale is None:
+        raise ParameterError("chain: bits needs a full_scale (the converter's range)")
     rng = np.random.default_rng(seed)
     x = np.asarray(truth, dtype=float)
     if chain.mount_fn_hz is not None:

@@ -58,6 +58,8 @@ class BenchRun:
         Stick flag per sample.
     truth : Truth
         Ground truth from the integrator's events.
+    events : tuple of (float, str)
+        ``(t, "stick" | "breakaway" | "reversal")`` after the transient (s).
     settings : dict
         How it was made (duration, transient, modulation, start, tolerances).
     """
@@ -75,6 +77,7 @@ class BenchRun:
     stick: np.ndarray = field(repr=False)
     truth: Truth
     settings: dict
+    events: tuple = field(default=(), repr=False)
 
     def to_dict(self) -> dict:
         """Summary without the arrays: topology, law, params, fs, settings, truth."""
@@ -102,7 +105,7 @@ def generate(name: str, *, law: str = "coulomb", coefficients: Mapping[str, floa
              params: Mapping[str, float] | None = None, duration: float, fs: float,
              transient: float = 0.5, burst_rate_hz: float | None = None,
              modulation_depth: float = 0.5, start: str = "stick", kick: float = 0.0,
-             band_hz=GROAN_BAND_HZ, rtol: float = 1e-10) -> BenchRun:
+             band_hz=GROAN_BAND_HZ, rtol: float = 1e-9) -> BenchRun:
     """Run topology ``name`` with a switch law and return the sampled truth.
 
     Parameters
@@ -169,4 +172,4 @@ def generate(name: str, *, law: str = "coulomb", coefficients: Mapping[str, floa
                     rel_vel=sol.v[keep] @ topo.w + topo.v_drive,
                     friction_force=sol.friction_force[keep],
                     normal_force=normal_force(sol.t[keep]), stick=stuck, truth=truth,
-                    settings=settings)
+                    settings=settings, events=tuple(events))

@@ -129,7 +129,7 @@ def _next_mode(system: _System, t: float, z: np.ndarray, mode: int) -> int:
 
 def integrate(topo: Topology, law: SwitchLaw, *, duration: float, fs: float,
               z0: np.ndarray, mode0: int, normal_force: Callable | None = None,
-              rtol: float = 1e-10, atol_scale: float = 1e-10,
+              rtol: float = 1e-9, atol_scale: float = 1e-10,
               max_events: int = 200_000) -> Solution:
     """Integrate the switched system from ``z0 = [q, q']`` in ``mode0`` over ``duration``.
 
@@ -163,12 +163,15 @@ def integrate(topo: Topology, law: SwitchLaw, *, duration: float, fs: float,
     mode_out = np.empty(t_out.size, dtype=np.int8)
     scale = np.maximum(np.abs(z0), abs(topo.v_drive) * np.r_[np.full(n, 1e-3), np.ones(n)])
     atol = atol_scale * np.maximum(scale, 1e-12)
-    events, t, z, mode, k = [], 0.0, np.asarray(z0, float), mode0, 0
+    events, t, z, mode, k, step = [], 0.0, np.asarray(z0, float), mode0, 0, None
     while t < duration and k < t_out.size:
         if mode == STICK:
             z = system.project_stuck(z)
         sol = solve_ivp(system.rhs(mode), (t, duration), z, method="DOP853", rtol=rtol,
-                        atol=atol, events=system.event(mode), dense_output=True)
+                        atol=atol, events=system.event(mode), dense_output=True,
+                        first_step=step)
+        if sol.t.size > 2:  # the next phase starts with the step this one settled on
+            step = min(float(np.diff(sol.t[-3:-1])[0]), duration - sol.t[-1]) or None
         if sol.status == -1:
             raise GroanlabError(f"test bench: integration failed at t = {t:g} s: {sol.message}")
         t_end = sol.t_events[0][0] if sol.status == 1 else duration

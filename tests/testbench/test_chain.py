@@ -149,7 +149,7 @@ def test_chain_settings_are_checked():
     with pytest.raises(ParameterError, match="not both"):
         ch.Chain(snr_db=20.0, noise_rms_m_s2=1.0)
     with pytest.raises(ParameterError, match="full_scale"):
-        ch.Chain(bits=16)
+        ch.measure(np.zeros(100), FS, ch.Chain(bits=16), seed=0)
 
 
 def test_clock_error_scales_the_stick_slip_frequency():
