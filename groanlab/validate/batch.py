@@ -3,11 +3,15 @@
 :func:`validate_batch` validates every recording of a spec (globs and folders expanded)
 with :func:`groanlab.parallel.parallel_map` (a local process pool, or a Dask cluster
 with ``scheduler="tcp://HOST:PORT"``). With a results folder each recording's result is
-stored there atomically as ``<stem>-<hash>.json`` as soon as it is done; a re-run with
-the same folder and the same spec skips the recordings already stored (an interrupted
-batch resumes), and a changed spec (model, parameters, tolerances ...) recomputes
-everything. A recording that cannot be validated (bad file, missing channel) is reported
-as ``"verdict": "error"`` with its message; the others go on.
+stored there atomically as ``<stem>-<hash>.json`` as soon as it is done, with its
+resume key (:mod:`groanlab.content_key`: sha256 of the recording's bytes, the spec's
+fingerprint, groanlab's version). A re-run with the same folder reuses a stored result
+only when all three are unchanged (an interrupted batch resumes); a recording whose
+content changed, a changed spec (model, parameters, tolerances ...) or another groanlab
+recomputes. A recording that cannot be validated (bad file, missing channel) is reported
+as ``"verdict": "error"`` with its message; one that raises an internal error (a bug) is
+an ``"error"`` row naming it and the exception, not stored (a re-run retries it); the
+others go on either way.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from groanlab.atomic import atomic_open
+from groanlab.content_key import ResumeKey, matches, resume_key
 from groanlab.errors import GroanlabError
 from groanlab.jsonable import to_jsonable
 from groanlab.parallel import parallel_map
@@ -31,7 +36,7 @@ from groanlab.validate.spec import ValidationSpec
 Reporter = Callable[[Validation, Path], Path]
 
 #: Version of the stored per-recording result files; bump when their meaning changes.
-RESULT_VERSION = 1
+RESULT_VERSION = 2
 
 
 def spec_fingerprint(spec: ValidationSpec) -> str:
@@ -49,35 +54,57 @@ def result_path(results: Path, recording: Path) -> Path:
     return Path(results) / f"{Path(recording).stem}-{digest}.json"
 
 
-def _stored(path: Path, fingerprint: str) -> dict[str, Any] | None:
+def recording_key(recording: Path, fingerprint: str) -> ResumeKey | None:
+    """The resume key of ``recording`` under the spec ``fingerprint`` (None: unreadable)."""
+    from groanlab import __version__
+
+    return resume_key(recording, fingerprint, __version__)
+
+
+def _stored(path: Path, key: ResumeKey | None) -> dict[str, Any] | None:
+    if key is None:
+        return None
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    return data if data.get("spec_fingerprint") == fingerprint else None
+    return data if matches(data, key) else None
+
+
+def _error_row(recording: Path, message: str) -> dict[str, Any]:
+    return {"verdict": "error", "error": " ".join(message.split()),
+            "recording": {"path": str(recording)}, "metrics": {}}
 
 
 def validate_one(recording: Path, *, spec: ValidationSpec, results: Path | None,
                  fingerprint: str, reporter: Reporter | None = None) -> dict[str, Any]:
     """Validate one recording of a batch; errors become an ``"error"`` verdict.
 
-    Stores the result in ``results`` (atomically) and, when the spec names a report
-    folder and a ``reporter`` is given, calls ``reporter(outcome, folder)``, which writes
-    the recording's report inside that folder and returns where (reports live in a
-    higher layer: groanlab.viz).
+    Stores the result with its resume key (taken before the recording is read) in
+    ``results`` (atomically; not for an internal error) and, when the spec names a
+    report folder and a ``reporter`` is given, calls ``reporter(outcome, folder)``,
+    which writes the recording's report inside that folder and returns where (reports
+    live in a higher layer: groanlab.viz).
     """
+    key = recording_key(recording, fingerprint)
     one = replace(spec, recordings=(str(recording),))
+    store = results is not None
     try:
         outcome = validate_model(one, recording=recording)
         result = dict(outcome.result)
         if spec.report is not None and reporter is not None:
             result["report"] = str(reporter(outcome, Path(spec.report)))
     except GroanlabError as exc:
-        result = {"verdict": "error", "error": " ".join(str(exc).split()),
-                  "recording": {"path": str(recording)}, "metrics": {}}
+        result = _error_row(recording, str(exc))
+    except Exception as exc:  # a bug on this recording: reported, the batch goes on
+        result = _error_row(recording, f"{recording}: internal error "
+                                       f"{type(exc).__name__}: {exc}")
+        result["internal_error"] = True
+        store = False
     result["spec_fingerprint"] = fingerprint
+    result["resume_key"] = None if key is None else key.to_dict()
     result = to_jsonable(result)
-    if results is not None:
+    if store:
         with atomic_open(result_path(results, recording), "w", encoding="utf-8") as fh:
             json.dump(result, fh, indent=1, allow_nan=False)
     return result
@@ -123,7 +150,7 @@ def validate_batch(spec: ValidationSpec, *, results: str | Path | None = None,
     done: dict[int, dict[str, Any]] = {}
     if folder is not None:
         for i, path in enumerate(paths):
-            stored = _stored(result_path(folder, path), fingerprint)
+            stored = _stored(result_path(folder, path), recording_key(path, fingerprint))
             if stored is not None:
                 done[i] = stored
     todo = [i for i in range(len(paths)) if i not in done]

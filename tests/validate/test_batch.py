@@ -79,3 +79,64 @@ def test_dask_local_cluster_gives_the_same_results_as_the_pool(batch_dir, pooled
     assert verdicts(remote) == verdicts(local)
     for a, b in zip(local["results"], remote["results"], strict=True):
         assert a["metrics"] == b["metrics"]
+
+
+@pytest.fixture
+def two_runs(tmp_path):
+    """A batch of two passing recordings with a results folder, run once."""
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    short = {"duration": 2.0, "fs": 2000.0}
+    rig_recording(runs / "a.csv", seed=11, **short)
+    rig_recording(runs / "b.csv", seed=12, **short)
+    (tmp_path / "spec.toml").write_text(spec_text("runs/*.csv"), encoding="utf-8")
+    spec = load_spec(tmp_path / "spec.toml")
+    first = run_batch(spec, results=tmp_path / "results", scheduler="serial")
+    assert verdicts(first) == {"a.csv": "pass", "b.csv": "pass"}
+    return tmp_path, spec, first
+
+
+def test_resume_revalidates_only_the_recording_whose_content_changed(two_runs):
+    """Same path, other samples: the stored "pass" is not reused; a touched file is."""
+    import os
+
+    folder, spec, first = two_runs
+    short = {"duration": 2.0, "fs": 2000.0}
+    # a.csv now holds a stiffer structure (another stick-slip frequency): it must fail
+    rig_recording(folder / "runs" / "a.csv", seed=11, params={"k1": STRUCTURE["k1"] * 1.6},
+                  **short)
+    os.utime(folder / "runs" / "b.csv")  # same bytes, newer time
+    again = run_batch(spec, results=folder / "results", scheduler="serial")
+    assert [r["resumed"] for r in again["recordings"]] == [False, True]
+    assert verdicts(again) == {"a.csv": "fail", "b.csv": "pass"}
+    assert again["results"][1]["metrics"] == first["results"][1]["metrics"]
+    key = again["results"][0]["resume_key"]
+    from groanlab import __version__
+    from groanlab.content_key import file_sha256
+
+    assert key["content_sha256"] == file_sha256(folder / "runs" / "a.csv")
+    assert key["version"] == __version__ and key["settings"] == again["results"][0][
+        "spec_fingerprint"]
+
+
+def test_an_internal_error_on_one_recording_is_an_error_row(two_runs, monkeypatch):
+    """A bug on one recording: its row names it, the other is validated, nothing stored
+    for it (a re-run retries it)."""
+    from groanlab.validate import batch
+
+    folder, spec, _ = two_runs
+    real = batch.validate_model
+
+    def broken_on_a(one, *, recording):
+        if recording.name == "a.csv":
+            raise ZeroDivisionError("float division by zero")
+        return real(one, recording=recording)
+
+    monkeypatch.setattr(batch, "validate_model", broken_on_a)
+    fresh = folder / "fresh"
+    summary = run_batch(spec, results=fresh, scheduler="serial")
+    assert verdicts(summary) == {"a.csv": "error", "b.csv": "pass"}
+    row = summary["recordings"][0]
+    assert "a.csv" in row["error"] and "internal error ZeroDivisionError" in row["error"]
+    assert not result_path(fresh, spec.recording_paths()[0]).exists()
+    assert result_path(fresh, spec.recording_paths()[1]).is_file()
