@@ -11,8 +11,8 @@ The layout (what :func:`write` writes and :func:`read` reads)::
 
 Units are converted to SI where known (the text as written stays in
 ``meta["raw_unit"]``). MATLAB v7.3 files are HDF5 too: they are told apart by the
-``MATLAB 7.3 MAT-file`` user block MATLAB writes before the HDF5 signature and read by
-:mod:`groanlab.io.mat`.
+``MATLAB 7.3 MAT-file`` user block MATLAB writes before the HDF5 signature (the layout's
+files start with the signature) and read by :mod:`groanlab.io.mat`.
 
 Safety: external links, soft links leaving the file's ``/channels`` members in a cycle,
 datasets whose storage is in another file (external storage, virtual datasets) are
@@ -45,10 +45,12 @@ MAX_HOPS = 16
 
 
 def sniff(head: bytes) -> bool:
-    """True for an HDF5 signature (at 0, or after a user block) that is not MATLAB v7.3."""
-    if head.startswith(b"MATLAB"):
-        return False
-    return any(head[at:at + 8] == _MAGIC for at in (0, 512, 1024, 2048))
+    """True for an HDF5 signature at the start of the file.
+
+    MATLAB v7.3 puts its text header there and the signature at byte 512 (a user
+    block): such files are MAT's.
+    """
+    return head[:8] == _MAGIC
 
 
 def _text(value: Any) -> str:

@@ -183,7 +183,7 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     meta: dict[str, Any] = {"start_ns": None, "time_source": "dataset 58 abscissa"}
     recovered = []
     with open(path, "rb") as fh:
-        fh.seek(max(0, path.stat().st_size - 64))
+        fh.seek(max(0, path.stat().st_size - 256))  # lines may be padded to 80 columns
         if not fh.read().rstrip().endswith(b"-1"):
             recovered.append(f"{path}: the last dataset has no closing -1 (file cut short); "
                              f"read the {len(types)} complete dataset(s) before it")

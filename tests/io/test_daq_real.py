@@ -60,6 +60,7 @@ def test_inspect_names_units_rates(name, capsys):
     for c, e in zip(info["channels"], EXPECTED[name], strict=True):
         assert c["uniform"] and c["rate_hz"] == pytest.approx(e[4], rel=1e-12)
     assert info["format"] == name.split("/")[0].replace("mf4", "mdf")
+    assert info["warnings"] == []  # whole files, nothing recovered
 
 
 def test_tdms_values_and_start_match_nptdms():
