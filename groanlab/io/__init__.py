@@ -29,10 +29,8 @@ from groanlab.io import csv, hdf5, lvm, mat, mcap, mdf, tdms, uff, wav
 from groanlab.recording import Recording, guess_role
 
 #: Format name -> reader module. The one list of formats: docs and --help use it.
-#: Order matters where contents overlap: UFF before CSV (an ASCII UFF is text of numbers),
-#: the HDF5 layout before MAT (v7.3 is HDF5 too; MAT's sniff accepts any HDF5).
-FORMATS: dict[str, ModuleType] = {mod.NAME: mod for mod in (uff, lvm, csv, mcap, hdf5, mat, tdms,
-                                                            mdf, wav)}
+FORMATS: dict[str, ModuleType] = {mod.NAME: mod for mod in (csv, mcap, mat, hdf5, tdms, mdf,
+                                                            uff, lvm, wav)}
 
 #: Suffix -> reader module.
 READERS: dict[str, ModuleType] = {sfx: mod for mod in FORMATS.values() for sfx in mod.SUFFIXES}
@@ -83,7 +81,9 @@ def detect_format(path: str | os.PathLike, format: str | None = None) -> ModuleT
             by_suffix in _LOOSE and any(m.sniff(head) for m in FORMATS.values()
                                         if m not in _LOOSE)):
         return by_suffix
-    for mod in FORMATS.values():
+    # formats with a signature first: an ASCII UFF is also text of numbers (CSV), the HDF5
+    # layout also HDF5 (MAT v7.3)
+    for mod in sorted(FORMATS.values(), key=lambda m: m in _LOOSE):
         # a stricter test where the suffix does not vouch for the format (CSV: numbers,
         # not any text)
         if mod is not by_suffix and getattr(mod, "sniff_content", mod.sniff)(head):

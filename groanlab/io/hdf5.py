@@ -1,4 +1,4 @@
-"""HDF5 recordings in groanlab's layout, through h5py.
+"""HDF5 recordings in groanlab's layout (/channels/NAME with unit, rate_hz), through h5py.
 
 The layout (what :func:`write` writes and :func:`read` reads)::
 

@@ -1,5 +1,6 @@
-"""LabVIEW Measurement files (``.lvm``, text), as LabVIEW's "Write To Measurement File"
-and NI SignalExpress write them.
+"""LabVIEW Measurement files (LVM text, Delta_X or X columns, segments), own parser.
+
+LabVIEW's "Write To Measurement File" and NI SignalExpress write them.
 
 How an LVM file becomes channels:
 

@@ -1,5 +1,6 @@
-"""ASAM MDF 4 (and 3) recordings (Vector CANape/vSignalyzer, ETAS INCA, CSS, IPEmotion)
-through asammdf.
+"""ASAM MDF 4 (and 3) recordings through asammdf, conversions applied.
+
+Vector CANape/vSignalyzer, ETAS INCA, CSS Electronics and IPEmotion loggers write them.
 
 How an MDF file becomes channels:
 

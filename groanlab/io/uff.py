@@ -1,6 +1,7 @@
-"""Universal File Format (UFF / UNV) time histories, dataset 58 (ASCII) and 58b (binary),
-as Simcenter Testlab (LMS), HBM catman, ME'scope, Pulse and others write them, through
-pyuff.
+"""Universal File Format (UFF/UNV) time histories, datasets 58 and 58b, through pyuff.
+
+Simcenter Testlab (LMS), HBM catman, ME'scope, Pulse and others write them, ASCII (58)
+or binary (58b).
 
 How a UFF file becomes channels:
 
