@@ -8,15 +8,21 @@ What is read (the layout is found by :mod:`groanlab.io.csvlayout`):
 - units in the header, ``Pad accel X [m/s^2]``, ``t (ms)``, ``force/N``: values are
   converted to SI and the channel is named without the unit (``Pad accel X``); the
   header as written is kept in ``sig.meta["header"]``;
-- time from the column named ``t``, ``time``, ``timestamp`` (also ``time_ms``, ``t_s``
-  ...): seconds, ms, us or ns from the header unit; absolute times, i.e. ISO 8601
-  strings (naive ones taken as UTC) or epoch seconds/ms/us/ns (told apart by size),
-  become ``meta["start_ns"]`` plus float seconds from the first sample; relative times
-  are shifted to start at 0 and the shift is kept in ``meta["time_offset_s"]``;
-- without a time column, a declared sample rate: a preamble line ``# fs = 10000``,
-  ``sample_rate: 10 kHz`` (keys ``fs``, ``sample_rate``, ``sampling_rate``,
-  ``samplerate``, ``sampling_frequency``), or ``read(path, fs=...)`` of this module; a
-  file without a header and without a rate takes its first column as time in s.
+- time from the column named ``t``, ``time``, ``timestamp`` (also ``time_ms``, ``t_s``,
+  ``Zeit  1 - Standardmessrate`` ...), or the one named by ``time_column``: seconds,
+  ms, us or ns from the header unit; absolute times, i.e. ISO 8601 strings (naive ones
+  taken as UTC) or epoch seconds/ms/us/ns (told apart by size), become
+  ``meta["start_ns"]`` plus float seconds from the first sample; relative times are
+  shifted to start at 0 and the shift is kept in ``meta["time_offset_s"]``; a time
+  column before each group of channels gives each group its own time base (one, when
+  they are equal); times printed with few digits are uniform when they lie within one
+  printed digit of the uniform grid (:func:`groanlab.io.columns.printed_uniform_rate`);
+- without a time column, a declared sample rate or interval with its unit (keys in
+  :data:`groanlab.io.csvlayout.RATE_KEYS` and ``INTERVAL_KEYS``: ``# fs = 10000``,
+  ``Messrate;25600 Hz``, ``data_rate = 2000.0 Hz``, ``Interval,0.0005``,
+  ``Sampling time interval(ms): 0.25``); ``read(path, fs=...)`` overrides any rate of
+  the file (a warning when they differ); a file without a header and without a rate
+  takes its first column as time in s.
 
 Problems, never a traceback:
 
@@ -276,8 +282,9 @@ def _timed_groups(layout: Layout, groups: list[_Group], body: csvparse.Body
             valid = np.isfinite(raw)
         scale = _scale(layout, g.time)
         g.t, g.keep, g.start, g.source = _time_seconds(layout, g.time, raw, valid, scale)
-        if g.time.resolution is not None and (g.start is None or scale is not None):
-            g.resolution = g.time.resolution * (scale or 1.0)
+        printed = layout.resolution(g.time) if g.time.kind == "number" else None
+        if printed is not None and (g.start is None or scale is not None):
+            g.resolution = printed * (scale or 1.0)
     extra: dict[str, Any] = {}
     timed = [g for g in groups if g.t is not None]
     if not timed:

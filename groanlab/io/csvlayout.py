@@ -20,10 +20,10 @@ or the header is longer: up to :data:`MAX_HEAD_BYTES`) and finds
   rows under it: a row of units (``s, g, bar`` or ``[s], [g]``) or of descriptions
   (servo-drive exports), kept in ``Column.description``;
 - per column the channel name and unit from ``name [unit]``, ``name (unit)`` or
-  ``name/unit`` (only when the unit is one :mod:`groanlab.units` knows), and the
-  printed resolution of its numbers (the smallest digit written, from the head and
-  the tail of the file), so that a time base printed with a few decimals is recognised
-  as uniform.
+  ``name/unit`` (only when the unit is one :mod:`groanlab.units` knows); sample rows
+  of the head and the tail give the printed resolution of a column
+  (:meth:`Layout.resolution`), so that a time base printed with a few decimals is
+  recognised as uniform.
 
 Nothing is evaluated: the JSON line is parsed with :func:`json.loads`.
 """
@@ -49,6 +49,7 @@ MIN_CONTENT_LINES = 24
 #: Bytes of the end of the file read for the printed resolution of its numbers.
 TAIL_BYTES = 64 * 1024
 COMMENT_PREFIXES = ("#", "%", "//")
+_csv.field_size_limit(max(_csv.field_size_limit(), MAX_HEAD_BYTES))  # long names, wide lines
 WHITESPACE = "whitespace"
 _DELIMITERS = ("\t", ";", ",", "|")
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
@@ -81,7 +82,6 @@ class Column:
     kind: str = "number"  # "number", "text" (skipped), "timestamp" (ISO 8601 strings)
     epoch_integer: bool = False  # integers >= 1e11 (epoch ms/us/ns): read as int64
     description: str = ""  # a description row under the names (servo-drive exports)
-    resolution: float | None = None  # smallest printed digit of its numbers (column unit)
 
 
 @dataclass(frozen=True)
@@ -99,11 +99,22 @@ class Layout:
     encoding: str = "utf-8"
     notes: tuple[str, ...] = ()  # problems found in the preamble, to be warned about
     longest_line: int = 0  # characters of the longest line of the head
+    samples: tuple[tuple[str, ...], ...] = ()  # data rows of the head and of the tail
 
     @property
     def n_fields(self) -> int:
         """Number of fields in a data row."""
         return len(self.columns)
+
+    def resolution(self, column: Column) -> float | None:
+        """The smallest digit printed in ``column`` (its unit), from head and tail rows.
+
+        ``None`` when no number of the column was seen.
+        """
+        steps = [printed_resolution([r[column.index] for r in block if len(r) > column.index])
+                 for block in self.samples]
+        known = [s for s in steps if s is not None]
+        return max(known) if known else None
 
 
 def decode(data: bytes, path: Path | str) -> tuple[str, str]:
@@ -173,25 +184,37 @@ def split_unit(header: str) -> tuple[str, str]:
     return h, ""
 
 
-def _field_counts(lines: list[str], delimiter: str) -> list[int]:
-    return [len(split_fields(line, delimiter)) for line in lines]
+def _field_counts(lines: list[str], delimiter: str, *, numeric: bool = False) -> list[int]:
+    """Fields per line; with ``numeric``, only of lines most of whose fields are numbers."""
+    counts = []
+    for line in lines:
+        fields = split_fields(line, delimiter)
+        probe = fields[:64]  # enough to tell data from text, also in very wide files
+        if not numeric or sum(1 for f in probe if is_number(f) or is_number(f, ",")
+                              or is_timestamp(f)) * 2 >= len(probe):
+            counts.append(len(fields))
+    return counts
 
 
 def _pick_delimiter(lines: list[str]) -> tuple[str, int]:
     """The delimiter splitting the most lines into one common number (> 1) of fields.
 
-    Ties go to the first of tab, ``;``, ``,``, ``|``, whitespace (so ``1,5;2,5`` is two
-    fields with decimal commas).
+    Lines that split mostly into numbers count first (so that a long free-text preamble
+    does not outvote the data); ties go to the first of tab, ``;``, ``,``, ``|``,
+    whitespace (so ``1,5;2,5`` is two fields with decimal commas).
     """
     tail = lines[-200:]
-    best, best_support = (",", 1), 0
-    for d in (*_DELIMITERS, WHITESPACE):
-        counts = [c for c in _field_counts(tail, d) if c > 1]
-        if not counts:
-            continue
-        n = max(sorted(set(counts)), key=counts.count)
-        if counts.count(n) > best_support:
-            best, best_support = (d, n), counts.count(n)
+    for numeric in (True, False):
+        best, best_support = (",", 1), 0
+        for d in (*_DELIMITERS, WHITESPACE):
+            counts = [c for c in _field_counts(tail, d, numeric=numeric) if c > 1]
+            if not counts:
+                continue
+            n = max(sorted(set(counts)), key=counts.count)
+            if counts.count(n) > best_support:
+                best, best_support = (d, n), counts.count(n)
+        if best_support:
+            return best
     return best
 
 
@@ -426,8 +449,8 @@ def _apply_labels(header: _Header, labels: dict[str, list[str]], n: int) -> dict
     return info
 
 
-def _columns(header: _Header, n: int, rows: list[list[str]], decimal: str,
-             tail: list[list[str]]) -> tuple[Column, ...]:
+def _columns(header: _Header, n: int, rows: list[list[str]], decimal: str
+             ) -> tuple[Column, ...]:
     cols = []
     for i in range(n):
         raw = header.names[i]
@@ -443,14 +466,7 @@ def _columns(header: _Header, n: int, rows: list[list[str]], decimal: str,
         if not unit and header.descriptions[i]:
             described = split_unit(header.descriptions[i])[1]
             unit = described if conversion(described) is not None else ""
-        resolution = None
-        if kind == "number":
-            steps = [printed_resolution(block) for block in
-                     (values, [r[i].strip() for r in tail])]
-            known = [s for s in steps if s is not None]
-            resolution = max(known) if known else None
-        cols.append(Column(i, name, unit, raw, kind, epoch_integer, header.descriptions[i],
-                           resolution))
+        cols.append(Column(i, name, unit, raw, kind, epoch_integer, header.descriptions[i]))
     return tuple(cols)
 
 
@@ -561,10 +577,11 @@ def _find_layout(path: Path, lines: list[str], encoding: str, *, complete: bool
     rows = [f for _, f in split[first:first + keep]]
     head_chars = sum(len(ln) + 1 for ln in lines)
     tail = _tail_rows(path, head_chars, encoding, delimiter, n, decimal)
-    return Layout(path, delimiter, decimal, _columns(header, n, rows, decimal, tail),
+    return Layout(path, delimiter, decimal, _columns(header, n, rows, decimal),
                   header.has_header, data_line, pairs, meta, encoding,
                   (f"{path}: {problem}",) if problem else (),
-                  max((len(ln) for ln in lines[:data_line + 2]), default=0))
+                  max((len(ln) for ln in lines[:data_line + 2]), default=0),
+                  (tuple(tuple(r) for r in rows), tuple(tuple(r) for r in tail)))
 
 
 def locate_rows(layout: Layout, *, bad_value: tuple[int, str] | None = None,

@@ -113,17 +113,17 @@ def _parse_arrow(layout: Layout, cols: list[Column], time: Column | None) -> Bod
     except pa.ArrowInvalid as exc:
         raise_cell_error(layout, str(exc))
     body = Body({}, skipped=skipped)
-    for key in types:
-        column = table.column(key)
-        if key == time_key:
+    names, arrow = table.column_names, table.columns
+    del table
+    for k, key in enumerate(names):
+        column, arrow[k] = arrow[k], None  # each arrow column freed once converted:
+        if key == time_key:               # the peak is one column extra
             body.time_valid = ~np.asarray(pac.is_null(column), dtype=bool)
             body.time = pac.fill_null(column, "" if time.kind == "timestamp" else 0
                                       ).to_numpy(zero_copy_only=False)
         else:
             body.values[int(key[1:])] = column.to_numpy()
-        # drop each arrow column once converted: the peak is one column extra
         del column
-        table = table.drop_columns([key])
     return body
 
 

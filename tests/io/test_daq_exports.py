@@ -348,3 +348,15 @@ def test_spec_keys_fs_and_time_column(tmp_path):
     spec.write_text('recording = "r.csv"\nfs = -1\n[model]\npreset = "caliper-disc-2dof"\n')
     with pytest.raises(GroanlabError, match="fs must be > 0"):
         load_spec(spec)
+
+
+@pytest.mark.slow  # compiles and runs the engine (6 min on the loaded 2-core machine)
+def test_view_model_accepts_rounded_time_stamps(tmp_path, capsys):
+    """``view --model`` needs a uniform pad channel: the Dewesoft ms times give one."""
+    out = tmp_path / "dw.rrd"
+    code = main(["view", str(DAQ / "dewesoft_ms.csv"), "--model", "caliper-disc-2dof",
+                 "--rrd", str(out)])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    assert out.stat().st_size > 0 and "give --pad" not in captured.err
+    assert "resampled" not in captured.err
