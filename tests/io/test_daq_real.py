@@ -18,7 +18,7 @@ from daq_makers import DATA, REAL_DAQ
 import groanlab
 from groanlab.cli import main
 
-#: file -> [(name, unit as read (SI), unit in file, samples, rate in Hz)] per channel.
+#: file -> [(name, unit as read (SI), unit as written, samples, rate in Hz)] per channel.
 EXPECTED = {
     "tdms/raw1.tdms": [(f"Layer Data/{n}", "Volts", "Volts", 2000, 50e3) for n in (
         "First  Channel", "Second Chan", "Third Chan", "Fourth Chan", "Fifth Chan",
