@@ -43,6 +43,12 @@ class StickPhases:
     confidence : float
         In [0, 1]: how far the slip motion stands above the threshold
         (``1 - threshold / RMS in slip``); falls as the noise rises.
+    period_s : float or None
+        Cycle period the detector estimated and scaled its minimum durations by (s).
+    hum_hz : tuple of float
+        Mains-hum lines notched before detection (Hz).
+    lowpass_hz, resonance_hz : float or None
+        Cutoff of the detection low-pass and the sensor resonance seen (Hz).
     """
 
     intervals: np.ndarray
@@ -54,6 +60,10 @@ class StickPhases:
     noise: float = float("nan")
     threshold: float = float("nan")
     confidence: float = float("nan")
+    period_s: float | None = None
+    hum_hz: tuple[float, ...] = ()
+    lowpass_hz: float | None = None
+    resonance_hz: float | None = None
 
     @property
     def duration(self) -> float:

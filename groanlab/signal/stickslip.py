@@ -34,6 +34,7 @@ import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
 from groanlab.errors import GroanlabError
+from groanlab.signal import conditioning
 from groanlab.signal.intervals import (
     clean_runs,
     mask_from_runs,
@@ -198,8 +199,13 @@ def _candidates(rel_acc: np.ndarray, sigma: float, *, enter_sigma: float, exit_s
     bounds = _quiet_runs(rel_acc, sigma, enter_sigma=enter_sigma, exit_sigma=exit_sigma,
                          enter_n=enter_n)
     flat = [(a, b) for a, b in bounds if _is_flat(rel_acc[a:b], exit_sigma * sigma)]
-    return clean_runs(np.asarray(flat, dtype=np.int64).reshape(-1, 2), min_on=min_stick,
-                      min_off=min_slip)
+    merged = clean_runs(np.asarray(flat, dtype=np.int64).reshape(-1, 2), min_on=1,
+                        min_off=min_slip)
+    # a stick phase cut by the window's edge is shorter than the others: it counts too
+    length = merged[:, 1] - merged[:, 0]
+    at_edge = (merged[:, 0] == 0) | (merged[:, 1] == rel_acc.size)
+    keep = (length >= min_stick) | (at_edge & (length >= MIN_RUN_SAMPLES["min_stick"]))
+    return merged[keep]
 
 
 def _check_pair(pad: np.ndarray, disc: np.ndarray | None, fs: float) -> None:
@@ -219,10 +225,162 @@ def _check_pair(pad: np.ndarray, disc: np.ndarray | None, fs: float) -> None:
         raise GroanlabError(f"stick detection: pad has {pad.size} samples, disc {disc.size}")
 
 
+#: Shortest stick phase, slip and calm entry as shares of the estimated cycle period.
+CYCLE_SHARES = {"min_stick": 0.04, "min_slip": 0.03, "enter_n": 0.02}
+
+#: Fewest samples of a stick phase or slip, and of the calm entry into stick.
+MIN_RUN_SAMPLES = {"min_stick": 3, "min_slip": 3, "enter_n": 2}
+
+#: Longest default calm entry (s): in a long stick phase a longer one would wait for a
+#: stretch without a single noise sample above the enter threshold.
+LONGEST_DEFAULT_S = {"enter_n": 5e-4}
+
+#: Fewest cycles a record holds for the cycle period to be estimated.
+MIN_CYCLES_FOR_PERIOD = 3
+
+
+def cycle_period(bounds: np.ndarray, n: int, fs: float) -> float | None:
+    """Cycle period (s) of stick runs: the first peak of the autocorrelation of the stick
+    mask after it turns negative (a stick phase split by a noise spike hardly changes the
+    mask); ``None`` with fewer than :data:`MIN_CYCLES_FOR_PERIOD` runs or without a peak
+    of at least 0.3."""
+    if len(bounds) < MIN_CYCLES_FOR_PERIOD:
+        return None
+    m = mask_from_runs(bounds, n).astype(np.float64)
+    m -= m.mean()
+    spec = np.fft.rfft(m, 2 * n)
+    ac = np.fft.irfft(spec * np.conj(spec))[: n // MIN_CYCLES_FOR_PERIOD]
+    if ac.size < 8 or ac[0] <= 0:
+        return None
+    ac /= ac[0]
+    negative = np.flatnonzero(ac < 0)
+    if not negative.size:
+        return None
+    lo = int(negative[0])
+    tail = ac[lo:]
+    peaks = np.flatnonzero((tail[1:-1] >= tail[:-2]) & (tail[1:-1] > tail[2:])
+                           & (tail[1:-1] >= 0.3)) + 1
+    if not peaks.size:
+        return None
+    k = lo + int(peaks[0])
+    lo_v, mid, hi_v = ac[k - 1], ac[k], ac[k + 1]
+    curvature = lo_v - 2 * mid + hi_v
+    delta = 0.5 * (lo_v - hi_v) / curvature if curvature < 0 else 0.0
+    return (k + delta) / fs
+
+
+def run_sizes(fs: float, period: float | None, *, min_stick_s: float | None,
+              min_slip_s: float | None, enter_s: float | None) -> dict[str, int]:
+    """Minimum run lengths (samples): as given, else shares of the cycle period
+    (:data:`CYCLE_SHARES`), never below :data:`MIN_RUN_SAMPLES`."""
+    given = {"min_stick": min_stick_s, "min_slip": min_slip_s, "enter_n": enter_s}
+    sizes = {}
+    for key, seconds in given.items():
+        if seconds is None:
+            seconds = CYCLE_SHARES[key] * period if period else 0.0
+            seconds = min(seconds, LONGEST_DEFAULT_S.get(key, seconds))
+        sizes[key] = max(MIN_RUN_SAMPLES[key], round(seconds * fs))
+    return sizes
+
+
+def _half_way(mag: np.ndarray, lo: int, hi: int, level: float, *, falling: bool) -> int | None:
+    """First sample in ``[lo, hi)`` below (``falling``) or last below before rising above
+    ``level``; ``None`` if there is none."""
+    seg = mag[lo:hi] < level
+    if falling:
+        idx = np.flatnonzero(seg)
+        return lo + int(idx[0]) if idx.size else None
+    idx = np.flatnonzero(~seg)
+    if not idx.size or not seg[: idx[0]].any():
+        return None
+    return lo + int(idx[0])
+
+
+def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: float,
+                 rise: int) -> tuple[np.ndarray, np.ndarray]:
+    """Stick starts and breakaways (samples) at half the jump of ``|a|``.
+
+    A zero-phase filter spreads a jump of the acceleration (Coulomb friction at stick
+    onset and at breakaway) symmetrically about it, so the half-way crossing stays on
+    the jump. The jump's height is the largest ``|a|`` within ``rise`` samples outside
+    the stick phase; edges whose jump is below twice ``exit_level`` (a smooth onset)
+    keep the threshold start and end the stick phase where ``|a|`` last was within
+    one ``sigma``.
+    """
+    starts, ends = [], []
+    n = mag.size
+    for a, b in bounds:
+        a, b = int(a), int(b)
+        start = a
+        if a > 0:
+            lo = max(0, a - rise)
+            peak = lo + int(np.argmax(mag[lo:a + 1]))
+            jump = float(mag[peak])
+            if jump >= 2 * exit_level:
+                found = _half_way(mag, peak, a + 1, 0.5 * jump, falling=True)
+                start = found if found is not None else a
+        end = _breakaway_onset(mag, a, b, sigma)
+        if b < n:
+            hi = min(n, b + rise)
+            peak = b + int(np.argmax(mag[b:hi]))
+            jump = float(mag[peak])
+            if jump >= 2 * exit_level:
+                below = np.flatnonzero(mag[start:peak] < 0.5 * jump)
+                if below.size:
+                    end = start + int(below[-1]) + 1
+        starts.append(start)
+        ends.append(max(end, start + 1))
+    return np.asarray(starts, dtype=np.int64), np.asarray(ends, dtype=np.int64)
+
+
+#: First looks at the stick runs: each fits the hum on the runs of the one before.
+CONDITIONING_PASSES = 3
+
+
+def _conditioning(raw: np.ndarray, fs: float, white: float, *, baseline: int,
+                  enter_sigma: float,
+                  exit_sigma: float) -> tuple[conditioning.Conditioned, float | None]:
+    """Hum, resonance and detection smoothing (:mod:`~groanlab.signal.conditioning`) and
+    the cycle period, from first looks at the stick runs (shortest runs in samples).
+
+    The hum is estimated on the raw difference (a running median of a signal with hum
+    beats with it); the first look takes out a first estimate of it (:func:`~groanlab.
+    signal.conditioning.folded_hum`) and sets its bar at twice the noise; each further
+    look fits the hum on the runs found before and takes it out (and the wander of the
+    running median, anchored to zero in them), so the runs grow to the whole stick
+    phases.
+    """
+    x = raw - np.median(raw)
+    sizes = run_sizes(fs, None, min_stick_s=None, min_slip_s=None, enter_s=None)
+    cutoff = conditioning.smoothing_cutoff(fs, None)
+
+    def detrended(y):
+        return y - rolling_median(y, baseline)
+
+    look = conditioning.lowpass(detrended(x - conditioning.folded_hum(x, fs)), fs, cutoff)
+    floor = NOISE_FLOOR_SHARE * float(np.std(look))
+    sigma = max(white * conditioning.noise_gain(fs, cutoff), floor)
+    bar = 2.0 * sigma
+    period = None
+    for _ in range(CONDITIONING_PASSES):
+        found = _candidates(look, bar, enter_sigma=enter_sigma, exit_sigma=exit_sigma,
+                            **sizes)
+        period = cycle_period(found, x.size, fs) or period
+        cond = conditioning.condition(x, fs, quiet=mask_from_runs(found, x.size),
+                                      sigma=white, cycle_hz=1.0 / period if period else None)
+        look = detrended(cond.filter(x, fs))
+        anchors = _centred_runs(found, look, bar)
+        if len(anchors):  # the running median's wander, taken out where a = 0
+            look = anchor_levels(look, anchors, piece=round(ANCHOR_PIECE_S * fs))
+        bar = sigma
+    return cond, period
+
+
 def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
                  kind: str = "accel", t0: float = 0.0, baseline_s: float = 0.5,
                  enter_sigma: float = 3.0, exit_sigma: float = 5.0,
-                 enter_s: float = 5e-4, min_stick_s: float = 1e-3, min_slip_s: float = 1e-3,
+                 enter_s: float | None = None, min_stick_s: float | None = None,
+                 min_slip_s: float | None = None,
                  level_tolerance: float = 0.1) -> StickPhases:
     """Stick phases of the pad on the disc from their accelerations or velocities.
 
@@ -245,10 +403,13 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     enter_sigma, exit_sigma : float
         Hysteresis thresholds in noise sigmas: stick starts below ``enter_sigma`` and
         ends above ``exit_sigma``.
-    enter_s : float
-        Time (s) the relative acceleration must stay below the enter threshold.
-    min_stick_s, min_slip_s : float
-        Shortest stick phase and shortest slip (s) that count.
+    enter_s : float, optional
+        Time (s) the relative acceleration must stay below the enter threshold; default
+        2 % of the cycle period (:func:`cycle_period`), at least 2 samples, at most
+        0.5 ms.
+    min_stick_s, min_slip_s : float, optional
+        Shortest stick phase and shortest slip (s) that count; default 4 % and 3 % of
+        the cycle period, at least 3 samples.
     level_tolerance : float
         A stick phase whose velocity level differs from its neighbours' by more than
         this share of the slip-velocity range is steady sliding, not stick.
@@ -256,6 +417,8 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     Returns
     -------
     StickPhases
+        With ``period_s`` (the cycle estimate), ``hum_hz``, ``lowpass_hz`` and
+        ``resonance_hz`` of the conditioning (:mod:`groanlab.signal.conditioning`).
     """
     pad = np.asarray(pad, dtype=np.float64)
     disc = None if disc is None else np.asarray(disc, dtype=np.float64)
@@ -266,14 +429,20 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     if not (np.isfinite(baseline_s) and baseline_s > 0):
         raise GroanlabError(f"stick detection: baseline_s must be > 0, got {baseline_s}")
     rel_acc, raw = relative_motion(pad, disc, fs, kind=kind, baseline_s=baseline_s)
-    scale = float(np.sqrt(np.mean(rel_acc**2)))
-    if scale == 0.0:
+    if float(np.sqrt(np.mean(rel_acc**2))) == 0.0:
         raise GroanlabError("stick detection: pad and disc move identically (no relative "
                             "motion): constant or duplicated channels?")
+    white = white_noise_sigma(rel_acc)
+    baseline = max(3, round(baseline_s * fs))
+    cond, period = _conditioning(raw, fs, white, baseline=baseline, enter_sigma=enter_sigma,
+                                 exit_sigma=exit_sigma)
+    raw = cond.filter(raw, fs)
+    rel_acc = raw - rolling_median(raw, baseline)
+    scale = float(np.sqrt(np.mean(rel_acc**2)))
     floor = NOISE_FLOOR_SHARE * scale
-    sigma = max(white_noise_sigma(rel_acc), floor)
-    sizes = {"enter_n": max(1, round(enter_s * fs)), "min_stick": max(1, round(min_stick_s * fs)),
-             "min_slip": max(1, round(min_slip_s * fs))}
+    sigma = max(white * cond.noise_gain, floor)
+    sizes = run_sizes(fs, period, min_stick_s=min_stick_s, min_slip_s=min_slip_s,
+                      enter_s=enter_s)
     bounds = _candidates(rel_acc, sigma, enter_sigma=enter_sigma, exit_sigma=exit_sigma,
                          **sizes)
     # pass 2: offsets and drift taken out by the stick runs themselves (a = 0 in stick),
@@ -291,10 +460,9 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     bounds = _reject_level_outliers(bounds, levels, level_tolerance)
     threshold = exit_sigma * sigma
     mag = np.abs(rel_acc)
-    starts = bounds[:, 0].astype(np.float64)
-    ends = np.array([_breakaway_onset(mag, int(a), int(b), sigma) for a, b in bounds],
-                    dtype=np.float64)
-    mask = mask_from_runs(np.column_stack([starts, ends]).astype(np.int64), rel_acc.size)
+    rise = max(2, round(2.0 * fs / cond.lowpass_hz)) if cond.lowpass_hz else 2
+    starts, ends = refine_edges(mag, bounds, sigma, threshold, rise)
+    mask = mask_from_runs(np.column_stack([starts, ends]), rel_acc.size)
     slip = rel_acc[~mask]
     rms_slip = float(np.sqrt(np.mean(slip**2))) if slip.size else scale
     confidence = float(np.clip(1.0 - threshold / rms_slip, 0.0, 1.0)) if rms_slip else 0.0
@@ -302,7 +470,9 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
         intervals=np.column_stack([t0 + starts / fs, t0 + ends / fs]).reshape(-1, 2),
         mask=mask, fs=float(fs), t0=float(t0),
         rel_vel=anchor_levels(levels, bounds, piece=piece), rel_acc=rel_acc,
-        noise=float(sigma), threshold=float(threshold), confidence=confidence)
+        noise=float(sigma), threshold=float(threshold), confidence=confidence,
+        period_s=period, hum_hz=cond.hum_hz, lowpass_hz=cond.lowpass_hz,
+        resonance_hz=cond.resonance_hz)
 
 
 def stick_from_mask(mask: np.ndarray, fs: float, *, t0: float = 0.0,

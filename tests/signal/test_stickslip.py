@@ -125,10 +125,14 @@ def test_velocity_channels_work_too():
 
 
 def test_confidence_falls_as_the_noise_rises():
-    conf = [stick_phases(t.pad, t.disc, t.fs).confidence
-            for t in (rig_recording(noise_ratio=r) for r in (0.02, 0.05, 0.1, 0.2))]
+    truths = [rig_recording(noise_ratio=r) for r in (0.02, 0.05, 0.1, 0.2, 0.4)]
+    found = [stick_phases(t.pad, t.disc, t.fs) for t in truths]
+    conf = [f.confidence for f in found]
     assert all(a > b for a, b in itertools.pairwise(conf))
-    assert conf[-1] < 0.3
+    assert conf[-1] < 0.4
+    # the detection smoothing keeps the answers at four times the tested noise
+    assert found[3].breakaways.size == truths[3].breakaways.size
+    assert abs(found[3].stick_fraction - truths[3].stick.mean()) <= 0.005
 
 
 def test_intermittent_groan_gives_episodes():

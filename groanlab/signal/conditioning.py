@@ -1,0 +1,339 @@
+"""What a measurement chain adds to a stick-slip signal, found and taken out before detection.
+
+A rig accelerometer does not deliver the contact's acceleration: mains hum adds lines at
+50 or 60 Hz and their odd harmonics, the mounting resonance and the logger's anti-alias
+filter ring after every jump of the acceleration (breakaway, stick onset), white noise
+covers the rest. Stick detection needs quiet stick phases, so:
+
+1. hum: in stick the contact's relative acceleration is zero, so a tone at a multiple of
+   the mains frequency that the stick samples hold is hum (:func:`hum_lines` fits it
+   there; :func:`folded_hum` gives a first estimate before stick phases are known) and
+   is subtracted (:func:`remove_hum`): unlike a notch, this leaves the groan's own
+   lines alone, however close to a mains multiple;
+2. :func:`resonance_hz`: the mounting resonance shows as a bump of the spectrum above the
+   groan's harmonics; a zero-phase Gaussian smoothing below it (:func:`smoothing_cutoff`,
+   :func:`lowpass`) removes the ringing without shifting edges (the half-way point of a
+   smoothed jump stays on the jump) and without ringing of its own;
+3. the white-noise sigma measured before the low-pass scales by the filter's noise gain
+   (:func:`noise_gain`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from groanlab.signal.intervals import mask_from_runs, runs
+from groanlab.signal.spectral import welch_psd
+
+#: Mains frequencies looked for (Hz).
+MAINS_HZ = (50.0, 60.0)
+
+#: Harmonics of the mains frequency looked for (1 = the fundamental).
+HUM_HARMONICS = 7
+
+#: Relative clock error searched around each hum frequency.
+HUM_CLOCK_TOLERANCE = 1e-3
+
+#: A hum tone's fitted amplitude stands this many standard errors above zero.
+HUM_SIGMAS = 5.0
+
+#: A hum tone's amplitude is at least this many noise sigmas (weaker tones do not
+#: disturb detection).
+HUM_MIN_SIGMA = 0.3
+
+#: Length (s) of the chunks whose sums the mains-frequency search works on.
+HUM_CHUNK_S = 0.005
+
+#: Phase bins of one mains period in :func:`folded_hum`.
+FOLD_BINS = 64
+
+#: Length (s) of the blocks :func:`folded_hum` folds.
+FOLD_BLOCK_S = 0.4
+
+#: Length (s) of the blocks hum is fitted in.
+HUM_BLOCK_S = 2.0
+
+#: Fewest quiet samples a hum fit uses.
+MIN_QUIET_SAMPLES = 256
+
+#: Smoothing cutoff as a share of the sample rate when no resonance is seen (above the
+#: groan, a quarter of the anti-alias filter's band edge).
+DEFAULT_CUTOFF_SHARE = 0.1
+
+
+@dataclass(frozen=True)
+class Conditioned:
+    """What :func:`condition` found in a detection signal, and how to take it out.
+
+    Attributes
+    ----------
+    hum : ndarray
+        The fitted hum on the signal's samples (unit of the signal).
+    hum_hz : tuple of float
+        Frequencies of the hum tones (Hz).
+    lowpass_hz : float
+        Cutoff of the zero-phase detection low-pass (Hz).
+    resonance_hz : float or None
+        Sensor resonance seen in the spectrum (Hz).
+    noise_gain : float
+        RMS of white noise after the low-pass over its RMS before.
+    """
+
+    hum: np.ndarray
+    hum_hz: tuple[float, ...]
+    lowpass_hz: float
+    resonance_hz: float | None
+    noise_gain: float
+
+    def filter(self, x: np.ndarray, fs: float) -> np.ndarray:
+        """``x`` (on the same samples) without the hum, low-passed."""
+        return lowpass(np.asarray(x, dtype=np.float64) - self.hum, fs, self.lowpass_hz)
+
+
+def _tone(x: np.ndarray, t: np.ndarray, f0: float) -> tuple[float, float]:
+    """Least-squares ``(a, b)`` of ``a cos(2 pi f0 t) + b sin(2 pi f0 t)`` fitted to ``x``."""
+    c, s = np.cos(2 * np.pi * f0 * t), np.sin(2 * np.pi * f0 * t)
+    cc, cs, ss = float(np.sum(c * c)), float(np.sum(c * s)), float(np.sum(s * s))
+    xc, xs = float(np.sum(x * c)), float(np.sum(x * s))
+    det = cc * ss - cs * cs
+    if det <= 0:
+        return 0.0, 0.0
+    return (ss * xc - cs * xs) / det, (cc * xs - cs * xc) / det
+
+
+def _eroded(quiet: np.ndarray) -> np.ndarray:
+    """``quiet`` without the outer fifth (and 3 samples) of each run: off the transitions."""
+    bounds = runs(quiet)
+    margin = 3 + (bounds[:, 1] - bounds[:, 0]) // 5
+    inner = np.column_stack([bounds[:, 0] + margin, bounds[:, 1] - margin])
+    return mask_from_runs(inner[inner[:, 1] > inner[:, 0]], quiet.size)
+
+
+def _is_groan_line(f0: float, cycle_hz: float | None, width: float) -> bool:
+    """Whether ``f0`` lies within ``width`` (Hz) of a harmonic of the stick-slip."""
+    if not cycle_hz:
+        return False
+    order = max(1, round(f0 / cycle_hz))
+    return abs(order * cycle_hz - f0) <= width
+
+
+def _mains_frequency(xq: np.ndarray, t: np.ndarray, mains: float, fs: float,
+                     clock_tolerance: float, cycle_hz: float | None) -> float:
+    """Mains frequency (Hz) near ``mains`` maximising the summed power of its fundamental
+    and third harmonic in the quiet samples (a clock error scales all harmonics alike);
+    harmonics on a groan line are left out (the stick phases sample the signal at the
+    stick-slip rate, and its residues alias onto them); ``mains`` if none is left."""
+    chunk = max(1, round(HUM_CHUNK_S * fs))
+    key = np.arange(t.size) // chunk
+    t_chunk = np.bincount(key, t) / np.bincount(key)
+    span = max(float(t[-1] - t[0]), 1.0 / fs)
+    orders = [k for k in (1, 3) if k * mains <= 0.45 * fs
+              and not _is_groan_line(k * mains, cycle_hz, 2.0 / span)]
+    if not orders:
+        return mains
+    step = 0.05 / (span * HUM_HARMONICS * mains)  # a 7th harmonic within 0.05 / span Hz
+    grid = np.arange(-clock_tolerance, clock_tolerance + step, step)
+    power = np.zeros(grid.size)
+    for k in orders:
+        z = xq * np.exp(-2j * np.pi * k * mains * t)
+        sums = np.bincount(key, z.real) + 1j * np.bincount(key, z.imag)
+        phase = np.exp(-2j * np.pi * k * mains * np.outer(grid, t_chunk))
+        power += np.abs(phase @ sums) ** 2
+    return mains * (1.0 + float(grid[int(np.argmax(power))]))
+
+
+def hum_lines(x: np.ndarray, fs: float, quiet: np.ndarray, sigma: float, *,
+              cycle_hz: float | None = None,
+              clock_tolerance: float = HUM_CLOCK_TOLERANCE) -> tuple[tuple, ...]:
+    """Mains-hum tones of ``x``, fitted on its quiet (stick) samples only.
+
+    In stick the contact's relative acceleration is zero, so whatever periodic signal
+    the stick samples hold at a multiple of the mains frequency is hum; fitting there
+    leaves the groan's own harmonics untouched, however close to a mains multiple. A
+    tone counts when its amplitude stands :data:`HUM_SIGMAS` standard errors above zero
+    and above :data:`HUM_MIN_SIGMA` noise sigmas, and the two halves of the quiet
+    samples agree on it (a stationary tone, not leakage of the motion).
+
+    Parameters
+    ----------
+    x : ndarray
+        Samples (offset removed).
+    fs : float
+        Sample rate (Hz).
+    quiet : ndarray of bool
+        Samples in stick (or otherwise free of the contact's motion).
+    sigma : float
+        Noise sigma of ``x`` (same unit).
+    cycle_hz : float, optional
+        Stick-slip frequency: mains multiples on one of its harmonics do not set the
+        mains frequency.
+    clock_tolerance : float
+        Relative clock error searched around each nominal frequency.
+
+    Returns
+    -------
+    tuple of (f_hz, a, b)
+        Tones ``a cos(2 pi f t) + b sin(2 pi f t)`` (``t`` from the first sample).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    idx = np.flatnonzero(_eroded(np.asarray(quiet, dtype=bool)))
+    if idx.size < MIN_QUIET_SAMPLES:
+        return ()
+    t = idx / fs
+    xq = x[idx] - np.mean(x[idx])
+    error = sigma * np.sqrt(2.0 / idx.size)  # standard error of a fitted amplitude
+    half = idx.size // 2
+    found = []
+    for mains in MAINS_HZ:
+        f_mains = _mains_frequency(xq, t, mains, fs, clock_tolerance, cycle_hz)
+        for k in range(1, HUM_HARMONICS + 1):
+            f0 = k * f_mains
+            if f0 > 0.45 * fs:
+                break
+            a, b = _tone(xq, t, f0)
+            amp = np.hypot(a, b)
+            if amp < max(HUM_SIGMAS * error, HUM_MIN_SIGMA * sigma):
+                continue
+            a1, b1 = _tone(xq[:half], t[:half], f0)
+            a2, b2 = _tone(xq[half:], t[half:], f0)
+            if np.hypot(a1 - a2, b1 - b2) > 0.5 * amp:
+                continue
+            if all(abs(f0 - g[0]) > 1.0 for g in found):
+                found.append((float(f0), a, b))
+    return tuple(found)
+
+
+def remove_hum(x: np.ndarray, fs: float, quiet: np.ndarray, sigma: float, *,
+               cycle_hz: float | None = None) -> tuple[np.ndarray, tuple[float, ...]]:
+    """``x`` minus its hum, fitted by :func:`hum_lines` in blocks of :data:`HUM_BLOCK_S`
+    (mains frequency and phase wander over minutes); also the frequencies removed (Hz,
+    those of the first block that had them)."""
+    x = np.asarray(x, dtype=np.float64)
+    out = x.copy()
+    block = max(MIN_QUIET_SAMPLES, round(HUM_BLOCK_S * fs))
+    found: list[float] = []
+    for lo in range(0, x.size, block):
+        hi = min(x.size, lo + block)
+        if hi - lo < block // 2 and lo > 0:  # a short tail joins the previous block
+            continue
+        if x.size - hi < block // 2:
+            hi = x.size
+        lines = hum_lines(x[lo:hi], fs, quiet[lo:hi], sigma, cycle_hz=cycle_hz)
+        t = np.arange(hi - lo) / fs
+        for f0, a, b in lines:
+            out[lo:hi] -= a * np.cos(2 * np.pi * f0 * t) + b * np.sin(2 * np.pi * f0 * t)
+            if all(abs(f0 - g) > 1.0 for g in found):
+                found.append(round(f0, 3))
+        if hi == x.size:
+            break
+    return out, tuple(sorted(found))
+
+
+def folded_hum(x: np.ndarray, fs: float) -> np.ndarray:
+    """A first estimate of the hum: ``x`` folded at each mains period, the median of each
+    phase bin over the periods of a block of :data:`FOLD_BLOCK_S` (short enough for a
+    clock error of 0.1 % to shift the phase by 2 % of a period at most).
+
+    The stick-slip is not locked to the mains, so across periods its contributions to a
+    phase bin scatter while the hum stays; the median keeps the hum (and the stick
+    phases' zero) as long as the pad sticks in most periods' bin, and is a start for
+    :func:`remove_hum` otherwise.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    hum = np.zeros_like(x)
+    block = max(MIN_QUIET_SAMPLES, round(FOLD_BLOCK_S * fs))
+    for mains in MAINS_HZ:
+        if fs < 8 * mains:
+            continue
+        rest = x - hum
+        for lo in range(0, x.size, block):
+            hi = x.size if x.size - lo < 2 * block else lo + block
+            t = np.arange(hi - lo) / fs
+            cycles = (t * mains % 1.0) * FOLD_BINS
+            phase = np.floor(cycles).astype(np.int64)
+            order = np.argsort(phase, kind="stable")
+            seg = rest[lo:hi][order]
+            edges = np.searchsorted(phase[order], np.arange(FOLD_BINS + 1))
+            medians = np.array([np.median(seg[edges[k]:edges[k + 1]])
+                                if edges[k + 1] > edges[k] else 0.0
+                                for k in range(FOLD_BINS)])
+            profile = np.interp(cycles - 0.5, np.arange(FOLD_BINS), medians,
+                                period=FOLD_BINS)  # linear between bin centres
+            hum[lo:hi] += profile - np.median(medians)
+            if hi == x.size:
+                break
+    return hum
+
+
+def resonance_hz(x: np.ndarray, fs: float, *, f_min: float) -> float | None:
+    """The sensor's mounting resonance: the highest local maximum of the smoothed PSD
+    above ``f_min`` (Hz) standing 6 dB over the PSD at 0.6 times its frequency and over
+    the PSD near fs/2; ``None`` if there is none."""
+    nperseg = int(min(x.size, 2 ** int(np.ceil(np.log2(max(fs / 50.0, 64))))))
+    f, S = welch_psd(np.asarray(x, dtype=np.float64) - np.median(x), fs, nperseg=nperseg)
+    band = np.flatnonzero((f >= f_min) & (f <= 0.45 * fs))
+    if band.size < 5:
+        return None
+    k = int(band[np.argmax(S[band])])
+    if k == band[0] or k == band[-1]:
+        return None
+    below = float(np.interp(0.6 * f[k], f, S))
+    edge = float(np.median(S[f >= 0.45 * fs])) if np.any(f >= 0.45 * fs) else 0.0
+    if S[k] >= 4.0 * below and S[k] >= 4.0 * edge:
+        return float(f[k])
+    return None
+
+
+def smoothing_cutoff(fs: float, resonance: float | None) -> float:
+    """Cutoff (Hz, -3 dB) of the detection smoothing: a quarter of the resonance, at most
+    :data:`DEFAULT_CUTOFF_SHARE` of the sample rate (48 dB down at four times it)."""
+    cutoff = DEFAULT_CUTOFF_SHARE * fs
+    return min(cutoff, 0.25 * resonance) if resonance else cutoff
+
+
+def lowpass(x: np.ndarray, fs: float, cutoff: float) -> np.ndarray:
+    """Zero-phase Gaussian smoothing, -3 dB at ``cutoff`` (Hz).
+
+    A Gaussian's step response rises monotonically (no overshoot, no ringing), so the
+    stick phases next to a jump stay quiet, and its half-way point stays on the jump.
+    """
+    width = np.sqrt(np.log(2.0) / 2.0) / (np.pi * cutoff) * fs  # kernel sigma (samples)
+    return ndimage.gaussian_filter1d(np.asarray(x, dtype=np.float64), width, mode="nearest")
+
+
+def noise_gain(fs: float, cutoff: float) -> float:
+    """RMS of white noise after :func:`lowpass` over its RMS before."""
+    n = max(256, 16 * round(fs / cutoff))
+    impulse = np.zeros(2 * n + 1)
+    impulse[n] = 1.0
+    return float(np.sqrt(np.sum(lowpass(impulse, fs, cutoff) ** 2)))
+
+
+def condition(x: np.ndarray, fs: float, *, quiet: np.ndarray, sigma: float,
+              cycle_hz: float | None = None) -> Conditioned:
+    """Hum fitted on the quiet samples, sensor resonance and detection cutoff.
+
+    Parameters
+    ----------
+    x : ndarray
+        Detection signal (e.g. relative acceleration, offsets removed).
+    fs : float
+        Sample rate (Hz).
+    quiet : ndarray of bool
+        Samples believed in stick (a first look).
+    sigma : float
+        White-noise sigma of ``x``.
+    cycle_hz : float, optional
+        Stick-slip frequency if known: a resonance is looked for above 10 times it
+        (and above 1 kHz).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    clean, hum_hz = remove_hum(x, fs, quiet, sigma, cycle_hz=cycle_hz)
+    f_min = max(1000.0, 10.0 * (cycle_hz or 0.0))
+    res = resonance_hz(clean, fs, f_min=f_min) if f_min < 0.4 * fs else None
+    cutoff = smoothing_cutoff(fs, res)
+    return Conditioned(hum=x - clean, hum_hz=hum_hz, lowpass_hz=cutoff, resonance_hz=res,
+                       noise_gain=noise_gain(fs, cutoff))
