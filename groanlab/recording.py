@@ -38,6 +38,7 @@ ROLES: tuple[str, ...] = (
     "brake_pressure",
     "wheel_speed",
     "stick",
+    "microphone",
 )
 
 #: Relative tolerance on sample spacing below which a time base counts as uniform.

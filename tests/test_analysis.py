@@ -20,10 +20,12 @@ from groanlab.analysis import OPTIONS, Analysis, analyze
 from groanlab.errors import GroanlabError, ParameterError
 from groanlab.jsonable import to_jsonable
 from groanlab.recording import Recording, Signal
+from groanlab.signal.spectral import welch_psd
 
 KEYS = ("stick_slip_frequency_hz", "stick_fraction", "n_stick_phases", "mean_stick_s",
-        "mean_slip_s", "dominant_frequency_hz", "r200", "spectral_centroid_hz", "episodes",
-        "channels", "settings", "warnings")
+        "mean_slip_s", "groan", "groan_confidence", "groan_band_hz", "groan_frequency_hz",
+        "burst_rate_hz", "level_rms_m_s2", "level_rms_g", "stick_fraction_reason", "r200",
+        "spectral_centroid_hz", "episodes", "channels", "settings", "warnings")
 
 
 def _rec(truth, *, pad=None, disc=None, unit="m/s^2", **meta) -> Recording:
@@ -51,8 +53,14 @@ def test_features_of_a_rig_recording(truth):
     json.dumps(to_jsonable(data), allow_nan=False)
     assert data["stick_fraction"] == pytest.approx(truth.stick.mean(), abs=0.02)
     assert data["stick_slip_frequency_hz"] == pytest.approx(_rate(truth.breakaways), rel=0.01)
-    # the pad displacement's dominant line is the stick-slip fundamental
-    assert data["dominant_frequency_hz"] == pytest.approx(_rate(truth.breakaways), rel=0.01)
+    assert data["groan"] is True and data["groan_confidence"] > 0.9
+    assert data["stick_fraction_reason"] is None and data["burst_rate_hz"] is None
+    # the groan frequency is the peak of the exact pad acceleration's spectrum
+    f, S = welch_psd(truth.rel_acc, truth.fs)
+    band = (f >= 10) & (f <= 1000)
+    f_true = f[band][np.argmax(S[band])]
+    assert abs(data["groan_frequency_hz"] - f_true) <= f[1] - f[0]
+    assert data["level_rms_g"] == pytest.approx(data["level_rms_m_s2"] / 9.80665)
     assert 0.99 < data["r200"] <= 1.0  # a 15 Hz groan: almost all power below 200 Hz
     assert data["channels"] == {"pad_accel": "a_pad", "disc_accel": "a_disc"}
     assert data["settings"]["stick_method"] == "pad-disc relative acceleration"
@@ -188,6 +196,8 @@ def test_analyze_returns_bounded_numbers_or_a_clear_error(pad, fs):
         except GroanlabError:
             return
     fraction = result["stick_fraction"]
-    assert np.isnan(fraction) or 0.0 <= fraction <= 1.0
-    assert result["stick_slip_frequency_hz"] >= 0
+    assert (fraction is None) == (not result["groan"])
+    assert fraction is None or 0.0 <= fraction <= 1.0
+    assert (result["stick_slip_frequency_hz"] or 0.0) >= 0
+    assert 0.0 <= result["groan_confidence"] <= 1.0
     json.dumps(to_jsonable(result.to_dict()), allow_nan=False)

@@ -8,9 +8,13 @@ calls the pure functions of :mod:`groanlab.signal`:
 - stick phases from the pad and disc channels (:func:`~groanlab.signal.stickslip.stick_phases`),
   else from a ``stick`` flag, a ``rel_vel`` channel or the drops of a friction force;
 - slip events of a friction-force channel (:func:`~groanlab.signal.slipevents.force_events`);
+- whether it is stick-slip at all (:mod:`groanlab.analysis.groan`,
+  :mod:`groanlab.signal.evidence`): ``groan``, ``groan_confidence``; without it no
+  stick phase, no episode and ``stick_fraction`` null with a reason;
+- the PSD of the pad acceleration: groan frequency and level in the groan band,
+  harmonics of the stick-slip frequency and the subharmonic of period doubling;
 - the PSD of the pad displacement (pad acceleration integrated twice with drift
-  control, or ``pad_disp``), its dominant frequency, r200, spectral centroid,
-  harmonics and the subharmonic of period doubling;
+  control, or ``pad_disp``): r200 and spectral centroid (Seemann-Hetzler);
 - groan episodes (:func:`~groanlab.signal.slipevents.groan_episodes`).
 
 Problems with a channel are errors (NaN-filled, constant, too short) or entries of
@@ -26,10 +30,11 @@ from typing import Any
 
 import numpy as np
 
+from groanlab.analysis import groan as verdicts
 from groanlab.analysis.inputs import Inputs, pick_inputs
-from groanlab.errors import DataQualityWarning, ParameterError
+from groanlab.errors import DataQualityWarning, GroanlabError, ParameterError
 from groanlab.recording import Recording, Signal
-from groanlab.signal import filters, phases, slipevents, spectral, stickslip
+from groanlab.signal import filters, groan, phases, slipevents, spectral, stickslip
 
 #: Default high-pass cutoff (Hz) of the integration drift control; stick detection
 #: removes offsets with a running median over ``1 / highpass_hz`` seconds.
@@ -40,9 +45,9 @@ OPTIONS: dict[str, Any] = {
     "order": 4,                 # Butterworth order of every high-pass
     "enter_sigma": 3.0,         # stick starts below this many noise sigmas
     "exit_sigma": 5.0,          # ... and ends (breakaway) above this many
-    "enter_s": 5e-4,            # s below the enter threshold to start a stick phase
-    "min_stick_s": 1e-3,        # shortest stick phase (s)
-    "min_slip_s": 1e-3,         # shortest slip (s)
+    "enter_s": None,            # s below the enter threshold (default from the cycle)
+    "min_stick_s": None,        # shortest stick phase (s; default from the cycle)
+    "min_slip_s": None,         # shortest slip (s; default from the cycle)
     "level_tolerance": 0.1,     # share of the slip-velocity range (steady sliding test)
     "rel_vel_threshold": None,  # m/s, stick when |rel_vel| below (rel_vel route)
     "despike_s": 0.01,          # running median of the force route (s)
@@ -54,6 +59,7 @@ OPTIONS: dict[str, Any] = {
     "prominence_db": 10.0,      # a spectral line stands this far above its floor
     "max_gap_s": None,          # breakaways further apart start a new episode (s)
     "min_cycles": 3,            # fewest breakaways in an episode
+    "groan_band_hz": groan.GROAN_BAND_HZ,  # band of groan frequency and level (Hz)
 }
 
 
@@ -64,10 +70,13 @@ class Analysis:
     Attributes
     ----------
     features : dict
-        Scalars: ``stick_slip_frequency_hz``, ``stick_fraction``, ``n_stick_phases``,
-        ``mean_stick_s``, ``mean_slip_s``, ``stick_confidence``, ``dominant_frequency_hz``,
-        ``r200``, ``spectral_centroid_hz``, and with a force channel ``n_force_events``,
-        ``mean_force_period_s``, ``mean_force_drop``.
+        ``groan``, ``groan_confidence``, ``groan_band_hz``, ``groan_frequency_hz``,
+        ``level_rms_m_s2``, ``level_rms_g``, ``burst_rate_hz``,
+        ``stick_slip_frequency_hz``, ``stick_fraction`` (null without stick-slip, then
+        ``stick_fraction_reason`` says why), ``n_stick_phases``, ``mean_stick_s``,
+        ``mean_slip_s``, ``stick_confidence``, ``r200``, ``spectral_centroid_hz``,
+        ``period_doubling``; with a microphone ``spl_db``, ``spl_dba``; with a force
+        channel ``n_force_events``, ``mean_force_period_s``, ``mean_force_drop``.
     stick : StickPhases or None
         The stick phases (intervals in s, mask, noise, threshold, confidence).
     force_events : ForceEvents or None
@@ -133,6 +142,14 @@ def _options(given: Mapping[str, Any]) -> dict[str, Any]:
         raise ParameterError(f"analyze: unknown option(s) {', '.join(unknown)} "
                              f"(known: {', '.join(OPTIONS)})")
     merged = {**OPTIONS, **given}
+    try:
+        merged["groan_band_hz"] = groan.check_band(merged["groan_band_hz"])
+    except GroanlabError as exc:
+        raise ParameterError(f"analyze: option groan_band_hz: {exc}") from None
+    for name in ("enter_s", "min_stick_s", "min_slip_s"):
+        value = merged[name]
+        if value is not None and not (np.isfinite(value) and value > 0):
+            raise ParameterError(f"analyze: option {name} must be a number > 0, got {value}")
     for name, default in OPTIONS.items():
         value = merged[name]
         if isinstance(default, int) and not isinstance(default, bool):
@@ -202,33 +219,57 @@ def _spectrum(inp: Inputs, opt: Mapping[str, Any], highpass_hz: float,
     return psds, source
 
 
-def _features(stick, events, psd, opt, highpass_hz) -> tuple[dict, dict]:
+def _acceleration_psd(inp: Inputs, psds: dict) -> tuple[np.ndarray, np.ndarray] | None:
+    """The pad-acceleration PSD (m²/s⁴/Hz): measured, or from a velocity times (2 pi f)²."""
+    if inp.pad is None:
+        return None
+    measured = psds.get(inp.pad.role) if inp.pad.role else None
+    f, S = measured if measured is not None else spectral.welch_psd(
+        inp.pad.values, inp.pad.fs, nperseg=None)
+    return (f, S) if inp.pad_kind == "accel" else (f, S * (2 * np.pi * f) ** 2)
+
+
+def _spectral_features(feats: dict, psds: dict, accel_psd, fundamental: float, opt,
+                       highpass_hz: float, hum: tuple) -> dict:
+    """Groan frequency and level (pad acceleration), r200 and centroid (pad displacement,
+    Seemann-Hetzler), harmonics of ``fundamental`` (pad acceleration, else displacement)."""
+    band = opt["groan_band_hz"]
     nan = float("nan")
-    feats: dict[str, Any] = {
-        "stick_slip_frequency_hz": nan, "stick_fraction": nan, "n_stick_phases": 0,
-        "mean_stick_s": nan, "mean_slip_s": nan, "stick_confidence": nan,
-        "dominant_frequency_hz": nan, "r200": nan, "spectral_centroid_hz": nan}
-    if stick is not None:
-        feats.update(stick_slip_frequency_hz=stick.stick_slip_frequency_hz,
-                     stick_fraction=stick.stick_fraction, n_stick_phases=stick.n_stick_phases,
-                     mean_stick_s=stick.mean_stick_s, mean_slip_s=stick.mean_slip_s,
-                     stick_confidence=stick.confidence)
-    if events is not None:
-        feats.update(n_force_events=events.n_events, mean_force_period_s=events.mean_period_s,
-                     mean_force_drop=events.mean_drop)
+    feats.update(groan_frequency_hz=nan, level_rms_m_s2=nan, level_rms_g=nan)
+    if accel_psd is not None:
+        feats.update(verdicts.acceleration_features(*accel_psd, band, exclude=hum))
     harmonics: dict[str, Any] = {}
-    if psd is not None:
-        f, S = psd
-        f_min = max(float(f[1]), highpass_hz)
-        if f_min < f[-1]:
-            dom = spectral.dominant_frequency(f, S, f_min=f_min)
-            harmonics = spectral.harmonic_peaks(f, S, f0=dom, n_harmonics=opt["n_harmonics"],
-                                                prominence_db=opt["prominence_db"])
-            feats["dominant_frequency_hz"] = dom
-        feats["r200"] = spectral.band_power_ratio(f, S, f_band=opt["band_hz"])
-        feats["spectral_centroid_hz"] = spectral.spectral_centroid(f, S)
-        feats["period_doubling"] = bool(harmonics.get("period_doubling", False))
-    return feats, harmonics
+    disp = psds.get("pad_disp")
+    if disp is not None:
+        feats["r200"] = spectral.band_power_ratio(*disp, f_band=opt["band_hz"])
+        feats["spectral_centroid_hz"] = spectral.spectral_centroid(*disp)
+    line_psd = accel_psd if accel_psd is not None else disp
+    f0 = fundamental if np.isfinite(fundamental) else feats["groan_frequency_hz"]
+    if line_psd is not None and np.isfinite(f0) and f0 > 0:
+        harmonics = spectral.harmonic_peaks(*line_psd, f0=f0, n_harmonics=opt["n_harmonics"],
+                                            prominence_db=opt["prominence_db"])
+    feats["period_doubling"] = bool(harmonics.get("period_doubling", False))
+    return harmonics
+
+
+def _stick_features(feats: dict, found: verdicts.Verdict, breakaways, episodes) -> None:
+    """Stick-slip features of the verdict: null (and a reason) without stick-slip."""
+    stick = found.stick
+    nan = float("nan")
+    feats.update(groan=found.groan, groan_confidence=found.confidence,
+                 stick_slip_frequency_hz=None, stick_fraction=None,
+                 stick_fraction_reason=found.reason, n_stick_phases=0, mean_stick_s=nan,
+                 mean_slip_s=nan, stick_confidence=nan, burst_rate_hz=None)
+    if stick is None or not found.groan:
+        return
+    if breakaways is None:
+        breakaways = stick.breakaways
+    feats.update(
+        stick_slip_frequency_hz=verdicts.stick_slip_rate(episodes,
+                                                         stick.stick_slip_frequency_hz),
+        stick_fraction=stick.stick_fraction, n_stick_phases=stick.n_stick_phases,
+        mean_stick_s=stick.mean_stick_s, mean_slip_s=stick.mean_slip_s,
+        stick_confidence=stick.confidence, burst_rate_hz=groan.burst_rate(breakaways))
 
 
 def analyze(rec: Recording, *, pad: str | None = None, disc: str | None = None,
@@ -275,29 +316,79 @@ def analyze(rec: Recording, *, pad: str | None = None, disc: str | None = None,
             stick, method = events.stick_phases(), "friction-force drops"
     if stick is None:
         notes.append("no pad, rel_vel, stick or friction-force channel: no stick phases")
-    elif stick.n_stick_phases == 0:
-        notes.append(f"no stick phase found ({method}): sliding throughout, or the "
-                     "threshold is above the motion")
-    psds, spectrum_source = _spectrum(inp, opt, highpass_hz, notes)
-    feats, harmonics = _features(stick, events, psds.get("pad_disp"), opt, highpass_hz)
+    found = verdicts.verdict(stick, method, events=events)
+    breakaways = events.peaks if method == "friction-force drops" else None
     episodes: tuple[slipevents.Episode, ...] = ()
-    if stick is not None:
+    if found.groan:
         rms_of = inp.pad_filtered(highpass_hz, opt["order"]) if method.startswith("pad") else (
             None if inp.force is None else inp.force.values - np.median(inp.force.values))
-        breakaways = events.peaks if method == "friction-force drops" else None
         episodes = tuple(slipevents.groan_episodes(
-            stick, breakaways=breakaways, values=rms_of, max_gap_s=opt["max_gap_s"],
+            found.stick, breakaways=breakaways, values=rms_of, max_gap_s=opt["max_gap_s"],
             min_cycles=opt["min_cycles"]))
-    rel_vel_sig, stick_sig = _signals(inp, stick, method)
+    psds, spectrum_source = _spectrum(inp, opt, highpass_hz, notes)
+    feats: dict[str, Any] = {"groan_band_hz": list(opt["groan_band_hz"]),
+                             "r200": float("nan"), "spectral_centroid_hz": float("nan")}
+    _stick_features(feats, found, breakaways, episodes)
+    if events is not None:
+        feats.update(n_force_events=events.n_events, mean_force_period_s=events.mean_period_s,
+                     mean_force_drop=events.mean_drop)
+    accel_psd = _acceleration_psd(inp, psds)
+    fundamental = feats["stick_slip_frequency_hz"] or float("nan")
+    harmonics = _spectral_features(feats, psds, accel_psd, fundamental, opt, highpass_hz,
+                                   stick.hum_hz if stick is not None else ())
+    if inp.microphone is not None:
+        _sound(feats, inp.microphone, psds, notes)
+    _notes(notes, feats, stick, found, accel_psd, inp)
+    rel_vel_sig, stick_sig = _signals(inp, found.stick, method)
     for note in notes[len(rec.meta.get("warnings", [])):]:
         warnings.warn(note, DataQualityWarning, stacklevel=2)
     settings = {"highpass_hz": highpass_hz, "t_from": t_from, "t_to": t_to,
-                "stick_method": method, "spectrum": spectrum_source, "fs": inp.fs, **opt}
+                "stick_method": method, "spectrum": spectrum_source, "fs": inp.fs, **opt,
+                "groan_threshold": verdicts.GROAN_THRESHOLD, "groan_evidence": found.evidence}
+    settings["groan_band_hz"] = list(opt["groan_band_hz"])
+    if accel_psd is not None:
+        settings["spectral_resolution_hz"] = float(accel_psd[0][1] - accel_psd[0][0])
     if stick is not None:
-        settings.update(stick_noise=stick.noise, stick_threshold=stick.threshold)
-    return Analysis(features=feats, stick=stick, force_events=events, harmonics=harmonics,
-                    episodes=episodes, psds=psds, rel_vel=rel_vel_sig, stick_signal=stick_sig,
-                    channels=inp.channels, settings=settings, warnings=tuple(notes))
+        settings.update(stick_noise=stick.noise, stick_threshold=stick.threshold,
+                        stick_period_s=stick.period_s, hum_hz=list(stick.hum_hz),
+                        detection_lowpass_hz=stick.lowpass_hz,
+                        sensor_resonance_hz=stick.resonance_hz)
+    return Analysis(features=feats, stick=found.stick, force_events=events,
+                    harmonics=harmonics, episodes=episodes, psds=psds, rel_vel=rel_vel_sig,
+                    stick_signal=stick_sig, channels=inp.channels, settings=settings,
+                    warnings=tuple(notes))
+
+
+def _sound(feats: dict, mic: Signal, psds: dict, notes: list[str]) -> None:
+    """``spl_db``/``spl_dba`` of a microphone channel in Pa (a note otherwise)."""
+    if mic.unit != "Pa":
+        notes.append(f"microphone channel {mic.name!r} is in {mic.unit!r}, not Pa: no sound "
+                     "pressure level")
+        return
+    psds["microphone"] = spectral.welch_psd(mic.values - np.mean(mic.values), mic.fs)
+    feats.update(verdicts.sound_features(*psds["microphone"]))
+
+
+#: Pad vibration this many stick-detection noise sigmas (band RMS) counts as strong.
+STRONG_VIBRATION_SIGMAS = 10.0
+
+
+def _notes(notes: list[str], feats: dict, stick, found, accel_psd, inp: Inputs) -> None:
+    """Warnings on the verdict and on the resolution of the frequencies reported."""
+    if accel_psd is not None:
+        df = float(accel_psd[0][1] - accel_psd[0][0])
+        notes.extend(verdicts.resolution_notes(feats, df=df, duration=inp.pad.duration))
+    if stick is None or found.groan:
+        return
+    level = feats.get("level_rms_m_s2")
+    if (np.isfinite(stick.noise) and stick.noise > 0 and level is not None
+            and np.isfinite(level) and level >= STRONG_VIBRATION_SIGMAS * stick.noise):
+        notes.append(f"vibration is strong ({level:.3g} m/s² RMS in the groan band, "
+                     f"{level / stick.noise:.0f} times the detection noise) but no stick-slip "
+                     f"was found ({found.reason}): sliding, or stick phases the detector "
+                     "cannot resolve")
+    else:
+        notes.append(f"no stick-slip found: {found.reason}")
 
 
 def _signals(inp: Inputs, stick, method: str) -> tuple[Signal | None, Signal | None]:

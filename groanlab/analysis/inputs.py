@@ -2,7 +2,8 @@
 
 :func:`pick_inputs` turns a Recording into :class:`Inputs`: uniformly sampled Signals in
 SI for the pad and disc (accelerations or velocities, on the same samples), and, when
-present, the pad displacement, friction force, relative velocity and stick flag. Bad
+present, the pad displacement, friction force, relative velocity, stick flag and a
+microphone (sound pressure, Pa). Bad
 channels raise :class:`~groanlab.errors.GroanlabError` naming the channel (NaN-filled,
 constant pad or force, too short) or add a line to ``notes`` (some NaN samples, which
 are interpolated; clipping; resampling; a constant disc, which is then left out).
@@ -41,6 +42,7 @@ class Inputs:
     force: Signal | None = None
     rel_vel: Signal | None = None
     stick_flag: Signal | None = None
+    microphone: Signal | None = None
     channels: dict[str, str] = field(default_factory=dict)
 
     @property
@@ -120,7 +122,8 @@ def pick_inputs(rec: Recording, *, pad: str | None = None, disc: str | None = No
              "force": _find(rec, force, ("friction_force",)),
              "pad_disp": _find(rec, None, ("pad_disp",)),
              "rel_vel": _find(rec, None, ("rel_vel",)),
-             "stick": _find(rec, None, ("stick",))}
+             "stick": _find(rec, None, ("stick",)),
+             "microphone": _find(rec, None, ("microphone",))}
     pad_sig = found["pad"]
     pad_kind = None if pad_sig is None else _kind(pad_sig, "pad")
     disc_roles = ("disc_accel", "disc_vel") if pad_kind != "vel" else ("disc_vel", "disc_accel")
@@ -144,11 +147,13 @@ def pick_inputs(rec: Recording, *, pad: str | None = None, disc: str | None = No
     kind = pad_kind or "accel"
     used = {f"pad_{kind}": pad_sig, f"disc_{kind}": disc_sig,
             "friction_force": checked["force"], "pad_disp": checked["pad_disp"],
-            "rel_vel": checked["rel_vel"], "stick": checked["stick"]}
+            "rel_vel": checked["rel_vel"], "stick": checked["stick"],
+            "microphone": checked["microphone"]}
     channels = {role: sig.name for role, sig in used.items() if sig is not None}
     if not channels:
         raise GroanlabError(f"{where}: no channel to analyse (no pad, disc, rel_vel, stick or "
                             "friction-force channel by role; name them with --pad/--force)")
     return Inputs(pad=pad_sig, pad_kind=pad_kind if pad_sig is not None else None,
                   disc=disc_sig, pad_disp=checked["pad_disp"], force=checked["force"],
-                  rel_vel=checked["rel_vel"], stick_flag=checked["stick"], channels=channels)
+                  rel_vel=checked["rel_vel"], stick_flag=checked["stick"],
+                  microphone=checked["microphone"], channels=channels)

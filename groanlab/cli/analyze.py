@@ -3,8 +3,8 @@
 ::
 
     groanlab analyze rig.mcap [--pad CH] [--disc CH] [--force CH] [--channels MAP.toml]
-                     [--from S] [--to S] [--highpass HZ] [--set NAME=VALUE ...]
-                     [--rrd FILE] [--json] [--strict]
+                     [--from S] [--to S] [--highpass HZ] [--groan-band LO:HI]
+                     [--set NAME=VALUE ...] [--rrd FILE] [--json] [--strict]
 
 Channels are taken by role when not named. ``--channels`` reads a channel mapping with
 calibration (the ``[channels]`` table of a validation spec: role -> channel name or
@@ -45,6 +45,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--highpass", metavar="HZ", default=None,
                    help="high-pass cutoff of the integration drift control (Hz, default 2); "
                         "stick detection removes offsets over 1/HZ seconds")
+    p.add_argument("--groan-band", metavar="LO:HI", default=None,
+                   help="band of the groan frequency and level (Hz, default 10:1000)")
     add_set_args(p)
     p.add_argument("--rrd", metavar="FILE",
                    help="also write the recording and its analysis to a Rerun .rrd file")
@@ -64,13 +66,29 @@ def human_summary(data: Mapping[str, Any]) -> str:
         f"{safe_text(data['recording'])}",
         f"  channels              {chans}",
         f"  stick detection       {safe_text(data['settings']['stick_method'])}",
-        f"  stick-slip frequency  {fmt(data['stick_slip_frequency_hz'], 'Hz')}",
-        f"  stick fraction        {fmt(data['stick_fraction'])}",
-        f"  stick phases          {data['n_stick_phases']} (mean stick "
-        f"{fmt(data['mean_stick_s'], 's')}, mean slip {fmt(data['mean_slip_s'], 's')}, "
-        f"confidence {fmt(data['stick_confidence'], digits=2)})",
-        f"  dominant frequency    {fmt(data['dominant_frequency_hz'], 'Hz')}"
+        f"  groan                 {'yes' if data['groan'] else 'no'} (confidence "
+        f"{fmt(data['groan_confidence'], digits=2)})",
+        f"  groan frequency       {fmt(data['groan_frequency_hz'], 'Hz')} (pad acceleration "
+        f"peak in {fmt(data['groan_band_hz'][0])}..{fmt(data['groan_band_hz'][1], 'Hz')})"
         + ("  (period doubling: line at f/2)" if data.get("period_doubling") else ""),
+        f"  level                 {fmt(data['level_rms_m_s2'], 'm/s^2')} RMS "
+        f"({fmt(data['level_rms_g'], 'g')})",
+    ]
+    if "spl_db" in data:
+        lines.append(f"  sound pressure level  {fmt(data['spl_db'], 'dB')} "
+                     f"({fmt(data['spl_dba'], 'dB(A)')})")
+    if data["groan"]:
+        lines += [
+            f"  stick-slip frequency  {fmt(data['stick_slip_frequency_hz'], 'Hz')}",
+            f"  stick fraction        {fmt(data['stick_fraction'])}",
+            f"  stick phases          {data['n_stick_phases']} (mean stick "
+            f"{fmt(data['mean_stick_s'], 's')}, mean slip {fmt(data['mean_slip_s'], 's')}, "
+            f"confidence {fmt(data['stick_confidence'], digits=2)})"]
+        if data["burst_rate_hz"] is not None:
+            lines.append(f"  bursts                {fmt(data['burst_rate_hz'], 'Hz')}")
+    else:
+        lines.append(f"  stick fraction        - ({safe_text(data['stick_fraction_reason'])})")
+    lines += [
         f"  r200                  {fmt(data['r200'])}",
         f"  spectral centroid     {fmt(data['spectral_centroid_hz'], 'Hz')}",
     ]
@@ -86,6 +104,16 @@ def human_summary(data: Mapping[str, Any]) -> str:
     if data.get("rrd"):
         lines.append(f"  wrote {safe_text(data['rrd'])}")
     return "\n".join(lines)
+
+
+def parse_band(text: str) -> tuple[float, float]:
+    """``LO:HI`` (Hz) of ``--groan-band``."""
+    from groanlab.errors import GroanlabError
+
+    lo, sep, hi = str(text).partition(":")
+    if not sep:
+        raise GroanlabError(f"--groan-band {text!r}: expected LO:HI in Hz, e.g. 10:1000")
+    return parse_value(lo, "--groan-band LO"), parse_value(hi, "--groan-band HI")
 
 
 def load_mapping(path: str) -> dict[str, Any]:
@@ -115,6 +143,8 @@ def run(args: argparse.Namespace) -> int:
     highpass_hz = (DEFAULT_HIGHPASS_HZ if args.highpass is None
                    else parse_value(args.highpass, "--highpass"))
     options = parse_sets(args.params)
+    if args.groan_band is not None:
+        options["groan_band_hz"] = parse_band(args.groan_band)
     mapping = load_mapping(args.channels) if args.channels else None
     rec = read(args.recording, channels=mapping, strict=args.strict)
     result = analyze(rec, pad=args.pad, disc=args.disc, force=args.force, t_from=args.t_from,

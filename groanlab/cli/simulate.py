@@ -78,7 +78,11 @@ def human(d: Mapping[str, Any]) -> str:
         f"  stick-slip frequency   {fmt(d['stick_slip_frequency_hz'], 'Hz')}",
         f"  stick fraction         {fmt(d['stick_fraction'])}",
         f"  stick phases           {d['n_stick_phases']}",
-        f"  dominant frequency     {fmt(d['dominant_frequency_hz'], 'Hz')} (rel_vel)",
+        f"  groan                  {'yes' if d['groan'] else 'no'}"
+        + ("" if d["groan"] else f" ({d['stick_fraction_reason']})"),
+        f"  groan frequency        {fmt(d['groan_frequency_hz'], 'Hz')} (pad acceleration)",
+        f"  level                  {fmt(d['level_rms_m_s2'], 'm/s^2')} RMS "
+        f"({fmt(d['level_rms_g'], 'g')})",
         f"  integrator             {d['method']}, {d['steps']} steps "
         f"({d['rodas_steps']} Rodas5P), rtol {d['rtol']:g}",
         f"  written                {d['output'] or '-'}",

@@ -7,8 +7,8 @@
                    [--workers N] [-o plot.png] [--json]
 
 Columns: stick-slip frequency (Hz), stick fraction, mean stick duration (s), amplitude
-(half peak-to-peak of pad_disp), dominant frequency (Hz), as in the student project's
-parameter studies.
+(half peak-to-peak of pad_disp), groan frequency (pad-acceleration peak, Hz), as in
+the student project's parameter studies.
 """
 
 from __future__ import annotations
@@ -48,11 +48,11 @@ def human_summary(data: Mapping[str, Any]) -> str:
     lines = [f"{data['model']}: study over {data['param']} "
              f"({data['duration']} s per value, transient {data['transient']} s)",
              f"  {data['param']:>10}  {'f_ss (Hz)':>10}  {'stick':>7}  {'stick (s)':>10}  "
-             f"{'amplitude':>10}  {'f_dom (Hz)':>10}"]
+             f"{'amplitude':>10}  {'f_groan (Hz)':>13}"]
     for p in data["points"]:
         lines.append(f"  {fmt(p['value']):>10}  {fmt(p['stick_slip_frequency_hz']):>10}  "
                      f"{fmt(p['stick_fraction'], digits=3):>7}  {fmt(p['mean_stick_s']):>10}  "
-                     f"{fmt(p['amplitude']):>10}  {fmt(p['dominant_frequency_hz']):>10}"
+                     f"{fmt(p['amplitude']):>10}  {fmt(p['groan_frequency_hz']):>10}"
                      + _row_note(p))
     return "\n".join(lines)
 

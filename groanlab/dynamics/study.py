@@ -3,8 +3,8 @@
 For each value the model is simulated (:func:`groanlab.simulate`) past a transient and
 the engine's features of contact 0 are tabulated: stick-slip frequency (stick onsets per
 second), stick fraction, mean stick duration, amplitude (half the peak-to-peak of the
-``pad_disp`` channel, or of the first sensor), dominant frequency of ``rel_vel``, and
-whether stick-slip happens at all. Values run in parallel
+``pad_disp`` channel, or of the first sensor), groan frequency (peak of the
+pad-acceleration spectrum), and whether stick-slip happens at all. Values run in parallel
 (:func:`groanlab.parallel.parallel_map`).
 """
 
@@ -29,7 +29,7 @@ COLUMNS: dict[str, str] = {
     "stick_fraction": "1",
     "mean_stick_s": "s",
     "amplitude": "SI of the amplitude channel",
-    "dominant_frequency_hz": "Hz",
+    "groan_frequency_hz": "Hz",
 }
 
 
@@ -48,13 +48,14 @@ def _one_value(job: tuple, *, duration: float, transient: float, fs: float | Non
     x = channel.values[math.ceil(transient * channel.fs):]
     frequency = features["stick_slip_frequency_hz"]
     fraction = features["stick_fraction"]
+    fraction = math.nan if fraction is None else fraction  # no stick-slip
     stick_slip = features["n_stick_phases"] >= 2
     return {"stick_slip_frequency_hz": frequency,
             "stick_fraction": fraction,
             "mean_stick_s": fraction / frequency if stick_slip and frequency > 0 else math.nan,
             "amplitude": 0.5 * float(np.ptp(x)) if x.size else math.nan,
             "amplitude_channel": channel.name, "amplitude_unit": channel.unit,
-            "dominant_frequency_hz": features["dominant_frequency_hz"],
+            "groan_frequency_hz": features["groan_frequency_hz"],
             "stick_slip": bool(stick_slip)}
 
 

@@ -15,6 +15,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from groanlab.analysis.groan import acceleration_features
 from groanlab.engine.arrays import model_arrays
 from groanlab.engine.kernel import (
     F_FIRST_ONSET,
@@ -42,6 +43,7 @@ from groanlab.errors import GroanlabError, ParameterError
 from groanlab.models.lumped import Model
 from groanlab.recording import Recording, Signal
 from groanlab.signal import spectral
+from groanlab.signal.groan import GROAN_BAND_HZ
 
 #: Default tolerances of the integrator (relative; absolute in SI state units).
 RTOL, ATOL = 1e-8, 1e-12
@@ -178,7 +180,7 @@ def trajectory(model: Model, *, duration: float, fs: float, x0: Any = None,
 
     The same integration as :func:`simulate` (same steps, same states), without what a
     :class:`Recording` adds per sample (accelerations, forces, sensor channels) or per
-    run (features, the dominant frequency): for loops over many runs (fits, sweeps)
+    run (features, the groan frequency): for loops over many runs (fits, sweeps)
     and comparisons with ``scipy.integrate.solve_ivp``, whose ``sol.y`` it matches.
 
     Parameters
@@ -295,8 +297,8 @@ def simulate(model: Model, *, duration: float, fs: float, x0: Any = None,
     signals = _channels(model, run.out_y, run.out_a, run.out_r, run.out_s, float(fs),
                         METHODS[run.method][1])
     info = features_from_vector(feat)
-    rel = next((s for s in signals if s.role == "rel_vel"), None)
-    info["dominant_frequency_hz"] = dominant_frequency(rel, transient) if rel else float("nan")
+    pad = next((s for s in signals if s.role == "pad_accel"), None)
+    info.update(groan_features(info, pad, transient))
     simulation = {
         "features": info,
         "transitions": {"t": ev[:n_ev, 0].copy(), "contact": ev[:n_ev, 1].astype(int),
@@ -311,13 +313,33 @@ def simulate(model: Model, *, duration: float, fs: float, x0: Any = None,
     return Recording(signals, meta)
 
 
-def dominant_frequency(sig: Signal, transient: float) -> float:
-    """Frequency (Hz) of the highest Welch PSD peak of ``sig`` after ``transient`` s."""
-    x = sig.values[math.ceil(transient * sig.fs):]
-    if x.size < 16 or not np.any(x != x[0]):
-        return float("nan")
-    f, S = spectral.welch_psd(x, sig.fs, nperseg=min(x.size, max(256, x.size // 4)))
-    return spectral.dominant_frequency(f, S)
+def groan_features(info: dict[str, Any], pad: Signal | None,
+                   transient: float) -> dict[str, Any]:
+    """The groan keys of :func:`groanlab.analysis.analyze`, with the same meaning.
+
+    ``groan`` is the switch model's own answer (at least three stick onsets after the
+    transient, the pad neither always nor never sticking; ``groan_confidence`` 1 or 0);
+    without stick-slip ``stick_fraction`` is null and ``stick_fraction_reason`` says why.
+    ``groan_frequency_hz``, ``level_rms_m_s2`` and ``level_rms_g`` come from the pad
+    acceleration sensor after the transient (NaN for a model without one), in the
+    default groan band.
+    """
+    fraction = info["stick_fraction"]
+    groan = bool(info["n_stick_phases"] >= 3 and 0.0 < fraction < 1.0)
+    out: dict[str, Any] = {"groan": groan, "groan_confidence": float(groan),
+                           "groan_band_hz": list(GROAN_BAND_HZ), "stick_fraction_reason": None}
+    if not groan:
+        out.update(stick_fraction=None, stick_fraction_reason=(
+            "slides throughout" if fraction == 0 else "sticks throughout" if fraction >= 1
+            else f"{info['n_stick_phases']} stick onset(s): too few for stick-slip"))
+    nan = float("nan")
+    out.update(groan_frequency_hz=nan, level_rms_m_s2=nan, level_rms_g=nan)
+    if pad is not None:
+        x = pad.values[math.ceil(transient * pad.fs):]
+        if x.size >= spectral.MIN_PSD_SAMPLES and np.any(x != x[0]):
+            f, S = spectral.welch_psd(x - np.mean(x), pad.fs)
+            out.update(acceleration_features(f, S, GROAN_BAND_HZ))
+    return out
 
 
 def _channels(model: Model, Y, Acc, Rf, St, fs: float, method: str) -> list[Signal]:

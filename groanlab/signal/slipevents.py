@@ -51,6 +51,8 @@ class ForceEvents:
         Smallest drop that counts (unit of the channel).
     fs, t0, n : float, float, int
         Sample rate (Hz), time of the first sample (s), number of samples.
+    smooth : ndarray or None
+        The despiked force the events were found in (unit of the channel).
     """
 
     peaks: np.ndarray
@@ -61,6 +63,7 @@ class ForceEvents:
     fs: float
     t0: float
     n: int
+    smooth: np.ndarray | None = None
 
     @property
     def duration(self) -> float:
@@ -163,7 +166,8 @@ def force_events(force: np.ndarray, fs: float, *, t0: float = 0.0, despike_s: fl
     return ForceEvents(peaks=t0 + np.asarray(peaks, dtype=np.float64) / fs,
                        troughs=t0 + np.asarray(troughs, dtype=np.float64) / fs,
                        drops=np.asarray(drops, dtype=np.float64), noise=float(noise),
-                       threshold=float(threshold), fs=float(fs), t0=float(t0), n=x.size)
+                       threshold=float(threshold), fs=float(fs), t0=float(t0), n=x.size,
+                       smooth=smooth)
 
 
 def _forward_min(x: np.ndarray, lag: int) -> np.ndarray:

@@ -130,7 +130,7 @@ def _refine_peak(f: np.ndarray, S: np.ndarray, k: int) -> tuple[float, float]:
         lo, mid, hi = np.log(S[k - 1:k + 2])
         curvature = lo - 2 * mid + hi
         if curvature < 0:
-            delta = 0.5 * (lo - hi) / curvature
+            delta = float(np.clip(0.5 * (lo - hi) / curvature, -0.5, 0.5))
             return float(f[k] + delta * df), float(np.exp(mid - 0.25 * (lo - hi) * delta))
     return float(f[k]), float(S[k])
 
@@ -272,7 +272,9 @@ def harmonic_peaks(f: np.ndarray, S: np.ndarray, *, f0: float | None = None,
     -------
     dict
         ``fundamental_hz``; ``harmonics``: list of ``{"order", "frequency_hz", "psd",
-        "prominence_db", "present"}``; ``subharmonic``: the same for f0/2 (``order``
+        "prominence_db", "present"}``, each line within half a fundamental of its order's
+        multiple (so positive and increasing; none when the fundamental spans fewer than
+        three bins); ``subharmonic``: the same for f0/2 (``order``
         0.5); ``period_doubling``: whether the f0/2 line is present.
     """
     f, S = _check_psd(f, S)
@@ -282,13 +284,21 @@ def harmonic_peaks(f: np.ndarray, S: np.ndarray, *, f0: float | None = None,
         return {"fundamental_hz": float("nan"), "harmonics": [], "subharmonic": None,
                 "period_doubling": False}
 
+    df = float(f[1] - f[0])
+
     def line(order: float) -> dict:
-        peak = peak_at(f, S, order * f0)
+        # 3 % around the multiple, within a third of the spacing of the orders
+        half = min(0.03 * order * f0, f0 / 3)
+        peak = peak_at(f, S, order * f0, search_fraction=half / (order * f0))
         present = bool(np.isfinite(peak["prominence_db"])
                        and peak["prominence_db"] >= prominence_db)
         return {"order": order, **peak, "present": present}
 
+    if f0 < 3 * df:  # orders closer than three bins are not resolved
+        return {"fundamental_hz": float(f0), "harmonics": [], "subharmonic": None,
+                "period_doubling": False}
     harmonics = [line(k) for k in range(2, n_harmonics + 2) if k * f0 * 1.03 < f[-1]]
-    sub = line(0.5) if 0.5 * f0 > 3 * (f[1] - f[0]) else None
+    harmonics = [h for h in harmonics if abs(h["frequency_hz"] - h["order"] * f0) <= f0 / 2]
+    sub = line(0.5) if 0.5 * f0 > 3 * df else None
     return {"fundamental_hz": float(f0), "harmonics": harmonics, "subharmonic": sub,
             "period_doubling": bool(sub is not None and sub["present"])}

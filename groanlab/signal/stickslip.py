@@ -328,8 +328,11 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
                 below = np.flatnonzero(mag[start:peak] < 0.5 * jump)
                 if below.size:
                     end = start + int(below[-1]) + 1
-        starts.append(start)
-        ends.append(max(end, start + 1))
+        if starts and start < ends[-1]:  # never back into the phase before
+            start = ends[-1]
+        if end > start:
+            starts.append(start)
+            ends.append(end)
     return np.asarray(starts, dtype=np.int64), np.asarray(ends, dtype=np.int64)
 
 
@@ -497,8 +500,8 @@ def stick_from_mask(mask: np.ndarray, fs: float, *, t0: float = 0.0,
 
 
 def stick_from_rel_vel(rel_vel: np.ndarray, fs: float, *, t0: float = 0.0,
-                       threshold: float | None = None, min_stick_s: float = 1e-3,
-                       min_slip_s: float = 1e-3) -> StickPhases:
+                       threshold: float | None = None, min_stick_s: float | None = None,
+                       min_slip_s: float | None = None) -> StickPhases:
     """Stick phases where a relative (sliding) velocity is below ``threshold``.
 
     The criterion of DESIGN.md "Contracts" for smooth friction laws.
@@ -514,16 +517,19 @@ def stick_from_rel_vel(rel_vel: np.ndarray, fs: float, *, t0: float = 0.0,
     threshold : float, optional
         Stick when ``|rel_vel| < threshold`` (m/s); default 1 % of the 99th percentile
         of ``|rel_vel|``.
-    min_stick_s, min_slip_s : float
-        Shortest stick phase and slip (s) that count.
+    min_stick_s, min_slip_s : float, optional
+        Shortest stick phase and slip (s) that count; default 4 % and 3 % of the cycle
+        period of the runs below the threshold, at least 3 samples.
     """
     v = np.asarray(rel_vel, dtype=np.float64)
     if v.ndim != 1 or not np.all(np.isfinite(v)):
         raise GroanlabError("stick detection: rel_vel must be 1-D and finite")
     if threshold is None:
         threshold = 0.01 * float(np.percentile(np.abs(v), 99))
-    bounds = clean_runs(runs(np.abs(v) < threshold), min_on=max(1, round(min_stick_s * fs)),
-                        min_off=max(1, round(min_slip_s * fs)))
+    below = runs(np.abs(v) < threshold)
+    sizes = run_sizes(fs, cycle_period(below, v.size, fs), min_stick_s=min_stick_s,
+                      min_slip_s=min_slip_s, enter_s=None)
+    bounds = clean_runs(below, min_on=sizes["min_stick"], min_off=sizes["min_slip"])
     mask = mask_from_runs(bounds, v.size)
     slip = np.abs(v[~mask])
     rms_slip = float(np.sqrt(np.mean(slip**2))) if slip.size else 0.0

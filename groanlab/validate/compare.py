@@ -112,7 +112,7 @@ def psd_band(spec: ValidationSpec, measured: Observation) -> tuple[float, float]
         return setting.band_hz
     f0 = measured.features.get("stick_slip_frequency_hz") or 0.0
     if not (math.isfinite(f0) and f0 > 0):
-        f0 = measured.features.get("dominant_frequency_hz") or measured.fs / 20
+        f0 = measured.features.get("groan_frequency_hz") or measured.fs / 20
     low, nyquist = measured.highpass_hz, measured.fs / 2
     high = min(nyquist, PSD_BAND_HARMONICS * f0)
     return low, high if high > low else min(nyquist, PSD_BAND_HARMONICS * low)
@@ -129,7 +129,7 @@ def metric_values(meas: Observation, sim: Observation, *,
     nan = math.nan
     out: dict[str, tuple[float, float, float]] = {}
     rel = {"stick_slip_frequency_error": "stick_slip_frequency_hz",
-           "dominant_frequency_error": "dominant_frequency_hz",
+           "groan_frequency_error": "groan_frequency_hz",
            "mean_stick_error": "mean_stick_s", "mean_slip_error": "mean_slip_s",
            "spectral_centroid_error": "spectral_centroid_hz"}
     for name, key in rel.items():

@@ -67,8 +67,9 @@ class MetricDef:
 METRICS: dict[str, MetricDef] = {
     "stick_slip_frequency_error": MetricDef(
         "relative error of the stick-slip frequency (breakaways per second)", "1", 0.05),
-    "dominant_frequency_error": MetricDef(
-        "relative error of the dominant PSD frequency", "1", 0.05),
+    "groan_frequency_error": MetricDef(
+        "relative error of the groan frequency (pad-acceleration PSD peak in the groan band)",
+        "1", 0.05),
     "stick_fraction_difference": MetricDef(
         "model minus measured fraction of time in stick", "1", 0.05),
     "mean_stick_error": MetricDef("relative error of the mean stick duration", "1", 0.15),

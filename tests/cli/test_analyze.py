@@ -17,7 +17,7 @@ from groanlab.cli import main
 from groanlab.recording import Recording, Signal
 
 KEYS = ("stick_slip_frequency_hz", "stick_fraction", "n_stick_phases", "mean_stick_s",
-        "mean_slip_s", "dominant_frequency_hz", "r200", "spectral_centroid_hz", "episodes",
+        "mean_slip_s", "groan_frequency_hz", "groan", "r200", "spectral_centroid_hz", "episodes",
         "channels", "settings", "warnings")
 
 

@@ -31,7 +31,8 @@ def _json(capsys, argv):
 def test_every_preset_runs_with_its_defaults(capsys, name):
     d = _json(capsys, ["simulate", name, "--json", "--fs", "500"])
     assert d["model"] == name and d["params"] == gl.preset(name).params
-    for key in ("stick_slip_frequency_hz", "stick_fraction", "dominant_frequency_hz"):
+    for key in ("stick_slip_frequency_hz", "stick_fraction", "groan_frequency_hz",
+                "level_rms_m_s2", "groan"):
         assert d[key] is not None and d[key] > 0
     duration, _ = PRESETS[name].run
     assert d["duration_s"] == duration and d["transient_s"] == duration / 4

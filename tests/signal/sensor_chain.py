@@ -67,3 +67,66 @@ def stick_slip(*, f_ss: float, stick_fraction: float, duration: float, fs: float
         mu_s=(mu_s * (1 - spread), mu_s * (1 + spread)), v_b=v_b, t_first=0.5 * period,
         seed=seed)
     return chain(acc, fs, seed=seed + 1, **chain_kw), stick, breaks * (1 + clock_error)
+
+
+def _recorded(x: np.ndarray, fs: float, seed: int, hum_rms: float, **chain_kw):
+    """``x`` through :func:`chain` with hum of an absolute RMS (m/s²)."""
+    rms = float(np.sqrt(np.mean(x**2))) or 1.0
+    return chain(x, fs, seed=seed, hum=hum_rms / rms, **chain_kw)
+
+
+def road_vibration(*, fs: float, duration: float, band=(5.0, 60.0), rms: float = 5.0,
+                   seed: int = 0, hum_rms: float = 0.5, **chain_kw) -> np.ndarray:
+    """Band-limited Gaussian vibration (a car body on a road), recorded."""
+    rng = np.random.default_rng(seed)
+    sos = sps.butter(4, band, btype="bandpass", fs=fs, output="sos")
+    x = sps.sosfilt(sos, rng.standard_normal(round(duration * fs)))
+    return _recorded(x * rms / np.std(x), fs, seed + 1, hum_rms, **chain_kw)
+
+
+def sine_sweep(*, fs: float, duration: float, f_lo: float = 10.0, f_hi: float = 500.0,
+               amplitude: float = 5.0, seed: int = 0, hum_rms: float = 0.5,
+               **chain_kw) -> np.ndarray:
+    """A logarithmic sine sweep (a shaker), recorded."""
+    t = np.arange(round(duration * fs)) / fs
+    x = amplitude * sps.chirp(t, f_lo, duration, f_hi, method="logarithmic")
+    return _recorded(x, fs, seed, hum_rms, **chain_kw)
+
+
+def impacts(*, fs: float, duration: float, rate: float = 6.0, f_ring: float = 180.0,
+            tau: float = 0.01, amplitude: float = 20.0, seed: int = 0,
+            hum_rms: float = 0.5, **chain_kw) -> np.ndarray:
+    """Decaying ringing after impacts at about ``rate`` per second, recorded."""
+    rng = np.random.default_rng(seed)
+    n = round(duration * fs)
+    x = np.zeros(n)
+    t_hit = 0.05
+    while t_hit < duration:
+        k = round(t_hit * fs)
+        tt = np.arange(n - k) / fs
+        x[k:] += amplitude * rng.uniform(0.5, 1.0) * np.exp(-tt / tau) * np.sin(
+            2 * np.pi * f_ring * tt)
+        t_hit += rng.uniform(0.6, 1.4) / rate
+    return _recorded(x, fs, seed + 1, hum_rms, **chain_kw)
+
+
+def sliding(*, fs: float, duration: float, f_vib: float = 80.0, amplitude: float = 3.0,
+            seed: int = 0, hum_rms: float = 0.5, **chain_kw) -> np.ndarray:
+    """Steady sliding: a friction-excited vibration of wandering amplitude, recorded."""
+    rng = np.random.default_rng(seed)
+    n = round(duration * fs)
+    t = np.arange(n) / fs
+    sos = sps.butter(2, 2.0, fs=fs, output="sos")
+    wander = 1.0 + 0.3 * sps.sosfilt(sos, rng.standard_normal(n)) / 0.05
+    x = amplitude * wander * np.sin(2 * np.pi * f_vib * t + rng.uniform(0, 6))
+    return _recorded(x, fs, seed + 1, hum_rms, **chain_kw)
+
+
+def quiet(*, fs: float, duration: float, hum_rms: float = 0.5, seed: int = 0,
+          noise_rms: float = 0.05) -> np.ndarray:
+    """Hum and noise only (no motion), recorded."""
+    rng = np.random.default_rng(seed)
+    n = round(duration * fs)
+    t = np.arange(n) / fs
+    hum = hum_rms * np.sqrt(2) * (np.sin(2 * np.pi * 50 * t) + 0.5 * np.sin(2 * np.pi * 150 * t))
+    return hum + rng.normal(0, noise_rms, n)

@@ -53,7 +53,7 @@ def test_k1_halved_fails_on_frequency_and_amplitude(outcomes):
     result = outcomes["k1_halved"].result
     assert result["verdict"] == "fail"
     failed = set(result["failed"])
-    assert {"stick_slip_frequency_error", "dominant_frequency_error", "mean_stick_error",
+    assert {"stick_slip_frequency_error", "groan_frequency_error", "mean_stick_error",
             "mean_slip_error", "rms_ratio_pad_accel", "psd_log_spectral_distance",
             "limit_cycle_distance", "nrmse_aligned"} <= failed
     assert "r200_difference" not in failed  # all energy below 200 Hz either way

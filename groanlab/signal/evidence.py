@@ -1,0 +1,166 @@
+"""Is it stick-slip? The evidence a set of stick phases carries, and its probability.
+
+A detector finds quiet runs in any vibration: between the bursts of road noise, at the
+turning points of a sine sweep, between impacts. Stick-slip has a signature of its own,
+measured here on the stick phases found:
+
+- every slip starts and ends at zero relative velocity and slides one way: the
+  relative velocity over a slip keeps one sign (``unidirectional``: ``|∫v| / ∫|v|``,
+  median over the slips, 1 for stick-slip, about 0.5 for an oscillation) and the same
+  sign from slip to slip (``direction``: ``|mean sign|``);
+- it repeats: inside a burst the breakaway intervals vary little (``interval_cv``,
+  coefficient of variation of the intervals shorter than
+  :data:`~groanlab.signal.groan.BURST_GAP` medians), and there are enough of them
+  (``n_cycles``);
+- the slips stand well above the noise (``contrast``: the detector's confidence,
+  ``1 - threshold / RMS in slip``), and the pad neither sticks never nor always.
+
+:func:`groan_probability` turns these into one number in [0, 1]: the product of one
+logistic factor per criterion, each centred on the physical boundary above (so a
+recording that fails one criterion clearly is not stick-slip, whatever the others say).
+For a friction force alone (:func:`force_probability`) the signature is the sawtooth:
+slow loading, sudden drop (a friction damper's force rises and falls alike, both at
+the reversals of its motion).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from groanlab.signal.groan import BURST_GAP
+from groanlab.signal.phases import StickPhases
+
+#: Logistic factors: criterion -> (centre, width); the factor is
+#: ``1 / (1 + exp(-(value - centre) / width))`` (a negative width for "at most").
+FACTORS = {
+    "n_cycles": (5.5, 1.0),
+    "unidirectional": (0.8, 0.03),
+    "direction": (0.8, 0.04),
+    "interval_cv": (0.35, -0.04),
+    "contrast": (0.25, 0.05),
+    "stick_fraction_low": (0.03, 0.008),
+    "stick_fraction_high": (0.985, -0.004),
+}
+
+#: Force route: criterion -> (centre, width), as :data:`FACTORS`. Every drop already
+#: exceeds ``threshold_sigma`` noise sigmas, and stick-slip of a soft drive is irregular
+#: (Colas et al. 2019), so neither a high contrast nor regular intervals are asked for.
+FORCE_FACTORS = {
+    "n_cycles": (5.5, 1.0),
+    "asymmetry": (0.5, 0.08),  # log10 of rise time over fall time: 3x
+    "contrast": (0.05, 0.015),
+}
+
+
+@dataclass(frozen=True)
+class Evidence:
+    """What speaks for stick-slip in a set of stick phases (see the module docstring)."""
+
+    n_cycles: int
+    unidirectional: float
+    direction: float
+    interval_cv: float
+    contrast: float
+    stick_fraction: float
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict of the criteria."""
+        return asdict(self)
+
+
+def _logistic(value: float, centre: float, width: float) -> float:
+    if not np.isfinite(value):
+        return 0.0
+    return float(1.0 / (1.0 + np.exp(-(value - centre) / width)))
+
+
+def within_burst_cv(breakaways: np.ndarray) -> float:
+    """Coefficient of variation of the breakaway intervals inside bursts (NaN below 3)."""
+    gaps = np.diff(np.asarray(breakaways, dtype=np.float64))
+    if gaps.size < 3:
+        return float("nan")
+    inner = gaps[gaps <= BURST_GAP * float(np.median(gaps))]
+    return float(np.std(inner) / np.mean(inner)) if inner.size >= 3 else float("nan")
+
+
+def slip_lobes(stick: StickPhases) -> tuple[float, float]:
+    """``(unidirectional, direction)`` of the relative velocity over the slips."""
+    if stick.rel_vel is None or len(stick.intervals) < 2:
+        return float("nan"), float("nan")
+    idx = np.round((stick.intervals - stick.t0) * stick.fs).astype(np.int64)
+    shares, signs = [], []
+    for end, start in zip(idx[:-1, 1], idx[1:, 0], strict=True):
+        v = stick.rel_vel[end:start]
+        total = float(np.sum(np.abs(v)))
+        if v.size >= 2 and total > 0:
+            shares.append(abs(float(np.sum(v))) / total)
+            signs.append(np.sign(np.sum(v)))
+    if not shares:
+        return float("nan"), float("nan")
+    return float(np.median(shares)), float(abs(np.mean(signs)))
+
+
+def evidence(stick: StickPhases) -> Evidence:
+    """The criteria of stick-slip measured on ``stick`` (a pad/disc detection)."""
+    unidirectional, direction = slip_lobes(stick)
+    return Evidence(n_cycles=int(stick.breakaways.size), unidirectional=unidirectional,
+                    direction=direction, interval_cv=within_burst_cv(stick.breakaways),
+                    contrast=float(stick.confidence), stick_fraction=stick.stick_fraction)
+
+
+def groan_probability(ev: Evidence) -> float:
+    """Probability (0..1) that the stick phases behind ``ev`` are stick-slip."""
+    values = {"n_cycles": ev.n_cycles, "unidirectional": ev.unidirectional,
+              "direction": ev.direction, "interval_cv": ev.interval_cv,
+              "contrast": ev.contrast, "stick_fraction_low": ev.stick_fraction,
+              "stick_fraction_high": ev.stick_fraction}
+    p = 1.0
+    for name, (centre, width) in FACTORS.items():
+        p *= _logistic(float(values[name]), centre, width)
+    return float(p)
+
+
+def _crossing(x: np.ndarray, level: float, rising: bool) -> int:
+    """First index where ``x`` crosses ``level`` (up if ``rising``), else its length."""
+    hit = np.flatnonzero(x >= level) if rising else np.flatnonzero(x <= level)
+    return int(hit[0]) if hit.size else x.size
+
+
+def force_evidence(force: np.ndarray, fs: float, t0: float, peaks: np.ndarray,
+                   troughs: np.ndarray, confidence: float) -> dict:
+    """The sawtooth criteria of force drops at ``peaks`` .. ``troughs`` (s): ``n_cycles``,
+    ``asymmetry`` (median 10-90 % rise time of the loading over the median 90-10 % fall
+    time of the drop) and ``contrast``."""
+    x = np.asarray(force, dtype=np.float64)
+    p = np.round((np.asarray(peaks) - t0) * fs).astype(np.int64)
+    q = np.round((np.asarray(troughs) - t0) * fs).astype(np.int64)
+    rises, falls = [], []
+    for i in range(1, p.size):
+        lo, hi = float(x[q[i - 1]]), float(x[p[i]])
+        span = hi - lo
+        if span <= 0 or q[i] <= p[i] or p[i] <= q[i - 1]:
+            continue
+        up = x[q[i - 1]:p[i] + 1]
+        rises.append(_crossing(up, lo + 0.9 * span, True) - _crossing(up, lo + 0.1 * span, True))
+        down = x[p[i]:q[i] + 1]
+        bottom = float(x[q[i]])
+        drop = hi - bottom
+        falls.append(_crossing(down, bottom + 0.1 * drop, False)
+                     - _crossing(down, bottom + 0.9 * drop, False))
+    asymmetry = float("nan")
+    if rises and falls:
+        asymmetry = float(max(np.median(rises), 0.5) / max(np.median(falls), 0.5))
+    return {"n_cycles": int(p.size), "asymmetry": asymmetry, "contrast": float(confidence)}
+
+
+def force_probability(ev: dict) -> float:
+    """Probability (0..1) that force drops with the criteria ``ev`` are stick-slip: enough
+    cycles, each loading much slower than the drop that ends it (a sawtooth)."""
+    values = {**ev, "asymmetry": np.log10(ev["asymmetry"]) if ev["asymmetry"] > 0
+              else float("nan")}
+    p = 1.0
+    for name, (centre, width) in FORCE_FACTORS.items():
+        p *= _logistic(float(values[name]), centre, width)
+    return float(p)
