@@ -41,6 +41,7 @@ ROLES: tuple[str, ...] = (
     "microphone",
     "temperature",
     "stick",
+    "microphone",
 )
 
 #: ``"Pad accel X [m/s^2]"``, ``"t (ms)"``: a channel name followed by its unit.
