@@ -1,4 +1,10 @@
-"""Validation speed: a batch on the local pool vs one after the other, and the alignment.
+"""Validation speed: a fit's cost evaluation, a batch on the pool, and the alignment.
+
+0. One cost evaluation of ``groanlab fit`` (simulate the model's sensors, condition,
+   analyse, score the chosen metrics) on a 6 s recording at 25.6 kHz through a
+   measurement chain (caliper-disc-2dof), against a whole ``validate_model`` of the same
+   recording (which reads, conditions and analyses the measured side too, and scores
+   every segment); and where the evaluation's time goes.
 
 1. ``validate_batch`` of 8 rig-like recordings (caliper-disc-2dof, 4 s at 4 kHz) on the
    local process pool against the same validations in a plain loop in this process.
@@ -20,15 +26,46 @@ import numpy as np
 from _util import report, timed
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "validate"))
-from validate_rig import rig_recording, spec_text
+from test_chain import EXPORT_SPEC, export_recording
+from validate_rig import STRUCTURE, rig_recording, spec_text
 
 from groanlab.parallel import usable_cpus
+from groanlab.validate import calibrate
 from groanlab.validate.batch import validate_batch
-from groanlab.validate.compare import validate_model
+from groanlab.validate.compare import analyse, metric_values, validate_model
 from groanlab.validate.metrics import best_lag
 from groanlab.validate.spec import load_spec
 
+FS_EXPORT, DURATION_S = 25_600.0, 6.0  # the export of test_chain, 6 s long
+
 N_RECORDINGS = 8
+
+
+def _export(folder: Path) -> Path:
+    export_recording(folder / "export.csv", seed=0, duration=DURATION_S)
+    params = ", ".join(f"{k} = {v!r}" for k, v in STRUCTURE.items())
+    (folder / "spec.toml").write_text(EXPORT_SPEC.format(params=params), encoding="utf-8")
+    return folder / "spec.toml"
+
+
+def bench_fit_cost() -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = load_spec(_export(Path(tmp)))
+        fit_params = calibrate.parse_fit(["k1=5000:20000", "delta_mu=0.05:0.5"])
+        problem, starts, _ = calibrate._problem(spec, fit_params, spec.recording_paths()[0])
+        theta = np.array([starts["k1"], starts["delta_mu"]])
+        calibrate.residuals(theta, problem)  # compile once
+        ours_s, r = timed(lambda: calibrate.residuals(theta, problem), repeat=3)
+        base_s, _ = timed(lambda: validate_model(spec), repeat=1)
+        report(f"fit cost evaluation, {DURATION_S:g} s at {FS_EXPORT / 1000:g} kHz "
+               f"(cost {float(r @ r):.3g})", ours_s, base_s, baseline="validate_model")
+        sim_s, sim_rec = timed(lambda: calibrate._simulated(theta, problem), repeat=3)
+        ana_s, sim = timed(lambda: analyse(sim_rec, spec), repeat=3)
+        met_s, _ = timed(lambda: metric_values(problem.measured, sim, band=problem.band,
+                                               conditioning=problem.how.conditioning),
+                         repeat=3)
+        print(f"  of which: simulate + condition {sim_s:.3f} s, analyse {ana_s:.3f} s, "
+              f"metrics {met_s:.3f} s")
 
 
 def bench_batch() -> None:
@@ -78,5 +115,8 @@ def bench_alignment() -> None:
 
 if __name__ == "__main__":
     warnings.simplefilter("ignore")
+    bench_fit_cost()
+    if "--fit-cost" in sys.argv:
+        sys.exit(0)
     bench_alignment()
     bench_batch()

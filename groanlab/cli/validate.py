@@ -1,4 +1,7 @@
-"""``groanlab validate``: does the model reproduce the recording? Exit 0 pass, 1 fail.
+"""``groanlab validate``: does the model reproduce the recording? Exit 0 pass, else 1.
+
+Exit 1 covers a failed and an undecided verdict alike (an undecided metric is one whose
+uncertainty straddles its tolerance): only a pass exits 0.
 
 Forms::
 
@@ -38,6 +41,9 @@ def add_model_args(p: argparse.ArgumentParser) -> None:
     add_window_args(p)
     p.add_argument("--highpass", dest="highpass_hz", type=float, metavar="HZ",
                    help="high-pass cutoff of the analysis (Hz)")
+    p.add_argument("--metrics", action="append", metavar="NAME[,NAME...]",
+                   help="score exactly these metrics (repeatable; overrides the spec's "
+                        "[metrics] choice, keeps its tolerances)")
     p.add_argument("--scheduler", metavar="ADDR",
                    help="Dask scheduler, e.g. tcp://HOST:PORT (default: local processes)")
     p.add_argument("--workers", type=int, metavar="N", help="local worker processes")
@@ -57,6 +63,8 @@ def load_target(args: argparse.Namespace, **outputs: str | None):
     from groanlab.validate.spec import (
         command_line_overrides,
         load_spec,
+        parse_metric_names,
+        select_metrics,
         spec_for_recording,
         with_overrides,
     )
@@ -65,10 +73,11 @@ def load_target(args: argparse.Namespace, **outputs: str | None):
         model=args.model, friction=args.friction, params=parse_sets(args.params),
         pad=args.pad, disc=args.disc, t_from=args.t_from, t_to=args.t_to,
         highpass_hz=args.highpass_hz, **outputs)
+    names = parse_metric_names(args.metrics)
     target = args.target
     if target.lower().endswith(".toml") and not glob.has_magic(target):
-        return with_overrides(load_spec(target), overrides)
-    return spec_for_recording(target, overrides)
+        return select_metrics(with_overrides(load_spec(target), overrides), names)
+    return select_metrics(spec_for_recording(target, overrides), names)
 
 
 def is_batch(spec) -> bool:
@@ -84,8 +93,28 @@ def metric_lines(result: dict[str, Any]) -> list[str]:
         tol = m["tolerance"]
         tol_text = f"|v-1|<={tol:g}" if m.get("rule") == "ratio" else f"<={tol:g}"
         lines.append(f"{name:<28} {fmt(m['value']):>10} {fmt(m['uncertainty'], digits=2):>9} "
-                     f"{tol_text:>10}  {'pass' if m['pass'] else 'FAIL'}")
+                     f"{tol_text:>10}  {metric_result(m)}")
     return lines
+
+
+def metric_result(metric: dict[str, Any]) -> str:
+    """``pass``, ``FAIL`` or ``undecided`` for a metric row."""
+    outcome = metric.get("status") or ("pass" if metric["pass"] else "fail")
+    return "FAIL" if outcome == "fail" else outcome
+
+
+def count_line(result: dict[str, Any]) -> str:
+    """``verdict: FAIL (9 passed / 2 failed / 1 undecided; failed: ...)``."""
+    rows = result["metrics"].values()
+    counts = {k: sum(1 for m in rows if (m.get("status") or
+                                         ("pass" if m["pass"] else "fail")) == k)
+              for k in ("pass", "fail", "undecided")}
+    line = (f"verdict: {result['verdict'].upper()} ({counts['pass']} passed / "
+            f"{counts['fail']} failed / {counts['undecided']} undecided")
+    for key in ("failed", "undecided"):
+        if result.get(key):
+            line += f"; {key}: {', '.join(result[key])}"
+    return line + ")"
 
 
 def _human_one(result: dict[str, Any]) -> str:
@@ -96,21 +125,20 @@ def _human_one(result: dict[str, Any]) -> str:
             f"model: {model['name']} ({model['friction']}), "
             f"normal force {fmt(model['conditions'].get('normal_force'), 'N')}, "
             f"sliding speed {fmt(model['conditions'].get('sliding_speed'), 'm/s')}"]
-    verdict = f"verdict: {result['verdict'].upper()}"
-    if result["failed"]:
-        verdict += f" (failed: {', '.join(result['failed'])})"
-    return "\n".join([*head, *metric_lines(result), verdict])
+    return "\n".join([*head, *metric_lines(result), count_line(result)])
 
 
 def _human_batch(summary: dict[str, Any]) -> str:
     lines = [f"{'recording':<40} verdict  failed metrics / error"]
     for row in summary["recordings"]:
-        detail = row["error"] or ", ".join(row["failed"]) or "-"
+        detail = (row["error"] or ", ".join(row["failed"])
+                  or ", ".join(f"{n} (undecided)" for n in row.get("undecided", [])) or "-")
         mark = " (resumed)" if row["resumed"] else ""
         lines.append(f"{safe_text(Path(row['path']).name):<40} {row['verdict']:<8} "
                      f"{safe_text(detail)}{mark}")
     lines.append(f"{summary['n_pass']}/{summary['n_recordings']} pass, {summary['n_fail']} "
-                 f"fail, {summary['n_error']} error; verdict: {summary['verdict'].upper()}")
+                 f"fail, {summary['n_undecided']} undecided, {summary['n_error']} error; "
+                 f"verdict: {summary['verdict'].upper()}")
     return "\n".join(lines)
 
 
@@ -158,7 +186,7 @@ def _run_batch(args: argparse.Namespace, spec) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Validate; exit 0 on pass, 1 on fail (2 for bad input, raised as GroanlabError)."""
+    """Validate; exit 0 on pass, 1 on fail or undecided (2 for bad input, raised)."""
     spec = load_target(args, rrd=args.rrd, report=args.report, results=args.results)
     if is_batch(spec):
         return _run_batch(args, spec)

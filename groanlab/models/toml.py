@@ -51,7 +51,7 @@ import numpy as np
 
 from groanlab.atomic import atomic_open
 from groanlab.errors import GroanlabError, ParameterError
-from groanlab.models.elements import build_elements
+from groanlab.models.elements import _CONTACT_KEYS, build_elements
 from groanlab.models.friction import law_spec
 from groanlab.models.lumped import Contact, Model, Sensor
 from groanlab.models.presets import PRESETS, preset
@@ -82,8 +82,46 @@ def load_model(path: str | os.PathLike) -> Model:
 
 
 def _from_elements(doc: Mapping[str, Any]) -> Model:
-    params = {k: float(v) for k, v in doc.get("params", {}).items()}
+    doc, params = promote_contact_coefficients(doc)
     return _rebuild_elements(doc, params, {}, str(doc.get("friction", "")))
+
+
+def promote_contact_coefficients(doc: Mapping[str, Any]) -> tuple[dict[str, Any],
+                                                                  dict[str, float]]:
+    """Friction coefficients written as numbers in a contact, made parameters.
+
+    ``mu_s = 0.6`` in a ``[[contacts]]`` table becomes the parameter ``mu_s`` (so
+    ``with_params(mu_s=...)``, ``--set`` and ``groanlab fit`` reach it like a
+    ``[params]`` entry), when no ``[params]`` entry has that name and every contact that
+    writes it gives the same value; otherwise the parameter of contact ``i`` is
+    ``NAME_i``.
+
+    Returns
+    -------
+    doc : dict
+        The document with those coefficients referring to their parameters.
+    params : dict
+        ``[params]`` plus the promoted coefficients (name -> value).
+    """
+    params = {k: float(v) for k, v in doc.get("params", {}).items()}
+    contacts = [dict(c) for c in doc.get("contacts", []) if isinstance(c, Mapping)]
+    if len(contacts) != len(doc.get("contacts", [])):
+        return dict(doc), params  # malformed: the builder says what is wrong
+    literal: dict[str, list[tuple[int, float]]] = {}
+    for i, c in enumerate(contacts):
+        for key, value in c.items():
+            if (key not in _CONTACT_KEYS and isinstance(value, int | float)
+                    and not isinstance(value, bool)):
+                literal.setdefault(key, []).append((i, float(value)))
+    for key, written in literal.items():
+        shared = key not in params and len({v for _, v in written}) == 1
+        for i, value in written:
+            name = key if shared else f"{key}_{i}"
+            if name in params and not shared:
+                continue  # the name is taken: the coefficient stays a number
+            params[name] = value
+            contacts[i][key] = name
+    return {**doc, "contacts": contacts}, params
 
 
 def _rebuild_elements(doc: Mapping[str, Any], params: Mapping[str, float],

@@ -31,7 +31,7 @@ from groanlab.validate.spec import ValidationSpec
 Reporter = Callable[[Validation, Path], Path]
 
 #: Version of the stored per-recording result files; bump when their meaning changes.
-RESULT_VERSION = 1
+RESULT_VERSION = 2
 
 
 def spec_fingerprint(spec: ValidationSpec) -> str:
@@ -86,8 +86,17 @@ def validate_one(recording: Path, *, spec: ValidationSpec, results: Path | None,
 def summary_row(result: dict[str, Any], *, resumed: bool) -> dict[str, Any]:
     """One line of the batch summary."""
     return {"path": result.get("recording", {}).get("path"), "verdict": result["verdict"],
-            "failed": list(result.get("failed", [])), "error": result.get("error"),
+            "failed": list(result.get("failed", [])),
+            "undecided": list(result.get("undecided", [])), "error": result.get("error"),
             "resumed": resumed}
+
+
+def batch_verdict(verdicts: list[str]) -> str:
+    """``"pass"`` when every recording passes; ``"fail"`` if one fails or could not be
+    validated; else ``"undecided"``."""
+    if all(v == "pass" for v in verdicts):
+        return "pass"
+    return "undecided" if all(v in ("pass", "undecided") for v in verdicts) else "fail"
 
 
 def validate_batch(spec: ValidationSpec, *, results: str | Path | None = None,
@@ -113,9 +122,9 @@ def validate_batch(spec: ValidationSpec, *, results: str | Path | None = None,
     Returns
     -------
     dict
-        ``{"verdict", "n_recordings", "n_pass", "n_fail", "n_error", "n_resumed",
-        "recordings": [summary rows], "results": [full results]}``; the verdict is
-        ``"pass"`` only when every recording passes.
+        ``{"verdict", "n_recordings", "n_pass", "n_fail", "n_undecided", "n_error",
+        "n_resumed", "recordings": [summary rows], "results": [full results]}``; the
+        verdict (:func:`batch_verdict`) is ``"pass"`` only when every recording passes.
     """
     paths = spec.recording_paths()
     folder = Path(results) if results is not None else spec.results
@@ -134,8 +143,9 @@ def validate_batch(spec: ValidationSpec, *, results: str | Path | None = None,
     everything = {**done, **dict(zip(todo, fresh, strict=True))}
     ordered = [everything[i] for i in range(len(paths))]
     rows = [summary_row(r, resumed=i in done) for i, r in enumerate(ordered)]
-    counts = {v: sum(1 for r in rows if r["verdict"] == v) for v in ("pass", "fail", "error")}
-    return {"verdict": "pass" if counts["pass"] == len(rows) else "fail",
+    counts = {v: sum(1 for r in rows if r["verdict"] == v)
+              for v in ("pass", "fail", "undecided", "error")}
+    return {"verdict": batch_verdict([r["verdict"] for r in rows]),
             "n_recordings": len(rows), "n_pass": counts["pass"], "n_fail": counts["fail"],
-            "n_error": counts["error"], "n_resumed": len(done), "recordings": rows,
-            "results": ordered}
+            "n_undecided": counts["undecided"], "n_error": counts["error"],
+            "n_resumed": len(done), "recordings": rows, "results": ordered}

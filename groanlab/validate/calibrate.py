@@ -1,26 +1,24 @@
-"""Calibration: adjust chosen model parameters within bounds until the features match.
+"""Calibration: adjust chosen model parameters within bounds until the metrics agree.
 
-:func:`fit` minimises the weighted feature residuals
+:func:`fit` minimises the cost ``sum_i (d_i(θ) / tol_i)²`` over exactly the metrics the
+spec (or ``--metrics``) chooses, ``d_i`` the signed deviation of metric i
+(:func:`~groanlab.validate.compare.signed_deviation`) and ``tol_i`` its tolerance: a
+cost of about the number of metrics means "at the tolerances". The measured side is
+analysed once; each evaluation simulates the model's sensors, conditions them as the
+measurement (:mod:`groanlab.validate.conditioning`) and scores them.
 
-``r_i(θ) = (F_i(model(θ)) - F_i(measured)) / σ_i``
+Stick-slip metrics are piecewise in θ (they move in sample steps) and the cost surface
+can have several valleys, so the search is a multi-start: a scrambled Sobol sample of
+the box (evaluated in parallel), then a bounded Nelder-Mead polish from each of the
+:data:`N_STARTS` best distinct points; the lowest end wins. When another start ends
+about as low elsewhere the optimum is reported not unique.
 
-over the parameters θ within their bounds, where F are the analysis features of
-:data:`FIT_FEATURES` (stick-slip frequency, stick fraction, mean stick and slip
-durations, dominant frequency, RMS of each analysed acceleration) and σ_i the standard
-error of feature i over segments of the recording (floored at
-``FEATURE_REL_FLOOR · |F_i|``). Stick-slip features are piecewise in θ (they move in
-sample steps), so the search has two stages: a coarse global stage (a scrambled Sobol
-sample of the box, evaluated in parallel) and a local polish
-(:func:`scipy.optimize.least_squares`, trust-region reflective, finite differences with
-a step wider than the sample quantisation).
-
-Uncertainty and identifiability come from the central-difference Jacobian ``J`` at the
-optimum: ``cov(θ) = (JᵀJ)⁻¹`` (residuals are in units of σ), and the singular values of
-the log-scaled sensitivity matrix ``S = J · diag(θ)``. A singular value below
-``IDENTIFIABILITY_RCOND`` × the largest marks a direction the data cannot see; the
-parameters that make up that direction are flagged. With Coulomb friction and
-high-passed accelerations, for instance, only ``mu_s - mu_k`` is identifiable: fit the
-combination ``delta_mu`` (see :data:`COMBINATIONS`) at fixed ``mu_k``.
+Uncertainty (:mod:`groanlab.validate.profile`): along each parameter through the
+optimum, the metrics are evaluated on the recording's segments; a bootstrap over the
+segments gives the spread of the minimum (the 1-σ interval). A parameter whose
+slice is flat, or whose Jacobian direction the data do not see (singular values of
+``J diag(θ)``, :func:`identifiability`), is reported not identifiable and not counted
+as fitted. Bounds that are hit are flagged.
 """
 
 from __future__ import annotations
@@ -35,7 +33,7 @@ from typing import Any
 
 import numpy as np
 import tomli_w
-from scipy.optimize import least_squares
+from scipy.optimize import minimize
 from scipy.stats import qmc
 
 from groanlab.atomic import atomic_open
@@ -43,24 +41,47 @@ from groanlab.errors import GroanlabError, ParameterError
 from groanlab.parallel import parallel_map
 from groanlab.validate import metrics as mx
 from groanlab.validate.alongside import build_model, measurement
-from groanlab.validate.compare import Alongside, alongside, analyse, run_alongside
+from groanlab.validate.compare import (
+    Alongside,
+    alongside,
+    analyse,
+    metric_values,
+    psd_band,
+    run_alongside,
+    signed_deviation,
+)
+from groanlab.validate.conditioning import condition
 from groanlab.validate.observe import Observation
-from groanlab.validate.sensor import SENSOR_ROLES
+from groanlab.validate.profile import (
+    COMBINATION_RISE,
+    SLICE_SPAN,
+    Slice,
+    bootstrap_sigma,
+    end_rise,
+    identifiability,
+    is_flat,
+    is_rough,
+    slice_grid,
+    slice_jacobian,
+    weakest_direction,
+)
 from groanlab.validate.spec import ValidationSpec
 
-#: Features compared by the fit (keys of the analysis features), plus accel RMS per role.
-FIT_FEATURES: tuple[str, ...] = ("stick_slip_frequency_hz", "stick_fraction", "mean_stick_s",
-                                 "mean_slip_s", "dominant_frequency_hz")
-#: Relative floor of a feature's σ (the analysis resolves times to a sample or so).
-FEATURE_REL_FLOOR = 0.005
-#: Residual given to a feature the model does not produce (no stick-slip at all).
+#: Residual given to a metric the model cannot produce (no stick-slip at all).
 MISSING_RESIDUAL = 1e3
-#: Relative singular value below which a parameter direction counts as unidentifiable.
-IDENTIFIABILITY_RCOND = 0.05
-#: Finite-difference step of the local stage, as a fraction of each parameter's range.
-DIFF_STEP = 0.01
-#: Central-difference step of the Jacobian at the optimum, relative to the value.
-JACOBIAN_STEP = 0.02
+#: Segments of the recording for the bootstrap, at least.
+FIT_SEGMENTS = 6
+#: Local polishes of the multi-start (from the best distinct global points).
+N_STARTS = 3
+#: Nelder-Mead: initial simplex size and end tolerance, shares of each parameter's range.
+SIMPLEX_STEP, SIMPLEX_XTOL = 0.08, 2e-3
+#: Evaluations per parameter of one local polish, at most.
+LOCAL_EVALS_PER_PARAM = 30
+#: Two local ends farther apart than this share of a range, with costs within
+#: :data:`SAME_COST` (absolute) of each other, make the optimum not unique.
+DISTINCT_SHARE, SAME_COST = 0.05, 1.0
+#: A value within this share of its range from a bound is "at the bound".
+BOUND_SHARE = 0.01
 
 #: Fit names that are combinations: name -> law -> (target, base); the value v sets
 #: ``target = base + v`` with ``base`` held at its value.
@@ -141,134 +162,388 @@ def _check_names(params: Sequence[FitParameter], model_params: Mapping[str, floa
     return starts
 
 
-def feature_vector(obs: Observation, roles: Sequence[str]) -> np.ndarray:
-    """The fitted features of an observation, in :data:`FIT_FEATURES` order + RMS."""
-    values = [obs.features.get(k) for k in FIT_FEATURES]
-    values += [mx.rms(obs.accel[r]) for r in roles]
-    return np.array([math.nan if v is None else float(v) for v in values])
+def chosen_metrics(spec: ValidationSpec) -> tuple[str, ...]:
+    """The metrics the cost adds up: exactly the spec's enabled ones."""
+    names = tuple(n for n, m in spec.metrics.items() if m.enabled)
+    if not names:
+        raise GroanlabError("fit: no metric is enabled (choose some with --metrics)")
+    return names
 
 
-def feature_sigma(whole: np.ndarray, segments: Sequence[np.ndarray]) -> np.ndarray:
-    """σ of each feature: standard error over segments, floored relative to the value."""
-    spread = np.array([mx.standard_error([s[i] for s in segments])
-                       for i in range(whole.size)])
-    floor = FEATURE_REL_FLOOR * np.abs(whole) + 1e-12
-    return np.where(np.isfinite(spread), np.maximum(spread, floor), floor)
+def metric_residuals(values: Mapping[str, tuple[float, float, float]],
+                     names: Sequence[str], tolerances: np.ndarray) -> np.ndarray:
+    """``d_i / tol_i`` of the metrics ``names`` (:func:`signed_deviation`);
+    :data:`MISSING_RESIDUAL` for a metric that cannot be computed."""
+    out = np.empty(len(names))
+    for i, name in enumerate(names):
+        d = signed_deviation(name, *values.get(name, (math.nan,) * 3))
+        tol = max(float(tolerances[i]), 1e-12)
+        out[i] = d / tol if math.isfinite(d) else MISSING_RESIDUAL
+    return np.clip(out, -MISSING_RESIDUAL, MISSING_RESIDUAL)
 
 
 @dataclass(frozen=True)
 class _Problem:
-    """Everything a trial needs; picklable, so trials can run in worker processes."""
+    """Everything an evaluation needs; picklable, so it can run in worker processes."""
 
     spec: ValidationSpec
     how: Alongside
     base_params: dict[str, float]
     friction: str
     names: tuple[str, ...]
-    target: np.ndarray
-    sigma: np.ndarray
-    roles: tuple[str, ...]
+    metrics: tuple[str, ...]
+    tolerances: np.ndarray
+    band: tuple[float, float]
+    measured: Observation
+    segments: tuple[tuple[float, float, Observation], ...]
+
+    @property
+    def lowpass_hz(self) -> float:
+        """Band limit (Hz) of the compared accelerations."""
+        return self.how.conditioning.lowpass_hz
 
 
-def _residuals(theta: np.ndarray, problem: _Problem) -> np.ndarray:
+def _simulated(theta: np.ndarray, problem: _Problem):
     values = dict(zip(problem.names, theta, strict=True))
     params = physical_params(values, problem.base_params, problem.friction)
+    _, sim_rec = run_alongside(problem.spec, problem.how, params=params)
+    return sim_rec
+
+
+def residuals(theta: np.ndarray, problem: _Problem) -> np.ndarray:
+    """Whole-window residuals ``d_i / tol_i`` of the chosen metrics at ``theta``."""
     try:
-        _, sim_rec = run_alongside(problem.spec, problem.how, params=params)
-        model = feature_vector(analyse(sim_rec, problem.spec), problem.roles)
-    except ParameterError:
-        return np.full(problem.target.size, MISSING_RESIDUAL)
-    r = (model - problem.target) / problem.sigma
-    return np.where(np.isfinite(r), r, MISSING_RESIDUAL)
+        sim = analyse(_simulated(theta, problem), problem.spec, lowpass_hz=problem.lowpass_hz)
+    except (ParameterError, GroanlabError):
+        return np.full(len(problem.metrics), MISSING_RESIDUAL)
+    values = metric_values(problem.measured, sim, band=problem.band,
+                           conditioning=problem.how.conditioning)
+    return metric_residuals(values, problem.metrics, problem.tolerances)
 
 
-def _jacobian(theta: np.ndarray, problem: _Problem, lower: np.ndarray,
-              upper: np.ndarray) -> np.ndarray:
+def segment_residuals(theta: np.ndarray, problem: _Problem) -> tuple[np.ndarray, np.ndarray]:
+    """Whole-window residuals and those of every segment pair (metrics x segments)."""
+    try:
+        sim_rec = _simulated(theta, problem)
+        sim = analyse(sim_rec, problem.spec, lowpass_hz=problem.lowpass_hz)
+    except (ParameterError, GroanlabError):
+        missing = np.full(len(problem.metrics), MISSING_RESIDUAL)
+        return missing, np.repeat(missing[:, None], len(problem.segments), axis=1)
+    cond = problem.how.conditioning
+    whole = metric_residuals(metric_values(problem.measured, sim, band=problem.band,
+                                           conditioning=cond),
+                             problem.metrics, problem.tolerances)
     cols = []
-    for i in range(theta.size):
-        h = JACOBIAN_STEP * max(abs(theta[i]), 1e-3 * (upper[i] - lower[i]))
-        hi, lo = theta.copy(), theta.copy()
-        hi[i], lo[i] = min(theta[i] + h, upper[i]), max(theta[i] - h, lower[i])
-        cols.append((_residuals(hi, problem) - _residuals(lo, problem)) / (hi[i] - lo[i]))
-    return np.column_stack(cols)
+    for a, b, meas in problem.segments:
+        try:
+            sim_part = analyse(sim_rec, problem.spec, t_from=a, t_to=b,
+                               lowpass_hz=problem.lowpass_hz)
+            part = metric_values(meas, sim_part, band=problem.band, conditioning=cond)
+        except GroanlabError:
+            part = {}
+        cols.append(metric_residuals(part, problem.metrics, problem.tolerances))
+    return whole, np.column_stack(cols) if cols else np.empty((whole.size, 0))
 
 
-def identifiability(jac: np.ndarray, theta: np.ndarray, names: Sequence[str]
-                    ) -> dict[str, Any]:
-    """Uncertainties and unidentifiable parameters from the Jacobian of the residuals.
-
-    Parameters
-    ----------
-    jac : ndarray (n_residuals, n_params)
-        d r / d θ with residuals in units of σ.
-    theta : ndarray
-        Parameter values.
-    names : sequence of str
-        Parameter names.
-
-    Returns
-    -------
-    dict
-        ``uncertainty`` (name -> 1-σ, inf when unidentifiable), ``singular_values`` of
-        the log-scaled sensitivity ``J diag(θ)`` (largest first), ``condition_number``,
-        ``non_identifiable`` (names).
-    """
-    scaled = jac * np.where(theta != 0, np.abs(theta), 1.0)
-    _, s, vt = np.linalg.svd(scaled, full_matrices=False)
-    s_max = s[0] if s.size and s[0] > 0 else 0.0
-    flagged: set[str] = set()
-    for k, sv in enumerate(s):
-        if s_max == 0 or sv < IDENTIFIABILITY_RCOND * s_max:
-            flagged |= {names[j] for j in range(len(names)) if abs(vt[k, j]) > 0.3}
-    cov = np.linalg.pinv(jac.T @ jac)
-    std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    return {"uncertainty": {n: (math.inf if n in flagged else float(v))
-                            for n, v in zip(names, std, strict=True)},
-            "singular_values": s.tolist(),
-            "condition_number": float(s_max / s[-1]) if s.size and s[-1] > 0 else math.inf,
-            "non_identifiable": sorted(flagged)}
+def _cost(r: np.ndarray) -> float:
+    return float(np.sum(r * r))
 
 
-def _global_stage(problem: _Problem, lower: np.ndarray, upper: np.ndarray,
+class _Evaluations:
+    """The cost at each evaluated point, computed once per point (a cache)."""
+
+    def __init__(self, problem: _Problem) -> None:
+        self.problem = problem
+        self.cost: dict[tuple[float, ...], float] = {}
+
+    def add(self, points: Sequence[np.ndarray], costs: Sequence[float]) -> None:
+        for p, c in zip(points, costs, strict=True):
+            self.cost[tuple(np.round(p, 12))] = c
+
+    def __call__(self, theta: np.ndarray) -> float:
+        key = tuple(np.round(theta, 12))
+        if key not in self.cost:
+            self.cost[key] = _cost(residuals(np.asarray(theta), self.problem))
+        return self.cost[key]
+
+
+def _global_stage(evals: _Evaluations, lower: np.ndarray, upper: np.ndarray,
                   start: np.ndarray, n_points: int, *, scheduler: Any, workers: int | None,
-                  progress: str | None) -> tuple[np.ndarray, int]:
-    if n_points <= 0:
-        return start, 0
-    sobol = qmc.Sobol(d=start.size, scramble=True, seed=0)
-    points = qmc.scale(sobol.random(2 ** math.ceil(math.log2(n_points))), lower, upper)
-    trials = [start, *points]
-    residuals = parallel_map(functools.partial(_residuals, problem=problem), trials,
-                             scheduler=scheduler, workers=workers, progress=progress)
-    costs = [float(np.sum(r * r)) for r in residuals]
-    return np.asarray(trials[int(np.argmin(costs))], dtype=float), len(trials)
+                  progress: str | None) -> list[np.ndarray]:
+    """The start and the Sobol points, evaluated in parallel; returned best first."""
+    trials = [start]
+    if n_points > 0:
+        sobol = qmc.Sobol(d=start.size, scramble=True, seed=0)
+        trials += list(qmc.scale(sobol.random(2 ** math.ceil(math.log2(n_points))),
+                                 lower, upper))
+    found = parallel_map(functools.partial(residuals, problem=evals.problem), trials,
+                         scheduler=scheduler, workers=workers, progress=progress)
+    costs = [_cost(r) for r in found]
+    evals.add(trials, costs)
+    return [np.asarray(trials[i], dtype=float) for i in np.argsort(costs, kind="stable")]
+
+
+def _distinct(points: Sequence[np.ndarray], span: np.ndarray, n: int) -> list[np.ndarray]:
+    """The first ``n`` points farther than DISTINCT_SHARE of the range from the kept ones."""
+    kept: list[np.ndarray] = []
+    for p in points:
+        if all(np.max(np.abs(p - q) / span) > DISTINCT_SHARE for q in kept):
+            kept.append(p)
+        if len(kept) == n:
+            break
+    return kept
+
+
+def _polish(evals: _Evaluations, start: np.ndarray, lower: np.ndarray,
+            upper: np.ndarray) -> tuple[np.ndarray, float]:
+    """Bounded Nelder-Mead from ``start`` in the unit box; (end point, cost)."""
+    span = upper - lower
+    u0 = (start - lower) / span
+    simplex = [u0] + [np.clip(u0 + SIMPLEX_STEP * np.eye(u0.size)[j]
+                              * (1 if u0[j] + SIMPLEX_STEP <= 1 else -1), 0, 1)
+                      for j in range(u0.size)]
+    result = minimize(lambda u: evals(lower + np.clip(u, 0, 1) * span), u0,
+                      method="Nelder-Mead", bounds=[(0.0, 1.0)] * u0.size,
+                      options={"initial_simplex": np.array(simplex), "xatol": SIMPLEX_XTOL,
+                               "fatol": 1e-3, "maxfev": LOCAL_EVALS_PER_PARAM * u0.size})
+    theta = lower + np.clip(result.x, 0, 1) * span
+    return theta, evals(theta)
+
+
+def multi_start(evals: _Evaluations, lower: np.ndarray, upper: np.ndarray,
+                start: np.ndarray, n_global: int, *, scheduler: Any, workers: int | None,
+                progress: str | None) -> tuple[np.ndarray, float, list[dict[str, Any]]]:
+    """Global points, then a local polish from the :data:`N_STARTS` best distinct ones.
+
+    Returns the best end, its cost and every polish (``start``, ``end``, ``cost``).
+    """
+    ranked = _global_stage(evals, lower, upper, start, n_global, scheduler=scheduler,
+                           workers=workers, progress=progress)
+    ends = []
+    for point in _distinct(ranked, upper - lower, N_STARTS):
+        theta, cost = _polish(evals, point, lower, upper)
+        ends.append({"start": point.tolist(), "end": theta.tolist(), "cost": cost})
+    best = min(ends, key=lambda e: e["cost"])
+    return np.array(best["end"]), float(best["cost"]), ends
+
+
+def not_unique(ends: Sequence[Mapping[str, Any]], best: np.ndarray, best_cost: float,
+               span: np.ndarray) -> bool:
+    """True when another polish ended about as low as the best, elsewhere."""
+    return any(e["cost"] <= best_cost + SAME_COST
+               and np.max(np.abs(np.array(e["end"]) - best) / span) > DISTINCT_SHARE
+               for e in ends)
+
+
+@dataclass(frozen=True)
+class FittedParameter:
+    """One fitted parameter: value, 1-σ, bounds and what the data say about it.
+
+    Attributes
+    ----------
+    name : str
+        Model parameter or combination.
+    value, start, lower, upper : float
+        Optimum, start and bounds (the parameter's unit, SI).
+    uncertainty : float
+        1-σ from the bootstrap over segments along its slice (inf when not identifiable).
+    identifiable : bool
+        Whether the data determine it (slice not flat, Jacobian direction seen).
+    at_bound : bool
+        The optimum lies within BOUND_SHARE of the range from a bound.
+    profile : Slice
+        The cost along the parameter through the optimum.
+    """
+
+    name: str
+    value: float
+    uncertainty: float
+    start: float
+    lower: float
+    upper: float
+    identifiable: bool
+    at_bound: bool
+    profile: Slice
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready (SI)."""
+        return {"value": self.value, "uncertainty": self.uncertainty, "start": self.start,
+                "lower": self.lower, "upper": self.upper, "identifiable": self.identifiable,
+                "at_bound": self.at_bound, "profile": self.profile.to_dict()}
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """The outcome of :func:`fit`.
+
+    Attributes
+    ----------
+    params : dict
+        Name -> :class:`FittedParameter`, in the order asked.
+    model_params : dict
+        The physical parameters to set (combinations resolved).
+    cost, cost_at_start : float
+        ``sum (d_i / tol_i)²`` at the optimum and at the start.
+    metrics : tuple of str
+        The metrics of the cost; ``residuals`` their ``d_i / tol_i`` at the optimum.
+    evaluations : int
+        Simulations run.
+    starts : tuple of dict
+        Every local polish: ``start``, ``end`` (parameter vectors), ``cost``.
+    warnings : tuple of str
+        Rough surface, optimum not unique, bounds hit, parameters not identifiable.
+    identifiability : dict
+        Singular values, condition number and non-identifiable names (Jacobian).
+    recording : str
+        The fitted recording.
+    model : dict
+        ``name`` and ``friction``.
+    spec : ValidationSpec
+        The spec with the fitted values (for :func:`write_fitted_spec`).
+    """
+
+    params: dict[str, FittedParameter]
+    model_params: dict[str, float]
+    cost: float
+    cost_at_start: float
+    metrics: tuple[str, ...]
+    residuals: tuple[float, ...]
+    evaluations: int
+    starts: tuple[dict[str, Any], ...]
+    warnings: tuple[str, ...]
+    identifiability: dict[str, Any]
+    recording: str
+    model: dict[str, str]
+    spec: ValidationSpec
+
+    @property
+    def fitted(self) -> tuple[str, ...]:
+        """The parameters the data determine (the others are reported, not fitted)."""
+        return tuple(n for n, p in self.params.items() if p.identifiable)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``groanlab fit --json`` (without the spec)."""
+        return {"params": {n: p.to_dict() for n, p in self.params.items()},
+                "fitted": list(self.fitted), "model_params": dict(self.model_params),
+                "cost": self.cost, "cost_at_start": self.cost_at_start,
+                "metrics": {"names": list(self.metrics), "residuals": list(self.residuals)},
+                "evaluations": self.evaluations, "starts": list(self.starts),
+                "warnings": list(self.warnings), "identifiability": dict(self.identifiability),
+                "recording": self.recording, "model": dict(self.model)}
+
+
+def _slices(problem: _Problem, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+            *, scheduler: Any, workers: int | None,
+            progress: str | None) -> tuple[list[Slice], list[np.ndarray]]:
+    grids = [slice_grid(theta[j], lower[j], upper[j]) for j in range(theta.size)]
+    points = []
+    for j, grid in enumerate(grids):
+        for v in grid:
+            p = theta.copy()
+            p[j] = v
+            points.append(p)
+    found = parallel_map(functools.partial(segment_residuals, problem=problem), points,
+                         scheduler=scheduler, workers=workers, progress=progress)
+    slices, whole_rows, i = [], [], 0
+    for j, grid in enumerate(grids):
+        part = found[i: i + grid.size]
+        i += grid.size
+        rows = np.array([w for w, _ in part])
+        slices.append(Slice(problem.names[j], grid, np.sum(rows * rows, axis=1),
+                            np.array([s for _, s in part])))
+        whole_rows.append(rows)
+    return slices, whole_rows
+
+
+def _problem(spec: ValidationSpec, params: Sequence[FitParameter], recording: Path | str
+             ) -> tuple[_Problem, dict[str, float], Any]:
+    raw = measurement(spec, recording)
+    how = alongside(spec, raw)
+    meas_rec = condition(raw, how.conditioning)
+    model = build_model(spec.model, how.conditions)
+    starts = _check_names(params, model.params, model.friction)
+    lowpass_hz = how.conditioning.lowpass_hz
+    meas = analyse(meas_rec, spec, lowpass_hz=lowpass_hz)
+    if not math.isfinite(meas.features.get("stick_slip_frequency_hz") or math.nan):
+        raise GroanlabError(f"{recording}: the recording shows no stick-slip to fit "
+                            "(stick-slip features are missing)")
+    segments = []
+    for a, b in mx.segment_bounds(meas_rec.t_start, meas_rec.t_end,
+                                  max(spec.segments, FIT_SEGMENTS)):
+        try:
+            segments.append((a, b, analyse(meas_rec, spec, t_from=a, t_to=b,
+                                           lowpass_hz=lowpass_hz)))
+        except GroanlabError:
+            continue
+    names = chosen_metrics(spec)
+    problem = _Problem(spec, how, dict(model.params), model.friction,
+                       tuple(p.name for p in params), names,
+                       np.array([spec.metrics[n].tolerance for n in names]),
+                       psd_band(spec, how.conditioning), meas, tuple(segments))
+    return problem, starts, model
+
+
+def _flat_combination(evals: _Evaluations, jac: np.ndarray, theta: np.ndarray,
+                      lower: np.ndarray, upper: np.ndarray, slices: Sequence[Slice]
+                      ) -> list[str]:
+    """The parameters of the weakest direction when stepping ±SLICE_SPAN along it
+    raises the cost by less than COMBINATION_RISE of what the single parameters' slices
+    rise (a combination the metrics do not see)."""
+    if theta.size < 2:
+        return []
+    v = weakest_direction(jac, theta)
+    members = [j for j in range(theta.size) if abs(v[j]) > 0.3]
+    base = evals(theta)
+    rise = min(evals(np.clip(theta * (1.0 + sign * SLICE_SPAN * v), lower, upper)) - base
+               for sign in (1.0, -1.0))
+    if rise >= COMBINATION_RISE * min(end_rise(slices[j]) for j in members):
+        return []
+    return [evals.problem.names[j] for j in members]
+
+
+def _warnings(params: Sequence[FittedParameter], rough: Sequence[str],
+              unique: bool, ends: Sequence[Mapping[str, Any]]) -> tuple[str, ...]:
+    out = []
+    for name in rough:
+        out.append(f"the cost is rough along {name} (several separated minima): "
+                   "the optimum may be a local one")
+    if not unique:
+        costs = ", ".join(f"{e['cost']:.3g}" for e in ends)
+        out.append(f"optimum not unique: local searches ended apart at similar costs "
+                   f"({costs})")
+    for p in params:
+        if p.at_bound:
+            out.append(f"{p.name} = {p.value:.6g} is at a bound ({p.lower:g}..{p.upper:g}): "
+                       "widen the bounds")
+        if not p.identifiable:
+            out.append(f"{p.name} is not identifiable from these metrics: reported, not "
+                       "fitted")
+    return tuple(out)
 
 
 def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
         recording: str | Path | None = None, global_points: int | None = None,
         scheduler: Any = None, workers: int | None = None,
-        progress: str | None = "fit") -> dict[str, Any]:
-    """Fit ``params`` of the spec's model to the recording's features.
+        progress: str | None = "fit") -> FitResult:
+    """Fit ``params`` of the spec's model to the recording's chosen metrics.
 
     Parameters
     ----------
     spec : ValidationSpec
-        Model, conditions and analysis settings (its ``[model.params]`` give the start).
+        Model, conditions, analysis settings and metrics (the enabled ones make the
+        cost; its ``[model.params]`` give the start).
     params : sequence of FitParameter
         Names (model parameters or :data:`COMBINATIONS`) and bounds.
     recording : path, optional
         The recording (default: the spec's single recording).
     global_points : int, optional
-        Size of the coarse global sample (default ``8 × len(params)``; 0 skips it).
+        Size of the global sample (default ``8 × len(params)``; 0: the start only).
     scheduler, workers, progress
-        Where the global stage runs (see :func:`groanlab.parallel.parallel_map`).
+        Where the global stage and the slices run (:func:`groanlab.parallel.parallel_map`).
 
     Returns
     -------
-    dict
-        ``params`` (name -> value, uncertainty, start, bounds, identifiable),
-        ``model_params`` (the physical parameters to set), ``identifiability``,
-        ``cost``, ``evaluations``, ``features`` (measured, model, sigma), ``spec``
-        (the spec with the fitted values, for :func:`write_fitted_spec`).
+    FitResult
     """
     if not params:
         raise GroanlabError("nothing to fit: give --fit NAME=LOW:HIGH")
@@ -279,57 +554,45 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
         if len(paths) != 1:
             raise GroanlabError(f"fit needs one recording, the spec names {len(paths)}")
         recording = paths[0]
-    meas_rec = measurement(spec, recording)
-    how = alongside(spec, meas_rec)
-    model = build_model(spec.model, how.conditions)
-    starts = _check_names(params, model.params, model.friction)
-    roles = tuple(r for r in SENSOR_ROLES if r in meas_rec.roles)
-    meas = analyse(meas_rec, spec)
-    target = feature_vector(meas, roles)
-    if not np.isfinite(target[: len(FIT_FEATURES)]).all():
-        raise GroanlabError(f"{recording}: the recording shows no stick-slip to fit "
-                            "(stick-slip features are missing)")
-    segs = [feature_vector(analyse(meas_rec, spec, t_from=a, t_to=b), roles)
-            for a, b in mx.segment_bounds(meas_rec.t_start, meas_rec.t_end, spec.segments)]
-    problem = _Problem(spec, how, dict(model.params), model.friction,
-                       tuple(p.name for p in params), target, feature_sigma(target, segs),
-                       roles)
+    problem, starts, model = _problem(spec, params, recording)
     lower = np.array([p.lower for p in params])
     upper = np.array([p.upper for p in params])
     start = np.array([starts[p.name] for p in params])
+    evals = _Evaluations(problem)
     n_global = 8 * len(params) if global_points is None else int(global_points)
-    best, n_evals = _global_stage(problem, lower, upper, start, n_global,
-                                  scheduler=scheduler, workers=workers, progress=progress)
-    span = upper - lower
-    local = least_squares(lambda u: _residuals(lower + u * span, problem),
-                          (best - lower) / span, bounds=(0.0, 1.0), diff_step=DIFF_STEP,
-                          method="trf", x_scale=1.0, max_nfev=40 * len(params))
-    theta = lower + local.x * span
-    jac = _jacobian(theta, problem, lower, upper)
+    theta, cost, ends = multi_start(evals, lower, upper, start, n_global,
+                                    scheduler=scheduler, workers=workers, progress=progress)
+    slices, rows = _slices(problem, theta, lower, upper, scheduler=scheduler,
+                           workers=workers, progress=progress)
+    jac = slice_jacobian(slices, theta, rows)
     ident = identifiability(jac, theta, problem.names)
-    final = _residuals(theta, problem)
+    ident["non_identifiable"] = sorted({*ident["non_identifiable"],
+                                        *_flat_combination(evals, jac, theta, lower, upper,
+                                                          slices)})
+    span = upper - lower
+    fitted = []
+    for j, p in enumerate(params):
+        sigma = bootstrap_sigma(slices[j])
+        identifiable = p.name not in ident["non_identifiable"] and not is_flat(slices[j], sigma)
+        sigma = sigma if identifiable else math.inf
+        fitted.append(FittedParameter(
+            p.name, float(theta[j]), sigma, float(start[j]), p.lower, p.upper, identifiable,
+            bool(min(theta[j] - p.lower, p.upper - theta[j]) <= BOUND_SHARE * span[j]),
+            slices[j]))
     values = dict(zip(problem.names, theta.tolist(), strict=True))
-    fitted = physical_params(values, problem.base_params, problem.friction)
-    model_feats = target + final * problem.sigma
-    return {
-        "params": {p.name: {"value": values[p.name], "uncertainty": ident["uncertainty"][p.name],
-                            "start": starts[p.name], "lower": p.lower, "upper": p.upper,
-                            "identifiable": p.name not in ident["non_identifiable"],
-                            "at_bound": bool(np.isclose(values[p.name], p.lower)
-                                             or np.isclose(values[p.name], p.upper))}
-                   for p in params},
-        "model_params": fitted,
-        "identifiability": {k: v for k, v in ident.items() if k != "uncertainty"},
-        "cost": float(np.sum(final * final)),
-        "evaluations": n_evals + int(local.nfev) + 2 * len(params) + 1,
-        "features": {"names": [*FIT_FEATURES, *(f"rms_{r}" for r in roles)],
-                     "measured": target.tolist(), "model": model_feats.tolist(),
-                     "sigma": problem.sigma.tolist()},
-        "recording": str(recording),
-        "model": {"name": model.name, "friction": model.friction},
-        "spec": spec.with_params(fitted),
-    }
-
+    model_params = physical_params(values, problem.base_params, problem.friction)
+    final = residuals(theta, problem)
+    warnings_ = _warnings(fitted, [s.name for s in slices if is_rough(s)],
+                          not not_unique(ends, theta, cost, span), ends)
+    return FitResult(
+        params={p.name: p for p in fitted}, model_params=model_params, cost=_cost(final),
+        cost_at_start=evals(start), metrics=problem.metrics,
+        residuals=tuple(float(r) for r in final),
+        evaluations=len(evals.cost) + sum(s.values.size for s in slices),
+        starts=tuple(ends), warnings=warnings_,
+        identifiability={k: v for k, v in ident.items() if k != "uncertainty"},
+        recording=str(recording), model={"name": model.name, "friction": model.friction},
+        spec=spec.with_params(model_params))
 
 def _relative(path: str | Path, folder: Path) -> str:
     return os.path.relpath(Path(path).resolve(), folder.resolve())

@@ -12,8 +12,9 @@
 4. compute every metric of :data:`~groanlab.validate.metrics.METRICS` on the whole
    window, and again on ``segments`` equal segment pairs for its uncertainty (the
    standard error over segments);
-5. judge each metric against its tolerance; the verdict is ``"pass"`` when every
-   enabled metric passes.
+5. judge each metric against its tolerance and uncertainty
+   (:func:`~groanlab.validate.metrics.status`): pass, fail or undecided; the verdict
+   fails if any metric fails, else is undecided if any is, else passes.
 
 The result's :meth:`Validation.to_dict` is the JSON of ``groanlab validate --json``
 (schema in ``docs/validation-spec.md``).
@@ -32,11 +33,13 @@ import numpy as np
 import scipy
 
 from groanlab import __version__
-from groanlab.analysis import analyze
+from groanlab.analysis import DEFAULT_HIGHPASS_HZ, analyze
 from groanlab.errors import GroanlabError
 from groanlab.models.lumped import Model
 from groanlab.recording import Recording
+from groanlab.signal.hum import line_mask
 from groanlab.signal.intervals import white_noise_sigma
+from groanlab.signal.octave import band_edges, band_powers
 from groanlab.signal.spectral import welch_psd
 from groanlab.validate import metrics as mx
 from groanlab.validate.alongside import (
@@ -45,14 +48,16 @@ from groanlab.validate.alongside import (
     operating_conditions,
     simulate_alongside,
 )
+from groanlab.validate.conditioning import Conditioning, condition, find_conditioning
 from groanlab.validate.observe import Observation, observe
 from groanlab.validate.sensor import SENSOR_ROLES
 from groanlab.validate.spec import ValidationSpec, load_spec
 
-#: Harmonics of the stick-slip frequency covered by the default PSD band.
-PSD_BAND_HARMONICS = 10
 #: Welch segments the PSD comparison averages at least (50 % overlap: about twice as many).
 PSD_MIN_SEGMENTS = 4
+#: A third-octave band counts in the PSD distance when the measurement stands this far
+#: (dB) above its estimated white-noise floor there.
+FLOOR_MARGIN_DB = 6.0
 #: Cycles of the stick-slip motion in one NRMSE alignment window.
 NRMSE_WINDOW_CYCLES = 3
 #: Phase points of the averaged limit cycle.
@@ -97,29 +102,72 @@ def analysis_options(spec: ValidationSpec) -> dict[str, Any]:
 
 
 def analyse(rec: Recording, spec: ValidationSpec, *, t_from: float | None = None,
-            t_to: float | None = None) -> Observation:
-    """Analyse ``rec`` (measured or simulated alike) and extract what the metrics need."""
+            t_to: float | None = None, lowpass_hz: float | None = None) -> Observation:
+    """Analyse ``rec`` (measured or simulated alike) and extract what the metrics need
+    (accelerations band-limited at ``lowpass_hz``)."""
     roles = rec.roles
     analysis = analyze(rec, pad=roles["pad_accel"], disc=roles.get("disc_accel"),
                        t_from=t_from, t_to=t_to, **analysis_options(spec))
-    return observe(analysis, rec.window(t_from, t_to))
+    return observe(analysis, rec.window(t_from, t_to), lowpass_hz=lowpass_hz)
 
 
-def psd_band(spec: ValidationSpec, measured: Observation) -> tuple[float, float]:
-    """The PSD comparison band (Hz): the spec's, else highpass .. 10 x stick-slip freq."""
+#: Metrics that are the relative error of an analysis feature: name -> feature.
+RELATIVE_METRICS: dict[str, str] = {
+    "stick_slip_frequency_error": "stick_slip_frequency_hz",
+    "dominant_frequency_error": "dominant_frequency_hz",
+    "mean_stick_error": "mean_stick_s", "mean_slip_error": "mean_slip_s",
+    "spectral_centroid_error": "spectral_centroid_hz"}
+#: Metrics that are the difference model - measured of a feature: name -> feature.
+DIFFERENCE_METRICS: dict[str, str] = {"stick_fraction_difference": "stick_fraction",
+                                      "r200_difference": "r200"}
+
+
+def signed_deviation(name: str, value: float, measured: float, model: float) -> float:
+    """The deviation of a metric with its sign: ``(m - r) / |r|`` for a relative error,
+    ``value - 1`` for a ratio, else the value (smooth through the optimum, for fits)."""
+    if name in RELATIVE_METRICS and math.isfinite(value) and measured != 0 \
+            and math.isfinite(measured) and math.isfinite(model):
+        return (model - measured) / abs(measured)
+    return value - 1.0 if mx.METRICS[name].rule == "ratio" else value
+
+
+def psd_band(spec: ValidationSpec, conditioning: Conditioning) -> tuple[float, float]:
+    """The PSD comparison band (Hz): the spec's ``band_hz``, else the spectral band."""
     setting = spec.metrics.get("psd_log_spectral_distance")
     if setting is not None and setting.band_hz is not None:
         return setting.band_hz
-    f0 = measured.features.get("stick_slip_frequency_hz") or 0.0
-    if not (math.isfinite(f0) and f0 > 0):
-        f0 = measured.features.get("dominant_frequency_hz") or measured.fs / 20
-    low, nyquist = measured.highpass_hz, measured.fs / 2
-    high = min(nyquist, PSD_BAND_HARMONICS * f0)
-    return low, high if high > low else min(nyquist, PSD_BAND_HARMONICS * low)
+    return conditioning.band_hz
 
 
-def metric_values(meas: Observation, sim: Observation, *,
-                  band: tuple[float, float]) -> dict[str, tuple[float, float, float]]:
+def band_level_distance(meas: Observation, sim: Observation, *, band: tuple[float, float],
+                        conditioning: Conditioning) -> float:
+    """RMS dB difference of the third-octave band levels of the pad accelerations.
+
+    Over the IEC 61260 third-octave bands with mid-band frequencies in ``band``, the
+    hum lines' bins left out, and only the bands where the measurement stands
+    :data:`FLOOR_MARGIN_DB` above its white-noise floor (NaN when none does).
+    """
+    pad_m, pad_s = meas.accel["pad_accel"], sim.accel["pad_accel"]
+    n = min(pad_m.size, pad_s.size)
+    nperseg = min(2 ** int(np.ceil(np.log2(meas.fs))),
+                  2 ** int(np.log2(max(n // PSD_MIN_SEGMENTS, 8))))
+    f, s_m = welch_psd(pad_m, meas.fs, nperseg=nperseg)
+    _, s_s = welch_psd(pad_s, sim.fs, nperseg=nperseg)
+    _, lower, upper = band_edges(*band)
+    keep = line_mask(f, conditioning.hum_hz)
+    p_m = band_powers(f, s_m, lower, upper, keep=keep)
+    p_s = band_powers(f, s_s, lower, upper, keep=keep)
+    floor = conditioning.noise_density.get("pad_accel", 0.0) * (upper - lower)
+    use = np.isfinite(p_m) & (p_m >= floor * 10 ** (FLOOR_MARGIN_DB / 10)) & (p_m > 0)
+    if not use.any():
+        return math.nan
+    tiny = np.finfo(float).tiny
+    ratio_db = 10.0 * np.log10(np.maximum(p_s[use], tiny) / p_m[use])
+    return float(np.sqrt(np.mean(ratio_db ** 2)))
+
+
+def metric_values(meas: Observation, sim: Observation, *, band: tuple[float, float],
+                  conditioning: Conditioning) -> dict[str, tuple[float, float, float]]:
     """Every metric for one measured/simulated pair: name -> (value, measured, model).
 
     ``measured`` and ``model`` are the compared features (NaN where a metric compares
@@ -128,29 +176,18 @@ def metric_values(meas: Observation, sim: Observation, *,
     fm, fs_ = meas.features, sim.features
     nan = math.nan
     out: dict[str, tuple[float, float, float]] = {}
-    rel = {"stick_slip_frequency_error": "stick_slip_frequency_hz",
-           "dominant_frequency_error": "dominant_frequency_hz",
-           "mean_stick_error": "mean_stick_s", "mean_slip_error": "mean_slip_s",
-           "spectral_centroid_error": "spectral_centroid_hz"}
-    for name, key in rel.items():
+    for name, key in RELATIVE_METRICS.items():
         out[name] = (mx.relative_error(_num(fs_, key), _num(fm, key)), _num(fm, key),
                      _num(fs_, key))
-    for name, key in {"stick_fraction_difference": "stick_fraction",
-                      "r200_difference": "r200"}.items():
+    for name, key in DIFFERENCE_METRICS.items():
         out[name] = (mx.difference(_num(fs_, key), _num(fm, key)), _num(fm, key),
                      _num(fs_, key))
     for role in SENSOR_ROLES:
         if role in meas.accel and role in sim.accel:
             out[f"rms_ratio_{role}"] = (mx.rms_ratio(sim.accel[role], meas.accel[role]),
                                         mx.rms(meas.accel[role]), mx.rms(sim.accel[role]))
-    pad_m, pad_s = meas.accel["pad_accel"], sim.accel["pad_accel"]
-    n = min(pad_m.size, pad_s.size)
-    nperseg = min(2 ** int(np.ceil(np.log2(meas.fs))),
-                  2 ** int(np.log2(max(n // PSD_MIN_SEGMENTS, 8))))
-    f, s_m = welch_psd(pad_m, meas.fs, nperseg=nperseg)
-    _, s_s = welch_psd(pad_s, sim.fs, nperseg=nperseg)
-    out["psd_log_spectral_distance"] = (mx.log_spectral_distance(f, s_s, s_m, band=band),
-                                        nan, nan)
+    out["psd_log_spectral_distance"] = (
+        band_level_distance(meas, sim, band=band, conditioning=conditioning), nan, nan)
     out["limit_cycle_distance"] = (_cycle_distance(meas, sim), nan, nan)
     out["nrmse_aligned"] = (_nrmse(meas, sim), nan, nan)
     return out
@@ -182,21 +219,24 @@ def _nrmse(meas: Observation, sim: Observation) -> float:
 
 
 def score(meas: Observation, sim: Observation, spec: ValidationSpec, *,
-          segments: list[tuple[Observation, Observation]]) -> dict[str, dict[str, Any]]:
+          segments: list[tuple[Observation, Observation]],
+          conditioning: Conditioning) -> dict[str, dict[str, Any]]:
     """The ``metrics`` table: value, tolerance, pass, uncertainty, unit, description."""
-    band = psd_band(spec, meas)
-    whole = metric_values(meas, sim, band=band)
-    parts = [metric_values(m, s, band=band) for m, s in segments]
+    band = psd_band(spec, conditioning)
+    whole = metric_values(meas, sim, band=band, conditioning=conditioning)
+    parts = [metric_values(m, s, band=band, conditioning=conditioning) for m, s in segments]
     table: dict[str, dict[str, Any]] = {}
     for name, (value, measured, model) in whole.items():
         setting = spec.metrics.get(name)
         if setting is None or not setting.enabled:
             continue
         definition = mx.METRICS[name]
+        uncertainty = mx.standard_error([p[name][0] for p in parts if name in p])
+        outcome = mx.status(name, value, uncertainty, setting.tolerance)
         table[name] = {
             "value": value, "tolerance": setting.tolerance,
-            "pass": mx.passes(name, value, setting.tolerance),
-            "uncertainty": mx.standard_error([p[name][0] for p in parts if name in p]),
+            "pass": outcome == "pass", "status": outcome,
+            "uncertainty": uncertainty,
             "unit": definition.unit, "rule": definition.rule,
             "description": definition.description,
             "measured": measured, "model": model,
@@ -214,16 +254,16 @@ def software() -> dict[str, str]:
             "numpy": np.__version__, "scipy": scipy.__version__, "numba": numba.__version__}
 
 
-def _segment_pairs(meas_rec: Recording, sim_rec: Recording, spec: ValidationSpec
-                   ) -> list[tuple[Observation, Observation]]:
+def _segment_pairs(meas_rec: Recording, sim_rec: Recording, spec: ValidationSpec, *,
+                   lowpass_hz: float) -> list[tuple[Observation, Observation]]:
     bounds = mx.segment_bounds(meas_rec.t_start, meas_rec.t_end, spec.segments)
     pairs = []
     if spec.segments < 2:
         return pairs
     for a, b in bounds:
         try:
-            pairs.append((analyse(meas_rec, spec, t_from=a, t_to=b),
-                          analyse(sim_rec, spec, t_from=a, t_to=b)))
+            pairs.append((analyse(meas_rec, spec, t_from=a, t_to=b, lowpass_hz=lowpass_hz),
+                          analyse(sim_rec, spec, t_from=a, t_to=b, lowpass_hz=lowpass_hz)))
         except GroanlabError:  # a segment too short for the filters: no spread from it
             continue
     return pairs
@@ -247,6 +287,8 @@ class Alongside:
         Sensor errors of the simulated view (:func:`sensor_settings`).
     conditions : dict
         :func:`~groanlab.validate.alongside.operating_conditions` of the recording.
+    conditioning : Conditioning
+        Hum lines, low-pass and spectral band applied to both sides.
     """
 
     fs: float
@@ -255,25 +297,29 @@ class Alongside:
     roles: tuple[str, ...]
     sensor: dict[str, Any]
     conditions: dict[str, Any]
+    conditioning: Conditioning
 
 
 def alongside(spec: ValidationSpec, meas_rec: Recording) -> Alongside:
     """The :class:`Alongside` settings of the measured recording ``meas_rec``."""
     pad = meas_rec.by_role("pad_accel")
+    highpass_hz = analysis_options(spec).get("highpass_hz", DEFAULT_HIGHPASS_HZ)
     return Alongside(pad.rate, pad.n, pad.t0,
                      tuple(r for r in SENSOR_ROLES if r in meas_rec.roles),
                      sensor_settings(spec, meas_rec),
-                     operating_conditions(meas_rec, spec.conditions))
+                     operating_conditions(meas_rec, spec.conditions),
+                     find_conditioning(meas_rec, highpass_hz))
 
 
 def run_alongside(spec: ValidationSpec, how: Alongside, *,
                   params: Mapping[str, float] | None = None) -> tuple[Model, Recording]:
-    """Build the model (with ``params`` on top of the spec's) and simulate its sensors."""
+    """Build the model (with ``params`` on top of the spec's) and simulate its sensors,
+    conditioned as the measurement (:func:`~groanlab.validate.conditioning.condition`)."""
     model = build_model(spec.model, how.conditions, params)
     sim_rec = simulate_alongside(model, fs=how.fs, n=how.n, t0=how.t0,
                                  transient_s=spec.model.transient_s, sensor=how.sensor,
                                  roles=how.roles)
-    return model, sim_rec
+    return model, condition(sim_rec, how.conditioning)
 
 
 def sensor_settings(spec: ValidationSpec, meas_rec: Recording) -> dict[str, Any]:
@@ -322,16 +368,20 @@ def validate_model(spec: ValidationSpec | str | Path, *, recording: str | Path |
             raise GroanlabError(f"the spec names {len(paths)} recordings; validate them as "
                                 "a batch (groanlab validate with a glob or folder)")
         recording = paths[0]
-    meas_rec = measurement(spec, recording)
-    how = alongside(spec, meas_rec)
+    raw = measurement(spec, recording)
+    how = alongside(spec, raw)
+    meas_rec = condition(raw, how.conditioning)
     model, sim_rec = run_alongside(spec, how)
-    meas, sim = analyse(meas_rec, spec), analyse(sim_rec, spec)
-    table = score(meas, sim, spec, segments=_segment_pairs(meas_rec, sim_rec, spec))
-    failed = [name for name, row in table.items() if not row["pass"]]
+    top = how.conditioning.lowpass_hz
+    meas, sim = analyse(meas_rec, spec, lowpass_hz=top), analyse(sim_rec, spec, lowpass_hz=top)
+    table = score(meas, sim, spec,
+                  segments=_segment_pairs(meas_rec, sim_rec, spec, lowpass_hz=top),
+                  conditioning=how.conditioning)
     pad = meas_rec.by_role("pad_accel")
     result = {
-        "verdict": "fail" if failed else "pass",
-        "failed": failed,
+        "verdict": mx.combined_status([row["status"] for row in table.values()]),
+        "failed": [name for name, row in table.items() if row["status"] == "fail"],
+        "undecided": [name for name, row in table.items() if row["status"] == "undecided"],
         "metrics": table,
         "model": {"name": model.name, "friction": model.friction, "params": dict(model.params),
                   "conditions": model.conditions(),
@@ -344,7 +394,7 @@ def validate_model(spec: ValidationSpec | str | Path, *, recording: str | Path |
                                    for s in meas_rec if s.role}},
         "features": {"measured": meas.features, "model": sim.features},
         "settings": {"analysis": analysis_options(spec), "segments": spec.segments,
-                     "sensor": how.sensor},
+                     "sensor": how.sensor, "conditioning": how.conditioning.to_dict()},
         "software": software(),
     }
     return Validation(result, meas_rec, sim_rec,

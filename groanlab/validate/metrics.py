@@ -14,6 +14,9 @@ difference                    ``m - r``
 RMS ratio                     ``sqrt(mean(x_m²)) / sqrt(mean(x_r²))``
 log-spectral distance (dB)    ``sqrt(mean_k (10 log10(S_m(f_k) / S_r(f_k)))²)`` over the
                               band's PSD bins ``f_lo <= f_k <= f_hi``
+                              (:func:`log_spectral_distance`); validation takes it over
+                              third-octave band levels instead of bins
+                              (``compare.band_level_distance``)
 limit-cycle shape distance    ``sqrt(mean_j (ĉ_m(φ_j) - ĉ_r(φ_j))²)``, ĉ the cycle of
                               ``rel_vel`` averaged over cycles at phase φ_j ∈ [0, 1)
                               (breakaway to breakaway), standardised to zero mean and
@@ -80,7 +83,8 @@ METRICS: dict[str, MetricDef] = {
         "RMS of model over measured disc acceleration (analysed, high-passed)", "1", 0.3,
         "ratio"),
     "psd_log_spectral_distance": MetricDef(
-        "RMS dB difference of the pad-acceleration PSDs over the band", "dB", 6.0),
+        "RMS dB difference of the pad-acceleration third-octave band levels (bands above "
+        "the noise floor, hum left out)", "dB", 6.0),
     "r200_difference": MetricDef(
         "model minus measured band-power ratio r200 (Seemann-Hetzler eq. 10)", "1", 0.05),
     "spectral_centroid_error": MetricDef(
@@ -92,13 +96,52 @@ METRICS: dict[str, MetricDef] = {
 }
 
 
+#: Coverage factor of the decision: a metric is decided beyond ``COVERAGE`` uncertainties.
+COVERAGE = 2.0
+#: The three outcomes of a metric and of a verdict.
+STATUSES: tuple[str, ...] = ("pass", "fail", "undecided")
+
+
+def deviation(name: str, value: float) -> float:
+    """How far ``value`` of metric ``name`` is from perfect: ``|v|``, or ``|v - 1|`` for
+    ratio metrics (NaN when the value is missing)."""
+    if value is None or math.isnan(value):
+        return math.nan
+    return abs(value - 1.0) if METRICS[name].rule == "ratio" else abs(value)
+
+
 def passes(name: str, value: float, tolerance: float) -> bool:
     """Whether ``value`` of metric ``name`` is within ``tolerance`` (NaN never passes)."""
-    if value is None or not math.isfinite(value):
-        return False
-    if METRICS[name].rule == "ratio":
-        return abs(value - 1.0) <= tolerance
-    return abs(value) <= tolerance
+    d = deviation(name, value)
+    return math.isfinite(d) and d <= tolerance
+
+
+def status(name: str, value: float, uncertainty: float, tolerance: float) -> str:
+    """``"pass"``, ``"fail"`` or ``"undecided"`` for one metric, given its uncertainty.
+
+    With the deviation ``d`` (:func:`deviation`) and the 1-sigma uncertainty ``u``: pass
+    if ``d + 2u <= tol``, fail if ``d - 2u > tol``, undecided between. A missing or
+    infinite value fails; a missing uncertainty (one segment) counts as 0, an infinite
+    one leaves a finite value undecided.
+    """
+    d = deviation(name, value)
+    if not math.isfinite(d):
+        return "fail"
+    u = 0.0 if uncertainty is None or math.isnan(uncertainty) else abs(uncertainty)
+    if d + COVERAGE * u <= tolerance:
+        return "pass"
+    if d - COVERAGE * u > tolerance:
+        return "fail"
+    return "undecided"
+
+
+def combined_status(statuses: Sequence[str]) -> str:
+    """The verdict of several outcomes: fail if any fails, else undecided if any is,
+    else pass (also for none)."""
+    for outcome in ("fail", "undecided"):
+        if outcome in statuses:
+            return outcome
+    return "pass"
 
 
 def relative_error(model: float, measured: float) -> float:

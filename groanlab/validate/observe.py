@@ -15,7 +15,7 @@ import numpy as np
 
 from groanlab.analysis import Analysis
 from groanlab.recording import Recording
-from groanlab.signal.filters import fill_nonfinite, highpass
+from groanlab.signal.filters import fill_nonfinite, highpass, lowpass
 from groanlab.validate.sensor import SENSOR_ROLES
 
 
@@ -30,7 +30,8 @@ class Observation:
     features : dict
         Its scalar features (``stick_slip_frequency_hz``, ``stick_fraction`` ...).
     accel : dict
-        Sensor role -> high-passed acceleration (m/s²) on the analysed samples.
+        Sensor role -> high-passed (and band-limited, see :func:`observe`) acceleration
+        (m/s²) on the analysed samples.
     fs : float
         Sample rate (Hz).
     highpass_hz : float
@@ -50,8 +51,13 @@ class Observation:
     cycle_starts: np.ndarray
 
 
-def observe(analysis: Analysis, rec: Recording) -> Observation:
-    """The :class:`Observation` of ``analysis``, which analysed the samples of ``rec``."""
+def observe(analysis: Analysis, rec: Recording, *,
+            lowpass_hz: float | None = None) -> Observation:
+    """The :class:`Observation` of ``analysis``, which analysed the samples of ``rec``.
+
+    ``lowpass_hz`` band-limits the accelerations the metrics compare (Butterworth of the
+    analysis' order, zero phase); the analysis itself is not affected.
+    """
     settings = analysis.settings
     fs, cutoff, order = float(settings["fs"]), float(settings["highpass_hz"]), settings["order"]
     accel = {}
@@ -60,6 +66,8 @@ def observe(analysis: Analysis, rec: Recording) -> Observation:
             sig = rec.by_role(role)
             values = fill_nonfinite(sig.values, sig.t)  # as the analysis did
             accel[role] = highpass(values, fs, cutoff, order=order, edges="mirror")
+            if lowpass_hz is not None and cutoff < lowpass_hz < fs / 2:
+                accel[role] = lowpass(accel[role], fs, lowpass_hz, order=order)
     stick = analysis.stick
     rel_vel = None if stick is None else stick.rel_vel
     t0 = rec.by_role("pad_accel").t0

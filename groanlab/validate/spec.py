@@ -222,6 +222,39 @@ def command_line_overrides(*, model: str | None = None, friction: str | None = N
     return out
 
 
+def parse_metric_names(items: list[str] | None) -> tuple[str, ...] | None:
+    """``["a,b", "c"]`` (``--metrics``, repeatable) -> ``("a", "b", "c")``; None if not given.
+
+    Raises
+    ------
+    GroanlabError
+        An unknown name (the known ones are listed) or an empty choice.
+    """
+    if not items:
+        return None
+    names = tuple(dict.fromkeys(n.strip() for item in items for n in item.split(",")
+                                if n.strip()))
+    unknown = [n for n in names if n not in METRICS]
+    if unknown:
+        raise GroanlabError(f"--metrics: unknown metric {unknown[0]!r} (known: "
+                            f"{', '.join(METRICS)})")
+    if not names:
+        raise GroanlabError("--metrics: name at least one metric")
+    return names
+
+
+def select_metrics(spec: ValidationSpec, names: tuple[str, ...] | None) -> ValidationSpec:
+    """``spec`` scoring exactly the metrics ``names`` (``--metrics``), with the spec's
+    tolerances and options; ``None`` keeps the spec's ``[metrics]``."""
+    if names is None:
+        return spec
+    chosen = {n: replace(m, enabled=n in names) for n, m in spec.metrics.items()}
+    table = {n: {"tolerance": m.tolerance, "enabled": m.enabled,
+                 **({"band_hz": list(m.band_hz)} if m.band_hz else {})}
+             for n, m in chosen.items()}
+    return replace(spec, metrics=chosen, raw={**spec.raw, "metrics": table})
+
+
 def spec_for_recording(recording: str, overrides: dict[str, Any]) -> ValidationSpec:
     """The spec of the short form ``groanlab validate RECORDING --model ...``."""
     if "preset" not in overrides.get("model", {}) and "file" not in overrides.get("model", {}):

@@ -308,12 +308,25 @@ def format_value(value: Any, digits: int = 4) -> str:
     return str(value)
 
 
+#: Outcomes of a metric and of a verdict (the CSS classes of the reports).
+VERDICTS: tuple[str, ...] = ("pass", "fail", "undecided")
+
+
+def metric_status(metric: Mapping[str, Any]) -> str:
+    """``"pass"``, ``"fail"`` or ``"undecided"`` of a metric row (``status``, else ``pass``)."""
+    outcome = metric.get("status")
+    if outcome in VERDICTS:
+        return outcome
+    return "pass" if metric.get("pass") else "fail"
+
+
 def verdict_line(validation: Mapping[str, Any]) -> str:
-    """``"PASS (5/5 metrics)"`` / ``"FAIL (3/5 metrics)"`` for a validation dict."""
+    """``"FAIL (9 passed / 2 failed / 1 undecided)"`` for a validation dict."""
     metrics = validation.get("metrics", {}) or {}
-    passed = sum(1 for m in metrics.values() if m.get("pass"))
+    outcomes = [metric_status(m) for m in metrics.values()]
     verdict = str(validation.get("verdict", "")).upper() or "NO VERDICT"
-    return f"{verdict} ({passed}/{len(metrics)} metrics)"
+    return (f"{verdict} ({outcomes.count('pass')} passed / {outcomes.count('fail')} failed"
+            f" / {outcomes.count('undecided')} undecided)")
 
 
 _MD_SPECIAL = re.compile(r"([\\`*_{}\[\]()#+\-.!|<>~&])")

@@ -12,7 +12,13 @@ from datetime import UTC, datetime, timedelta
 from typing import Any
 
 from groanlab.recording import Recording
-from groanlab.viz.content import format_value, kind_of, markdown_escape, verdict_line
+from groanlab.viz.content import (
+    format_value,
+    kind_of,
+    markdown_escape,
+    metric_status,
+    verdict_line,
+)
 
 esc = markdown_escape
 
@@ -82,7 +88,7 @@ def validation_markdown(validation: Mapping[str, Any]) -> str:
     for name, m in (validation.get("metrics") or {}).items():
         rows.append([esc(name), number(m.get("value")), number(m.get("tolerance")),
                      number(m.get("uncertainty")), esc(m.get("unit") or "-"),
-                     "pass" if m.get("pass") else "**FAIL**"])
+                     {"fail": "**FAIL**"}.get(metric_status(m), metric_status(m))])
     lines += _table(["metric", "value", "tolerance", "uncertainty", "unit", "result"], rows)
     params = model.get("params") or {}
     if params:

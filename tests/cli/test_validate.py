@@ -40,6 +40,25 @@ def test_spec_passes_with_exit_0_and_json(rig, capsys):
     assert data["metrics"]["stick_slip_frequency_error"]["tolerance"] == 0.05
 
 
+def test_an_undecided_verdict_exits_1_and_is_listed(rig, capsys, tmp_path):
+    _, out, _ = run(["validate", str(rig / "spec.toml"), "--json"], capsys)
+    rows = json.loads(out)["metrics"]
+    name, row = next((n, r) for n, r in rows.items()
+                     if r["rule"] == "abs" and r["uncertainty"] and r["uncertainty"] > 0)
+    # a tolerance inside |v| +- 2u: the data cannot tell
+    tolerance = abs(row["value"]) + row["uncertainty"]
+    spec = tmp_path / "undecided.toml"
+    spec.write_text(spec_text(str(rig / "rig.csv"), extra=f"[metrics]\n{name} = {tolerance!r}\n"),
+                    encoding="utf-8")
+    code, out, _ = run(["validate", str(spec), "--json"], capsys)
+    data = json.loads(out)
+    assert code == 1
+    assert data["verdict"] == "undecided" and data["failed"] == []
+    assert data["undecided"] == [name] and data["metrics"][name]["status"] == "undecided"
+    code, out, _ = run(["validate", str(spec)], capsys)
+    assert code == 1 and f"0 failed / 1 undecided; undecided: {name}" in out
+
+
 def test_set_overrides_the_spec_and_fails_with_exit_1(rig, capsys):
     code, out, _ = run(["validate", str(rig / "spec.toml"), "--set", "k1=5000"], capsys)
     assert code == 1
@@ -69,7 +88,7 @@ def test_human_output_is_a_metric_table(rig, capsys):
     assert lines[0].startswith("recording: ") and "4 s at 4000 Hz" in lines[0]
     assert any(ln.startswith("stick_slip_frequency_error") and ln.endswith("FAIL")
                for ln in lines)
-    assert lines[-1].startswith("verdict: FAIL (failed: ")
+    assert lines[-1].startswith("verdict: FAIL (") and "failed: stick_slip" in lines[-1]
 
 
 @pytest.mark.parametrize(("args", "message"), [
@@ -152,7 +171,7 @@ def test_batch_from_a_glob_with_reports_index_and_resume(capsys, tmp_path):
             "--workers", "1"]
     code, out, err = run(args, capsys)
     assert code == 0, err
-    assert out.splitlines()[-1] == "2/2 pass, 0 fail, 0 error; verdict: PASS"
+    assert out.splitlines()[-1] == "2/2 pass, 0 fail, 0 undecided, 0 error; verdict: PASS"
     index = (tmp_path / "rep" / "index.html").read_text(encoding="utf-8")
     reports = sorted((tmp_path / "rep").glob("runs_run*/report.html"))
     assert len(reports) == 2
@@ -177,4 +196,4 @@ def test_a_batch_where_no_recording_can_be_read_exits_2_and_keeps_the_index(caps
     assert "no recording of the batch could be validated (2 errors; first: " in err
     assert "broken0.csv" in err
     assert (tmp_path / "rep" / "index.html").exists()
-    assert "0/2 pass, 0 fail, 2 error" in out
+    assert "0/2 pass, 0 fail, 0 undecided, 2 error" in out

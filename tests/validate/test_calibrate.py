@@ -68,7 +68,9 @@ def test_mu_s_and_mu_k_together_are_flagged_but_their_difference_is_found(short_
                           {"model": {"params": {"mu_s": 0.66, "mu_k": 0.43}}})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        result = fit(spec, parse_fit(["mu_s=0.45:0.9", "mu_k=0.2:0.44"]), global_points=0)
+        result = fit(spec, parse_fit(["mu_s=0.45:0.9", "mu_k=0.2:0.44"]),
+                     global_points=0).to_dict()
+    assert result["fitted"] == []
     assert result["identifiability"]["non_identifiable"] == ["mu_k", "mu_s"]
     assert not result["params"]["mu_s"]["identifiable"]
     assert math.isinf(result["params"]["mu_k"]["uncertainty"])
@@ -101,18 +103,100 @@ def test_fit_recovers_k1_and_delta_mu_within_5_percent_from_30_percent_off(tmp_p
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         result = fit(spec, parse_fit(["k1=5000:20000", "delta_mu=0.05:0.5"]), workers=2,
-                     progress=None)
+                     progress=None).to_dict()
     params = result["params"]
     assert params["k1"]["start"] == pytest.approx(13000.0)
     assert params["delta_mu"]["start"] == pytest.approx(0.7 * DELTA_MU)
     assert params["k1"]["value"] == pytest.approx(STRUCTURE["k1"], rel=0.05)
     assert params["delta_mu"]["value"] == pytest.approx(DELTA_MU, rel=0.05)
     assert params["k1"]["identifiable"] and params["delta_mu"]["identifiable"]
-    for p in params.values():
+    for name, truth in (("k1", STRUCTURE["k1"]), ("delta_mu", DELTA_MU)):
+        p = params[name]
         assert 0 < p["uncertainty"] < 0.05 * p["value"]
+        assert abs(p["value"] - truth) < 4 * p["uncertainty"]  # an interval that means it
+
+
+def test_bootstrap_over_segments_gives_the_standard_error_of_the_mean_optimum():
+    from groanlab.validate.profile import Slice, bootstrap_sigma
+
+    # residual of segment k along the slice: (theta - theta_k) / 0.1, one metric; the
+    # minimum of a replicate's cost is the weighted mean of its theta_k
+    optima = np.array([0.96, 1.02, 1.05, 0.99, 1.01, 0.97])
+    grid = np.linspace(0.8, 1.2, 81)
+    r = (grid[:, None, None] - optima[None, None, :]) / 0.1
+    one = Slice("x", grid, np.sum(np.mean(r, axis=2) ** 2, axis=1), r)
+    k = optima.size
+    expected = np.std(optima, ddof=0) / np.sqrt(k)  # bootstrap SE of a mean
+    assert bootstrap_sigma(one, replicates=4000) == pytest.approx(expected, rel=0.08)
+
+
+def test_flat_and_rough_slices_are_recognised():
+    from groanlab.validate.profile import Slice, is_flat, is_rough, slice_grid
+
+    grid = slice_grid(10.0, 5.0, 20.0)
+    assert grid.size == 9 and 10.0 in grid and grid.min() >= 5.0
+    empty = np.zeros((grid.size, 1, 2))
+    bowl = Slice("a", grid, (grid - 10.0) ** 2, empty)
+    assert not is_flat(bowl, 0.05) and is_flat(bowl, 0.7)  # half-width 1.2
+    assert is_flat(Slice("a", grid, np.full(grid.size, 3.0), empty), 0.0)
+    valleys = np.array([5.0, 1.0, 5.0, 9.0, 9.0, 9.0, 5.0, 1.2, 5.0])
+    assert is_rough(Slice("a", grid, valleys, empty))
+    assert not is_rough(Slice("a", grid, (grid - 10.0) ** 2, empty))
 
 
 def test_a_combination_follows_its_fitted_reference():
     base = {"mu_s": 0.6, "mu_k": 0.4}
     assert physical_params({"delta_mu": 0.2, "mu_k": 0.3}, base, "coulomb") == pytest.approx(
         {"mu_k": 0.3, "mu_s": 0.5})
+
+
+STRIBECK_IN_CONTACT = """
+name = "pad-on-belt"
+[params]
+F = 10.0
+k1 = 10000.0
+V = 0.02
+[[masses]]
+name = "pad"
+m = 0.5
+role = "pad"
+[[springs]]
+a = "pad"
+k = "k1"
+[[dampers]]
+a = "pad"
+c = 1.0
+[[contacts]]
+b = "pad"
+v_drive = "V"
+normal_force = "F"
+law = "stribeck"
+mu_H = 0.6
+mu_G = 0.4
+[operating]
+normal_force = "F"
+sliding_speed = "V"
+"""
+
+
+def test_coefficients_written_in_a_contact_are_fittable_parameters(tmp_path):
+    from groanlab.models.toml import load_model
+    from groanlab.validate.calibrate import _check_names
+
+    path = tmp_path / "belt.toml"
+    path.write_text(STRIBECK_IN_CONTACT, encoding="utf-8")
+    model = load_model(path)
+    assert model.params["mu_H"] == 0.6 and model.params["mu_G"] == 0.4
+    moved = model.with_params(mu_H=0.7)
+    assert moved.contacts[0].coefficients["mu_H"] == 0.7
+    assert moved.contacts[0].coefficients["mu_G"] == 0.4
+    starts = _check_names(parse_fit(["delta_mu=0.05:0.5", "k1=5000:20000"]), model.params,
+                          model.friction)
+    assert starts == pytest.approx({"delta_mu": 0.2, "k1": 10000.0})
+    # two contacts writing different values: one parameter each
+    two = STRIBECK_IN_CONTACT.replace("mu_G = 0.4", "mu_G = 0.4\n" + STRIBECK_IN_CONTACT[
+        STRIBECK_IN_CONTACT.index("[[contacts]]"):STRIBECK_IN_CONTACT.index("[operating]")]
+        .replace("mu_H = 0.6", "mu_H = 0.65"))
+    path.write_text(two, encoding="utf-8")
+    params = load_model(path).params
+    assert (params["mu_H_0"], params["mu_H_1"], params["mu_G"]) == (0.6, 0.65, 0.4)

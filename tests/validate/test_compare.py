@@ -89,4 +89,6 @@ def test_disabled_metrics_are_left_out_and_tolerances_apply(rig_dir):
         result = validate_model(spec).result
     assert "psd_log_spectral_distance" not in result["metrics"]
     assert result["metrics"]["stick_fraction_difference"]["tolerance"] == 1e-9
-    assert result["failed"] == ["stick_fraction_difference"]
+    assert result["metrics"]["stick_fraction_difference"]["status"] != "pass"
+    assert result["failed"] + result["undecided"] == ["stick_fraction_difference"]
+    assert result["verdict"] == result["metrics"]["stick_fraction_difference"]["status"]

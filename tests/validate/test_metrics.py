@@ -91,3 +91,28 @@ def test_docs_list_every_metric_with_its_default_tolerance():
         cells = [c.strip() for c in rows[name].split("|")]
         assert f"{definition.tolerance:g}" in cells, name
         assert definition.unit in cells, name
+
+
+@pytest.mark.parametrize(("name", "value", "u", "tol", "expected"), [
+    ("stick_fraction_difference", 0.01, 0.01, 0.05, "pass"),       # 0.01 + 0.02 <= 0.05
+    ("stick_fraction_difference", -0.03, 0.01, 0.05, "pass"),      # 0.03 + 0.02 <= 0.05
+    ("stick_fraction_difference", 0.04, 0.01, 0.05, "undecided"),  # 0.06 > 0.05 >= 0.02
+    ("stick_fraction_difference", 0.08, 0.01, 0.05, "fail"),       # 0.06 > 0.05
+    ("stick_fraction_difference", 0.08, 0.19, 0.05, "undecided"),  # the case
+    ("rms_ratio_pad_accel", 1.25, 0.01, 0.3, "pass"),              # |v - 1| = 0.25
+    ("rms_ratio_pad_accel", 0.6, 0.01, 0.3, "fail"),
+    ("rms_ratio_pad_accel", 0.72, 0.02, 0.3, "undecided"),
+    ("stick_slip_frequency_error", math.nan, 0.0, 0.05, "fail"),
+    ("stick_slip_frequency_error", math.inf, 0.0, 0.05, "fail"),
+    ("stick_slip_frequency_error", 0.04, math.nan, 0.05, "pass"),  # one segment: u unknown
+    ("stick_slip_frequency_error", 0.04, math.inf, 0.05, "undecided"),
+])
+def test_status_decides_beyond_two_uncertainties(name, value, u, tol, expected):
+    assert m.status(name, value, u, tol) == expected
+
+
+def test_combined_status_fail_over_undecided_over_pass():
+    assert m.combined_status(["pass", "undecided", "fail"]) == "fail"
+    assert m.combined_status(["pass", "undecided"]) == "undecided"
+    assert m.combined_status(["pass", "pass"]) == "pass"
+    assert m.combined_status([]) == "pass"

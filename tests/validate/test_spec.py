@@ -145,3 +145,29 @@ def test_with_params_updates_model_and_raw():
     assert fitted.model.params == {"k1": 2.0, "F": 3.0}
     assert fitted.raw["model"]["params"] == {"k1": 2.0, "F": 3.0}
     assert spec.model.params == {"k1": 1.0}
+
+
+def test_metrics_option_scores_exactly_the_named_metrics_with_the_spec_tolerances():
+    from groanlab.validate.calibrate import chosen_metrics, metric_residuals
+    from groanlab.validate.spec import parse_metric_names, select_metrics
+
+    spec = spec_from_dict({"recording": "r.csv", "model": {"preset": "caliper-disc-2dof"},
+                           "metrics": {"stick_fraction_difference": 0.02,
+                                       "nrmse_aligned": {"enabled": False}}})
+    names = parse_metric_names(["stick_fraction_difference,rms_ratio_pad_accel",
+                                "nrmse_aligned"])
+    assert names == ("stick_fraction_difference", "rms_ratio_pad_accel", "nrmse_aligned")
+    chosen = select_metrics(spec, names)
+    assert {n for n, m in chosen.metrics.items() if m.enabled} == set(names)
+    assert chosen.metrics["stick_fraction_difference"].tolerance == 0.02
+    assert chosen.raw["metrics"]["psd_log_spectral_distance"]["enabled"] is False
+    assert select_metrics(spec, None) is spec
+    # the fit's cost: exactly the enabled metrics, each deviation over its tolerance
+    assert "nrmse_aligned" not in chosen_metrics(spec)
+    values = {"stick_fraction_difference": (-0.01, 0, 0), "rms_ratio_pad_accel": (1.6, 0, 0),
+              "nrmse_aligned": (float("nan"), 0, 0)}
+    r = metric_residuals(values, names, [0.02, 0.3, 0.6])
+    assert r[:2] == pytest.approx([-0.5, 2.0]) and r[2] == 1e3
+    for bad in (["no_such_metric"], [" , "]):
+        with pytest.raises(GroanlabError, match="--metrics"):
+            parse_metric_names(bad)

@@ -67,6 +67,20 @@ def test_junit_has_one_case_per_metric_with_value_and_tolerance(report):
     assert props["verdict"] == "fail" and props["param.k1"] == "20000"
 
 
+def test_junit_marks_undecided_metrics_skipped(tmp_path):
+    validation = validation_result(passed=True)
+    validation["verdict"] = "undecided"
+    validation["metrics"]["r200"].update({"pass": False, "status": "undecided"})
+    write_report(tmp_path, measured=stick_slip_recording(synthetic=False), validation=validation)
+    root = ET.parse(tmp_path / "junit.xml").getroot()
+    assert root.attrib["failures"] == "0" and root.attrib["skipped"] == "1"
+    cases = {c.attrib["name"]: c for c in root.iter("testcase")}
+    assert cases["r200"].find("failure") is None
+    assert "undecided" in cases["r200"].find("skipped").attrib["message"]
+    html = (tmp_path / "report.html").read_text(encoding="utf-8")
+    assert "UNDECIDED (1 passed / 0 failed / 1 undecided)" in html
+
+
 def test_html_escapes_every_untrusted_name(report):
     out, _ = report
     html = (out / "report.html").read_text()

@@ -45,7 +45,7 @@ def test_report_renders_offline_with_every_figure_and_no_script(tmp_path):
     for name in HOSTILE:
         assert name in names
         assert name in text
-    assert failed == 1 and "FAIL (1/2 metrics)" in text
+    assert failed == 1 and "FAIL (1 passed / 1 failed / 0 undecided)" in text
     # no request left the file: only the page itself was ever asked for
     assert requests and set(requests) == {url}, requests
     assert blocked == []

@@ -24,7 +24,7 @@ from groanlab.atomic import atomic_open, make_folder
 from groanlab.errors import GroanlabError
 from groanlab.jsonable import to_jsonable
 from groanlab.recording import Recording
-from groanlab.viz.content import safe_filename, verdict_line
+from groanlab.viz.content import VERDICTS, safe_filename, verdict_line
 from groanlab.viz.report.junit import junit_xml
 from groanlab.viz.report.render import render_index, render_report
 
@@ -142,7 +142,7 @@ def write_index(out_dir: str | os.PathLike,
         verdict = str(result.get("verdict", "")).lower()
         rows.append({"name": str(entry.get("name", "")), "href": href,
                      "verdict": verdict.upper() if verdict else "error",
-                     "verdict_class": verdict if verdict in ("pass", "fail") else "none",
+                     "verdict_class": verdict if verdict in VERDICTS else "none",
                      "metrics": verdict_line(result).split(" ", 1)[1].strip("()")
                      if result else "-",
                      "error": str(entry.get("error") or "no report")})

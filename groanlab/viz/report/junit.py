@@ -1,5 +1,8 @@
 """JUnit XML of a validation result: one test case per metric, so CI shows each one.
 
+A failed metric is a ``<failure>``, an undecided one (its uncertainty straddles the
+tolerance) is ``<skipped>``.
+
 Built with :mod:`xml.etree.ElementTree`, which escapes every name and message; characters
 that XML 1.0 cannot carry at all (control characters from a damaged file) are replaced.
 """
@@ -11,6 +14,8 @@ import re
 from collections.abc import Mapping
 from typing import Any
 from xml.etree import ElementTree as ET
+
+from groanlab.viz.content import metric_status
 
 _NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
 
@@ -50,9 +55,11 @@ def junit_xml(validation: Mapping[str, Any], *, suite: str) -> bytes:
         UTF-8 XML with a declaration; ``<testsuites>`` with one ``<testsuite>``.
     """
     metrics = validation.get("metrics") or {}
-    failures = sum(1 for m in metrics.values() if not m.get("pass"))
+    outcomes = {name: metric_status(m) for name, m in metrics.items()}
+    failures = sum(1 for v in outcomes.values() if v == "fail")
+    skipped = sum(1 for v in outcomes.values() if v == "undecided")
     counts = {"tests": str(len(metrics)), "failures": str(failures), "errors": "0",
-              "skipped": "0", "time": "0"}
+              "skipped": str(skipped), "time": "0"}
     root = ET.Element("testsuites", {"name": "groanlab validate", **counts})
     ts = ET.SubElement(root, "testsuite", {"name": xml_text(suite), **counts})
     props = ET.SubElement(ts, "properties")
@@ -69,10 +76,13 @@ def junit_xml(validation: Mapping[str, Any], *, suite: str) -> bytes:
         case = ET.SubElement(ts, "testcase", {"classname": classname, "name": xml_text(name),
                                               "time": "0"})
         message = failure_message(name, metric)
-        if not metric.get("pass"):
+        if outcomes[name] == "fail":
             fail = ET.SubElement(case, "failure", {"message": message,
                                                    "type": "MetricOutsideTolerance"})
             fail.text = xml_text(metric.get("description") or message)
+        elif outcomes[name] == "undecided":
+            ET.SubElement(case, "skipped", {
+                "message": f"undecided: {message}, the uncertainty straddles the tolerance"})
         else:
             ET.SubElement(case, "system-out").text = message
     ET.indent(root)

@@ -105,7 +105,8 @@ def _metrics(validation: Mapping[str, Any]) -> list[dict[str, Any]]:
     return [{"name": name, "value": format_value(m.get("value")),
              "tolerance": format_value(m.get("tolerance")),
              "uncertainty": format_value(m.get("uncertainty")), "unit": m.get("unit") or "-",
-             "passed": bool(m.get("pass")), "description": m.get("description") or ""}
+             "passed": bool(m.get("pass")), "status": content.metric_status(m),
+             "description": m.get("description") or ""}
             for name, m in (validation.get("metrics") or {}).items()]
 
 
@@ -113,7 +114,7 @@ def _verdict(validation: Mapping[str, Any] | None) -> tuple[str, str]:
     if not validation:
         return "no validation", "none"
     verdict = str(validation.get("verdict", "")).lower()
-    return content.verdict_line(validation), verdict if verdict in ("pass", "fail") else "none"
+    return content.verdict_line(validation), verdict if verdict in content.VERDICTS else "none"
 
 
 def report_context(*, title: str, measured: Recording | None, simulated: Recording | None,

@@ -1,0 +1,153 @@
+"""Mains hum: find the lines at 50/60 Hz and their harmonics, and notch them out.
+
+A hum line is a narrow spectral peak within ``MAINS_TOLERANCE`` of ``k · f_mains``
+that stands ``prominence_db`` above the median level of its neighbourhood
+(``±NEIGHBOURHOOD_HZ``, the line's own bins left out).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from scipy import signal as sps
+
+from groanlab.errors import GroanlabError
+from groanlab.signal.spectral import welch_psd
+
+#: Mains frequencies looked for (Hz).
+MAINS_HZ: tuple[float, ...] = (50.0, 60.0)
+#: Relative deviation of the mains frequency from nominal that is still hum.
+MAINS_TOLERANCE = 0.01
+#: Half-width (Hz) of the neighbourhood a line is compared with.
+NEIGHBOURHOOD_HZ = 6.0
+#: Default prominence (dB) of a hum line over its neighbourhood.
+HUM_PROMINENCE_DB = 12.0
+#: A line on a harmonic of another series is hum when it stands this far (dB) above the
+#: series' neighbouring lines.
+HUM_EXCESS_DB = 6.0
+#: Width (Hz) of a notch, and of the bins left out around a line in spectral metrics.
+NOTCH_WIDTH_HZ = 2.0
+
+
+def _prominent(f: np.ndarray, S: np.ndarray, centre: float, half_width: float,
+               prominence_db: float) -> float | None:
+    """The peak frequency near ``centre`` (within ``half_width``) if it stands
+    ``prominence_db`` above the median of its neighbourhood, else None."""
+    df = float(f[1] - f[0])
+    near = np.abs(f - centre) <= half_width
+    hood = (np.abs(f - centre) <= NEIGHBOURHOOD_HZ) & (np.abs(f - centre) > half_width + df)
+    if not near.any() or hood.sum() < 4:
+        return None
+    peak = int(np.flatnonzero(near)[np.argmax(S[near])])
+    floor = float(np.median(S[hood]))
+    if floor > 0 and 10 * np.log10(S[peak] / floor) >= prominence_db:
+        return float(f[peak])
+    return None
+
+
+def _peak_level(f: np.ndarray, S: np.ndarray, centre: float, tolerance: float) -> float:
+    near = np.abs(f - centre) <= tolerance
+    return float(np.max(S[near])) if near.any() else 0.0
+
+
+def _explained(f: np.ndarray, S: np.ndarray, line: float, others: np.ndarray,
+               tolerance: float) -> bool:
+    """True when ``line`` is a harmonic n·p (n >= 2) of one of the ``others`` (Hz) and
+    no stronger than that series around it: at most :data:`HUM_EXCESS_DB` above the
+    median of its peaks at (n-2..n+2)·p."""
+    below = others[(others > 0) & (others < line - tolerance)]
+    n = np.round(line / below)
+    for p, k in zip(below[(n >= 2) & (np.abs(line - n * below) <= tolerance)],
+                    n[(n >= 2) & (np.abs(line - n * below) <= tolerance)], strict=True):
+        series = [_peak_level(f, S, j * p, tolerance) for j in (k - 2, k - 1, k + 1, k + 2)
+                  if j >= 1]
+        if _peak_level(f, S, line, tolerance) <= np.median(series) * 10 ** (HUM_EXCESS_DB / 10):
+            return True
+    return False
+
+
+def hum_lines(x: np.ndarray, fs: float, *, f_max: float,
+              mains: Sequence[float] = MAINS_HZ,
+              prominence_db: float = HUM_PROMINENCE_DB) -> tuple[float, ...]:
+    """Frequencies (Hz) of the hum lines of ``x`` up to ``f_max``.
+
+    Candidates are the prominent peaks near the multiples of a mains frequency. A
+    candidate that is a harmonic of another prominent peak of the spectrum (one that is
+    no candidate: e.g. the fundamental of a stick-slip motion) and no stronger than
+    that series' lines around it belongs to that series, not to the mains. A family
+    needs its fundamental or its third harmonic within ``MAINS_TOLERANCE`` of nominal;
+    that line fixes the actual mains frequency, and the family's lines are the
+    remaining candidates within two bins of its multiples.
+
+    Parameters
+    ----------
+    x : ndarray
+        Samples.
+    fs : float
+        Sample rate (Hz).
+    f_max : float
+        Highest harmonic looked at (Hz).
+    mains : sequence of float
+        Nominal mains frequencies (Hz).
+    prominence_db : float
+        How far (dB) a line stands above the median of its neighbourhood.
+
+    Returns
+    -------
+    tuple of float
+        The lines' peak frequencies (Hz), ascending.
+    """
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    nperseg = min(x.size // 2, int(2 ** np.ceil(np.log2(2 * fs))))  # about 0.5 Hz bins
+    if nperseg < fs / 2:
+        return ()
+    f, S = welch_psd(x - np.mean(x), fs, nperseg=nperseg)
+    df = float(f[1] - f[0])
+    top = min(f_max, fs / 2 - NEIGHBOURHOOD_HZ)
+    candidates: dict[float, list[float]] = {}
+    for nominal in mains:
+        lines = []
+        for k in range(1, int(top // nominal) + 1):
+            line = _prominent(f, S, k * nominal, MAINS_TOLERANCE * k * nominal + df,
+                              prominence_db)
+            if line is not None:
+                lines.append(line)
+        candidates[nominal] = lines
+    every = np.array(sorted({c for lines in candidates.values() for c in lines}))
+    level = 10 * np.log10(np.maximum(S, np.finfo(float).tiny))
+    peaks, _ = sps.find_peaks(level, prominence=prominence_db)
+    others = np.array([f[i] for i in peaks
+                       if 0 < f[i] <= top and not np.any(np.abs(every - f[i]) <= 2 * df)])
+    found: set[float] = set()
+    for nominal, lines in candidates.items():
+        lines = [c for c in lines if not _explained(f, S, c, others, 2 * df)]
+        anchor = next((c / k for k in (1, 3) for c in lines
+                       if abs(c - k * nominal) <= MAINS_TOLERANCE * k * nominal + df), None)
+        if anchor is not None:
+            found |= {c for c in lines
+                      if abs(c - round(c / anchor) * anchor) <= 2 * df + 1e-3 * c}
+    return tuple(sorted(found))
+
+
+def notch(x: np.ndarray, fs: float, lines: Sequence[float], *,
+          width_hz: float = NOTCH_WIDTH_HZ) -> np.ndarray:
+    """``x`` with a zero-phase notch of ``width_hz`` (-3 dB) at each of ``lines`` (Hz)."""
+    y = np.asarray(x, dtype=float)
+    for line in lines:
+        if not 0 < line < fs / 2:
+            raise GroanlabError(f"notch at {line:g} Hz must lie between 0 and fs/2")
+        b, a = sps.iirnotch(line, line / width_hz, fs=fs)
+        y = sps.filtfilt(b, a, y, padtype="even", padlen=min(y.size - 1, int(fs)))
+    return y
+
+
+def line_mask(f: np.ndarray, lines: Sequence[float], *,
+              width_hz: float = NOTCH_WIDTH_HZ) -> np.ndarray:
+    """True for the bins of ``f`` farther than ``width_hz`` from every line."""
+    f = np.asarray(f, dtype=float)
+    keep = np.ones(f.size, bool)
+    for line in lines:
+        keep &= np.abs(f - line) > width_hz
+    return keep

@@ -1,0 +1,107 @@
+"""What both sides go through before the analysis: hum notched, the band kept.
+
+A recording measured through a chain (mounting resonance, anti-alias filter, mains
+hum, noise) differs from the model's sensors where the chain acts. Rather than guess
+the chain and apply it to the model, validation compares only where the chain does
+not act, and treats both sides alike (one :class:`Conditioning`, found once on the
+measurement):
+
+- the hum lines of the measured sensors (:func:`groanlab.signal.hum.hum_lines`) are
+  notched out of the measured *and* the simulated sensors, so the stick detector and
+  the spectra meet no hum, and the spectral metrics leave those bins out;
+- the metrics compare both within the spectral band, below ``min(groan_band_hz[1],
+  ANTI_ALIAS_FRACTION · fs)`` (:func:`spectral_band`): the accelerations they compare
+  are low-passed there (:mod:`groanlab.validate.observe`), so a mounting resonance above
+  it and the anti-alias roll-off are out of the comparison. The stick detector gets the
+  notched signals unfiltered: its noise model is white noise, which a low-pass would
+  break.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from groanlab.recording import Recording
+from groanlab.signal.filters import fill_nonfinite
+from groanlab.signal.hum import hum_lines, notch
+from groanlab.signal.intervals import white_noise_sigma
+from groanlab.validate.sensor import SENSOR_ROLES
+
+#: The groan band (Hz): where creep groan and its harmonics are looked for.
+GROAN_BAND_HZ: tuple[float, float] = (10.0, 1000.0)
+#: Share of the sample rate below which an anti-alias filter leaves the signal alone.
+ANTI_ALIAS_FRACTION = 0.4
+
+
+@dataclass(frozen=True)
+class Conditioning:
+    """The conditioning of both sides and the spectral band the metrics use.
+
+    Attributes
+    ----------
+    hum_hz : tuple of float
+        Hum lines notched out (Hz).
+    lowpass_hz : float
+        Low-pass cutoff (Hz) of the accelerations the metrics compare, the top of the
+        spectral band.
+    band_hz : (float, float)
+        Spectral band of the metrics (Hz): the groan band, above the analysis high-pass,
+        below the low-pass.
+    noise_density : dict
+        Sensor role -> one-sided PSD of the measured channel's white-noise floor,
+        ``2 σ² / fs`` ((m/s²)²/Hz), σ from second differences.
+    """
+
+    hum_hz: tuple[float, ...]
+    lowpass_hz: float
+    band_hz: tuple[float, float]
+    noise_density: dict[str, float]
+
+    def to_dict(self) -> dict[str, object]:
+        """JSON-ready settings (Hz, (m/s²)²/Hz)."""
+        return {"hum_hz": list(self.hum_hz), "lowpass_hz": self.lowpass_hz,
+                "band_hz": list(self.band_hz), "noise_density": dict(self.noise_density)}
+
+
+def spectral_band(fs: float, highpass_hz: float,
+                  groan_band_hz: tuple[float, float] = GROAN_BAND_HZ) -> tuple[float, float]:
+    """The band (Hz) where spectra are compared: groan band, above the high-pass, below
+    the anti-alias region."""
+    top = min(groan_band_hz[1], ANTI_ALIAS_FRACTION * fs)
+    low = max(groan_band_hz[0], highpass_hz)
+    return (low, top) if top > low else (highpass_hz, ANTI_ALIAS_FRACTION * fs)
+
+
+def find_conditioning(measured: Recording, highpass_hz: float,
+                      groan_band_hz: tuple[float, float] = GROAN_BAND_HZ) -> Conditioning:
+    """The :class:`Conditioning` of a measured recording (hum of any sensor channel)."""
+    pad = measured.by_role("pad_accel")
+    band = spectral_band(pad.rate, highpass_hz, groan_band_hz)
+    lines: set[float] = set()
+    density = {}
+    for role in SENSOR_ROLES:
+        if role in measured.roles:
+            sig = measured.by_role(role)
+            values = fill_nonfinite(sig.values, sig.t)
+            lines |= set(hum_lines(values, sig.rate, f_max=band[1]))
+            density[role] = 2.0 * white_noise_sigma(values) ** 2 / sig.rate
+    merged: list[float] = []
+    for line in sorted(lines):  # the same line seen on two sensors a bin apart: once
+        if not merged or line - merged[-1] > 1.0:
+            merged.append(line)
+    return Conditioning(tuple(merged), band[1], band, density)
+
+
+def condition(rec: Recording, conditioning: Conditioning) -> Recording:
+    """``rec`` with its sensor channels notched at the hum lines (before the analysis)."""
+    if not conditioning.hum_hz:
+        return rec
+    out = []
+    step = f"hum notched at {', '.join(f'{h:g}' for h in conditioning.hum_hz)} Hz"
+    for sig in rec:
+        if sig.role not in SENSOR_ROLES:
+            out.append(sig)
+            continue
+        values = notch(fill_nonfinite(sig.values, sig.t), sig.rate, conditioning.hum_hz)
+        out.append(sig.derive(values, step))
+    return Recording(out, dict(rec.meta))

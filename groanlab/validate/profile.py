@@ -1,0 +1,201 @@
+"""Uncertainty of a fit: slices through the optimum, bootstrapped over segments.
+
+Along each fitted parameter j, the cost is evaluated at :data:`SLICE_POINTS` values
+``θ*_j · (1 + s)``, ``s`` evenly in ``±SLICE_SPAN`` (within the bounds), the others held
+at the optimum, and with every metric's residual ``r_ik`` computed on each of the K
+segment pairs of the recording as well. A bootstrap replicate draws K segments with
+replacement (weights ``w_k``), takes the cost ``C_b(θ) = sum_i (sum_k w_k r_ik(θ))²``
+along the slice and its minimum (a parabola through the lowest grid point and its
+neighbours); the standard deviation of the replicates' minima is the 1-σ uncertainty.
+
+A slice whose minimum wanders over the slice from replicate to replicate
+(:func:`is_flat`) does not determine its parameter; one with several separated local
+minima deeper than :data:`ROUGH_COST` is rough. :func:`identifiability` checks, from
+the Jacobian made of the slices' inner points, that no combination of parameters is
+left undetermined, and the fit steps along the :func:`weakest_direction` to see
+whether the cost rises there.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+#: Points of a slice (odd: the optimum in the middle).
+SLICE_POINTS = 9
+#: Half-width of a slice, relative to the parameter's value.
+SLICE_SPAN = 0.12
+#: Bootstrap replicates over the segments.
+BOOTSTRAP_REPLICATES = 400
+#: A slice is flat (its parameter not identifiable) when the bootstrap spread of its
+#: minimum exceeds this share of the slice's half-width.
+FLAT_SHARE = 0.5
+#: A combination is not seen when the cost rises along the weakest direction by less
+#: than this share of the rise along the single parameters.
+COMBINATION_RISE = 0.05
+#: Depth of a secondary local minimum of a slice that makes its cost surface rough.
+ROUGH_COST = 1.0
+#: Relative singular value below which a parameter direction counts as unidentifiable.
+IDENTIFIABILITY_RCOND = 0.05
+
+
+@dataclass(frozen=True)
+class Slice:
+    """The cost along one parameter through the optimum.
+
+    Attributes
+    ----------
+    name : str
+        Parameter.
+    values : ndarray
+        Grid of the parameter (its unit), ascending, the optimum among them.
+    cost : ndarray
+        Whole-window cost at each value.
+    segment_residuals : ndarray (points, metrics, segments)
+        Residual of each metric on each segment pair.
+    """
+
+    name: str
+    values: np.ndarray
+    cost: np.ndarray
+    segment_residuals: np.ndarray
+
+    def to_dict(self) -> dict[str, Any]:
+        """Grid and costs as lists."""
+        return {"values": self.values.tolist(), "cost": self.cost.tolist()}
+
+
+def slice_grid(value: float, lower: float, upper: float, *, points: int = SLICE_POINTS,
+               span: float = SLICE_SPAN) -> np.ndarray:
+    """``points`` values through ``value`` spanning ``±span · |value|``, shifted and
+    clipped to ``lower..upper``; ``value`` itself is on the grid."""
+    half = span * (abs(value) if value != 0 else upper - lower)
+    half = min(half, (upper - lower) / 2)
+    lo = min(max(value - half, lower), upper - 2 * half)
+    grid = lo + np.linspace(0.0, 2 * half, points)
+    grid[np.argmin(np.abs(grid - value))] = value
+    return np.unique(grid)
+
+
+def parabola_minimum(x: np.ndarray, y: np.ndarray) -> float:
+    """Where the parabola through the lowest point of ``y`` and its neighbours has its
+    minimum (the lowest grid point itself at an end or without curvature)."""
+    k = int(np.argmin(y))
+    if k == 0 or k == x.size - 1:
+        return float(x[k])
+    x3, y3 = x[k - 1: k + 2], y[k - 1: k + 2]
+    a = np.polyfit(x3, y3, 2)[0]
+    if not a > 0:
+        return float(x[k])
+    vertex = float(-np.polyfit(x3, y3, 2)[1] / (2 * a))
+    return min(max(vertex, float(x3[0])), float(x3[-1]))
+
+
+def bootstrap_sigma(one: Slice, *, replicates: int = BOOTSTRAP_REPLICATES,
+                    seed: int = 0) -> float:
+    """1-σ of the slice's minimum over bootstrap replicates of the segments (NaN if
+    fewer than 2 segments)."""
+    r = one.segment_residuals
+    k = r.shape[2]
+    if k < 2:
+        return math.nan
+    rng = np.random.default_rng(seed)
+    weights = rng.multinomial(k, np.full(k, 1.0 / k), size=replicates) / k
+    mean_r = np.einsum("pmk,bk->bpm", np.nan_to_num(r, nan=0.0), weights)
+    costs = np.sum(mean_r * mean_r, axis=2)
+    minima = [parabola_minimum(one.values, c) for c in costs]
+    return float(np.std(minima, ddof=1))
+
+
+def is_flat(one: Slice, sigma: float) -> bool:
+    """True when the slice does not pin its parameter down: the cost is constant, or
+    the bootstrap spread ``sigma`` of its minimum exceeds :data:`FLAT_SHARE` of the
+    slice's half-width (the minimum wanders over the slice)."""
+    finite = one.cost[np.isfinite(one.cost)]
+    if finite.size < 2 or float(np.ptp(finite)) == 0:
+        return True
+    half = float(one.values[-1] - one.values[0]) / 2
+    return not math.isfinite(sigma) or sigma > FLAT_SHARE * half
+
+
+def end_rise(one: Slice) -> float:
+    """How much the cost rises from the slice's minimum to the lower of its ends."""
+    return float(min(one.cost[0], one.cost[-1]) - np.min(one.cost))
+
+
+def is_rough(one: Slice) -> bool:
+    """True when the slice has two separated local minima, each at least
+    :data:`ROUGH_COST` below the highest point between them."""
+    c = one.cost
+    minima = [i for i in range(c.size)
+              if (i == 0 or c[i] <= c[i - 1]) and (i == c.size - 1 or c[i] <= c[i + 1])]
+    for a, b in itertools.combinations(minima, 2):
+        ridge = float(np.max(c[a: b + 1]))
+        if b - a > 1 and ridge - max(c[a], c[b]) >= ROUGH_COST:
+            return True
+    return False
+
+
+def slice_jacobian(slices: Sequence[Slice], centre: np.ndarray,
+                   residuals_at: Sequence[np.ndarray]) -> np.ndarray:
+    """``d r / d θ`` at the optimum from each slice's neighbours of the optimum.
+
+    ``residuals_at[j]`` holds the whole-window residual vectors along slice j (one row
+    per grid point).
+    """
+    cols = []
+    for j, one in enumerate(slices):
+        k = int(np.argmin(np.abs(one.values - centre[j])))
+        a, b = max(k - 1, 0), min(k + 1, one.values.size - 1)
+        rows = np.asarray(residuals_at[j])
+        cols.append((rows[b] - rows[a]) / (one.values[b] - one.values[a]))
+    return np.column_stack(cols)
+
+
+def weakest_direction(jac: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """The unit direction (in relative steps ``Δθ_j / θ_j``) that changes the residuals
+    least: the last right singular vector of ``J diag(θ)``."""
+    scaled = jac * np.where(theta != 0, np.abs(theta), 1.0)
+    return np.linalg.svd(scaled, full_matrices=False)[2][-1]
+
+
+def identifiability(jac: np.ndarray, theta: np.ndarray, names: Sequence[str]
+                    ) -> dict[str, Any]:
+    """Local uncertainties and unidentifiable parameters from the residuals' Jacobian.
+
+    Parameters
+    ----------
+    jac : ndarray (n_residuals, n_params)
+        d r / d θ with residuals in units of their tolerances.
+    theta : ndarray
+        Parameter values.
+    names : sequence of str
+        Parameter names.
+
+    Returns
+    -------
+    dict
+        ``uncertainty`` (name -> ``sqrt(diag((JᵀJ)⁻¹))``, inf when unidentifiable),
+        ``singular_values`` of the log-scaled sensitivity ``J diag(θ)`` (largest
+        first), ``condition_number``, ``non_identifiable`` (names): the parameters of a
+        direction whose singular value is below ``IDENTIFIABILITY_RCOND`` × the largest.
+    """
+    scaled = jac * np.where(theta != 0, np.abs(theta), 1.0)
+    _, s, vt = np.linalg.svd(scaled, full_matrices=False)
+    s_max = s[0] if s.size and s[0] > 0 else 0.0
+    flagged: set[str] = set()
+    for k, sv in enumerate(s):
+        if s_max == 0 or sv < IDENTIFIABILITY_RCOND * s_max:
+            flagged |= {names[j] for j in range(len(names)) if abs(vt[k, j]) > 0.3}
+    cov = np.linalg.pinv(jac.T @ jac)
+    std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    return {"uncertainty": {n: (math.inf if n in flagged else float(v))
+                            for n, v in zip(names, std, strict=True)},
+            "singular_values": s.tolist(),
+            "condition_number": float(s_max / s[-1]) if s.size and s[-1] > 0 else math.inf,
+            "non_identifiable": sorted(flagged)}

@@ -1,0 +1,53 @@
+"""Third-octave bands against IEC 61260-1's table, band powers, hum lines and notches."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import signal as sps
+
+from groanlab.signal.hum import hum_lines, line_mask, notch
+from groanlab.signal.octave import band_edges, band_powers
+
+#: IEC 61260-1 nominal mid-band frequencies of the third octaves 10 Hz .. 1 kHz.
+NOMINAL = [10, 12.5, 16, 20, 25, 31.5, 40, 50, 63, 80, 100, 125, 160, 200, 250, 315, 400,
+           500, 630, 800, 1000]
+
+
+def test_third_octave_bands_are_the_standard_ones():
+    centres, lower, upper = band_edges(10.0, 1000.0)
+    assert centres == pytest.approx(NOMINAL, rel=0.025)
+    assert centres[10] == pytest.approx(1000 * 10 ** -1.0)  # exact 100 Hz (x = -10)
+    assert upper[:-1] == pytest.approx(lower[1:])
+    assert upper / lower == pytest.approx(np.full(centres.size, 10 ** 0.1))
+    octaves, lo, hi = band_edges(20.0, 20000.0, fraction=1)
+    assert octaves == pytest.approx([31.62, 63.1, 125.9, 251.2, 501.2, 1000, 1995, 3981,
+                                     7943, 15849], rel=1e-3)
+    assert (hi / lo) == pytest.approx(np.full(octaves.size, 10 ** 0.3))
+
+
+def test_band_powers_integrate_a_white_psd_and_survive_a_removed_line():
+    f = np.arange(0, 2000.5, 0.5)
+    S = np.full(f.size, 3.0)
+    _, lower, upper = band_edges(20.0, 800.0)
+    p = band_powers(f, S, lower, upper)
+    assert p == pytest.approx(3.0 * (upper - lower), rel=0.1)
+    keep = line_mask(f, [50.0, 150.0])
+    assert not keep[(f > 48.5) & (f < 51.5)].any()
+    assert band_powers(f, S, lower, upper, keep=keep) == pytest.approx(p, rel=0.05)
+
+
+def test_hum_lines_are_found_and_notched_and_stick_slip_lines_are_not_hum():
+    fs = 10_000.0
+    t = np.arange(int(6 * fs)) / fs
+    rng = np.random.default_rng(3)
+    saw = sps.sawtooth(2 * np.pi * 23.0 * t, 0.9)  # stick-slip-like, harmonics of 23 Hz
+    noise = 0.05 * rng.normal(size=t.size)
+    hum = 0.3 * np.sin(2 * np.pi * 50.02 * t) + 0.1 * np.sin(2 * np.pi * 150.06 * t + 1)
+    assert hum_lines(saw + noise, fs, f_max=1000.0) == ()
+    lines = hum_lines(saw + noise + hum, fs, f_max=1000.0)
+    assert len(lines) == 2
+    assert lines == pytest.approx([50.0, 150.0], abs=0.3)
+    cleaned = notch(saw + noise + hum, fs, lines)
+    residual = cleaned - notch(saw + noise, fs, lines)
+    assert np.sqrt(np.mean(residual[10_000:-10_000] ** 2)) < 0.02 * np.sqrt(np.mean(hum ** 2))
