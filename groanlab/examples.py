@@ -54,7 +54,8 @@ def _params_toml(*, with_force: bool) -> str:
 
 def _spec(what: str, name: str, recording: str, channels: str, *, pressure: bool) -> str:
     """A validation spec for one example recording (TOML text)."""
-    text = (f"# Validate the synthetic rig recording ({what}) against the model that made it.\n"
+    text = (f"# groanlab example: validate the synthetic rig recording ({what}) against the "
+            "model that made it.\n"
             f"# Run: groanlab validate recordings/{name}\n"
             f'recording = "{recording}"\n\n{channels}\n'
             f'[model]\npreset = "caliper-disc-2dof"\n'

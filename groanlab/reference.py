@@ -108,7 +108,7 @@ def main(argv: list[str]) -> int:
         text = path.read_text(encoding="utf-8")
         new = render(text)
         if new != text:
-            with atomic_open(path, "w", encoding="utf-8") as fh:
+            with atomic_open(path, "w", encoding="utf-8", force=True) as fh:  # in place
                 fh.write(new)
             print(f"updated {path}")
     return 0

@@ -148,7 +148,8 @@ def pick_inputs(rec: Recording, *, pad: str | None = None, disc: str | None = No
     channels = {role: sig.name for role, sig in used.items() if sig is not None}
     if not channels:
         raise GroanlabError(f"{where}: no channel to analyse (no pad, disc, rel_vel, stick or "
-                            "friction-force channel by role; name them with --pad/--force)")
+                            "friction-force channel by role; name them with --pad/"
+                            "--friction-force)")
     return Inputs(pad=pad_sig, pad_kind=pad_kind if pad_sig is not None else None,
                   disc=disc_sig, pad_disp=checked["pad_disp"], force=checked["force"],
                   rel_vel=checked["rel_vel"], stick_flag=checked["stick"], channels=channels)

@@ -38,7 +38,9 @@ EXIT_OK, EXIT_FAIL, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2 (argparse prints usage too)
-        self.exit(EXIT_USAGE, f"error: {self.prog}: {message}\n")
+        from groanlab.cli.common import safe_text
+
+        self.exit(EXIT_USAGE, f"error: {safe_text(self.prog)}: {safe_text(message)}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -56,6 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
         mod.add_arguments(p)
         p.add_argument("--json", action="store_true",
                        help="machine-readable JSON on stdout (snake_case keys, SI units)")
+        p.add_argument("--force", action="store_true",
+                       help="replace existing output files even if they are not "
+                            "groanlab output")
         p.set_defaults(_run=mod.run)
     return parser
 
@@ -76,7 +81,11 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     warnings.formatwarning = _format_warning
+    from groanlab.atomic import FORCE_ENV
     from groanlab.errors import GroanlabError, GroanlabWarning
+
+    if args.force:  # an environment variable: worker processes inherit it
+        os.environ[FORCE_ENV] = "1"
 
     try:
         with warnings.catch_warnings():
@@ -102,8 +111,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _one_line(exc: BaseException) -> str:
+    """The message on one line, control characters escaped (as ``inspect`` prints names)."""
+    from groanlab.cli.common import safe_text
+
     text = str(exc).strip() or type(exc).__name__
-    return " ".join(text.split())
+    return safe_text(" ".join(text.split()))
 
 
 if __name__ == "__main__":

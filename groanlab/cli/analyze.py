@@ -2,7 +2,7 @@
 
 ::
 
-    groanlab analyze rig.mcap [--pad CH] [--disc CH] [--force CH] [--channels MAP.toml]
+    groanlab analyze rig.mcap [--pad CH] [--disc CH] [--friction-force CH] [--channels MAP.toml]
                      [--from S] [--to S] [--highpass HZ] [--set NAME=VALUE ...]
                      [--rrd FILE] [--json] [--strict]
 
@@ -37,7 +37,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("recording", metavar="RECORDING", help="recording (CSV/TSV, MCAP, MAT ...)")
     p.add_argument("--pad", metavar="CH", help="pad acceleration (or velocity) channel")
     p.add_argument("--disc", metavar="CH", help="disc acceleration (or velocity) channel")
-    p.add_argument("--force", metavar="CH", help="friction-force channel")
+    p.add_argument("--friction-force", dest="friction_force", metavar="CH",
+                   help="friction-force channel (default: by role)")
     p.add_argument("--channels", metavar="MAP.toml",
                    help="channel mapping with calibration: a TOML file whose [channels] "
                         "table maps roles to channels (e.g. a validation spec)")
@@ -117,8 +118,8 @@ def run(args: argparse.Namespace) -> int:
     options = parse_sets(args.params)
     mapping = load_mapping(args.channels) if args.channels else None
     rec = read(args.recording, channels=mapping, strict=args.strict)
-    result = analyze(rec, pad=args.pad, disc=args.disc, force=args.force, t_from=args.t_from,
-                     t_to=args.t_to, highpass_hz=highpass_hz, **options)
+    result = analyze(rec, pad=args.pad, disc=args.disc, force=args.friction_force,
+                     t_from=args.t_from, t_to=args.t_to, highpass_hz=highpass_hz, **options)
     data = {"recording": args.recording, **result.to_dict()}
     if args.rrd:
         from groanlab.viz.rerun_log import write_rrd

@@ -84,14 +84,25 @@ def emit(args: argparse.Namespace, data: Mapping[str, Any],
         json.dump(to_jsonable(data), sys.stdout, indent=2, allow_nan=False)
         sys.stdout.write("\n")
     else:
-        text = human(data)
+        text = safe_lines(human(data))
         sys.stdout.write(text if text.endswith("\n") else text + "\n")
 
 
 def safe_text(text: Any) -> str:
-    """``text`` with control characters escaped, for printing names read from files."""
+    """``text`` with control characters escaped, for printing names read from files.
+
+    Every character that is not printable (ESC, BEL, CR, newline, tab, DEL, C1 controls,
+    bidirectional overrides ...) is written as its Python escape (``\\x1b``, ``\\n``,
+    ``\\u202e``), so no terminal sequence (colours, OSC 8 links, clearing the screen)
+    reaches the terminal. The one helper of every line groanlab prints.
+    """
     s = str(text)
     return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in s)
+
+
+def safe_lines(text: str) -> str:
+    """Each line of ``text`` through :func:`safe_text` (the line breaks kept)."""
+    return "\n".join(safe_text(line) for line in str(text).split("\n"))
 
 
 def fmt(value: Any, unit: str = "", digits: int = 4) -> str:
@@ -110,8 +121,11 @@ def save_figure(fig: Any, path: str) -> None:
     suffix = str(path).rsplit(".", 1)[-1].lower()
     if suffix not in ("png", "pdf", "svg"):
         raise GroanlabError(f"-o {path}: plots are written as .png, .pdf or .svg")
+    from groanlab import __version__
+
+    mark = {"Software" if suffix == "png" else "Creator": f"groanlab {__version__}"}
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=suffix, dpi=120)
+        fig.savefig(tmp, format=suffix, dpi=120, metadata=mark)
 
 
 def add_model_args(p: argparse.ArgumentParser) -> None:

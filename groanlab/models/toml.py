@@ -160,7 +160,8 @@ def save_model(model: Model, path: str | os.PathLike) -> Path:
     Path
         The path written.
     """
-    lines = [f"name = {_value(model.name)}", f"friction = {_value(model.friction)}"]
+    lines = ["# groanlab model", f"name = {_value(model.name)}",
+             f"friction = {_value(model.friction)}"]
     if model.name in PRESETS and model.rebuild is not None:
         lines.append(f"preset = {_value(model.name)}")
     lines += [f"dof_names = {_value(list(model.dof_names))}"]

@@ -72,8 +72,11 @@ def _stored(path: Path, key: ResumeKey | None) -> dict[str, Any] | None:
 
 
 def _error_row(recording: Path, message: str) -> dict[str, Any]:
+    from groanlab import __version__
+
     return {"verdict": "error", "error": " ".join(message.split()),
-            "recording": {"path": str(recording)}, "metrics": {}}
+            "recording": {"path": str(recording)}, "metrics": {},
+            "software": {"groanlab": __version__}}
 
 
 def validate_one(recording: Path, *, spec: ValidationSpec, results: Path | None,

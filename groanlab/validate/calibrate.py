@@ -28,6 +28,7 @@ from __future__ import annotations
 import functools
 import math
 import os
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,7 +40,7 @@ from scipy.optimize import least_squares
 from scipy.stats import qmc
 
 from groanlab.atomic import atomic_open
-from groanlab.errors import GroanlabError, ParameterError
+from groanlab.errors import GroanlabError, GroanlabWarning, ParameterError
 from groanlab.parallel import parallel_map
 from groanlab.validate import metrics as mx
 from groanlab.validate.alongside import build_model, measurement
@@ -339,9 +340,12 @@ def write_fitted_spec(spec: ValidationSpec, path: str | Path) -> Path:
     """Write ``spec`` (e.g. ``fit(...)["spec"]``) as a TOML spec file, atomically.
 
     Paths are rewritten relative to the new file's folder, so the written spec validates
-    wherever it is put.
+    wherever it is put. Outputs that would lie outside that folder are left out (with a
+    warning): a spec's outputs must stay inside its folder.
     """
     path = Path(path)
+    if path.suffix.lower() != ".toml":
+        raise GroanlabError(f"-o {path}: a spec's name must end in .toml")
     folder = path.parent
     raw: dict[str, Any] = {k: v for k, v in spec.raw.items()}
     raw["recording"] = [_relative(r, folder) for r in spec.recordings]
@@ -352,12 +356,19 @@ def write_fitted_spec(spec: ValidationSpec, path: str | Path) -> Path:
         model["file"] = _relative(spec.model.file, folder)
     model["params"] = dict(spec.model.params)
     raw["model"] = model
-    outputs = {k: _relative(v, folder) for k, v in
-               (("rrd", spec.rrd), ("report", spec.report), ("results", spec.results))
-               if v is not None}
+    outputs = {}
+    for key, value in (("rrd", spec.rrd), ("report", spec.report), ("results", spec.results)):
+        if value is None:
+            continue
+        if not Path(value).resolve().is_relative_to(folder.resolve()):
+            warnings.warn(f"{path}: [outputs] {key} = {value} is outside the spec's folder "
+                          "and is left out", GroanlabWarning, stacklevel=2)
+            continue
+        outputs[key] = _relative(value, folder)
     raw.pop("outputs", None)
     if outputs:
         raw["outputs"] = outputs
     with atomic_open(path, "wb") as fh:
+        fh.write(b"# groanlab fitted spec\n")
         tomli_w.dump(raw, fh)
     return path

@@ -168,15 +168,20 @@ def load_spec(path: str | Path) -> ValidationSpec:
         line).
     """
     doc = TomlDoc.from_file(path)
-    return _check(doc, Path(path).resolve().parent, source=Path(path))
+    return _check(doc, Path(path).resolve().parent, source=Path(path), confined=_OUTPUTS)
 
 
 def spec_from_dict(data: dict[str, Any], *, base_dir: str | Path = ".",
-                   name: str = "validation spec") -> ValidationSpec:
-    """Check a spec given as a dict (the TOML structure), e.g. from the command line."""
+                   name: str = "validation spec",
+                   confined: tuple[str, ...] = ()) -> ValidationSpec:
+    """Check a spec given as a dict (the TOML structure), e.g. from the command line.
+
+    ``confined`` names the ``[outputs]`` keys that came from a spec file: they must stay
+    inside ``base_dir`` (the others are the caller's choice).
+    """
     doc = TomlDoc("", name)
     doc.data = data
-    return _check(doc, Path(base_dir), source=None)
+    return _check(doc, Path(base_dir), source=None, confined=confined)
 
 
 def _merge(raw: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
@@ -240,8 +245,11 @@ def with_overrides(spec: ValidationSpec, overrides: dict[str, Any]) -> Validatio
         raw["model"] = {k: v for k, v in raw.get("model", {}).items()
                         if k not in ("preset", "file")}
     base = spec.source.resolve().parent if spec.source else Path(".")
+    from_file = tuple(k for k in raw.get("outputs", {}) if k not in overrides.get("outputs", {})
+                      ) if spec.source else ()
     return replace(spec_from_dict(_merge(raw, overrides), base_dir=base,
-                                  name=f"{spec.source or 'spec'} with command-line options"),
+                                  name=f"{spec.source or 'spec'} with command-line options",
+                                  confined=from_file),
                    source=spec.source)
 
 
@@ -250,7 +258,35 @@ def _rel(base: Path, value: str) -> str:
     return str(p if p.is_absolute() else base / p)
 
 
-def _check(doc: TomlDoc, base: Path, *, source: Path | None) -> ValidationSpec:
+#: Suffixes of output files: a folder output (report, results) must not end in one.
+_FILE_SUFFIXES = (".rrd", ".html", ".json", ".xml", ".csv", ".toml", ".mcap", ".txt")
+
+
+def _outputs(doc: TomlDoc, outputs: dict[str, Any], base: Path,
+             confined: tuple[str, ...]) -> dict[str, Path | None]:
+    """The ``[outputs]`` paths, relative to ``base``; those from a spec file (``confined``)
+    must stay inside ``base``; ``rrd`` ends in ``.rrd``, the others are folders."""
+    out: dict[str, Path | None] = {}
+    for key in _OUTPUTS:
+        value = get_str(doc, outputs, ("outputs",), key)
+        if value is None:
+            out[key] = None
+            continue
+        path = Path(_rel(base, value))
+        if key in confined and not path.resolve().is_relative_to(base.resolve()):
+            raise doc.error(("outputs", key), f"{key} = {value!r} leaves the spec's folder "
+                            f"{base} (give paths outside it on the command line)")
+        if key == "rrd" and path.suffix.lower() != ".rrd":
+            raise doc.error(("outputs", key), f"rrd = {value!r} must end in .rrd")
+        if key != "rrd" and (path.suffix.lower() in _FILE_SUFFIXES
+                             or (path.exists() and not path.is_dir())):
+            raise doc.error(("outputs", key), f"{key} = {value!r} must be a folder")
+        out[key] = path
+    return out
+
+
+def _check(doc: TomlDoc, base: Path, *, source: Path | None,
+           confined: tuple[str, ...] = ()) -> ValidationSpec:
     data = doc.data
     check_keys(doc, data, (), _TOP)
     recordings = _recordings(doc, data, base)
@@ -264,8 +300,7 @@ def _check(doc: TomlDoc, base: Path, *, source: Path | None) -> ValidationSpec:
         raise doc.error((*a, "to"), f"to = {t_to:g} s must be after from = {t_from:g} s")
     outputs = get_table(doc, data, (), "outputs")
     check_keys(doc, outputs, ("outputs",), _OUTPUTS)
-    out = {k: None if (v := get_str(doc, outputs, ("outputs",), k)) is None
-           else Path(_rel(base, v)) for k in _OUTPUTS}
+    out = _outputs(doc, outputs, base, confined)
     return ValidationSpec(
         recordings=recordings, model=_model(doc, get_table(doc, data, (), "model"), base),
         format=get_str(doc, data, (), "format"), channels=channels,

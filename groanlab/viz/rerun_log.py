@@ -339,6 +339,8 @@ def write_rrd(path: str | os.PathLike, *, measured: Recording | None = None,
     path = Path(path)
     if path.is_dir():
         raise GroanlabError(f"--rrd {path}: is a directory, give a file name")
+    if path.suffix.lower() != ".rrd":
+        raise GroanlabError(f"--rrd {path}: a Rerun recording's name must end in .rrd")
     source = (measured or simulated).meta.get("source") if (measured or simulated) else None
     with atomic_path(path) as tmp:
         stream = new_stream(Path(source).name if source else path.stem)

@@ -38,6 +38,9 @@ def _output_dir(out_dir: str | os.PathLike) -> Path:
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise GroanlabError(f"--report {out}: exists and is not a folder")
+    if out.suffix.lower() in (".html", ".json", ".xml", ".rrd"):
+        raise GroanlabError(f"--report {out}: a report is a folder (report.html, "
+                            "results.json and junit.xml go inside it)")
     return make_folder(out, output="--report")
 
 
@@ -96,7 +99,10 @@ def write_report(out_dir: str | os.PathLike, *, measured: Recording | None = Non
     written = {"report": out / REPORT_FILE, "results": out / RESULTS_FILE}
     with atomic_open(written["report"], "w", encoding="utf-8") as fh:
         fh.write(html)
+    from groanlab import __version__
+
     document = dict(result or {"verdict": None, "metrics": {}})
+    document.setdefault("software", {"groanlab": __version__})  # the mark of its output
     document.setdefault("analyses", {
         kind: (a if isinstance(a, Mapping) else a.to_dict())
         for kind, a in (analyses or {}).items()})

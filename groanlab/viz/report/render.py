@@ -162,6 +162,8 @@ def render_report(**context_args: Any) -> str:
 def render_index(entries: list[dict[str, Any]]) -> str:
     """The batch index page; ``entries`` as built by :func:`groanlab.viz.report.write_index`."""
     passed = sum(1 for e in entries if e["verdict_class"] == "pass")
+    from groanlab import __version__
+
     return environment().get_template("index.html.j2").render(
-        entries=entries, passed=passed,
+        entries=entries, passed=passed, version=__version__,
         generated=datetime.now(UTC).isoformat(timespec="seconds"))
