@@ -1,21 +1,27 @@
 """Atomic output: write to a temporary file beside the target, then rename over it.
 
 A crash, a full disk or Ctrl-C while writing never leaves a half-written report, .rrd
-or recording under the final name. An existing file that is not groanlab output
-(:mod:`groanlab.output_marks`) is not replaced unless ``force=True`` or the environment
-variable ``GROANLAB_FORCE=1`` (set by the command line's ``--force``, and inherited by
-worker processes).
+or recording under the final name. A temporary file is named ``.NAME.PID.XXXXXXXX.tmp``
+after the process writing it: removed when the write fails, on Ctrl-C and, within
+:func:`sigterm_unwinds` (as the command line runs), on SIGTERM; one left by a killed
+process (SIGKILL, power loss) is removed by the next write to the same folder once that
+process is gone, while a concurrent writer's survives. An existing file that is not
+groanlab output (:mod:`groanlab.output_marks`) is not replaced unless ``force=True`` or
+the environment variable ``GROANLAB_FORCE=1`` (set by the command line's ``--force``,
+and inherited by worker processes).
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import re
+import signal
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from groanlab.errors import GroanlabError
+from groanlab.errors import GroanlabError, Terminated
 from groanlab.output_marks import replaceable
 
 #: Environment variable that lets every write replace files that are not groanlab output.
@@ -72,6 +78,78 @@ def check_replaceable(path: str | os.PathLike, *, force: bool | None = None) -> 
     return final
 
 
+#: A temporary file of :func:`atomic_path`: ``.NAME.PID.RANDOM.tmp``.
+_TEMPORARY = re.compile(r"^\..*\.(\d+)\.[A-Za-z0-9_]{8}\.tmp$")
+#: Longest file name most file systems take (bytes).
+NAME_MAX = 255
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # it exists, owned by someone else
+        return True
+    return True
+
+
+def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
+    """Remove the temporary files in ``folder`` whose writing process is gone.
+
+    Returns
+    -------
+    list of Path
+        The files removed (those of live processes are kept).
+    """
+    removed = []
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return removed
+    for name in names:
+        m = _TEMPORARY.match(name)
+        if m and not _alive(int(m.group(1))):
+            path = Path(folder) / name
+            with contextlib.suppress(OSError):
+                path.unlink()
+                removed.append(path)
+    return removed
+
+
+def _temporary_prefix(final: Path) -> str:
+    """``.NAME.PID.``, ``NAME`` shortened so that the whole name fits in NAME_MAX."""
+    tail = f".{os.getpid()}."
+    room = NAME_MAX - len(tail) - len(".XXXXXXXX.tmp") - 1
+    name = final.name
+    while len(name.encode()) > room:
+        name = name[:-1]
+    return f".{name}{tail}"
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise Terminated(f"terminated by signal {signum}")
+
+
+@contextlib.contextmanager
+def sigterm_unwinds() -> Iterator[None]:
+    """Within the block, SIGTERM unwinds the main thread like Ctrl-C (raising
+    :class:`Terminated`), so that the temporary files of writes in progress are removed.
+    The previous handler is restored after; off the main thread it does nothing."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, *, force: bool | None = None) -> Iterator[Path]:
     """Yield a temporary path in the target's folder; on success rename it to ``path``.
@@ -90,13 +168,22 @@ def atomic_path(path: str | os.PathLike, *, force: bool | None = None) -> Iterat
     """
     final = check_replaceable(path, force=force)
     make_folder(final.parent, output=final)
-    fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
+    remove_stale_temporaries(final.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=_temporary_prefix(final), suffix=".tmp",
+                                   dir=final.parent)
+    except OSError as exc:
+        raise GroanlabError(f"{final}: cannot write in {final.parent} "
+                            f"({exc.strerror or exc})") from None
     os.close(fd)
     tmp_path = Path(tmp)
     try:
         yield tmp_path
         os.chmod(tmp_path, 0o644)
         os.replace(tmp_path, final)
+    except OSError as exc:  # full disk, file too large, no permission, name too long ...
+        tmp_path.unlink(missing_ok=True)
+        raise GroanlabError(f"{final}: cannot be written ({exc.strerror or exc})") from None
     except BaseException:
         tmp_path.unlink(missing_ok=True)
         raise

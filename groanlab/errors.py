@@ -39,3 +39,11 @@ class RecoveryWarning(GroanlabWarning):
 
 class DataQualityWarning(GroanlabWarning):
     """Data were read, but something about them is suspicious (gaps, duplicates, clipping)."""
+
+
+class Terminated(BaseException):
+    """The process received SIGTERM: unwinds like Ctrl-C, so temporary files are removed.
+
+    A ``BaseException`` (as ``KeyboardInterrupt``), so that no ``except Exception``
+    swallows it.
+    """

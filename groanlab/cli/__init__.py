@@ -81,14 +81,14 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     warnings.formatwarning = _format_warning
-    from groanlab.atomic import FORCE_ENV
-    from groanlab.errors import GroanlabError, GroanlabWarning
+    from groanlab.atomic import FORCE_ENV, sigterm_unwinds
+    from groanlab.errors import GroanlabError, GroanlabWarning, Terminated
 
     if args.force:  # an environment variable: worker processes inherit it
         os.environ[FORCE_ENV] = "1"
 
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), sigterm_unwinds():  # temporaries removed on SIGTERM
             # every warning about the input is shown, each time, as one 'warning:' line
             warnings.simplefilter("always", GroanlabWarning)
             warnings.showwarning = _show_warning
@@ -99,6 +99,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print("error: terminated", file=sys.stderr)
+        return 143
     except BrokenPipeError:
         return EXIT_OK
     except Exception as exc:  # a bug: no traceback for users unless asked
