@@ -193,9 +193,22 @@ def _key(name: str) -> str:
     return name if bare else _value(name)
 
 
+#: TOML's short escapes; every other control character is written as ``\uXXXX``.
+_TOML_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n",
+                 "\f": "\\f", "\r": "\\r"}
+
+
+def _toml_string(text: str) -> str:
+    """``text`` as a TOML basic string: quote, backslash and every control character
+    (U+0000..U+001F, U+007F..U+009F) escaped, so that any name reads back exactly."""
+    return '"' + "".join(
+        _TOML_ESCAPES.get(ch) or (f"\\u{ord(ch):04x}" if ord(ch) < 0x20 or 0x7F <= ord(ch) <= 0x9F
+                                  else ch) for ch in text) + '"'
+
+
 def _value(x: Any) -> str:
     if isinstance(x, str):
-        return '"' + x.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return _toml_string(x)
     if isinstance(x, np.ndarray):
         return _value(x.tolist())
     if isinstance(x, list | tuple):
