@@ -102,6 +102,9 @@ def load_mapping(path: str) -> dict[str, Any]:
         raise GroanlabError(f"--channels {path}: no such file") from None
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise GroanlabError(f"--channels {path}: not a readable TOML file ({exc})") from None
+    except RecursionError:
+        raise GroanlabError(f"--channels {path}: not a readable TOML file "
+                            "(nested too deeply)") from None
     table = doc.get("channels", doc)
     if not isinstance(table, dict) or not table:
         raise GroanlabError(f"--channels {path}: no [channels] table (role = channel)")

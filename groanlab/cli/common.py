@@ -19,11 +19,22 @@ from groanlab.errors import GroanlabError
 from groanlab.jsonable import to_jsonable
 
 
+def finite_float(text: str) -> float:
+    """An argparse type: a finite number (``nan``, ``inf`` are usage errors, exit 2)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
 def add_window_args(p: argparse.ArgumentParser) -> None:
     """``--from S --to S``: analysis window in seconds from the recording start."""
-    p.add_argument("--from", dest="t_from", type=float, metavar="S",
+    p.add_argument("--from", dest="t_from", type=finite_float, metavar="S",
                    help="start of the time window (s from the recording start)")
-    p.add_argument("--to", dest="t_to", type=float, metavar="S",
+    p.add_argument("--to", dest="t_to", type=finite_float, metavar="S",
                    help="end of the time window (s)")
 
 

@@ -6,7 +6,7 @@ import argparse
 from collections.abc import Mapping
 from typing import Any
 
-from groanlab.cli.common import add_set_args, emit, fmt, parse_sets
+from groanlab.cli.common import add_set_args, emit, finite_float, fmt, parse_sets
 
 #: ``engine.simulate.METHODS`` (not imported here: the command line starts without numba).
 METHOD_NAMES = ("auto", "dopri5", "rodas5p", "dop853")
@@ -25,13 +25,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--friction", metavar="LAW", default=None,
                    help="friction law: coulomb, stribeck, tanh-exp or linear "
                         "(default: the model's own)")
-    p.add_argument("--duration", type=float, default=None, metavar="S",
+    p.add_argument("--duration", type=finite_float, default=None, metavar="S",
                    help="simulated time in seconds (default: the preset's default run, "
                         f"{DEFAULT_RUN[0]:g} s for TOML models)")
-    p.add_argument("--fs", type=float, default=None, metavar="HZ",
+    p.add_argument("--fs", type=finite_float, default=None, metavar="HZ",
                    help="output sample rate in Hz (default: the preset's, "
                         f"{DEFAULT_RUN[1]:g} Hz for TOML models); events are located exactly")
-    p.add_argument("--transient", type=float, default=None, metavar="S",
+    p.add_argument("--transient", type=finite_float, default=None, metavar="S",
                    help="initial time left out of the features (default: a quarter of --duration)")
     p.add_argument("--method", choices=METHOD_NAMES, default="auto",
                    help="integrator: auto (Dormand-Prince 5(4), or DOP853 at rtol <= 5e-9; "

@@ -227,7 +227,7 @@ def _run(model: Model, *, duration: float, fs: float, x0: Any, transient: float,
     try:
         out_y, out_s = np.empty((ns, 2 * n)), np.empty((ns, nc), dtype=np.int8)
         out_a, out_r = np.empty((rows, n)), np.empty((rows, nc))
-    except MemoryError:
+    except (MemoryError, ValueError):  # ValueError: larger than numpy can address
         raise ParameterError(f"duration = {duration:g} s at fs = {fs:g} Hz is {ns:,} samples: "
                              "too many to hold in memory (shorten the run or lower fs)") from None
     ev = np.empty((min(MAX_TRANSITIONS, 64 + int(duration * 20000)) if transitions else 0, 3))

@@ -72,13 +72,46 @@ def load_model(path: str | os.PathLike) -> Model:
         raise GroanlabError(f"{path}: no such file") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise GroanlabError(f"{path}: not a valid TOML model ({exc})") from None
+    except RecursionError:
+        raise GroanlabError(f"{path}: not a valid TOML model (nested too deeply)") from None
+    except OSError as exc:
+        raise GroanlabError(f"{path}: cannot read ({exc.strerror or exc})") from None
     doc.setdefault("name", path.stem)
     try:
+        check_size(doc)
         if "M" in doc:
             return _from_matrices(doc)
         return _from_elements(doc)
     except ParameterError as exc:
         raise ParameterError(f"{path}: {exc}") from None
+    except (TypeError, ValueError, KeyError, AttributeError, RecursionError) as exc:
+        # a value of the wrong kind (a string or table where a number belongs ...)
+        what = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ParameterError(f"{path}: malformed model ({what[:200]})") from None
+
+
+#: Largest model the engine runs: its n x n work arrays live on the stack (65,536
+#: elements, ``groanlab.engine.stack.MAX_ELEMENTS``), so n <= 256 degrees of freedom.
+MAX_DOF = 256
+#: Largest number of friction contacts of a model.
+MAX_CONTACTS = 64
+
+
+def _count(value: Any) -> int:
+    return len(value) if isinstance(value, list | dict) else 0
+
+
+def check_size(doc: Mapping[str, Any]) -> None:
+    """Refuse a model beyond :data:`MAX_DOF` or :data:`MAX_CONTACTS` from the parsed
+    document alone, before any matrix is built (a small file must not cost gigabytes)."""
+    n = max(_count(doc.get("masses")), _count(doc.get("dof_names")), _count(doc.get("M")))
+    if n > MAX_DOF:
+        raise ParameterError(f"model {str(doc.get('name'))!r}: {n} degrees of freedom, "
+                             f"more than the engine's limit of {MAX_DOF}")
+    contacts = _count(doc.get("contacts"))
+    if contacts > MAX_CONTACTS:
+        raise ParameterError(f"model {str(doc.get('name'))!r}: {contacts} contacts, more "
+                             f"than the limit of {MAX_CONTACTS}")
 
 
 def _from_elements(doc: Mapping[str, Any]) -> Model:

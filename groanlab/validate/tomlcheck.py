@@ -86,6 +86,8 @@ class TomlDoc:
             self.data: dict[str, Any] = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise GroanlabError(f"{name}: not valid TOML: {exc}") from None
+        except RecursionError:
+            raise GroanlabError(f"{name}: not valid TOML: nested too deeply") from None
 
     @classmethod
     def from_file(cls, path: str | Path) -> TomlDoc:
