@@ -2,7 +2,7 @@
 
 ::
 
-    groanlab analyze rig.mcap [--pad CH] [--disc CH] [--force CH] [--channels MAP.toml]
+    groanlab analyze rig.mcap [--pad CH] [--disc CH] [--friction-force CH] [--channels MAP.toml]
                      [--from S] [--to S] [--fs HZ] [--time-column NAME]
                      [--highpass HZ] [--groan-band LO:HI] [--set NAME=VALUE ...]
                      [--rrd FILE] [--json] [--strict]
@@ -39,7 +39,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("recording", metavar="RECORDING", help="recording (CSV/TSV, MCAP, MAT ...)")
     p.add_argument("--pad", metavar="CH", help="pad acceleration (or velocity) channel")
     p.add_argument("--disc", metavar="CH", help="disc acceleration (or velocity) channel")
-    p.add_argument("--force", metavar="CH", help="friction-force channel")
+    p.add_argument("--friction-force", dest="friction_force", metavar="CH",
+                   help="friction-force channel (default: by role)")
     p.add_argument("--channels", metavar="MAP.toml",
                    help="channel mapping with calibration: a TOML file whose [channels] "
                         "table maps roles to channels (e.g. a validation spec)")
@@ -132,6 +133,9 @@ def load_mapping(path: str) -> dict[str, Any]:
         raise GroanlabError(f"--channels {path}: no such file") from None
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise GroanlabError(f"--channels {path}: not a readable TOML file ({exc})") from None
+    except RecursionError:
+        raise GroanlabError(f"--channels {path}: not a readable TOML file "
+                            "(nested too deeply)") from None
     table = doc.get("channels", doc)
     if not isinstance(table, dict) or not table:
         raise GroanlabError(f"--channels {path}: no [channels] table (role = channel)")
@@ -151,8 +155,8 @@ def run(args: argparse.Namespace) -> int:
     mapping = load_mapping(args.channels) if args.channels else None
     rec = read(args.recording, channels=mapping, strict=args.strict, fs=args.fs,
                time_column=args.time_column)
-    result = analyze(rec, pad=args.pad, disc=args.disc, force=args.force, t_from=args.t_from,
-                     t_to=args.t_to, highpass_hz=highpass_hz, **options)
+    result = analyze(rec, pad=args.pad, disc=args.disc, force=args.friction_force,
+                     t_from=args.t_from, t_to=args.t_to, highpass_hz=highpass_hz, **options)
     data = {"recording": args.recording, **result.to_dict()}
     if args.rrd:
         from groanlab.viz.rerun_log import write_rrd

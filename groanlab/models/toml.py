@@ -72,13 +72,46 @@ def load_model(path: str | os.PathLike) -> Model:
         raise GroanlabError(f"{path}: no such file") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise GroanlabError(f"{path}: not a valid TOML model ({exc})") from None
+    except RecursionError:
+        raise GroanlabError(f"{path}: not a valid TOML model (nested too deeply)") from None
+    except OSError as exc:
+        raise GroanlabError(f"{path}: cannot read ({exc.strerror or exc})") from None
     doc.setdefault("name", path.stem)
     try:
+        check_size(doc)
         if "M" in doc:
             return _from_matrices(doc)
         return _from_elements(doc)
     except ParameterError as exc:
         raise ParameterError(f"{path}: {exc}") from None
+    except (TypeError, ValueError, KeyError, AttributeError, RecursionError) as exc:
+        # a value of the wrong kind (a string or table where a number belongs ...)
+        what = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ParameterError(f"{path}: malformed model ({what[:200]})") from None
+
+
+#: Largest model the engine runs: its n x n work arrays live on the stack (65,536
+#: elements, ``groanlab.engine.stack.MAX_ELEMENTS``), so n <= 256 degrees of freedom.
+MAX_DOF = 256
+#: Largest number of friction contacts of a model.
+MAX_CONTACTS = 64
+
+
+def _count(value: Any) -> int:
+    return len(value) if isinstance(value, list | dict) else 0
+
+
+def check_size(doc: Mapping[str, Any]) -> None:
+    """Refuse a model beyond :data:`MAX_DOF` or :data:`MAX_CONTACTS` from the parsed
+    document alone, before any matrix is built (a small file must not cost gigabytes)."""
+    n = max(_count(doc.get("masses")), _count(doc.get("dof_names")), _count(doc.get("M")))
+    if n > MAX_DOF:
+        raise ParameterError(f"model {str(doc.get('name'))!r}: {n} degrees of freedom, "
+                             f"more than the engine's limit of {MAX_DOF}")
+    contacts = _count(doc.get("contacts"))
+    if contacts > MAX_CONTACTS:
+        raise ParameterError(f"model {str(doc.get('name'))!r}: {contacts} contacts, more "
+                             f"than the limit of {MAX_CONTACTS}")
 
 
 def _from_elements(doc: Mapping[str, Any]) -> Model:
@@ -198,7 +231,8 @@ def save_model(model: Model, path: str | os.PathLike) -> Path:
     Path
         The path written.
     """
-    lines = [f"name = {_value(model.name)}", f"friction = {_value(model.friction)}"]
+    lines = ["# groanlab model", f"name = {_value(model.name)}",
+             f"friction = {_value(model.friction)}"]
     if model.name in PRESETS and model.rebuild is not None:
         lines.append(f"preset = {_value(model.name)}")
     lines += [f"dof_names = {_value(list(model.dof_names))}"]
@@ -230,9 +264,22 @@ def _key(name: str) -> str:
     return name if bare else _value(name)
 
 
+#: TOML's short escapes; every other control character is written as ``\uXXXX``.
+_TOML_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n",
+                 "\f": "\\f", "\r": "\\r"}
+
+
+def _toml_string(text: str) -> str:
+    """``text`` as a TOML basic string: quote, backslash and every control character
+    (U+0000..U+001F, U+007F..U+009F) escaped, so that any name reads back exactly."""
+    return '"' + "".join(
+        _TOML_ESCAPES.get(ch) or (f"\\u{ord(ch):04x}" if ord(ch) < 0x20 or 0x7F <= ord(ch) <= 0x9F
+                                  else ch) for ch in text) + '"'
+
+
 def _value(x: Any) -> str:
     if isinstance(x, str):
-        return '"' + x.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return _toml_string(x)
     if isinstance(x, np.ndarray):
         return _value(x.tolist())
     if isinstance(x, list | tuple):
