@@ -93,10 +93,12 @@ def quiet_finalizers() -> Iterator[None]:
     sys.unraisablehook = lambda _: None
     try:
         yield
-    finally:
+    except BaseException:
         import gc
 
-        gc.collect()
+        gc.collect()  # objects in reference cycles die here, silently
+        raise
+    finally:
         sys.unraisablehook = hook
 
 

@@ -30,7 +30,7 @@ import numpy as np
 
 from groanlab.errors import FormatError
 from groanlab.io import columns, daq
-from groanlab.recording import Recording
+from groanlab.recording import Recording, uniform_rate
 
 NAME = "mdf"
 SUFFIXES = (".mf4", ".mdf")
@@ -93,6 +93,17 @@ def _load(path: Path, channels: Sequence[str] | None
     return groups, skipped, start_ns
 
 
+def _build(t: np.ndarray, table: dict, where: str, t_from: float | None,
+           t_to: float | None) -> columns.Built:
+    """A group's signals: on a stated rate when its master times are uniform (then they
+    are sorted, without duplicates or gaps), else on the times themselves."""
+    rate = uniform_rate(t)
+    if rate is not None:
+        return columns.build_uniform(table, where=where, fs=rate, t0=float(t[0]),
+                                     t_from=t_from, t_to=t_to)
+    return columns.build_signals(t, table, where=where, t_from=t_from, t_to=t_to)
+
+
 def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
          t_from: float | None = None, t_to: float | None = None,
          strict: bool = False) -> Recording:
@@ -122,8 +133,7 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
                           + (f" (skipped: {', '.join(skipped[:5])})" if skipped else ""))
     firsts = [float(t[0]) for t, _ in groups.values() if t.size]
     origin = min(firsts) if firsts else 0.0
-    built = [columns.build_signals(t - origin if origin else t, table, where=str(path),
-                                   t_from=t_from, t_to=t_to)
+    built = [_build(t - origin if origin else t, table, str(path), t_from, t_to)
              for t, table in groups.values()]
     meta: dict[str, Any] = {"start_ns": None if start_ns is None
                             else start_ns + round(origin * 1e9),

@@ -160,12 +160,6 @@ def _runs(mask: np.ndarray) -> tuple[int, int, int]:
     return int(mask.sum()), int(ends[k] - starts[k]), int(starts[k])
 
 
-def _count_equal(values: np.ndarray, x: float, chunk: int = 1 << 16) -> int:
-    """How many of ``values`` equal ``x``, counted in cache-sized pieces (no large mask)."""
-    return sum(int(np.count_nonzero(values[i:i + chunk] == x))
-               for i in range(0, values.size, chunk))
-
-
 def value_problems(name: str, values: np.ndarray, t: np.ndarray | None = None,
                    *, where: str) -> list[str]:
     """Messages about NaN/inf runs, a constant or a clipped channel.
@@ -183,9 +177,7 @@ def value_problems(name: str, values: np.ndarray, t: np.ndarray | None = None,
     """
     out = []
     label = f"{where}: channel {name!r}"
-    lo = hi = 0.0
-    if values.size:
-        lo, hi = float(values.min()), float(values.max())
+    lo, hi = (float(values.min()), float(values.max())) if values.size else (0.0, 0.0)
     # min and max propagate NaN and keep inf: both finite means every value is
     clean = bool(np.isfinite(lo) and np.isfinite(hi))
     if not clean:
@@ -206,7 +198,7 @@ def value_problems(name: str, values: np.ndarray, t: np.ndarray | None = None,
             for extreme in (lo, hi):
                 if extreme == 0.0:  # exactly zero is rest (a stick phase), not saturation
                     continue
-                if _count_equal(values, extreme) < max(CLIP_RUN, CLIP_SHARE * values.size):
+                if np.count_nonzero(values == extreme) < max(CLIP_RUN, CLIP_SHARE * values.size):
                     continue
                 count, longest, _ = _runs(values == extreme)
                 if longest >= CLIP_RUN:
