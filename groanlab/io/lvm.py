@@ -40,6 +40,8 @@ NAME = "lvm"
 SUFFIXES = (".lvm",)
 
 _MAGIC = b"LabVIEW Measurement"
+#: Largest LVM file read (bytes): the text is parsed in memory, about ten times its size.
+MAX_BYTES = 1 << 30
 _END = "***End_of_Header***"
 
 
@@ -63,6 +65,10 @@ class _Piece:
 
 def _decode(path: Path) -> tuple[list[str], bool]:
     """The file's lines, without a last line cut short, and whether one was."""
+    size = path.stat().st_size
+    if size > MAX_BYTES:
+        raise FormatError(f"{path}: LVM text of {size / 2**30:.1f} GiB, above the limit of "
+                          f"{MAX_BYTES / 2**30:.0f} GiB; export TDMS for recordings this long")
     raw = path.read_bytes()
     try:
         text = raw.decode("utf-8-sig")

@@ -63,6 +63,17 @@ def test_inspect_names_units_rates(name, capsys):
     assert info["warnings"] == []  # whole files, nothing recovered
 
 
+def test_inspect_the_asam_conversion_test_file(capsys):
+    info = _inspect(REAL_DAQ / "mf4/test_metadata.mf4", capsys)
+    chans = info["channels"]
+    assert len(chans) == 20  # 24 non-master channels, 4 of them texts (skipped)
+    assert all(c["rate_hz"] == 1.0 and c["samples"] == 2 for c in chans)
+    by_name = {c["name"]: c for c in chans}
+    assert by_name["ASAM.M.SCALAR.UBYTE.HYPERBOLIC"]["unit_in_file"] == "km/h"
+    assert by_name["ASAM.M.SCALAR.UBYTE.IDENTICAL.STATUS_STRING"]["unit"] == "m/s"
+    assert by_name["ASAM.M.SCALAR.SLONG.IDENTICAL"]["unit"] == "hours"
+
+
 def test_tdms_values_and_start_match_nptdms():
     from nptdms import TdmsFile
 
