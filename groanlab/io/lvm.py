@@ -223,7 +223,8 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     t_from, t_to : float, optional
         Time window (s).
     strict : bool
-        Time disorder (a recovery) raises instead of warning, via :func:`groanlab.io.read`.
+        A file cut short or time disorder (recoveries) raise instead of warning, via
+        :func:`groanlab.io.read`.
 
     Returns
     -------

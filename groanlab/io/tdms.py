@@ -127,7 +127,8 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     t_from, t_to : float, optional
         Time window (s from the recording start).
     strict : bool
-        Unused: TDMS reading has no recoveries.
+        A damaged last segment read up to the damage (a recovery) raises instead of
+        warning, via :func:`groanlab.io.read`.
 
     Returns
     -------

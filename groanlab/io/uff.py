@@ -142,7 +142,8 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     t_from, t_to : float, optional
         Time window (s).
     strict : bool
-        Unused: UFF reading has no recoveries.
+        A last dataset cut short (a recovery) raises instead of warning, via
+        :func:`groanlab.io.read`.
 
     Returns
     -------
