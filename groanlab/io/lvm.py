@@ -42,6 +42,8 @@ SUFFIXES = (".lvm",)
 _MAGIC = b"LabVIEW Measurement"
 #: Largest LVM file read (bytes): the text is parsed in memory, about ten times its size.
 MAX_BYTES = 1 << 30
+#: Most channels one segment may declare.
+MAX_CHANNELS = 10_000
 _END = "***End_of_Header***"
 
 
@@ -146,7 +148,9 @@ class _Parser:
         except (KeyError, ValueError, IndexError):
             raise FormatError(f"{self.path}: segment header without a channel count "
                               "(Channels)") from None
-        daq.check_samples(self.path, "Channels", n)
+        if not 0 < n <= MAX_CHANNELS:
+            raise FormatError(f"{self.path}: line {self.i}: {n} channels (1 to "
+                              f"{MAX_CHANNELS})")
         slots = self._slots(n)
         names = self._fields(self.lines[self.i]) if self.i < len(self.lines) else []
         self.i += 1
@@ -235,12 +239,13 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     recovered = [f"{path}: last line cut short (no line end): dropped"] if cut else []
     if not lines or not lines[0].startswith(_MAGIC.decode()):
         raise FormatError(f"{path}: not an LVM file (no 'LabVIEW Measurement' line)")
-    parser = _Parser(path, lines)
     by_name: dict[str, list[_Piece]] = {}
-    for seg in parser.segments():
-        for name, piece in seg.items():
-            if piece.values:
-                by_name.setdefault(name, []).append(piece)
+    with daq.library_errors(path, "LVM"):  # a header field that is not a number ...
+        parser = _Parser(path, lines)
+        for seg in parser.segments():
+            for name, piece in seg.items():
+                if piece.values:
+                    by_name.setdefault(name, []).append(piece)
     if not by_name:
         raise FormatError(f"{path}: LVM file without data rows")
     for name, parts in by_name.items():
