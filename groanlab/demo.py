@@ -2,9 +2,10 @@
 
 Each step is a real ``groanlab`` command (shown as it would be typed) run in this
 process: inspect a recording, analyse it, validate the three versions of the synthetic
-rig recording (CSV, MCAP per-sample Imu, MCAP batched) against the model that made them
-— each with a Rerun ``.rrd`` and an HTML/JSON/JUnit report —, and find the stick-slip
-events of a measured Colas 2019 friction signal. An index page links the reports.
+rig recording (CSV, MCAP per-sample Imu, MCAP batched; made by the independent test
+bench, not by groanlab's engine) against the preset with the same parameters — each with
+a Rerun ``.rrd`` and an HTML/JSON/JUnit report —, and find the stick-slip events of a
+measured Colas 2019 friction signal. An index page links the reports.
 
 The recordings come from the source tree's ``recordings/`` folder; when groanlab is
 installed without it, the synthetic ones are made afresh (:mod:`groanlab.examples`) in

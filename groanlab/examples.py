@@ -1,17 +1,23 @@
-"""The example recordings: groanlab's synthetic rig recordings and their validation specs.
+"""The example recordings: synthetic rig recordings from the independent test bench.
 
-The synthetic rig recordings (``rig_caliper_disc*``) are made by groanlab's own engine
-and sensor view, and say so in their metadata (``synthetic: true``):
+The rig recordings (``rig_caliper_disc*``) are made by :mod:`groanlab.testbench`, not by
+groanlab's engine: its own equations of motion and ``solve_ivp`` stick/slip integrator,
+then its measurement-chain model. They say so in their metadata (``synthetic: true``,
+``made_by: groanlab.testbench``):
 
-1. simulate ``caliper-disc-2dof`` with :data:`RIG_PARAMS` for ``TRANSIENT_S +
-   DURATION_S`` seconds at :data:`FS` Hz and drop the transient;
-2. pass the pad and disc accelerations through :func:`groanlab.validate.sensor.sensor_view`
-   with the sensor errors in :data:`SENSOR` (white noise of 5 % of the relative
-   acceleration RMS, offsets, drift, a 16-bit converter over ±20 m/s²);
+1. run the test bench's ``caliper-disc-2dof`` with :data:`RIG_PARAMS` (Coulomb
+   ``mu_s = 0.6``, ``mu_k = 0.4``) for ``TRANSIENT_S + DURATION_S`` seconds at
+   :data:`FS_TRUTH` Hz and drop the transient;
+2. pass the pad and disc accelerations through the chain :data:`RIG_CHAIN` (mounting
+   resonance 8 kHz, Q 10; causal 8th-order Butterworth anti-alias filter at 4 kHz; a
+   sample clock 20 ppm slow; white noise at 38 dB SNR in 10-1000 Hz; 50 Hz hum with its
+   3rd harmonic at -35 dB of the pad's RMS; offsets +0.3 / -0.5 m/s², drift 0.02 m/s²
+   per s; a 16-bit converter over ±20 m/s²), sampled at :data:`FS` Hz;
 3. write the same samples as CSV (the pad accelerometer's output in V at 10.2 mV/g, the
    disc sensor mounted backwards, brake pressure in Pa), as MCAP with one ROS 2
    ``sensor_msgs/msg/Imu`` per sample, and as MCAP in groanlab's batched schema, each
-   with a validation spec.
+   with a validation spec against the ``caliper-disc-2dof`` preset with the same
+   parameters.
 
 ``recordings/make_recordings.py`` regenerates the bundled copies; ``groanlab demo`` makes
 them afresh when groanlab is installed without its source tree.
@@ -19,20 +25,20 @@ them afresh when groanlab is installed without its source tree.
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from pathlib import Path
 
 import numpy as np
 
 from groanlab.atomic import atomic_open
-from groanlab.engine.simulate import simulate
 from groanlab.io import write
-from groanlab.models.presets import preset
 from groanlab.recording import Recording, Signal
+from groanlab.testbench import Chain, generate, measure
 from groanlab.units import STANDARD_GRAVITY
-from groanlab.validate.sensor import sensor_view
 
-FS = 10_000.0          # Hz
+FS = 10_000.0          # Hz, the converter's rate
+FS_TRUTH = 40_000.0    # Hz, the test bench's output (the chain's analogue stages run here)
 TRANSIENT_S = 1.0      # s simulated and dropped
 DURATION_S = 3.0       # s kept
 SEED = 2019
@@ -41,9 +47,15 @@ START_NS = 1_765_000_000_000_000_000  # 2025-12-06T05:46:40Z, the recordings' st
 #: A groan-like operating point of the student 1-DOF + 1-DOF model: about 20 Hz
 #: stick-slip with the caliper ringing near 60 Hz during slip.
 RIG_PARAMS = {"k1": 1.0e6, "k2": 2.0e5, "F": 25.0, "v_belt": 0.001}
+RIG_FRICTION = {"mu_s": 0.6, "mu_k": 0.4}
 PISTON_AREA = 1.0e-3   # m², so the recorded brake pressure is F / A
-SENSOR = {"noise_fraction": 0.05, "offset": {"pad_accel": 0.3, "disc_accel": -0.5},
-          "drift": 0.02, "bits": 16, "full_scale": 20.0}
+#: A mild but real measurement chain (hum level set from the pad's RMS: HUM_DB).
+RIG_CHAIN = Chain(fs=FS, unit="m/s^2", mount_fn_hz=8000.0, mount_q=10.0, antialias="butter",
+                  antialias_order=8, antialias_fraction=0.4, clock_ppm=20.0, snr_db=38.0,
+                  mains_hz=50.0, hum_harmonics=(1.0, 0.0, 0.3), drift_m_s2_per_s=0.02,
+                  bits=16, full_scale=20.0)
+HUM_DB = -35.0
+OFFSETS = {"pad_accel": 0.3, "disc_accel": -0.5}   # m/s²
 PAD_SENSITIVITY_MV_PER_G = 10.2
 
 def _params_toml(*, with_force: bool) -> str:
@@ -54,7 +66,8 @@ def _params_toml(*, with_force: bool) -> str:
 
 def _spec(what: str, name: str, recording: str, channels: str, *, pressure: bool) -> str:
     """A validation spec for one example recording (TOML text)."""
-    text = (f"# Validate the synthetic rig recording ({what}) against the model that made it.\n"
+    text = (f"# Validate the synthetic rig recording ({what}) against the preset\n"
+            "# with the parameters the test bench ran.\n"
             f"# Run: groanlab validate recordings/{name}\n"
             f'recording = "{recording}"\n\n{channels}\n'
             f'[model]\npreset = "caliper-disc-2dof"\n'
@@ -101,19 +114,26 @@ brake_pressure = "/groanlab/batch:Brake pressure"
 
 def rig_recording() -> Recording:
     """The synthetic rig recording in SI: pad and disc acceleration, brake pressure."""
-    model = preset("caliper-disc-2dof", **RIG_PARAMS)
-    sim = simulate(model, duration=TRANSIENT_S + DURATION_S, fs=FS).window(TRANSIENT_S, None)
-    rel_rms = float(np.std(sim.by_role("pad_accel").values - sim.by_role("disc_accel").values))
-    errors = {k: v for k, v in SENSOR.items() if k != "noise_fraction"}
-    sensed = sensor_view(sim, seed=SEED, noise_rms=SENSOR["noise_fraction"] * rel_rms, **errors)
-    pad, disc = sensed.by_role("pad_accel"), sensed.by_role("disc_accel")
-    rng = np.random.default_rng(SEED + 1)
-    pressure = RIG_PARAMS["F"] / PISTON_AREA * (1 + 0.01 * rng.standard_normal(pad.n))
-    meta = {"synthetic": True, "model": "caliper-disc-2dof", "params": dict(model.params),
-            "made_by": "groanlab.examples", "start_ns": START_NS}
+    run = generate("caliper-disc-2dof", law="coulomb", coefficients=RIG_FRICTION,
+                   params=RIG_PARAMS, duration=DURATION_S + 0.01, fs=FS_TRUTH,
+                   transient=TRANSIENT_S)
+    hum = float(np.std(run.pad_accel)) * 10 ** (HUM_DB / 20)
+    n = round(DURATION_S * FS) + 1   # DURATION_S from the first sample to the last
+    sensed = {}
+    for k, role in enumerate(("pad_accel", "disc_accel")):
+        chain = dataclasses.replace(RIG_CHAIN, hum_rms_m_s2=hum, offset_m_s2=OFFSETS[role])
+        truth = run.pad_accel if role == "pad_accel" else run.disc_accel
+        sensed[role] = measure(truth, FS_TRUTH, chain, seed=SEED + k).values[:n]
+    rng = np.random.default_rng(SEED + 2)
+    pressure = RIG_PARAMS["F"] / PISTON_AREA * (1 + 0.01 * rng.standard_normal(n))
+    meta = {"synthetic": True, "model": "caliper-disc-2dof",
+            "params": {**run.params, **RIG_FRICTION}, "made_by": "groanlab.testbench",
+            "start_ns": START_NS}
     return Recording([
-        Signal("Pad accel X", pad.values, unit="m/s^2", fs=FS, meta={"role": "pad_accel"}),
-        Signal("Disc accel X", disc.values, unit="m/s^2", fs=FS, meta={"role": "disc_accel"}),
+        Signal("Pad accel X", sensed["pad_accel"], unit="m/s^2", fs=FS,
+               meta={"role": "pad_accel"}),
+        Signal("Disc accel X", sensed["disc_accel"], unit="m/s^2", fs=FS,
+               meta={"role": "disc_accel"}),
         Signal("Brake pressure", pressure, unit="Pa", fs=FS, meta={"role": "brake_pressure"}),
     ], meta)
 

@@ -72,3 +72,19 @@ def test_bundled_rig_recordings_are_what_the_recipe_makes(tmp_path):
             np.testing.assert_allclose(a.t, b.t, rtol=0, atol=1e-9)
     for spec in SPECS:
         assert (tmp_path / spec).read_text() == (ROOT / "recordings" / spec).read_text()
+
+
+def test_bundled_rig_recordings_come_from_the_test_bench_not_the_engine():
+    """The recipe imports neither the engine nor its sensor view: the demo validates the
+    engine against recordings it did not make."""
+    import ast
+    import inspect
+
+    from groanlab import examples
+    tree = ast.parse(inspect.getsource(examples))
+    imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    assert "groanlab.testbench" in imported
+    assert not any(m.startswith(("groanlab.engine", "groanlab.validate", "groanlab.models"))
+                   for m in imported if m)
+    rec = examples.rig_recording()
+    assert rec.meta["made_by"] == "groanlab.testbench" and rec.meta["synthetic"] is True

@@ -151,3 +151,25 @@ def test_steady_sliding_never_sticks():
                    duration=1.0, fs=2000.0, transient=0.0, start="sliding", kick=2e-4)
     assert not run.truth.groan and run.truth.stick_fraction == 0.0
     assert run.truth.stick_slip_frequency_hz is None and np.all(run.rel_vel > 0)
+
+
+def test_sliding_growth_rate_is_the_one_dof_closed_form():
+    """m x'' + (c + rho N) x' + k x = 0: real part -(c + rho N) / (2 m), rho = d mu / d u."""
+    from groanlab.testbench.sliding import growth_rate, marginal_damping_scale
+    law = switch_law("stribeck", {"mu_H": 0.6, "mu_G": 0.4, "c_mu": 2000.0})
+    topo = topology("minimal-1dof", {"c": 30.0, "F": 5.0})
+    rho = law.slope(1e-3)
+    assert rho == pytest.approx(-0.2 * 2000.0 * np.exp(-2.0))
+    assert growth_rate(topo, law) == pytest.approx(-(30.0 + rho * 5.0) / (2 * 5.0), rel=1e-9)
+    assert marginal_damping_scale(topo, law) * 30.0 == pytest.approx(-rho * 5.0, rel=1e-8)
+
+
+def test_bad_generator_input_is_a_parameter_error():
+    with pytest.raises(ParameterError, match="start"):
+        generate("minimal-1dof", coefficients={"mu_s": 0.6, "mu_k": 0.4}, duration=0.1,
+                 fs=100.0, start="moving")
+    with pytest.raises(ParameterError, match="burst_rate_hz"):
+        generate("minimal-1dof", coefficients={"mu_s": 0.6, "mu_k": 0.4}, duration=0.1,
+                 fs=100.0, burst_rate_hz=-1.0)
+    with pytest.raises(ParameterError, match="topology"):
+        generate("belt", coefficients={}, duration=0.1, fs=100.0)
