@@ -28,11 +28,15 @@ class CaseData:
         Channel role (``pad_accel``, ``disc_accel``) -> :class:`Measured`.
     truth : dict
         The truth JSON (SI).
+    truth_pad_accel : ndarray
+        The true pad acceleration (m/s^2) at ``case.fs_truth``, from t = 0 (the record and
+        50 ms more).
     """
 
     case: Case
     channels: dict = field(repr=False)
     truth: dict
+    truth_pad_accel: np.ndarray = field(default=None, repr=False)
 
 
 def nice_full_scale(peak: float) -> float:
@@ -102,7 +106,8 @@ def make_case(case: Case) -> CaseData:
         m = measure(values, fs, chain, seed=case.seed + 17 * k)
         channels[role] = dataclasses.replace(m, t=m.t[:n_keep], values=m.values[:n_keep],
                                              clean=m.clean[:n_keep])
-    return CaseData(final, channels, _truth_json(final, run, pad, fs, channels["pad_accel"]))
+    return CaseData(final, channels, _truth_json(final, run, pad, fs, channels["pad_accel"]),
+                    truth_pad_accel=pad)
 
 
 def _truth_json(case: Case, run, pad: np.ndarray, fs: float, measured: Measured) -> dict:
