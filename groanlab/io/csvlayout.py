@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import csv as _csv
 import json
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -367,13 +368,13 @@ def printed_resolution(values: list[str]) -> float | None:
         m = _DIGITS.match(v.strip())
         if not m or not (m.group(1) or m.group(2)):
             continue
-        exp = int(m.group(3) or 0)
-        decimals = len(m.group(2) or "")
+        digit = int(m.group(3) or 0) - len(m.group(2) or "")
         try:
             size = abs(float(v.replace(",", ".")))
         except ValueError:
             continue
-        parsed.append((size, 10.0 ** (exp - decimals)))
+        if abs(digit) <= 300 and math.isfinite(size):  # 1e400 is no printed digit
+            parsed.append((size, 10.0 ** digit))
     if not parsed:
         return None
     top = max(size for size, _ in parsed)
