@@ -81,6 +81,7 @@ SUFFIXES = (".csv", ".tsv", ".txt")
 
 _TIME_NAME = re.compile(r"^(t|time|times|timestamp|time ?stamp|zeit|datetime|date ?time|"
                         r"elapsed( time)?|sec|seconds)(?:[_ ](?P<unit>s|ms|us|ns))?$", re.I)
+_DAY_FIRST = re.compile(r"(\d{1,2})\.(\d{1,2})\.(\d{4})(?:[ T](\d{2}:\d{2}(?::\d{2}(?:\.\d+)?)?))?")
 _TIME_PREFIX = re.compile(r"^(time|zeit)\b", re.I)  # "Zeit  1 - Standardmessrate"
 
 
@@ -171,6 +172,10 @@ def _declared_start(layout: Layout) -> tuple[int | None, list[str]]:
             continue
         if key == "start_ns" and re.fullmatch(r"\d+", text):
             return int(text), []
+        day_first = _DAY_FIRST.fullmatch(text)
+        if day_first:  # 17.03.2021 14:55:02.25 (German and DAQ-software dates)
+            d, mo, y, clock = day_first.groups()
+            text = f"{y}-{mo.zfill(2)}-{d.zfill(2)}" + (f"T{clock}" if clock else "")
         if not is_timestamp(text):
             return None, [f"{layout.path}: preamble {key} = {text[:40]!r} is not an ISO 8601 "
                           "date-time; start time unknown"]

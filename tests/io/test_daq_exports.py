@@ -360,3 +360,9 @@ def test_view_model_accepts_rounded_time_stamps(tmp_path, capsys):
     assert code == 0, captured.err
     assert out.stat().st_size > 0 and "give --pad" not in captured.err
     assert "resampled" not in captured.err
+
+
+def test_day_first_start_time():
+    text = "Start time: 17.03.2021 14:55:02.25\nTime [s],a\n0,1\n0.5,2\n1.0,3\n"
+    rec = _read(_tmp(text))
+    assert rec.start_ns == 1615992902250000000  # 2021-03-17T14:55:02.25Z
