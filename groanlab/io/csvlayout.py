@@ -99,7 +99,6 @@ class Layout:
     groanlab: dict[str, Any] = field(default_factory=dict)
     encoding: str = "utf-8"
     notes: tuple[str, ...] = ()  # problems found in the preamble, to be warned about
-    longest_line: int = 0  # characters of the longest line of the head
     samples: tuple[tuple[str, ...], ...] = ()  # data rows of the head and of the tail
 
     @property
@@ -581,7 +580,6 @@ def _find_layout(path: Path, lines: list[str], encoding: str, *, complete: bool
     return Layout(path, delimiter, decimal, _columns(header, n, rows, decimal),
                   header.has_header, data_line, pairs, meta, encoding,
                   (f"{path}: {problem}",) if problem else (),
-                  max((len(ln) for ln in lines[:data_line + 2]), default=0),
                   (tuple(tuple(r) for r in rows), tuple(tuple(r) for r in tail)))
 
 

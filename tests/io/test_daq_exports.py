@@ -345,6 +345,12 @@ def test_spec_keys_fs_and_time_column(tmp_path):
                     '[model]\npreset = "caliper-disc-2dof"\n')
     loaded = load_spec(spec)
     assert loaded.fs == 25600.0 and loaded.time_column == "t_NI"
+    from groanlab.validate.spec import command_line_overrides, spec_for_recording, with_overrides
+
+    short = spec_for_recording("r.csv", command_line_overrides(
+        model="caliper-disc-2dof", fs=2000.0, time_column="Zeit"))
+    assert (short.fs, short.time_column) == (2000.0, "Zeit")
+    assert with_overrides(loaded, command_line_overrides(fs=1000.0)).fs == 1000.0
     spec.write_text('recording = "r.csv"\nfs = -1\n[model]\npreset = "caliper-disc-2dof"\n')
     with pytest.raises(GroanlabError, match="fs must be > 0"):
         load_spec(spec)
