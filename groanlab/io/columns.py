@@ -189,8 +189,8 @@ def printed_uniform_rate(t: np.ndarray, resolution: float | None) -> float | Non
     Times printed to a digit ``resolution`` (e.g. ms with 5 decimals: 1e-8 s) lie
     within half that digit of the true grid; the grid through the first and last
     sample is then within one digit of every sample. The rate comes from the whole
-    span, and is a whole number of Hz when that is within the span's uncertainty
-    (two digits over the span).
+    span, rounded to the roundest number of Hz within the span's uncertainty (two
+    digits over the span): 25600, not 25599.5, for 50 samples printed to 0.1 us.
 
     Parameters
     ----------
@@ -213,7 +213,10 @@ def printed_uniform_rate(t: np.ndarray, resolution: float | None) -> float | Non
     if worst > resolution + eps:
         return None
     rate = 1.0 / step
-    whole = round(rate)
-    if whole >= 1 and abs(rate - whole) <= rate * 2 * resolution / span:
-        rate = float(whole)
+    tolerance = rate * 2 * resolution / span
+    if rate >= 1:
+        for k in range(int(np.floor(np.log10(rate))), -1, -1):  # the roundest rate first
+            candidate = round(rate / 10**k) * 10**k
+            if abs(rate - candidate) <= tolerance:
+                return float(candidate)
     return rate

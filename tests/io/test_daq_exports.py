@@ -372,3 +372,12 @@ def test_day_first_start_time():
     text = "Start time: 17.03.2021 14:55:02.25\nTime [s],a\n0,1\n0.5,2\n1.0,3\n"
     rec = _read(_tmp(text))
     assert rec.start_ns == 1615992902250000000  # 2021-03-17T14:55:02.25Z
+
+
+def test_catman_time_channel_name():
+    rows = "".join(f"{k / 25600:.7f};{k % 3},5\n".replace(".", ",", 1) for k in range(50))
+    text = "Messrate;25600 Hz\nZeit  1 - Standardmessrate;Kraft\ns;kN\n" + rows
+    rec = _read(_tmp(text))
+    assert rec.names == ["Kraft"] and rec["Kraft"].fs == 25600.0 and rec["Kraft"].n == 50
+    assert rec["Kraft"].values[1] == pytest.approx(1.5e3)
+    assert rec.meta["time_source"] == "column 'Zeit  1 - Standardmessrate [s]' (relative, s)"
