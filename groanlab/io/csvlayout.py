@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import csv as _csv
 import json
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -98,7 +99,6 @@ class Layout:
     groanlab: dict[str, Any] = field(default_factory=dict)
     encoding: str = "utf-8"
     notes: tuple[str, ...] = ()  # problems found in the preamble, to be warned about
-    longest_line: int = 0  # characters of the longest line of the head
     samples: tuple[tuple[str, ...], ...] = ()  # data rows of the head and of the tail
 
     @property
@@ -367,13 +367,13 @@ def printed_resolution(values: list[str]) -> float | None:
         m = _DIGITS.match(v.strip())
         if not m or not (m.group(1) or m.group(2)):
             continue
-        exp = int(m.group(3) or 0)
-        decimals = len(m.group(2) or "")
+        digit = int(m.group(3) or 0) - len(m.group(2) or "")
         try:
             size = abs(float(v.replace(",", ".")))
         except ValueError:
             continue
-        parsed.append((size, 10.0 ** (exp - decimals)))
+        if abs(digit) <= 300 and math.isfinite(size):  # 1e400 is no printed digit
+            parsed.append((size, 10.0 ** digit))
     if not parsed:
         return None
     top = max(size for size, _ in parsed)
@@ -580,7 +580,6 @@ def _find_layout(path: Path, lines: list[str], encoding: str, *, complete: bool
     return Layout(path, delimiter, decimal, _columns(header, n, rows, decimal),
                   header.has_header, data_line, pairs, meta, encoding,
                   (f"{path}: {problem}",) if problem else (),
-                  max((len(ln) for ln in lines[:data_line + 2]), default=0),
                   (tuple(tuple(r) for r in rows), tuple(tuple(r) for r in tail)))
 
 

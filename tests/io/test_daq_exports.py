@@ -345,6 +345,12 @@ def test_spec_keys_fs_and_time_column(tmp_path):
                     '[model]\npreset = "caliper-disc-2dof"\n')
     loaded = load_spec(spec)
     assert loaded.fs == 25600.0 and loaded.time_column == "t_NI"
+    from groanlab.validate.spec import command_line_overrides, spec_for_recording, with_overrides
+
+    short = spec_for_recording("r.csv", command_line_overrides(
+        model="caliper-disc-2dof", fs=2000.0, time_column="Zeit"))
+    assert (short.fs, short.time_column) == (2000.0, "Zeit")
+    assert with_overrides(loaded, command_line_overrides(fs=1000.0)).fs == 1000.0
     spec.write_text('recording = "r.csv"\nfs = -1\n[model]\npreset = "caliper-disc-2dof"\n')
     with pytest.raises(GroanlabError, match="fs must be > 0"):
         load_spec(spec)
@@ -360,3 +366,18 @@ def test_view_model_accepts_rounded_time_stamps(tmp_path, capsys):
     assert code == 0, captured.err
     assert out.stat().st_size > 0 and "give --pad" not in captured.err
     assert "resampled" not in captured.err
+
+
+def test_day_first_start_time():
+    text = "Start time: 17.03.2021 14:55:02.25\nTime [s],a\n0,1\n0.5,2\n1.0,3\n"
+    rec = _read(_tmp(text))
+    assert rec.start_ns == 1615992902250000000  # 2021-03-17T14:55:02.25Z
+
+
+def test_catman_time_channel_name():
+    rows = "".join(f"{k / 25600:.7f};{k % 3},5\n".replace(".", ",", 1) for k in range(50))
+    text = "Messrate;25600 Hz\nZeit  1 - Standardmessrate;Kraft\ns;kN\n" + rows
+    rec = _read(_tmp(text))
+    assert rec.names == ["Kraft"] and rec["Kraft"].fs == 25600.0 and rec["Kraft"].n == 50
+    assert rec["Kraft"].values[1] == pytest.approx(1.5e3)
+    assert rec.meta["time_source"] == "column 'Zeit  1 - Standardmessrate [s]' (relative, s)"
