@@ -165,8 +165,10 @@ def test_friction_force_route_on_measured_data():
         result = analyze(rec, force="Fnorm")
     assert result.settings["stick_method"] == "friction-force drops"
     assert 500 <= result["n_force_events"] <= 620
+    # the median breakaway rate of this irregular stick-slip lies within 5 % of the mean
     assert result["stick_slip_frequency_hz"] == pytest.approx(1 / result["mean_force_period_s"],
-                                                              rel=0.02)
+                                                              rel=0.05)
+    assert result["groan"] and result["stick_fraction"] > 0.9  # slow loading, quick drops
     assert result.channels == {"friction_force": "Fnorm"}
 
 

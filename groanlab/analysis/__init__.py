@@ -219,13 +219,12 @@ def _spectrum(inp: Inputs, opt: Mapping[str, Any], highpass_hz: float,
     return psds, source
 
 
-def _acceleration_psd(inp: Inputs, psds: dict) -> tuple[np.ndarray, np.ndarray] | None:
-    """The pad-acceleration PSD (m²/s⁴/Hz): measured, or from a velocity times (2 pi f)²."""
+def _acceleration_psd(inp: Inputs) -> tuple[np.ndarray, np.ndarray] | None:
+    """The pad-acceleration PSD of the groan features (m²/s⁴/Hz, bins of fs / n): measured,
+    or from a velocity times (2 pi f)²."""
     if inp.pad is None:
         return None
-    measured = psds.get(inp.pad.role) if inp.pad.role else None
-    f, S = measured if measured is not None else spectral.welch_psd(
-        inp.pad.values, inp.pad.fs, nperseg=None)
+    f, S = groan.groan_spectrum(inp.pad.values, inp.pad.fs)
     return (f, S) if inp.pad_kind == "accel" else (f, S * (2 * np.pi * f) ** 2)
 
 
@@ -265,7 +264,7 @@ def _stick_features(feats: dict, found: verdicts.Verdict, breakaways, episodes) 
     if breakaways is None:
         breakaways = stick.breakaways
     feats.update(
-        stick_slip_frequency_hz=verdicts.stick_slip_rate(episodes,
+        stick_slip_frequency_hz=verdicts.stick_slip_rate(episodes, breakaways,
                                                          stick.stick_slip_frequency_hz),
         stick_fraction=stick.stick_fraction, n_stick_phases=stick.n_stick_phases,
         mean_stick_s=stick.mean_stick_s, mean_slip_s=stick.mean_slip_s,
@@ -332,7 +331,7 @@ def analyze(rec: Recording, *, pad: str | None = None, disc: str | None = None,
     if events is not None:
         feats.update(n_force_events=events.n_events, mean_force_period_s=events.mean_period_s,
                      mean_force_drop=events.mean_drop)
-    accel_psd = _acceleration_psd(inp, psds)
+    accel_psd = _acceleration_psd(inp)
     fundamental = feats["stick_slip_frequency_hz"] or float("nan")
     harmonics = _spectral_features(feats, psds, accel_psd, fundamental, opt, highpass_hz,
                                    stick.hum_hz if stick is not None else ())

@@ -18,6 +18,7 @@ import numpy as np
 
 from groanlab.signal import evidence, groan, slipevents
 from groanlab.signal.phases import StickPhases
+from groanlab.units import STANDARD_GRAVITY
 
 #: ``groan`` is true, and episodes are listed, from this ``groan_confidence`` on.
 GROAN_THRESHOLD = 0.5
@@ -99,12 +100,17 @@ def _reason(stick: StickPhases, ev: dict) -> str:
     return "quiet runs found but not stick-slip: " + ("; ".join(weak) or "weak evidence")
 
 
-def stick_slip_rate(episodes: Sequence[slipevents.Episode], fallback: float) -> float:
-    """Median breakaway rate (Hz) inside the episodes: the median over the episodes of each
-    one's breakaways per second, ``(n - 1) / (last - first)``; ``fallback`` without any."""
-    rates = [e.stick_slip_frequency_hz for e in episodes
-             if np.isfinite(e.stick_slip_frequency_hz)]
-    return float(np.median(rates)) if rates else float(fallback)
+def stick_slip_rate(episodes: Sequence[slipevents.Episode], breakaways: np.ndarray,
+                    fallback: float) -> float:
+    """Median breakaway rate (Hz) inside the episodes: the median of ``1 / interval`` over
+    the intervals between successive breakaways of one episode (a missed breakaway
+    shifts it by one interval, not by the share of the missing ones); ``fallback``
+    without any."""
+    times = np.asarray(breakaways, dtype=np.float64)
+    gaps = [np.diff(times[(times >= e.start_s) & (times <= e.end_s)]) for e in episodes]
+    gaps = np.concatenate(gaps) if gaps else np.empty(0)
+    gaps = gaps[gaps > 0]
+    return float(np.median(1.0 / gaps)) if gaps.size else float(fallback)
 
 
 def acceleration_features(f: np.ndarray, S: np.ndarray, band: tuple[float, float], *,
@@ -113,7 +119,7 @@ def acceleration_features(f: np.ndarray, S: np.ndarray, band: tuple[float, float
     RMS ``level_rms_m_s2`` / ``level_rms_g``; hum lines in ``exclude`` (Hz) left out."""
     rms = groan.band_rms(f, S, band, exclude=exclude)
     return {"groan_frequency_hz": groan.band_peak(f, S, band, exclude=exclude),
-            "level_rms_m_s2": rms, "level_rms_g": rms / groan.STANDARD_GRAVITY}
+            "level_rms_m_s2": rms, "level_rms_g": rms / STANDARD_GRAVITY}
 
 
 def sound_features(f: np.ndarray, S: np.ndarray) -> dict[str, float]:

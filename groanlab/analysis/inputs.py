@@ -19,6 +19,7 @@ from groanlab.errors import ChannelError, GroanlabError
 from groanlab.io.quality import value_problems
 from groanlab.recording import Recording, Signal
 from groanlab.signal.filters import fill_nonfinite, highpass
+from groanlab.units import to_si
 
 #: Fewest samples a channel needs to be analysed.
 MIN_SAMPLES = 64
@@ -68,6 +69,16 @@ def _find(rec: Recording, name: str | None, roles: tuple[str, ...]) -> Signal | 
         except ChannelError:
             continue
     return None
+
+
+def _in_si(sig: Signal | None) -> Signal | None:
+    """A pad/disc channel in a unit that converts to m/s² or m/s (g, mm/s ...), in SI."""
+    if sig is None or sig.unit in KINDS:
+        return sig
+    values, unit = to_si(np.asarray(sig.values, dtype=np.float64), sig.unit)
+    if unit not in KINDS:
+        return sig
+    return sig.derive(values, f"{sig.unit} -> {unit}", unit=unit)
 
 
 def _kind(sig: Signal, what: str) -> str:
@@ -124,10 +135,10 @@ def pick_inputs(rec: Recording, *, pad: str | None = None, disc: str | None = No
              "rel_vel": _find(rec, None, ("rel_vel",)),
              "stick": _find(rec, None, ("stick",)),
              "microphone": _find(rec, None, ("microphone",))}
-    pad_sig = found["pad"]
+    pad_sig = found["pad"] = _in_si(found["pad"])
     pad_kind = None if pad_sig is None else _kind(pad_sig, "pad")
     disc_roles = ("disc_accel", "disc_vel") if pad_kind != "vel" else ("disc_vel", "disc_accel")
-    disc_sig = _find(rec, disc, disc_roles)
+    disc_sig = _in_si(_find(rec, disc, disc_roles))
     if disc_sig is not None and pad_sig is not None and _kind(disc_sig, "disc") != pad_kind:
         raise GroanlabError(f"disc channel {disc_sig.name!r} is a {_kind(disc_sig, 'disc')} "
                             f"but pad channel {pad_sig.name!r} a {pad_kind}")

@@ -43,7 +43,7 @@ from groanlab.errors import GroanlabError, ParameterError
 from groanlab.models.lumped import Model
 from groanlab.recording import Recording, Signal
 from groanlab.signal import spectral
-from groanlab.signal.groan import GROAN_BAND_HZ
+from groanlab.signal.groan import GROAN_BAND_HZ, groan_spectrum
 
 #: Default tolerances of the integrator (relative; absolute in SI state units).
 RTOL, ATOL = 1e-8, 1e-12
@@ -337,8 +337,7 @@ def groan_features(info: dict[str, Any], pad: Signal | None,
     if pad is not None:
         x = pad.values[math.ceil(transient * pad.fs):]
         if x.size >= spectral.MIN_PSD_SAMPLES and np.any(x != x[0]):
-            f, S = spectral.welch_psd(x - np.mean(x), pad.fs)
-            out.update(acceleration_features(f, S, GROAN_BAND_HZ))
+            out.update(acceleration_features(*groan_spectrum(x, pad.fs), GROAN_BAND_HZ))
     return out
 
 

@@ -50,6 +50,16 @@ HUM_CHUNK_S = 0.005
 #: Phase bins of one mains period in :func:`folded_hum`.
 FOLD_BINS = 64
 
+#: Detection bandwidth in multiples of the stick-slip frequency, at least
+#: :data:`MIN_CUTOFF_HZ` (a slow stick-slip still slips at the contact's own, higher
+#: frequencies).
+CYCLE_BANDWIDTH = 20.0
+MIN_CUTOFF_HZ = 1000.0
+
+#: Lowest resonance looked for, as a share of the sample rate (a sensor's mounting
+#: resonance lies in the kHz; below, a spectral bump is more likely the groan's own).
+MIN_RESONANCE_SHARE = 0.1
+
 #: Length (s) of the blocks :func:`folded_hum` folds.
 FOLD_BLOCK_S = 0.4
 
@@ -287,11 +297,19 @@ def resonance_hz(x: np.ndarray, fs: float, *, f_min: float) -> float | None:
     return None
 
 
-def smoothing_cutoff(fs: float, resonance: float | None) -> float:
-    """Cutoff (Hz, -3 dB) of the detection smoothing: a quarter of the resonance, at most
-    :data:`DEFAULT_CUTOFF_SHARE` of the sample rate (48 dB down at four times it)."""
+def smoothing_cutoff(fs: float, resonance: float | None,
+                     cycle_hz: float | None = None) -> float:
+    """Cutoff (Hz, -3 dB) of the detection smoothing: a quarter of the resonance (48 dB
+    down there), at most :data:`CYCLE_BANDWIDTH` times the stick-slip frequency but not
+    below :data:`MIN_CUTOFF_HZ` (the noise falls with the bandwidth; edges stay on the
+    jumps), and at most
+    :data:`DEFAULT_CUTOFF_SHARE` of the sample rate."""
     cutoff = DEFAULT_CUTOFF_SHARE * fs
-    return min(cutoff, 0.25 * resonance) if resonance else cutoff
+    if resonance:
+        cutoff = min(cutoff, 0.25 * resonance)
+    if cycle_hz:
+        cutoff = min(cutoff, max(CYCLE_BANDWIDTH * cycle_hz, MIN_CUTOFF_HZ))
+    return cutoff
 
 
 def lowpass(x: np.ndarray, fs: float, cutoff: float) -> np.ndarray:
@@ -328,12 +346,12 @@ def condition(x: np.ndarray, fs: float, *, quiet: np.ndarray, sigma: float,
         White-noise sigma of ``x``.
     cycle_hz : float, optional
         Stick-slip frequency if known: a resonance is looked for above 10 times it
-        (and above 1 kHz).
+        (and above 1 kHz and 0.1 fs), and it bounds the smoothing cutoff.
     """
     x = np.asarray(x, dtype=np.float64)
     clean, hum_hz = remove_hum(x, fs, quiet, sigma, cycle_hz=cycle_hz)
-    f_min = max(1000.0, 10.0 * (cycle_hz or 0.0))
+    f_min = max(1000.0, MIN_RESONANCE_SHARE * fs, 10.0 * (cycle_hz or 0.0))
     res = resonance_hz(clean, fs, f_min=f_min) if f_min < 0.4 * fs else None
-    cutoff = smoothing_cutoff(fs, res)
+    cutoff = smoothing_cutoff(fs, res, cycle_hz)
     return Conditioned(hum=x - clean, hum_hz=hum_hz, lowpass_hz=cutoff, resonance_hz=res,
                        noise_gain=noise_gain(fs, cutoff))

@@ -17,12 +17,10 @@ import numpy as np
 
 from groanlab.errors import GroanlabError
 from groanlab.signal.intervals import cycle_rate
+from groanlab.signal.spectral import welch_psd
 
 #: Default groan band (Hz): creep groan lives between about 10 Hz and 1 kHz.
 GROAN_BAND_HZ = (10.0, 1000.0)
-
-#: Standard gravity (m/s² per g).
-STANDARD_GRAVITY = 9.80665
 
 #: Reference sound pressure (Pa).
 P_REF = 20e-6
@@ -37,6 +35,18 @@ BURST_CV = 0.35
 
 #: Fewest bursts a burst rate is given for.
 MIN_BURSTS = 3
+
+
+#: Longest segment (samples) of :func:`groan_spectrum`.
+MAX_SEGMENT = 2**21
+
+
+def groan_spectrum(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """PSD of a pad acceleration for the groan features: one Hann segment over the whole
+    record (bins of ``fs / n``; Welch averaging beyond :data:`MAX_SEGMENT` samples),
+    mean removed."""
+    x = np.asarray(x, dtype=np.float64)
+    return welch_psd(x - np.mean(x), fs, nperseg=min(x.size, MAX_SEGMENT))
 
 
 def check_band(band: tuple[float, float] | list[float]) -> tuple[float, float]:

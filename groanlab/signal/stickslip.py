@@ -296,9 +296,17 @@ def _half_way(mag: np.ndarray, lo: int, hi: int, level: float, *, falling: bool)
     return lo + int(idx[0])
 
 
+def _crossing(mag: np.ndarray, i: int, level: float) -> float:
+    """Where (fractional sample) ``mag`` crosses ``level`` between samples ``i - 1`` and ``i``."""
+    if i <= 0 or i >= mag.size or mag[i] == mag[i - 1]:
+        return float(i)
+    return float(np.clip(i - 1 + (mag[i - 1] - level) / (mag[i - 1] - mag[i]), i - 1, i))
+
+
 def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: float,
-                 rise: int) -> tuple[np.ndarray, np.ndarray]:
-    """Stick starts and breakaways (samples) at half the jump of ``|a|``.
+                 rise: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Stick starts and breakaways at half the jump of ``|a|``: in samples (for the mask)
+    and in fractional samples (the crossing interpolated, for the times).
 
     A zero-phase filter spreads a jump of the acceleration (Coulomb friction at stick
     onset and at breakaway) symmetrically about it, so the half-way crossing stays on
@@ -307,19 +315,21 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
     keep the threshold start and end the stick phase where ``|a|`` last was within
     one ``sigma``.
     """
-    starts, ends = [], []
+    starts, ends, t_starts, t_ends = [], [], [], []
     n = mag.size
     for a, b in bounds:
         a, b = int(a), int(b)
-        start = a
+        start, t_start = a, float(a)
         if a > 0:
             lo = max(0, a - rise)
             peak = lo + int(np.argmax(mag[lo:a + 1]))
             jump = float(mag[peak])
             if jump >= 2 * exit_level:
                 found = _half_way(mag, peak, a + 1, 0.5 * jump, falling=True)
-                start = found if found is not None else a
+                if found is not None:
+                    start, t_start = found, _crossing(mag, found, 0.5 * jump)
         end = _breakaway_onset(mag, a, b, sigma)
+        t_end = float(end)
         if b < n:
             hi = min(n, b + rise)
             peak = b + int(np.argmax(mag[b:hi]))
@@ -328,12 +338,17 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
                 below = np.flatnonzero(mag[start:peak] < 0.5 * jump)
                 if below.size:
                     end = start + int(below[-1]) + 1
+                    t_end = _crossing(mag, end, 0.5 * jump)
         if starts and start < ends[-1]:  # never back into the phase before
-            start = ends[-1]
+            start, t_start = ends[-1], max(t_start, t_ends[-1])
         if end > start:
             starts.append(start)
             ends.append(end)
-    return np.asarray(starts, dtype=np.int64), np.asarray(ends, dtype=np.int64)
+            t_starts.append(t_start)
+            t_ends.append(max(t_end, t_start))
+    as_int = np.asarray
+    return (as_int(starts, dtype=np.int64), as_int(ends, dtype=np.int64),
+            np.asarray(t_starts, dtype=np.float64), np.asarray(t_ends, dtype=np.float64))
 
 
 #: First looks at the stick runs: each fits the hum on the runs of the one before.
@@ -464,13 +479,13 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     threshold = exit_sigma * sigma
     mag = np.abs(rel_acc)
     rise = max(2, round(2.0 * fs / cond.lowpass_hz)) if cond.lowpass_hz else 2
-    starts, ends = refine_edges(mag, bounds, sigma, threshold, rise)
+    starts, ends, t_starts, t_ends = refine_edges(mag, bounds, sigma, threshold, rise)
     mask = mask_from_runs(np.column_stack([starts, ends]), rel_acc.size)
     slip = rel_acc[~mask]
     rms_slip = float(np.sqrt(np.mean(slip**2))) if slip.size else scale
     confidence = float(np.clip(1.0 - threshold / rms_slip, 0.0, 1.0)) if rms_slip else 0.0
     return StickPhases(
-        intervals=np.column_stack([t0 + starts / fs, t0 + ends / fs]).reshape(-1, 2),
+        intervals=np.column_stack([t0 + t_starts / fs, t0 + t_ends / fs]).reshape(-1, 2),
         mask=mask, fs=float(fs), t0=float(t0),
         rel_vel=anchor_levels(levels, bounds, piece=piece), rel_acc=rel_acc,
         noise=float(sigma), threshold=float(threshold), confidence=confidence,

@@ -1,0 +1,55 @@
+"""analyze on recordings of the independent test bench (groanlab.testbench), against its truths.
+
+A subset of ``benchmarks/bench_features.py`` (the whole matrix, docs/analysis.md): stick-slip
+recordings through the lab, catman (g, 50 Hz hum) and 16-bit DAQ (60 Hz hum) chains, and
+recordings without stick-slip (steady sliding, road vibration, a sweep, impacts, hum only,
+noise only) through the same chains.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import pytest
+
+testbench = pytest.importorskip("groanlab.testbench.matrix")
+from groanlab.analysis import analyze  # noqa: E402
+from groanlab.testbench.files import recording_of  # noqa: E402
+from groanlab.testbench.make import make_case  # noqa: E402
+
+CASES = {case.name: case for case in testbench.matrix(16)}
+
+STICK_SLIP = ["009_groan_1dof-coulomb_catman-g", "018_groan_1dof-coulomb_daq-16bit-60hz",
+              "021_groan_rig-stribeck_daq-16bit-60hz", "045_groan_1dof-coulomb_catman-g"]
+WITHOUT = ["060_sliding_lab-24bit", "067_road_catman-g", "062_sweep_lab-24bit",
+           "069_impacts_catman-g", "064_hum_lab-24bit", "073_road_daq-16bit-60hz",
+           "065_noise_lab-24bit"]
+
+
+def _analysed(name: str):
+    data = make_case(CASES[name])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return data.truth, analyze(recording_of(data)).to_dict()
+
+
+@pytest.mark.parametrize("name", STICK_SLIP)
+def test_stick_slip_features_match_the_bench(name):
+    truth, got = _analysed(name)
+    assert truth["groan"] and got["groan"] and got["groan_confidence"] > 0.9
+    limit = 0.05 if truth["stick_slip_frequency_hz"] > 150 else 0.03
+    assert abs(got["stick_fraction"] - truth["stick_fraction"]) <= limit
+    assert got["stick_slip_frequency_hz"] == pytest.approx(truth["stick_slip_frequency_hz"],
+                                                           rel=0.01)
+    assert abs(got["groan_frequency_hz"] - truth["groan_frequency_hz"]) <= \
+        truth["spectrum_resolution_hz"]
+    assert got["episodes"] and got["burst_rate_hz"] is None
+
+
+@pytest.mark.parametrize("name", WITHOUT)
+def test_no_stick_slip_no_stick_phases(name):
+    truth, got = _analysed(name)
+    assert not truth["groan"]
+    assert got["groan"] is False and got["groan_confidence"] < 0.05
+    assert got["stick_fraction"] is None and got["stick_fraction_reason"]
+    assert got["episodes"] == [] and got["stick_intervals"] == [] and got["n_stick_phases"] == 0
