@@ -133,14 +133,22 @@ def hum_lines(x: np.ndarray, fs: float, *, f_max: float,
 
 def notch(x: np.ndarray, fs: float, lines: Sequence[float], *,
           width_hz: float = NOTCH_WIDTH_HZ) -> np.ndarray:
-    """``x`` with a zero-phase notch of ``width_hz`` (-3 dB) at each of ``lines`` (Hz)."""
+    """``x`` with a zero-phase notch of ``width_hz`` (-3 dB) at each of ``lines`` (Hz).
+
+    The notches (``scipy.signal.iirnotch``, Q = line / width) run as one cascade of
+    second-order sections, forwards and backwards, the ends padded by reflection.
+    """
     y = np.asarray(x, dtype=float)
+    if not len(lines):
+        return y
+    sections = []
     for line in lines:
         if not 0 < line < fs / 2:
             raise GroanlabError(f"notch at {line:g} Hz must lie between 0 and fs/2")
         b, a = sps.iirnotch(line, line / width_hz, fs=fs)
-        y = sps.filtfilt(b, a, y, padtype="even", padlen=min(y.size - 1, int(fs)))
-    return y
+        sections.append(np.concatenate([b, a]))
+    return sps.sosfiltfilt(np.array(sections), y, padtype="even",
+                           padlen=min(y.size - 1, int(fs)))
 
 
 def line_mask(f: np.ndarray, lines: Sequence[float], *,

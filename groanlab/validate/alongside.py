@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from groanlab.engine import simulate
+from groanlab.engine.simulate import trajectory
 from groanlab.errors import ChannelError, GroanlabError, ParameterError
 from groanlab.io import read
 from groanlab.models.lumped import Model
@@ -147,7 +148,9 @@ def simulate_alongside(model: Model, *, fs: float, n: int, t0: float = 0.0,
     t0 : float
         Time (s) of the window's first sample: the simulated samples are placed on it.
     transient_s : float
-        Simulated time (s) discarded first, so that start-up from rest is not compared.
+        Simulated time (s) discarded first, so that start-up from rest is not compared
+        (run as states only, :func:`groanlab.engine.simulate.trajectory`; the window
+        is simulated from its end state).
     sensor : mapping, optional
         Sensor errors for :func:`~groanlab.validate.sensor.sensor_view` (default none).
     roles : tuple of str
@@ -163,7 +166,10 @@ def simulate_alongside(model: Model, *, fs: float, n: int, t0: float = 0.0,
     if transient_s < 0:
         raise ParameterError(f"transient_s must be >= 0, got {transient_s:g}")
     skip = round(transient_s * fs)
-    sim = simulate(model, duration=(skip + n - 1) / fs, fs=fs)
+    x0 = None
+    if skip > 0:  # the states only, up to the window: nothing recorded of the transient
+        x0 = trajectory(model, duration=skip / fs, fs=fs / skip).y[-1]
+    sim = simulate(model, duration=(n - 1) / fs, fs=fs, x0=x0)
     missing = [r for r in roles if r not in sim.roles]
     if missing:
         raise GroanlabError(f"model {model.name!r} has no {', '.join(missing)} sensor")
@@ -172,7 +178,7 @@ def simulate_alongside(model: Model, *, fs: float, n: int, t0: float = 0.0,
     step = f"drop {skip / fs:g} s transient, place on the recording's window at {t0:g} s"
     out = []
     for sig in keep:
-        values = sig.values[skip: skip + n]
+        values = sig.values[:n]
         if values.size != n:
             raise GroanlabError(f"simulation gave {values.size} samples of {sig.name}, "
                                 f"expected {n}")

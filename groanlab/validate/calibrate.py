@@ -33,8 +33,6 @@ from typing import Any
 
 import numpy as np
 import tomli_w
-from scipy.optimize import minimize
-from scipy.stats import qmc
 
 from groanlab.atomic import atomic_open
 from groanlab.errors import GroanlabError, ParameterError
@@ -51,6 +49,7 @@ from groanlab.validate.compare import (
     signed_deviation,
 )
 from groanlab.validate.conditioning import condition
+from groanlab.validate.fitresult import FitResult, FittedParameter
 from groanlab.validate.observe import Observation
 from groanlab.validate.profile import (
     COMBINATION_RISE,
@@ -65,21 +64,13 @@ from groanlab.validate.profile import (
     slice_jacobian,
     weakest_direction,
 )
+from groanlab.validate.search import Evaluations, multi_start, not_unique
 from groanlab.validate.spec import ValidationSpec
 
 #: Residual given to a metric the model cannot produce (no stick-slip at all).
 MISSING_RESIDUAL = 1e3
 #: Segments of the recording for the bootstrap, at least.
 FIT_SEGMENTS = 6
-#: Local polishes of the multi-start (from the best distinct global points).
-N_STARTS = 3
-#: Nelder-Mead: initial simplex size and end tolerance, shares of each parameter's range.
-SIMPLEX_STEP, SIMPLEX_XTOL = 0.08, 2e-3
-#: Evaluations per parameter of one local polish, at most.
-LOCAL_EVALS_PER_PARAM = 30
-#: Two local ends farther apart than this share of a range, with costs within
-#: :data:`SAME_COST` (absolute) of each other, make the optimum not unique.
-DISTINCT_SHARE, SAME_COST = 0.05, 1.0
 #: A value within this share of its range from a bound is "at the bound".
 BOUND_SHARE = 0.01
 
@@ -249,189 +240,6 @@ def _cost(r: np.ndarray) -> float:
     return float(np.sum(r * r))
 
 
-class _Evaluations:
-    """The cost at each evaluated point, computed once per point (a cache)."""
-
-    def __init__(self, problem: _Problem) -> None:
-        self.problem = problem
-        self.cost: dict[tuple[float, ...], float] = {}
-
-    def add(self, points: Sequence[np.ndarray], costs: Sequence[float]) -> None:
-        for p, c in zip(points, costs, strict=True):
-            self.cost[tuple(np.round(p, 12))] = c
-
-    def __call__(self, theta: np.ndarray) -> float:
-        key = tuple(np.round(theta, 12))
-        if key not in self.cost:
-            self.cost[key] = _cost(residuals(np.asarray(theta), self.problem))
-        return self.cost[key]
-
-
-def _global_stage(evals: _Evaluations, lower: np.ndarray, upper: np.ndarray,
-                  start: np.ndarray, n_points: int, *, scheduler: Any, workers: int | None,
-                  progress: str | None) -> list[np.ndarray]:
-    """The start and the Sobol points, evaluated in parallel; returned best first."""
-    trials = [start]
-    if n_points > 0:
-        sobol = qmc.Sobol(d=start.size, scramble=True, seed=0)
-        trials += list(qmc.scale(sobol.random(2 ** math.ceil(math.log2(n_points))),
-                                 lower, upper))
-    found = parallel_map(functools.partial(residuals, problem=evals.problem), trials,
-                         scheduler=scheduler, workers=workers, progress=progress)
-    costs = [_cost(r) for r in found]
-    evals.add(trials, costs)
-    return [np.asarray(trials[i], dtype=float) for i in np.argsort(costs, kind="stable")]
-
-
-def _distinct(points: Sequence[np.ndarray], span: np.ndarray, n: int) -> list[np.ndarray]:
-    """The first ``n`` points farther than DISTINCT_SHARE of the range from the kept ones."""
-    kept: list[np.ndarray] = []
-    for p in points:
-        if all(np.max(np.abs(p - q) / span) > DISTINCT_SHARE for q in kept):
-            kept.append(p)
-        if len(kept) == n:
-            break
-    return kept
-
-
-def _polish(evals: _Evaluations, start: np.ndarray, lower: np.ndarray,
-            upper: np.ndarray) -> tuple[np.ndarray, float]:
-    """Bounded Nelder-Mead from ``start`` in the unit box; (end point, cost)."""
-    span = upper - lower
-    u0 = (start - lower) / span
-    simplex = [u0] + [np.clip(u0 + SIMPLEX_STEP * np.eye(u0.size)[j]
-                              * (1 if u0[j] + SIMPLEX_STEP <= 1 else -1), 0, 1)
-                      for j in range(u0.size)]
-    result = minimize(lambda u: evals(lower + np.clip(u, 0, 1) * span), u0,
-                      method="Nelder-Mead", bounds=[(0.0, 1.0)] * u0.size,
-                      options={"initial_simplex": np.array(simplex), "xatol": SIMPLEX_XTOL,
-                               "fatol": 1e-3, "maxfev": LOCAL_EVALS_PER_PARAM * u0.size})
-    theta = lower + np.clip(result.x, 0, 1) * span
-    return theta, evals(theta)
-
-
-def multi_start(evals: _Evaluations, lower: np.ndarray, upper: np.ndarray,
-                start: np.ndarray, n_global: int, *, scheduler: Any, workers: int | None,
-                progress: str | None) -> tuple[np.ndarray, float, list[dict[str, Any]]]:
-    """Global points, then a local polish from the :data:`N_STARTS` best distinct ones.
-
-    Returns the best end, its cost and every polish (``start``, ``end``, ``cost``).
-    """
-    ranked = _global_stage(evals, lower, upper, start, n_global, scheduler=scheduler,
-                           workers=workers, progress=progress)
-    ends = []
-    for point in _distinct(ranked, upper - lower, N_STARTS):
-        theta, cost = _polish(evals, point, lower, upper)
-        ends.append({"start": point.tolist(), "end": theta.tolist(), "cost": cost})
-    best = min(ends, key=lambda e: e["cost"])
-    return np.array(best["end"]), float(best["cost"]), ends
-
-
-def not_unique(ends: Sequence[Mapping[str, Any]], best: np.ndarray, best_cost: float,
-               span: np.ndarray) -> bool:
-    """True when another polish ended about as low as the best, elsewhere."""
-    return any(e["cost"] <= best_cost + SAME_COST
-               and np.max(np.abs(np.array(e["end"]) - best) / span) > DISTINCT_SHARE
-               for e in ends)
-
-
-@dataclass(frozen=True)
-class FittedParameter:
-    """One fitted parameter: value, 1-σ, bounds and what the data say about it.
-
-    Attributes
-    ----------
-    name : str
-        Model parameter or combination.
-    value, start, lower, upper : float
-        Optimum, start and bounds (the parameter's unit, SI).
-    uncertainty : float
-        1-σ from the bootstrap over segments along its slice (inf when not identifiable).
-    identifiable : bool
-        Whether the data determine it (slice not flat, Jacobian direction seen).
-    at_bound : bool
-        The optimum lies within BOUND_SHARE of the range from a bound.
-    profile : Slice
-        The cost along the parameter through the optimum.
-    """
-
-    name: str
-    value: float
-    uncertainty: float
-    start: float
-    lower: float
-    upper: float
-    identifiable: bool
-    at_bound: bool
-    profile: Slice
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready (SI)."""
-        return {"value": self.value, "uncertainty": self.uncertainty, "start": self.start,
-                "lower": self.lower, "upper": self.upper, "identifiable": self.identifiable,
-                "at_bound": self.at_bound, "profile": self.profile.to_dict()}
-
-
-@dataclass(frozen=True)
-class FitResult:
-    """The outcome of :func:`fit`.
-
-    Attributes
-    ----------
-    params : dict
-        Name -> :class:`FittedParameter`, in the order asked.
-    model_params : dict
-        The physical parameters to set (combinations resolved).
-    cost, cost_at_start : float
-        ``sum (d_i / tol_i)²`` at the optimum and at the start.
-    metrics : tuple of str
-        The metrics of the cost; ``residuals`` their ``d_i / tol_i`` at the optimum.
-    evaluations : int
-        Simulations run.
-    starts : tuple of dict
-        Every local polish: ``start``, ``end`` (parameter vectors), ``cost``.
-    warnings : tuple of str
-        Rough surface, optimum not unique, bounds hit, parameters not identifiable.
-    identifiability : dict
-        Singular values, condition number and non-identifiable names (Jacobian).
-    recording : str
-        The fitted recording.
-    model : dict
-        ``name`` and ``friction``.
-    spec : ValidationSpec
-        The spec with the fitted values (for :func:`write_fitted_spec`).
-    """
-
-    params: dict[str, FittedParameter]
-    model_params: dict[str, float]
-    cost: float
-    cost_at_start: float
-    metrics: tuple[str, ...]
-    residuals: tuple[float, ...]
-    evaluations: int
-    starts: tuple[dict[str, Any], ...]
-    warnings: tuple[str, ...]
-    identifiability: dict[str, Any]
-    recording: str
-    model: dict[str, str]
-    spec: ValidationSpec
-
-    @property
-    def fitted(self) -> tuple[str, ...]:
-        """The parameters the data determine (the others are reported, not fitted)."""
-        return tuple(n for n, p in self.params.items() if p.identifiable)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The JSON of ``groanlab fit --json`` (without the spec)."""
-        return {"params": {n: p.to_dict() for n, p in self.params.items()},
-                "fitted": list(self.fitted), "model_params": dict(self.model_params),
-                "cost": self.cost, "cost_at_start": self.cost_at_start,
-                "metrics": {"names": list(self.metrics), "residuals": list(self.residuals)},
-                "evaluations": self.evaluations, "starts": list(self.starts),
-                "warnings": list(self.warnings), "identifiability": dict(self.identifiability),
-                "recording": self.recording, "model": dict(self.model)}
-
-
 def _slices(problem: _Problem, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray,
             *, scheduler: Any, workers: int | None,
             progress: str | None) -> tuple[list[Slice], list[np.ndarray]]:
@@ -483,10 +291,10 @@ def _problem(spec: ValidationSpec, params: Sequence[FitParameter], recording: Pa
     return problem, starts, model
 
 
-def _flat_combination(evals: _Evaluations, jac: np.ndarray, theta: np.ndarray,
+def _flat_combination(evals: Evaluations, jac: np.ndarray, theta: np.ndarray,
                       lower: np.ndarray, upper: np.ndarray, slices: Sequence[Slice]
                       ) -> list[str]:
-    """The parameters of the weakest direction when stepping ±SLICE_SPAN along it
+    """The indices of the parameters of the weakest direction when stepping ±SLICE_SPAN along it
     raises the cost by less than COMBINATION_RISE of what the single parameters' slices
     rise (a combination the metrics do not see)."""
     if theta.size < 2:
@@ -498,7 +306,7 @@ def _flat_combination(evals: _Evaluations, jac: np.ndarray, theta: np.ndarray,
                for sign in (1.0, -1.0))
     if rise >= COMBINATION_RISE * min(end_rise(slices[j]) for j in members):
         return []
-    return [evals.problem.names[j] for j in members]
+    return members
 
 
 def _warnings(params: Sequence[FittedParameter], rough: Sequence[str],
@@ -558,7 +366,7 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     lower = np.array([p.lower for p in params])
     upper = np.array([p.upper for p in params])
     start = np.array([starts[p.name] for p in params])
-    evals = _Evaluations(problem)
+    evals = Evaluations(functools.partial(residuals, problem=problem))
     n_global = 8 * len(params) if global_points is None else int(global_points)
     theta, cost, ends = multi_start(evals, lower, upper, start, n_global,
                                     scheduler=scheduler, workers=workers, progress=progress)
@@ -566,9 +374,9 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
                            workers=workers, progress=progress)
     jac = slice_jacobian(slices, theta, rows)
     ident = identifiability(jac, theta, problem.names)
+    weak = _flat_combination(evals, jac, theta, lower, upper, slices)
     ident["non_identifiable"] = sorted({*ident["non_identifiable"],
-                                        *_flat_combination(evals, jac, theta, lower, upper,
-                                                          slices)})
+                                        *(problem.names[j] for j in weak)})
     span = upper - lower
     fitted = []
     for j, p in enumerate(params):

@@ -145,7 +145,8 @@ def test_fit_recovers_k1_and_writes_a_spec_that_validates(rig, capsys, tmp_path)
     code, out, err = run(["validate", str(fitted), "--json"], capsys)
     assert code == 0, err
     assert json.loads(out)["model"]["params"]["k1"] == pytest.approx(k1["value"])
-    assert data["validation"] == {"verdict": "pass", "failed": []}
+    assert data["validation"] == {"verdict": "pass", "failed": [], "undecided": []}
+    assert data["fitted"] == ["k1"] and data["warnings"] == []
 
 
 def test_a_user_model_toml_validates_like_its_preset(rig, capsys, tmp_path):

@@ -55,5 +55,8 @@ def test_simulation_is_placed_on_the_window_after_the_transient():
     pad = placed["pad_accel"]
     assert (pad.n, pad.fs, pad.t0) == (n, fs, 10.0)
     reference = simulate(model, duration=skip_s + (n - 1) / fs, fs=fs)["pad_accel"].values
-    np.testing.assert_array_equal(pad.values, reference[int(skip_s * fs):])
+    # the window is integrated afresh from the transient's end state: the same
+    # trajectory to the integrator's tolerance, not bit for bit
+    window = reference[int(skip_s * fs):]
+    np.testing.assert_allclose(pad.values, window, rtol=0, atol=1e-6 * np.abs(window).max())
     assert placed.meta["synthetic"] and placed.meta["model"] == "caliper-disc-2dof"
