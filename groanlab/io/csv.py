@@ -205,8 +205,9 @@ def _time_columns(layout: Layout, rate: float | None, time_column: str | None
         return [named[name]]
     found = [c for c in layout.columns if _is_time_name(c)]
     if found:
-        return [found[0], *[c for c in found[1:] if c.kind == "number" and
-                            not c.epoch_integer]]
+        first = found[0]  # later ones repeat it: the same name and unit (one per group)
+        return [first, *[c for c in found[1:] if c.kind == "number" and not c.epoch_integer
+                         and c.name.strip() == first.name.strip() and c.unit == first.unit]]
     if rate is None and not layout.has_header and layout.columns[0].kind != "text":
         return [layout.columns[0]]
     return []

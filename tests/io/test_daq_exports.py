@@ -282,7 +282,7 @@ def test_imperial_csv_analyses_to_the_numbers_of_its_si_copy(tmp_path):
     a, b = results
     assert a["mean_force_drop"] == pytest.approx(1.4e3, rel=0.05)  # N, not kip
     for key in ("stick_slip_frequency_hz", "stick_fraction", "n_stick_phases",
-                "mean_force_drop", "mean_force_period_s", "dominant_frequency_hz"):
+                "mean_force_drop", "mean_force_period_s", "groan_frequency_hz"):
         assert a[key] is not None
         assert b[key] == pytest.approx(a[key], rel=1e-9), key
 
@@ -306,7 +306,7 @@ def test_channel_names_with_their_unit_are_accepted(tmp_path, capsys):
     assert by_header.to_dict()["mean_force_drop"] == by_name.to_dict()["mean_force_drop"]
     with pytest.raises(GroanlabError, match="no channel 'Pad vel \\(absent\\)'"):
         groanlab.read(path, channels=["Pad vel (absent)"])
-    code = main(["analyze", str(path), "--pad", "Pad vel [m/s]", "--force",
+    code = main(["analyze", str(path), "--pad", "Pad vel [m/s]", "--friction-force",
                  "Friction force [kN]", "--json"])
     assert code == 0
 
