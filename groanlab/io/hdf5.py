@@ -170,6 +170,16 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     return daq.finish(path, built, {"start_ns": start_ns, "time_source": "rate_hz"})
 
 
+def _fixed_text(dset: Any, name: str, text: str) -> None:
+    """A fixed-length UTF-8 string attribute: variable-length strings live in the global
+    heap, whose damage can crash the HDF5 library when they are read."""
+    import h5py
+
+    raw = text.encode("utf-8")
+    dset.attrs.create(name, np.array(raw, dtype=f"S{max(1, len(raw))}"),
+                      dtype=h5py.string_dtype("utf-8", max(1, len(raw))))
+
+
 def write(rec: Recording, path: str | os.PathLike, *, compression: str | None = None) -> Path:
     """Write ``rec`` atomically in the layout above (values as float64, units as in ``rec``).
 
@@ -207,10 +217,10 @@ def write(rec: Recording, path: str | os.PathLike, *, compression: str | None = 
         for sig in sigs:
             dset = group.create_dataset(sig.name, data=np.asarray(sig.values, np.float64),
                                         compression=compression)
-            dset.attrs["unit"] = sig.unit
+            _fixed_text(dset, "unit", sig.unit)
             dset.attrs["rate_hz"] = float(sig.fs)
             if sig.t0:
                 dset.attrs["t0_s"] = float(sig.t0)
             if sig.role:
-                dset.attrs["role"] = sig.role
+                _fixed_text(dset, "role", sig.role)
     return path
