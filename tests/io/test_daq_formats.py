@@ -159,3 +159,18 @@ def test_hdf5_soft_link_inside_the_file_is_followed(tmp_path):
     sig = groanlab.read(path)["pad"]
     np.testing.assert_array_equal(sig.values, np.arange(8.0) * 1e-3)
     assert sig.unit == "m/s" and sig.fs == 4.0
+
+
+# ----------------------------------------------------------------------------- MDF
+def test_mdf_3_files_are_read_too(tmp_path):
+    from asammdf import MDF
+    from asammdf import Signal as MdfSignal
+
+    t = np.arange(100) / 100.0
+    mdf = MDF(version="3.30")
+    mdf.append([MdfSignal(np.sin(t), t, name="Pad accel X", unit="g")])
+    mdf.save(str(tmp_path / "old.mdf"), overwrite=True)
+    mdf.close()
+    sig = groanlab.read(tmp_path / "old.mdf")["Pad accel X"]
+    assert sig.fs == pytest.approx(100.0, rel=1e-12) and sig.unit == "m/s^2"
+    np.testing.assert_array_equal(sig.values, np.sin(t) * 9.80665)  # g -> m/s^2
