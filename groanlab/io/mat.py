@@ -39,6 +39,10 @@ SUFFIXES = (".mat",)
 _HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
 #: Most values one variable may hold (8 GB as float64): larger claims are refused.
 MAX_VALUES = 10**9
+#: Most HDF5 objects (groups, datasets, links) one v7.3 file may make the reader visit.
+MAX_NODES = 100_000
+#: Deepest nesting of HDF5 groups followed in a v7.3 file.
+MAX_DEPTH = 64
 _TIME_NAMES = ("t", "time", "times", "timestamp", "zeit")
 _RATE_NAMES = ("fs", "sample_rate", "sampling_rate", "samplerate", "srate")
 
@@ -103,20 +107,45 @@ def _load_v5(path: Path) -> dict[str, Any]:
 
 
 def _load_v73(path: Path) -> dict[str, Any]:
+    """The variables of a v7.3 file. HDF5 external links are refused (a recording does
+    not pull data from other files), soft links skipped; a group reached twice (hard
+    links, cycles) is visited once; at most :data:`MAX_NODES` objects and
+    :data:`MAX_DEPTH` levels."""
     import h5py
 
     out: dict[str, Any] = {}
+    seen: set[Any] = set()
+    budget = [MAX_NODES]
 
-    def visit(group: Any, prefix: str) -> None:
-        for key, item in group.items():
+    def visit(group: Any, prefix: str, depth: int) -> None:
+        if depth > MAX_DEPTH:
+            raise FormatError(f"{path}: HDF5 groups nested deeper than {MAX_DEPTH} levels "
+                              f"at {prefix.rstrip('.')!r}; refused")
+        for key in group:
+            budget[0] -= 1
+            if budget[0] < 0:
+                raise FormatError(f"{path}: more than {MAX_NODES:,} HDF5 objects; refused "
+                                  "(damaged, or groups linked in a loop)")
             if key.startswith("#"):  # '#refs#', '#subsystem#': MATLAB internals
                 continue
             name = f"{prefix}{key}"
+            link = group.get(key, getlink=True)
+            if isinstance(link, h5py.ExternalLink):
+                raise FormatError(f"{path}: {name!r} is an HDF5 external link to "
+                                  f"{link.filename}:{link.path}; refused (a recording "
+                                  "reads no other file)")
+            if isinstance(link, h5py.SoftLink):
+                out[name] = None
+                continue
+            item = group[key]
             if "MATLAB_sparse" in item.attrs or "MATLAB_empty" in item.attrs:
                 out[name] = None  # sparse matrices and empty arrays are not signals
                 continue
             if isinstance(item, h5py.Group):
-                visit(item, f"{name}.")
+                if item.id in seen:
+                    continue  # a hard link back to a group already read
+                seen.add(item.id)
+                visit(item, f"{name}.", depth + 1)
                 continue
             cls = item.attrs.get("MATLAB_class", b"double")
             cls = cls.decode() if isinstance(cls, bytes) else str(cls)
@@ -129,7 +158,8 @@ def _load_v73(path: Path) -> dict[str, Any]:
 
     try:
         with h5py.File(path, "r") as fh:
-            visit(fh, "")
+            seen.add(fh["/"].id)
+            visit(fh, "", 0)
     except (OSError, ValueError, KeyError, TypeError, RuntimeError) as exc:
         raise FormatError(f"{path}: unreadable MATLAB v7.3 (HDF5) file ({exc})") from None
     return out
