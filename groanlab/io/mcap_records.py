@@ -379,7 +379,12 @@ def _decompress(compression: str, data: np.ndarray, limit: int, partial: bool,
                     raise ResourceLimitError(f"{name}: decompresses to more than the {limit} "
                                              "bytes its header claims (refused)")
                 return zstandard.ZstdDecompressor().decompress(data, max_output_size=limit)
-            return lz4.frame.LZ4FrameDecompressor().decompress(data, max_length=limit)
+            dec = lz4.frame.LZ4FrameDecompressor()
+            out = dec.decompress(data, max_length=limit)
+            if not dec.eof and not dec.needs_input:  # output left beyond the claimed size
+                raise ResourceLimitError(f"{name}: decompresses to more than the {limit} "
+                                         "bytes its header claims (refused)")
+            return out
         return _decompress_prefix(compression, data, limit, name)
     except (zstandard.ZstdError, RuntimeError) as exc:
         raise FormatError(f"{name}: {compression} data are damaged ({exc})") from None
