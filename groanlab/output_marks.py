@@ -6,7 +6,8 @@ must not destroy a user's file. The marks, one per kind of file:
 
 =========================  ===========================================================
 ``.rrd``                   the ``RRF2`` header and the application id ``groanlab``
-``.json``                  a top-level object with ``software.groanlab``
+``.json``                  a top-level object with ``software.groanlab`` (or a
+                           batch result's ``spec_fingerprint``)
 ``.html``                  ``<meta name="generator" content="groanlab ...">``
 ``.xml``                   ``<testsuites name="groanlab validate"`` (JUnit)
 ``.csv``, ``.tsv``,        a first line starting with ``# groanlab``
@@ -55,8 +56,12 @@ def _json_marked(path: Path) -> bool:
         data = json.loads(path.read_bytes())
     except ValueError:
         return False
-    software = data.get("software") if isinstance(data, dict) else None
-    return isinstance(software, dict) and "groanlab" in software
+    if not isinstance(data, dict):
+        return False
+    software = data.get("software")
+    # a batch's stored result files carry the spec's fingerprint (older ones no software)
+    return (isinstance(software, dict) and "groanlab" in software) or \
+        "spec_fingerprint" in data
 
 
 def _text_marked(path: Path) -> bool:
