@@ -55,6 +55,7 @@ FOLD_BINS = 64
 #: frequencies).
 CYCLE_BANDWIDTH = 20.0
 MIN_CUTOFF_HZ = 1000.0
+MAX_CUTOFF_SHARE = 0.15
 
 #: Lowest resonance looked for, as a share of the sample rate (a sensor's mounting
 #: resonance lies in the kHz; below, a spectral bump is more likely the groan's own).
@@ -300,15 +301,15 @@ def resonance_hz(x: np.ndarray, fs: float, *, f_min: float) -> float | None:
 def smoothing_cutoff(fs: float, resonance: float | None,
                      cycle_hz: float | None = None) -> float:
     """Cutoff (Hz, -3 dB) of the detection smoothing: a quarter of the resonance (48 dB
-    down there), at most :data:`CYCLE_BANDWIDTH` times the stick-slip frequency but not
-    below :data:`MIN_CUTOFF_HZ` (the noise falls with the bandwidth; edges stay on the
-    jumps), and at most
+    down there); with a known stick-slip frequency :data:`CYCLE_BANDWIDTH` times it, not
+    below :data:`MIN_CUTOFF_HZ` nor above :data:`MAX_CUTOFF_SHARE` of the sample rate (the
+    noise falls with the bandwidth; edges stay on the jumps), else
     :data:`DEFAULT_CUTOFF_SHARE` of the sample rate."""
     cutoff = DEFAULT_CUTOFF_SHARE * fs
+    if cycle_hz:
+        cutoff = min(max(CYCLE_BANDWIDTH * cycle_hz, MIN_CUTOFF_HZ), MAX_CUTOFF_SHARE * fs)
     if resonance:
         cutoff = min(cutoff, 0.25 * resonance)
-    if cycle_hz:
-        cutoff = min(cutoff, max(CYCLE_BANDWIDTH * cycle_hz, MIN_CUTOFF_HZ))
     return cutoff
 
 

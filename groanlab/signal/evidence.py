@@ -7,9 +7,10 @@ measured here on the stick phases found:
 - every slip starts and ends at zero relative velocity and slides one way: the
   relative velocity over a slip keeps one sign (``unidirectional``: ``|∫v| / ∫|v|``,
   median over the slips, 1 for stick-slip, about 0.5 for an oscillation) and the same
-  sign from slip to slip (``direction``: ``|mean sign|``);
+  sign from slip to slip (``direction``: ``|mean sign|``), and ends where it started
+  (``closure``: the ringing after a knock keeps a velocity offset);
 - it repeats: inside a burst the breakaway intervals vary little (``interval_cv``,
-  coefficient of variation of the intervals shorter than
+  robust coefficient of variation of the intervals shorter than
   :data:`~groanlab.signal.groan.BURST_GAP` medians), and there are enough of them
   (``n_cycles``);
 - the slips stand well above the noise (``contrast``: the detector's confidence,
@@ -38,7 +39,8 @@ FACTORS = {
     "n_cycles": (5.5, 1.0),
     "unidirectional": (0.8, 0.03),
     "direction": (0.8, 0.04),
-    "interval_cv": (0.35, -0.04),
+    "closure": (0.75, 0.04),
+    "interval_cv": (0.25, -0.03),
     "contrast": (0.25, 0.05),
     "stick_fraction_low": (0.03, 0.008),
     "stick_fraction_high": (0.985, -0.004),
@@ -61,6 +63,7 @@ class Evidence:
     n_cycles: int
     unidirectional: float
     direction: float
+    closure: float
     interval_cv: float
     contrast: float
     stick_fraction: float
@@ -77,43 +80,63 @@ def _logistic(value: float, centre: float, width: float) -> float:
 
 
 def within_burst_cv(breakaways: np.ndarray) -> float:
-    """Coefficient of variation of the breakaway intervals inside bursts (NaN below 3)."""
+    """Robust coefficient of variation (1.4826 MAD over the median) of the breakaway
+    intervals inside bursts: a missed breakaway (an interval of two) hardly moves it, an
+    irregular process does (NaN below 3 intervals)."""
     gaps = np.diff(np.asarray(breakaways, dtype=np.float64))
     if gaps.size < 3:
         return float("nan")
     inner = gaps[gaps <= BURST_GAP * float(np.median(gaps))]
-    return float(np.std(inner) / np.mean(inner)) if inner.size >= 3 else float("nan")
+    if inner.size < 3:
+        return float("nan")
+    centre = float(np.median(inner))
+    return float(1.4826 * np.median(np.abs(inner - centre)) / centre)
 
 
-def slip_lobes(stick: StickPhases) -> tuple[float, float]:
-    """``(unidirectional, direction)`` of the relative velocity over the slips."""
+def slip_lobes(stick: StickPhases) -> tuple[float, float, float]:
+    """``(unidirectional, direction, closure)`` of the relative velocity over the slips.
+
+    ``closure`` is the median over the slips of ``1 - |Δv| / max |v|`` with ``v`` the
+    integral of the relative acceleration from the slip's start: 1 when the slip ends
+    at the velocity it started from (stick again), 0.5 for the ringing after a knock,
+    whose velocity keeps an offset.
+    """
+    nan = float("nan")
     if stick.rel_vel is None or len(stick.intervals) < 2:
-        return float("nan"), float("nan")
+        return nan, nan, nan
     idx = np.round((stick.intervals - stick.t0) * stick.fs).astype(np.int64)
-    shares, signs = [], []
+    shares, signs, closures = [], [], []
     for end, start in zip(idx[:-1, 1], idx[1:, 0], strict=True):
         v = stick.rel_vel[end:start]
         total = float(np.sum(np.abs(v)))
         if v.size >= 2 and total > 0:
             shares.append(abs(float(np.sum(v))) / total)
             signs.append(np.sign(np.sum(v)))
+        if stick.rel_acc is not None and start - end >= 2:
+            u = np.cumsum(stick.rel_acc[end:start])
+            peak = float(np.max(np.abs(u)))
+            if peak > 0:
+                closures.append(1.0 - abs(float(u[-1])) / peak)
     if not shares:
-        return float("nan"), float("nan")
-    return float(np.median(shares)), float(abs(np.mean(signs)))
+        return nan, nan, nan
+    closure = float(np.median(closures)) if closures else 1.0
+    return float(np.median(shares)), float(abs(np.mean(signs))), closure
 
 
 def evidence(stick: StickPhases) -> Evidence:
     """The criteria of stick-slip measured on ``stick`` (a pad/disc detection)."""
-    unidirectional, direction = slip_lobes(stick)
+    unidirectional, direction, closure = slip_lobes(stick)
     return Evidence(n_cycles=int(stick.breakaways.size), unidirectional=unidirectional,
-                    direction=direction, interval_cv=within_burst_cv(stick.breakaways),
+                    direction=direction, closure=closure,
+                    interval_cv=within_burst_cv(stick.breakaways),
                     contrast=float(stick.confidence), stick_fraction=stick.stick_fraction)
 
 
 def groan_probability(ev: Evidence) -> float:
     """Probability (0..1) that the stick phases behind ``ev`` are stick-slip."""
     values = {"n_cycles": ev.n_cycles, "unidirectional": ev.unidirectional,
-              "direction": ev.direction, "interval_cv": ev.interval_cv,
+              "direction": ev.direction, "closure": ev.closure,
+              "interval_cv": ev.interval_cv,
               "contrast": ev.contrast, "stick_fraction_low": ev.stick_fraction,
               "stick_fraction_high": ev.stick_fraction}
     p = 1.0

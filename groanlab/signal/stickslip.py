@@ -193,14 +193,35 @@ def _centred_runs(bounds: np.ndarray, rel_acc: np.ndarray, limit: float) -> np.n
     return bounds[np.asarray(keep, dtype=bool)]
 
 
+#: A gap between stick runs shorter than the shortest slip is merged only if ``|a|`` in it
+#: stays below this many exit thresholds (a noise spike, not a short, strong slip).
+SPIKE_SIGMAS = 3.0
+
+
+def _merge_spikes(bounds: np.ndarray, rel_acc: np.ndarray, min_slip: int,
+                  limit: float) -> np.ndarray:
+    """Runs with the short, weak gaps between them merged (see :data:`SPIKE_SIGMAS`)."""
+    if len(bounds) < 2:
+        return bounds
+    merged = [list(bounds[0])]
+    for start, stop in bounds[1:]:
+        gap = rel_acc[merged[-1][1]:start]
+        if start - merged[-1][1] < min_slip and (gap.size == 0
+                                                 or np.max(np.abs(gap)) < limit):
+            merged[-1][1] = stop
+        else:
+            merged.append([start, stop])
+    return np.asarray(merged, dtype=np.int64).reshape(-1, 2)
+
+
 def _candidates(rel_acc: np.ndarray, sigma: float, *, enter_sigma: float, exit_sigma: float,
                 enter_n: int, min_stick: int, min_slip: int) -> np.ndarray:
     """Quiet runs (hysteresis) that are not a slip passing through zero, cleaned."""
     bounds = _quiet_runs(rel_acc, sigma, enter_sigma=enter_sigma, exit_sigma=exit_sigma,
                          enter_n=enter_n)
     flat = [(a, b) for a, b in bounds if _is_flat(rel_acc[a:b], exit_sigma * sigma)]
-    merged = clean_runs(np.asarray(flat, dtype=np.int64).reshape(-1, 2), min_on=1,
-                        min_off=min_slip)
+    merged = _merge_spikes(np.asarray(flat, dtype=np.int64).reshape(-1, 2), rel_acc,
+                           min_slip, SPIKE_SIGMAS * exit_sigma * sigma)
     # a stick phase cut by the window's edge is shorter than the others: it counts too
     length = merged[:, 1] - merged[:, 0]
     at_edge = (merged[:, 0] == 0) | (merged[:, 1] == rel_acc.size)
