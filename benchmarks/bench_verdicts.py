@@ -22,12 +22,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 import warnings
 from pathlib import Path
 
 from groanlab.engine import simulate
+from groanlab.errors import GroanlabError
 from groanlab.models.presets import preset
 from groanlab.parallel import parallel_map
 from groanlab.testbench.files import write_case
@@ -46,15 +48,17 @@ def _cases(out: Path, limit: int | None, workers: int | None) -> list[dict]:
     chosen = [c for c in matrix(16) if c.kind == "groan" and c.chain.snr_db >= MIN_SNR_DB]
     chosen = chosen[:limit] if limit else chosen
     todo = [c for c in chosen if not (out / f"{c.name}.truth.json").exists()]
-    parallel_map(lambda_write, [(c, str(out)) for c in todo], workers=workers,
+    parallel_map(write_one, [(c, str(out)) for c in todo], workers=workers,
                  progress="matrix")
     return [{**json.loads((out / f"{c.name}.truth.json").read_text()),
-             "case": c.name, "params": c.params, "coefficients": c.coefficients,
+             "case": c.name, "params": c.params, "target_hz": c.target_hz,
+             "coefficients": c.coefficients,
              "topology": c.topology, "law": c.law, "snr_db": c.chain.snr_db,
              "chain_name": c.chain_name} for c in chosen]
 
 
-def lambda_write(item):
+def write_one(item: tuple) -> list[str]:
+    """Write one case of the matrix (a picklable task)."""
     case, folder = item
     return [str(p) for p in write_case(case, folder)]
 
@@ -67,27 +71,34 @@ def _spec(out: Path, case: dict, params: dict):
                                                 **params}}}, name=case["case"])
 
 
-def _frequency(topology: str, law: str, params: dict) -> float:
+def _frequency(topology: str, law: str, params: dict, f_hint: float) -> float:
+    """The engine's stick-slip frequency (events are located independently of fs);
+    NaN when the run fails."""
     model = preset(topology, friction=law, **params)
-    f0 = simulate(model, duration=3.0, fs=20_000.0, transient=1.5).meta["simulation"][
-        "features"]["stick_slip_frequency_hz"]
-    return float(f0)
+    transient = 20.0 / f_hint
+    try:
+        run = simulate(model, duration=transient + 40.0 / f_hint, fs=20.0 * f_hint,
+                       transient=transient)
+    except GroanlabError:
+        return math.nan
+    return float(run.meta["simulation"]["features"]["stick_slip_frequency_hz"])
 
 
 def stiffness_perturbation(case: dict) -> tuple[str, float, float]:
     """(stiffness, factor, relative frequency shift) of the most sensitive stiffness."""
     law_params = {**case["params"], **case["coefficients"]}
-    f_true = _frequency(case["topology"], case["law"], law_params)
+    hint = float(case.get("stick_slip_frequency_hz") or case["target_hz"])
+    f_true = _frequency(case["topology"], case["law"], law_params, hint)
     kinds = TOPOLOGIES[case["topology"]][2]
     shifts = {}
     for name in (k for k, kind in kinds.items() if kind == "k"):
         f = _frequency(case["topology"], case["law"], {**law_params,
-                                                       name: 0.8 * law_params[name]})
-        shifts[name] = abs(f - f_true) / f_true
+                                                       name: 0.8 * law_params[name]}, hint)
+        shifts[name] = abs(f - f_true) / f_true if math.isfinite(f) else 0.0
     name = max(shifts, key=shifts.get)
     for factor in FACTORS:
         f = _frequency(case["topology"], case["law"], {**law_params,
-                                                       name: factor * law_params[name]})
+                                                       name: factor * law_params[name]}, hint)
         if abs(f - f_true) / f_true >= MIN_SHIFT:
             return name, factor, abs(f - f_true) / f_true
     return name, FACTORS[-1], abs(f - f_true) / f_true

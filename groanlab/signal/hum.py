@@ -19,8 +19,10 @@ from groanlab.signal.spectral import welch_psd
 MAINS_HZ: tuple[float, ...] = (50.0, 60.0)
 #: Relative deviation of the mains frequency from nominal that is still hum.
 MAINS_TOLERANCE = 0.01
-#: Half-width (Hz) of the neighbourhood a line is compared with.
+#: Half-width (Hz) of the neighbourhood a line is compared with (at least 5 bins).
 NEIGHBOURHOOD_HZ = 6.0
+#: Coarsest spectral resolution (Hz) hum is looked for at (recordings of 0.2 s or more).
+MAX_BIN_HZ = 5.0
 #: Default prominence (dB) of a hum line over its neighbourhood.
 HUM_PROMINENCE_DB = 12.0
 #: A line on a harmonic of another series is hum when it stands this far (dB) above the
@@ -36,14 +38,19 @@ def _prominent(f: np.ndarray, S: np.ndarray, centre: float, half_width: float,
     ``prominence_db`` above the median of its neighbourhood, else None."""
     df = float(f[1] - f[0])
     near = np.abs(f - centre) <= half_width
-    hood = (np.abs(f - centre) <= NEIGHBOURHOOD_HZ) & (np.abs(f - centre) > half_width + df)
+    hood = ((np.abs(f - centre) <= max(NEIGHBOURHOOD_HZ, half_width + 5 * df))
+            & (np.abs(f - centre) > half_width + df))
     if not near.any() or hood.sum() < 4:
         return None
     peak = int(np.flatnonzero(near)[np.argmax(S[near])])
     floor = float(np.median(S[hood]))
-    if floor > 0 and 10 * np.log10(S[peak] / floor) >= prominence_db:
-        return float(f[peak])
-    return None
+    if not (floor > 0 and 10 * np.log10(S[peak] / floor) >= prominence_db):
+        return None
+    if 0 < peak < f.size - 1 and np.all(S[peak - 1: peak + 2] > 0):
+        a, b, c = np.log(S[peak - 1: peak + 2])  # Gaussian interpolation of the peak
+        if a - 2 * b + c < 0:
+            return float(f[peak] + 0.5 * (a - c) / (a - 2 * b + c) * df)
+    return float(f[peak])
 
 
 def _peak_level(f: np.ndarray, S: np.ndarray, centre: float, tolerance: float) -> float:
@@ -67,6 +74,20 @@ def _explained(f: np.ndarray, S: np.ndarray, line: float, others: np.ndarray,
     return False
 
 
+def _one_family_per_line(candidates: dict[float, list[float]], tolerance: float
+                         ) -> dict[float, list[float]]:
+    """Each line in the family whose multiple it lies closer to (relative)."""
+    def misfit(line: float, nominal: float) -> float:
+        return abs(line / nominal - round(line / nominal)) / max(round(line / nominal), 1)
+
+    out = {}
+    for nominal, lines in candidates.items():
+        out[nominal] = [c for c in lines if not any(
+            abs(c - d) <= tolerance and misfit(d, other) < misfit(c, nominal)
+            for other, theirs in candidates.items() if other != nominal for d in theirs)]
+    return out
+
+
 def hum_lines(x: np.ndarray, fs: float, *, f_max: float,
               mains: Sequence[float] = MAINS_HZ,
               prominence_db: float = HUM_PROMINENCE_DB) -> tuple[float, ...]:
@@ -77,8 +98,9 @@ def hum_lines(x: np.ndarray, fs: float, *, f_max: float,
     no candidate: e.g. the fundamental of a stick-slip motion) and no stronger than
     that series' lines around it belongs to that series, not to the mains. A family
     needs its fundamental or its third harmonic within ``MAINS_TOLERANCE`` of nominal;
-    that line fixes the actual mains frequency, and the family's lines are the
-    remaining candidates within two bins of its multiples.
+    that line (its frequency interpolated between bins) fixes the actual mains
+    frequency, and the family's lines are the remaining candidates at its multiples
+    (within a quarter bin, at least 0.3 Hz, plus 0.1 %).
 
     Parameters
     ----------
@@ -101,7 +123,7 @@ def hum_lines(x: np.ndarray, fs: float, *, f_max: float,
     x = np.asarray(x, dtype=float)
     x = x[np.isfinite(x)]
     nperseg = min(x.size // 2, int(2 ** np.ceil(np.log2(2 * fs))))  # about 0.5 Hz bins
-    if nperseg < fs / 2:
+    if nperseg < fs / MAX_BIN_HZ:
         return ()
     f, S = welch_psd(x - np.mean(x), fs, nperseg=nperseg)
     df = float(f[1] - f[0])
@@ -115,6 +137,7 @@ def hum_lines(x: np.ndarray, fs: float, *, f_max: float,
             if line is not None:
                 lines.append(line)
         candidates[nominal] = lines
+    candidates = _one_family_per_line(candidates, 1.5 * df)
     every = np.array(sorted({c for lines in candidates.values() for c in lines}))
     level = 10 * np.log10(np.maximum(S, np.finfo(float).tiny))
     peaks, _ = sps.find_peaks(level, prominence=prominence_db)
@@ -126,8 +149,8 @@ def hum_lines(x: np.ndarray, fs: float, *, f_max: float,
         anchor = next((c / k for k in (1, 3) for c in lines
                        if abs(c - k * nominal) <= MAINS_TOLERANCE * k * nominal + df), None)
         if anchor is not None:
-            found |= {c for c in lines
-                      if abs(c - round(c / anchor) * anchor) <= 2 * df + 1e-3 * c}
+            found |= {c for c in lines if abs(c - round(c / anchor) * anchor)
+                      <= max(0.25 * df, 0.3) + 1e-3 * c}
     return tuple(sorted(found))
 
 

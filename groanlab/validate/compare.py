@@ -48,7 +48,12 @@ from groanlab.validate.alongside import (
     operating_conditions,
     simulate_alongside,
 )
-from groanlab.validate.conditioning import Conditioning, condition, find_conditioning
+from groanlab.validate.conditioning import (
+    GROAN_BAND_HZ,
+    Conditioning,
+    condition,
+    find_conditioning,
+)
 from groanlab.validate.observe import Observation, observe
 from groanlab.validate.sensor import SENSOR_ROLES
 from groanlab.validate.spec import ValidationSpec, load_spec
@@ -108,15 +113,40 @@ def analyse(rec: Recording, spec: ValidationSpec, *, t_from: float | None = None
     roles = rec.roles
     analysis = analyze(rec, pad=roles["pad_accel"], disc=roles.get("disc_accel"),
                        t_from=t_from, t_to=t_to, **analysis_options(spec))
-    return observe(analysis, rec.window(t_from, t_to), lowpass_hz=lowpass_hz)
+    obs = observe(analysis, rec.window(t_from, t_to), lowpass_hz=lowpass_hz)
+    obs.features.update(band_features(obs, lowpass_hz))
+    return obs
+
+
+def band_features(obs: Observation, top_hz: float | None) -> dict[str, float]:
+    """Spectral features of the pad acceleration within ``GROAN_BAND_HZ`` (below
+    ``top_hz``): ``groan_frequency_hz`` (the PSD's peak; kept when the analysis reports
+    it) and ``band_centroid_hz`` (its centre of gravity there)."""
+    pad = obs.accel["pad_accel"]
+    f, S = welch_psd(pad, obs.fs, nperseg=_psd_segment(obs.fs, pad.size))
+    hi = GROAN_BAND_HZ[1] if top_hz is None else min(GROAN_BAND_HZ[1], top_hz)
+    inside = (f >= max(GROAN_BAND_HZ[0], obs.highpass_hz)) & (f <= hi)
+    out = {"groan_frequency_hz": math.nan, "band_centroid_hz": math.nan}
+    if inside.any() and np.sum(S[inside]) > 0:
+        f_in, s_in = f[inside], S[inside]
+        out = {"groan_frequency_hz": float(f_in[np.argmax(s_in)]),
+               "band_centroid_hz": float(np.sum(f_in * s_in) / np.sum(s_in))}
+    if "groan_frequency_hz" in obs.features:
+        del out["groan_frequency_hz"]
+    return out
+
+
+def _psd_segment(fs: float, n: int) -> int:
+    """Welch segment of the spectral metrics: about 1 Hz bins, at least PSD_MIN_SEGMENTS."""
+    return min(2 ** int(np.ceil(np.log2(fs))), 2 ** int(np.log2(max(n // PSD_MIN_SEGMENTS, 8))))
 
 
 #: Metrics that are the relative error of an analysis feature: name -> feature.
 RELATIVE_METRICS: dict[str, str] = {
     "stick_slip_frequency_error": "stick_slip_frequency_hz",
-    "dominant_frequency_error": "dominant_frequency_hz",
+    "dominant_frequency_error": "groan_frequency_hz",
     "mean_stick_error": "mean_stick_s", "mean_slip_error": "mean_slip_s",
-    "spectral_centroid_error": "spectral_centroid_hz"}
+    "spectral_centroid_error": "band_centroid_hz"}
 #: Metrics that are the difference model - measured of a feature: name -> feature.
 DIFFERENCE_METRICS: dict[str, str] = {"stick_fraction_difference": "stick_fraction",
                                       "r200_difference": "r200"}
@@ -148,9 +178,7 @@ def band_level_distance(meas: Observation, sim: Observation, *, band: tuple[floa
     :data:`FLOOR_MARGIN_DB` above its white-noise floor (NaN when none does).
     """
     pad_m, pad_s = meas.accel["pad_accel"], sim.accel["pad_accel"]
-    n = min(pad_m.size, pad_s.size)
-    nperseg = min(2 ** int(np.ceil(np.log2(meas.fs))),
-                  2 ** int(np.log2(max(n // PSD_MIN_SEGMENTS, 8))))
+    nperseg = _psd_segment(meas.fs, min(pad_m.size, pad_s.size))
     f, s_m = welch_psd(pad_m, meas.fs, nperseg=nperseg)
     _, s_s = welch_psd(pad_s, sim.fs, nperseg=nperseg)
     _, lower, upper = band_edges(*band)

@@ -46,10 +46,14 @@ def test_batch_judges_each_recording_and_resumes(batch_dir, pooled):
     spec = load_spec(batch_dir / "spec.toml")
     results = batch_dir / "results"
     first = pooled
-    assert verdicts(first) == {"a.csv": "pass", "b.csv": "pass", "c.csv": "fail",
-                               "d.csv": "error"}
-    assert (first["n_pass"], first["n_fail"], first["n_error"], first["n_resumed"]) == (
-        2, 1, 1, 0)
+    found = verdicts(first)
+    # b.csv is the noisier recording of the true model: it never fails, and may be
+    # undecided (2 s in 4 segments: a stick-fraction uncertainty near half the tolerance)
+    assert found.pop("b.csv") in ("pass", "undecided")
+    assert first["recordings"][1]["failed"] == []
+    assert found == {"a.csv": "pass", "c.csv": "fail", "d.csv": "error"}
+    assert (first["n_pass"] + first["n_undecided"], first["n_fail"], first["n_error"],
+            first["n_resumed"]) == (2, 1, 1, 0)
     assert first["verdict"] == "fail"
     error_row = first["recordings"][3]
     assert "d.csv" in error_row["error"] and "\n" not in error_row["error"]
