@@ -169,6 +169,9 @@ def simulate_alongside(model: Model, *, fs: float, n: int, t0: float = 0.0,
     x0 = None
     if skip > 0:  # the states only, up to the window: nothing recorded of the transient
         x0 = trajectory(model, duration=skip / fs, fs=fs / skip).y[-1]
+        if not np.all(np.isfinite(x0)):
+            raise GroanlabError(f"model {model.name!r}: the simulation diverged during the "
+                                f"{transient_s:g} s transient (non-finite states)")
     sim = simulate(model, duration=(n - 1) / fs, fs=fs, x0=x0)
     missing = [r for r in roles if r not in sim.roles]
     if missing:

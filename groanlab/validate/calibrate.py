@@ -164,13 +164,15 @@ def chosen_metrics(spec: ValidationSpec) -> tuple[str, ...]:
 def metric_residuals(values: Mapping[str, tuple[float, float, float]],
                      names: Sequence[str], tolerances: np.ndarray) -> np.ndarray:
     """``d_i / tol_i`` of the metrics ``names`` (:func:`signed_deviation`);
-    :data:`MISSING_RESIDUAL` for a metric that cannot be computed."""
+    :data:`MISSING_RESIDUAL` for a metric that cannot be computed (the others are
+    clipped at half of it, so a missing metric stays recognisable)."""
     out = np.empty(len(names))
     for i, name in enumerate(names):
         d = signed_deviation(name, *values.get(name, (math.nan,) * 3))
         tol = max(float(tolerances[i]), 1e-12)
-        out[i] = d / tol if math.isfinite(d) else MISSING_RESIDUAL
-    return np.clip(out, -MISSING_RESIDUAL, MISSING_RESIDUAL)
+        out[i] = (np.clip(d / tol, -MISSING_RESIDUAL / 2, MISSING_RESIDUAL / 2)
+                  if math.isfinite(d) else MISSING_RESIDUAL)
+    return out
 
 
 @dataclass(frozen=True)
@@ -378,10 +380,14 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     ident["non_identifiable"] = sorted({*ident["non_identifiable"],
                                         *(problem.names[j] for j in weak)})
     span = upper - lower
+    final = residuals(theta, problem)
+    missing = [m for m, r in zip(problem.metrics, final, strict=True)
+               if r == MISSING_RESIDUAL]
     fitted = []
     for j, p in enumerate(params):
         sigma = bootstrap_sigma(slices[j])
-        identifiable = p.name not in ident["non_identifiable"] and not is_flat(slices[j], sigma)
+        identifiable = (not missing and p.name not in ident["non_identifiable"]
+                        and not is_flat(slices[j], sigma))
         sigma = sigma if identifiable else math.inf
         fitted.append(FittedParameter(
             p.name, float(theta[j]), sigma, float(start[j]), p.lower, p.upper, identifiable,
@@ -389,9 +395,12 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
             slices[j]))
     values = dict(zip(problem.names, theta.tolist(), strict=True))
     model_params = physical_params(values, problem.base_params, problem.friction)
-    final = residuals(theta, problem)
     warnings_ = _warnings(fitted, [s.name for s in slices if is_rough(s)],
                           not not_unique(ends, theta, cost, span), ends)
+    if missing:
+        warnings_ = (f"at the optimum the model does not produce {', '.join(missing)} "
+                     "(no stick-slip, or the simulation failed): nothing is fitted",
+                     *warnings_)
     return FitResult(
         params={p.name: p for p in fitted}, model_params=model_params, cost=_cost(final),
         cost_at_start=evals(start), metrics=problem.metrics,

@@ -14,7 +14,7 @@ and counts verdicts. With ``--fits N``, ``groanlab fit`` of that stiffness and
 cases: recovered within 5 % (stiffness) / 10 % (delta_mu), and whether the 1-sigma
 interval covers the truth.
 
-Run: ``python benchmarks/bench_verdicts.py OUT/ [--limit N] [--fits N] [--workers N]``
+Run: ``python benchmarks/verdicts_matrix.py OUT/ [--limit N] [--fits N] [--workers N]``
 (the matrix is written into OUT/ first when it is not there).
 """
 
