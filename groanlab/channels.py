@@ -51,8 +51,8 @@ class Channel:
     factor : float, optional
         Plain SI factor instead of a sensitivity: SI = raw * factor.
     unit : str, optional
-        Unit the (raw or sensitivity-corrected) values are in, e.g. ``"g"``; default the
-        recorded unit.
+        Unit the numbers in the file are in, e.g. ``"g"`` (it overrides the file's own
+        unit text; a reader's SI conversion is undone first); default the recorded unit.
     sign : float
         +1 or -1: flips a sensor mounted against the direction of travel.
     axis : tuple of 3 float, optional
@@ -172,8 +172,22 @@ class Channel:
             known = conversion(unit)
             if known is None:
                 raise GroanlabError(f"role {self.role}: unknown unit {unit!r}")
-            return known.apply(values), known.unit
+            return known.apply(as_written(values, first)), known.unit
         return values, first.unit
+
+
+def as_written(values: np.ndarray, sig: Signal) -> np.ndarray:
+    """``values`` of ``sig`` back in the unit its file wrote (readers convert to SI and
+    keep the written unit as meta ``unit_original``), so that a mapping's ``unit``, which
+    says what the written numbers are, is applied to them once."""
+    written = sig.meta.get("unit_original")
+    if not written or written == sig.unit:
+        return values
+    known = conversion(written)
+    if known is None or known.unit != sig.unit:
+        return values
+    return (values - known.offset) / known.factor if known.factor != 1.0 or known.offset \
+        else values
 
 
 _ROLE_UNITS = {"accel": "m/s^2", "vel": "m/s", "disp": "m", "friction_force": "N",

@@ -71,3 +71,21 @@ def test_units_to_si():
     assert u == "m/s^2"
     v, u = to_si(np.array([60.0]), "rpm")
     assert u == "rad/s" and v[0] == pytest.approx(2 * np.pi)
+
+
+@pytest.mark.parametrize(("header", "mapped", "factor"), [
+    ("g", "g", STANDARD_GRAVITY),             # the reader converted g already: once, not twice
+    ("m/s^2", "g", STANDARD_GRAVITY),         # the mapping corrects a wrong header
+    ("mg", "g", STANDARD_GRAVITY),            # the written numbers are g, whatever the header
+    ("g", "m/s^2", 1.0),
+])
+def test_a_mapping_unit_applies_once_to_the_numbers_as_written(tmp_path, header, mapped, factor):
+    import groanlab
+
+    path = tmp_path / "acc.csv"
+    path.write_text(f"t [s],Pad [{header}]\n" + "".join(f"{k * 1e-3},{k % 7 - 3}\n"
+                                                         for k in range(200)))
+    rec = groanlab.read(path, channels={"pad_accel": {"source": "Pad", "unit": mapped}})
+    written = np.array([k % 7 - 3 for k in range(200)], dtype=float)
+    np.testing.assert_allclose(rec.by_role("pad_accel").values, written * factor, rtol=1e-12)
+    assert rec.by_role("pad_accel").unit == "m/s^2"
