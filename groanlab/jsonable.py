@@ -1,4 +1,4 @@
-"""Plain JSON values from groanlab's results (DESIGN.md "Contracts").
+"""Plain JSON values from groanlab's results (docs/design.md "JSON shapes").
 
 Numbers stay SI; numpy scalars and arrays become Python numbers and lists, complex
 numbers ``[re, im]``, NaN and infinities ``null``, paths and other objects strings.

@@ -25,7 +25,7 @@ import pandas as pd
 from groanlab.errors import ChannelError, GroanlabError
 from groanlab.signal import filters, spectral
 
-#: Channel roles: what a channel means physically (DESIGN.md "Data model").
+#: Channel roles: what a channel means physically (docs/design.md "Data model").
 ROLES: tuple[str, ...] = (
     "pad_accel",
     "disc_accel",

@@ -3,7 +3,7 @@
 Recordings label their channels with whatever the logger wrote: ``m/s^2``, ``m/s²``,
 ``g``, ``mm/s``, ``ms``, ``kN``, ``bar``, ``rpm``, ``kip``, ``in/s``, ``°F`` ...
 :func:`conversion` maps a unit to its SI counterpart (a factor and, for temperatures,
-an offset), so every :class:`~groanlab.recording.Signal` is stored in SI (DESIGN.md
+an offset), so every :class:`~groanlab.recording.Signal` is stored in SI (docs/design.md
 "Units and signs").
 
 Two sources, in this order:

@@ -1,4 +1,4 @@
-"""Shared command-line grammar (DESIGN.md "Command line") and output helpers.
+"""Shared command-line grammar (docs/design.md "Command line") and output helpers.
 
 - parameters ``--set NAME=VALUE``; ranges ``NAME=START:STOP:N`` (N values, both ends);
 - time windows ``--from S --to S``; outputs ``-o FILE``, ``--rrd FILE``, ``--report DIR``;

@@ -7,7 +7,7 @@ the constraint force) into the generalised forces along ``B_j``. Drives appear o
 measured relative to that frame (which is inertial), so the model is time-invariant.
 
 Sensors are linear read-outs ``y = q.cq + q'.cv + q''.ca + R.cf + offset`` named like
-channels, each with its role (DESIGN.md "Data model") and SI unit.
+channels, each with its role (docs/design.md "Data model") and SI unit.
 """
 
 from __future__ import annotations

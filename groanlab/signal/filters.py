@@ -179,7 +179,7 @@ def integrate_twice(x: np.ndarray, fs: float, *, highpass_hz: float, order: int 
                     edges: str = "mirror") -> np.ndarray:
     """Double time integral with drift control after each integration.
 
-    Acceleration (m/s²) -> displacement (m), the way DESIGN.md "Contracts" defines the
+    Acceleration (m/s²) -> displacement (m), the way docs/design.md "Features" defines the
     pad displacement: :func:`integrate` with ``highpass_hz`` applied twice.
     """
     once = integrate(x, fs, highpass_hz=highpass_hz, order=order, edges=edges)

@@ -4,7 +4,7 @@ All functions take 1-D float arrays and the sample rate ``fs`` in Hz, or a one-s
 PSD ``(f, S)`` as returned by :func:`welch_psd`. The features follow Seemann and
 Hetzler, "Vehicle brake vibrations at very low driving velocities": the band-power
 ratio r200 (their eq. 10) and the spectral centre of gravity, both on the PSD of the
-pad displacement (DESIGN.md "Contracts").
+pad displacement (docs/design.md "Features").
 """
 
 from __future__ import annotations

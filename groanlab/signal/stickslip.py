@@ -540,7 +540,7 @@ def stick_from_rel_vel(rel_vel: np.ndarray, fs: float, *, t0: float = 0.0,
                        min_slip_s: float | None = None) -> StickPhases:
     """Stick phases where a relative (sliding) velocity is below ``threshold``.
 
-    The criterion of DESIGN.md "Contracts" for smooth friction laws.
+    The criterion of docs/design.md "Features" for smooth friction laws.
 
     Parameters
     ----------

@@ -16,7 +16,7 @@ Entity layout, for ``KIND`` = ``measured`` or ``simulated``::
     KIND/info                            recording summary and processing history
     validation/metrics                   metric table and verdict (Markdown, escaped)
 
-Timelines: ``time`` (seconds from the recording start, DESIGN.md "Contracts") and, when
+Timelines: ``time`` (seconds from the recording start, docs/design.md "Units and signs") and, when
 ``rec.start_ns`` is known, ``timestamp`` (absolute, ns since the Unix epoch).
 """
 

@@ -4,7 +4,7 @@
 
     report.html    recording summary, channels with calibration and processing history,
                    figures (inline SVG), metric table, model and parameters, software
-    results.json   the validation result (DESIGN.md shape) plus the analyses
+    results.json   the validation result (docs/design.md, JSON shapes) plus the analyses
     junit.xml      one test case per metric (only with a validation result)
 
 :func:`write_index` writes ``index.html`` for a batch, linking each recording's report;
@@ -77,7 +77,7 @@ def write_report(out_dir: str | os.PathLike, *, measured: Recording | None = Non
     analyses : mapping, optional
         ``"measured"``/``"simulated"`` -> Analysis or its ``to_dict()``.
     validation : dict or object with ``to_dict()``, optional
-        The validation result in the DESIGN.md shape.
+        The validation result in the shape docs/design.md gives.
     title : str, optional
         Report title; default the recording's file name.
 

@@ -40,7 +40,7 @@ def failure_message(name: str, metric: Mapping[str, Any]) -> str:
 
 
 def junit_xml(validation: Mapping[str, Any], *, suite: str) -> bytes:
-    """The JUnit XML document for ``validation`` (the DESIGN.md validation dict).
+    """The JUnit XML document for ``validation`` (the validation dict of docs/design.md).
 
     Parameters
     ----------
