@@ -96,7 +96,7 @@ def _reason(stick: StickPhases, ev: dict) -> str:
         ("slips do not all slide the same way", ev.get("direction", 1.0) < 0.8),
         ("slips do not end at the velocity they started from (a knock's ringing)",
          ev.get("closure", 1.0) < 0.75),
-        ("breakaways are irregular", ev.get("interval_cv", 0.0) > 0.35),
+        ("breakaways are irregular", ev.get("interval_cv", 0.0) > 0.8),
         ("slips barely stand above the noise", ev.get("contrast", 1.0) < 0.25))
         if test]
     return "quiet runs found but not stick-slip: " + ("; ".join(weak) or "weak evidence")

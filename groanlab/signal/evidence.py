@@ -9,10 +9,11 @@ measured here on the stick phases found:
   median over the slips, 1 for stick-slip, about 0.5 for an oscillation) and the same
   sign from slip to slip (``direction``: ``|mean sign|``), and ends where it started
   (``closure``: the ringing after a knock keeps a velocity offset);
-- it repeats: inside a burst the breakaway intervals vary little (``interval_cv``,
-  robust coefficient of variation of the intervals shorter than
-  :data:`~groanlab.signal.groan.BURST_GAP` medians), and there are enough of them
-  (``n_cycles``);
+- it repeats, though not always with one interval (a multi-slip cycle repeats a
+  pattern of them): inside a burst the breakaway intervals are not wildly irregular
+  (``interval_cv``, robust coefficient of variation of the intervals shorter than
+  :data:`~groanlab.signal.groan.BURST_GAP` medians, at most about 0.8), and there are
+  enough of them (``n_cycles``);
 - the slips stand well above the noise (``contrast``: the detector's confidence,
   ``1 - threshold / RMS in slip``), and the pad neither sticks never nor always.
 
@@ -40,7 +41,7 @@ FACTORS = {
     "unidirectional": (0.8, 0.03),
     "direction": (0.8, 0.04),
     "closure": (0.75, 0.04),
-    "interval_cv": (0.25, -0.03),
+    "interval_cv": (0.8, -0.08),
     "contrast": (0.25, 0.05),
     "stick_fraction_low": (0.03, 0.008),
     "stick_fraction_high": (0.985, -0.004),
