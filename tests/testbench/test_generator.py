@@ -173,3 +173,20 @@ def test_bad_generator_input_is_a_parameter_error():
                  fs=100.0, burst_rate_hz=-1.0)
     with pytest.raises(ParameterError, match="topology"):
         generate("belt", coefficients={}, duration=0.1, fs=100.0)
+
+
+@pytest.mark.parametrize(("law", "coefficients"), [
+    ("coulomb", {"mu_s": 0.6, "mu_k": 0.4}),
+    ("stribeck", {"mu_H": 0.6, "mu_G": 0.4, "c_mu": 1000.0})])
+def test_bench_and_engine_agree_on_the_rig(law, coefficients):
+    """Two independent integrators of one preset: groanlab's engine and the test bench."""
+    from groanlab.engine.simulate import simulate
+    params = {"k1": 1e6, "k2": 2e5, "F": 25.0}
+    sim = simulate(preset("caliper-disc-2dof", friction=law, **params, **coefficients),
+                   duration=4.0, fs=10000.0, transient=1.0)
+    engine = sim.meta["simulation"]["features"]
+    bench = generate("caliper-disc-2dof", law=law, coefficients=coefficients, params=params,
+                     duration=3.0, fs=10000.0, transient=1.0).truth
+    assert bench.stick_slip_frequency_hz == pytest.approx(engine["stick_slip_frequency_hz"],
+                                                          rel=1e-5)
+    assert bench.stick_fraction == pytest.approx(engine["stick_fraction"], abs=2e-4)
