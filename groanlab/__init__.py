@@ -44,7 +44,7 @@ _API: dict[str, str] = {
     "simulate": "groanlab.engine.simulate",
     "trajectory": "groanlab.engine.simulate",
     "Trajectory": "groanlab.engine.simulate",
-    "simulate_sections": "groanlab.engine.ensemble",
+    "Hyperplane": "groanlab.engine.ensemble",
     "simulate_ensemble": "groanlab.engine.ensemble",
     "analyze": "groanlab.analysis",
     "Analysis": "groanlab.analysis",

@@ -27,6 +27,7 @@ from typing import Any, NamedTuple
 from groanlab.dynamics.convergence import check_period
 from groanlab.dynamics.runs import RunSettings, classify_run
 from groanlab.dynamics.sections import section_run
+from groanlab.engine.kernel import SPECIALISE_FROM
 from groanlab.errors import ParameterError
 from groanlab.models.lumped import Model
 from groanlab.parallel import parallel_map
@@ -37,12 +38,13 @@ def _model_for(rebuild: Callable, friction: str, changes: Mapping[str, float]) -
     return rebuild(dict(changes), friction)
 
 
-def _one_value(job: tuple, *, settings: RunSettings, x0,
-               check_convergence: bool = False) -> dict[str, Any]:
+def _one_value(job: tuple, *, settings: RunSettings, x0, check_convergence: bool = False,
+               specialised: bool = False) -> dict[str, Any]:
     rebuild, friction, changes = job
     model = _model_for(rebuild, friction, changes)
     run = section_run(model, duration=settings.total, transient=settings.transient,
-                      section=settings.section, x0=x0, rtol=settings.rtol, atol=settings.atol)
+                      section=settings.section, x0=x0, rtol=settings.rtol, atol=settings.atol,
+                      specialised=specialised)
     point = classify_run(model, run, max_period=settings.max_period, atol=settings.atol)
     if check_convergence:
         point["convergence"] = check_period(model, settings, x0=x0, base=point)
@@ -115,7 +117,8 @@ def bifurcation(model: Model, name: str, values: Sequence[float], *,
     values = [float(v) for v in values]
     jobs = sweep_jobs(model, name, values)
     run_one = functools.partial(_one_value, settings=settings, x0=x0,
-                                check_convergence=check_convergence)
+                                check_convergence=check_convergence,
+                                specialised=len(jobs) >= SPECIALISE_FROM)
     if mode == "restart":
         points = parallel_map(run_one, jobs, scheduler=scheduler, workers=workers,
                               progress=progress)

@@ -21,18 +21,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from groanlab.dynamics.poincare import local_maxima
+from groanlab.engine import kernel
 from groanlab.engine.arrays import model_arrays
-from groanlab.engine.kernel import F_SECTIONS, F_STATUS, N_FEATURES, STATUS_OK, integrate
-from groanlab.engine.simulate import (
-    ATOL,
-    MAX_STEPS,
-    METHODS,
-    RTOL,
-    check_run,
-    initial_state,
-    resolve_method,
-)
-from groanlab.errors import GroanlabError, ParameterError
+from groanlab.engine.ensemble import hyperplane, rel_vel_section
+from groanlab.engine.kernel import ATOL, RTOL, Hyperplane, KernelResult, Outputs, Tolerances
+from groanlab.engine.simulate import check_run, initial_state, resolve_method
+from groanlab.errors import ParameterError
 from groanlab.models.lumped import Model
 
 #: Section points kept per run at most.
@@ -123,28 +117,21 @@ def highest_frequency_hz(model: Model) -> float:
     return float(np.sqrt(w2.max()) / (2 * np.pi)) if w2.size and w2.max() > 0 else 1.0
 
 
-def _run(model: Model, y0: np.ndarray, duration: float, transient: float, fs: float,
-         n_out: int, secn: np.ndarray, direction: int, rtol: float, atol: float):
-    A = model_arrays(model)
-    n, nc = model.n_dof, len(model.contacts)
-    out_y, out_a = np.zeros((n_out, 2 * n)), np.zeros((n_out, n))
-    out_r, out_s = np.zeros((n_out, nc)), np.zeros((n_out, nc), dtype=np.int8)
-    sec = np.zeros((MAX_SECTION_POINTS if np.any(secn) else 0, 2 * n + 1))
-    feat = np.zeros(N_FEATURES)
-    method = METHODS[resolve_method(model)][0]
-    integrate(A, y0, duration, float(fs), float(rtol), float(atol), np.inf, MAX_STEPS, method,
-              float(transient), out_y, out_a, out_r, out_s, np.zeros((0, 3)), secn, 0.0,
-              int(direction), sec, feat)
-    if int(feat[F_STATUS]) != STATUS_OK:
-        raise GroanlabError(f"simulation of model {model.name!r} failed (status "
-                            f"{int(feat[F_STATUS])}): check the parameters or tolerances")
-    k = min(int(feat[F_SECTIONS]), sec.shape[0])
-    return out_y, out_a, out_r, sec[:k]
+def _run(model: Model, y0: np.ndarray, *, t_end: float, transient: float, fs: float,
+         samples: int, section: Hyperplane | None, tolerances: Tolerances,
+         method: str, specialised: bool) -> KernelResult:
+    outputs = Outputs(samples=samples, full=True, t_record=float(transient),
+                      section_points=MAX_SECTION_POINTS if section is not None else 0)
+    return kernel.run(model_arrays(model), y0, t_end=t_end, fs=float(fs),
+                      method=resolve_method(model, method), tolerances=tolerances,
+                      outputs=outputs, section=section, name=model.name,
+                      specialised=specialised)
 
 
 def section_run(model: Model, *, duration: float, transient: float = 0.0,
                 section: Section | None = None, x0=None, rtol: float = RTOL,
-                atol: float = ATOL) -> SectionRun:
+                atol: float = ATOL, method: str = "auto",
+                specialised: bool = False) -> SectionRun:
     """Integrate ``model`` and cut the trajectory after ``transient`` with ``section``.
 
     Parameters
@@ -160,36 +147,41 @@ def section_run(model: Model, *, duration: float, transient: float = 0.0,
         Initial state (default: at rest).
     rtol, atol : float
         Integrator tolerances.
+    method : str
+        ``"auto"`` (default), ``"dopri5"``, ``"rodas5p"`` or ``"dop853"``
+        (:func:`~groanlab.engine.simulate.resolve_method`).
+    specialised : bool
+        Run the kernel compiled for this model's shape (for sweeps: compiled once per
+        shape, faster per step; :func:`groanlab.engine.kernel.run`).
 
     Returns
     -------
     SectionRun
     """
-    check_run(duration=duration, transient=transient)
+    check_run(duration=duration, transient=transient, rtol=rtol, atol=atol)
     section = section or Section()
     y0 = initial_state(model, x0)
     n = model.n_dof
+    tolerances = Tolerances(float(rtol), float(atol))
     if section.kind == "crossing":
-        if section.normal is None:
-            secn = np.concatenate([np.zeros(n), model.contacts[0].w])
-        else:
-            secn = np.asarray(section.normal, dtype=float)
-            if secn.shape != (2 * n,) or not np.all(np.isfinite(secn)) or not secn.any():
-                raise ParameterError(f"section normal must be {2 * n} finite numbers, not all "
-                                     "zero")
+        normal = rel_vel_section(model).normal if section.normal is None else section.normal
+        plane = hyperplane(model, Hyperplane(np.asarray(normal, dtype=float), section.offset,
+                                             section.direction))
         name, sensor = _sensor(model, section.channel, "pad_disp")
-        out_y, *_, sec = _run(model, y0, duration, transient, 1.0 / duration, 2,
-                              secn, section.direction, rtol, atol)
-        states = sec[:, 1:]
+        run = _run(model, y0, t_end=duration, transient=transient, fs=1.0 / duration,
+                   samples=2, section=plane, tolerances=tolerances, method=method,
+                   specialised=specialised)
+        states = run.sec[:, 1:]
         values = states[:, :n] @ sensor.q + states[:, n:] @ sensor.v + sensor.offset
-        return SectionRun(sec[:, 0], states, values, name, out_y[-1].copy())
+        return SectionRun(run.sec[:, 0], states, values, name, run.out_y[-1].copy())
     fs = section.fs or 40.0 * highest_frequency_hz(model)
     name, sensor = _sensor(model, section.channel, "rel_vel")
     n_out = math.floor(duration * fs + 1e-9) + 1
-    out_y, out_a, out_r, _ = _run(model, y0, (n_out - 1) / fs, transient, fs, n_out,
-                                  np.zeros(2 * n), 0, rtol, atol)
-    channel = (out_y[:, :n] @ sensor.q + out_y[:, n:] @ sensor.v + out_a @ sensor.a
-               + out_r @ sensor.force + sensor.offset)
+    run = _run(model, y0, t_end=(n_out - 1) / fs, transient=transient, fs=fs, samples=n_out,
+               section=None, tolerances=tolerances, method=method, specialised=specialised)
+    out_y = run.out_y
+    channel = (out_y[:, :n] @ sensor.q + out_y[:, n:] @ sensor.v + run.out_a @ sensor.a
+               + run.out_r @ sensor.force + sensor.offset)
     t = np.arange(n_out) / fs
     keep = t >= transient
     level = -np.inf if section.level is None else float(section.level)

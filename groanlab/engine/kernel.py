@@ -22,10 +22,13 @@ stack (:func:`integrate_shaped`).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
 
+from groanlab.engine.arrays import ModelArrays
 from groanlab.engine.contacts import (
     EV_SECTION,
     EV_SLIP,
@@ -67,14 +70,14 @@ from groanlab.engine.rodas import (
     spectral_radius_step,
 )
 from groanlab.engine.stack import MAX_ELEMENTS, stack_array
-from groanlab.errors import ParameterError
+from groanlab.errors import GroanlabError, ParameterError
 
-#: Indices of the feature vector written by :func:`integrate`.
+#: Indices of the feature vector written by :func:`integrate_shaped`.
 F_STICK_TIME, F_RECORDED, F_ONSETS, F_FIRST_ONSET, F_LAST_ONSET, F_VMIN, F_VMAX = range(7)
 F_STEPS, F_REJECTED, F_RHS, F_STATUS, F_TRANSITIONS, F_SECTIONS, F_STIFF_STEPS = range(7, 14)
 N_FEATURES = 14
 STATUS_OK, STATUS_STEP_UNDERFLOW, STATUS_MAX_STEPS = 0, 1, 2
-#: Integration methods of :func:`integrate` (``method``).
+#: Integration methods of :func:`integrate_shaped` (``method``).
 METHOD_DOPRI, METHOD_RODAS, METHOD_AUTO, METHOD_DOP853 = 0, 1, 2, 3
 #: Method switch of METHOD_AUTO: every CHECK_EVERY-th accepted Dormand-Prince step is
 #: tested for stiffness, ``h rho > STIFF_HR`` (the step is stability-bound; ``rho`` from
@@ -99,6 +102,14 @@ METHOD_DOPRI, METHOD_RODAS, METHOD_AUTO, METHOD_DOP853 = 0, 1, 2, 3
 STIFF_HR, CHECK_EVERY, STIFF_CHECKS, STEADY_CHECKS = 2.0, 4, 2, 2
 MAX_CHECK_GAP = 32
 CALM_HR, CALM_STEPS = 0.75, 10
+#: Method names (``method=``) -> kernel codes.
+METHOD_CODES = {"auto": METHOD_AUTO, "dopri5": METHOD_DOPRI, "rodas5p": METHOD_RODAS,
+                "dop853": METHOD_DOP853}
+#: Default tolerances (relative; absolute in SI state units) and step budget.
+RTOL, ATOL = 1e-8, 1e-12
+MAX_STEPS = 50_000_000
+#: Runs of one ensemble or sweep from which they take the shape-specialised kernel.
+SPECIALISE_FROM = 16
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -126,55 +137,147 @@ def _root(A, j, kind, y0, Q, h, mode, secn, secc, lo, glo, hi, ghi, ytmp, acc, R
     return hi
 
 
-def integrate(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_record,
-              out_y, out_a, out_r, out_s, ev, secn, secc, secdir, sec, feat):
-    """Integrate from t = 0 to ``t_end`` (s); outputs at ``k / fs`` while ``out_*`` have room.
+class Tolerances(NamedTuple):
+    """Step control of a run: error tolerances, largest step, step budget.
+
+    ``rtol`` relative; ``atol`` absolute, in the state's SI units; ``h_max`` (s); after
+    ``max_steps`` steps the run gives up (:data:`STATUS_MAX_STEPS`).
+    """
+
+    rtol: float = RTOL
+    atol: float = ATOL
+    h_max: float = math.inf
+    max_steps: int = MAX_STEPS
+
+
+class Outputs(NamedTuple):
+    """What a run records besides its features.
+
+    ``samples``: states (and stick flags) at ``k / fs``, ``k = 0 .. samples - 1`` (0:
+    none); ``full``: accelerations and contact forces at those times too;
+    ``transitions``: stick/slip transitions kept at most; ``section_points``: section
+    crossings kept at most (all are counted); ``t_record`` (s): features and section
+    points from this time on.
+    """
+
+    samples: int = 0
+    full: bool = False
+    transitions: int = 0
+    section_points: int = 0
+    t_record: float = 0.0
+
+
+@dataclass(frozen=True)
+class Hyperplane:
+    """Section ``normal . y = offset`` in the state ``y = [q, q']``, crossed in ``direction``.
+
+    ``direction``: +1 upward (``normal . y`` increasing), -1 downward, 0 both.
+    """
+
+    normal: np.ndarray
+    offset: float = 0.0
+    direction: int = 1
+
+    def to_dict(self) -> dict[str, Any]:
+        """``normal`` (list), ``offset``, ``direction``."""
+        return {"normal": np.asarray(self.normal, dtype=float).tolist(),
+                "offset": float(self.offset), "direction": int(self.direction)}
+
+
+class KernelResult(NamedTuple):  # a named tuple: built in a tenth of a dataclass's time
+    """What :func:`run` returns (arrays trimmed to what the run wrote).
+
+    ``out_y`` (samples, 2n) states, ``out_a`` (samples or 0, n) accelerations, ``out_r``
+    (samples or 0, nc) contact forces, ``out_s`` (samples, nc) int8 stick flags, ``ev``
+    (k, 3) transitions (time s, contact, +1 stick onset / -1 slip onset), ``sec`` (k, 1 +
+    2n) section points (time s, state), ``feat`` the feature vector (``F_*``), ``method``
+    the method's name, ``y0`` the initial state.
+    """
+
+    out_y: np.ndarray
+    out_a: np.ndarray
+    out_r: np.ndarray
+    out_s: np.ndarray
+    ev: np.ndarray
+    sec: np.ndarray
+    feat: np.ndarray
+    method: str
+    y0: np.ndarray
+
+
+def run(arrays: ModelArrays, y0: np.ndarray, *, t_end: float, fs: float, method: str,
+        tolerances: Tolerances, outputs: Outputs, section: Hyperplane | None = None,
+        name: str = "", specialised: bool = False) -> KernelResult:
+    """Integrate one run from ``y0`` at t = 0 to ``t_end``: the engine's one entry point.
+
+    Allocates the outputs, calls the kernel and checks its status.
 
     Parameters
     ----------
-    A : ModelArrays
+    arrays : ModelArrays
         The model (:func:`groanlab.engine.arrays.model_arrays`).
     y0 : ndarray (2n,)
-        Initial state ``[q, q']``.
+        Initial state ``[q, q']`` (SI).
     t_end, fs : float
-        End time (s) and output rate (Hz).
-    rtol, atol : float
-        Error tolerances (relative; absolute in the state's SI units).
-    h_max : float
-        Largest step (s).
-    max_steps : int
-        Give up (status 2) after this many steps.
-    method : int
-        :data:`METHOD_DOPRI`; for a model whose contacts all use smooth laws (else
-        ignored) also :data:`METHOD_RODAS` (Rodas5P, :mod:`~groanlab.engine.rodas`),
-        :data:`METHOD_DOP853` (:mod:`~groanlab.engine.dop853`) or :data:`METHOD_AUTO`,
-        which switches between an explicit method (Dormand-Prince, or DOP853 at ``rtol <=
-        HIGH_ORDER_RTOL``) and Rodas5P where the trajectory turns stiff (stick phases)
-        and back (see ``STIFF_*``), as LSODA does between Adams and BDF.
-    t_record : float
-        Features and sections are collected for ``t >= t_record`` (s).
-    out_y, out_a, out_r, out_s : ndarray
-        (ns, 2n) states, (ns, n) accelerations, (ns, nc) contact forces, (ns, nc) stick
-        flags (int8) at the output times; ``ns = 0`` stores none. ``out_a`` and ``out_r``
-        with no rows: states and stick flags only (a trajectory; cheaper per sample).
-    ev : ndarray (ne, 3)
-        Stick transitions (time, contact, +1 stick onset / -1 slip onset) while room.
-    secn, secc, secdir : ndarray (2n,), float, int
-        Section hyperplane ``secn . y = secc`` and direction (+1 up, -1 down, 0 both);
-        ``secn`` all zero disables it.
-    sec : ndarray (ns_max, 2n + 1)
-        Section points (time, state) while room.
-    feat : ndarray (N_FEATURES,)
-        Features of contact 0 and run statistics (see ``F_*``).
+        End time (s) and output rate (Hz; outputs at ``k / fs``).
+    method : str
+        A key of :data:`METHOD_CODES` (``"auto"``, ``"dopri5"``, ``"rodas5p"``,
+        ``"dop853"``), as :func:`groanlab.engine.simulate.resolve_method` resolves it.
+    tolerances : Tolerances
+    outputs : Outputs
+    section : Hyperplane, optional
+        Poincare section to locate (none by default).
+    name : str
+        The model's name, for error messages.
+    specialised : bool
+        Run the kernel compiled for this model shape (:func:`shape_of`; compiled once per
+        shape and cached): for ensembles and sweeps, where its speed repays the compile.
 
     Returns
     -------
-    int
-        Number of output samples written.
+    KernelResult
+
+    Raises
+    ------
+    ParameterError
+        If the outputs do not fit in memory, or the model is too large.
+    GroanlabError
+        If the integration failed (step size underflow, too many steps).
     """
-    return integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_record,
-                            out_y, out_a, out_r, out_s, ev, secn, secc, secdir, sec, feat,
-                            *shape_of(y0.size, A.W.shape[0]))
+    n2 = y0.size
+    nc = arrays.W.shape[0]
+    ns, rows = int(outputs.samples), int(outputs.samples) if outputs.full else 0
+    try:
+        out_y, out_s = np.empty((ns, n2)), np.empty((ns, nc), dtype=np.int8)
+        out_a, out_r = np.empty((rows, n2 // 2)), np.empty((rows, nc))
+    except MemoryError:
+        raise ParameterError(f"{ns:,} samples at fs = {fs:g} Hz are too many to hold in "
+                             "memory (shorten the run or lower fs)") from None
+    ev = np.empty((int(outputs.transitions), 3))
+    sec = np.empty((int(outputs.section_points), n2 + 1))
+    feat = np.empty(N_FEATURES)
+    plane = section or Hyperplane(np.zeros(n2), 0.0, 0)
+    tol = tolerances
+    written = integrate_shaped(
+        arrays, y0, float(t_end), float(fs), float(tol.rtol), float(tol.atol),
+        float(tol.h_max), int(tol.max_steps), METHOD_CODES[method], float(outputs.t_record),
+        out_y, out_a, out_r, out_s, ev, np.ascontiguousarray(plane.normal, dtype=np.float64),
+        float(plane.offset), int(plane.direction), sec, feat, *shape_of(n2, nc))
+    _check_status(feat, name, tol.max_steps)
+    if written < ns:  # cannot happen for a run that ended well; never hand out garbage
+        raise GroanlabError(f"simulation of model {name!r} wrote {written} of {ns} samples")
+    n_ev = min(int(feat[F_TRANSITIONS]), ev.shape[0])
+    n_sec = min(int(feat[F_SECTIONS]), sec.shape[0])
+    return KernelResult(out_y, out_a, out_r, out_s, ev[:n_ev], sec[:n_sec], feat, method, y0)
+
+
+def _check_status(feat: np.ndarray, name: str, max_steps: int) -> None:
+    status = int(feat[F_STATUS])
+    if status != STATUS_OK:
+        why = "step size underflow" if status == STATUS_STEP_UNDERFLOW else \
+            f"more than {max_steps} steps"
+        raise GroanlabError(f"simulation of model {name!r} failed: {why} "
+                            "(check the parameters, or loosen rtol/atol)")
 
 
 def shape_of(n2: int, nc: int) -> tuple[tuple, tuple]:
@@ -198,7 +301,7 @@ def shape_of(n2: int, nc: int) -> tuple[tuple, tuple]:
 def integrate_shaped(A, y0, t_end, fs, rtol, atol, h_max, max_steps, method, t_record,
                      out_y, out_a, out_r, out_s, ev, secn, secc, secdir, sec, feat,
                      state_shape, contact_shape):
-    """:func:`integrate` with the shape arguments of :func:`shape_of` (releases the GIL).
+    """The integration loop, with the shape arguments of :func:`shape_of` (releases the GIL).
 
     Compiled without numba's reference counting (``_nrt=False``): every helper inlined
     into the loop would otherwise increment and decrement the reference count of each

@@ -11,19 +11,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
+from groanlab.engine import kernel
 from groanlab.engine.arrays import model_arrays
 from groanlab.engine.kernel import (
+    ATOL,
     F_FIRST_ONSET,
     F_LAST_ONSET,
     F_ONSETS,
     F_RECORDED,
     F_REJECTED,
     F_RHS,
-    F_STATUS,
     F_STEPS,
     F_STICK_TIME,
     F_STIFF_STEPS,
@@ -34,18 +35,16 @@ from groanlab.engine.kernel import (
     METHOD_DOP853,
     METHOD_DOPRI,
     METHOD_RODAS,
-    N_FEATURES,
-    STATUS_OK,
-    integrate,
+    RTOL,
+    KernelResult,
+    Outputs,
+    Tolerances,
 )
-from groanlab.errors import GroanlabError, ParameterError
+from groanlab.errors import ParameterError
 from groanlab.models.lumped import Model
 from groanlab.recording import Recording, Signal
 from groanlab.signal import spectral
 
-#: Default tolerances of the integrator (relative; absolute in SI state units).
-RTOL, ATOL = 1e-8, 1e-12
-MAX_STEPS = 50_000_000
 MAX_TRANSITIONS = 1_000_000
 #: Integration methods (``method=``): name -> (kernel code, description).
 METHODS = {
@@ -128,14 +127,6 @@ def features_from_vector(feat: np.ndarray) -> dict[str, float]:
     }
 
 
-def _check_status(model: Model, feat: np.ndarray) -> None:
-    status = int(feat[F_STATUS])
-    if status != STATUS_OK:
-        why = "step size underflow" if status == 1 else f"more than {MAX_STEPS} steps"
-        raise GroanlabError(f"simulation of model {model.name!r} failed: {why} "
-                            "(check the parameters, or loosen rtol/atol)")
-
-
 @dataclass(frozen=True)
 class Trajectory:
     """A run's states on its output grid, without a recording or features (:func:`trajectory`).
@@ -201,50 +192,23 @@ def trajectory(model: Model, *, duration: float, fs: float, x0: Any = None,
     return Trajectory(t, run.out_y, run.out_s, tuple(model.dof_names), _statistics(run))
 
 
-class _KernelRun(NamedTuple):  # a named tuple: built in a tenth of a frozen dataclass's time
-    out_y: np.ndarray
-    out_a: np.ndarray
-    out_r: np.ndarray
-    out_s: np.ndarray
-    ev: np.ndarray
-    feat: np.ndarray
-    method: str
-    y0: np.ndarray
-
-
 def _run(model: Model, *, duration: float, fs: float, x0: Any, transient: float, rtol: float,
          atol: float, h_max: float | None, method: str, full: bool,
-         transitions: bool) -> _KernelRun:
-    """Check the settings, run the kernel on a grid of rate ``fs``, check its status."""
+         transitions: bool) -> KernelResult:
+    """Check the settings and run the kernel on a grid of rate ``fs``."""
     check_run(duration=duration, fs=fs, transient=transient, rtol=rtol, atol=atol)
     method = resolve_method(model, method)
-    A = model_arrays(model)
-    y0 = initial_state(model, x0)
-    n, nc = model.n_dof, len(model.contacts)
     ns = math.floor(duration * fs + 1e-9) + 1
-    t_end = (ns - 1) / fs
-    rows = ns if full else 0
-    try:
-        out_y, out_s = np.empty((ns, 2 * n)), np.empty((ns, nc), dtype=np.int8)
-        out_a, out_r = np.empty((rows, n)), np.empty((rows, nc))
-    except MemoryError:
-        raise ParameterError(f"duration = {duration:g} s at fs = {fs:g} Hz is {ns:,} samples: "
-                             "too many to hold in memory (shorten the run or lower fs)") from None
-    ev = np.empty((min(MAX_TRANSITIONS, 64 + int(duration * 20000)) if transitions else 0, 3))
-    feat = np.empty(N_FEATURES)
-    no_section = np.zeros(2 * n)
-    written = integrate(A, y0, t_end, float(fs), float(rtol), float(atol),
-                        float(h_max) if h_max else np.inf, MAX_STEPS, METHODS[method][0],
-                        float(transient), out_y, out_a, out_r, out_s, ev, no_section, 0.0, 0,
-                        np.zeros((0, 2 * n + 1)), feat)
-    _check_status(model, feat)
-    if written < ns:  # cannot happen for a run that ended well; never hand out garbage
-        raise GroanlabError(f"simulation of model {model.name!r} wrote {written} of {ns} "
-                            "samples")
-    return _KernelRun(out_y, out_a, out_r, out_s, ev, feat, method, y0)
+    outputs = Outputs(samples=ns, full=full, t_record=float(transient),
+                      transitions=min(MAX_TRANSITIONS, 64 + int(duration * 20000))
+                      if transitions else 0)
+    return kernel.run(model_arrays(model), initial_state(model, x0), t_end=(ns - 1) / fs,
+                      fs=float(fs), method=method,
+                      tolerances=Tolerances(rtol, atol, float(h_max) if h_max else math.inf),
+                      outputs=outputs, name=model.name)
 
 
-def _statistics(run: _KernelRun) -> dict[str, Any]:
+def _statistics(run: KernelResult) -> dict[str, Any]:
     feat = run.feat
     return {"method": run.method, "steps": int(feat[F_STEPS]),
             "rejected_steps": int(feat[F_REJECTED]), "rodas_steps": int(feat[F_STIFF_STEPS]),

@@ -100,11 +100,11 @@ def test_stability_boundaries_of_the_explicit_methods_are_their_tableaux_s():
 
 def test_sections_on_the_seventh_order_dense_output_match_dopri5():
     model = gl.preset("minimal-1dof", friction="tanh-exp")
-    runs = {m: gl.simulate_sections(model, duration=3.0, transient=1.0, rtol=1e-11,
-                                    atol=1e-15, method=m) for m in ("dopri5", "dop853")}
+    runs = {m: gl.section_run(model, duration=3.0, transient=1.0, rtol=1e-11, atol=1e-15,
+                              method=m) for m in ("dopri5", "dop853")}
     a, b = runs["dopri5"], runs["dop853"]
-    assert a["t"].size == b["t"].size > 3
-    np.testing.assert_allclose(b["t"], a["t"], rtol=0, atol=1e-9)
+    assert a.times.size == b.times.size > 3
+    np.testing.assert_allclose(b.times, a.times, rtol=0, atol=1e-9)
 
 
 def test_dop853_is_refused_for_switch_laws_by_name_and_listed_everywhere():

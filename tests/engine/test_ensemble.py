@@ -26,17 +26,21 @@ def test_ensemble_features_equal_single_runs():
 def test_sections_of_the_coulomb_belt_are_one_per_period():
     p = {"m": 2.0, "k": 8000.0, "F": 50.0, "V": 0.01, "mu_s": 0.5, "mu_k": 0.3}
     model = gl.preset("minimal-1dof", c=0.0, **p)
-    out = gl.simulate_sections(model, duration=2.0, transient=0.3)
+    run = gl.section_run(model, duration=2.0, transient=0.3)
     w = math.sqrt(p["k"] / p["m"])
     delta = 0.2 * p["F"] / p["k"]
     period = 2 * delta / p["V"] + (math.pi + 2 * math.atan(p["V"] / (w * delta))) / w
-    assert out["n_crossings"] >= 3
-    assert np.allclose(np.diff(out["t"]), period, rtol=1e-7)
+    assert run.times.size >= 3
+    assert np.allclose(np.diff(run.times), period, rtol=1e-7)
     # on the section w.q' = 0 (rel_vel through V, rising): the pad at rest, to the accuracy
     # of the 4th-order dense output (the velocity scale is V = 0.01 m/s)
-    assert np.allclose(out["states"][:, 1], 0.0, atol=1e-6)
+    assert np.allclose(run.states[:, 1], 0.0, atol=1e-6)
     # the same point of the limit cycle every period
-    assert np.allclose(out["states"][:, 0], out["states"][0, 0], rtol=1e-5)
+    assert np.allclose(run.states[:, 0], run.states[0, 0], rtol=1e-5)
+    # the ensemble locates the same crossings
+    out = gl.simulate_ensemble(model, param=None, values=[None], duration=2.0, transient=0.3)
+    assert np.array_equal(out["sections"][0][:, 0], run.times)
+    assert out["n_crossings"][0] == run.times.size
 
 
 def test_bad_ensemble_input():
@@ -44,7 +48,10 @@ def test_bad_ensemble_input():
     with pytest.raises(gl.ParameterError, match="zz"):
         gl.simulate_ensemble(model, param="zz", values=[1.0], duration=1.0)
     with pytest.raises(gl.ParameterError, match="section normal"):
-        gl.simulate_sections(model, duration=1.0, section={"normal": [1.0]})
+        gl.simulate_ensemble(model, param=None, values=[None], duration=1.0,
+                             section={"normal": [1.0]})
+    with pytest.raises(gl.ParameterError, match="section normal"):
+        gl.section_run(model, duration=1.0, section=gl.Section(normal=(1.0,)))
 
 
 def test_kernels_of_every_model_shape_agree_with_single_runs_in_one_process():
