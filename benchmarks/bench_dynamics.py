@@ -30,6 +30,7 @@ from _util import report, timed
 
 from groanlab.dynamics.bifurcation import RunSettings, bifurcation
 from groanlab.dynamics.lyapunov import lyapunov_spectrum
+from groanlab.engine.kernel import SPECIALISE_FROM
 from groanlab.models import preset
 from groanlab.models.friction import mu
 
@@ -104,7 +105,9 @@ def main() -> None:
     values = np.linspace(8.0, 14.0, args.values)
     model = preset("minimal-1dof", friction="tanh-exp", V=BELT_SPEED, **FRICTION)
     settings = RunSettings(duration=3.0, transient=3.0)
-    bifurcation(model, "F", values[:2], settings=settings, workers=1, progress=None)  # compile
+    # compile (or load) the shape-specialised kernel that sweeps of this size run
+    bifurcation(model, "F", values[:SPECIALISE_FROM], settings=RunSettings(duration=0.01,
+                transient=0.01), workers=1, progress=None)
     start = time.perf_counter()
     sweep = bifurcation(model, "F", values, settings=settings, workers=args.workers,
                         progress=None)

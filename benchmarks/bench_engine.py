@@ -33,6 +33,7 @@ from scipy.integrate import solve_ivp
 
 import groanlab as gl
 from groanlab.engine.arrays import model_arrays, rhs
+from groanlab.engine.kernel import SPECIALISE_FROM
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _util import per_call, report, timed
@@ -170,7 +171,8 @@ def rhs_rates(model):
 def ensemble(runs, duration):
     model = gl.preset("wei-4dof")
     values = np.linspace(300.0, 2000.0, runs)
-    gl.simulate_ensemble(model, param="F_N", values=values[:2], duration=0.01)  # compile
+    # compile (or load) the shape-specialised kernel that ensembles of this size run
+    gl.simulate_ensemble(model, param="F_N", values=values[:SPECIALISE_FROM], duration=0.01)
     start = time.perf_counter()
     out = gl.simulate_ensemble(model, param="F_N", values=values, duration=duration,
                                transient=duration / 2, rtol=1e-6, atol=1e-10)

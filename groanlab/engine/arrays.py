@@ -26,11 +26,12 @@ class ModelArrays(NamedTuple):
     """Array form of a model (n coordinates, nc contacts); all float64 but ``law``/``switch``.
 
     Fields: ``Mi`` (n, n) M^-1; ``MiK``, ``MiC`` (n, n) M^-1 K, M^-1 C; ``a0`` (n)
-    M^-1 f_ext; ``MiB`` (n, nc) M^-1 B; ``W`` (nc, n) contact directions; ``vd`` (nc)
-    drive velocities; ``N`` (nc) normal forces; ``law`` (nc, int64) law codes; ``coef``
-    (nc, 4) law coefficients; ``mu0`` (nc) static coefficients (switch laws, else NaN);
-    ``thr`` (nc) stick thresholds of smooth laws (0 for switch laws); ``switch`` (nc,
-    int64) 1 where the law uses the switch model.
+    M^-1 f_ext; ``MiB`` (n, nc) M^-1 B; ``MiBN`` (n, nc) M^-1 B diag(N) (accelerations
+    per unit friction coefficient, the smooth-law path's input matrix); ``W`` (nc, n)
+    contact directions; ``vd`` (nc) drive velocities; ``N`` (nc) normal forces; ``law``
+    (nc, int64) law codes; ``coef`` (nc, 4) law coefficients; ``mu0`` (nc) static
+    coefficients (switch laws, else NaN); ``thr`` (nc) stick thresholds of smooth laws (0
+    for switch laws); ``switch`` (nc, int64) 1 where the law uses the switch model.
     """
 
     Mi: np.ndarray
@@ -38,6 +39,7 @@ class ModelArrays(NamedTuple):
     MiC: np.ndarray
     a0: np.ndarray
     MiB: np.ndarray
+    MiBN: np.ndarray
     W: np.ndarray
     vd: np.ndarray
     N: np.ndarray
@@ -94,8 +96,9 @@ def _pack(model: Model) -> ModelArrays:
         if float(c.w @ Mi @ c.B) >= 0.0:
             raise ParameterError(f"model {model.name!r} contact {j}: w . M^-1 B must be < 0 "
                                  "(the friction force must oppose the sliding it causes)")
-    return ModelArrays(Mi, Mi @ model.K, Mi @ model.C, Mi @ model.f_ext, Mi @ B, W, vd, N,
-                       law, coef, mu0, thr, switch)
+    MiB = Mi @ B
+    return ModelArrays(Mi, Mi @ model.K, Mi @ model.C, Mi @ model.f_ext, MiB, MiB * N, W, vd,
+                       N, law, coef, mu0, thr, switch)
 
 
 @numba.njit(cache=True, error_model="numpy")

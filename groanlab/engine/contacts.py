@@ -19,18 +19,12 @@ EV_SMOOTH, EV_SLIP, EV_STICK, EV_SECTION = 0, 1, 2, 3
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def rel_vel(A, y, j):
-    """Sliding velocity ``w_j . q' + v_drive_j`` of contact ``j`` at state ``y``."""
-    return rel_vel_on(A.W, A.vd, y, j)
-
-
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def rel_vel_on(W, vd, y, j):
-    """:func:`rel_vel` on the model's arrays ``W``, ``vd`` bound once by the caller (the
-    size from ``y``: a constant where ``y`` is one of the sized kernel's work arrays)."""
+    """Sliding velocity ``w_j . q' + v_drive_j`` of contact ``j`` at state ``y`` (the size
+    from ``y``: a constant where ``y`` is a work array of a shape-specialised kernel)."""
     n = y.size // 2
-    vr = vd[j]
+    vr = A.vd[j]
     for k in range(n):
-        vr += W[j, k] * y[n + k]
+        vr += A.W[j, k] * y[n + k]
     return vr
 
 
@@ -42,16 +36,6 @@ def contact_mu(A, j, v):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def sliding_force(A, j, mode_j, vr):
-    """Friction force of a sliding contact ``j`` (mode 0 smooth, +1/-1 switch-law branch)."""
-    if mode_j == 0:
-        return A.N[j] * contact_mu(A, j, vr)
-    s = float(mode_j)
-    c = A.coef
-    return s * A.N[j] * slip_magnitude(A.law[j], c[j, 0], c[j, 1], c[j, 2], c[j, 3], s * vr)
-
-
-@numba.njit(cache=True, error_model="numpy", inline="always")
 def accel(A, y, mode, acc, R, gain):
     """Accelerations ``acc = q''`` and contact forces ``R`` at state ``y`` in ``mode``.
 
@@ -59,39 +43,29 @@ def accel(A, y, mode, acc, R, gain):
     the constraint force of stuck contact ``j`` is ``gain[j] . a_free``, with ``a_free``
     the accelerations without the stuck contacts' forces.
     """
-    accel_on(A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N, A.law, A.coef, y, mode, acc, R, gain)
-
-
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def accel_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, mode, acc, R, gain):
-    """:func:`accel` on the model's arrays, bound once by the caller.
-
-    In code compiled with numba's reference counting a named-tuple field read costs a
-    reference-count pair (two atomic operations), so a caller with a loop of evaluations
-    binds the fields before it (the kernel itself is compiled without).
-    """
     n = acc.size
     nc = R.size
+    coef = A.coef
     ns = 0
     for j in range(nc):  # sliding forces first: each array is then written once per entry
         if mode[j] != 2:
-            vr = rel_vel_on(W, vd, y, j)
+            vr = rel_vel(A, y, j)
             if mode[j] == 0:
-                R[j] = N[j] * mu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2],
-                                        coef[j, 3], vr)
+                R[j] = A.N[j] * mu_scalar(A.law[j], coef[j, 0], coef[j, 1], coef[j, 2],
+                                          coef[j, 3], vr)
             else:
                 s = float(mode[j])
-                R[j] = s * N[j] * slip_magnitude(law[j], coef[j, 0], coef[j, 1], coef[j, 2],
-                                                 coef[j, 3], s * vr)
+                R[j] = s * A.N[j] * slip_magnitude(A.law[j], coef[j, 0], coef[j, 1],
+                                                   coef[j, 2], coef[j, 3], s * vr)
         else:
             R[j] = 0.0
             ns += 1
     for i in range(n):
-        a = a0[i]
+        a = A.a0[i]
         for k in range(n):
-            a -= MiK[i, k] * y[k] + MiC[i, k] * y[n + k]
+            a -= A.MiK[i, k] * y[k] + A.MiC[i, k] * y[n + k]
         for j in range(nc):
-            a += MiB[i, j] * R[j]
+            a += A.MiB[i, j] * R[j]
         acc[i] = a
     if ns > 0:
         for j in range(nc):
@@ -103,7 +77,7 @@ def accel_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, y, mode, acc, R, gain):
         for j in range(nc):
             if mode[j] == 2:
                 for i in range(n):
-                    acc[i] += MiB[i, j] * R[j]
+                    acc[i] += A.MiB[i, j] * R[j]
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -138,27 +112,27 @@ def stick_gain(A, mode, gain):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def contact_event(A, j, kind, y, mode, secn, secc, acc, R, gain):
+def contact_event(A, j, kind, y, mode, plane, acc, R, gain):
     """Event function (crossing zero = event) of contact ``j`` or of the section.
 
     ``EV_SMOOTH``: ``|v_rel| - threshold`` (< 0 stuck); ``EV_SLIP``: ``s v_rel`` (> 0
     while sliding in direction s); ``EV_STICK``: ``mu_0 N - |lambda|`` (>= 0 while the
-    stick holds); ``EV_SECTION``: ``secn . y - secc``. Not inlined: only
+    stick holds); ``EV_SECTION``: ``plane.normal . y - plane.offset``. Not inlined: only
     :func:`light_event` is evaluated on every step.
     """
     if kind == EV_STICK:
         forces(A, y, mode, acc, R, gain)
         return A.mu0[j] * A.N[j] - abs(R[j])
-    return light_event(A, j, kind, y, mode, secn, secc)
+    return light_event(A, j, kind, y, mode, plane)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def light_event(A, j, kind, y, mode, secn, secc):
+def light_event(A, j, kind, y, mode, plane):
     """:func:`contact_event` for the kinds that need no forces (smooth, slip, section)."""
     if kind == EV_SECTION:
-        g = -secc
+        g = -plane.offset
         for k in range(y.size):
-            g += secn[k] * y[k]
+            g += plane.normal[k] * y[k]
         return g
     vr = rel_vel(A, y, j)
     if kind == EV_SLIP:

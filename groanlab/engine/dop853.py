@@ -68,24 +68,27 @@ DENSE_TERMS = _T.shape[0]
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def dop853_step(MiK, MiC, a0, MiBN, W, vd, law, coef, y, f0, h, K, ynew, f1, R):
-    """One step of size ``h`` from ``y`` (slope ``f0``): ``ynew`` and its slope ``f1``.
+def dop853_step(A, w, h):
+    """One step of size ``h`` from ``w.y`` (slope ``w.f0``): ``w.ynew`` and its slope
+    ``w.f1``.
 
-    Every contact in mode 0 (smooth laws), the model's arrays bound by the caller.
-    ``K`` (>= 16, 2n) receives the stages; rows 0-12 are used here (row 12 = ``f1``).
+    Every contact in mode 0 (smooth laws; the contract of
+    :func:`~groanlab.engine.dopri.dopri_step`). ``w.K`` (>= 16, 2n) receives the stages;
+    rows 0-12 are used here (row 12 = ``f1``).
     """
+    y, f0, K, ynew, f1, R = w.y, w.f0, w.K, w.ynew, w.f1, w.R
     m = y.size
     for i in range(m):
         K[0, i] = f0[i]
     for s in range(1, STAGES):
         stage_input(y, K, _A, s, h, ynew)
-        smooth_field(MiK, MiC, a0, MiBN, W, vd, law, coef, ynew, K, s, R)
+        smooth_field(A, ynew, K, s, R)
     for i in range(m):
         acc = 0.0
         for r in range(STAGES):
             acc += _B[r] * K[r, i]
         ynew[i] = y[i] + h * acc
-    smooth_field(MiK, MiC, a0, MiBN, W, vd, law, coef, ynew, K, STAGES, R)
+    smooth_field(A, ynew, K, STAGES, R)
     for i in range(m):
         f1[i] = K[STAGES, i]
 
@@ -109,16 +112,17 @@ def dop853_error(K, h, y, ynew, rtol, atol):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def dop853_interpolant(MiK, MiC, a0, MiBN, W, vd, law, coef, K, y, ynew, h, Q, ytmp, F, R):
-    """Dense-output coefficients ``Q`` (2n, 7) of the last step (three more stages).
+def dop853_interpolant(A, w, h):
+    """Dense-output coefficients ``w.Q`` (2n, 7) of the last step (three more stages).
 
-    ``F`` (>= 7, 2n) and ``ytmp`` (2n) are work space; ``K`` rows 13-15 receive the
+    ``w.F`` (>= 7, 2n) and ``w.ytmp`` (2n) are work space; ``w.K`` rows 13-15 receive the
     extra stages.
     """
+    K, y, ynew, Q, ytmp, F, R = w.K, w.y, w.ynew, w.Q, w.ytmp, w.F, w.R
     m = y.size
     for s in range(STAGES + 1, STAGES_DENSE):
         stage_input(y, K, _A, s, h, ytmp)
-        smooth_field(MiK, MiC, a0, MiBN, W, vd, law, coef, ytmp, K, s, R)
+        smooth_field(A, ytmp, K, s, R)
     for i in range(m):
         dy = ynew[i] - y[i]
         F[0, i] = dy

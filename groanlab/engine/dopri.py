@@ -11,7 +11,7 @@ import math
 import numba
 import numpy as np
 
-from groanlab.engine.contacts import accel_on, rel_vel_on
+from groanlab.engine.contacts import accel, rel_vel
 from groanlab.models.friction import mu_and_slope, mu_scalar
 
 #: Where the stability region of Dormand-Prince 5(4) meets the negative real axis (h lambda).
@@ -49,93 +49,86 @@ def stage_input(y, K, A, s, h, out):
         out[i] = y[i] + h * acc
 
 
-@numba.njit(cache=True, error_model="numpy")
-def dopri_step(A, y, f0, h, mode, K, ynew, err, f1, acc, R, gain):
-    """One step of size ``h`` from ``y`` (slope ``f0``): ``ynew``, error ``err``, slope ``f1``.
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def dopri_step(A, w, h, smooth):
+    """One step of size ``h`` from ``w.y`` (slope ``w.f0``): ``w.ynew``, error ``w.err``,
+    slope ``w.f1``; ``w.K`` (7, 2n) receives the stages (for :func:`interpolant`).
 
-    ``K`` (7, 2n) receives the stages (for :func:`interpolant`).
+    ``A`` the model (:class:`~groanlab.engine.arrays.ModelArrays`), ``w`` the kernel's
+    work arrays (:class:`~groanlab.engine.work.Work`). ``smooth`` a literal: True for a
+    model whose contacts all use smooth laws (every mode 0: :func:`smooth_field`, no mode
+    tests, no stick forces), False for the switch model (:func:`accel` in ``w.mode``).
     """
-    MiK, MiC, a0, MiB, W, vd, N, law, coef = (A.MiK, A.MiC, A.a0, A.MiB, A.W, A.vd, A.N,
-                                              A.law, A.coef)
+    y, K, ynew = w.y, w.K, w.ynew
     m = y.size
-    n = acc.size
+    n = m // 2
     for i in range(m):
-        K[0, i] = f0[i]
+        K[0, i] = w.f0[i]
     for s in range(1, 7):
         stage_input(y, K, _A, s, h, ynew)
-        accel_on(MiK, MiC, a0, MiB, W, vd, N, law, coef, ynew, mode, acc, R, gain)
-        for i in range(n):
-            K[s, i] = ynew[n + i]
-            K[s, n + i] = acc[i]
+        if smooth:
+            smooth_field(A, ynew, K, s, w.R)
+        else:
+            accel(A, ynew, w.mode, w.acc, w.R, w.gain)
+            for i in range(n):
+                K[s, i] = ynew[n + i]
+                K[s, n + i] = w.acc[i]
     for i in range(m):
         e = 0.0
         for s in range(7):
             e += _E[s] * K[s, i]
-        err[i] = h * e
-        f1[i] = K[6, i]
+        w.err[i] = h * e
+        w.f1[i] = K[6, i]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def switch_step(A, w, h):
+    """:func:`dopri_step` of the switch model, called (not inlined): its stages hold
+    mode tests and stick forces, and the kernel keeps only the smooth path inline."""
+    dopri_step(A, w, h, False)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def smooth_field(MiK, MiC, a0, MiBN, W, vd, law, coef, z, K, s, R):
-    """Stage ``s`` of :func:`smooth_step`: :func:`accel` with every contact in mode 0.
+def smooth_field(A, z, K, s, R):
+    """Row ``s`` of ``K`` = ``[q', q'']`` at ``z`` with every contact on its smooth law.
 
-    The smooth path takes ``MiBN = M^-1 B diag(N)`` (the kernel's, the accelerations per
-    unit friction coefficient) and leaves the coefficients ``mu_j`` in ``R``: one product
-    less in the chain of dependent operations that is a stage.
+    The contacts' friction coefficients ``mu_j`` go to ``R``, and their accelerations are
+    ``A.MiBN R`` (``MiBN = M^-1 B diag(N)``): one product less in the chain of dependent
+    operations that is a stage.
     """
+    coef = A.coef
     for j in range(R.size):
-        vr = rel_vel_on(W, vd, z, j)
-        R[j] = mu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
-    field_of_coefficients(MiK, MiC, a0, MiBN, z, K, s, R)
+        vr = rel_vel(A, z, j)
+        R[j] = mu_scalar(A.law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
+    field_of_coefficients(A, z, K, s, R)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def smooth_field_slope(MiK, MiC, a0, MiBN, W, vd, law, coef, z, K, s, R, S):
+def smooth_field_slope(A, z, K, s, R, S):
     """:func:`smooth_field`, and each contact's slope ``S_j = mu_j'(v_rel)`` at ``z`` (s/m
     or s/rad), from the same exponentials."""
+    coef = A.coef
     for j in range(R.size):
-        vr = rel_vel_on(W, vd, z, j)
-        mu, dmu = mu_and_slope(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
+        vr = rel_vel(A, z, j)
+        mu, dmu = mu_and_slope(A.law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
         R[j] = mu
         S[j] = dmu
-    field_of_coefficients(MiK, MiC, a0, MiBN, z, K, s, R)
+    field_of_coefficients(A, z, K, s, R)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def field_of_coefficients(MiK, MiC, a0, MiBN, z, K, s, R):
-    """Row ``s`` of ``K`` = ``[q', q'']`` at ``z``, the contacts adding ``MiBN R`` (``R``
+def field_of_coefficients(A, z, K, s, R):
+    """Row ``s`` of ``K`` = ``[q', q'']`` at ``z``, the contacts adding ``A.MiBN R`` (``R``
     their friction coefficients)."""
     n = z.size // 2
     for i in range(n):
-        a = a0[i]
+        a = A.a0[i]
         for k in range(n):
-            a -= MiK[i, k] * z[k] + MiC[i, k] * z[n + k]
+            a -= A.MiK[i, k] * z[k] + A.MiC[i, k] * z[n + k]
         for j in range(R.size):
-            a += MiBN[i, j] * R[j]
+            a += A.MiBN[i, j] * R[j]
         K[s, i] = z[n + i]
         K[s, n + i] = a
-
-
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def smooth_step(MiK, MiC, a0, MiBN, W, vd, law, coef, y, f0, h, K, ynew, err, f1, R):
-    """:func:`dopri_step` for a model without switch laws (every mode 0), same arithmetic.
-
-    Takes the model's arrays (:class:`~groanlab.engine.arrays.ModelArrays` fields) bound
-    once by the caller, ``MiBN`` as :func:`smooth_field`, and is inlined into it: no mode
-    tests, no stick forces, no calls.
-    """
-    m = y.size
-    for i in range(m):
-        K[0, i] = f0[i]
-    for s in range(1, 7):
-        stage_input(y, K, _A, s, h, ynew)
-        smooth_field(MiK, MiC, a0, MiBN, W, vd, law, coef, ynew, K, s, R)
-    for i in range(m):
-        e = 0.0
-        for s in range(7):
-            e += _E[s] * K[s, i]
-        err[i] = h * e
-        f1[i] = K[6, i]
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")

@@ -33,7 +33,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from groanlab.engine.contacts import rel_vel_on
+from groanlab.engine.contacts import rel_vel
 from groanlab.engine.dopri import smooth_field, smooth_field_slope
 from groanlab.models.friction import dmu_scalar
 
@@ -128,20 +128,22 @@ def _solve(G, piv, b):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def rodas_step(MiK, MiC, a0, MiBN, W, vd, law, coef, y, f0, S, h, K, F, G, piv, u, bv,
-               ynew, err, f1, S1, R):
-    """One Rodas5P step of size ``h`` from ``y`` (slope ``f0``): ``ynew``, ``err``, ``f1``.
+def rodas_step(A, w, h):
+    """One Rodas5P step of size ``h`` from ``w.y`` (slope ``w.f0``): ``w.ynew``, ``w.err``,
+    ``w.f1``.
 
-    Same contract as :func:`groanlab.engine.dopri.smooth_step` (every contact on its
-    smooth law; the model's arrays bound by the caller, ``MiBN`` as there). ``S`` (nc)
-    holds the laws' slopes at ``y`` (:func:`contact_slopes`; the Jacobian), ``S1`` them at
-    ``ynew`` (from the evaluation of ``f1``: the next step's, shared exponentials).
-    ``K`` (8, 2n) receives the stage increments (for :func:`rodas_interpolant`), ``F``
-    (8, 2n), ``G`` (n, n), ``piv`` (n, int64), ``u`` (2n), ``bv`` (n) and ``R`` (nc) are
-    work space. Returns False if the stage matrix is singular (the caller then shrinks
-    the step).
+    Same contract as :func:`groanlab.engine.dopri.dopri_step` with ``smooth`` (every
+    contact on its smooth law). ``w.S`` (nc) holds the laws' slopes at ``y``
+    (:func:`contact_slopes`; the Jacobian); ``w.S1`` receives them at ``ynew`` (from the
+    evaluation of ``f1``: the next step's, shared exponentials). ``w.K`` (8, 2n) receives
+    the stage increments (for :func:`rodas_interpolant`); ``w.F``, ``w.G`` (n, n),
+    ``w.piv``, ``w.ytmp``, ``w.bv`` and ``w.R`` are work space. Returns False if the stage
+    matrix is singular (the caller then shrinks the step).
     """
-    m = y.size  # sizes from the work arrays: constants in a sized kernel
+    y, f0, S, K, F, G, piv, u, bv, ynew, err, f1, S1, R = (
+        w.y, w.f0, w.S, w.K, w.F, w.G, w.piv, w.ytmp, w.bv, w.ynew, w.err, w.f1, w.S1, w.R)
+    MiK, MiC, MiBN, W = A.MiK, A.MiC, A.MiBN, A.W
+    m = y.size  # sizes from the work arrays: constants in a shape-specialised kernel
     n = m // 2
     nc = R.size
     g = h * _GAMMA
@@ -169,7 +171,7 @@ def rodas_step(MiK, MiC, a0, MiBN, W, vd, law, coef, y, f0, S, h, K, F, G, piv, 
                 for r in range(s):
                     acc += _A[s, r] * K[r, i]
                 u[i] = acc
-            smooth_field(MiK, MiC, a0, MiBN, W, vd, law, coef, u, F, s, R)
+            smooth_field(A, u, F, s, R)
         # right-hand side r = f(u) + sum_r C[s, r] / h k_r, then the reduced solve
         for i in range(m):
             acc = 0.0
@@ -192,19 +194,20 @@ def rodas_step(MiK, MiC, a0, MiBN, W, vd, law, coef, y, f0, S, h, K, F, G, piv, 
             acc += _A[last, r] * K[r, i]
         ynew[i] = acc + K[last, i]
         err[i] = K[last, i]
-    smooth_field_slope(MiK, MiC, a0, MiBN, W, vd, law, coef, ynew, F, 0, R, S1)
+    smooth_field_slope(A, ynew, F, 0, R, S1)
     for i in range(m):
         f1[i] = F[0, i]
     return True
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def contact_slopes(W, vd, law, coef, y, S):
-    """``S_j = mu_j'(v_rel_j)`` at ``y`` (s/m or s/rad): with ``MiBN``, the friction part
+def contact_slopes(A, y, S):
+    """``S_j = mu_j'(v_rel_j)`` at ``y`` (s/m or s/rad): with ``A.MiBN``, the friction part
     of the Jacobian."""
+    coef = A.coef
     for j in range(S.size):
-        vr = rel_vel_on(W, vd, y, j)
-        S[j] = dmu_scalar(law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
+        vr = rel_vel(A, y, j)
+        S[j] = dmu_scalar(A.law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -229,16 +232,16 @@ def rodas_interpolant(K, y, ynew, h, Q):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def spectral_radius_step(MiK, MiC, MiBN, W, S, p, Jp):
+def spectral_radius_step(A, S, p, Jp):
     """One power iteration on the Jacobian at a state: ``p <- J p / |J p|``; returns
     ``|J p|`` (1/s).
 
-    ``S`` holds the laws' slopes at that state (:func:`contact_slopes`), ``MiBN`` is
-    ``M^-1 B diag(N)``.
+    ``S`` holds the laws' slopes at that state (:func:`contact_slopes`).
     Called once per step with the same ``p`` (unit 2n-vector), it tracks the largest
     eigenvalue magnitude of ``J`` along the trajectory (for complex pairs, a value of
     that order): the stiffness test of the method switch in the kernel.
     """
+    MiK, MiC, MiBN, W = A.MiK, A.MiC, A.MiBN, A.W
     m = p.size
     n = m // 2
     for i in range(n):

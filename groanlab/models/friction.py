@@ -89,10 +89,8 @@ def fast_tanh(x: float) -> float:
     (relative) of the exact value, as libm's ``tanh`` (2.7e-16, both measured against
     mpmath); beyond: ``sign(x) (1 - e) / (1 + e)``, ``e = exp(-2 |x|)``, within 2.3e-16
     (absolute) of libm; ``|x| > 19``: exactly +-1, as ``(1 - e) / (1 + e)`` rounds there.
-    libm's ``tanh`` had the longest latency of a step (the ``exp`` form everywhere: a
-    Dormand-Prince step of ``wei-4dof`` 188 instead of 297 ns); with the polynomial an
-    evaluation of the ``tanh-exp`` law in a dependent chain takes 15 ns near ``v = 0``
-    instead of 22.7.
+    Why: libm's ``tanh`` is the longest latency of a stage, and the polynomial is shorter
+    still than ``exp`` and a division (figures: docs/engine.md, design decisions).
     """
     ax = abs(x)
     if ax <= 1.0:

@@ -4,7 +4,7 @@ import numba
 import numpy as np
 import pytest
 
-from groanlab.engine.kernel import shape_of
+from groanlab.engine.kernel import sizes_of
 from groanlab.engine.stack import MAX_ELEMENTS, stack_array
 from groanlab.errors import ParameterError
 
@@ -32,18 +32,38 @@ def test_stack_array_has_the_tuple_length_and_literal_shape_and_starts_zeroed():
     assert total == pytest.approx(6.0 * (1 + 2 + 3))
 
 
-def test_stack_array_refuses_sizes_that_are_not_compile_time_constants():
+def test_stack_array_takes_run_time_sizes_zeroed_and_distinct():
     @numba.njit(_nrt=False)
-    def runtime_size(k):
+    def runtime_size(k, x):
+        a = stack_array(k, 2, np.float64)
+        b = stack_array(1, k, np.int64)[0]
+        before = 0.0
+        for i in range(k):
+            before += abs(a[i, 0]) + abs(a[i, 1]) + abs(b[i])
+            a[i, 0], a[i, 1], b[i] = x, 2.0 * x, i
+        total = 0.0
+        for i in range(k):
+            total += a[i, 0] + a[i, 1] + b[i]
+        empty = stack_array(0, k, np.float64)
+        return a.shape[0], a.shape[1], b.size, before, total, empty.shape[0]
+
+    assert runtime_size(5, 1.5) == (5, 2, 5, 0.0, 5 * 4.5 + 10, 0)
+    assert runtime_size(1, 1.0) == (1, 2, 1, 0.0, 3.0, 0)
+
+
+def test_stack_array_refuses_sizes_that_are_neither_constants_nor_integers():
+    @numba.njit(_nrt=False)
+    def float_size(k):
         return stack_array(k, 2, np.float64).shape[0]
 
     with pytest.raises(numba.core.errors.TypingError):
-        runtime_size(3)
+        float_size(3.0)
 
 
 def test_too_large_a_model_is_refused_by_name_before_compiling():
     n = int(np.sqrt(MAX_ELEMENTS)) + 1
     with pytest.raises(ParameterError, match="degrees of freedom"):
-        shape_of(2 * n, 1)
-    assert shape_of(8, 1) == ((0,) * 8, (0,))
+        sizes_of(2 * n, 1)
+    assert sizes_of(8, 1) == (8, 4, 1)
+    assert sizes_of(8, 1, specialised=True) == ((0,) * 8, (0,) * 4, (0,))
 
