@@ -17,8 +17,9 @@ from groanlab.signal.spectral import welch_psd
 
 #: Mains frequencies looked for (Hz).
 MAINS_HZ: tuple[float, ...] = (50.0, 60.0)
-#: Relative deviation of the mains frequency from nominal that is still hum.
-MAINS_TOLERANCE = 0.01
+#: Relative deviation of the mains frequency from nominal that is still hum (grids hold
+#: 50/60 Hz within about 0.4 %; a line 1 % off is a stick-slip harmonic, not the mains).
+MAINS_TOLERANCE = 0.005
 #: Half-width (Hz) of the neighbourhood a line is compared with (at least 5 bins).
 NEIGHBOURHOOD_HZ = 6.0
 #: Coarsest spectral resolution (Hz) hum is looked for at (recordings of 0.2 s or more).
@@ -147,10 +148,11 @@ def hum_lines(x: np.ndarray, fs: float, *, f_max: float,
     for nominal, lines in candidates.items():
         lines = [c for c in lines if not _explained(f, S, c, others, 2 * df)]
         anchor = next((c / k for k in (1, 3) for c in lines
-                       if abs(c - k * nominal) <= MAINS_TOLERANCE * k * nominal + df), None)
-        if anchor is not None:
+                       if abs(c - k * nominal) <= MAINS_TOLERANCE * k * nominal + 0.5 * df),
+                      None)
+        if anchor is not None:  # the interpolated anchor is good to a few hundredths of a Hz
             found |= {c for c in lines if abs(c - round(c / anchor) * anchor)
-                      <= max(0.25 * df, 0.3) + 1e-3 * c}
+                      <= max(0.25 * df, 0.3) + 1e-4 * c}
     return tuple(sorted(found))
 
 

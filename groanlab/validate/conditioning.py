@@ -1,4 +1,4 @@
-"""What both sides go through before the analysis: hum notched, the band kept.
+"""What the comparison leaves out on both sides: hum lines, and what lies outside the band.
 
 A recording measured through a chain (mounting resonance, anti-alias filter, mains
 hum, noise) differs from the model's sensors where the chain acts. Rather than guess
@@ -7,14 +7,15 @@ not act, and treats both sides alike (one :class:`Conditioning`, found once on t
 measurement):
 
 - the hum lines of the measured sensors (:func:`groanlab.signal.hum.hum_lines`) are
-  notched out of the measured *and* the simulated sensors, so the stick detector and
-  the spectra meet no hum, and the spectral metrics leave those bins out;
+  left out of both sides' spectra in the spectral metrics (the stick detector removes
+  hum itself, by tones fitted in the stick samples and subtracted, which leaves the
+  groan's own lines alone: :mod:`groanlab.signal.conditioning`; a notch here would cut
+  a groan harmonic that falls near a mains multiple);
 - the metrics compare both within the spectral band, below ``min(groan_band_hz[1],
   ANTI_ALIAS_FRACTION · fs)`` (:func:`spectral_band`): the accelerations they compare
   are low-passed there (:mod:`groanlab.validate.observe`), so a mounting resonance above
   it and the anti-alias roll-off are out of the comparison. The stick detector gets the
-  notched signals unfiltered: its noise model is white noise, which a low-pass would
-  break.
+  signals unfiltered: its noise model is white noise, which a low-pass would break.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from dataclasses import dataclass
 
 from groanlab.recording import Recording
 from groanlab.signal.filters import fill_nonfinite
-from groanlab.signal.hum import hum_lines, notch
+from groanlab.signal.hum import hum_lines
 from groanlab.signal.intervals import white_noise_sigma
 from groanlab.validate.sensor import SENSOR_ROLES
 
@@ -90,18 +91,3 @@ def find_conditioning(measured: Recording, highpass_hz: float,
         if not merged or line - merged[-1] > 1.0:
             merged.append(line)
     return Conditioning(tuple(merged), band[1], band, density)
-
-
-def condition(rec: Recording, conditioning: Conditioning) -> Recording:
-    """``rec`` with its sensor channels notched at the hum lines (before the analysis)."""
-    if not conditioning.hum_hz:
-        return rec
-    out = []
-    step = f"hum notched at {', '.join(f'{h:g}' for h in conditioning.hum_hz)} Hz"
-    for sig in rec:
-        if sig.role not in SENSOR_ROLES:
-            out.append(sig)
-            continue
-        values = notch(fill_nonfinite(sig.values, sig.t), sig.rate, conditioning.hum_hz)
-        out.append(sig.derive(values, step))
-    return Recording(out, dict(rec.meta))
