@@ -176,6 +176,41 @@ def notch(x: np.ndarray, fs: float, lines: Sequence[float], *,
                            padlen=min(y.size - 1, int(fs)))
 
 
+#: Length (s) of the blocks in which :func:`subtract_lines` fits the hum tones (the mains
+#: frequency and phase wander over minutes).
+TONE_BLOCK_S = 1.0
+
+
+def subtract_lines(x: np.ndarray, fs: float, lines: Sequence[float], *,
+                   block_s: float = TONE_BLOCK_S) -> np.ndarray:
+    """``x`` minus the stationary tones at ``lines`` (Hz), fitted by least squares.
+
+    In each block of ``block_s`` seconds (a short tail joins the block before it) the
+    amplitude and phase of every line are fitted together (cosine and sine columns)
+    and subtracted. Unlike a notch, nothing rings after a jump of ``x`` (a breakaway):
+    only the tone goes, and the stick phases stay as quiet as they were.
+    """
+    y = np.array(x, dtype=float)
+    lines = [float(h) for h in lines]
+    if not lines or y.size == 0:
+        return y
+    for line in lines:
+        if not 0 < line < fs / 2:
+            raise GroanlabError(f"hum line at {line:g} Hz must lie between 0 and fs/2")
+    block = max(8, round(block_s * fs))
+    starts = list(range(0, y.size, block))
+    if len(starts) > 1 and y.size - starts[-1] < block // 2:
+        starts.pop()
+    bounds = [*starts, y.size]
+    for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
+        t = np.arange(lo, hi) / fs
+        phase = 2 * np.pi * np.outer(t, lines)
+        basis = np.hstack([np.cos(phase), np.sin(phase)])
+        coef, *_ = np.linalg.lstsq(basis, y[lo:hi] - np.mean(y[lo:hi]), rcond=None)
+        y[lo:hi] -= basis @ coef
+    return y
+
+
 def line_mask(f: np.ndarray, lines: Sequence[float], *,
               width_hz: float = NOTCH_WIDTH_HZ) -> np.ndarray:
     """True for the bins of ``f`` farther than ``width_hz`` from every line."""

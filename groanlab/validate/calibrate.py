@@ -49,6 +49,7 @@ from groanlab.validate.compare import (
     run_alongside,
     signed_deviation,
 )
+from groanlab.validate.conditioning import condition
 from groanlab.validate.fitresult import FitResult, FittedParameter
 from groanlab.validate.observe import Observation
 from groanlab.validate.profile import (
@@ -267,8 +268,9 @@ def _slices(problem: _Problem, theta: np.ndarray, lower: np.ndarray, upper: np.n
 
 def _problem(spec: ValidationSpec, params: Sequence[FitParameter], recording: Path | str
              ) -> tuple[_Problem, dict[str, float], Any]:
-    meas_rec = measurement(spec, recording)
-    how = alongside(spec, meas_rec)
+    raw = measurement(spec, recording)
+    how = alongside(spec, raw)
+    meas_rec = condition(raw, how.conditioning)
     model = build_model(spec.model, how.conditions)
     starts = _check_names(params, model.params, model.friction)
     lowpass_hz = how.conditioning.lowpass_hz

@@ -51,6 +51,7 @@ from groanlab.validate.alongside import (
 from groanlab.validate.conditioning import (
     GROAN_BAND_HZ,
     Conditioning,
+    condition,
     find_conditioning,
 )
 from groanlab.validate.observe import Observation, observe
@@ -340,12 +341,13 @@ def alongside(spec: ValidationSpec, meas_rec: Recording) -> Alongside:
 
 def run_alongside(spec: ValidationSpec, how: Alongside, *,
                   params: Mapping[str, float] | None = None) -> tuple[Model, Recording]:
-    """Build the model (with ``params`` on top of the spec's) and simulate its sensors."""
+    """Build the model (with ``params`` on top of the spec's) and simulate its sensors,
+    conditioned as the measurement (:func:`~groanlab.validate.conditioning.condition`)."""
     model = build_model(spec.model, how.conditions, params)
     sim_rec = simulate_alongside(model, fs=how.fs, n=how.n, t0=how.t0,
                                  transient_s=spec.model.transient_s, sensor=how.sensor,
                                  roles=how.roles)
-    return model, sim_rec
+    return model, condition(sim_rec, how.conditioning)
 
 
 def sensor_settings(spec: ValidationSpec, meas_rec: Recording) -> dict[str, Any]:
@@ -394,8 +396,9 @@ def validate_model(spec: ValidationSpec | str | Path, *, recording: str | Path |
             raise GroanlabError(f"the spec names {len(paths)} recordings; validate them as "
                                 "a batch (groanlab validate with a glob or folder)")
         recording = paths[0]
-    meas_rec = measurement(spec, recording)
-    how = alongside(spec, meas_rec)
+    raw = measurement(spec, recording)
+    how = alongside(spec, raw)
+    meas_rec = condition(raw, how.conditioning)
     model, sim_rec = run_alongside(spec, how)
     top = how.conditioning.lowpass_hz
     meas, sim = analyse(meas_rec, spec, lowpass_hz=top), analyse(sim_rec, spec, lowpass_hz=top)

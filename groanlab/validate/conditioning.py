@@ -1,4 +1,4 @@
-"""What the comparison leaves out on both sides: hum lines, and what lies outside the band.
+"""What both sides go through before the analysis: hum tones taken out, the band kept.
 
 A recording measured through a chain (mounting resonance, anti-alias filter, mains
 hum, noise) differs from the model's sensors where the chain acts. Rather than guess
@@ -6,16 +6,18 @@ the chain and apply it to the model, validation compares only where the chain do
 not act, and treats both sides alike (one :class:`Conditioning`, found once on the
 measurement):
 
-- the hum lines of the measured sensors (:func:`groanlab.signal.hum.hum_lines`) are
-  left out of both sides' spectra in the spectral metrics (the stick detector removes
-  hum itself, by tones fitted in the stick samples and subtracted, which leaves the
-  groan's own lines alone: :mod:`groanlab.signal.conditioning`; a notch here would cut
-  a groan harmonic that falls near a mains multiple);
+- the hum lines of the measured sensors (:func:`groanlab.signal.hum.hum_lines`: lines
+  within 0.5 % of a mains multiple that no stick-slip harmonic explains) are fitted as
+  stationary tones and subtracted from the measured *and* the simulated sensors
+  (:func:`~groanlab.signal.hum.subtract_lines`: a notch would ring after every
+  breakaway, into the stick phases), so the stick detector and the spectra meet no hum,
+  and the spectral metrics leave those bins out;
 - the metrics compare both within the spectral band, below ``min(groan_band_hz[1],
   ANTI_ALIAS_FRACTION · fs)`` (:func:`spectral_band`): the accelerations they compare
   are low-passed there (:mod:`groanlab.validate.observe`), so a mounting resonance above
   it and the anti-alias roll-off are out of the comparison. The stick detector gets the
-  signals unfiltered: its noise model is white noise, which a low-pass would break.
+  hum-free signals unfiltered: its noise model is white noise, which a low-pass would
+  break.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from dataclasses import dataclass
 
 from groanlab.recording import Recording
 from groanlab.signal.filters import fill_nonfinite
-from groanlab.signal.hum import hum_lines
+from groanlab.signal.hum import hum_lines, subtract_lines
 from groanlab.signal.intervals import white_noise_sigma
 from groanlab.validate.sensor import SENSOR_ROLES
 
@@ -41,7 +43,7 @@ class Conditioning:
     Attributes
     ----------
     hum_hz : tuple of float
-        Hum lines notched out (Hz).
+        Hum lines taken out (Hz).
     lowpass_hz : float
         Low-pass cutoff (Hz) of the accelerations the metrics compare, the top of the
         spectral band.
@@ -91,3 +93,19 @@ def find_conditioning(measured: Recording, highpass_hz: float,
         if not merged or line - merged[-1] > 1.0:
             merged.append(line)
     return Conditioning(tuple(merged), band[1], band, density)
+
+
+def condition(rec: Recording, conditioning: Conditioning) -> Recording:
+    """``rec`` with the hum tones subtracted from its sensor channels (before the analysis)."""
+    if not conditioning.hum_hz:
+        return rec
+    out = []
+    step = f"hum tones subtracted at {', '.join(f'{h:g}' for h in conditioning.hum_hz)} Hz"
+    for sig in rec:
+        if sig.role not in SENSOR_ROLES:
+            out.append(sig)
+            continue
+        values = subtract_lines(fill_nonfinite(sig.values, sig.t), sig.rate,
+                                conditioning.hum_hz)
+        out.append(sig.derive(values, step))
+    return Recording(out, dict(rec.meta))

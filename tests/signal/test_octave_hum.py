@@ -51,3 +51,19 @@ def test_hum_lines_are_found_and_notched_and_stick_slip_lines_are_not_hum():
     cleaned = notch(saw + noise + hum, fs, lines)
     residual = cleaned - notch(saw + noise, fs, lines)
     assert np.sqrt(np.mean(residual[10_000:-10_000] ** 2)) < 0.02 * np.sqrt(np.mean(hum ** 2))
+
+
+def test_subtracting_hum_tones_leaves_a_sawtooth_quiet_where_a_notch_rings():
+    """A stick-slip-like sawtooth (flat stick, jump at breakaway) plus 50 Hz hum: the
+    fitted tone goes, the flat phases stay flat; a notch rings into them."""
+    from groanlab.signal.hum import notch, subtract_lines
+
+    fs, f_ss = 10_000.0, 7.3
+    t = np.arange(int(3 * fs)) / fs
+    saw = np.where((t * f_ss) % 1.0 < 0.7, 0.0, 1.0)  # flat "stick", then a jump
+    hum = 0.05 * np.sin(2 * np.pi * 50.0 * t + 0.4)
+    flat = (t * f_ss) % 1.0 < 0.65
+    left = subtract_lines(saw + hum, fs, [50.0]) - saw
+    rung = notch(saw + hum, fs, [50.0]) - saw
+    assert np.std(left[flat]) < 0.2 * np.std(hum)
+    assert np.std(rung[flat]) > 2 * np.std(left[flat])
