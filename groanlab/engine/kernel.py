@@ -171,8 +171,8 @@ def run(arrays: ModelArrays, y0: np.ndarray, *, t_end: float, fs: float, method:
         out_y, out_s = np.empty((ns, n2)), np.empty((ns, nc), dtype=np.int8)
         out_a, out_r = np.empty((rows, n2 // 2)), np.empty((rows, nc))
     except MemoryError:
-        raise ParameterError(f"{ns:,} samples at fs = {fs:g} Hz are too many to hold in "
-                             "memory (shorten the run or lower fs)") from None
+        raise ParameterError(f"duration = {t_end:g} s at fs = {fs:g} Hz is {ns:,} samples: "
+                             "too many to hold in memory (shorten the run or lower fs)") from None
     ev = np.empty((int(outputs.transitions), 3))
     sec = np.empty((int(outputs.section_points), n2 + 1))
     feat = np.empty(N_FEATURES)
