@@ -83,10 +83,11 @@ def test_result_is_json_in_the_design_shape(outcomes):
 def test_disabled_metrics_are_left_out_and_tolerances_apply(rig_dir):
     spec = with_overrides(load_spec(rig_dir / "spec.toml"), {"metrics": {
         "psd_log_spectral_distance": {"enabled": False},
-        "stick_fraction_difference": 1e-9}})
+        "mean_stick_error": 1e-12}})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         result = validate_model(spec).result
     assert "psd_log_spectral_distance" not in result["metrics"]
-    assert result["metrics"]["stick_fraction_difference"]["tolerance"] == 1e-9
-    assert result["failed"] == ["stick_fraction_difference"]
+    assert result["metrics"]["mean_stick_error"]["tolerance"] == 1e-12
+    # the stick phases' edges are interpolated: the sensor noise moves them a little
+    assert result["failed"] == ["mean_stick_error"]
