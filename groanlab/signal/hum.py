@@ -7,6 +7,7 @@ that stands ``prominence_db`` above the median level of its neighbourhood
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
 import numpy as np
@@ -202,7 +203,7 @@ def subtract_lines(x: np.ndarray, fs: float, lines: Sequence[float], *,
     if len(starts) > 1 and y.size - starts[-1] < block // 2:
         starts.pop()
     bounds = [*starts, y.size]
-    for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
+    for lo, hi in itertools.pairwise(bounds):
         t = np.arange(lo, hi) / fs
         phase = 2 * np.pi * np.outer(t, lines)
         basis = np.hstack([np.cos(phase), np.sin(phase)])
