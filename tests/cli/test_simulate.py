@@ -31,9 +31,11 @@ def _json(capsys, argv):
 def test_every_preset_runs_with_its_defaults(capsys, name):
     d = _json(capsys, ["simulate", name, "--json", "--fs", "500"])
     assert d["model"] == name and d["params"] == gl.preset(name).params
-    for key in ("stick_slip_frequency_hz", "stick_fraction", "groan_frequency_hz",
-                "level_rms_m_s2", "groan"):
+    for key in ("stick_slip_frequency_hz", "stick_fraction", "groan"):
         assert d[key] is not None and d[key] > 0
+    has_pad = any(s.role == "pad_accel" for s in gl.preset(name).sensors.values())
+    for key in ("groan_frequency_hz", "level_rms_m_s2"):  # from the pad accelerometer
+        assert (d[key] is not None and d[key] > 0) if has_pad else d[key] is None
     duration, _ = PRESETS[name].run
     assert d["duration_s"] == duration and d["transient_s"] == duration / 4
 
