@@ -6,7 +6,7 @@
 
 over the parameters θ within their bounds, where F are the analysis features of
 :data:`FIT_FEATURES` (stick-slip frequency, stick fraction, mean stick and slip
-durations, groan frequency, RMS of each analysed acceleration) and σ_i the standard
+durations, RMS of each analysed acceleration) and σ_i the standard
 error of feature i over segments of the recording (floored at
 ``FEATURE_REL_FLOOR · |F_i|``). Stick-slip features are piecewise in θ (they move in
 sample steps), so the search has two stages: a coarse global stage (a scrambled Sobol
@@ -50,7 +50,7 @@ from groanlab.validate.spec import ValidationSpec
 
 #: Features compared by the fit (keys of the analysis features), plus accel RMS per role.
 FIT_FEATURES: tuple[str, ...] = ("stick_slip_frequency_hz", "stick_fraction", "mean_stick_s",
-                                 "mean_slip_s", "groan_frequency_hz")
+                                 "mean_slip_s")
 #: Relative floor of a feature's σ (the analysis resolves times to a sample or so).
 FEATURE_REL_FLOOR = 0.005
 #: Residual given to a feature the model does not produce (no stick-slip at all).

@@ -31,4 +31,5 @@ def test_stick_slip_vanishes_as_the_belt_speed_grows():
                             transient=15.0, workers=2, progress=None)
     fraction = [p["stick_fraction"] for p in study["points"]]
     assert [p["stick_slip"] for p in study["points"]] == [True, True, True, False, False]
-    assert fraction[0] > fraction[1] > fraction[2] > 0 == fraction[3] == fraction[4]
+    assert fraction[0] > fraction[1] > fraction[2] > 0
+    assert np.isnan(fraction[3]) and np.isnan(fraction[4])  # no stick-slip: no fraction
