@@ -226,7 +226,11 @@ def conversion(unit: str, *, library: bool = True) -> Conversion | None:
         return Conversion(*known)
     if not library:
         return None
-    return _library_conversion(_spelled(unit))
+    spelled = _spelled(unit)
+    found = _library_conversion(spelled)
+    if found is None and spelled.isalpha() and len(spelled) >= 4 and spelled.istitle():
+        found = _library_conversion(spelled.lower())  # NI's "Newtons", "Volts", "Pascal"
+    return found
 
 
 def si_unit(unit: str, *, library: bool = False) -> tuple[str, float] | None:

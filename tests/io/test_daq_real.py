@@ -20,7 +20,7 @@ from groanlab.cli import main
 
 #: file -> [(name, unit as read (SI), unit as written, samples, rate in Hz)] per channel.
 EXPECTED = {
-    "tdms/raw1.tdms": [(f"Layer Data/{n}", "Volts", "Volts", 2000, 50e3) for n in (
+    "tdms/raw1.tdms": [(f"Layer Data/{n}", "V", "Volts", 2000, 50e3) for n in (
         "First  Channel", "Second Chan", "Third Chan", "Fourth Chan", "Fifth Chan",
         "Sixth Chan", "Seventh Cha")],
     "tdms/big_endian.tdms": [("Measured Data/Amplitude sweep", "", "", 3500, 1e3),
@@ -32,7 +32,7 @@ EXPECTED = {
     "uff/Sample_UFF58b_bin.uff": [("Mic 01", "Pa", "Pa", 79292, 1 / 1.52588e-05)],
     "uff/binary8byte.uff": [("sine 5 Hz", "m/s^2", "g", 250, 100.0)],
     "uff/time-history-not-all-columns-filled.uff": [("1x", "m/s^2", "m/s²", 13, 20e3)],
-    "lvm/short.lvm": [("Excitation (Trigger)", "Newtons", "Newtons", 10, 25.6e3),
+    "lvm/short.lvm": [("Excitation (Trigger)", "N", "Newtons", 10, 25.6e3),
                       ("Response (Trigger)", "m/s^2", "m/s^2", 10, 25.6e3)],
     "lvm/no_decimal_separator.lvm": [(a, "m/s^2", "g", 4, 4e3) for a in ("ax", "ay", "az")],
 }
@@ -60,7 +60,9 @@ def test_inspect_names_units_rates(name, capsys):
     for c, e in zip(info["channels"], EXPECTED[name], strict=True):
         assert c["uniform"] and c["rate_hz"] == pytest.approx(e[4], rel=1e-12)
     assert info["format"] == name.split("/")[0].replace("mf4", "mdf")
-    assert info["warnings"] == []  # whole files, nothing recovered
+    # whole files, nothing recovered; a unit no library knows (asammdf's random test
+    # names) is kept as written and said so
+    assert [w for w in info["warnings"] if "groanlab can convert to SI" not in w] == []
 
 
 def test_inspect_the_asam_conversion_test_file(capsys):
@@ -69,9 +71,9 @@ def test_inspect_the_asam_conversion_test_file(capsys):
     assert len(chans) == 20  # 24 non-master channels, 4 of them texts (skipped)
     assert all(c["rate_hz"] == 1.0 and c["samples"] == 2 for c in chans)
     by_name = {c["name"]: c for c in chans}
-    assert by_name["ASAM.M.SCALAR.UBYTE.HYPERBOLIC"]["unit_in_file"] == "km/h"
+    assert by_name["ASAM.M.SCALAR.UBYTE.HYPERBOLIC"]["unit_original"] == "km/h"
     assert by_name["ASAM.M.SCALAR.UBYTE.IDENTICAL.STATUS_STRING"]["unit"] == "m/s"
-    assert by_name["ASAM.M.SCALAR.SLONG.IDENTICAL"]["unit"] == "hours"
+    assert by_name["ASAM.M.SCALAR.SLONG.IDENTICAL"]["unit"] == "s"  # from hours
 
 
 def test_tdms_values_and_start_match_nptdms():
@@ -136,9 +138,9 @@ def test_lvm_values_match_lvm_read(name, recwarn):
          if n not in ("X_Value", "Comment")]
     assert len(rec.names) == len(cols)
     for sig, j in zip(rec, y, strict=True):
-        factor = 9.80665 if sig.meta["raw_unit"] == "g" else 1e6 if sig.meta["raw_unit"] == \
-            "MPa" else 1.0
-        np.testing.assert_allclose(sig.values, data[:, j] * factor, rtol=1e-15)
+        factor, offset = {"g": (9.80665, 0.0), "MPa": (1e6, 0.0),
+                          "°C": (1.0, 273.15)}.get(sig.meta["raw_unit"], (1.0, 0.0))
+        np.testing.assert_allclose(sig.values, data[:, j] * factor + offset, rtol=1e-15)
 
 
 def test_lvm_with_comments_keeps_names_units_and_x_column(recwarn):
