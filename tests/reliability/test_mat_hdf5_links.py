@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import resource
 import time
 
@@ -15,12 +16,18 @@ from groanlab.errors import FormatError
 h5py = pytest.importorskip("h5py")
 
 
+@contextlib.contextmanager
 def _base(path):
-    fh = h5py.File(path, "w")
-    t = np.arange(1000) / 1000.0
-    fh["t"] = t
-    fh["x"] = np.sin(2 * np.pi * 20 * t)
-    return fh
+    """A MAT v7.3 file as MATLAB writes it (512-byte text header, then HDF5) with ``t``
+    and ``x``; the caller adds to it."""
+    with h5py.File(path, "w", userblock_size=512) as fh:
+        t = np.arange(1000) / 1000.0
+        fh["t"] = t
+        fh["x"] = np.sin(2 * np.pi * 20 * t)
+        yield fh
+    with open(path, "r+b") as raw:
+        raw.write(b"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: Fri Dec 18 2026 "
+                  b"HDF5 schema 1.00 .".ljust(116) + b"\x00" * 8 + b"\x00\x02IM")
 
 
 def test_an_external_link_is_refused_and_names_it(tmp_path, capsys):
