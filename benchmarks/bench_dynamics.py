@@ -2,9 +2,10 @@
 
 Run: ``python benchmarks/bench_dynamics.py [--values 1000] [--baseline-values 20]``
 
-1. Lorenz (10, 28, 8/3) spectrum over 200 time units: ``lyapunov_spectrum`` (numba RK4
-   + QR every 10 steps of 0.01) against ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-9)
-   on the 12-dimensional variational system, QR every 0.1 time units.
+1. Lorenz (10, 28, 8/3) spectrum over 200 time units: ``lyapunov_spectrum`` (numba
+   adaptive Dormand-Prince 5(4) on state and tangent vectors, QR every 0.1) against
+   ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-9) on the 12-dimensional variational
+   system, QR every 0.1 time units.
 2. Bifurcation sweep of a smooth friction oscillator (minimal-1dof with tanh-exp
    friction, V = 0.05 m/s) over F = 8..14 N, 1000 values, 3 s transient + 3 s
    recorded, section ``rel_vel`` rising through V: ``groanlab.bifurcation`` (engine:
@@ -30,6 +31,7 @@ from _util import report, timed
 
 from groanlab.dynamics.bifurcation import RunSettings, bifurcation
 from groanlab.dynamics.lyapunov import lyapunov_spectrum
+from groanlab.dynamics.sections import Section
 from groanlab.models import preset
 from groanlab.models.friction import mu
 
@@ -94,7 +96,7 @@ def main() -> None:
 
     duration = 200.0
     run = lambda: lyapunov_spectrum(lorenz_rhs, lorenz_jac, [1.0, 1.0, 1.0],  # noqa: E731
-                                    params=LORENZ, duration=duration, transient=20.0, dt=0.01)
+                                    params=LORENZ, duration=duration, transient=20.0, dt=0.1)
     ours_s, ours = timed(run, repeat=3, warmup=1)
     base_s, base = timed(lambda: scipy_lyapunov(duration), repeat=1)
     print(f"  exponents groanlab {np.round(ours.exponents, 3)}, scipy {np.round(base, 3)}")
@@ -103,7 +105,7 @@ def main() -> None:
 
     values = np.linspace(8.0, 14.0, args.values)
     model = preset("minimal-1dof", friction="tanh-exp", V=BELT_SPEED, **FRICTION)
-    settings = RunSettings(duration=3.0, transient=3.0)
+    settings = RunSettings(duration=3.0, transient=3.0, section=Section("crossing"))
     bifurcation(model, "F", values[:2], settings=settings, workers=1, progress=None)  # compile
     start = time.perf_counter()
     sweep = bifurcation(model, "F", values, settings=settings, workers=args.workers,

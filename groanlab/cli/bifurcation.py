@@ -2,15 +2,19 @@
 
 ::
 
-    groanlab bifurcation PRESET --sweep NAME=A:B:N [--transient S] [--duration S]
-                         [--set NAME=VALUE ...] [--friction LAW]
-                         [--section crossing|maxima] [--channel NAME] [--level X]
+    groanlab bifurcation PRESET|MODEL.toml --sweep NAME=A:B:N [--transient S]
+                         [--duration S] [--set NAME=VALUE ...] [--friction LAW]
+                         [--section maxima|crossing] [--channel NAME] [--level X]
                          [--continuation | --restart] [--check-convergence]
                          [--scheduler tcp://HOST:PORT] [--workers N] [-o plot.png] [--json]
 
-JSON: ``{"param": "F_N", "points": [{"value": 980.0, "period": 2, "aperiodic": false,
-"section": [...]}, ...]}`` with ``"period": null, "aperiodic": true`` where no period is
-found (DESIGN.md "Contracts").
+Defaults: the section is the local maxima of ``rel_vel`` and every value is integrated
+until settled (successive windows of section points agree; at most 20 s).
+
+JSON: ``{"param": "F_N", "points": [{"value": 980.0, "status": "periodic", "period": 2,
+"aperiodic": false, "settling": false, "section": [...]}, ...]}`` with ``"period":
+null`` and ``"aperiodic": true`` (settled, no period) or ``"settling": true`` (still
+settling) where no period is found (DESIGN.md "Contracts").
 """
 
 from __future__ import annotations
@@ -34,16 +38,18 @@ HELP = "bifurcation diagram: Poincare sections and period n / aperiodic over one
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Sweep, run lengths, section, mode, convergence, scale-out, plot."""
-    add_model_args(p)
+    add_model_args(p, toml=True)
     p.add_argument("--sweep", required=True, metavar="NAME=A:B:N",
                    help="swept parameter and its N values, e.g. F_N=300:2000:171")
-    p.add_argument("--transient", type=float, default=1.0, metavar="S",
-                   help="time integrated before section points are kept (s, default 1)")
+    p.add_argument("--transient", type=float, default=None, metavar="S",
+                   help="fixed time integrated before section points are kept (s; default: "
+                        "settled, i.e. until successive windows of section points agree, "
+                        "at least the decay time of the slowest linear mode, at most 20 s)")
     p.add_argument("--duration", type=float, default=1.0, metavar="S",
-                   help="time over which section points are kept (s, default 1)")
-    p.add_argument("--section", choices=("crossing", "maxima"), default="crossing",
-                   help="crossing: rel_vel rising through the sliding speed (default); "
-                        "maxima: local maxima of --channel (default rel_vel)")
+                   help="kept window, also the settle test's window (s, default 1)")
+    p.add_argument("--section", choices=("maxima", "crossing"), default="maxima",
+                   help="maxima: local maxima of --channel (default; channel rel_vel); "
+                        "crossing: rel_vel rising through the sliding speed")
     p.add_argument("--channel", metavar="NAME",
                    help="channel reported at crossings (default pad_disp) or whose maxima "
                         "are the section")
@@ -63,19 +69,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def human_summary(data: Mapping[str, Any]) -> str:
     """One line per value: period and section spread."""
+    transient = data["settings"]["transient"]
     lines = [f"{data['model']}: bifurcation over {data['param']} ({data['mode']}, section "
-             f"{data['settings']['section']['kind']}, channel {data['channel']})"]
+             f"{data['settings']['section']['kind']}, channel {data['channel']}, transient "
+             f"{transient if isinstance(transient, str) else fmt(transient, 's')})"]
     for p in data["points"]:
-        period = "aperiodic" if p["aperiodic"] else f"period {p['period']}"
+        period = p["status"] if p["period"] is None else f"period {p['period']}"
         conv = p.get("convergence")
         held = "" if conv is None else ("  converged" if conv["converged"] else
                                         "  NOT converged: " + ", ".join(
-                                            f"{v['name']} -> {v['period']}"
+                                            f"{v['name']} -> {v['period'] or v['status']}"
                                             for v in conv["variants"]))
         few = (" - too few to test periods above "
-               f"{p['max_period_checked']}: record longer") if p["aperiodic"] else ""
-        lines.append(f"  {data['param']} = {fmt(p['value']):>10}  {period:<10} "
-                     f"({p['n_section_points']} points{few}){held}")
+               f"{p['max_period_checked']}: record longer") if (
+            p["aperiodic"] and p["max_period_checked"] < data["settings"]["max_period"]) else ""
+        lines.append(f"  {data['param']} = {fmt(p['value']):>10}  {period:<14} "
+                     f"({p['n_section_points']} points after {fmt(p['transient'], 's')}"
+                     f"{few}){held}")
+        lines += [f"      note: {note}" for note in p.get("notes", ())]
     return "\n".join(lines)
 
 
@@ -83,17 +94,18 @@ def run(args: argparse.Namespace) -> int:
     """Run the sweep, print it, plot it with ``-o``."""
     import numpy as np
 
+    from groanlab.cli.simulate import build_model
     from groanlab.dynamics.bifurcation import bifurcation
     from groanlab.dynamics.runs import RunSettings
     from groanlab.dynamics.sections import Section
     from groanlab.errors import GroanlabError
-    from groanlab.models import preset
 
     name, start, stop, n = parse_range(args.sweep)
     if args.level is not None and args.section != "maxima":
         raise GroanlabError("--level applies to --section maxima")
-    model = preset(args.preset, friction=args.friction, **parse_sets(args.params))
-    section = Section(args.section, channel=args.channel, level=args.level)
+    model = build_model(args.preset, parse_sets(args.params), args.friction)
+    channel = args.channel or ("rel_vel" if args.section == "maxima" else None)
+    section = Section(args.section, channel=channel, level=args.level)
     settings = RunSettings(duration=args.duration, transient=args.transient, section=section)
     result = bifurcation(model, name, np.linspace(start, stop, n), settings=settings,
                          mode=args.mode or "restart", check_convergence=args.check_convergence,
@@ -103,8 +115,8 @@ def run(args: argparse.Namespace) -> int:
         from groanlab.viz.plots import bifurcation_diagram
 
         unit = model.sensors[result["channel"]].unit if result["channel"] else ""
-        param_unit = next((q.unit for q in preset_spec(args.preset).params if q.name == name),
-                          "")
+        spec = None if args.preset.lower().endswith(".toml") else preset_spec(args.preset)
+        param_unit = next((q.unit for q in spec.params if q.name == name), "") if spec else ""
         save_figure(bifurcation_diagram(result, unit=param_unit,
                                         section_label=f"{result['channel']} ({unit})"),
                     args.output)

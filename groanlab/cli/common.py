@@ -114,9 +114,17 @@ def save_figure(fig: Any, path: str) -> None:
         fig.savefig(tmp, format=suffix, dpi=120)
 
 
-def add_model_args(p: argparse.ArgumentParser) -> None:
-    """``PRESET``, ``--set NAME=VALUE ...`` and ``--friction LAW``: the model to analyse."""
-    p.add_argument("preset", metavar="PRESET", help="model preset (groanlab models lists them)")
+def add_model_args(p: argparse.ArgumentParser, *, toml: bool = False) -> None:
+    """``PRESET``, ``--set NAME=VALUE ...`` and ``--friction LAW``: the model to analyse.
+
+    With ``toml`` the positional also takes a TOML model file (``MODEL.toml``).
+    """
+    if toml:
+        p.add_argument("preset", metavar="PRESET|MODEL.toml",
+                       help="a model preset (groanlab models lists them) or a TOML model file")
+    else:
+        p.add_argument("preset", metavar="PRESET",
+                       help="model preset (groanlab models lists them)")
     add_set_args(p)
     p.add_argument("--friction", metavar="LAW", help="friction law (default: the preset's)")
 

@@ -1,8 +1,8 @@
 """Bifurcation diagrams: sweep one parameter, cut each trajectory with a Poincaré section.
 
-For every value of the swept parameter the model is integrated past a transient, the
-section points are recorded (:mod:`groanlab.dynamics.sections`) and classified as
-period n or aperiodic (:func:`groanlab.dynamics.poincare.classify_period`).
+For every value of the swept parameter the model is integrated until settled (or past a
+fixed transient), the section points of the kept window are recorded and classified as
+period n, aperiodic or still settling (:mod:`groanlab.dynamics.settle`).
 
 - ``mode="restart"``: every value starts from the same initial state (default at rest);
   values are independent and run in parallel (:func:`groanlab.parallel.parallel_map`:
@@ -10,10 +10,10 @@ period n or aperiodic (:func:`groanlab.dynamics.poincare.classify_period`).
 - ``mode="continuation"``: each value starts from the previous value's end state
   (follows one attractor branch, shows hysteresis); values run one after the other.
 
-"Period" counts section points per orbit: with the default section (rel_vel rising
-through the sliding speed) a period-2 orbit crosses twice per period; with
-``Section("maxima")`` of rel_vel it counts the maxima per period, which is how Wei et
-al. read their diagram (a slip peak and a stick hump alternate: "2T").
+"Period" counts section points per orbit: with the default section (the local maxima
+of rel_vel) it counts the maxima per period, which is how Wei et al. read their diagram
+(a slip peak and a stick hump alternate: "2T"); with a crossing section (rel_vel rising
+through the sliding speed) a period-2 orbit may cross once per period.
 
 Classification: :func:`groanlab.dynamics.runs.classify_run`.
 """
@@ -25,8 +25,7 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any, NamedTuple
 
 from groanlab.dynamics.convergence import check_period
-from groanlab.dynamics.runs import RunSettings, classify_run
-from groanlab.dynamics.sections import section_run
+from groanlab.dynamics.runs import RunSettings, classify_run, integrate_run
 from groanlab.errors import ParameterError
 from groanlab.models.lumped import Model
 from groanlab.parallel import parallel_map
@@ -41,13 +40,12 @@ def _one_value(job: tuple, *, settings: RunSettings, x0,
                check_convergence: bool = False) -> dict[str, Any]:
     rebuild, friction, changes = job
     model = _model_for(rebuild, friction, changes)
-    run = section_run(model, duration=settings.total, transient=settings.transient,
-                      section=settings.section, x0=x0, rtol=settings.rtol, atol=settings.atol)
-    point = classify_run(model, run, max_period=settings.max_period, atol=settings.atol)
+    run = integrate_run(model, settings, x0)
+    point = classify_run(run, max_period=settings.max_period)
     if check_convergence:
         point["convergence"] = check_period(model, settings, x0=x0, base=point)
-    point["final_state"] = run.final_state
-    point["channel"] = run.channel
+    point["final_state"] = run.window.final_state
+    point["channel"] = run.window.channel
     return point
 
 
@@ -106,8 +104,11 @@ def bifurcation(model: Model, name: str, values: Sequence[float], *,
     -------
     dict
         ``{"param": name, "model": ..., "mode": ..., "settings": {...}, "points":
-        [{"value", "period", "aperiodic", "n_section_points", "section"}, ...]}``
-        (DESIGN.md "Contracts"), ``section`` being the report channel at the section.
+        [{"value", "status", "period", "aperiodic", "settling", "n_section_points",
+        "tolerance", "transient", "notes", "section"}, ...]}`` (DESIGN.md "Contracts"),
+        ``section`` being the report channel at the section points of the kept window,
+        ``status`` one of ``"periodic"``, ``"equilibrium"``, ``"aperiodic"``,
+        ``"still settling"``.
     """
     settings = settings or RunSettings()
     if mode not in ("restart", "continuation"):
@@ -142,7 +143,9 @@ def bifurcation(model: Model, name: str, values: Sequence[float], *,
 def settings_dict(settings: RunSettings) -> dict[str, Any]:
     """JSON form of :class:`RunSettings`."""
     s = settings.section
-    return {"duration": settings.duration, "transient": settings.transient,
+    transient = "settled" if settings.transient is None else settings.transient
+    return {"duration": settings.duration, "transient": transient,
+            "max_transient": settings.max_transient,
             "rtol": settings.rtol, "atol": settings.atol, "max_period": settings.max_period,
             "section": {"kind": s.kind, "channel": s.channel, "level": s.level,
                         "direction": s.direction,

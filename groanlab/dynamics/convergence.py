@@ -3,17 +3,15 @@
 Each verdict is re-computed with
 
 - a longer transient (``TRANSIENT_FACTOR`` times: an unsettled transient looks aperiodic),
-- tighter integrator tolerances (``TOLERANCE_FACTOR`` smaller; Lyapunov: a smaller RK4
-  step), and
+- tighter integrator tolerances (``TOLERANCE_FACTOR`` smaller), and
 - less smoothing of the friction law (``tanh-exp``: ``sigma`` times ``SMOOTHING_FACTOR``;
   ``linear``: ``v_eps`` divided by it; switch laws have no smoothing to reduce),
 
 and the output says whether the verdict held (``converged``) beside every variant's
 verdict.
 
-Chaos verdict of a spectrum: ``"chaotic"`` when the maximal exponent is above its own
-uncertainty (3 times its drift over the second half of the run, and at least
-``CHAOS_FLOOR`` times the spectrum's magnitude), else ``"regular"``.
+Chaos verdict of a spectrum (:func:`chaos_verdict`): ``"chaotic"``, ``"regular"`` or
+``"undecided"`` from the maximal exponent's 2-sigma interval.
 """
 
 from __future__ import annotations
@@ -23,15 +21,16 @@ from typing import Any
 
 import numpy as np
 
-from groanlab.dynamics.lyapunov import LyapunovSpectrum
-from groanlab.dynamics.model_lyapunov import model_lyapunov, stable_step
+from groanlab.dynamics.lyapunov import RTOL, LyapunovSpectrum
+from groanlab.dynamics.model_lyapunov import model_lyapunov
 from groanlab.dynamics.runs import RunSettings, period_verdict
 from groanlab.models.lumped import Model
 
 TRANSIENT_FACTOR = 4.0
 TOLERANCE_FACTOR = 100.0
 SMOOTHING_FACTOR = 2.0
-CHAOS_FLOOR = 1e-4
+#: Exponents within ZERO_BAND times the spectrum's largest magnitude count as zero.
+ZERO_BAND = 1e-3
 
 
 def less_smoothing(model: Model) -> tuple[Model, str] | None:
@@ -46,10 +45,20 @@ def less_smoothing(model: Model) -> tuple[Model, str] | None:
     return None
 
 
-def period_variants(model: Model, settings: RunSettings) -> list[tuple[str, Model, RunSettings]]:
+def longer_transient(settings: RunSettings, base_transient: float) -> RunSettings:
+    """``settings`` with TRANSIENT_FACTOR times the transient the base run integrated."""
+    longer = TRANSIENT_FACTOR * float(base_transient)
+    if settings.transient is not None:
+        return dataclasses.replace(settings, transient=longer)
+    return dataclasses.replace(settings, min_transient=longer,
+                               max_transient=max(settings.max_transient,
+                                                 longer + 2 * settings.duration))
+
+
+def period_variants(model: Model, settings: RunSettings,
+                    base_transient: float) -> list[tuple[str, Model, RunSettings]]:
     """The re-runs of a period verdict: (label, model, settings)."""
-    out = [("longer transient", model,
-            dataclasses.replace(settings, transient=settings.transient * TRANSIENT_FACTOR)),
+    out = [("longer transient", model, longer_transient(settings, base_transient)),
            ("tighter tolerance", model,
             dataclasses.replace(settings, rtol=settings.rtol / TOLERANCE_FACTOR,
                                 atol=settings.atol / TOLERANCE_FACTOR))]
@@ -66,39 +75,51 @@ def check_period(model: Model, settings: RunSettings, *, x0=None,
     Returns
     -------
     dict
-        ``{"converged": bool, "period": base period, "variants": [{"name", "period",
-        "aperiodic"}, ...]}``.
+        ``{"converged": bool, "period": base period, "variants": [{"name", "status",
+        "period", "aperiodic", "transient"}, ...]}``.
     """
     base = base if base is not None else period_verdict(model, settings, x0)
     variants = []
-    for label, variant_model, variant_settings in period_variants(model, settings):
+    for label, variant_model, variant_settings in period_variants(model, settings,
+                                                                  base["transient"]):
         verdict = period_verdict(variant_model, variant_settings, x0)
-        variants.append({"name": label, "period": verdict["period"],
-                         "aperiodic": verdict["aperiodic"]})
-    return {"converged": all(v["period"] == base["period"] for v in variants),
-            "period": base["period"], "variants": variants}
+        variants.append({"name": label, "status": verdict["status"],
+                         "period": verdict["period"], "aperiodic": verdict["aperiodic"],
+                         "transient": verdict["transient"]})
+    held = all(v["period"] == base["period"] and v["status"] == base["status"]
+               for v in variants)
+    return {"converged": held and base["status"] != "still settling",
+            "period": base["period"], "status": base["status"], "variants": variants}
 
 
 def chaos_verdict(spectrum: LyapunovSpectrum) -> dict[str, Any]:
-    """``"chaotic"`` or ``"regular"`` from the maximal exponent and its drift (1/s)."""
-    history = spectrum.history
-    if len(history) >= 4:
-        half = history[len(history) // 2:, 1]
-        drift = float(np.max(half) - np.min(half))
-    else:
-        drift = float("inf")
+    """``"chaotic"``, ``"regular"`` or ``"undecided"`` from the maximal exponent (1/s).
+
+    With ``lambda_1`` and its standard error ``sigma``, and the zero band ``eps =
+    ZERO_BAND * max |lambda_i|`` (the flow direction of a periodic orbit has exponent 0
+    to within the integration error): chaotic if ``lambda_1 - 2 sigma > eps``, regular if
+    ``lambda_1 + 2 sigma <= eps``, else undecided (the 2-sigma interval straddles zero).
+    ``uncertainty`` is ``2 sigma``.
+    """
     finite = spectrum.exponents[np.isfinite(spectrum.exponents)]
     scale = float(np.max(np.abs(finite))) if finite.size else 0.0
-    threshold = max(3.0 * drift, CHAOS_FLOOR * scale)
+    band = ZERO_BAND * scale
     maximal = spectrum.maximal
-    return {"verdict": "chaotic" if maximal > threshold else "regular",
-            "maximal_exponent": maximal, "uncertainty": threshold}
+    sigma = float(spectrum.uncertainties[0]) if len(spectrum.uncertainties) else np.inf
+    if maximal - 2 * sigma > band:
+        verdict = "chaotic"
+    elif maximal + 2 * sigma <= band:
+        verdict = "regular"
+    else:
+        verdict = "undecided"
+    return {"verdict": verdict, "maximal_exponent": maximal, "uncertainty": 2 * sigma,
+            "zero_band": band}
 
 
-def check_chaos(model: Model, *, duration: float, transient: float, dt: float | None = None,
+def check_chaos(model: Model, *, duration: float | None, transient: float | None,
                 x0=None, n_exponents: int | None = None,
                 base: LyapunovSpectrum | None = None) -> dict[str, Any]:
-    """Re-run a Lyapunov verdict: longer transient, half the RK4 step, less smoothing.
+    """Re-run a Lyapunov verdict: longer transient, tighter tolerance, less smoothing.
 
     Returns
     -------
@@ -106,19 +127,20 @@ def check_chaos(model: Model, *, duration: float, transient: float, dt: float | 
         ``{"converged": bool, "verdict": ..., "variants": [{"name", "verdict",
         "maximal_exponent", "uncertainty"}, ...]}``.
     """
-    step = dt if dt is not None else stable_step(model)
     options = dict(duration=duration, x0=x0, n_exponents=n_exponents)
-    base = base or model_lyapunov(model, transient=transient, dt=step, **options)
+    base = base or model_lyapunov(model, transient=transient, **options)
     reference = chaos_verdict(base)
-    runs = [("longer transient", model, transient * TRANSIENT_FACTOR, step),
-            ("smaller step", model, transient, step / 2)]
+    longer = TRANSIENT_FACTOR * max(base.transient, 1.0)
+    runs = [("longer transient", model, dict(transient=longer)),
+            ("tighter tolerance", model, dict(transient=transient,
+                                               rtol=RTOL / TOLERANCE_FACTOR))]
     smoother = less_smoothing(model)
     if smoother is not None:
-        runs.append((f"less smoothing ({smoother[1]})", smoother[0], transient, None))
+        runs.append((f"less smoothing ({smoother[1]})", smoother[0],
+                     dict(transient=transient)))
     variants = []
-    for label, variant_model, variant_transient, variant_dt in runs:
-        spectrum = model_lyapunov(variant_model, transient=variant_transient, dt=variant_dt,
-                                  **options)
+    for label, variant_model, extra in runs:
+        spectrum = model_lyapunov(variant_model, **options, **extra)
         variants.append({"name": label, **chaos_verdict(spectrum)})
     return {"converged": all(v["verdict"] == reference["verdict"] for v in variants),
             **reference, "variants": variants}

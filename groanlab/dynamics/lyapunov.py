@@ -1,14 +1,19 @@
 """Lyapunov spectra of ODEs ``x' = rhs(t, x, p)`` with Jacobian ``jac(t, x, p)``.
 
-:func:`lyapunov_spectrum` runs Benettin's method (:mod:`groanlab.dynamics.benettin`:
-RK4 on the state and the variational equations, QR re-orthonormalisation) on any user
-ODE, numba-compiling ``rhs`` and ``jac`` when they are numba-compatible (plain numpy on
-arrays) and falling back to Python otherwise. ``n_exponents=1`` gives the maximal
-exponent alone, at a fraction of the cost.
+:func:`lyapunov_spectrum` integrates the state and the tangent vectors with an adaptive
+Dormand-Prince 5(4) (:mod:`groanlab.dynamics.tangent`), re-orthonormalises them by QR
+on a time grid and fits each exponent as the least-squares slope of its accumulated log
+stretch (:mod:`groanlab.dynamics.growth`), with a batch-means standard error. By default
+it runs until every exponent's standard error is at most
+``CONVERGENCE_FRACTION * max(|lambda_1|, LAMBDA_FLOOR)`` or ``WALL_BUDGET`` seconds of
+compute have passed (``stopped_by``: ``"converged"`` or ``"budget"``; ``"duration"`` for
+a fixed ``duration``). :func:`run_spectrum` is the loop, shared with models
+(:func:`groanlab.dynamics.model_lyapunov.model_lyapunov`).
 
-Beside the exponents it reports ``jacobian_trace_mean``, the time average of ``tr J``
-along the same trajectory: the sum of a full spectrum must equal it (Liouville), a check
-on every run. Exponents are in 1/(unit of t), i.e. 1/s, sorted, largest first.
+Beside the exponents it reports ``jacobian_trace_mean``, the fitted growth rate of
+``int tr J dt`` along the same trajectory: the sum of a full spectrum must equal it
+(Liouville), a check on every run. Exponents are in 1/(unit of t), i.e. 1/s, sorted,
+largest first.
 
 Example (Lorenz)::
 
@@ -16,21 +21,37 @@ Example (Lorenz)::
         return np.array([p[0] * (x[1] - x[0]), x[0] * (p[1] - x[2]) - x[1],
                          x[0] * x[1] - p[2] * x[2]])
     spectrum = lyapunov_spectrum(rhs, jac, [1.0, 1.0, 1.0], params=[10, 28, 8 / 3],
-                                 duration=1000, transient=20, dt=0.01)
+                                 transient=20)
 """
 
 from __future__ import annotations
 
 import math
-import warnings
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numba
 import numpy as np
 
-from groanlab.dynamics.benettin import bind
-from groanlab.errors import ParameterError, RecoveryWarning
+from groanlab.dynamics.growth import N_BATCHES, fit_growth
+from groanlab.dynamics.tangent import bind
+from groanlab.errors import ParameterError
+
+#: Convergence: every standard error <= CONVERGENCE_FRACTION * max(|lambda_1|, LAMBDA_FLOOR).
+CONVERGENCE_FRACTION = 0.05
+LAMBDA_FLOOR = 0.1
+#: Compute budget of a run until converged (s of wall time).
+WALL_BUDGET = 60.0
+#: Default QR interval: QR_SPACING / spectral radius of the Jacobian at the start.
+QR_SPACING = 10.0
+#: Fewest QR rows a fit uses (before it may stop).
+MIN_ROWS = 8 * N_BATCHES
+#: Integrator tolerances on the state (the tangent vectors use rtol on both).
+RTOL, ATOL = 1e-8, 1e-12
+#: Running estimates kept for the convergence history.
+N_HISTORY = 200
+MAX_STEPS_PER_ROW = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -40,14 +61,16 @@ class LyapunovSpectrum:
     Attributes
     ----------
     exponents : array
-        1/s, sorted, largest first.
+        1/s, sorted, largest first (``-inf``: a collapsed direction).
+    uncertainties : array
+        Standard error of each exponent (1/s, same order).
     jacobian_trace_mean : float
-        Time average of ``tr J`` over the measured interval (1/s); equals the sum of a
-        full spectrum.
+        Mean of ``tr J`` over the measured interval (1/s); equals the sum of a full
+        spectrum.
     duration, transient, dt : float
-        Measured interval, discarded transient and step (s).
-    renorm_every : int
-        Steps between re-orthonormalisations.
+        Measured interval, discarded transient and QR interval (s).
+    stopped_by : str
+        ``"converged"``, ``"budget"`` (wall budget spent first) or ``"duration"``.
     history : array (m, k + 1)
         ``(t, running estimates)`` rows: the convergence of each exponent.
     final_state : array
@@ -55,19 +78,21 @@ class LyapunovSpectrum:
     backend : str
         ``"numba"`` or ``"python"``.
     notes : list of str
-        What the method did that a reader must know (e.g. stick phases).
+        What the method did that a reader must know.
     """
 
     exponents: np.ndarray
+    uncertainties: np.ndarray
     jacobian_trace_mean: float
     duration: float
     transient: float
     dt: float
-    renorm_every: int
+    stopped_by: str
     history: np.ndarray
     final_state: np.ndarray
     backend: str
     notes: list[str] = field(default_factory=list)
+    compute_s: float = 0.0
 
     @property
     def sum(self) -> float:
@@ -80,13 +105,14 @@ class LyapunovSpectrum:
         return float(self.exponents[0])
 
     def to_dict(self) -> dict:
-        """The JSON of ``groanlab lyapunov``."""
-        return {"exponents": list(self.exponents),
+        """The JSON of ``groanlab lyapunov`` (``-inf`` becomes ``null``)."""
+        return {"exponents": list(self.exponents), "uncertainties": list(self.uncertainties),
                 "collapsed_dimensions": int(np.sum(np.isneginf(self.exponents))),
                 "jacobian_trace_mean": self.jacobian_trace_mean, "sum": self.sum,
                 "full_spectrum": len(self.exponents) == len(self.final_state),
                 "duration": self.duration, "transient": self.transient, "dt": self.dt,
-                "renorm_every": self.renorm_every, "backend": self.backend,
+                "stopped_by": self.stopped_by, "compute_s": self.compute_s,
+                "backend": self.backend,
                 "history": {"t": list(self.history[:, 0]),
                             "exponents": self.history[:, 1:].tolist()},
                 "notes": list(self.notes)}
@@ -110,19 +136,118 @@ def _compiled_kernel(rhs: Callable, jac: Callable) -> Callable:
     return _COMPILED[key]
 
 
-def _check_positive(name: str, value: float) -> float:
+def check_time(name: str, value: float | None, *, positive: bool = True) -> float | None:
+    """``value`` as a float of seconds, or a ParameterError naming it."""
+    if value is None:
+        return None
     value = float(value)
-    if not math.isfinite(value) or value <= 0:
-        raise ParameterError(f"{name} = {value} must be a positive number of seconds")
+    if not math.isfinite(value) or value < 0 or (positive and value == 0):
+        kind = "positive" if positive else "non-negative"
+        raise ParameterError(f"{name} = {value} must be a {kind} number of seconds")
     return value
 
 
+def converged(rates: np.ndarray, errors: np.ndarray) -> bool:
+    """Whether every finite exponent's standard error meets the convergence target."""
+    finite = np.isfinite(rates)
+    if not finite.any():
+        return True
+    target = CONVERGENCE_FRACTION * max(abs(float(rates[finite].max())), LAMBDA_FLOOR)
+    return bool(np.all(errors[finite] <= target))
+
+
+def _history(rows: np.ndarray, k: int) -> np.ndarray:
+    pick = np.unique(np.linspace(0, len(rows) - 1, min(N_HISTORY, len(rows))).astype(int))
+    t = rows[pick, 0] - rows[0, 0] + (rows[1, 0] - rows[0, 0] if len(rows) > 1 else 0.0)
+    return np.column_stack([t, rows[pick, 1:k + 1] / np.maximum(t, 1e-300)[:, None]])
+
+
+def run_spectrum(kernel: Callable, x0: np.ndarray, p, *, k: int, qr_dt: float,
+                 duration: float | None, transient: float, t0: float = 0.0,
+                 rtol: float = RTOL, atol: float = ATOL, budget: float = WALL_BUDGET
+                 ) -> tuple[np.ndarray, np.ndarray, float, float, str, np.ndarray,
+                            np.ndarray, float]:
+    """The measurement loop: transient, then QR rows until converged, budget or duration.
+
+    Returns
+    -------
+    rates, errors : arrays (k,)
+        Unsorted exponents and standard errors (1/s).
+    trace_mean : float
+    measured : float
+        Measured time (s).
+    stopped_by : str
+    history : array
+    x : array
+        Final state.
+    compute : float
+        Wall time spent (s).
+    """
+    start = time.perf_counter()
+    d = x0.size
+    x, t, h = x0.copy(), float(t0), qr_dt / 10
+    if transient > 0:
+        n = max(round(transient / qr_dt), 1)
+        x, _, t, h, _, steps = kernel(x, np.eye(d)[:, :k].copy(), p, t, h, rtol, atol,
+                                      transient / n, n, MAX_STEPS_PER_ROW * n)
+        if steps < 0:
+            raise ParameterError("lyapunov: the trajectory diverged during the transient")
+    Q = np.eye(d)[:, :k].copy()
+    chunks, offset = [], np.zeros(k + 1)
+    total = 0 if duration is None else max(round(duration / qr_dt), 1)
+    chunk = MIN_ROWS if duration is None else total
+    stopped_by = "duration"
+    while True:
+        x, Q, t, h, rows, steps = kernel(x, Q, p, t, h, rtol, atol, qr_dt, chunk,
+                                         MAX_STEPS_PER_ROW * chunk)
+        rows = rows.copy()
+        rows[:, 1:] += offset
+        chunks.append(rows)
+        if steps < 0:
+            raise ParameterError(f"lyapunov: the trajectory became non-finite (or took too "
+                                 f"many steps) at t = {t:.6g} s")
+        offset = rows[-1, 1:].copy()
+        all_rows = np.concatenate(chunks)
+        rates, errors = fit_growth(all_rows[:, 0], all_rows[:, 1:k + 1])
+        if duration is not None:
+            break
+        if converged(rates, errors) and len(all_rows) >= MIN_ROWS:
+            stopped_by = "converged"
+            break
+        if time.perf_counter() - start > budget:
+            stopped_by = "budget"
+            break
+        chunk = len(all_rows)  # double the record
+    grid = np.concatenate([[all_rows[0, 0] - qr_dt], all_rows[:, 0]])
+    trace = np.concatenate([[0.0], all_rows[:, k + 1]])
+    trace_mean = float(fit_growth(grid, trace[:, None])[0][0])
+    return (rates, errors, trace_mean, float(all_rows[-1, 0] - grid[0]), stopped_by,
+            _history(all_rows, k), x, time.perf_counter() - start)
+
+
+def default_qr_interval(J0: np.ndarray) -> float:
+    """QR interval (s): QR_SPACING over the spectral radius of ``J0`` (1 if it is 0)."""
+    radius = float(np.max(np.abs(np.linalg.eigvals(J0)))) if J0.size else 0.0
+    return QR_SPACING / radius if radius > 0 else 1.0
+
+
+def spectrum_from(result: tuple, *, transient: float, qr_dt: float, backend: str,
+                  notes: list[str]) -> LyapunovSpectrum:
+    """A sorted :class:`LyapunovSpectrum` from :func:`run_spectrum`'s result."""
+    rates, errors, trace_mean, measured, stopped_by, history, x, compute = result
+    order = np.argsort(-rates, kind="stable")
+    return LyapunovSpectrum(rates[order], errors[order], trace_mean, measured, transient,
+                            qr_dt, stopped_by, history, np.asarray(x), backend, notes,
+                            compute)
+
+
 def lyapunov_spectrum(rhs: Callable, jac: Callable, x0: Sequence[float], *,
-                      params: Sequence[float] = (), duration: float, dt: float,
-                      transient: float = 0.0, n_exponents: int | None = None,
-                      renorm_every: int = 10, t0: float = 0.0, jit: bool = True,
-                      n_history: int = 200) -> LyapunovSpectrum:
-    """Lyapunov spectrum of ``x' = rhs(t, x, p)`` by Benettin / QR.
+                      params: Sequence[float] = (), duration: float | None = None,
+                      dt: float | None = None, transient: float = 0.0,
+                      n_exponents: int | None = None, t0: float = 0.0, jit: bool = True,
+                      rtol: float = RTOL, atol: float = ATOL,
+                      budget: float = WALL_BUDGET) -> LyapunovSpectrum:
+    """Lyapunov spectrum of ``x' = rhs(t, x, p)`` (adaptive tangent integration + QR).
 
     Parameters
     ----------
@@ -134,23 +259,25 @@ def lyapunov_spectrum(rhs: Callable, jac: Callable, x0: Sequence[float], *,
         Initial state.
     params : sequence of float
         Parameters passed as ``p``.
-    duration : float
-        Measured interval (s) after the transient.
-    dt : float
-        RK4 step (s); choose it well below the fastest time scale.
+    duration : float, optional
+        Measured interval (s) after the transient; default: until converged (every
+        standard error <= 0.05 max(|lambda_1|, 0.1 1/s)) or ``budget`` s of compute.
+    dt : float, optional
+        QR re-orthonormalisation interval (s); default 10 / spectral radius of the
+        Jacobian at ``x0``. The integration step is adaptive.
     transient : float
         Interval integrated first and discarded (s).
     n_exponents : int, optional
         How many exponents (default: all d); 1 gives the maximal exponent alone.
-    renorm_every : int
-        RK4 steps between QR re-orthonormalisations.
     t0 : float
         Start time (s).
     jit : bool
         Try to numba-compile ``rhs`` and ``jac`` (fall back to Python if they do not
         compile).
-    n_history : int
-        Running estimates kept for the convergence history.
+    rtol, atol : float
+        Tolerances of the state (the tangent vectors are held to ``rtol``).
+    budget : float
+        Wall-time budget (s) of a run until converged.
 
     Returns
     -------
@@ -159,8 +286,7 @@ def lyapunov_spectrum(rhs: Callable, jac: Callable, x0: Sequence[float], *,
     Raises
     ------
     ParameterError
-        Bad options, a Jacobian of the wrong shape, or a trajectory that diverges
-        during the transient.
+        Bad options, a Jacobian of the wrong shape, or a trajectory that diverges.
     """
     x = np.asarray(x0, dtype=np.float64).ravel().copy()
     p = np.asarray(params, dtype=np.float64).ravel().copy()
@@ -170,45 +296,25 @@ def lyapunov_spectrum(rhs: Callable, jac: Callable, x0: Sequence[float], *,
     k = d if n_exponents is None else int(n_exponents)
     if not 1 <= k <= d:
         raise ParameterError(f"lyapunov: n_exponents = {n_exponents} must be in 1..{d}")
-    if int(renorm_every) < 1:
-        raise ParameterError(f"lyapunov: renorm_every = {renorm_every} must be >= 1")
-    dt = _check_positive("dt", dt)
-    duration = _check_positive("duration", duration)
-    transient = float(transient)
-    if not math.isfinite(transient) or transient < 0:
-        raise ParameterError(f"transient = {transient} must be >= 0 s")
+    duration = check_time("duration", duration)
+    transient = check_time("transient", transient, positive=False) or 0.0
     J0 = np.asarray(jac(t0, x, p))
     f0 = np.asarray(rhs(t0, x, p))
     if J0.shape != (d, d) or f0.shape != (d,):
         raise ParameterError(f"lyapunov: rhs must return shape ({d},) and jac ({d}, {d}), "
                              f"got {f0.shape} and {J0.shape}")
-    n_steps = max(round(duration / dt), 1)
-    n_transient = round(transient / dt)
-    args = (x, p, float(t0), dt, n_transient, n_steps, int(renorm_every), k, int(n_history))
-    backend = "python"
+    qr_dt = check_time("dt", dt) or default_qr_interval(J0)
+    options = dict(k=k, qr_dt=qr_dt, duration=duration, transient=transient, t0=t0,
+                   rtol=rtol, atol=atol, budget=budget)
+    result, backend = None, "python"
     if jit:
         try:
-            result = _compiled_kernel(rhs, jac)(*args)
+            result = run_spectrum(_compiled_kernel(rhs, jac), x, p, **options)
             backend = "numba"
         except (numba.core.errors.NumbaError, TypeError, ValueError):
             result = None
-    if backend == "python":
-        result = bind(rhs, jac, jit=False)(*args)
-    sums, trace_integral, x_end, done, history = result
-    if done < 0:
-        raise ParameterError(f"lyapunov: the trajectory diverged during the transient "
-                             f"(state {x_end})")
-    notes = []
-    if done < n_steps:
-        warnings.warn(f"lyapunov: the trajectory became non-finite after {done * dt:.6g} s; "
-                      "exponents are estimated over the finite part", RecoveryWarning,
-                      stacklevel=2)
-        notes.append(f"stopped after {done * dt:.6g} s: state became non-finite")
-    if done == 0:
-        raise ParameterError("lyapunov: no finite step after the transient")
-    measured = done * dt
-    exponents = np.sort(sums / measured)[::-1]
-    return LyapunovSpectrum(exponents=exponents, jacobian_trace_mean=trace_integral / measured,
-                            duration=measured, transient=n_transient * dt, dt=dt,
-                            renorm_every=int(renorm_every), history=np.asarray(history),
-                            final_state=np.asarray(x_end), backend=backend, notes=notes)
+    if result is None:
+        result = run_spectrum(bind(rhs, jac, jit=False), x, p, **options)
+    return spectrum_from(result, transient=transient, qr_dt=qr_dt, backend=backend,
+                         notes=[f"adaptive Dormand-Prince 5(4) on state and tangent vectors "
+                                f"(rtol {rtol:g}), QR every {qr_dt:.4g} s"])

@@ -2,10 +2,9 @@
 
 The state is ``z = [q, q']`` (2n); the right-hand side and the Jacobian are the engine's
 numba functions (:func:`groanlab.engine.arrays.rhs`, :func:`~groanlab.engine.arrays.jacobian`),
-run through the same Benettin kernel as user ODEs. The RK4 step is chosen from the
-stiffest linearisation the trajectory meets: the Jacobian's spectral radius at steady
-sliding and with the contacts at ``v_rel = 0`` (where a smooth law is steepest), times
-``1 / STEP_FRACTION``.
+run through the same adaptive tangent kernel and measurement loop as user ODEs
+(:func:`groanlab.dynamics.lyapunov.run_spectrum`). The transient is settled by the
+engine (:mod:`groanlab.dynamics.settle`) before the tangent vectors start.
 
 For a model with a rigid-body mode (``wei-4dof``) one exponent is exactly 0 whatever
 the motion (shifting all driveline angles changes nothing), beside the 0 of the flow
@@ -17,22 +16,30 @@ Switch laws (Coulomb, Stribeck with exact stick) are handled by
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 
-from groanlab.dynamics.benettin import bind
-from groanlab.dynamics.lyapunov import LyapunovSpectrum
+from groanlab.dynamics.lyapunov import (
+    ATOL,
+    QR_SPACING,
+    RTOL,
+    WALL_BUDGET,
+    LyapunovSpectrum,
+    check_time,
+    run_spectrum,
+    spectrum_from,
+)
+from groanlab.dynamics.runs import default_section
+from groanlab.dynamics.settle import settle
+from groanlab.dynamics.tangent import bind
 from groanlab.engine.arrays import jacobian, model_arrays, rhs
 from groanlab.engine.simulate import initial_state
 from groanlab.errors import ParameterError
 from groanlab.models.friction import LAWS
 from groanlab.models.lumped import Model
 
-#: RK4 step = STEP_FRACTION / (largest |eigenvalue| of the Jacobian met); RK4 is stable
-#: for real eigenvalues down to -2.78 / dt.
-STEP_FRACTION = 1.0
+#: Window of the settle test before a spectrum (s).
+SETTLE_WINDOW = 1.0
 
 
 @numba.njit(cache=True)
@@ -51,12 +58,12 @@ def model_jacobian(t, z, A):
     return out
 
 
-#: Benettin's kernel on the models' vector field, compiled once and cached on disk.
-model_benettin = bind(model_rhs, model_jacobian, jit=True, cache=True, name="model_benettin")
+#: The tangent kernel on the models' vector field, compiled once and cached on disk.
+model_tangent = bind(model_rhs, model_jacobian, jit=True, cache=True, name="model_tangent")
 
 
-def stable_step(model: Model, arrays=None) -> float:
-    """RK4 step (s) resolving the stiffest linearisation of a smooth-law model."""
+def sliding_radius(model: Model, arrays=None) -> float:
+    """Largest |eigenvalue| (1/s) of the Jacobian at steady sliding and at v_rel = 0."""
     A = arrays if arrays is not None else model_arrays(model)
     n = model.n_dof
     radius = 0.0
@@ -67,28 +74,44 @@ def stable_step(model: Model, arrays=None) -> float:
             z[n:] = np.linalg.lstsq(W, -A.vd, rcond=None)[0]
         J = model_jacobian(0.0, z, A)
         radius = max(radius, float(np.max(np.abs(np.linalg.eigvals(J)))))
-    return STEP_FRACTION / radius if radius > 0 else 1e-3
+    return radius
 
 
-def model_lyapunov(model: Model, *, duration: float, transient: float = 0.0,
-                   dt: float | None = None, x0=None, n_exponents: int | None = None,
-                   renorm_every: int = 20, n_history: int = 200) -> LyapunovSpectrum:
+def settled_state(model: Model, x0=None, *, rtol: float = RTOL) -> tuple[np.ndarray, float,
+                                                                         list[str]]:
+    """The state after a settled transient (:func:`groanlab.dynamics.settle.settle`)."""
+    run = settle(model, duration=SETTLE_WINDOW, section=default_section(), x0=x0,
+                 rtol=rtol, atol=ATOL)
+    notes = [f"transient settled after {run.transient + SETTLE_WINDOW:.4g} s"] if run.settled \
+        else [f"transient not settled after {run.transient + SETTLE_WINDOW:.4g} s"]
+    return run.window.final_state, run.transient + SETTLE_WINDOW, notes
+
+
+def model_lyapunov(model: Model, *, duration: float | None = None,
+                   transient: float | None = None, dt: float | None = None, x0=None,
+                   n_exponents: int | None = None, rtol: float = RTOL,
+                   budget: float = WALL_BUDGET) -> LyapunovSpectrum:
     """Lyapunov spectrum (1/s, largest first) of a smooth-law model's trajectory.
 
     Parameters
     ----------
     model : Model
         Every contact with a smooth law (``tanh-exp`` or ``linear``).
-    duration, transient : float
-        Measured and discarded time (s).
+    duration : float, optional
+        Measured time (s); default: until converged or ``budget`` s of compute
+        (:func:`groanlab.dynamics.lyapunov.run_spectrum`).
+    transient : float, optional
+        Discarded time (s); default: settled (successive windows of rel_vel maxima
+        agree, :mod:`groanlab.dynamics.settle`), integrated by the engine.
     dt : float, optional
-        RK4 step (s); default :func:`stable_step`.
+        QR interval (s); default 10 / the largest |eigenvalue| of the Jacobian at steady
+        sliding and at v_rel = 0.
     x0 : array (2n,), optional
         Initial state (default: at rest, as :func:`groanlab.simulate`).
     n_exponents : int, optional
         Number of exponents (default 2n; 1 = the maximal exponent alone).
-    renorm_every : int
-        Steps between QR re-orthonormalisations.
+    rtol : float
+        Relative tolerance of the state and tangent vectors.
 
     Returns
     -------
@@ -102,27 +125,25 @@ def model_lyapunov(model: Model, *, duration: float, transient: float = 0.0,
                                  f"{contact.law!r} has exact stick; use "
                                  "groanlab.dynamics.switch_lyapunov.switch_lyapunov")
     A = model_arrays(model)
+    duration = check_time("duration", duration)
+    transient = check_time("transient", transient, positive=False)
     z0 = initial_state(model, x0)
-    step = float(dt) if dt is not None else stable_step(model, A)
-    if not (math.isfinite(step) and step > 0):
-        raise ParameterError(f"dt = {dt} must be > 0 s")
-    if not (math.isfinite(duration) and duration > 0):
-        raise ParameterError(f"duration = {duration} must be > 0 s")
-    if not (math.isfinite(transient) and transient >= 0):
-        raise ParameterError(f"transient = {transient} must be >= 0 s")
     d = z0.size
     k = d if n_exponents is None else int(n_exponents)
     if not 1 <= k <= d:
         raise ParameterError(f"n_exponents = {n_exponents} must be in 1..{d}")
-    n_steps = max(round(duration / step), 1)
-    n_transient = round(transient / step)
-    sums, trace_integral, z_end, done, history = model_benettin(
-        z0, A, 0.0, step, n_transient, n_steps, int(renorm_every), k, int(n_history))
-    if done <= 0:
-        raise ParameterError(f"model {model.name!r}: the trajectory diverged (dt = {step:.3g} s "
-                             "too large?)")
-    measured = done * step
-    notes = [f"RK4 step {step:.4g} s", "smooth friction law: no stick constraint"]
-    return LyapunovSpectrum(np.sort(sums / measured)[::-1], trace_integral / measured,
-                            measured, n_transient * step, step, int(renorm_every),
-                            np.asarray(history), np.asarray(z_end), "numba", notes)
+    notes = []
+    if transient is None:
+        z0, transient, notes = settled_state(model, z0, rtol=rtol)
+        measure_transient = 0.0
+    else:
+        measure_transient = transient
+    radius = sliding_radius(model, A)
+    qr_dt = check_time("dt", dt) or (QR_SPACING / radius if radius > 0 else 1e-3)
+    result = run_spectrum(model_tangent, z0, A, k=k, qr_dt=qr_dt, duration=duration,
+                          transient=measure_transient, rtol=rtol, atol=ATOL, budget=budget)
+    notes = [*notes, f"adaptive Dormand-Prince 5(4) on state and tangent vectors (rtol "
+                     f"{rtol:g}), QR every {qr_dt:.4g} s",
+             "smooth friction law: no stick constraint"]
+    return spectrum_from(result, transient=transient, qr_dt=qr_dt, backend="numba",
+                         notes=notes)

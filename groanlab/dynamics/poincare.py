@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.signal
 
 from groanlab.errors import ParameterError
 
@@ -198,7 +199,8 @@ def _hermite_root(g, dg, t, i, theta):
     return theta
 
 
-def local_maxima(t, x, *, level: float = -np.inf) -> tuple[np.ndarray, np.ndarray]:
+def local_maxima(t, x, *, level: float = -np.inf,
+                 prominence: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Local maxima of a sampled channel above ``level``, refined by a parabola.
 
     Parameters
@@ -209,6 +211,11 @@ def local_maxima(t, x, *, level: float = -np.inf) -> tuple[np.ndarray, np.ndarra
         The channel.
     level : float
         Only maxima with a value above it.
+    prominence : float
+        Only maxima that rise at least this much above the lower of the two minima
+        that separate them from higher samples (:func:`scipy.signal.find_peaks`;
+        units of ``x``): round-off ripples on a flat stretch (a stuck contact) are not
+        maxima.
 
     Returns
     -------
@@ -221,6 +228,8 @@ def local_maxima(t, x, *, level: float = -np.inf) -> tuple[np.ndarray, np.ndarra
     if x.size < 3:
         return np.zeros(0), np.zeros(0)
     i = np.nonzero((x[1:-1] > x[:-2]) & (x[1:-1] >= x[2:]))[0] + 1
+    if prominence > 0 and i.size:
+        i = scipy.signal.find_peaks(x, prominence=prominence)[0]
     a, b, c = x[i - 1], x[i], x[i + 1]
     denom = a - 2 * b + c
     shift = np.where(denom != 0, 0.5 * (a - c) / np.where(denom != 0, denom, 1), 0.0)

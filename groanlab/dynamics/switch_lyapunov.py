@@ -31,6 +31,7 @@ import math
 
 import numpy as np
 
+from groanlab.dynamics.growth import fit_growth
 from groanlab.dynamics.lyapunov import LyapunovSpectrum
 from groanlab.engine.arrays import model_arrays
 from groanlab.engine.simulate import initial_state
@@ -213,7 +214,7 @@ def switch_lyapunov(model: Model, *, duration: float, transient: float = 0.0,
     sums, collapsed = np.zeros(d), np.zeros(d, dtype=bool)
     trace_integral, onsets = 0.0, 0
     n_steps = max(round(duration / dt), 1)
-    history = []
+    history, rows = [], []
     for step in range(1, n_steps + 1):
         z, Q, mode, tr, events = _step(sys_, z, Q, mode, dt)
         trace_integral += tr
@@ -224,14 +225,18 @@ def switch_lyapunov(model: Model, *, duration: float, transient: float = 0.0,
             lost = diag <= COLLAPSE_RATIO * max(diag.max(), 1e-300)
             collapsed |= lost
             sums[~lost] += np.log(diag[~lost])
+            rows.append([step * dt, *sums])
             if step % max(n_steps // 200, 1) == 0:
                 history.append([step * dt, *np.where(collapsed, -np.inf, sums / (step * dt))])
     measured = n_steps * dt
-    exponents = np.where(collapsed, -np.inf, sums / measured)
+    grid = np.array(rows).reshape(-1, d + 1)
+    rates, errors = fit_growth(grid[:, 0], grid[:, 1:])
+    exponents = np.where(collapsed, -np.inf, rates)
+    errors = np.where(collapsed, 0.0, errors)
+    order = np.argsort(-exponents, kind="stable")
     notes = [f"RK4 step {dt:.4g} s with located mode changes and saltation matrices",
              f"{onsets} stick onsets; {int(collapsed.sum())} collapsed direction(s) "
              "(exponent -inf: the stuck system has one DOF fewer)"]
-    result = LyapunovSpectrum(np.sort(exponents)[::-1], trace_integral / measured, measured,
-                              round(transient / dt) * dt, dt, renorm_every,
-                              np.array(history).reshape(-1, d + 1), z, "python", notes)
-    return result
+    return LyapunovSpectrum(exponents[order], errors[order], trace_integral / measured,
+                            measured, round(transient / dt) * dt, dt, "duration",
+                            np.array(history).reshape(-1, d + 1), z, "python", notes)

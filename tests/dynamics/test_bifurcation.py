@@ -7,6 +7,7 @@ import pytest
 
 from groanlab.dynamics.bifurcation import RunSettings, bifurcation
 from groanlab.dynamics.sections import Section, section_run
+from groanlab.dynamics.settle import MAX_TRANSIENT, linear_settle_time
 from groanlab.errors import ParameterError
 from groanlab.models import preset
 
@@ -39,14 +40,60 @@ def test_maxima_section_of_the_coulomb_oscillator_and_bad_sections():
         section_run(model, duration=1.0, section=Section(normal=(0.0, 0.0)))
 
 
-def test_wei_period_one_at_low_and_period_two_at_980_newton():
-    model = preset("wei-4dof")
-    settings = RunSettings(duration=0.3, transient=0.9, section=Section("maxima"))
-    result = bifurcation(model, "F_N", [600.0, 980.0], settings=settings, workers=2)
+@pytest.mark.parametrize("mode", ["restart", "continuation"])
+def test_wei_defaults_give_period_one_at_600_and_period_two_at_980_newton(mode):
+    result = bifurcation(preset("wei-4dof"), "F_N", [600.0, 980.0], mode=mode, workers=2,
+                         progress=None)
     assert [p["period"] for p in result["points"]] == [1, 2]
-    assert result["param"] == "F_N" and result["channel"] == "rel_vel"
-    low, high = result["points"][1]["section"][-2:]
-    assert abs(low - high) > 0.01  # slip peak and stick hump alternate
+    assert [p["status"] for p in result["points"]] == ["periodic", "periodic"]
+    assert result["channel"] == "rel_vel"
+    assert result["settings"]["section"]["kind"] == "maxima"
+    assert result["settings"]["transient"] == "settled"
+    low, high = sorted(result["points"][1]["section"][-2:])
+    assert high - low > 0.01  # slip peak and stick hump alternate
+    # the settled transient is at least the decay time of the slowest linear mode
+    assert all(p["transient"] >= linear_settle_time(preset("wei-4dof"))[0]
+               for p in result["points"])
+
+
+def test_linear_settle_time_is_the_slowest_decay_to_one_thousandth():
+    # steady sliding of the linear-law 1-DOF: Re lambda = -(c - alpha F) / (2 m)
+    model = preset("minimal-1dof", friction="linear", m=1, k=1e4, c=10, F=10, V=0.1,
+                   alpha=0.05)
+    seconds, notes = linear_settle_time(model)
+    assert seconds == pytest.approx(np.log(1e3) / 4.75, rel=1e-9) and notes == []
+    slow = model.with_params(c=1.0)  # Re lambda = -0.25: 27.6 s, capped
+    seconds, notes = linear_settle_time(slow)
+    assert seconds == MAX_TRANSIENT and "capped" in notes[0]
+    # wei-4dof: the rigid-body root is ignored, the driveline's -4.729 1/s sets the time
+    seconds, _ = linear_settle_time(preset("wei-4dof", F_N=600.0))
+    assert seconds == pytest.approx(np.log(1e3) / 4.729, rel=1e-3)
+
+
+def test_a_decaying_oscillation_is_still_settling_not_aperiodic():
+    model = preset("minimal-1dof", friction="linear", m=1, k=1e4, c=1, F=10, V=0.1,
+                   alpha=0.05)
+    settings = RunSettings(duration=0.5, max_transient=3.0)
+    (point,) = bifurcation(model, "F", [10.0], settings=settings, workers=1,
+                           progress=None)["points"]
+    assert point["status"] == "still settling" and point["settling"]
+    assert point["period"] is None and point["aperiodic"] is False
+    assert any("still settling" in note for note in point["notes"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("force, period", [(600.0, 1), (980.0, 2)])
+def test_wei_section_agrees_with_an_independent_lsoda_run(force, period):
+    from wei_reference import rel_vel_maxima, smallest_period
+
+    model = preset("wei-4dof", F_N=force)
+    (point,) = bifurcation(model, "F_N", [force], workers=1, progress=None)["points"]
+    p = {**model.params, **dict(model.contacts[0].coefficients)}
+    start = point["transient"]
+    maxima = rel_vel_maxima(p, duration=start + 1.0, keep_after=start)
+    assert point["period"] == smallest_period(maxima, point["tolerance"]) == period
+    ours = np.sort(np.asarray(point["section"])[-period:])
+    np.testing.assert_allclose(ours, np.sort(maxima[-period:]), atol=1e-5)
 
 
 def test_sweep_through_a_dask_cluster_equals_the_local_pool_and_continuation():

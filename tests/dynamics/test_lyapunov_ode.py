@@ -39,20 +39,53 @@ def test_lorenz_short_run_is_close_and_its_sum_equals_the_trace():
     assert s.sum == pytest.approx(s.jacobian_trace_mean, rel=1e-4)
     assert list(s.exponents) == sorted(s.exponents, reverse=True)
     assert s.history.shape[1] == 4 and s.history[-1, 0] == pytest.approx(300.0)
+    assert s.stopped_by == "duration" and s.uncertainties.shape == (3,)
 
 
 @pytest.mark.slow
-def test_lorenz_long_run_within_0_01_of_the_reference():
+def test_lorenz_with_defaults_converges_to_the_reference():
     s = lyapunov_spectrum(lorenz_rhs, lorenz_jac, [1.0, 1.0, 1.0], params=LORENZ,
-                          duration=10_000.0, transient=50.0, dt=0.01)
-    np.testing.assert_allclose(s.exponents, LORENZ_REFERENCE, atol=0.01)
+                          transient=20.0)
+    assert s.stopped_by == "converged"
+    assert s.exponents[0] == pytest.approx(0.906, rel=0.02)
+    assert abs(s.exponents[1]) <= 0.01
+    assert s.exponents[2] == pytest.approx(-14.572, rel=0.02)
+    assert np.all(s.uncertainties <= 0.05 * s.exponents[0])
+
+
+def rossler_rhs(t, x, p):
+    return np.array([-x[1] - x[2], x[0] + p[0] * x[1], p[1] + x[2] * (x[0] - p[2])])
+
+
+def rossler_jac(t, x, p):
+    return np.array([[0.0, -1.0, -1.0], [1.0, p[0], 0.0], [x[2], 0.0, x[0] - p[2]]])
+
+
+@pytest.mark.slow
+def test_rossler_with_defaults_converges_to_the_reference():
+    # reference (Sprott): 0.0714, 0, -5.3943
+    s = lyapunov_spectrum(rossler_rhs, rossler_jac, [1.0, 1.0, 0.0], params=[0.2, 0.2, 5.7],
+                          transient=100.0)
+    assert s.stopped_by == "converged"
+    assert s.exponents[0] == pytest.approx(0.0714, rel=0.05)
+    assert abs(s.exponents[1]) <= 0.005
+    assert s.exponents[2] == pytest.approx(-5.3943, rel=0.02)
+
+
+def test_the_fitted_slope_beats_the_ratio_on_a_rotating_non_normal_pair():
+    # x'' + 0.5 x' + 1e4 x = 0: both exponents are exactly -0.25 1/s; log stretches
+    # oscillate by ~log(100) about the line, which a ratio S(T)/T would carry as 4.6/T
+    A = np.array([[0.0, 1.0], [-1e4, -0.5]])
+    s = lyapunov_spectrum(lambda t, x, p: A @ x, lambda t, x, p: A.copy(), [1e-3, 0.0],
+                          duration=20.0, jit=False)
+    np.testing.assert_allclose(s.exponents, [-0.25, -0.25], rtol=0.01)
 
 
 def test_linear_system_gives_the_real_parts_of_its_eigenvalues():
     rng = np.random.default_rng(3)
     A = rng.normal(size=(4, 4)) - 1.5 * np.eye(4)
     s = lyapunov_spectrum(linear_rhs, linear_jac, rng.normal(size=4), params=A.ravel(),
-                          duration=60.0, dt=0.002, renorm_every=5)
+                          duration=60.0, dt=0.01)
     expected = np.sort(np.linalg.eigvals(A).real)[::-1]
     np.testing.assert_allclose(s.exponents, expected, atol=0.05)
     assert s.sum == pytest.approx(np.trace(A), rel=1e-6)
@@ -83,7 +116,7 @@ def test_a_python_only_rhs_falls_back_to_python():
 
 @pytest.mark.parametrize("kwargs, match", [
     ({"n_exponents": 4}, "n_exponents"), ({"dt": 0.0}, "dt"), ({"duration": -1.0}, "duration"),
-    ({"transient": -1.0}, "transient"), ({"renorm_every": 0}, "renorm_every"),
+    ({"transient": -1.0}, "transient"),
 ])
 def test_bad_options_raise(kwargs, match):
     options = dict(params=LORENZ, duration=1.0, dt=0.01) | kwargs

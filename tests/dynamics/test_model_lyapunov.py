@@ -16,10 +16,10 @@ def test_stable_sliding_gives_the_real_parts_of_the_sliding_eigenvalues():
     model = preset("minimal-1dof", friction="linear", alpha=0.1, c=5.0, V=0.01, v_eps=1e-3)
     linear = stability(model)
     assert linear.stable
-    s = model_lyapunov(model, duration=300.0, transient=2.0, x0=np.concatenate([linear.q0, [0]]))
+    s = model_lyapunov(model, duration=60.0, transient=2.0, x0=np.concatenate([linear.q0, [0]]))
     expected = np.sort(linear.sliding.eigenvalues.real)[::-1]  # a complex pair: Re twice
-    # a rotating pair converges like log(eccentricity) / T: here about 4 / 300 s
-    np.testing.assert_allclose(s.exponents, expected, atol=0.02)
+    # the fitted slope of a rotating pair's log stretch converges like 1 / T^2
+    np.testing.assert_allclose(s.exponents, expected, rtol=0.01)
     assert s.sum == pytest.approx(2 * expected[0], rel=1e-6)
     assert s.sum == pytest.approx(s.jacobian_trace_mean, rel=1e-6)
 
@@ -28,11 +28,24 @@ def test_wei_spectrum_sum_equals_the_mean_jacobian_trace_and_has_the_rigid_zero(
     model = preset("wei-4dof", F_N=980.0)
     s = model_lyapunov(model, duration=0.5, transient=0.5)
     assert len(s.exponents) == 8 and np.all(np.isfinite(s.exponents))
-    assert s.sum == pytest.approx(s.jacobian_trace_mean, rel=1e-4)  # RK4 error, dt = 1e-5 s
+    assert s.sum == pytest.approx(s.jacobian_trace_mean, rel=1e-6)
     p = model.params
     damping_trace = ((p["d1"] + p["c1"]) / p["J1"] + (p["c1"] + p["c2"]) / p["J2"]
                      + p["c2"] / p["J3"] + p["c3"] / p["J4"])
     assert s.jacobian_trace_mean < -damping_trace * 0.99  # friction adds damping on average
+
+
+@pytest.mark.parametrize("alpha, expected, tolerance", [
+    (0.05, -0.25, 0.0025), (0.09, -0.05, 0.0005), (0.11, 0.0, 0.02)])
+def test_linear_law_1dof_with_defaults(alpha, expected, tolerance):
+    # steady sliding: Re lambda = -(c - alpha F) / (2 m); alpha = 0.11: a stick-slip cycle
+    model = preset("minimal-1dof", friction="linear", m=1, k=1e4, c=1, F=10, V=0.1,
+                   alpha=alpha)
+    s = model_lyapunov(model)
+    assert s.stopped_by == "converged"
+    assert s.exponents[0] == pytest.approx(expected, abs=tolerance)
+    if alpha < 0.1:
+        assert s.exponents[1] == pytest.approx(expected, abs=tolerance)
 
 
 def test_switch_laws_are_refused_and_bad_options_raise():
