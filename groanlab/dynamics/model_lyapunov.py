@@ -38,6 +38,8 @@ from groanlab.errors import ParameterError
 from groanlab.models.friction import LAWS
 from groanlab.models.lumped import Model
 
+#: Largest log shrink of a tangent vector between two QR decompositions.
+MAX_LOG_SHRINK = 500.0
 #: Window of the settle test before a spectrum (s).
 SETTLE_WINDOW = 1.0
 
@@ -62,19 +64,27 @@ def model_jacobian(t, z, A):
 model_tangent = bind(model_rhs, model_jacobian, jit=True, cache=True, name="model_tangent")
 
 
-def sliding_radius(model: Model, arrays=None) -> float:
-    """Largest |eigenvalue| (1/s) of the Jacobian at steady sliding and at v_rel = 0."""
+def qr_interval(model: Model, arrays=None) -> float:
+    """Default QR interval (s) of a smooth-law model.
+
+    ``QR_SPACING`` over the largest |eigenvalue| of the Jacobian at steady sliding, and
+    short enough that the stiffest contraction (the Jacobian at ``v_rel = 0``, where a
+    smooth law is steepest) shrinks a tangent vector by at most ``exp(-MAX_LOG_SHRINK)``
+    between two QR decompositions (no underflow in stick).
+    """
     A = arrays if arrays is not None else model_arrays(model)
     n = model.n_dof
-    radius = 0.0
     W = np.array([c.w for c in model.contacts])
+    radii = []
     for target in ("sliding", "stuck"):
         z = np.zeros(2 * n)
         if target == "stuck":  # q' with w . q' = -v_drive for every contact (least squares)
             z[n:] = np.linalg.lstsq(W, -A.vd, rcond=None)[0]
         J = model_jacobian(0.0, z, A)
-        radius = max(radius, float(np.max(np.abs(np.linalg.eigvals(J)))))
-    return radius
+        radii.append(float(np.max(np.abs(np.linalg.eigvals(J)))))
+    candidates = [QR_SPACING / radii[0] if radii[0] > 0 else 1e-3,
+                  MAX_LOG_SHRINK / radii[1] if radii[1] > 0 else np.inf]
+    return float(min(candidates))
 
 
 def settled_state(model: Model, x0=None, *, rtol: float = RTOL) -> tuple[np.ndarray, float,
@@ -104,8 +114,7 @@ def model_lyapunov(model: Model, *, duration: float | None = None,
         Discarded time (s); default: settled (successive windows of rel_vel maxima
         agree, :mod:`groanlab.dynamics.settle`), integrated by the engine.
     dt : float, optional
-        QR interval (s); default 10 / the largest |eigenvalue| of the Jacobian at steady
-        sliding and at v_rel = 0.
+        QR interval (s); default :func:`qr_interval`.
     x0 : array (2n,), optional
         Initial state (default: at rest, as :func:`groanlab.simulate`).
     n_exponents : int, optional
@@ -138,8 +147,7 @@ def model_lyapunov(model: Model, *, duration: float | None = None,
         measure_transient = 0.0
     else:
         measure_transient = transient
-    radius = sliding_radius(model, A)
-    qr_dt = check_time("dt", dt) or (QR_SPACING / radius if radius > 0 else 1e-3)
+    qr_dt = check_time("dt", dt) or qr_interval(model, A)
     result = run_spectrum(model_tangent, z0, A, k=k, qr_dt=qr_dt, duration=duration,
                           transient=measure_transient, rtol=rtol, atol=ATOL, budget=budget)
     notes = [*notes, f"adaptive Dormand-Prince 5(4) on state and tangent vectors (rtol "

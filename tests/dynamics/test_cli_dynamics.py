@@ -39,10 +39,25 @@ def test_bifurcation_json_shape(capsys):
     assert all(p["period"] == 1 and p["aperiodic"] is False for p in data["points"])
 
 
+def test_bifurcation_and_lyapunov_take_a_toml_model(capsys, tmp_path):
+    from groanlab.models import preset
+    from groanlab.models.toml import save_model
+
+    path = save_model(preset("minimal-1dof"), tmp_path / "belt.toml")
+    data = run_json(capsys, ["bifurcation", str(path), "--sweep", "F=9:11:2",
+                             "--transient", "6", "--duration", "4", "--workers", "1"])
+    assert [p["period"] for p in data["points"]] == [1, 1]
+    data = run_json(capsys, ["lyapunov", str(path), "--friction", "linear", "--set",
+                             "v_eps=1e-3", "V=0.01", "--duration", "2", "--transient", "1"])
+    assert len(data["exponents"]) == len(data["uncertainties"]) == 2
+
+
 def test_lyapunov_json_and_study_table(capsys):
     data = run_json(capsys, ["lyapunov", "minimal-1dof", "--friction", "linear", "--set",
                              "v_eps=1e-3", "V=0.01", "--duration", "2", "--transient", "1"])
-    assert len(data["exponents"]) == 2
+    assert len(data["exponents"]) == len(data["uncertainties"]) == 2
+    assert data["stopped_by"] == "duration"
+    assert data["verdict"] in ("chaotic", "regular", "undecided")
     assert data["sum"] == pytest.approx(data["jacobian_trace_mean"], rel=1e-4)
     assert main(["study", "minimal-1dof", "--sweep", "V=0.001:0.002:2", "--duration", "6",
                  "--transient", "3", "--workers", "1"]) == 0

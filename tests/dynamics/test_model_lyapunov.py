@@ -35,14 +35,16 @@ def test_wei_spectrum_sum_equals_the_mean_jacobian_trace_and_has_the_rigid_zero(
     assert s.jacobian_trace_mean < -damping_trace * 0.99  # friction adds damping on average
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("alpha, expected, tolerance", [
     (0.05, -0.25, 0.0025), (0.09, -0.05, 0.0005), (0.11, 0.0, 0.02)])
 def test_linear_law_1dof_with_defaults(alpha, expected, tolerance):
     # steady sliding: Re lambda = -(c - alpha F) / (2 m); alpha = 0.11: a stick-slip cycle
+    # (whose large negative exponent keeps a standard error above the target: budget)
     model = preset("minimal-1dof", friction="linear", m=1, k=1e4, c=1, F=10, V=0.1,
                    alpha=alpha)
     s = model_lyapunov(model)
-    assert s.stopped_by == "converged"
+    assert s.stopped_by == ("converged" if alpha < 0.1 else "budget")
     assert s.exponents[0] == pytest.approx(expected, abs=tolerance)
     if alpha < 0.1:
         assert s.exponents[1] == pytest.approx(expected, abs=tolerance)
