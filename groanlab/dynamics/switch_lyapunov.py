@@ -230,8 +230,8 @@ def switch_lyapunov(model: Model, *, duration: float, transient: float = 0.0,
                 history.append([step * dt, *np.where(collapsed, -np.inf, sums / (step * dt))])
     measured = n_steps * dt
     grid = np.array(rows).reshape(-1, d + 1)
-    rates, errors = fit_growth(grid[:, 0], grid[:, 1:])
-    exponents = np.where(collapsed, -np.inf, rates)
+    errors = fit_growth(grid[:, 0], grid[:, 1:])[1]  # batch-means errors of the rates
+    exponents = np.where(collapsed, -np.inf, sums / measured)
     errors = np.where(collapsed, 0.0, errors)
     order = np.argsort(-exponents, kind="stable")
     notes = [f"RK4 step {dt:.4g} s with located mode changes and saltation matrices",
