@@ -104,7 +104,7 @@ def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
     list of Path
         The files removed (those of live processes are kept).
     """
-    removed = []
+    removed: list[Path] = []
     try:
         names = os.listdir(folder)
     except OSError:
