@@ -128,6 +128,8 @@ def run(args: argparse.Namespace) -> int:
     from groanlab.io import read
     from groanlab.viz import rerun_log
 
+    target = _target(args)
+    serve = _serve_options(args) if target != "rrd" else {}  # bad flags before any work
     rec = read(args.recording, format=args.format, strict=args.strict,
                t_from=args.t_from, t_to=args.t_to, fs=args.fs, time_column=args.time_column)
     from groanlab.viz.content import DEFAULT_HIGHPASS_HZ
@@ -138,13 +140,12 @@ def run(args: argparse.Namespace) -> int:
     analyses = _analyses({"measured": rec, "simulated": simulated}, args, highpass_hz)
     options = {"measured": rec, "simulated": simulated, "pad": args.pad, "disc": args.disc,
                "analyses": analyses, "highpass_hz": highpass_hz}
-    target = _target(args)
     served = None
     if target == "rrd":
         counts = rerun_log.write_rrd(args.rrd, **options)
     else:
         stream, served, counts = rerun_log.log_live(target, url=args.connect or None,
-                                                    **_serve_options(args), **options)
+                                                    **serve, **options)
     data = {"recording": args.recording, "target": target, "rrd": args.rrd,
             "analysed": sorted(analyses),
             "url": served.grpc_url if served else (args.connect or None),

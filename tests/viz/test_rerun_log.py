@@ -84,7 +84,7 @@ def test_static_content_psd_styling_and_text(written):
     assert bar["shape"] == [f.size]
     np.testing.assert_allclose(bar["buffer"], s)
     metrics = text_document(path, "validation/metrics")
-    assert "FAIL \\(1/2 metrics\\)" in metrics
+    assert "FAIL \\(1 passed / 1 failed / 0 undecided\\)" in metrics
     assert "| r200 | 0.9 | 0.5 | 0.05 | 1 | **FAIL** |" in metrics
     info = text_document(path, "measured/info")
     assert "\\<script\\>alert\\(1\\)\\</script\\>" in info
