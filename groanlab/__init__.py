@@ -49,6 +49,7 @@ _API: dict[str, str] = {
     "trajectory": "groanlab.engine.simulate",
     "Trajectory": "groanlab.engine.simulate",
     "Hyperplane": "groanlab.engine.ensemble",
+    "Ensemble": "groanlab.engine.ensemble",
     "simulate_ensemble": "groanlab.engine.ensemble",
     "analyze": "groanlab.analysis",
     "Analysis": "groanlab.analysis",

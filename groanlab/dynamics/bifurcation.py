@@ -26,6 +26,8 @@ from typing import Any, NamedTuple
 
 from groanlab.dynamics.convergence import check_period
 from groanlab.dynamics.runs import RunSettings, classify_run, integrate_run
+from groanlab.engine import kernel
+from groanlab.engine.arrays import model_arrays
 from groanlab.errors import ParameterError
 from groanlab.models.lumped import Model
 from groanlab.parallel import parallel_map
@@ -115,8 +117,9 @@ def bifurcation(model: Model, name: str, values: Sequence[float], *,
         raise ParameterError(f"mode must be 'restart' or 'continuation', got {mode!r}")
     values = [float(v) for v in values]
     jobs = sweep_jobs(model, name, values)
-    run_one = functools.partial(_one_value, settings=settings, x0=x0,
-                                check_convergence=check_convergence)
+    run_one = kernel.for_sweep(functools.partial(_one_value, settings=settings, x0=x0,
+                                                 check_convergence=check_convergence),
+                               model_arrays(model), len(jobs))
     if mode == "restart":
         points = parallel_map(run_one, jobs, scheduler=scheduler, workers=workers,
                               progress=progress)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from typing import Any
 
 import numba
@@ -37,9 +38,50 @@ from groanlab.engine.simulate import (
     resolve_method,
 )
 from groanlab.errors import ParameterError
+from groanlab.jsonable import to_jsonable
 from groanlab.models.lumped import Model
 
-__all__ = ["Hyperplane", "rel_vel_section", "simulate_ensemble"]
+__all__ = ["Ensemble", "Hyperplane", "rel_vel_section", "simulate_ensemble"]
+
+
+@dataclass(frozen=True)
+class Ensemble:
+    """Features and section points of the runs of :func:`simulate_ensemble`.
+
+    Attributes
+    ----------
+    param : str or None
+        The varied parameter (None: every run is the base model).
+    values : list
+        Its value per run (the parameter's unit, as the model takes it).
+    features : dict of str to ndarray (runs,)
+        The engine features per run (:func:`~groanlab.engine.simulate.features_from_vector`:
+        ``stick_slip_frequency_hz`` Hz, ``stick_fraction``, ``n_stick_phases``,
+        ``rel_vel_min``/``rel_vel_max`` m/s or rad/s), over the time after the transient.
+    sections : list of ndarray (k_i, 1 + 2n)
+        Section points per run after the transient: time (s), state ``[q, q']`` (SI);
+        at most ``max_points`` each.
+    n_crossings : ndarray (runs,) of int64
+        Section crossings per run after the transient (all of them, kept or not).
+    section : Hyperplane
+        The section.
+    """
+
+    param: str | None
+    values: list
+    features: dict[str, np.ndarray]
+    sections: list[np.ndarray]
+    n_crossings: np.ndarray
+    section: Hyperplane
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: ``param``, ``values``, ``features`` (name -> list over runs; NaN
+        null), ``sections`` (per run, rows ``[t, *state]``), ``n_crossings``,
+        ``section``."""
+        return {"param": self.param, "values": to_jsonable(self.values),
+                "features": to_jsonable(self.features),
+                "sections": to_jsonable(self.sections),
+                "n_crossings": self.n_crossings.tolist(), "section": self.section.to_dict()}
 
 
 def rel_vel_section(model: Model, *, contact: int = 0, direction: int = 1) -> Hyperplane:
@@ -81,6 +123,8 @@ def _run_all(arrays: Sequence[ModelArrays], y0: np.ndarray, *, t_end: float, met
     kernel compiled for this model shape.
     """
     specialised = len(arrays) >= SPECIALISE_FROM
+    if specialised:  # compiled (or loaded) once, before the threads start
+        kernel.prepare_specialised(arrays[0])
 
     def one(r: int) -> KernelResult:
         return kernel.run(arrays[r], y0[r], t_end=t_end, fs=1.0, method=method,
@@ -98,7 +142,7 @@ def simulate_ensemble(model: Model, *, param: str | None, values: Sequence[Any],
                       duration: float, transient: float = 0.0,
                       section: Hyperplane | Mapping[str, Any] | None = None, x0: Any = None,
                       max_points: int = 1000, rtol: float = RTOL,
-                      atol: float = ATOL, method: str = "auto") -> dict[str, Any]:
+                      atol: float = ATOL, method: str = "auto") -> Ensemble:
     """One run per value of ``param``, in parallel; features and section points per run.
 
     Parameters
@@ -126,10 +170,8 @@ def simulate_ensemble(model: Model, *, param: str | None, values: Sequence[Any],
 
     Returns
     -------
-    dict
-        ``param``, ``values``, ``features`` (name -> array over runs: stick-slip
-        frequency, stick fraction, number of stick phases, rel_vel extrema),
-        ``sections`` (list of (k_i, 1 + 2n) arrays: time, state), ``n_crossings``.
+    Ensemble
+        Features, section points and crossing counts per run.
     """
     check_run(duration=duration, transient=transient, rtol=rtol, atol=atol)
     models = [model if param is None else model.with_params(**{param: float(v)})
@@ -144,10 +186,7 @@ def simulate_ensemble(model: Model, *, param: str | None, values: Sequence[Any],
                     tolerances=Tolerances(float(rtol), float(atol)), outputs=outputs,
                     section=plane, names=[m.name for m in models])
     per_run = [features_from_vector(r.feat) for r in runs]
-    return {
-        "param": param,
-        "values": list(values),
-        "features": {k: np.array([p[k] for p in per_run]) for k in per_run[0]},
-        "sections": [r.sec for r in runs],
-        "n_crossings": np.array([int(r.feat[F_SECTIONS]) for r in runs], dtype=np.int64),
-    }
+    return Ensemble(param, list(values),
+                    {k: np.array([p[k] for p in per_run]) for k in per_run[0]},
+                    [r.sec for r in runs],
+                    np.array([int(r.feat[F_SECTIONS]) for r in runs], dtype=np.int64), plane)

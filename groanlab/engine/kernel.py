@@ -13,6 +13,8 @@ repays a compile per shape.
 from __future__ import annotations
 
 import math
+import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -152,6 +154,7 @@ def run(arrays: ModelArrays, y0: np.ndarray, *, t_end: float, fs: float, method:
     specialised : bool
         Run the kernel compiled for this model shape (:func:`sizes_of`; compiled once per
         shape and cached): for ensembles and sweeps, where its speed repays the compile.
+        Runs of a shape a sweep registered (:func:`for_sweep`) take it anyway.
 
     Returns
     -------
@@ -166,6 +169,7 @@ def run(arrays: ModelArrays, y0: np.ndarray, *, t_end: float, fs: float, method:
     """
     n2 = y0.size
     nc = arrays.W.shape[0]
+    specialised = specialised or (n2, nc) in _SPECIALISED_SHAPES
     ns, rows = int(outputs.samples), int(outputs.samples) if outputs.full else 0
     try:
         out_y, out_s = np.empty((ns, n2)), np.empty((ns, nc), dtype=np.int8)
@@ -192,6 +196,70 @@ def run(arrays: ModelArrays, y0: np.ndarray, *, t_end: float, fs: float, method:
     n_ev = min(int(feat[F_TRANSITIONS]), ev.shape[0])
     n_sec = min(int(feat[F_SECTIONS]), sec.shape[0])
     return KernelResult(out_y, out_a, out_r, out_s, ev[:n_ev], sec[:n_sec], feat, method, y0)
+
+
+#: Model shapes (2n, nc) whose runs take the shape-specialised kernel, with the number of
+#: sweeps (:class:`SweepJob` calls) running them in this process.
+_SPECIALISED_SHAPES: dict[tuple[int, int], int] = {}
+_SHAPES_LOCK = threading.Lock()
+
+
+@dataclass(frozen=True)
+class SweepJob:
+    """``fn`` with every engine run of the model shape ``shape`` (2n, nc) on the kernel
+    compiled for that shape: a sweep's per-value job (:func:`for_sweep`; picklable when
+    ``fn`` is, so it serves worker processes too)."""
+
+    fn: Callable[..., Any]
+    shape: tuple[int, int]
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        with _SHAPES_LOCK:
+            _SPECIALISED_SHAPES[self.shape] = _SPECIALISED_SHAPES.get(self.shape, 0) + 1
+        try:
+            return self.fn(*args, **kwargs)
+        finally:
+            with _SHAPES_LOCK:
+                left = _SPECIALISED_SHAPES.pop(self.shape) - 1
+                if left:
+                    _SPECIALISED_SHAPES[self.shape] = left
+
+
+def for_sweep(fn: Callable[..., Any], arrays: ModelArrays, runs: int) -> Callable[..., Any]:
+    """``fn``, a sweep's job of ``runs`` runs of one model shape, on the kernel compiled
+    for that shape when there are at least :data:`SPECIALISE_FROM` runs.
+
+    The kernel is compiled (or loaded from the cache) here, when the sweep starts, so
+    worker processes forked afterwards find it compiled. With fewer runs ``fn`` itself
+    (the kernel for every shape: a compile would not repay).
+
+    Parameters
+    ----------
+    fn : callable
+        One run of the sweep (it calls the engine, e.g. ``trajectory`` or ``section_run``).
+    arrays : ModelArrays
+        The sweep's model (any of its values: they share the shape).
+    runs : int
+        Number of values.
+    """
+    if runs < SPECIALISE_FROM:
+        return fn
+    prepare_specialised(arrays)
+    return SweepJob(fn, _shape(arrays))
+
+
+def _shape(arrays: ModelArrays) -> tuple[int, int]:
+    """(2n, nc) of a model."""
+    return 2 * arrays.Mi.shape[0], arrays.W.shape[0]
+
+
+def prepare_specialised(arrays: ModelArrays) -> None:
+    """Compile (or load from the cache) the kernel of the shape of ``arrays``: a run of no
+    time (methods and outputs are run-time switches of the one kernel)."""
+    shape = _shape(arrays)
+    if shape not in _ENTRY:
+        run(arrays, np.zeros(shape[0]), t_end=1e-9, fs=1.0, method="dopri5",
+            tolerances=Tolerances(), outputs=Outputs(), specialised=True)
 
 
 #: Compiled entry points of the loop per sizes form (None: the one for every shape).

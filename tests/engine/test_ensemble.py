@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -17,9 +18,9 @@ def test_ensemble_features_equal_single_runs():
     for i, v in enumerate(values):
         rec = gl.simulate(model.with_params(F=v), duration=6.0, fs=100.0, transient=2.0)
         f = rec.meta["simulation"]["features"]
-        assert out["features"]["stick_slip_frequency_hz"][i] == pytest.approx(
+        assert out.features["stick_slip_frequency_hz"][i] == pytest.approx(
             f["stick_slip_frequency_hz"], rel=1e-12)
-        assert out["features"]["stick_fraction"][i] == pytest.approx(f["stick_fraction"],
+        assert out.features["stick_fraction"][i] == pytest.approx(f["stick_fraction"],
                                                                      rel=1e-12)
 
 
@@ -39,8 +40,22 @@ def test_sections_of_the_coulomb_belt_are_one_per_period():
     assert np.allclose(run.states[:, 0], run.states[0, 0], rtol=1e-5)
     # the ensemble locates the same crossings
     out = gl.simulate_ensemble(model, param=None, values=[None], duration=2.0, transient=0.3)
-    assert np.array_equal(out["sections"][0][:, 0], run.times)
-    assert out["n_crossings"][0] == run.times.size
+    assert np.array_equal(out.sections[0][:, 0], run.times)
+    assert out.n_crossings[0] == run.times.size
+
+
+def test_ensemble_to_dict_is_json_with_the_runs_features():
+    model = gl.preset("minimal-1dof")
+    out = gl.simulate_ensemble(model, param="F", values=[8.0, 10.0], duration=3.0,
+                               transient=1.0)
+    assert isinstance(out, gl.Ensemble)
+    d = json.loads(json.dumps(out.to_dict(), allow_nan=False))
+    assert d["param"] == "F" and d["values"] == [8.0, 10.0]
+    assert d["n_crossings"] == out.n_crossings.tolist()
+    assert len(d["sections"]) == 2 and len(d["sections"][1]) == out.sections[1].shape[0]
+    assert d["sections"][1][0] == out.sections[1][0].tolist()
+    assert d["features"]["n_stick_phases"] == out.features["n_stick_phases"].tolist()
+    assert d["section"]["normal"] == [0.0, 1.0] and d["section"]["direction"] == 1
 
 
 def test_bad_ensemble_input():
@@ -68,4 +83,4 @@ def test_kernels_of_every_model_shape_agree_with_single_runs_in_one_process():
                               transient=duration / 4)
             f = rec.meta["simulation"]["features"]
             for key in ("stick_fraction", "n_stick_phases", "rel_vel_max"):
-                assert out["features"][key][i] == pytest.approx(f[key], rel=1e-12), (name, key)
+                assert out.features[key][i] == pytest.approx(f[key], rel=1e-12), (name, key)

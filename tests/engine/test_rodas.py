@@ -125,5 +125,5 @@ def test_ensembles_and_sections_take_the_method():
     out = {m: gl.simulate_ensemble(model, param="F", values=[8.0, 10.0], duration=2.0,
                                    transient=0.5, method=m)
            for m in ("dopri5", "auto")}
-    np.testing.assert_allclose(out["auto"]["features"]["stick_fraction"],
-                               out["dopri5"]["features"]["stick_fraction"], rtol=1e-6)
+    np.testing.assert_allclose(out["auto"].features["stick_fraction"],
+                               out["dopri5"].features["stick_fraction"], rtol=1e-6)
