@@ -21,7 +21,8 @@ from typing import Any, TypeVar
 T = TypeVar("T")
 
 
-def timed(fn: Callable[[], T], *, repeat: int = 3, warmup: int = 0) -> tuple[float, T]:
+def timed(fn: Callable[[], T], *, repeat: int = 3, warmup: int = 0,
+          clock: Callable[[], float] = time.perf_counter) -> tuple[float, T]:
     """Best wall time of ``repeat`` calls of ``fn`` (s) and the result of the last call.
 
     Parameters
@@ -32,6 +33,9 @@ def timed(fn: Callable[[], T], *, repeat: int = 3, warmup: int = 0) -> tuple[flo
         Number of timed calls; the minimum is returned (least disturbed by other load).
     warmup : int
         Untimed calls first (numba compilation, file cache).
+    clock : callable
+        The clock (s): wall time by default; ``time.process_time`` for the CPU time of
+        this process, less disturbed by other load on a shared machine.
     """
     if repeat < 1:
         raise ValueError("repeat must be >= 1")
@@ -41,14 +45,14 @@ def timed(fn: Callable[[], T], *, repeat: int = 3, warmup: int = 0) -> tuple[flo
     result: Any = None
     for _ in range(repeat):
         gc.collect()
-        start = time.perf_counter()
+        start = clock()
         result = fn()
-        best = min(best, time.perf_counter() - start)
+        best = min(best, clock() - start)
     return best, result
 
 
-def per_call(fn: Callable[[], T], *, repeat: int = 5, block_s: float = 0.02
-             ) -> tuple[float, T]:
+def per_call(fn: Callable[[], T], *, repeat: int = 5, block_s: float = 0.02,
+             clock: Callable[[], float] = time.perf_counter) -> tuple[float, T]:
     """Best time per call of ``fn`` (s) in blocks of consecutive calls, and a result.
 
     As :mod:`timeit`'s autorange: each block runs ``fn`` enough times in a row to last
@@ -58,15 +62,15 @@ def per_call(fn: Callable[[], T], *, repeat: int = 5, block_s: float = 0.02
     state of a loop of runs -- a fit, a sweep -- is the steady one). Slow calls (one per
     block) are timed as :func:`timed` does.
     """
-    first, result = timed(fn, repeat=1)
+    first, result = timed(fn, repeat=1, clock=clock)
     calls = max(1, int(block_s / max(first, 1e-9)))
     best = first if calls == 1 else float("inf")
     for _ in range(repeat):
         gc.collect()
-        start = time.perf_counter()
+        start = clock()
         for _ in range(calls):
             result = fn()
-        best = min(best, (time.perf_counter() - start) / calls)
+        best = min(best, (clock() - start) / calls)
     return best, result
 
 

@@ -22,7 +22,9 @@ Run: ``python benchmarks/bench_engine.py [--runs 1000] [--ensemble-duration 2]``
 from __future__ import annotations
 
 import argparse
+import functools
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -32,8 +34,12 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import groanlab as gl
+from groanlab.engine import kernel
 from groanlab.engine.arrays import model_arrays, rhs
-from groanlab.engine.kernel import SPECIALISE_FROM
+from groanlab.engine.kernel import F_REJECTED, F_RHS, F_STEPS, SPECIALISE_FROM, Outputs
+from groanlab.engine.rodas import _factor, _solve
+from groanlab.engine.simulate import resolve_method
+from groanlab.models.friction import fast_tanh
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _util import per_call, report, timed
@@ -177,18 +183,215 @@ def ensemble(runs, duration):
     out = gl.simulate_ensemble(model, param="F_N", values=values, duration=duration,
                                transient=duration / 2, rtol=1e-6, atol=1e-10)
     elapsed = time.perf_counter() - start
-    freq = out["features"]["stick_slip_frequency_hz"]
+    freq = out.features["stick_slip_frequency_hz"]
     print(f"ensemble: {runs} runs of wei-4dof x {duration:g} s (rtol 1e-6) on "
           f"{numba.get_num_threads()} threads: {elapsed:.2f} s ({elapsed / runs * 1e3:.1f} ms "
           f"per run; target 1000 x 2 s in < 15 s); stick-slip frequency "
           f"{np.nanmin(freq):.0f}-{np.nanmax(freq):.0f} Hz")
 
 
+#: The kernels' cases: (label, preset, friction, duration s, fs Hz, rtol).
+KERNEL_CASES = (
+    ("wei-4dof 0.2 s at 20 kHz, rtol 1e-8", "wei-4dof", None, 0.2, 20000.0, 1e-8),
+    ("wei-4dof 0.2 s at 20 kHz, rtol 1e-6", "wei-4dof", None, 0.2, 20000.0, 1e-6),
+    ("stiff 1-DOF belt 1 s at 2 kHz, rtol 1e-8", "minimal-1dof", "tanh-exp", 1.0, 2000.0, 1e-8),
+    ("stiff 1-DOF belt 1 s at 2 kHz, rtol 1e-9", "minimal-1dof", "tanh-exp", 1.0, 2000.0, 1e-9),
+    ("Coulomb 1-DOF belt 2 s at 500 Hz, rtol 1e-8", "minimal-1dof", None, 2.0, 500.0, 1e-8),
+)
+
+
+def _kernel_run(arrays, y0, ns, fs, method, rtol, specialised):
+    return kernel.run(arrays, y0, t_end=(ns - 1) / fs, fs=fs, method=method,
+                      tolerances=kernel.Tolerances(rtol, rtol * 1e-4),
+                      outputs=Outputs(samples=ns), specialised=specialised)
+
+
+def kernels(repeat):
+    """The shape-generic kernel (single runs) against the kernel compiled for the model's
+    shape (ensembles, sweeps): one ``trajectory``-like run each (states and stick flags
+    on the output grid), alternately in blocks, CPU time of this process per run."""
+    for label, name, friction, duration, fs, rtol in KERNEL_CASES:
+        model = gl.preset(name, friction=friction) if friction else gl.preset(name)
+        arrays = model_arrays(model)
+        ns = math.floor(duration * fs + 1e-9) + 1
+        y0 = np.zeros(2 * model.n_dof)
+        method = resolve_method(model, "auto")
+
+        run = functools.partial(_kernel_run, arrays, y0, ns, fs, method, rtol)
+
+        generic, special = run(False), run(True)
+        best = {False: math.inf, True: math.inf}
+        for _ in range(repeat):
+            for specialised in (False, True):
+                best[specialised] = min(best[specialised], per_call(
+                    functools.partial(run, specialised), clock=time.process_time)[0])
+        same = np.array_equal(generic.out_y, special.out_y)
+        scale = np.max(np.abs(special.out_y), axis=0)
+        rel = float(np.max(np.abs(generic.out_y - special.out_y) / np.where(scale > 0, scale,
+                                                                              1.0)))
+        counts = [int(r.feat[k]) for r in (generic, special) for k in (F_STEPS, F_REJECTED, F_RHS)]
+        print(f"kernels, {label}: shape-generic {best[False] * 1e3:.3f} ms, per-shape "
+              f"{best[True] * 1e3:.3f} ms CPU (generic x{best[False] / best[True]:.2f}); "
+              f"states {'bit-identical' if same else f'within {rel:.1e} of the range'}; "
+              f"steps/rejected/evaluations {counts[:3]} vs {counts[3:]}")
+
+
+@numba.njit(cache=True)
+def _tanh_chain(count, x, scale, shift, libm):
+    """A dependent chain of tanh evaluations (each input the last output): latency."""
+    total = 0.0
+    for _ in range(count):
+        t = math.tanh(x) if libm else fast_tanh(x)
+        x = scale * t + shift
+        total += t
+    return total
+
+
+@numba.njit(cache=True, inline="always")
+def _factor_dividing(G, piv):
+    """:func:`groanlab.engine.rodas._factor` with U's pivots kept (divisions)."""
+    n = G.shape[0]
+    for k in range(n):
+        p = k
+        big = abs(G[k, k])
+        for i in range(k + 1, n):
+            if abs(G[i, k]) > big:
+                p, big = i, abs(G[i, k])
+        piv[k] = p
+        if big == 0.0:
+            return False
+        if p != k:
+            for j in range(n):
+                G[k, j], G[p, j] = G[p, j], G[k, j]
+        pivot = G[k, k]
+        for i in range(k + 1, n):
+            G[i, k] /= pivot
+            lik = G[i, k]
+            for j in range(k + 1, n):
+                G[i, j] -= lik * G[k, j]
+    return True
+
+
+@numba.njit(cache=True, inline="always")
+def _solve_dividing(G, piv, b):
+    """:func:`groanlab.engine.rodas._solve` dividing by U's pivots."""
+    n = G.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            b[k], b[p] = b[p], b[k]
+    for i in range(n):
+        s = b[i]
+        for j in range(i):
+            s -= G[i, j] * b[j]
+        b[i] = s
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= G[i, j] * b[j]
+        b[i] = s / G[i, i]
+
+
+@numba.njit(cache=True)
+def _rodas_solves(G0, count, reciprocal):
+    """One LU and Rodas5P's eight solves per step, each solve's input the last output."""
+    n = G0.shape[0]
+    G, piv, b = np.empty((n, n)), np.empty(n, dtype=np.int64), np.ones(n)
+    total = 0.0
+    for _ in range(count):
+        G[:, :] = G0
+        if reciprocal:
+            _factor(G, piv)
+        else:
+            _factor_dividing(G, piv)
+        for _ in range(8):
+            if reciprocal:
+                _solve(G, piv, b)
+            else:
+                _solve_dividing(G, piv, b)
+            b[0] += 1.0
+        total += b[0]
+        b[:] = 1.0
+    return total
+
+
+def devices():
+    """Each speed device of the engine against the plain form, as it runs today."""
+    count = 2_000_000
+    for label, x, scale, shift in (("|x| <= 1 (stick)", 0.3, 0.8, 0.05),
+                                   ("|x| > 1 (slip)", 3.0, 0.5, 2.5)):
+        times = {}
+        for libm in (False, True):
+            _tanh_chain(10, x, scale, shift, libm)
+            chain = functools.partial(_tanh_chain, count, x, scale, shift, libm)
+            times[libm], _ = timed(chain, repeat=5, clock=time.process_time)
+        print(f"devices, tanh in a dependent chain, {label}: fast_tanh "
+              f"{times[False] / count * 1e9:.1f} ns, libm tanh {times[True] / count * 1e9:.1f} "
+              f"ns per evaluation (CPU)")
+    grid = np.linspace(-19.5, 19.5, 400_001)
+    worst = max(abs(fast_tanh(v) - math.tanh(v)) / max(abs(math.tanh(v)), 1e-300)
+                for v in grid[::97])
+    print(f"devices, fast_tanh against libm on [-19.5, 19.5]: within {worst:.1e} relative")
+    steps = 200_000
+    for n in (1, 4):
+        rng = np.random.default_rng(1)
+        G0 = np.eye(n) * 4.0 + rng.uniform(-1, 1, (n, n))
+        times = {}
+        for reciprocal in (True, False):
+            _rodas_solves(G0, 10, reciprocal)
+            solves = functools.partial(_rodas_solves, G0, steps, reciprocal)
+            times[reciprocal], _ = timed(solves, repeat=5, clock=time.process_time)
+        print(f"devices, Rodas5P's LU and 8 solves, {n} DOF: reciprocal pivots "
+              f"{times[True] / steps * 1e9:.0f} ns, dividing {times[False] / steps * 1e9:.0f} "
+              f"ns per step (CPU)")
+    high_order()
+
+
+def high_order():
+    """DOP853 against Dormand-Prince 5(4) on wei-4dof at matched error (auto's switch at
+    rtol <= 5e-9): the cheapest rtol of each method on the ladder that reaches each target."""
+    model, duration, fs = gl.preset("wei-4dof"), 0.2, 20000.0
+    t = np.arange(math.floor(duration * fs) + 1) / fs
+    ref = solve_ivp(python_rhs(model), (0, t[-1]), np.zeros(2 * model.n_dof), method="DOP853",
+                    rtol=1e-12, atol=1e-15, t_eval=t)
+    v_ref = rel_vel_of(model, ref.y.T)
+    scale = np.ptp(v_ref)
+    for target in (1e-6, 1e-7, 1e-8):
+        best = {}
+        for method in ("dopri5", "dop853"):
+            for rtol in LADDER[3:]:
+                def run(m=method, r=rtol):
+                    return gl.trajectory(model, duration=duration, fs=fs, rtol=r, atol=r * 1e-4,
+                                         method=m)
+                tr = run()
+                e = float(np.max(np.abs(rel_vel_of(model, tr.y) - v_ref)) / scale)
+                if e <= target:
+                    seconds, _ = per_call(run, clock=time.process_time)
+                    if method not in best or seconds < best[method][0]:
+                        best[method] = (seconds, rtol, e)
+        print(f"devices, wei-4dof 0.2 s, error <= {target:.0e}: " + "; ".join(
+            f"{m} rtol {r:.1e} (error {e:.1e}) {s * 1e3:.2f} ms" for m, (s, r, e) in best.items())
+            + " (CPU)")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=1000)
     parser.add_argument("--ensemble-duration", type=float, default=2.0)
+    parser.add_argument("--kernels-only", action="store_true",
+                        help="only the shape-generic kernel against the per-shape one")
+    parser.add_argument("--devices-only", action="store_true",
+                        help="only the speed devices against their plain forms")
+    parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args(argv)
+    print(f"load average {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
+    if not args.kernels_only:
+        devices()
+    if args.devices_only:
+        return
+    kernels(args.repeat)
+    if args.kernels_only:
+        return
     case("wei-4dof 0.2 s", gl.preset("wei-4dof"), 0.2, 20000.0)
     case("1-DOF stick-slip (tanh-exp) 1 s", gl.preset("minimal-1dof", friction="tanh-exp"),
          1.0, 2000.0)
