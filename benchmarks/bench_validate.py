@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "validate
 from test_chain import EXPORT_SPEC, export_recording
 from validate_rig import STRUCTURE, rig_recording, spec_text
 
-from groanlab.parallel import usable_cpus
+from groanlab._util.parallel import usable_cpus
 from groanlab.validate import calibrate
 from groanlab.validate.batch import validate_batch
 from groanlab.validate.compare import analyse, metric_values, validate_model

@@ -28,10 +28,10 @@ import time
 import warnings
 from pathlib import Path
 
+from groanlab._util.parallel import parallel_map
 from groanlab.engine import simulate
 from groanlab.errors import GroanlabError
 from groanlab.models.presets import preset
-from groanlab.parallel import parallel_map
 from groanlab.testbench.files import write_case
 from groanlab.testbench.matrix import matrix
 from groanlab.testbench.topologies import TOPOLOGIES

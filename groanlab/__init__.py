@@ -14,7 +14,7 @@ import importlib
 import importlib.metadata
 from typing import Any
 
-from groanlab import kernel_cache
+from groanlab._util import kernel_cache
 
 kernel_cache.refresh()  # before any module with cached numba kernels is imported
 
@@ -34,8 +34,8 @@ _API: dict[str, str] = {
     "ROLES": "groanlab.recording",
     "Signal": "groanlab.recording",
     "Recording": "groanlab.recording",
-    "Channel": "groanlab.channels",
-    "apply_mapping": "groanlab.channels",
+    "Channel": "groanlab.io.channels",
+    "apply_mapping": "groanlab.io.channels",
     "read": "groanlab.io",
     "write": "groanlab.io",
     "inspect": "groanlab.io",
@@ -61,7 +61,7 @@ _API: dict[str, str] = {
     "ValidationSpec": "groanlab.validate.spec",
     "sensor_view": "groanlab.validate.sensor",
     "validate_batch": "groanlab.validate.batch",
-    "parallel_map": "groanlab.parallel",
+    "parallel_map": "groanlab._util.parallel",
     "stability": "groanlab.dynamics.stability",
     "stability_map": "groanlab.dynamics.stability",
     "classify_period": "groanlab.dynamics.poincare",

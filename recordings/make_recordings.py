@@ -1,7 +1,7 @@
 """Regenerate the example recordings in this folder.
 
 ``python recordings/make_recordings.py`` rewrites the synthetic rig recordings and their
-validation specs (made by :func:`groanlab.examples.write_examples`: groanlab's engine and
+validation specs (made by :func:`groanlab.app.examples.write_examples`: groanlab's engine and
 sensor view, see that module for the exact recipe);
 ``python recordings/make_recordings.py colas`` re-cuts the Colas 2019 excerpts from
 ``../shared/datasets/colas2019-stickslip/`` (see colas2019/README.md).
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import scipy.io
 
-from groanlab.examples import write_examples
+from groanlab.app.examples import write_examples
 
 HERE = Path(__file__).resolve().parent
 

@@ -16,9 +16,9 @@ from hypothesis.extra import numpy as hnp
 sys.path.insert(0, str(Path(__file__).parent / "signal"))
 from rig_generator import rig_recording
 
+from groanlab._util.jsonable import to_jsonable
 from groanlab.analysis import OPTIONS, Analysis, analyze
 from groanlab.errors import GroanlabError, ParameterError
-from groanlab.jsonable import to_jsonable
 from groanlab.recording import Recording, Signal
 from groanlab.signal.spectral import welch_psd
 

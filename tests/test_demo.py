@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import groanlab as gl
-from groanlab import demo
+from groanlab.app import demo
+from groanlab.app.examples import SPECS, write_examples
 from groanlab.cli import main
-from groanlab.examples import SPECS, write_examples
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -80,7 +80,7 @@ def test_bundled_rig_recordings_come_from_the_test_bench_not_the_engine():
     import ast
     import inspect
 
-    from groanlab import examples
+    from groanlab.app import examples
     tree = ast.parse(inspect.getsource(examples))
     imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
     assert "groanlab.testbench" in imported

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-from groanlab import kernel_cache
+from groanlab._util import kernel_cache
 
 
 def test_refresh_clears_cached_kernels_when_a_source_changes(tmp_path, monkeypatch):

@@ -1,4 +1,4 @@
-"""groanlab.parallel and groanlab.progress: order, errors, local pool and a real Dask cluster."""
+"""parallel_map and the progress bar: order, errors, local pool and a real Dask cluster."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import os
 
 import pytest
 
-from groanlab import progress
+from groanlab._util import progress
+from groanlab._util.parallel import parallel_map, usable_cpus
 from groanlab.errors import GroanlabError, ParameterError
-from groanlab.parallel import parallel_map, usable_cpus
 
 
 def square(x):
@@ -82,7 +82,7 @@ def test_bad_options_raise_groanlab_error(kwargs, match):
 
 
 def test_unreachable_scheduler_is_a_one_line_error(monkeypatch):
-    monkeypatch.setattr("groanlab.parallel.CONNECT_TIMEOUT_S", 1.0)
+    monkeypatch.setattr("groanlab._util.parallel.CONNECT_TIMEOUT_S", 1.0)
     with pytest.raises(GroanlabError, match="cannot connect"):
         parallel_map(square, range(3), scheduler="tcp://127.0.0.1:9")
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from groanlab.reference import TABLES, render
+from groanlab.app.reference import TABLES, render
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 
@@ -19,7 +19,7 @@ def test_readme_tables_match_the_registries():
     text = README.read_text(encoding="utf-8")
     for name in TABLES:
         assert f"<!-- begin: {name} -->" in text, name
-    assert render(text) == text, "run: python -m groanlab.reference README.md"
+    assert render(text) == text, "run: python -m groanlab.app.reference README.md"
 
 
 def test_ci_runs_the_readme_test_command():

@@ -16,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from groanlab._util.units import STANDARD_GRAVITY
 from groanlab.signal import evidence, groan, slipevents
 from groanlab.signal.phases import StickPhases
-from groanlab.units import STANDARD_GRAVITY
 
 #: ``groan`` is true, and episodes are listed, from this ``groan_confidence`` on.
 GROAN_THRESHOLD = 0.5

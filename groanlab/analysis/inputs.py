@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from groanlab._util.units import is_si, to_si
 from groanlab.errors import ChannelError, GroanlabError
 from groanlab.io.quality import value_problems
 from groanlab.recording import Recording, Signal
 from groanlab.signal.filters import fill_nonfinite, highpass
-from groanlab.units import is_si, to_si
 
 #: Fewest samples a channel needs to be analysed.
 MIN_SAMPLES = 64

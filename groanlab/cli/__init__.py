@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     warnings.formatwarning = _format_warning
-    from groanlab.atomic import FORCE_ENV, sigterm_unwinds
+    from groanlab._util.atomic import FORCE_ENV, sigterm_unwinds
     from groanlab.errors import GroanlabError, GroanlabWarning, Terminated
 
     if args.force:  # an environment variable: worker processes inherit it

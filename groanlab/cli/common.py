@@ -15,8 +15,8 @@ import sys
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from groanlab._util.jsonable import to_jsonable
 from groanlab.errors import GroanlabError
-from groanlab.jsonable import to_jsonable
 
 
 def finite_float(text: str) -> float:
@@ -147,7 +147,7 @@ def fmt(value: Any, unit: str = "", digits: int = 4) -> str:
 
 def save_figure(fig: Any, path: str) -> None:
     """Write a matplotlib figure atomically; the format follows the suffix (png/pdf/svg)."""
-    from groanlab.atomic import atomic_path
+    from groanlab._util.atomic import atomic_path
 
     suffix = str(path).rsplit(".", 1)[-1].lower()
     if suffix not in ("png", "pdf", "svg"):

@@ -17,7 +17,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the demo; exit 0 when every step succeeded and every validation passed."""
-    from groanlab.demo import run_demo, where_it_went
+    from groanlab.app.demo import run_demo, where_it_went
 
     summary = run_demo(args.out, as_json=args.json)
     emit(args, summary, where_it_went)

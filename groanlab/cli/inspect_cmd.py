@@ -36,7 +36,7 @@ def _unit_text(c: Mapping[str, Any]) -> str:
     if unit and not c.get("unit_si", True):
         return f"{unit} (not SI)"
     if original and original != unit:
-        from groanlab.units import conversion
+        from groanlab._util.units import conversion
 
         same = conversion(original)
         if same is None or same.factor != 1.0 or same.offset != 0.0:

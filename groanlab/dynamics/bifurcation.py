@@ -5,7 +5,7 @@ fixed transient), the section points of the kept window are recorded and classif
 period n, aperiodic or still settling (:mod:`groanlab.dynamics.settle`).
 
 - ``mode="restart"``: every value starts from the same initial state (default at rest);
-  values are independent and run in parallel (:func:`groanlab.parallel.parallel_map`:
+  values are independent and run in parallel (:func:`groanlab._util.parallel.parallel_map`:
   local processes or a Dask cluster).
 - ``mode="continuation"``: each value starts from the previous value's end state
   (follows one attractor branch, shows hysteresis); values run one after the other.
@@ -24,12 +24,12 @@ import functools
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, NamedTuple
 
+from groanlab._util.parallel import parallel_map
+from groanlab._util.progress import bar
 from groanlab.dynamics.convergence import check_period
 from groanlab.dynamics.runs import RunSettings, classify_run, integrate_run
 from groanlab.errors import ParameterError
 from groanlab.models.lumped import Model
-from groanlab.parallel import parallel_map
-from groanlab.progress import bar
 
 
 def _model_for(rebuild: Callable, friction: str, changes: Mapping[str, float]) -> Model:
@@ -98,7 +98,7 @@ def bifurcation(model: Model, name: str, values: Sequence[float], *,
         smoothing (:func:`groanlab.dynamics.convergence.check_period`); each point gets
         ``"convergence": {"converged": ..., "variants": [...]}``.
     scheduler, workers, progress
-        Passed to :func:`groanlab.parallel.parallel_map` (restart mode).
+        Passed to :func:`groanlab._util.parallel.parallel_map` (restart mode).
 
     Returns
     -------

@@ -5,7 +5,7 @@ the engine's features of contact 0 are tabulated: stick-slip frequency (stick on
 second), stick fraction, mean stick duration, amplitude (half the peak-to-peak of the
 ``pad_disp`` channel, or of the first sensor), groan frequency (peak of the
 pad-acceleration spectrum), and whether stick-slip happens at all. Values run in parallel
-(:func:`groanlab.parallel.parallel_map`).
+(:func:`groanlab._util.parallel.parallel_map`).
 """
 
 from __future__ import annotations
@@ -17,11 +17,11 @@ from typing import Any
 
 import numpy as np
 
+from groanlab._util.parallel import parallel_map
 from groanlab.dynamics.bifurcation import sweep_jobs
 from groanlab.dynamics.sections import highest_frequency_hz
 from groanlab.engine.simulate import simulate
 from groanlab.errors import GroanlabError
-from groanlab.parallel import parallel_map
 
 #: Result columns of a study and their units (the one list: table, JSON and plot).
 COLUMNS: dict[str, str] = {
@@ -78,7 +78,7 @@ def parameter_study(model, name: str, values: Sequence[float], *, duration: floa
     fs : float, optional
         Output rate (Hz); default 20 times the highest natural frequency, >= 200 Hz.
     scheduler, workers, progress
-        Passed to :func:`groanlab.parallel.parallel_map`.
+        Passed to :func:`groanlab._util.parallel.parallel_map`.
 
     Returns
     -------

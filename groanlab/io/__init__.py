@@ -23,11 +23,12 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from groanlab.channels import Channel, apply_mapping, parse_mapping
+from groanlab._util.units import is_si
 from groanlab.errors import FormatError, GroanlabError, RecoveryWarning
 from groanlab.io import csv, hdf5, lvm, mat, mcap, mdf, tdms, uff, wav
-from groanlab.recording import Recording, guess_role
-from groanlab.units import is_si
+from groanlab.io.channels import Channel, apply_mapping, parse_mapping
+from groanlab.io.roles import guess_role
+from groanlab.recording import Recording
 
 #: Format name -> reader module. The one list of formats: docs and --help use it.
 FORMATS: dict[str, ModuleType] = {mod.NAME: mod for mod in (csv, mcap, mat, hdf5, tdms, mdf,
@@ -113,7 +114,7 @@ def read(path: str | os.PathLike, *, format: str | None = None,
         Force a format by name instead of guessing from suffix and content.
     channels : sequence of str or mapping, optional
         Channel names to keep, or a mapping role -> channel name / calibration table /
-        :class:`~groanlab.channels.Channel`, which returns only the calibrated role
+        :class:`~groanlab.io.channels.Channel`, which returns only the calibrated role
         channels. Default: every numeric channel, with guessed roles.
     t_from, t_to : float, optional
         Time window (s from the recording start). MCAP reads it through the index.

@@ -13,11 +13,11 @@ from typing import Any
 
 import numpy as np
 
+from groanlab._util.units import conversion, is_si
 from groanlab.errors import ChannelError, GroanlabError
 from groanlab.io import quality
-from groanlab.io.csvlayout import split_unit
+from groanlab.io.csv.layout import split_unit
 from groanlab.recording import Signal, uniform_rate
-from groanlab.units import conversion, is_si
 
 #: Longest time from the first sample groanlab accepts (s): about 30,000 years.
 MAX_TIME_S = 1e12

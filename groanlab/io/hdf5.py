@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from groanlab.atomic import atomic_path
+from groanlab._util.atomic import atomic_path
 from groanlab.errors import FormatError, GroanlabError
 from groanlab.io import columns, daq
 from groanlab.recording import Recording

@@ -32,10 +32,10 @@ from typing import Any
 
 import numpy as np
 
+from groanlab._util.units import si_unit
 from groanlab.errors import FormatError
 from groanlab.io import columns, daq
 from groanlab.recording import Recording
-from groanlab.units import si_unit
 
 NAME = "uff"
 SUFFIXES = (".uff", ".unv")

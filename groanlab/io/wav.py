@@ -8,7 +8,7 @@ How a WAV file becomes channels:
   unless the file carries groanlab's ``gLab`` chunk (written by :func:`write`), which
   holds names, units, roles and the absolute start;
 - a calibration to Pa or g goes through the channel mapping
-  (:mod:`groanlab.channels`), e.g. ``{"pad_accel": {"source": "ch1", "factor": 49.03}}``
+  (:mod:`groanlab.io.channels`), e.g. ``{"pad_accel": {"source": "ch1", "factor": 49.03}}``
   (m/s² per full scale) or ``{"source": "ch2", "unit": "g"}`` (full scale is 1 g).
 
 A data chunk cut short (a recorder switched off) is read up to the cut with a
@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from groanlab.atomic import atomic_path
+from groanlab._util.atomic import atomic_path
 from groanlab.errors import FormatError, GroanlabError
 from groanlab.io import columns, daq
 from groanlab.recording import Recording

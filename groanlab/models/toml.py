@@ -49,7 +49,7 @@ from typing import Any
 
 import numpy as np
 
-from groanlab.atomic import atomic_open
+from groanlab._util.atomic import atomic_open
 from groanlab.errors import GroanlabError, ParameterError
 from groanlab.models.elements import _CONTACT_KEYS, build_elements
 from groanlab.models.friction import law_spec

@@ -39,8 +39,8 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.signal import bilinear, butter, ellip, lfilter, sosfilt
 
+from groanlab._util.units import STANDARD_GRAVITY
 from groanlab.errors import ParameterError
-from groanlab.units import STANDARD_GRAVITY
 
 
 @dataclass(frozen=True)

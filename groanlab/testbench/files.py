@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from groanlab.atomic import atomic_open
+from groanlab._util.atomic import atomic_open
+from groanlab._util.jsonable import to_jsonable
+from groanlab._util.parallel import parallel_map
 from groanlab.io import write
-from groanlab.jsonable import to_jsonable
-from groanlab.parallel import parallel_map
 from groanlab.recording import Recording, Signal
 from groanlab.testbench.make import CaseData, make_case
 from groanlab.testbench.matrix import GROAN_KINDS, Case
@@ -93,7 +93,7 @@ def write_matrix(folder: str | Path, cases: list[Case], *, workers: int | None =
                  progress: str | None = "test matrix") -> Path:
     """Write every case and an index ``matrix.json`` (case descriptions and file names).
 
-    Runs the cases on a process pool (:func:`groanlab.parallel.parallel_map`, one case per
+    Runs the cases on a process pool (:func:`groanlab._util.parallel.parallel_map`, one case per
     task). Returns the index's path.
     """
     folder = Path(folder)

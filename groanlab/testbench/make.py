@@ -8,12 +8,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from groanlab._util.units import STANDARD_GRAVITY
 from groanlab.testbench import signals
 from groanlab.testbench.chain import Chain, Measured, band_rms, measure
 from groanlab.testbench.generator import generate
 from groanlab.testbench.matrix import Case
 from groanlab.testbench.truth import GROAN_BAND_HZ, spectrum_peak, truth_of
-from groanlab.units import STANDARD_GRAVITY
 
 
 @dataclass(frozen=True)

@@ -1,10 +1,10 @@
 """Batch validation: many recordings against one model, in parallel, resumable.
 
 :func:`validate_batch` validates every recording of a spec (globs and folders expanded)
-with :func:`groanlab.parallel.parallel_map` (a local process pool, or a Dask cluster
+with :func:`groanlab._util.parallel.parallel_map` (a local process pool, or a Dask cluster
 with ``scheduler="tcp://HOST:PORT"``). With a results folder each recording's result is
 stored there atomically as ``<stem>-<hash>.json`` as soon as it is done, with its
-resume key (:mod:`groanlab.content_key`: sha256 of the recording's bytes, the spec's
+resume key (:mod:`groanlab._util.content_key`: sha256 of the recording's bytes, the spec's
 fingerprint, groanlab's version). A re-run with the same folder reuses a stored result
 only when all three are unchanged (an interrupted batch resumes); a recording whose
 content changed, a changed spec (model, parameters, tolerances ...) or another groanlab
@@ -24,11 +24,11 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from groanlab.atomic import atomic_open
-from groanlab.content_key import ResumeKey, matches, resume_key
+from groanlab._util.atomic import atomic_open
+from groanlab._util.content_key import ResumeKey, matches, resume_key
+from groanlab._util.jsonable import to_jsonable
+from groanlab._util.parallel import parallel_map
 from groanlab.errors import GroanlabError
-from groanlab.jsonable import to_jsonable
-from groanlab.parallel import parallel_map
 from groanlab.validate.compare import Validation, validate_model
 from groanlab.validate.spec import ValidationSpec
 
@@ -143,7 +143,7 @@ def validate_batch(spec: ValidationSpec, *, results: str | Path | None = None,
         Folder of per-recording results (default the spec's ``[outputs] results``);
         makes the batch resumable.
     scheduler, workers, progress
-        As for :func:`groanlab.parallel.parallel_map`.
+        As for :func:`groanlab._util.parallel.parallel_map`.
     reporter : callable, optional
         ``reporter(validation, report_root) -> folder`` writes one recording's report
         into its own folder under the spec's report folder and returns it (picklable: a

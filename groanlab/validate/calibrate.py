@@ -35,9 +35,9 @@ from typing import Any
 import numpy as np
 import tomli_w
 
-from groanlab.atomic import atomic_open
+from groanlab._util.atomic import atomic_open
+from groanlab._util.parallel import parallel_map
 from groanlab.errors import GroanlabError, GroanlabWarning, ParameterError
-from groanlab.parallel import parallel_map
 from groanlab.validate import metrics as mx
 from groanlab.validate.alongside import build_model, measurement
 from groanlab.validate.compare import (
@@ -350,7 +350,7 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     global_points : int, optional
         Size of the global sample (default ``8 × len(params)``; 0: the start only).
     scheduler, workers, progress
-        Where the global stage and the slices run (:func:`groanlab.parallel.parallel_map`).
+        Where the global stage and the slices run (:func:`groanlab._util.parallel.parallel_map`).
 
     Returns
     -------

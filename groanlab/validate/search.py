@@ -17,7 +17,7 @@ import numpy as np
 from scipy.optimize import minimize
 from scipy.stats import qmc
 
-from groanlab.parallel import parallel_map
+from groanlab._util.parallel import parallel_map
 
 #: Local polishes of the multi-start (from the best distinct global points).
 N_STARTS = 3

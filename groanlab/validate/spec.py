@@ -15,7 +15,7 @@ key                        type      meaning (default)
 ``time_column``            str       column/variable holding the time (found by name)
 ``[channels.ROLE]``        str/table ``source``, ``sensitivity``, ``sensitivity_unit``,
                                      ``factor``, ``unit``, ``sign``, ``axis`` (see
-                                     :class:`groanlab.channels.Channel`); roles guessed
+                                     :class:`groanlab.io.channels.Channel`); roles guessed
                                      when the table is absent
 ``[analysis] from, to``    float     analysis window, s from the recording start (all)
 ``[analysis] highpass_hz`` float     high-pass cutoff, Hz (the analysis default)
@@ -52,8 +52,8 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
-from groanlab.channels import Channel
 from groanlab.errors import GroanlabError
+from groanlab.io.channels import Channel
 from groanlab.validate.metrics import METRICS
 from groanlab.validate.tomlcheck import (
     TomlDoc,

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from groanlab.atomic import atomic_path
+from groanlab._util.atomic import atomic_path
 from groanlab.errors import GroanlabError
 from groanlab.recording import Recording, Signal
 from groanlab.viz import content

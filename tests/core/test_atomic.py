@@ -1,10 +1,10 @@
-"""groanlab.atomic: outputs appear whole or not at all; folders that cannot be made."""
+"""groanlab._util.atomic: outputs appear whole or not at all; folders that cannot be made."""
 
 from __future__ import annotations
 
 import pytest
 
-from groanlab.atomic import atomic_open, make_folder
+from groanlab._util.atomic import atomic_open, make_folder
 from groanlab.cli import main
 from groanlab.errors import GroanlabError
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from groanlab.channels import Channel, apply_mapping
+from groanlab._util.units import STANDARD_GRAVITY, to_si
 from groanlab.errors import GroanlabError
+from groanlab.io.channels import Channel, apply_mapping
 from groanlab.recording import Recording, Signal
-from groanlab.units import STANDARD_GRAVITY, to_si
 
 
 def rec_of(**cols):

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from groanlab.errors import ChannelError, GroanlabError
-from groanlab.recording import Recording, Signal, guess_role, uniform_rate
+from groanlab.io.roles import guess_role
+from groanlab.recording import Recording, Signal, uniform_rate
 
 
 def ramp(name="a", n=101, fs=100.0, t0=0.0, **kw):

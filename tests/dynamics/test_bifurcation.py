@@ -126,8 +126,8 @@ def _fail_for(job):
 
 
 def test_a_failing_sweep_value_is_named_by_its_parameter_in_the_error():
+    from groanlab._util.parallel import parallel_map
     from groanlab.dynamics.bifurcation import sweep_jobs
-    from groanlab.parallel import parallel_map
 
     jobs = sweep_jobs(preset("minimal-1dof"), "F", [5.0, 6.0])
     assert repr(jobs[1]) == "F=6"

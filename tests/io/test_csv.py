@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import groanlab
+from groanlab._util.units import STANDARD_GRAVITY
 from groanlab.errors import (
     ChannelError,
     DataQualityWarning,
@@ -19,9 +20,8 @@ from groanlab.errors import (
     RecoveryWarning,
 )
 from groanlab.io import csv as csv_format
-from groanlab.io.csvlayout import split_unit
+from groanlab.io.csv.layout import split_unit
 from groanlab.recording import Recording, Signal
-from groanlab.units import STANDARD_GRAVITY
 
 
 def _write(tmp_path, text, name="rec.csv", encoding="utf-8"):

@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 import groanlab
+from groanlab._util.units import STANDARD_GRAVITY, conversion
 from groanlab.cli import main
 from groanlab.errors import DataQualityWarning, FormatError, GroanlabError
 from groanlab.io import csv as csv_format
-from groanlab.units import STANDARD_GRAVITY, conversion
 
 DAQ = Path(__file__).resolve().parents[1] / "data" / "daq"
 

@@ -12,8 +12,9 @@ from mcap_ros2.decoder import DecoderFactory
 from mcap_ros2.writer import Writer as Ros2Writer
 
 from groanlab.errors import ChannelError, DataQualityWarning, GroanlabError
-from groanlab.io import mcap, mcap_batched
-from groanlab.io.mcap_write import IMU_SCHEMA_TEXT
+from groanlab.io import mcap
+from groanlab.io.mcap import batched as mcap_batched
+from groanlab.io.mcap.writer import IMU_SCHEMA_TEXT
 from groanlab.recording import Recording, Signal
 
 T0_NS = 1_700_000_000_123_456_789
@@ -196,7 +197,7 @@ def test_batched_channels_keep_their_roles(tmp_path, schema):
 
 
 def test_channel_metadata_that_is_damaged_or_foreign_is_ignored():
-    from groanlab.io.mcap_records import parse_channel
+    from groanlab.io.mcap.records import parse_channel
 
     head = (b"\x01\x00\x01\x00" + len(b"/t").to_bytes(4, "little") + b"/t"
             + len(b"cdr").to_bytes(4, "little") + b"cdr")

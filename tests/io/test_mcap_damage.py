@@ -14,8 +14,9 @@ from mcap.writer import CompressionType, IndexType
 from mcap.writer import Writer as McapWriter
 
 from groanlab.errors import DataQualityWarning, FormatError, GroanlabError, RecoveryWarning
-from groanlab.io import mcap, mcap_batched
-from groanlab.io.mcap_write import IMU_SCHEMA_TEXT, imu_payloads
+from groanlab.io import mcap
+from groanlab.io.mcap import batched as mcap_batched
+from groanlab.io.mcap.writer import IMU_SCHEMA_TEXT, imu_payloads
 
 N_MESSAGES = 300
 T0_NS = 1_600_000_000_000_000_000

@@ -2,7 +2,7 @@
 
 scipy's compiled MAT v5 reader crashed the interpreter (segmentation fault) on a data
 element with an invalid type code, and on a real array flagged complex;
-``groanlab.io.matcheck`` now refuses such files first. The mutations run in a child
+``groanlab.io.mat.check`` now refuses such files first. The mutations run in a child
 process so that a regression fails this test instead of killing the test session.
 ``HYPOTHESIS_PROFILE=long`` (see README) runs about 65 times more inputs.
 """

@@ -15,7 +15,7 @@ import pytest
 
 import groanlab
 from groanlab.cli import main
-from groanlab.io.csvlayout import HEAD_BYTES
+from groanlab.io.csv.layout import HEAD_BYTES
 
 
 def _rows(n_rows: int, n_cols: int) -> str:

@@ -13,10 +13,10 @@ import json
 
 import pytest
 
-from groanlab.atomic import FORCE_ENV, atomic_open
+from groanlab._util.atomic import FORCE_ENV, atomic_open
+from groanlab._util.output_marks import is_groanlab_output, replaceable
 from groanlab.cli import main
 from groanlab.errors import GroanlabError, GroanlabWarning
-from groanlab.output_marks import is_groanlab_output, replaceable
 from groanlab.validate.spec import command_line_overrides, load_spec, with_overrides
 
 SPEC_HEAD = 'recording = "run.csv"\n[model]\npreset = "minimal-1dof"\n'

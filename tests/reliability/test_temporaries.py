@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from groanlab.atomic import atomic_open, remove_stale_temporaries
+from groanlab._util.atomic import atomic_open, remove_stale_temporaries
 
 ROOT = Path(__file__).resolve().parents[2]
 

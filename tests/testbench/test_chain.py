@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy.signal import freqz, lfilter, sosfreqz, welch
 
+from groanlab._util.units import STANDARD_GRAVITY
 from groanlab.errors import ParameterError
 from groanlab.testbench import chain as ch
-from groanlab.units import STANDARD_GRAVITY
 
 FS = 25600.0
 

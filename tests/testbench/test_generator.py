@@ -25,8 +25,8 @@ CHANGED = {"minimal-1dof": {"k": 3e4, "c": 2.5, "V": 2e-3},
 
 
 def test_the_bench_imports_neither_engine_nor_models_nor_analysis():
-    allowed = {"groanlab.errors", "groanlab.atomic", "groanlab.units", "groanlab.jsonable",
-               "groanlab.recording", "groanlab.io", "groanlab.parallel", "groanlab.testbench"}
+    allowed = {"groanlab.errors", "groanlab._util", "groanlab.recording", "groanlab.io",
+               "groanlab.testbench"}
     bad = []
     for path in PKG.rglob("*.py"):
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):

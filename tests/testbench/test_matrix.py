@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import groanlab
+from groanlab._util.units import STANDARD_GRAVITY
 from groanlab.testbench import DESIGNS, generate, make_case, matrix, write_case
 from groanlab.testbench.matrix import GROAN_KINDS, QUIET_KINDS
-from groanlab.units import STANDARD_GRAVITY
 
 TRUTH_KEYS = {"groan", "stick_fraction", "stick_slip_frequency_hz", "groan_frequency_hz",
               "burst_rate_hz", "topology", "law", "parameters", "chain", "snr_db"}

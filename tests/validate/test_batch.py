@@ -116,7 +116,7 @@ def test_resume_revalidates_only_the_recording_whose_content_changed(two_runs):
     assert again["results"][1]["metrics"] == first["results"][1]["metrics"]
     key = again["results"][0]["resume_key"]
     from groanlab import __version__
-    from groanlab.content_key import file_sha256
+    from groanlab._util.content_key import file_sha256
 
     assert key["content_sha256"] == file_sha256(folder / "runs" / "a.csv")
     assert key["version"] == __version__ and key["settings"] == again["results"][0][

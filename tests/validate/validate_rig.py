@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
+from groanlab._util.units import STANDARD_GRAVITY
 from groanlab.io import write
 from groanlab.models.presets import preset
 from groanlab.recording import Recording, Signal
-from groanlab.units import STANDARD_GRAVITY
 from groanlab.validate.alongside import simulate_alongside
 
 #: The model of the recordings (normal force and sliding speed come from the conditions).

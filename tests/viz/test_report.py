@@ -153,7 +153,7 @@ def test_bad_output_folder_and_empty_input(tmp_path):
 def test_calibration_column_and_control_characters(tmp_path):
     """Calibrated channels show how raw values became SI; names with control characters
     (a damaged logger) still give valid XML and escaped HTML."""
-    from groanlab.channels import Channel, apply_mapping
+    from groanlab.io.channels import Channel, apply_mapping
 
     raw = stick_slip_recording(synthetic=False)
     rec = apply_mapping(raw, {"pad_accel": Channel("pad_accel", "Pad accel X", factor=2.0,

@@ -20,9 +20,9 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from groanlab.atomic import atomic_open, make_folder
+from groanlab._util.atomic import atomic_open, make_folder
+from groanlab._util.jsonable import to_jsonable
 from groanlab.errors import GroanlabError
-from groanlab.jsonable import to_jsonable
 from groanlab.recording import Recording
 from groanlab.viz.content import VERDICTS, safe_filename, verdict_line
 from groanlab.viz.report.junit import junit_xml

@@ -4,9 +4,9 @@ Channels are named ``topic:field.path`` (``/pad/imu:linear_acceleration.x``,
 ``/rig/array:data[3]``, ``/rig/batch:pad_accel`` for a SampleBatch channel).
 
 Reading (:func:`read`) is done in submodules: the container and recovery in
-:mod:`~groanlab.io.mcap_records`, ROS 2 fast decoders in :mod:`~groanlab.io.mcap_cdr`,
-the batched schema in :mod:`~groanlab.io.mcap_batched`, the general decoders in
-:mod:`~groanlab.io.mcap_decode`, Signals in :mod:`~groanlab.io.mcap_assemble`.
+:mod:`~groanlab.io.mcap.records`, ROS 2 fast decoders in :mod:`~groanlab.io.mcap.cdr`,
+the batched schema in :mod:`~groanlab.io.mcap.batched`, the general decoders in
+:mod:`~groanlab.io.mcap.decode`, Signals in :mod:`~groanlab.io.mcap.assemble`.
 
 Units: ``sensor_msgs/msg/Imu`` linear_acceleration is m/s^2, angular_velocity rad/s,
 orientation (a unit quaternion) ``1``; a SampleBatch carries its units (converted to
@@ -19,9 +19,9 @@ import os
 from collections.abc import Mapping, Sequence
 
 from groanlab.errors import GroanlabError
-from groanlab.io import mcap_write
-from groanlab.io.mcap_read import read_mcap
-from groanlab.io.mcap_records import MAGIC
+from groanlab.io.mcap import writer
+from groanlab.io.mcap.reader import read_mcap
+from groanlab.io.mcap.records import MAGIC
 from groanlab.recording import Recording
 
 NAME = "mcap"
@@ -88,7 +88,7 @@ def write(rec: Recording, path: str | os.PathLike, *, schema: str = "batched",
     batch_samples : int
         Samples per channel in one SampleBatch message.
     imu_fields : mapping, optional
-        Channel name or role -> ``"topic:Imu field"``; see :func:`mcap_write.imu_targets`.
+        Channel name or role -> ``"topic:Imu field"``; see :func:`writer.imu_targets`.
     frame_id : str
         ``header.frame_id`` of the Imu messages.
     compression : {"zstd", "lz4", "none"}
@@ -96,13 +96,13 @@ def write(rec: Recording, path: str | os.PathLike, *, schema: str = "batched",
     chunk_size : int
         Target uncompressed chunk size (bytes).
     """
-    if schema not in mcap_write.SCHEMAS:
-        raise GroanlabError(f"MCAP schema must be one of {', '.join(mcap_write.SCHEMAS)}, "
+    if schema not in writer.SCHEMAS:
+        raise GroanlabError(f"MCAP schema must be one of {', '.join(writer.SCHEMAS)}, "
                             f"got {schema!r}")
     if schema == "imu":
-        mcap_write.write_imu(rec, path, imu_fields=imu_fields, frame_id=frame_id,
+        writer.write_imu(rec, path, imu_fields=imu_fields, frame_id=frame_id,
                              compression=compression, chunk_size=chunk_size)
         return
-    mcap_write.write_batched(rec, path, encoding="cdr" if schema == "batched" else "json",
+    writer.write_batched(rec, path, encoding="cdr" if schema == "batched" else "json",
                              topic=topic, batch_samples=batch_samples,
                              compression=compression, chunk_size=chunk_size)

@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from groanlab.errors import FormatError
-from groanlab.io.csvlayout import COMMENT_PREFIXES, WHITESPACE, Column, Layout, locate_rows
+from groanlab.io.csv.layout import COMMENT_PREFIXES, WHITESPACE, Column, Layout, locate_rows
 
 ENGINES = ("pyarrow", "pandas")
 
@@ -54,7 +54,7 @@ def parse(layout: Layout, cols: list[Column], time: Column | None, *,
     Parameters
     ----------
     layout : Layout
-        From :func:`groanlab.io.csvlayout.detect_layout`.
+        From :func:`groanlab.io.csv.layout.detect_layout`.
     cols : list of Column
         Numeric columns to read.
     time : Column or None

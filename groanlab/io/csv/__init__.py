@@ -1,6 +1,6 @@
 """CSV/TSV recordings: delimited text with a time column or a declared sample rate.
 
-What is read (the layout is found by :mod:`groanlab.io.csvlayout`):
+What is read (the layout is found by :mod:`groanlab.io.csv.layout`):
 
 - delimiters tab, ``;``, ``,``, ``|`` or whitespace; decimal commas (``1,25``) with a
   tab, ``;`` or whitespace delimiter; comment lines (``#``, ``%``, ``//``) and free
@@ -18,7 +18,7 @@ What is read (the layout is found by :mod:`groanlab.io.csvlayout`):
   they are equal); times printed with few digits are uniform when they lie within one
   printed digit of the uniform grid (:func:`groanlab.io.columns.printed_uniform_rate`);
 - without a time column, a declared sample rate or interval with its unit (keys in
-  :data:`groanlab.io.csvlayout.RATE_KEYS` and ``INTERVAL_KEYS``: ``# fs = 10000``,
+  :data:`groanlab.io.csv.layout.RATE_KEYS` and ``INTERVAL_KEYS``: ``# fs = 10000``,
   ``Messrate;25600 Hz``, ``data_rate = 2000.0 Hz``, ``Interval,0.0005``,
   ``Sampling time interval(ms): 0.25``); ``read(path, fs=...)`` overrides any rate of
   the file (a warning when they differ); a file without a header and without a rate
@@ -56,10 +56,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from groanlab.atomic import atomic_open
+from groanlab._util.atomic import atomic_open
+from groanlab._util.units import rate_hz, time_scale
 from groanlab.errors import FormatError, GroanlabError, RecoveryWarning
-from groanlab.io import columns, csvparse, quality
-from groanlab.io.csvlayout import (
+from groanlab.io import columns, quality
+from groanlab.io.csv import parse
+from groanlab.io.csv.layout import (
     INTERVAL_KEYS,
     RATE_KEYS,
     START_KEYS,
@@ -74,7 +76,6 @@ from groanlab.io.csvlayout import (
     row_line,
 )
 from groanlab.recording import Recording, uniform_rate
-from groanlab.units import rate_hz, time_scale
 
 NAME = "csv"
 SUFFIXES = (".csv", ".tsv", ".txt")
@@ -275,7 +276,7 @@ def _groups(times: list[Column], by_name: dict[str, Column]) -> list[_Group]:
     return [groups[0], *[g for g in groups[1:] if g.channels]]
 
 
-def _timed_groups(layout: Layout, groups: list[_Group], body: csvparse.Body
+def _timed_groups(layout: Layout, groups: list[_Group], body: parse.Body
                   ) -> tuple[list[_Group], dict[str, Any]]:
     """Each group's times from the recording start; groups on equal times merged."""
     for k, g in enumerate(groups):
@@ -372,7 +373,7 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     time_column : str, optional
         The column holding the time (default: found by name).
     engine : {"pyarrow", "pandas"}
-        Parser (:mod:`groanlab.io.csvparse`); pyarrow falls back to pandas' C engine for
+        Parser (:mod:`groanlab.io.csv.parse`); pyarrow falls back to pandas' C engine for
         a file it cannot parse.
 
     Returns
@@ -400,7 +401,7 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     by_name = columns.select(named, channels, where=str(path),
                              aliases={c.header: n for n, c in named.items() if c.header})
     groups = _groups(times, by_name)
-    body = csvparse.parse(layout, list(by_name.values()) + [g.time for g in groups[1:]],
+    body = parse.parse(layout, list(by_name.values()) + [g.time for g in groups[1:]],
                           times[0] if times else None, engine=engine)
     recovered = []
     if body.skipped:
@@ -445,7 +446,7 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     return Recording(signals, meta)
 
 
-def _group_table(g: _Group, body: csvparse.Body, roles: dict[str, Any]
+def _group_table(g: _Group, body: parse.Body, roles: dict[str, Any]
                  ) -> tuple[dict[str, tuple[np.ndarray, str, dict]], int]:
     """Name -> (values, unit, meta) of a group's channels on its kept rows, and the
     number of rows dropped for want of a time that hold a value."""

@@ -5,7 +5,7 @@ One source of truth for every list: the verbs (:data:`groanlab.cli.VERBS`), form
 friction laws (:data:`groanlab.models.friction.LAWS`) and fit metrics
 (:data:`groanlab.validate.metrics.METRICS`). The README carries these tables between
 ``<!-- begin: NAME -->`` and ``<!-- end: NAME -->`` markers;
-``python -m groanlab.reference README.md`` rewrites them and a test checks they are
+``python -m groanlab.app.reference README.md`` rewrites them and a test checks they are
 current.
 """
 
@@ -17,7 +17,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from groanlab.atomic import atomic_open
+from groanlab._util.atomic import atomic_open
 from groanlab.cli import VERBS
 from groanlab.io import FORMATS
 from groanlab.models.friction import LAWS
@@ -102,7 +102,7 @@ def render(text: str) -> str:
 
 
 def main(argv: list[str]) -> int:
-    """``python -m groanlab.reference FILE.md ...``: rewrite the generated blocks."""
+    """``python -m groanlab.app.reference FILE.md ...``: rewrite the generated blocks."""
     for name in argv:
         path = Path(name)
         text = path.read_text(encoding="utf-8")

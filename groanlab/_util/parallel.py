@@ -23,7 +23,7 @@ the attributes ``item_index`` and ``item``).
 ``fn`` and the items must be picklable for the process pool (module-level functions,
 ``functools.partial`` of them); Dask uses cloudpickle, which also takes closures.
 
-Layer 0: no groanlab imports besides :mod:`groanlab.errors` and :mod:`groanlab.progress`.
+Layer 0: no groanlab imports besides :mod:`groanlab.errors` and :mod:`groanlab._util.progress`.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
 
-from groanlab import progress as _progress
+from groanlab._util import progress as _progress
 from groanlab.errors import GroanlabError
 
 #: How many chunks each worker gets: more balances uneven items, fewer saves round trips.

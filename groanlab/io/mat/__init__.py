@@ -32,7 +32,8 @@ from typing import Any
 import numpy as np
 
 from groanlab.errors import FormatError, RecoveryWarning
-from groanlab.io import columns, matcheck, quality
+from groanlab.io import columns, quality
+from groanlab.io.mat import check
 from groanlab.recording import Recording
 
 NAME = "mat"
@@ -90,7 +91,7 @@ def _load_v5(path: Path) -> dict[str, Any]:
     import scipy.io
 
     try:
-        matcheck.check_v5(path, max_bytes=8 * MAX_VALUES + (1 << 20))  # before scipy
+        check.check_v5(path, max_bytes=8 * MAX_VALUES + (1 << 20))  # before scipy
         for name, shape, _ in scipy.io.whosmat(path):  # headers only: refuse bombs first
             _check_size(path, name, shape)
         # struct_as_record=True: scipy 1.17's mat_struct path (struct_as_record=False, as

@@ -17,12 +17,12 @@ from collections.abc import Callable
 
 import numpy as np
 
+from groanlab._util.units import to_si
 from groanlab.errors import DataQualityWarning
-from groanlab.io import mcap_cdr
-from groanlab.io.mcap_batched import Batch
-from groanlab.io.mcap_decode import ChannelColumns
+from groanlab.io.mcap import cdr
+from groanlab.io.mcap.batched import Batch
+from groanlab.io.mcap.decode import ChannelColumns
 from groanlab.recording import Recording, Signal, uniform_rate
-from groanlab.units import to_si
 
 
 def _message_times(out: ChannelColumns, what: str) -> tuple[np.ndarray, str]:
@@ -54,7 +54,7 @@ def _column_pieces(out: ChannelColumns, what: str) -> list[tuple[str, np.ndarray
         warnings.warn(f"{what}: topic {out.topic}: {repeats} messages repeat the time of the "
                       f"one before ({source}); kept as recorded", DataQualityWarning,
                       stacklevel=4)
-    units = mcap_cdr.FIELD_UNITS.get(mcap_cdr.canonical_type(out.schema), {})
+    units = cdr.FIELD_UNITS.get(cdr.canonical_type(out.schema), {})
     pieces = []
     for path in paths:
         idx, values = out.column(path)

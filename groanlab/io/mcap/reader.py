@@ -22,9 +22,9 @@ from groanlab.errors import (
     GroanlabError,
     RecoveryWarning,
 )
-from groanlab.io import mcap_records as records
-from groanlab.io.mcap_assemble import assemble
-from groanlab.io.mcap_decode import ChannelDecoder, UnsupportedEncoding
+from groanlab.io.mcap import records
+from groanlab.io.mcap.assemble import assemble
+from groanlab.io.mcap.decode import ChannelDecoder, UnsupportedEncoding
 from groanlab.recording import Recording
 
 

@@ -31,11 +31,11 @@ from pathlib import Path
 
 import numpy as np
 
-from groanlab.atomic import atomic_open
+from groanlab._util.atomic import atomic_open
+from groanlab._util.units import STANDARD_GRAVITY
 from groanlab.io import write
 from groanlab.recording import Recording, Signal
 from groanlab.testbench import Chain, generate, measure
-from groanlab.units import STANDARD_GRAVITY
 
 FS = 10_000.0          # Hz, the converter's rate
 FS_TRUTH = 40_000.0    # Hz, the test bench's output (the chain's analogue stages run here)

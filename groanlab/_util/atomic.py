@@ -6,7 +6,7 @@ after the process writing it: removed when the write fails, on Ctrl-C and, withi
 :func:`sigterm_unwinds` (as the command line runs), on SIGTERM; one left by a killed
 process (SIGKILL, power loss) is removed by the next write to the same folder once that
 process is gone, while a concurrent writer's survives. An existing file that is not
-groanlab output (:mod:`groanlab.output_marks`) is not replaced unless ``force=True`` or
+groanlab output (:mod:`groanlab._util.output_marks`) is not replaced unless ``force=True`` or
 the environment variable ``GROANLAB_FORCE=1`` (set by the command line's ``--force``,
 and inherited by worker processes).
 """
@@ -21,8 +21,8 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+from groanlab._util.output_marks import replaceable
 from groanlab.errors import GroanlabError, Terminated
-from groanlab.output_marks import replaceable
 
 #: Environment variable that lets every write replace files that are not groanlab output.
 FORCE_ENV = "GROANLAB_FORCE"

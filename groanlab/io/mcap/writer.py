@@ -1,7 +1,7 @@
 """Writing Recordings as MCAP: groanlab's SampleBatch (CDR or JSON), ROS 2 ``sensor_msgs/msg/Imu``.
 
 The files are written with the mcap library's writer (chunked, zstd, with summary and
-indexes) to a temporary file that is renamed into place (:mod:`groanlab.atomic`).
+indexes) to a temporary file that is renamed into place (:mod:`groanlab._util.atomic`).
 """
 
 from __future__ import annotations
@@ -12,9 +12,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from groanlab.atomic import atomic_open
+from groanlab._util.atomic import atomic_open
 from groanlab.errors import GroanlabError
-from groanlab.io import mcap_batched, mcap_cdr
+from groanlab.io.mcap import batched, cdr
 from groanlab.recording import Recording, Signal
 
 IMU_SCHEMA_TEXT = """\
@@ -47,7 +47,7 @@ float64 z
 """
 
 IMU_TYPE = "sensor_msgs/msg/Imu"
-IMU_FIELDS = mcap_cdr.STAMPED_FIELDS[IMU_TYPE]
+IMU_FIELDS = cdr.STAMPED_FIELDS[IMU_TYPE]
 
 SCHEMAS = ("batched", "json-batched", "imu")
 
@@ -86,22 +86,22 @@ def write_batched(rec: Recording, path: str | os.PathLike, *, encoding: str,
     with atomic_open(path, "wb") as fh:
         writer = _open_writer(fh, compression, chunk_size)
         schema_id = writer.register_schema(
-            name=mcap_batched.SCHEMA_NAME,
+            name=batched.SCHEMA_NAME,
             encoding="ros2msg" if encoding == "cdr" else "jsonschema",
-            data=(mcap_batched.SCHEMA_TEXT.encode() if encoding == "cdr"
+            data=(batched.SCHEMA_TEXT.encode() if encoding == "cdr"
                   else json.dumps(_JSON_SCHEMA).encode()))
         for k, group in enumerate(groups):
             name = topic if len(groups) == 1 else f"{topic}{k}"
             roles = {s.name: s.role for s in group if s.role}
             cid = writer.register_channel(topic=name, message_encoding=encoding,
                                           schema_id=schema_id,
-                                          metadata=mcap_batched.roles_metadata(roles))
+                                          metadata=batched.roles_metadata(roles))
             _write_group(writer, cid, group, start_ns, batch_samples, encoding)
         writer.finish()
 
 
 _JSON_SCHEMA = {
-    "title": mcap_batched.SCHEMA_NAME, "type": "object",
+    "title": batched.SCHEMA_NAME, "type": "object",
     "properties": {"t0_ns": {"type": "integer"}, "sample_rate": {"type": "number"},
                    "names": {"type": "array", "items": {"type": "string"}},
                    "units": {"type": "array", "items": {"type": "string"}},
@@ -120,7 +120,7 @@ def _write_group(writer, cid: int, group: list[Signal], start_ns: int, batch_sam
         t0_ns = start_ns + round((t0 + lo / fs) * 1e9)
         part = block[:, lo:lo + batch_samples]
         if encoding == "cdr":
-            data = mcap_batched.encode(t0_ns, fs, names, units, part)
+            data = batched.encode(t0_ns, fs, names, units, part)
         else:
             data = json.dumps({"t0_ns": t0_ns, "sample_rate": fs, "names": names,
                                "units": units, "data": part.tolist()}).encode()

@@ -17,16 +17,21 @@ from pathlib import Path
 
 #: Sub-packages whose modules hold numba kernels with ``cache=True``.
 KERNEL_PACKAGES = ("engine", "models", "dynamics", "io")
-ROOT = Path(__file__).resolve().parent
+ROOT = Path(__file__).resolve().parents[1]  # the groanlab package
 STAMP = ROOT / "__pycache__" / "numba-kernel-sources.txt"
 
 _refreshed = False
 
 
+def _kernel_sources() -> list[Path]:
+    """Every source file of the kernel packages, sub-packages included."""
+    return sorted(p for pkg in KERNEL_PACKAGES for p in (ROOT / pkg).rglob("*.py"))
+
+
 def sources_digest() -> str:
     """Hash of the name, size and modification time of every kernel source file."""
     digest = hashlib.sha256()
-    for path in sorted(p for pkg in KERNEL_PACKAGES for p in (ROOT / pkg).glob("*.py")):
+    for path in _kernel_sources():
         st = path.stat()
         digest.update(f"{path.relative_to(ROOT)}:{st.st_size}:{st.st_mtime_ns}\n".encode())
     return digest.hexdigest()
@@ -35,12 +40,13 @@ def sources_digest() -> str:
 def cache_folders() -> list[Path]:
     """Where numba caches the kernels: ``__pycache__`` next to the sources, and the folders
     under ``NUMBA_CACHE_DIR`` when that is set (numba then caches there instead)."""
-    folders = [ROOT / pkg / "__pycache__" for pkg in KERNEL_PACKAGES]
+    packages = sorted({source.parent for source in _kernel_sources()})
+    folders = [package / "__pycache__" for package in packages]
     if os.environ.get("NUMBA_CACHE_DIR"):
         from numba.core import caching, config  # only then: numba is slow to import
 
         folders += [Path(config.CACHE_DIR) / caching._CacheLocator.get_suitable_cache_subpath(
-            str(ROOT / pkg / "__init__.py")) for pkg in KERNEL_PACKAGES]
+            str(package / "__init__.py")) for package in packages]
     return folders
 
 

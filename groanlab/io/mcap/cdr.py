@@ -2,7 +2,7 @@
 
 A per-sample ROS 2 log holds one small message per sample; decoding each through
 ``mcap_ros2`` builds one Python object per message. Here a numba kernel walks the
-payloads located by :func:`groanlab.io.mcap_records.scan_records` and copies their
+payloads located by :func:`groanlab.io.mcap.records.scan_records` and copies their
 numeric fields into preallocated arrays, message by message, computing each offset
 from that message's own CDR encapsulation header (endianness) and string lengths
 (``header.frame_id`` is variable-length, so the position of the first float64 depends

@@ -15,9 +15,9 @@ from typing import Any
 
 import numpy as np
 
+from groanlab._util.units import STANDARD_GRAVITY, conversion
 from groanlab.errors import ChannelError, GroanlabError
 from groanlab.recording import ROLES, Recording, Signal
-from groanlab.units import STANDARD_GRAVITY, conversion
 
 #: Sensitivity units: name -> (raw unit the sensitivity refers to, SI per physical unit).
 #: A raw value r with sensitivity s gives r / s physical units; the factor converts the

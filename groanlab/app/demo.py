@@ -8,7 +8,7 @@ a Rerun ``.rrd`` and an HTML/JSON/JUnit report —, and find the stick-slip even
 measured Colas 2019 friction signal. An index page links the reports.
 
 The recordings come from the source tree's ``recordings/`` folder; when groanlab is
-installed without it, the synthetic ones are made afresh (:mod:`groanlab.examples`) in
+installed without it, the synthetic ones are made afresh (:mod:`groanlab.app.examples`) in
 the output folder. No step needs the network.
 """
 
@@ -23,14 +23,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from groanlab.atomic import make_folder
+from groanlab._util.atomic import make_folder
+from groanlab.app.examples import SPECS, write_examples
 from groanlab.cli import main as cli_main
 from groanlab.errors import GroanlabError
-from groanlab.examples import SPECS, write_examples
 from groanlab.viz import write_index
 
 DEFAULT_OUT = Path("groanlab-demo")
-SOURCE_RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+SOURCE_RECORDINGS = Path(__file__).resolve().parents[2] / "recordings"
 COLAS_EXAMPLE = Path("colas2019") / "k1002Nm_v42_excerpt30s.mat"
 
 

@@ -2,9 +2,9 @@
 
 Each channel gets a :class:`ChannelDecoder` chosen by its message encoding and schema:
 
-- ROS 2 CDR of a type with a fast kernel (:mod:`groanlab.io.mcap_cdr`): numpy arrays
+- ROS 2 CDR of a type with a fast kernel (:mod:`groanlab.io.mcap.cdr`): numpy arrays
   straight from the chunk buffer; messages the kernel flags go through the general path;
-- groanlab's ``SampleBatch`` (:mod:`groanlab.io.mcap_batched`), CDR or JSON: blocks;
+- groanlab's ``SampleBatch`` (:mod:`groanlab.io.mcap.batched`), CDR or JSON: blocks;
 - any other ROS 2 message (``mcap_ros2``), protobuf (``mcap_protobuf``) and JSON: one
   decoded object per message, flattened to ``field.path`` -> number (nested fields
   joined by ``.``, array elements as ``[i]``; strings and byte arrays are skipped).
@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 
 from groanlab.errors import FormatError, GroanlabError
-from groanlab.io import mcap_batched, mcap_cdr
-from groanlab.io.mcap_records import ChannelRecord, SchemaRecord
+from groanlab.io.mcap import batched, cdr
+from groanlab.io.mcap.records import ChannelRecord, SchemaRecord
 
 #: (seconds field, nanoseconds field) pairs recognised as the message's own time stamp.
 STAMP_FIELDS = (("header.stamp.sec", "header.stamp.nanosec"),
@@ -61,7 +61,7 @@ class ChannelColumns:
     columns: dict[str, list[tuple[int, np.ndarray | None, np.ndarray]]] = field(
         default_factory=dict)
     blocks: list[tuple[int, tuple[str, ...], np.ndarray]] = field(default_factory=list)
-    batches: list[mcap_batched.Batch] = field(default_factory=list)
+    batches: list[batched.Batch] = field(default_factory=list)
     rejected: int = 0
     first_error: str = ""
     expected: int | None = None
@@ -274,7 +274,7 @@ def _looks_batched(payload: bytes) -> bool:
         obj = json.loads(payload)
     except ValueError:
         return False
-    return isinstance(obj, dict) and mcap_batched.JSON_KEYS <= obj.keys()
+    return isinstance(obj, dict) and batched.JSON_KEYS <= obj.keys()
 
 
 class ChannelDecoder:
@@ -288,11 +288,11 @@ class ChannelDecoder:
         self.channel, self.what, self.fields = channel, what, fields
         name = schema.name if schema is not None else ""
         self.out = ChannelColumns(channel.topic, name, expected=expected,
-                                  roles=mcap_batched.roles_from_metadata(channel.metadata))
+                                  roles=batched.roles_from_metadata(channel.metadata))
         enc = channel.message_encoding
-        self.batched = mcap_cdr.canonical_type(name) == mcap_batched.SCHEMA_NAME
+        self.batched = cdr.canonical_type(name) == batched.SCHEMA_NAME
         self.fast = (enc == "cdr" and schema is not None and schema.encoding == "ros2msg"
-                     and mcap_cdr.fast_decodable(name))
+                     and cdr.fast_decodable(name))
         self._decode_object = None if (self.batched and enc == "cdr") else \
             _object_decoder(channel, schema)
 
@@ -306,7 +306,7 @@ class ChannelDecoder:
             self._decode_batches(buf, offs, lens)
             return
         if self.fast:
-            dec = mcap_cdr.decode_fast(self.out.schema, buf, offs, lens)
+            dec = cdr.decode_fast(self.out.schema, buf, offs, lens)
             fields, block = dec.fields, dec.block
             if self.fields is not None:
                 keep = [k for k, f in enumerate(fields) if f in self.fields]
@@ -352,9 +352,9 @@ class ChannelDecoder:
             payload = view[off:off + length]
             try:
                 if self.channel.message_encoding == "json":
-                    batch = mcap_batched.decode_json(json.loads(bytes(payload)), self.what)
+                    batch = batched.decode_json(json.loads(bytes(payload)), self.what)
                 else:
-                    batch = mcap_batched.decode_cdr(payload, self.what)
+                    batch = batched.decode_cdr(payload, self.what)
             except (FormatError, ValueError, UnicodeDecodeError) as exc:
                 self._reject(exc)
                 continue

@@ -20,7 +20,7 @@ or the header is longer: up to :data:`MAX_HEAD_BYTES`) and finds
   rows under it: a row of units (``s, g, bar`` or ``[s], [g]``) or of descriptions
   (servo-drive exports), kept in ``Column.description``;
 - per column the channel name and unit from ``name [unit]``, ``name (unit)`` or
-  ``name/unit`` (only when the unit is one :mod:`groanlab.units` knows); sample rows
+  ``name/unit`` (only when the unit is one :mod:`groanlab._util.units` knows); sample rows
   of the head and the tail give the printed resolution of a column
   (:meth:`Layout.resolution`), so that a time base printed with a few decimals is
   recognised as uniform.
@@ -38,8 +38,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from groanlab._util.units import conversion, si_unit
 from groanlab.errors import FormatError
-from groanlab.units import conversion, si_unit
 
 #: Bytes read first to find the layout.
 HEAD_BYTES = 64 * 1024
