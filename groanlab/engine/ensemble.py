@@ -19,6 +19,7 @@ from typing import Any
 import numba
 import numpy as np
 
+from groanlab._util.jsonable import to_jsonable
 from groanlab.engine import kernel
 from groanlab.engine.arrays import ModelArrays, model_arrays
 from groanlab.engine.kernel import (
@@ -38,7 +39,6 @@ from groanlab.engine.simulate import (
     resolve_method,
 )
 from groanlab.errors import ParameterError
-from groanlab.jsonable import to_jsonable
 from groanlab.models.lumped import Model
 
 __all__ = ["Ensemble", "Hyperplane", "rel_vel_section", "simulate_ensemble"]
