@@ -55,7 +55,9 @@ def test_ensemble_to_dict_is_json_with_the_runs_features():
     assert len(d["sections"]) == 2 and len(d["sections"][1]) == out.sections[1].shape[0]
     assert d["sections"][1][0] == out.sections[1][0].tolist()
     assert d["features"]["n_stick_phases"] == out.features["n_stick_phases"].tolist()
-    assert d["section"]["normal"] == [0.0, 1.0] and d["section"]["direction"] == 1
+    # the default section: rel_vel = w . q' + V rising through V (w . q' = 0)
+    assert d["section"]["normal"] == [0.0, *model.contacts[0].w.tolist()]
+    assert d["section"]["direction"] == 1
 
 
 def test_bad_ensemble_input():
