@@ -32,6 +32,7 @@ from _util import report, timed
 from groanlab.dynamics.bifurcation import RunSettings, bifurcation
 from groanlab.dynamics.lyapunov import lyapunov_spectrum
 from groanlab.dynamics.sections import Section
+from groanlab.engine.kernel import SPECIALISE_FROM
 from groanlab.models import preset
 from groanlab.models.friction import mu
 
@@ -106,7 +107,10 @@ def main() -> None:
     values = np.linspace(8.0, 14.0, args.values)
     model = preset("minimal-1dof", friction="tanh-exp", V=BELT_SPEED, **FRICTION)
     settings = RunSettings(duration=3.0, transient=3.0, section=Section("crossing"))
-    bifurcation(model, "F", values[:2], settings=settings, workers=1, progress=None)  # compile
+    # compile (or load) the kernels: the shape-specialised one is what sweeps of at least
+    # SPECIALISE_FROM values run
+    bifurcation(model, "F", values[:SPECIALISE_FROM], settings=settings, workers=1,
+                progress=None)
     start = time.perf_counter()
     sweep = bifurcation(model, "F", values, settings=settings, workers=args.workers,
                         progress=None)
