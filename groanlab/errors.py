@@ -25,6 +25,11 @@ class FormatError(GroanlabError):
     """A file is not what its suffix or content claims, or is damaged beyond recovery."""
 
 
+class ResourceLimitError(GroanlabError):
+    """An input would cost more than a resource budget allows (decoded bytes, samples):
+    refused before the memory is allocated; the message names the input and the limit."""
+
+
 class ParameterError(GroanlabError, ValueError):
     """A model or analysis parameter is unknown or out of its valid range."""
 

@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from groanlab.errors import ChannelError, GroanlabError
+from groanlab.limits import check_samples
 from groanlab.signal import filters, spectral
 
 #: Channel roles: what a channel means physically (docs/design.md "Data model").
@@ -254,7 +255,11 @@ class Signal:
         if (fs is None) == (t is None):
             raise GroanlabError("resample: give exactly one of fs or t")
         if fs is not None:
-            n = int(np.floor(self.duration * fs + 1e-9)) + 1
+            if not (np.isfinite(fs) and fs > 0):
+                raise GroanlabError(f"resample of {self.name!r}: rate {fs} Hz must be a "
+                                    "positive finite number")
+            n = check_samples(np.floor(self.duration * fs + 1e-9) + 1,
+                              f"resample of {self.name!r} ({self.duration:g} s) to {fs:g} Hz")
             target = self.t0 + np.arange(n) / fs
             values = np.interp(target, self.t, self.values)
             return self.derive(values, f"resample linear to {fs:g} Hz", fs=fs, t0=self.t0,

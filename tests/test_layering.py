@@ -14,7 +14,7 @@ LAYERS = {
     "groanlab.errors": 0, "groanlab.units": 0, "groanlab.atomic": 0, "groanlab.signal": 0,
     "groanlab.parallel": 0, "groanlab.progress": 0, "groanlab.jsonable": 0,
     "groanlab.kernel_cache": 0, "groanlab.content_key": 0,
-    "groanlab.output_marks": 0,
+    "groanlab.output_marks": 0, "groanlab.limits": 0,
     "groanlab.recording": 1,
     "groanlab.channels": 2, "groanlab.io": 2, "groanlab.models": 2, "groanlab.analysis": 2,
     "groanlab.testbench": 2,

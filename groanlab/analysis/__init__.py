@@ -298,6 +298,20 @@ def analyze(rec: Recording, *, pad: str | None = None, disc: str | None = None,
     -------
     Analysis
     """
+    try:
+        return _analyze(rec, pad=pad, disc=disc, force=force, t_from=t_from, t_to=t_to,
+                        highpass_hz=highpass_hz, options=options)
+    except GroanlabError as exc:  # from the signal functions, which know no file
+        source = str(rec.meta.get("source") or "")
+        if not source or source in str(exc):
+            raise
+        raise type(exc)(f"{source}: {exc}") from None
+
+
+def _analyze(rec: Recording, *, pad: str | None, disc: str | None, force: str | None,
+             t_from: float | None, t_to: float | None, highpass_hz: float,
+             options: Mapping[str, Any]) -> Analysis:
+    """:func:`analyze` of a recording; errors not yet naming its file."""
     opt = _options(options)
     if not (np.isfinite(highpass_hz) and highpass_hz > 0):
         raise ParameterError(f"analyze: highpass_hz must be > 0, got {highpass_hz}")
@@ -340,7 +354,7 @@ def analyze(rec: Recording, *, pad: str | None = None, disc: str | None = None,
     _notes(notes, feats, stick, found, accel_psd, inp)
     rel_vel_sig, stick_sig = _signals(inp, found.stick, method)
     for note in notes[len(rec.meta.get("warnings", [])):]:
-        warnings.warn(note, DataQualityWarning, stacklevel=2)
+        warnings.warn(note, DataQualityWarning, stacklevel=3)
     settings = {"highpass_hz": highpass_hz, "t_from": t_from, "t_to": t_to,
                 "stick_method": method, "spectrum": spectrum_source, "fs": inp.fs, **opt,
                 "groan_threshold": verdicts.GROAN_THRESHOLD, "groan_evidence": found.evidence}

@@ -119,6 +119,9 @@ def _prepared(sig: Signal, *, where: str, notes: list[str], required: bool) -> S
         sig = sig.derive(fill_nonfinite(values, sig.t),
                          f"{int((~finite).sum())} NaN/inf samples interpolated")
     if not sig.is_uniform:
+        if not sig.duration > 0:
+            raise GroanlabError(f"{label}: all {sig.n} timestamps are identical "
+                                f"({sig.t0:g} s): no time span to analyse")
         notes.append(f"{label}: non-uniform time base resampled to {sig.rate:.6g} Hz")
         sig = sig.resample(sig.rate)
     return sig

@@ -18,6 +18,7 @@ import numpy as np
 
 from groanlab.errors import FormatError, GroanlabError, RecoveryWarning
 from groanlab.io import columns, quality
+from groanlab.limits import DecodedBudget
 from groanlab.recording import Recording
 
 #: Most samples one channel may claim (8 GB as float64): larger claims are refused
@@ -25,13 +26,20 @@ from groanlab.recording import Recording
 MAX_SAMPLES = 10**9
 
 
-def check_samples(path: Path, name: str, count: int | float) -> None:
-    """Refuse a channel claiming more than :data:`MAX_SAMPLES` samples, or a negative count."""
+def check_samples(path: Path, name: str, count: int | float,
+                  budget: DecodedBudget | None = None, *, width: int = 1) -> None:
+    """Refuse a channel claiming more than :data:`MAX_SAMPLES` samples, or a negative count.
+
+    With ``budget``, its ``count x width`` float64 values (8 bytes each) are spent from
+    the read's decoded-bytes budget (:class:`groanlab.limits.DecodedBudget`).
+    """
     if not count >= 0:
         raise FormatError(f"{path}: channel {name!r} claims {count} samples (damaged)")
     if count > MAX_SAMPLES:
         raise FormatError(f"{path}: channel {name!r} claims {count:.3g} samples, above the "
                           f"limit of {MAX_SAMPLES:.0e}; refused before reading (damaged?)")
+    if budget is not None:
+        budget.spend(8.0 * count * width, f"channel {name!r} ({count:.3g} samples)")
 
 
 def unreadable(path: Path, what: str, exc: BaseException) -> FormatError:

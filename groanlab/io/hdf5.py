@@ -31,7 +31,8 @@ import numpy as np
 
 from groanlab.atomic import atomic_path
 from groanlab.errors import FormatError, GroanlabError
-from groanlab.io import columns, daq
+from groanlab.io import columns, daq, h5attrs
+from groanlab.limits import DecodedBudget
 from groanlab.recording import Recording
 
 NAME = "hdf5"
@@ -51,6 +52,10 @@ def sniff(head: bytes) -> bool:
     block): such files are MAT's.
     """
     return head[:8] == _MAGIC
+
+
+#: The attributes a channel dataset may carry.
+_ATTRIBUTES = ("rate_hz", "t0_s", "unit", "role")
 
 
 def _text(value: Any) -> str:
@@ -88,7 +93,8 @@ def _resolve(path: Path, fh: Any, name: str, budget: list[int]) -> Any:
     raise FormatError(f"{path}: channel {name!r}: more than {MAX_HOPS} soft links in a row")
 
 
-def _channel(path: Path, name: str, dset: Any) -> tuple[np.ndarray, str, dict, float, float]:
+def _channel(path: Path, name: str, dset: Any,
+             decoded: DecodedBudget) -> tuple[np.ndarray, str, dict, float, float]:
     import h5py
 
     if not isinstance(dset, h5py.Dataset):
@@ -98,8 +104,9 @@ def _channel(path: Path, name: str, dset: Any) -> tuple[np.ndarray, str, dict, f
     if dset.ndim != 1 or dset.dtype.kind not in "fiub":
         raise FormatError(f"{path}: /channels/{name} must be a 1-D numeric dataset "
                           f"(shape {dset.shape}, type {dset.dtype})")
-    daq.check_samples(path, name, dset.shape[0])
-    attrs = dset.attrs
+    daq.check_samples(path, name, dset.shape[0], decoded)
+    attrs = {key: value for (_, key), value in h5attrs.read_attributes(
+        path, dset.file, [(dset.name, key) for key in _ATTRIBUTES]).items()}
     if "rate_hz" not in attrs:
         raise FormatError(f"{path}: /channels/{name} has no rate_hz attribute")
     try:
@@ -130,8 +137,8 @@ def _load(path: Path, channels: Sequence[str] | None) -> tuple[list[tuple], int 
             raise FormatError(f"{path}: /channels holds {count} entries, above the limit of "
                               f"{MAX_LINKS}; refused")
         names = daq.wanted(path, list(fh["/channels"].keys()), channels)
-        budget = [MAX_LINKS]
-        out = [(name, *_channel(path, name, _resolve(path, fh, name, budget)))
+        budget, decoded = [MAX_LINKS], DecodedBudget(path)
+        out = [(name, *_channel(path, name, _resolve(path, fh, name, budget), decoded))
                for name in names]
         start = fh.attrs.get("t0_ns")
     try:

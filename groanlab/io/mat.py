@@ -31,8 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from groanlab.errors import FormatError, RecoveryWarning
+from groanlab.errors import FormatError, GroanlabError, RecoveryWarning
 from groanlab.io import columns, matcheck, quality
+from groanlab.limits import DecodedBudget
 from groanlab.recording import Recording
 
 NAME = "mat"
@@ -62,13 +63,15 @@ def _is_hdf5(path: Path) -> bool:
     return head.startswith(_HDF5_MAGIC) or head[512:520] == _HDF5_MAGIC
 
 
-def _check_size(path: Path, name: str, shape: Sequence[int]) -> None:
-    """Refuse a variable claiming more than :data:`MAX_VALUES` values before reading it."""
-    size = int(np.prod(np.asarray(shape, dtype=np.float64)))
+def _check_size(path: Path, name: str, shape: Sequence[int], budget: DecodedBudget) -> None:
+    """Refuse a variable claiming more than :data:`MAX_VALUES` values, or more float64
+    bytes than the read's decoded-bytes budget has left, before reading it."""
+    size = float(np.prod(np.asarray(shape, dtype=np.float64)))
     if size > MAX_VALUES:
         raise FormatError(f"{path}: variable {name!r} claims {size:.3g} values (shape "
                           f"{tuple(shape)}), above the limit of {MAX_VALUES:.0e}; refused "
                           "before reading (damaged or a decompression bomb)")
+    budget.spend(8.0 * size, f"variable {name!r} ({size:.3g} values)")
 
 
 def _flatten_v5(name: str, value: Any) -> Iterator[tuple[str, Any]]:
@@ -89,14 +92,15 @@ def _flatten_v5(name: str, value: Any) -> Iterator[tuple[str, Any]]:
 def _load_v5(path: Path) -> dict[str, Any]:
     import scipy.io
 
+    budget = DecodedBudget(path)
     try:
-        matcheck.check_v5(path, max_bytes=8 * MAX_VALUES + (1 << 20))  # before scipy
+        matcheck.check_v5(path, budget=budget)  # before scipy
         for name, shape, _ in scipy.io.whosmat(path):  # headers only: refuse bombs first
-            _check_size(path, name, shape)
+            _check_size(path, name, shape, budget)
         # struct_as_record=True: scipy 1.17's mat_struct path (struct_as_record=False, as
         # implied by simplify_cells) crashed the interpreter on damaged files
         data = scipy.io.loadmat(path, squeeze_me=True, struct_as_record=True)
-    except FormatError:
+    except GroanlabError:
         raise
     except Exception as exc:  # a damaged file makes scipy's parser raise almost anything
         raise FormatError(f"{path}: unreadable MATLAB file ({type(exc).__name__}: "
@@ -117,7 +121,7 @@ def _load_v73(path: Path) -> dict[str, Any]:
 
     out: dict[str, Any] = {}
     seen: set[Any] = set()
-    budget = [MAX_NODES]
+    budget, decoded = [MAX_NODES], DecodedBudget(path)
 
     def visit(group: Any, prefix: str, depth: int) -> None:
         if depth > MAX_DEPTH:
@@ -155,7 +159,7 @@ def _load_v73(path: Path) -> dict[str, Any]:
                     item.dtype.kind not in "fiub":
                 out[name] = None
                 continue
-            _check_size(path, name, item.shape)
+            _check_size(path, name, item.shape, decoded)
             out[name] = np.asarray(item[()]).T  # MATLAB is column-major: undo h5py's view
 
     try:

@@ -17,6 +17,7 @@ import zlib
 from pathlib import Path
 
 from groanlab.errors import FormatError
+from groanlab.limits import DecodedBudget
 
 #: MAT v5 data types (miINT8 ... miUTF32), from the MAT-file format reference.
 MI_TYPES = {1, 2, 3, 4, 5, 6, 7, 9, 12, 13, 14, 15, 16, 17, 18}
@@ -29,16 +30,17 @@ MAX_DEPTH = 64
 HEADER_BYTES = 128
 
 
-def check_v5(path: Path, *, max_bytes: int) -> None:
+def check_v5(path: Path, *, budget: DecodedBudget) -> None:
     """Raise :class:`FormatError` unless every element tag of the v5 file is well formed.
 
     Parameters
     ----------
     path : Path
         The .mat file (v5/v7, not HDF5).
-    max_bytes : int
-        Most bytes one compressed variable may inflate to (a decompression bomb is
-        refused before its memory is taken).
+    budget : DecodedBudget
+        The read's decoded-bytes budget: no compressed variable may inflate beyond what
+        it has left (a decompression bomb is refused before its memory is taken; the
+        inflated copy is released after its tags are checked, so it is not spent).
     """
     with open(path, "rb") as fh:
         if path.stat().st_size < HEADER_BYTES:
@@ -49,27 +51,33 @@ def check_v5(path: Path, *, max_bytes: int) -> None:
                 raise _damaged(path, "no endian indicator in the header (bytes 126-127)")
             order = "<" if marker == b"IM" else ">"
             _walk(path, data, HEADER_BYTES, len(data), order, depth=0, top=True,
-                  max_bytes=max_bytes, base=None)
+                  base=None, budget=budget)
 
 
 def _damaged(path: Path, what: str) -> FormatError:
     return FormatError(f"{path}: damaged MATLAB file: {what}")
 
 
-def _inflate(path: Path, block: bytes, offset: int, max_bytes: int) -> bytes:
+def _inflate(path: Path, block: bytes, offset: int, order: str,
+             budget: DecodedBudget) -> bytes:
+    """The inflated variable; its tag's size is checked against ``budget`` first, so a
+    variable too large for it is refused after inflating 8 bytes, not all of it."""
     inflater = zlib.decompressobj()
+    limit, what = budget.remaining, f"the compressed variable at byte {offset}"
     try:
-        out = inflater.decompress(block, max_bytes + 1)
+        out = inflater.decompress(block, 8)
+        if len(out) == 8 and not struct.unpack_from(order + "I", out)[0] >> 16:
+            budget.check(8 + struct.unpack_from(order + "I", out, 4)[0], what)
+        out += inflater.decompress(inflater.unconsumed_tail, max(1, limit + 1 - len(out)))
     except zlib.error as exc:
         raise _damaged(path, f"compressed variable at byte {offset}: {exc}") from None
-    if len(out) > max_bytes:
-        raise _damaged(path, f"compressed variable at byte {offset} inflates beyond "
-                             f"{max_bytes} bytes; refused (decompression bomb?)")
+    if len(out) > limit:
+        budget.check(len(out), what)
     return out
 
 
 def _walk(path: Path, data: bytes | mmap.mmap, pos: int, end: int, order: str, *,
-          depth: int, top: bool, max_bytes: int, base: int | None) -> list[tuple[int, int]]:
+          depth: int, top: bool, base: int | None, budget: DecodedBudget) -> list[tuple[int, int]]:
     """Check the elements in ``data[pos:end]``; ``base``: offset of the compressed block.
 
     Returns the (type, data offset) of each element at this level.
@@ -108,14 +116,15 @@ def _walk(path: Path, data: bytes | mmap.mmap, pos: int, end: int, order: str, *
             if base is not None:
                 raise _damaged(path, f"compressed element inside a compressed variable "
                                      f"at {at(pos)}")
-            inner = _inflate(path, data[body:stop], pos, max_bytes)
+            inner = _inflate(path, data[body:stop], pos, order, budget)
             _walk(path, inner, 0, len(inner), order, depth=depth + 1, top=True,
-                  max_bytes=max_bytes, base=pos)
+                  base=pos, budget=budget)
+            del inner
             pos = stop  # compressed elements are not padded
             continue
         if kind == MI_MATRIX and size:
             parts = _walk(path, data, body, stop, order, depth=depth + 1, top=False,
-                          max_bytes=max_bytes, base=base)
+                          base=base, budget=budget)
             _check_matrix(path, data, parts, order, at(pos))
         pos = stop + (-size % 8)
     return found

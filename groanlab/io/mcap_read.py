@@ -25,6 +25,7 @@ from groanlab.errors import (
 from groanlab.io import mcap_records as records
 from groanlab.io.mcap_assemble import assemble
 from groanlab.io.mcap_decode import ChannelDecoder, UnsupportedEncoding
+from groanlab.limits import DecodedBudget
 from groanlab.recording import Recording
 
 
@@ -43,6 +44,10 @@ class _Session:
     messages: int = 0
     chunks_decoded: int = 0
     lost: list[str] = field(default_factory=list)
+    budget: DecodedBudget = field(init=False)  # decoded bytes this read may still use
+
+    def __post_init__(self) -> None:
+        self.budget = DecodedBudget(self.what)
 
     def decoder(self, cid: int) -> ChannelDecoder | None:
         if cid in self.decoders or cid in self.skipped:
@@ -95,14 +100,14 @@ class _Session:
 
     def chunk(self, chunk: records.ChunkRef) -> None:
         try:
-            data, damage = records.chunk_records(self.buf, chunk, self.what)
+            data, damage = records.chunk_records(self.buf, chunk, self.what, self.budget)
         except records.ResourceLimitError:
             raise
         except FormatError as exc:
             self.recover(f"{exc}; skipped chunk {chunk.number} "
                          f"({chunk.uncompressed_size} bytes of records)")
             return
-        recs, stop = records.scan_records(data, 0, data.size)
+        recs, stop = records.scan_records(data, 0, data.size, in_chunk=True)
         self.chunks_decoded += 1
         self.run(data, recs, nested=True)
         if damage or stop != data.size:

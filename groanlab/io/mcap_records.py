@@ -21,7 +21,8 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from groanlab.errors import FormatError
+from groanlab.errors import FormatError, ResourceLimitError
+from groanlab.limits import DecodedBudget
 
 MAGIC = b"\x89MCAP0\r\n"
 
@@ -37,10 +38,6 @@ MAX_CHUNK_BYTES = 1 << 30
 MESSAGE_PREFIX = 22
 
 _FOOTER_RECORD = 1 + 8 + 20
-
-
-class ResourceLimitError(FormatError):
-    """A size read from the file is beyond what groanlab accepts (never recovered)."""
 
 
 @dataclass(frozen=True)
@@ -113,32 +110,44 @@ def _u64(buf, pos):
 
 
 @numba.njit(cache=True)
-def _scan(buf, start, end, out_op, out_off, out_len, out_chan, out_time, fill):
-    """Walk the records in ``buf[start:end]``; return (count, end of last complete)."""
+def _scan(buf, start, end, out_op, out_off, out_len, out_chan, out_time, fill, in_chunk):
+    """Walk the records in ``buf[start:end]``; return (count, end of last complete).
+
+    ``in_chunk``: only the records a chunk may hold (schema, channel, message) are
+    counted, and an opcode 0 (invalid: zero-filled data) ends the walk.
+    """
     pos = start
     n = 0
     while pos + 9 <= end:
+        op = buf[pos]
+        if in_chunk and op == 0:
+            break
         length = _u64(buf, pos + 1)
         if length > np.uint64(end - pos - 9):
             break
-        if fill:
-            op = buf[pos]
-            out_op[n] = op
-            out_off[n] = pos + 9
-            out_len[n] = np.int64(length)
-            if op == 5 and length >= 22:
-                out_chan[n] = np.int64(buf[pos + 9]) | (np.int64(buf[pos + 10]) << 8)
-                out_time[n] = np.int64(_u64(buf, pos + 15))
-            else:
-                out_chan[n] = -1
-                out_time[n] = 0
+        if not in_chunk or op == 3 or op == 4 or op == 5:
+            if fill:
+                out_op[n] = op
+                out_off[n] = pos + 9
+                out_len[n] = np.int64(length)
+                if op == 5 and length >= 22:
+                    out_chan[n] = np.int64(buf[pos + 9]) | (np.int64(buf[pos + 10]) << 8)
+                    out_time[n] = np.int64(_u64(buf, pos + 15))
+                else:
+                    out_chan[n] = -1
+                    out_time[n] = 0
+            n += 1
         pos += 9 + np.int64(length)
-        n += 1
     return n, pos
 
 
-def scan_records(buf: np.ndarray, start: int, end: int) -> tuple[tuple[np.ndarray, ...], int]:
+def scan_records(buf: np.ndarray, start: int, end: int, *,
+                 in_chunk: bool = False) -> tuple[tuple[np.ndarray, ...], int]:
     """Locate every complete record in ``buf[start:end]``.
+
+    With ``in_chunk`` (a chunk's decompressed records), only schema, channel and
+    message records are located, and the walk stops at an opcode 0: a zero-filled
+    chunk costs no index.
 
     Returns
     -------
@@ -149,9 +158,10 @@ def scan_records(buf: np.ndarray, start: int, end: int) -> tuple[tuple[np.ndarra
         Offset just past the last complete record (``end`` unless truncated).
     """
     empty = np.empty(0, np.int64)
-    n, stop = _scan(buf, start, end, np.empty(0, np.uint8), empty, empty, empty, empty, False)
+    n, stop = _scan(buf, start, end, np.empty(0, np.uint8), empty, empty, empty, empty, False,
+                    in_chunk)
     arrays = (np.empty(n, np.uint8), *(np.empty(n, np.int64) for _ in range(4)))
-    _scan(buf, start, end, *arrays, True)
+    _scan(buf, start, end, *arrays, True, in_chunk)
     return arrays, int(stop)
 
 
@@ -335,17 +345,22 @@ def _note_truncated_tail(layout: McapLayout, view: memoryview, stop: int, size: 
 
 
 # ===================================================================== chunk contents
-def chunk_records(buf: np.ndarray, chunk: ChunkRef, what: str) -> tuple[np.ndarray, list[str]]:
+def chunk_records(buf: np.ndarray, chunk: ChunkRef, what: str,
+                  budget: DecodedBudget | None = None) -> tuple[np.ndarray, list[str]]:
     """Decompress and check one chunk; return its records buffer and the damage found.
 
     A truncated chunk yields what decompresses from the bytes present; a CRC mismatch
-    or a size mismatch is raised as :class:`FormatError` naming the chunk.
+    or a size mismatch is raised as :class:`FormatError` naming the chunk. A compressed
+    chunk's claimed size is spent from ``budget`` (the read's decoded-bytes budget)
+    before it is decompressed.
     """
     name = f"{what}: chunk {chunk.number} at byte {chunk.offset}"
     if chunk.uncompressed_size > MAX_CHUNK_BYTES:
         raise ResourceLimitError(f"{name} claims {chunk.uncompressed_size} bytes "
                                  f"uncompressed, above the limit of {MAX_CHUNK_BYTES} "
                                  "(refused: decompression bomb)")
+    if budget is not None and chunk.compression:
+        budget.spend(chunk.uncompressed_size, f"chunk {chunk.number} at byte {chunk.offset}")
     data = buf[chunk.data_offset:chunk.data_offset + chunk.available]
     truncated = chunk.available < chunk.data_length
     damage = [f"chunk {chunk.number} is truncated"] if truncated else []

@@ -30,6 +30,7 @@ import numpy as np
 
 from groanlab.errors import FormatError
 from groanlab.io import columns, daq
+from groanlab.limits import DecodedBudget
 from groanlab.recording import Recording, uniform_rate
 
 NAME = "mdf"
@@ -49,6 +50,7 @@ def _catalogue(path: Path, mdf: Any) -> tuple[dict[str, tuple[int, int]], list[s
     found: dict[str, tuple[int, int]] = {}
     skipped: list[str] = []
     taken: set[str] = set()
+    budget = DecodedBudget(path)
     for gi, group in enumerate(mdf.groups):
         master = mdf.masters_db.get(gi)
         sync = getattr(group.channels[master], "sync_type", 1) if master is not None else 1
@@ -56,7 +58,7 @@ def _catalogue(path: Path, mdf: Any) -> tuple[dict[str, tuple[int, int]], list[s
         for ci, ch in enumerate(group.channels):
             if ci == master:
                 continue
-            daq.check_samples(path, ch.name, cycles)
+            daq.check_samples(path, ch.name, cycles, budget)
             name = daq.unique_name(ch.name, taken, f"group {gi}")
             if sync in _NOT_TIME:
                 skipped.append(f"{name} (master is {_NOT_TIME[sync]})")

@@ -28,6 +28,7 @@ import numpy as np
 
 from groanlab.errors import FormatError
 from groanlab.io import columns, daq
+from groanlab.limits import DecodedBudget
 from groanlab.recording import Recording
 
 NAME = "tdms"
@@ -69,11 +70,12 @@ def _catalogue(path: Path, tdms: Any) -> tuple[dict[str, tuple[Any, Any]], list[
     """``group/channel`` -> (channel, group) for numeric channels, and the skipped names."""
     found: dict[str, tuple[Any, Any]] = {}
     skipped: list[str] = []
+    budget = DecodedBudget(path)
     for group in tdms.groups():
         time_ch = _time_channel(group)
         for ch in group.channels():
             name = f"{group.name}/{ch.name}"
-            daq.check_samples(path, name, len(ch))
+            daq.check_samples(path, name, len(ch), budget)
             if ch is time_ch and "wf_increment" not in ch.properties:
                 continue  # the time base of its group's channels
             if _is_numeric(ch) and len(ch) > 0:

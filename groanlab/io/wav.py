@@ -29,6 +29,7 @@ import numpy as np
 from groanlab.atomic import atomic_path
 from groanlab.errors import FormatError, GroanlabError
 from groanlab.io import columns, daq
+from groanlab.limits import DecodedBudget
 from groanlab.recording import Recording
 
 NAME = "wav"
@@ -102,7 +103,8 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     info, notes = _chunks(path)
     with daq.library_errors(path, "WAV"):
         sf_info = soundfile.info(str(path))
-        daq.check_samples(path, "ch1", sf_info.frames)
+        daq.check_samples(path, "ch1", sf_info.frames, DecodedBudget(path),
+                          width=sf_info.channels)
         data, fs = soundfile.read(str(path), dtype="float64", always_2d=True)
     n_ch = data.shape[1]
     names = [str(n) for n in info.get("names", [])]

@@ -10,6 +10,7 @@ from scipy import signal as sps
 from scipy.integrate import cumulative_trapezoid
 
 from groanlab.errors import GroanlabError
+from groanlab.limits import check_samples
 from groanlab.signal.streaming import filtfilt_padlen, sosfiltfilt_chunked
 
 
@@ -26,6 +27,11 @@ def fill_nonfinite(x: np.ndarray, t: np.ndarray) -> np.ndarray:
     if not finite.any():
         raise GroanlabError("no finite sample to interpolate from")
     return np.interp(t, t[finite], x[finite])
+
+
+#: Lowest cutoff, relative to fs/2, of a Butterworth filter in float64 second-order
+#: sections (below it the sections' poles round onto the unit circle).
+MIN_RELATIVE_CUTOFF = 1e-7
 
 
 def butter_sos(kind: str, fs: float, cutoff: float | tuple[float, float], *,
@@ -49,6 +55,10 @@ def butter_sos(kind: str, fs: float, cutoff: float | tuple[float, float], *,
     nyq = fs / 2
     if not np.all(np.isfinite(edges)) or np.any(edges <= 0) or np.any(edges >= nyq):
         raise GroanlabError(f"{kind} cutoff {cutoff} Hz must lie between 0 and fs/2 = {nyq:g} Hz")
+    if np.any(edges < MIN_RELATIVE_CUTOFF * nyq):
+        raise GroanlabError(f"{kind} cutoff {cutoff} Hz is below {MIN_RELATIVE_CUTOFF:g} x "
+                            f"fs/2 = {MIN_RELATIVE_CUTOFF * nyq:g} Hz: no stable digital "
+                            "filter (is the sample rate right?)")
     if order < 1:
         raise GroanlabError(f"filter order must be >= 1, got {order}")
     return sps.butter(order, edges if edges.size > 1 else edges[0], btype=kind, fs=fs,
@@ -111,7 +121,9 @@ def highpass(x: np.ndarray, fs: float, cutoff: float, *, order: int = 4,
     x = np.asarray(x, dtype=np.float64)
     if x.ndim != 1 or x.size < 2:
         raise GroanlabError(f"highpass: need a 1-D signal of at least 2 samples, got {x.shape}")
-    n_pad = int(np.ceil(MIRROR_PERIODS * fs / cutoff))
+    n_pad = int(check_samples(np.ceil(MIRROR_PERIODS * fs / cutoff) * 2 + x.size,
+                              f"high-pass at {cutoff:g} Hz of samples at {fs:g} Hz "
+                              f"(mirrored over {MIRROR_PERIODS:g} periods)") - x.size) // 2
     padded = np.pad(x, n_pad, mode="reflect")  # repeated reflections when x is shorter
     return _filtfilt(padded, sos, "highpass")[n_pad:n_pad + x.size]
 

@@ -104,7 +104,8 @@ def rolling_median(x: np.ndarray, window: int, *, blocks: int = 9) -> np.ndarray
         Blocks per window (odd).
     """
     x = np.asarray(x, dtype=np.float64)
-    block = max(1, int(window) // blocks)
+    window = min(int(window), x.size)  # a longer window is the whole record
+    block = max(1, window // blocks)
     n_blocks = -(-x.size // block)
     padded = np.full(n_blocks * block, np.nan)
     padded[:x.size] = x

@@ -52,9 +52,20 @@ def entity_part(name: str) -> str:
     return _rr().escape_entity_path_part(str(name)) or "_"
 
 
+#: Latest time (s) of Rerun's int64 nanosecond time lines, with a margin for rounding.
+_MAX_TIME_S = (2**63 - 2**20) / 1e9
+
+
 def _indexes(rec: Recording, t: np.ndarray) -> list:
     """``time`` (and ``timestamp``) index columns, both rounded to the same whole ns."""
     rr = _rr()
+    finite = t[np.isfinite(t)]
+    span = max(abs(float(finite.min())), abs(float(finite.max()))) if finite.size else 0.0
+    offset = abs(rec.start_ns or 0) / 1e9
+    if finite.size < t.size or span + offset >= _MAX_TIME_S:
+        raise GroanlabError(f"{rec.meta.get('source', 'recording')}: sample times reach "
+                            f"{span:.3g} s (start {offset:.3g} s after the epoch), beyond "
+                            "the viewer's nanosecond time line (+-292 years); not logged")
     scaled = t * 1e9
     np.rint(scaled, out=scaled)
     t_ns = scaled.astype(np.int64)

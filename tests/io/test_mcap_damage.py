@@ -13,7 +13,13 @@ from mcap.reader import make_reader
 from mcap.writer import CompressionType, IndexType
 from mcap.writer import Writer as McapWriter
 
-from groanlab.errors import DataQualityWarning, FormatError, GroanlabError, RecoveryWarning
+from groanlab.errors import (
+    DataQualityWarning,
+    FormatError,
+    GroanlabError,
+    RecoveryWarning,
+    ResourceLimitError,
+)
 from groanlab.io import mcap, mcap_batched
 from groanlab.io.mcap_write import IMU_SCHEMA_TEXT, imu_payloads
 
@@ -176,7 +182,7 @@ def test_chunk_claiming_a_terabyte_is_refused(tmp_path):
         first = min(c.chunk_start_offset for c in make_reader(fh).get_summary().chunk_indexes)
     data[first + 9 + 16:first + 9 + 24] = struct.pack("<Q", 10**12)  # uncompressed_size
     path.write_bytes(bytes(data))
-    with pytest.raises(FormatError, match="claims 1000000000000 bytes uncompressed"):
+    with pytest.raises(ResourceLimitError, match="claims 1000000000000 bytes uncompressed"):
         mcap.read(path)
 
 
