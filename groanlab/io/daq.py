@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from groanlab._util.limits import DecodedBudget
 from groanlab.errors import FormatError, GroanlabError, RecoveryWarning
 from groanlab.io import columns, quality
-from groanlab.limits import DecodedBudget
 from groanlab.recording import Recording
 
 #: Most samples one channel may claim (8 GB as float64): larger claims are refused

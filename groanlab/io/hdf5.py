@@ -29,10 +29,10 @@ from typing import Any
 
 import numpy as np
 
-from groanlab.atomic import atomic_path
+from groanlab._util.atomic import atomic_path
+from groanlab._util.limits import DecodedBudget
 from groanlab.errors import FormatError, GroanlabError
 from groanlab.io import columns, daq, h5attrs
-from groanlab.limits import DecodedBudget
 from groanlab.recording import Recording
 
 NAME = "hdf5"

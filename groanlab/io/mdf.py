@@ -28,9 +28,9 @@ from typing import Any
 
 import numpy as np
 
+from groanlab._util.limits import DecodedBudget
 from groanlab.errors import FormatError
 from groanlab.io import columns, daq
-from groanlab.limits import DecodedBudget
 from groanlab.recording import Recording, uniform_rate
 
 NAME = "mdf"

@@ -9,8 +9,8 @@ import numpy as np
 from scipy import signal as sps
 from scipy.integrate import cumulative_trapezoid
 
+from groanlab._util.limits import check_samples
 from groanlab.errors import GroanlabError
-from groanlab.limits import check_samples
 from groanlab.signal.streaming import filtfilt_padlen, sosfiltfilt_chunked
 
 

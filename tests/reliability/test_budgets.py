@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from groanlab import limits
+from groanlab._util import limits
 from groanlab.errors import GroanlabError, ResourceLimitError
 from groanlab.recording import Signal
 
@@ -203,7 +203,8 @@ def test_identical_timestamps_are_exit_2_for_analyze(tmp_path):
 
 @pytest.mark.parametrize("rate", [1e-300, 1e300])
 def test_absurd_mcap_rates_are_not_internal_errors_in_view(tmp_path, rate):
-    from groanlab.io import mcap_batched, mcap_write
+    from groanlab.io.mcap import batched as mcap_batched
+    from groanlab.io.mcap import writer as mcap_write
     from groanlab.recording import Recording
 
     encode = mcap_batched.encode

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from groanlab._util.limits import DecodedBudget
 from groanlab.errors import (
     ChannelError,
     DataQualityWarning,
@@ -22,10 +23,9 @@ from groanlab.errors import (
     GroanlabError,
     RecoveryWarning,
 )
-from groanlab.io import mcap_records as records
-from groanlab.io.mcap_assemble import assemble
-from groanlab.io.mcap_decode import ChannelDecoder, UnsupportedEncoding
-from groanlab.limits import DecodedBudget
+from groanlab.io.mcap import records
+from groanlab.io.mcap.assemble import assemble
+from groanlab.io.mcap.decode import ChannelDecoder, UnsupportedEncoding
 from groanlab.recording import Recording
 
 

@@ -31,9 +31,10 @@ from typing import Any
 
 import numpy as np
 
+from groanlab._util.limits import DecodedBudget
 from groanlab.errors import FormatError, GroanlabError, RecoveryWarning
-from groanlab.io import columns, matcheck, quality
-from groanlab.limits import DecodedBudget
+from groanlab.io import columns, quality
+from groanlab.io.mat import check
 from groanlab.recording import Recording
 
 NAME = "mat"
@@ -94,7 +95,7 @@ def _load_v5(path: Path) -> dict[str, Any]:
 
     budget = DecodedBudget(path)
     try:
-        matcheck.check_v5(path, budget=budget)  # before scipy
+        check.check_v5(path, budget=budget)  # before scipy
         for name, shape, _ in scipy.io.whosmat(path):  # headers only: refuse bombs first
             _check_size(path, name, shape, budget)
         # struct_as_record=True: scipy 1.17's mat_struct path (struct_as_record=False, as

@@ -16,8 +16,8 @@ import struct
 import zlib
 from pathlib import Path
 
+from groanlab._util.limits import DecodedBudget
 from groanlab.errors import FormatError
-from groanlab.limits import DecodedBudget
 
 #: MAT v5 data types (miINT8 ... miUTF32), from the MAT-file format reference.
 MI_TYPES = {1, 2, 3, 4, 5, 6, 7, 9, 12, 13, 14, 15, 16, 17, 18}

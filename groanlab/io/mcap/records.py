@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
+from groanlab._util.limits import DecodedBudget
 from groanlab.errors import FormatError, ResourceLimitError
-from groanlab.limits import DecodedBudget
 
 MAGIC = b"\x89MCAP0\r\n"
 
