@@ -104,6 +104,10 @@ def main(argv: list[str] | None = None) -> int:
         return 143
     except BrokenPipeError:
         return EXIT_OK
+    except MemoryError as exc:  # numpy's, pyarrow's ArrowMemoryError: an input too large
+        print(f"error: {_one_line(_out_of_memory(args, exc))}", file=sys.stderr)
+        sys.unraisablehook = lambda _: None  # finalizers failing for want of memory
+        return EXIT_USAGE
     except Exception as exc:  # a bug: no traceback for users unless asked
         if os.environ.get("GROANLAB_DEBUG"):
             raise
@@ -113,7 +117,27 @@ def main(argv: list[str] | None = None) -> int:
     return EXIT_OK if code is None else int(code)
 
 
-def _one_line(exc: BaseException) -> str:
+#: Argument names that hold the input of a verb, first found first.
+_INPUT_ARGS = ("target", "path", "paths", "recording", "model", "spec")
+
+
+def _out_of_memory(args: argparse.Namespace, exc: MemoryError) -> str:
+    """One line naming the verb's input and the memory limit it ran into."""
+    import resource
+
+    given = next((getattr(args, name) for name in _INPUT_ARGS
+                  if getattr(args, name, None) not in (None, [], "")), None)
+    given = " ".join(map(str, given)) if isinstance(given, list | tuple) else given
+    soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+    limit = (f"the address-space limit of {soft / 1e9:.3g} GB (ulimit -v)"
+             if soft != resource.RLIM_INFINITY else "the memory available")
+    what = f"{given}: " if given else ""
+    return (f"{what}{args.verb} ran out of memory ({type(exc).__name__}: {exc}) within "
+            f"{limit}; the input is beyond the resource limits (a shorter window "
+            "--from/--to, fewer channels, or more memory)")
+
+
+def _one_line(exc: BaseException | str) -> str:
     """The message on one line, control characters escaped (as ``inspect`` prints names)."""
     from groanlab.cli.common import safe_text
 

@@ -363,6 +363,29 @@ def write_rrd(path: str | os.PathLike, *, measured: Recording | None = None,
     return sent
 
 
+#: Where Rerun's SDK connects without a URL (its viewer's default gRPC address).
+DEFAULT_VIEWER_URL = "rerun+http://127.0.0.1:9876/proxy"
+
+
+def _check_listening(url: str, timeout_s: float = 3.0) -> None:
+    """Refuse ``--connect URL`` when nothing accepts a TCP connection at its host:port
+    (the SDK would retry, print its own log lines and fail at exit)."""
+    import socket
+    from urllib.parse import urlsplit
+
+    try:
+        parts = urlsplit(url.replace("rerun+", "", 1).replace("rerun://", "http://", 1))
+        host, port = parts.hostname or "127.0.0.1", parts.port or 9876
+    except ValueError as exc:
+        raise GroanlabError(f"--connect {url}: not a viewer address ({exc})") from None
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        raise GroanlabError(f"--connect {url}: no viewer listening at {host}:{port} "
+                            f"({exc.strerror or exc}); start one with `rerun`") from None
+
+
 def log_live(target: str, *, url: str | None = None, web_port: int | None = None,
              grpc_port: int | None = None, bind: str = "127.0.0.1",
              measured: Recording | None = None, simulated: Recording | None = None,
@@ -394,6 +417,7 @@ def log_live(target: str, *, url: str | None = None, web_port: int | None = None
     elif target == "connect":
         if url is not None and not url.startswith(("rerun://", "rerun+http://", "rerun+https://")):
             raise GroanlabError(f"--connect {url}: expected rerun+http://HOST:PORT/proxy")
+        _check_listening(url or DEFAULT_VIEWER_URL)
         stream.connect_grpc(url)
     else:
         from groanlab.viz.web_viewer import start_web_viewer

@@ -157,6 +157,14 @@ def test_bad_targets_raise_groanlab_errors(tmp_path, measured):
         rerun_log.write_rrd(tmp_path, measured=measured)
     with pytest.raises(GroanlabError, match="--connect"):
         rerun_log.log_live("connect", url="http://localhost:1", measured=measured)
+    import socket
+
+    with socket.socket() as probe:  # a port just closed: nothing listens there
+        probe.bind(("127.0.0.1", 0))
+        closed = probe.getsockname()[1]
+    with pytest.raises(GroanlabError, match=f"no viewer listening at 127.0.0.1:{closed}"):
+        rerun_log.log_live("connect", url=f"rerun+http://127.0.0.1:{closed}/proxy",
+                           measured=measured)
     with pytest.raises(GroanlabError, match="unknown live target"):
         rerun_log.log_live("teleport", measured=measured)
     assert list(tmp_path.iterdir()) == []
