@@ -31,6 +31,8 @@ from pathlib import Path
 
 import groanlab
 from groanlab.analysis import analyze
+from groanlab.atomic import atomic_open
+from groanlab.jsonable import to_jsonable
 
 GROAN_LAWS = ("coulomb", "stribeck")
 MIN_SNR_DB = 20.0
@@ -80,7 +82,10 @@ def one(folder: Path, case: dict) -> dict:
     row = {"name": case["name"], "truth_groan": bool(truth["groan"]), "error": error,
            "eligible": eligible(truth), "seconds": time.perf_counter() - start,
            "groan": bool(got.get("groan", False)),
-           "confidence": float(got.get("groan_confidence", 0.0))}
+           "confidence": float(got.get("groan_confidence", 0.0)),
+           "kind": truth.get("kind"), "law": truth.get("law"), "topology": truth.get("topology"),
+           "snr_db": truth.get("snr_db"),
+           "evidence": (got.get("settings") or {}).get("groan_evidence", {})}
     if truth["groan"] and got.get("groan"):
         row["stick_fraction_error"] = got["stick_fraction"] - truth["stick_fraction"]
         row["stick_fraction_limit"] = _limit(truth)
@@ -164,6 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("matrix", help="folder written by benchmarks/make_matrix.py")
     parser.add_argument("--select", default="", help="only cases whose name contains this")
     parser.add_argument("--rows", action="store_true", help="one line per recording")
+    parser.add_argument("--json", default=None, help="also write the rows to this JSON file")
     args = parser.parse_args(argv)
     folder = Path(args.matrix)
     try:
@@ -176,6 +182,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.rows:
         print("\n".join(_row_line(r) for r in rows))
     print("\n".join(summary(rows)))
+    if args.json:
+        with atomic_open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(to_jsonable(rows), fh, indent=1)
     print(f"{len(rows)} recordings in {time.perf_counter() - start:.0f} s")
     return 0
 

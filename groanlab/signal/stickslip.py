@@ -290,6 +290,21 @@ def cycle_period(bounds: np.ndarray, n: int, fs: float) -> float | None:
     return (k + delta) / fs
 
 
+def breakaway_interval(bounds: np.ndarray, fs: float) -> float | None:
+    """Median interval (s) between the ends of successive stick runs (breakaways); ``None``
+    with fewer than :data:`MIN_CYCLES_FOR_PERIOD` runs.
+
+    In a multi-slip cycle (several slips of different length per period of the pattern,
+    Seemann-Hetzler's two-mass system) it is shorter than :func:`cycle_period`, and the
+    shortest stick phase that counts has to follow it, not the pattern.
+    """
+    if len(bounds) < MIN_CYCLES_FOR_PERIOD:
+        return None
+    gaps = np.diff(np.asarray(bounds)[:, 1]) / fs
+    gaps = gaps[gaps > 0]
+    return float(np.median(gaps)) if gaps.size else None
+
+
 def run_sizes(fs: float, period: float | None, *, min_stick_s: float | None,
               min_slip_s: float | None, enter_s: float | None) -> dict[str, int]:
     """Minimum run lengths (samples): as given, else shares of the cycle period
@@ -324,6 +339,22 @@ def _crossing(mag: np.ndarray, i: int, level: float) -> float:
     return float(np.clip(i - 1 + (mag[i - 1] - level) / (mag[i - 1] - mag[i]), i - 1, i))
 
 
+def _nearest_peak(mag: np.ndarray, edge: int, limit: int, sigma: float) -> int:
+    """The peak of ``|a|`` next to a stick edge: from ``edge`` towards ``limit`` while
+    ``|a|`` keeps rising (within one ``sigma`` of noise), the largest sample on the way.
+
+    A slip shorter than the search window holds more than one lobe; the first one is the
+    jump at the edge, a later one would put the half-way crossing in the middle of the
+    slip (where its acceleration passes zero).
+    """
+    step = 1 if limit >= edge else -1
+    i = edge
+    while i != limit and mag[i + step] >= mag[i] - sigma:
+        i += step
+    lo, hi = min(edge, i), max(edge, i)
+    return lo + int(np.argmax(mag[lo:hi + 1]))
+
+
 def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: float,
                  rise: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Stick starts and breakaways at half the jump of ``|a|``: in samples (for the mask)
@@ -342,8 +373,7 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
         a, b = int(a), int(b)
         start, t_start = a, float(a)
         if a > 0:
-            lo = max(0, a - rise)
-            peak = lo + int(np.argmax(mag[lo:a + 1]))
+            peak = _nearest_peak(mag, a, max(0, a - rise), sigma)
             jump = float(mag[peak])
             if jump >= 2 * exit_level:
                 found = _half_way(mag, peak, a + 1, 0.5 * jump, falling=True)
@@ -352,8 +382,7 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
         end = _breakaway_onset(mag, a, b, sigma)
         t_end = float(end)
         if b < n:
-            hi = min(n, b + rise)
-            peak = b + int(np.argmax(mag[b:hi]))
+            peak = _nearest_peak(mag, b, min(n - 1, b + rise), sigma)
             jump = float(mag[peak])
             if jump >= 2 * exit_level:
                 below = np.flatnonzero(mag[start:peak] < 0.5 * jump)
@@ -380,7 +409,8 @@ def _conditioning(raw: np.ndarray, fs: float, white: float, *, baseline: int,
                   enter_sigma: float,
                   exit_sigma: float) -> tuple[conditioning.Conditioned, float | None]:
     """Hum, resonance and detection smoothing (:mod:`~groanlab.signal.conditioning`) and
-    the cycle period, from first looks at the stick runs (shortest runs in samples).
+    the cycle period (the shorter of :func:`cycle_period` and :func:`breakaway_interval`),
+    from first looks at the stick runs (shortest runs in samples).
 
     The hum is estimated on the raw difference (a running median of a signal with hum
     beats with it); the first look takes out a first estimate of it (:func:`~groanlab.
@@ -412,7 +442,8 @@ def _conditioning(raw: np.ndarray, fs: float, white: float, *, baseline: int,
         if len(anchors):  # the running median's wander, taken out where a = 0
             look = anchor_levels(look, anchors, piece=round(ANCHOR_PIECE_S * fs))
         bar = sigma
-    return cond, period
+    interval = breakaway_interval(found, fs)
+    return cond, min((p for p in (period, interval) if p), default=None)
 
 
 def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
