@@ -48,7 +48,7 @@ OPTIONS: dict[str, Any] = {
     "enter_s": None,            # s below the enter threshold (default from the cycle)
     "min_stick_s": None,        # shortest stick phase (s; default from the cycle)
     "min_slip_s": None,         # shortest slip (s; default from the cycle)
-    "level_tolerance": 0.1,     # share of the slip-velocity range (steady sliding test)
+    "level_tolerance": 0.25,    # share of the slip-velocity range (steady sliding test)
     "rel_vel_threshold": None,  # m/s, stick when |rel_vel| below (rel_vel route)
     "despike_s": 0.01,          # running median of the force route (s)
     "drop_window_s": 0.05,      # longest force drop (s)

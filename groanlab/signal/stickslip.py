@@ -19,8 +19,9 @@ acceleration ``a = pad - disc`` (velocities are differentiated first):
    *is* the offset and drift; it is subtracted (anchored every ``ANCHOR_PIECE_S``),
    which keeps long stick phases that a high-pass would wash out, the noise is
    re-measured inside the stick phases, and step 3 is repeated;
-5. stick phases whose velocity level (the integral of ``a``) differs from their
-   neighbours' are steady sliding, not stick, and are dropped;
+5. stick phases whose velocity level (the integral of ``a``) is not at the stick-side
+   extreme of the velocity over the phase and its two slips are steady sliding, not
+   stick, and are dropped (in stick-slip the sliding velocity keeps one sign);
 6. the breakaway time is where ``|a|`` last was within one sigma of zero before the
    exit threshold; the relative velocity is the integral of ``a`` anchored to zero in
    every stick phase (a zero-velocity update).
@@ -161,29 +162,31 @@ def anchor_levels(x: np.ndarray, bounds: np.ndarray, *, piece: int | None = None
 
 def _reject_level_outliers(bounds: np.ndarray, rel_vel: np.ndarray,
                            tolerance: float) -> np.ndarray:
-    """Drop runs whose velocity level differs from their neighbours' (steady sliding).
+    """Drop quiet runs that are not at the stick level of their own cycle (steady sliding).
 
-    The level of each run is compared with a straight line fitted, weighted by squared
-    duration (so long runs, the real stick phases, dominate it), through the levels of
-    up to three runs on each side; ``tolerance`` is a share of the slip-velocity range.
+    In stick-slip the sliding velocity keeps one sign, so the stick level is an extreme
+    of the relative velocity: every slip leaves it and comes back to the same side. Each
+    run is compared with the velocity over its window (from the end of the run before to
+    the start of the run after: the run and its two slips, so the wander of the
+    integrated noise over the record does not count); the side of the extreme is the
+    one most of the stuck time is at. A run whose level lies more than ``tolerance``
+    times its window's velocity range from that extreme is dropped: a plateau of
+    sliding inside a slip (a multi-body cycle) or the quiet sliding between bursts.
     """
     if len(bounds) < 3:
         return bounds
+    n = rel_vel.size
     levels = np.array([np.median(rel_vel[a:b]) for a, b in bounds])
-    centres = bounds.mean(axis=1)
-    weights = (bounds[:, 1] - bounds[:, 0]).astype(np.float64) ** 2
-    anchored = anchor_levels(rel_vel, bounds)
-    span = float(np.percentile(anchored, 99) - np.percentile(anchored, 1))
-    keep = np.ones(len(bounds), dtype=bool)
-    for j in range(len(bounds)):
-        near = np.array([k for k in range(j - 3, j + 4) if 0 <= k < len(bounds) and k != j])
-        x = centres[near] - centres[j]
-        if np.ptp(x) > 0 and near.size > 2:
-            _slope, intercept = np.polyfit(x, levels[near], 1, w=np.sqrt(weights[near]))
-        else:
-            intercept = float(np.average(levels[near], weights=weights[near]))
-        keep[j] = abs(levels[j] - intercept) <= tolerance * span
-    return bounds[keep]
+    lo_edge = np.concatenate(([0], bounds[:-1, 1]))
+    hi_edge = np.concatenate((bounds[1:, 0], [n]))
+    low = np.array([np.min(rel_vel[a:b]) for a, b in zip(lo_edge, hi_edge, strict=True)])
+    high = np.array([np.max(rel_vel[a:b]) for a, b in zip(lo_edge, hi_edge, strict=True)])
+    span = np.maximum(high - low, np.finfo(float).tiny)
+    durations = (bounds[:, 1] - bounds[:, 0]).astype(np.float64)
+    at_low = (levels - low) <= (high - levels)
+    side_low = np.sum(durations[at_low]) >= np.sum(durations[~at_low])
+    distance = (levels - low) if side_low else (high - levels)
+    return bounds[distance <= tolerance * span]
 
 
 def _centred_runs(bounds: np.ndarray, rel_acc: np.ndarray, limit: float) -> np.ndarray:
@@ -451,7 +454,7 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
                  enter_sigma: float = 3.0, exit_sigma: float = 5.0,
                  enter_s: float | None = None, min_stick_s: float | None = None,
                  min_slip_s: float | None = None,
-                 level_tolerance: float = 0.1) -> StickPhases:
+                 level_tolerance: float = 0.25) -> StickPhases:
     """Stick phases of the pad on the disc from their accelerations or velocities.
 
     Parameters
@@ -481,8 +484,9 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
         Shortest stick phase and shortest slip (s) that count; default 4 % and 3 % of
         the cycle period, at least 3 samples.
     level_tolerance : float
-        A stick phase whose velocity level differs from its neighbours' by more than
-        this share of the slip-velocity range is steady sliding, not stick.
+        A stick phase whose velocity level lies further than this share of the velocity
+        range over it and its two slips from the stick side of that range is steady
+        sliding, not stick.
 
     Returns
     -------
