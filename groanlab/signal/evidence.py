@@ -17,9 +17,13 @@ measured here on the stick phases found:
 - the slips stand well above the noise (``contrast``: the detector's confidence,
   ``1 - threshold / RMS in slip``), and the pad neither sticks never nor always.
 
-:func:`groan_probability` turns these into one number in [0, 1]: the product of one
-logistic factor per criterion, each centred on the physical boundary above (so a
-recording that fails one criterion clearly is not stick-slip, whatever the others say).
+:func:`groan_probability` turns these into one number in [0, 1]: a logistic model over
+a few physical terms of them (:func:`terms`), its weights :data:`CALIBRATION` fitted by
+``benchmarks/fit_confidence.py`` on the tuning half of the test bench's matrix (seed 16)
+and checked on a held-out half (another seed); two cases are decided without it,
+because they are not stick-slip by definition: fewer than :data:`MIN_BREAKAWAYS`
+breakaways, and a pad that never or always sticks (stick fraction outside
+:data:`STICK_FRACTION_RANGE`).
 For a friction force alone (:func:`force_probability`) the signature is the sawtooth:
 slow loading, sudden drop (a friction damper's force rises and falls alike, both at
 the reversals of its motion).
@@ -34,20 +38,38 @@ import numpy as np
 from groanlab.signal.groan import BURST_GAP
 from groanlab.signal.phases import StickPhases
 
-#: Logistic factors: criterion -> (centre, width); the factor is
-#: ``1 / (1 + exp(-(value - centre) / width))`` (a negative width for "at most").
-FACTORS = {
-    "n_cycles": (5.5, 1.0),
-    "unidirectional": (0.8, 0.03),
-    "direction": (0.8, 0.04),
-    "closure": (0.75, 0.04),
-    "interval_cv": (0.8, -0.08),
-    "contrast": (0.25, 0.05),
-    "stick_fraction_low": (0.03, 0.008),
-    "stick_fraction_high": (0.985, -0.004),
+#: Fewest breakaways of stick-slip (two full cycles).
+MIN_BREAKAWAYS = 3
+
+#: Stick fraction of stick-slip: clear of "never" and "always" sticking. Below 3 % a
+#: quiet run is as short as the turning point of an oscillation (a sweep's acceleration
+#: passing zero slowly), above 99 % no slip stands above the noise.
+STICK_FRACTION_RANGE = (0.03, 0.99)
+
+#: Worst value of each term, for a criterion that could not be measured (NaN).
+WORST = {"unidirectional": 0.0, "direction": 0.0, "closure": 0.0, "interval_cv": 2.0,
+         "contrast": 0.0}
+
+#: Weights of :func:`groan_probability`: ``bias + sum(weight * term)`` is the log-odds
+#: of stick-slip, terms as :func:`terms`. Fitted by ``benchmarks/fit_confidence.py``
+#: (L2-regularised logistic regression, each weight of its physical sign; a term the
+#: fit holds at 0 adds nothing beyond the others) on the seed-16 matrix of
+#: ``benchmarks/make_matrix.py``; docs/analysis.md gives its scores on that matrix and
+#: on a held-out one (seed 1717).
+CALIBRATION = {
+    "bias": -3.634,
+    "log_cycles": 0.201,
+    "unidirectional": 0.0,
+    "direction": 0.784,
+    "closure": 1.335,
+    "contrast": 0.0,
+    "interval_cv": -1.007,
+    "stick_margin": 0.0,
 }
 
-#: Force route: criterion -> (centre, width), as :data:`FACTORS`. Every drop already
+#: Logistic factors (centre, width) of the force route; the factor is
+#: ``1 / (1 + exp(-(value - centre) / width))``.
+#: Force route: criterion -> (centre, width). Every drop already
 #: exceeds ``threshold_sigma`` noise sigmas, and stick-slip of a soft drive is irregular
 #: (Colas et al. 2019), so neither a high contrast nor regular intervals are asked for.
 FORCE_FACTORS = {
@@ -133,17 +155,53 @@ def evidence(stick: StickPhases) -> Evidence:
                     contrast=float(stick.confidence), stick_fraction=stick.stick_fraction)
 
 
-def groan_probability(ev: Evidence) -> float:
-    """Probability (0..1) that the stick phases behind ``ev`` are stick-slip."""
-    values = {"n_cycles": ev.n_cycles, "unidirectional": ev.unidirectional,
-              "direction": ev.direction, "closure": ev.closure,
-              "interval_cv": ev.interval_cv,
-              "contrast": ev.contrast, "stick_fraction_low": ev.stick_fraction,
-              "stick_fraction_high": ev.stick_fraction}
-    p = 1.0
-    for name, (centre, width) in FACTORS.items():
-        p *= _logistic(float(values[name]), centre, width)
-    return float(p)
+def _logit(share: float) -> float:
+    """Log-odds of a share in [0, 1], clipped to [0.01, 0.99] (about -4.6 .. 4.6)."""
+    x = min(max(share, 0.01), 0.99)
+    return float(np.log(x / (1.0 - x)))
+
+
+def terms(ev: Evidence) -> dict[str, float]:
+    """The terms of :func:`groan_probability` (:data:`WORST` for a criterion not measured):
+    ``log_cycles`` (natural log of the breakaways); the log-odds of the shares
+    ``unidirectional``, ``direction`` and ``closure`` (they crowd near 1 for stick-slip,
+    where 0.9 and 0.99 differ most); ``contrast`` (0..1); ``interval_cv`` (at most 2);
+    ``stick_margin``, the stick fraction's distance from 0 or 1, whichever is nearer."""
+    def clean(name: str, value: float) -> float:
+        return float(value) if np.isfinite(value) else WORST[name]
+    out = {"log_cycles": float(np.log(max(ev.n_cycles, 1)))}
+    for name in ("unidirectional", "direction", "closure"):
+        out[name] = _logit(clean(name, getattr(ev, name)))
+    out["contrast"] = clean("contrast", ev.contrast)
+    out["interval_cv"] = min(clean("interval_cv", ev.interval_cv), WORST["interval_cv"])
+    sf = ev.stick_fraction if np.isfinite(ev.stick_fraction) else 0.0
+    out["stick_margin"] = float(min(sf, 1.0 - sf))
+    return out
+
+
+def log_odds(values: dict[str, float], weights: dict[str, float]) -> float:
+    """``bias + sum(weight * term)``: the log-odds of the logistic model."""
+    return float(weights["bias"] + sum(weights[k] * v for k, v in values.items()))
+
+
+def not_stick_slip(ev: Evidence) -> bool:
+    """True where stick-slip is excluded by definition: fewer than :data:`MIN_BREAKAWAYS`
+    breakaways, or a stick fraction outside :data:`STICK_FRACTION_RANGE`."""
+    lo, hi = STICK_FRACTION_RANGE
+    return bool(ev.n_cycles < MIN_BREAKAWAYS or not lo < ev.stick_fraction < hi)
+
+
+def groan_probability(ev: Evidence, weights: dict[str, float] | None = None) -> float:
+    """Probability (0..1) that the stick phases behind ``ev`` are stick-slip.
+
+    Zero below :data:`MIN_BREAKAWAYS` breakaways or with a stick fraction outside
+    :data:`STICK_FRACTION_RANGE`; else the logistic model of :data:`CALIBRATION` (or
+    ``weights``) over :func:`terms`.
+    """
+    if not_stick_slip(ev):
+        return 0.0
+    z = log_odds(terms(ev), CALIBRATION if weights is None else weights)
+    return float(1.0 / (1.0 + np.exp(-np.clip(z, -50.0, 50.0))))
 
 
 def _crossing(x: np.ndarray, level: float, rising: bool) -> int:
