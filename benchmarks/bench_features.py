@@ -30,9 +30,9 @@ import warnings
 from pathlib import Path
 
 import groanlab
+from groanlab._util.atomic import atomic_open
+from groanlab._util.jsonable import to_jsonable
 from groanlab.analysis import analyze
-from groanlab.atomic import atomic_open
-from groanlab.jsonable import to_jsonable
 
 GROAN_LAWS = ("coulomb", "stribeck")
 MIN_SNR_DB = 20.0
