@@ -57,13 +57,13 @@ WORST = {"unidirectional": 0.0, "direction": 0.0, "closure": 0.0, "interval_cv":
 #: ``benchmarks/make_matrix.py``; docs/analysis.md gives its scores on that matrix and
 #: on a held-out one (seed 1717).
 CALIBRATION = {
-    "bias": -3.634,
-    "log_cycles": 0.201,
-    "unidirectional": 0.0,
-    "direction": 0.784,
-    "closure": 1.335,
-    "contrast": 0.0,
-    "interval_cv": -1.007,
+    "bias": -13.44,
+    "log_cycles": 1.419,
+    "unidirectional": 0.261,
+    "direction": 1.57,
+    "closure": 1.685,
+    "contrast": 0.213,
+    "interval_cv": -0.33,
     "stick_margin": 0.0,
 }
 

@@ -169,9 +169,11 @@ def _reject_level_outliers(bounds: np.ndarray, rel_vel: np.ndarray,
     run is compared with the velocity over its window (from the end of the run before to
     the start of the run after: the run and its two slips, so the wander of the
     integrated noise over the record does not count); the side of the extreme is the
-    one most of the stuck time is at. A run whose level lies more than ``tolerance``
-    times its window's velocity range from that extreme is dropped: a plateau of
-    sliding inside a slip (a multi-body cycle) or the quiet sliding between bursts.
+    one most of the stuck time is at, each run's time capped at the median run's (the
+    long quiet sliding between bursts of groan does not outvote the stick phases). A
+    run whose level lies more than ``tolerance`` times its window's velocity range from
+    that extreme is dropped: a plateau of sliding inside a slip (a multi-body cycle) or
+    the quiet sliding between bursts.
     """
     if len(bounds) < 3:
         return bounds
@@ -183,8 +185,9 @@ def _reject_level_outliers(bounds: np.ndarray, rel_vel: np.ndarray,
     high = np.array([np.max(rel_vel[a:b]) for a, b in zip(lo_edge, hi_edge, strict=True)])
     span = np.maximum(high - low, np.finfo(float).tiny)
     durations = (bounds[:, 1] - bounds[:, 0]).astype(np.float64)
+    votes = np.minimum(durations, np.median(durations))  # a few long runs do not outvote
     at_low = (levels - low) <= (high - levels)
-    side_low = np.sum(durations[at_low]) >= np.sum(durations[~at_low])
+    side_low = np.sum(votes[at_low]) >= np.sum(votes[~at_low])
     distance = (levels - low) if side_low else (high - levels)
     return bounds[distance <= tolerance * span]
 
