@@ -19,8 +19,9 @@ acceleration ``a = pad - disc`` (velocities are differentiated first):
    *is* the offset and drift; it is subtracted (anchored every ``ANCHOR_PIECE_S``),
    which keeps long stick phases that a high-pass would wash out, the noise is
    re-measured inside the stick phases, and step 3 is repeated;
-5. stick phases whose velocity level (the integral of ``a``) differs from their
-   neighbours' are steady sliding, not stick, and are dropped;
+5. stick phases whose velocity level (the integral of ``a``) is not at the stick-side
+   extreme of the velocity over the phase and its two slips are steady sliding, not
+   stick, and are dropped (in stick-slip the sliding velocity keeps one sign);
 6. the breakaway time is where ``|a|`` last was within one sigma of zero before the
    exit threshold; the relative velocity is the integral of ``a`` anchored to zero in
    every stick phase (a zero-velocity update).
@@ -161,29 +162,34 @@ def anchor_levels(x: np.ndarray, bounds: np.ndarray, *, piece: int | None = None
 
 def _reject_level_outliers(bounds: np.ndarray, rel_vel: np.ndarray,
                            tolerance: float) -> np.ndarray:
-    """Drop runs whose velocity level differs from their neighbours' (steady sliding).
+    """Drop quiet runs that are not at the stick level of their own cycle (steady sliding).
 
-    The level of each run is compared with a straight line fitted, weighted by squared
-    duration (so long runs, the real stick phases, dominate it), through the levels of
-    up to three runs on each side; ``tolerance`` is a share of the slip-velocity range.
+    In stick-slip the sliding velocity keeps one sign, so the stick level is an extreme
+    of the relative velocity: every slip leaves it and comes back to the same side. Each
+    run is compared with the velocity over its window (from the end of the run before to
+    the start of the run after: the run and its two slips, so the wander of the
+    integrated noise over the record does not count); the side of the extreme is the
+    one most of the stuck time is at, each run's time capped at the median run's (the
+    long quiet sliding between bursts of groan does not outvote the stick phases). A
+    run whose level lies more than ``tolerance`` times its window's velocity range from
+    that extreme is dropped: a plateau of sliding inside a slip (a multi-body cycle) or
+    the quiet sliding between bursts.
     """
     if len(bounds) < 3:
         return bounds
+    n = rel_vel.size
     levels = np.array([np.median(rel_vel[a:b]) for a, b in bounds])
-    centres = bounds.mean(axis=1)
-    weights = (bounds[:, 1] - bounds[:, 0]).astype(np.float64) ** 2
-    anchored = anchor_levels(rel_vel, bounds)
-    span = float(np.percentile(anchored, 99) - np.percentile(anchored, 1))
-    keep = np.ones(len(bounds), dtype=bool)
-    for j in range(len(bounds)):
-        near = np.array([k for k in range(j - 3, j + 4) if 0 <= k < len(bounds) and k != j])
-        x = centres[near] - centres[j]
-        if np.ptp(x) > 0 and near.size > 2:
-            _slope, intercept = np.polyfit(x, levels[near], 1, w=np.sqrt(weights[near]))
-        else:
-            intercept = float(np.average(levels[near], weights=weights[near]))
-        keep[j] = abs(levels[j] - intercept) <= tolerance * span
-    return bounds[keep]
+    lo_edge = np.concatenate(([0], bounds[:-1, 1]))
+    hi_edge = np.concatenate((bounds[1:, 0], [n]))
+    low = np.array([np.min(rel_vel[a:b]) for a, b in zip(lo_edge, hi_edge, strict=True)])
+    high = np.array([np.max(rel_vel[a:b]) for a, b in zip(lo_edge, hi_edge, strict=True)])
+    span = np.maximum(high - low, np.finfo(float).tiny)
+    durations = (bounds[:, 1] - bounds[:, 0]).astype(np.float64)
+    votes = np.minimum(durations, np.median(durations))  # a few long runs do not outvote
+    at_low = (levels - low) <= (high - levels)
+    side_low = np.sum(votes[at_low]) >= np.sum(votes[~at_low])
+    distance = (levels - low) if side_low else (high - levels)
+    return bounds[distance <= tolerance * span]
 
 
 def _centred_runs(bounds: np.ndarray, rel_acc: np.ndarray, limit: float) -> np.ndarray:
@@ -290,6 +296,21 @@ def cycle_period(bounds: np.ndarray, n: int, fs: float) -> float | None:
     return (k + delta) / fs
 
 
+def breakaway_interval(bounds: np.ndarray, fs: float) -> float | None:
+    """Median interval (s) between the ends of successive stick runs (breakaways); ``None``
+    with fewer than :data:`MIN_CYCLES_FOR_PERIOD` runs.
+
+    In a multi-slip cycle (several slips of different length per period of the pattern,
+    Seemann-Hetzler's two-mass system) it is shorter than :func:`cycle_period`, and the
+    shortest stick phase that counts has to follow it, not the pattern.
+    """
+    if len(bounds) < MIN_CYCLES_FOR_PERIOD:
+        return None
+    gaps = np.diff(np.asarray(bounds)[:, 1]) / fs
+    gaps = gaps[gaps > 0]
+    return float(np.median(gaps)) if gaps.size else None
+
+
 def run_sizes(fs: float, period: float | None, *, min_stick_s: float | None,
               min_slip_s: float | None, enter_s: float | None) -> dict[str, int]:
     """Minimum run lengths (samples): as given, else shares of the cycle period
@@ -324,6 +345,22 @@ def _crossing(mag: np.ndarray, i: int, level: float) -> float:
     return float(np.clip(i - 1 + (mag[i - 1] - level) / (mag[i - 1] - mag[i]), i - 1, i))
 
 
+def _nearest_peak(mag: np.ndarray, edge: int, limit: int, sigma: float) -> int:
+    """The peak of ``|a|`` next to a stick edge: from ``edge`` towards ``limit`` while
+    ``|a|`` keeps rising (within one ``sigma`` of noise), the largest sample on the way.
+
+    A slip shorter than the search window holds more than one lobe; the first one is the
+    jump at the edge, a later one would put the half-way crossing in the middle of the
+    slip (where its acceleration passes zero).
+    """
+    step = 1 if limit >= edge else -1
+    i = edge
+    while i != limit and mag[i + step] >= mag[i] - sigma:
+        i += step
+    lo, hi = min(edge, i), max(edge, i)
+    return lo + int(np.argmax(mag[lo:hi + 1]))
+
+
 def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: float,
                  rise: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Stick starts and breakaways at half the jump of ``|a|``: in samples (for the mask)
@@ -342,8 +379,7 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
         a, b = int(a), int(b)
         start, t_start = a, float(a)
         if a > 0:
-            lo = max(0, a - rise)
-            peak = lo + int(np.argmax(mag[lo:a + 1]))
+            peak = _nearest_peak(mag, a, max(0, a - rise), sigma)
             jump = float(mag[peak])
             if jump >= 2 * exit_level:
                 found = _half_way(mag, peak, a + 1, 0.5 * jump, falling=True)
@@ -352,8 +388,7 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
         end = _breakaway_onset(mag, a, b, sigma)
         t_end = float(end)
         if b < n:
-            hi = min(n, b + rise)
-            peak = b + int(np.argmax(mag[b:hi]))
+            peak = _nearest_peak(mag, b, min(n - 1, b + rise), sigma)
             jump = float(mag[peak])
             if jump >= 2 * exit_level:
                 below = np.flatnonzero(mag[start:peak] < 0.5 * jump)
@@ -380,7 +415,8 @@ def _conditioning(raw: np.ndarray, fs: float, white: float, *, baseline: int,
                   enter_sigma: float,
                   exit_sigma: float) -> tuple[conditioning.Conditioned, float | None]:
     """Hum, resonance and detection smoothing (:mod:`~groanlab.signal.conditioning`) and
-    the cycle period, from first looks at the stick runs (shortest runs in samples).
+    the cycle period (the shorter of :func:`cycle_period` and :func:`breakaway_interval`),
+    from first looks at the stick runs (shortest runs in samples).
 
     The hum is estimated on the raw difference (a running median of a signal with hum
     beats with it); the first look takes out a first estimate of it (:func:`~groanlab.
@@ -412,7 +448,8 @@ def _conditioning(raw: np.ndarray, fs: float, white: float, *, baseline: int,
         if len(anchors):  # the running median's wander, taken out where a = 0
             look = anchor_levels(look, anchors, piece=round(ANCHOR_PIECE_S * fs))
         bar = sigma
-    return cond, period
+    interval = breakaway_interval(found, fs)
+    return cond, min((p for p in (period, interval) if p), default=None)
 
 
 def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
@@ -420,7 +457,7 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
                  enter_sigma: float = 3.0, exit_sigma: float = 5.0,
                  enter_s: float | None = None, min_stick_s: float | None = None,
                  min_slip_s: float | None = None,
-                 level_tolerance: float = 0.1) -> StickPhases:
+                 level_tolerance: float = 0.25) -> StickPhases:
     """Stick phases of the pad on the disc from their accelerations or velocities.
 
     Parameters
@@ -450,8 +487,9 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
         Shortest stick phase and shortest slip (s) that count; default 4 % and 3 % of
         the cycle period, at least 3 samples.
     level_tolerance : float
-        A stick phase whose velocity level differs from its neighbours' by more than
-        this share of the slip-velocity range is steady sliding, not stick.
+        A stick phase whose velocity level lies further than this share of the velocity
+        range over it and its two slips from the stick side of that range is steady
+        sliding, not stick.
 
     Returns
     -------
