@@ -15,6 +15,7 @@ must not destroy a user's file. The marks, one per kind of file:
 ``.mcap``                  the MCAP header's library ``groanlab``
 ``.png``, ``.pdf``,        ``groanlab`` in the file's metadata (``Software`` /
 ``.svg``                   ``Creator``), near its start or end
+``.parquet``               the key ``groanlab`` in the footer's key-value metadata
 =========================  ===========================================================
 """
 
@@ -32,6 +33,8 @@ HTML_MARK = b'<meta name="generator" content="groanlab'
 JUNIT_MARK = b'<testsuites name="groanlab validate"'
 #: Figures' metadata: matplotlib's ``Software`` (PNG) / ``Creator`` (PDF, SVG).
 FIGURE_MARK = b"groanlab"
+#: The key of the schema metadata in groanlab's Parquet files (the results store).
+PARQUET_MARK = b"groanlab"
 #: How much of a file is looked at (bytes, from its start and, for figures, its end).
 HEAD_BYTES = 8192
 #: JSON files larger than this are not parsed to look for the mark (bytes).
@@ -64,6 +67,17 @@ def _json_marked(path: Path) -> bool:
         "spec_fingerprint" in data
 
 
+def _parquet_marked(path: Path) -> bool:
+    """The footer (``<metadata> <length: 4 bytes LE> PAR1``) names groanlab."""
+    tail = _tail(path, 8)
+    if len(tail) < 8 or tail[4:] != b"PAR1":
+        return False
+    length = int.from_bytes(tail[:4], "little")
+    if length > JSON_MAX_BYTES:
+        return False
+    return PARQUET_MARK in _tail(path, length + 8)
+
+
 def _text_marked(path: Path) -> bool:
     return _head(path, len(TEXT_MARK) + 3).lstrip(b"\xef\xbb\xbf").startswith(
         TEXT_MARK.encode())
@@ -78,6 +92,7 @@ _BY_SUFFIX = {
     ".png": lambda p: FIGURE_MARK in _head(p),
     ".svg": lambda p: FIGURE_MARK in _head(p),
     ".pdf": lambda p: FIGURE_MARK in _head(p) or FIGURE_MARK in _tail(p),
+    ".parquet": _parquet_marked,
     **{s: _text_marked for s in (".csv", ".tsv", ".txt", ".toml")},
 }
 

@@ -20,7 +20,7 @@ LAYERS = {
     "groanlab.testbench": 2,
     "groanlab.engine": 3,
     "groanlab.dynamics": 4, "groanlab.validate": 4,
-    "groanlab.viz": 5,
+    "groanlab.viz": 5, "groanlab.campaign": 5,
     "groanlab.cli": 6, "groanlab.demo": 6, "groanlab.examples": 6, "groanlab.reference": 6,
     "groanlab.__main__": 6,
 }

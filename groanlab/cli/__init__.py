@@ -31,6 +31,7 @@ VERBS: dict[str, str] = {
     "bifurcation": "bifurcation",
     "lyapunov": "lyapunov",
     "study": "study",
+    "campaign": "campaign",
 }
 
 EXIT_OK, EXIT_FAIL, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
