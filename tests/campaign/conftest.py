@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import shutil
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
+from groanlab.cli import main
 from groanlab.testbench.campaign import PATTERN, campaign_cells, write_campaign
 
 #: A broken file added to the small campaign: prose, no numbers.
@@ -31,6 +35,34 @@ def campaign_copy(small_campaign, tmp_path) -> Path:
     target = tmp_path / "recordings"
     shutil.copytree(small_campaign, target)
     return target
+
+
+@dataclass(frozen=True)
+class Run:
+    """One ``groanlab campaign ... --json`` run: exit code, summary, stderr, store."""
+
+    code: int
+    summary: dict
+    err: str
+    out: Path
+
+
+def run_cli(*argv) -> tuple[int, str, str]:
+    """``groanlab ARGV``: exit code, stdout, stderr."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([str(a) for a in argv])
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="session")
+def small_store(small_campaign, tmp_path_factory) -> Run:
+    """The small campaign analysed once with per-recording reports and .rrd files."""
+    out = tmp_path_factory.mktemp("store") / "out"
+    code, text, err = run_cli("campaign", small_campaign, "--pattern", PATTERN, "-o", out,
+                              "--report", "--rrd", "--json", "--workers", "2")
+    assert text, f"exit {code}: {err[-2000:]}"
+    return Run(code, json.loads(text), err, out)
 
 
 def truth_of(folder: Path) -> dict:

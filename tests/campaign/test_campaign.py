@@ -21,9 +21,9 @@ def _campaign(capsys, *argv) -> tuple[int, dict]:
     return code, json.loads(captured.out), captured.err
 
 
-def test_store_rows_conditions_errors_and_query(small_campaign, tmp_path, capsys):
-    out = tmp_path / "out"
-    code, summary, err = _campaign(capsys, small_campaign, "--pattern", PATTERN, "-o", out)
+def test_store_rows_conditions_errors_and_query(small_campaign, small_store, capsys):
+    code, summary, err, out = small_store.code, small_store.summary, small_store.err, \
+        small_store.out
     assert code == 2  # one recording could not be analysed: bad input, store written anyway
     assert f"error: 1 of 13 recordings could not be analysed (first: {BROKEN_NAME}" in err
     assert "warning: forward/p5_T20_run1.csv: " in err  # warnings carry their file
@@ -39,6 +39,7 @@ def test_store_rows_conditions_errors_and_query(small_campaign, tmp_path, capsys
     for name, row in rows.items():
         t = truth[name]
         assert row["error"] is None and row["schema_version"] == 1 and row["verdict"] is None
+        assert (out / row["report"]).is_file() and (out / row["rrd"]).stat().st_size > 0
         assert (row["direction"], row["pressure"], row["temperature"], row["n"]) == \
             (t["direction"], t["pressure"], t["temperature"], t["n"])
         assert row["pressure_source"] == "pattern" and row["direction_source"] == "pattern"
