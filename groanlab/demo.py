@@ -4,8 +4,10 @@ Each step is a real ``groanlab`` command (shown as it would be typed) run in thi
 process: inspect a recording, analyse it, validate the three versions of the synthetic
 rig recording (CSV, MCAP per-sample Imu, MCAP batched; made by the independent test
 bench, not by groanlab's engine) against the preset with the same parameters — each with
-a Rerun ``.rrd`` and an HTML/JSON/JUnit report —, and find the stick-slip events of a
-measured Colas 2019 friction signal. An index page links the reports.
+a Rerun ``.rrd`` and an HTML/JSON/JUnit report —, find the stick-slip events of a
+measured Colas 2019 friction signal, and end with a small test campaign (8 stops of the
+test bench: 2 directions x 2 pressures x 2 disc temperatures, groanlab CSV) analysed
+into a results store with its overview page. An index page links the reports.
 
 The recordings come from the source tree's ``recordings/`` folder; when groanlab is
 installed without it, the synthetic ones are made afresh (:mod:`groanlab.examples`) in
@@ -32,6 +34,9 @@ from groanlab.viz import write_index
 DEFAULT_OUT = Path("groanlab-demo")
 SOURCE_RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
 COLAS_EXAMPLE = Path("colas2019") / "k1002Nm_v42_excerpt30s.mat"
+#: The demo's campaign: cells of groanlab.testbench.campaign, one stop each.
+CAMPAIGN_PRESSURES_BAR, CAMPAIGN_TEMPERATURES_C = (5, 15), (20, 110)
+CAMPAIGN_DURATION_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -56,6 +61,19 @@ def recordings_folder(out: Path) -> Path:
     return folder
 
 
+def campaign_folder(out: Path) -> Path:
+    """The demo campaign's recordings under ``out/campaign/recordings`` (made once)."""
+    from groanlab.testbench.campaign import TRUTH_FILE, campaign_cells, write_campaign
+
+    folder = out / "campaign" / "recordings"
+    if not (folder / TRUTH_FILE).is_file():
+        cells = campaign_cells(pressures=CAMPAIGN_PRESSURES_BAR,
+                               temperatures=CAMPAIGN_TEMPERATURES_C)
+        write_campaign(folder, cells, repeats=1, duration_s=CAMPAIGN_DURATION_S,
+                       progress=None)
+    return folder
+
+
 def steps(recordings: Path, out: Path) -> list[Step]:
     """The demo's commands, in order (the one list)."""
     batched = recordings / "rig_caliper_disc_batched.mcap"
@@ -73,6 +91,11 @@ def steps(recordings: Path, out: Path) -> list[Step]:
     if colas.is_file():
         plan.append(Step("stick-slip events in measured data (Colas et al. 2019)",
                          ["analyze", str(colas)]))
+    from groanlab.testbench.campaign import PATTERN
+
+    plan.append(Step("a test campaign: which stops groan, at what frequency, how loud",
+                     ["campaign", str(out / "campaign" / "recordings"), "--pattern", PATTERN,
+                      "-o", str(out / "campaign" / "store")]))
     return plan
 
 
@@ -115,6 +138,7 @@ def run_demo(out: Path = DEFAULT_OUT, *, as_json: bool = False,
         raise GroanlabError(f"--out {out}: exists and is not a folder")
     make_folder(out, output="--out")
     recordings = recordings_folder(out)
+    campaign_folder(out)
     done = []
     for step in steps(recordings, out):
         if not as_json:
@@ -131,7 +155,8 @@ def run_demo(out: Path = DEFAULT_OUT, *, as_json: bool = False,
         "steps": done,
         "outputs": {"rrd": sorted(str(p) for p in out.glob("*.rrd")),
                     "reports": [str(out / Path(s).stem / "report.html") for s in SPECS],
-                    "index": str(index)},
+                    "index": str(index),
+                    "campaign": str(out / "campaign" / "store" / "overview.html")},
         "exit_code": exit_code,
     }
 
@@ -142,6 +167,9 @@ def where_it_went(summary: dict[str, Any]) -> str:
     lines = ["", "== where everything went", f"output folder: {summary['out']}",
              f"reports:  open {outputs['index']} in a browser (links every report)"]
     lines += [f"          {r}" for r in outputs["reports"]]
+    if outputs.get("campaign"):
+        lines.append(f"campaign: open {outputs['campaign']} (occurrence maps, sortable table;"
+                     " store: recordings.parquet, groanlab campaign STORE --query SQL)")
     lines.append("rerun:    `rerun FILE.rrd` opens one in the Rerun viewer (it comes with "
                  "groanlab):")
     lines += [f"          {r}" for r in outputs["rrd"]]

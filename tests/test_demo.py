@@ -32,8 +32,14 @@ def test_demo_writes_reports_rrd_and_index(tmp_path, capsys):
     index = (out / "index.html").read_text()
     for spec in SPECS:
         assert f"{Path(spec).stem}/report.html" in index
-    colas = summary["steps"][-1]["result"]
+    colas = summary["steps"][-2]["result"]
     assert colas["stick_slip_frequency_hz"] == pytest.approx(1.42, abs=0.05)
+    campaign = summary["steps"][-1]["result"]
+    assert campaign["n_recordings"] == 8 and campaign["n_error"] == 0
+    truth = json.loads((out / "campaign" / "recordings" / "campaign_truth.json").read_text())
+    assert campaign["n_groan"] == sum(r["groan"] for r in truth["recordings"]) == 4
+    assert (out / "campaign" / "store" / "overview.html").stat().st_size > 10_000
+    assert summary["outputs"]["campaign"] == str(out / "campaign" / "store" / "overview.html")
 
 
 def test_demo_human_output_says_where_everything_went(tmp_path, capsys):

@@ -107,7 +107,10 @@ def _human(data: dict[str, Any]) -> str:
               for e in data["errors"]]
     if data["verdicts"]:
         lines.append("  verdicts " + ", ".join(f"{k} {v}" for k, v in data["verdicts"].items()))
-    lines += [f"  wrote {safe_text(p)}" for p in data["files"].values()]
+    figures = [k for k in data["files"] if k.startswith("figure_")]
+    lines += [f"  wrote {safe_text(p)}" for k, p in data["files"].items() if k not in figures]
+    if figures:
+        lines.append(f"  wrote {len(figures)} figures (PNG and SVG) beside the overview")
     return "\n".join(lines)
 
 
