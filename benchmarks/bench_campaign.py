@@ -27,9 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
+from groanlab._util.parallel import usable_cpus
 from groanlab.campaign import find_recordings, run_campaign
 from groanlab.io import write
-from groanlab.parallel import usable_cpus
 from groanlab.recording import Recording, Signal
 from groanlab.testbench import generate, signals
 from groanlab.testbench.matrix import DESIGNS, _scaled

@@ -19,7 +19,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from groanlab.atomic import atomic_open, atomic_path
+from groanlab._util.atomic import atomic_open, atomic_path
 from groanlab.campaign import figures
 from groanlab.campaign.store import RECORDING_COLUMNS
 from groanlab.viz.content import format_value

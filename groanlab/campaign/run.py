@@ -1,10 +1,10 @@
 """Run a campaign: analyse what changed, keep what did not, write the store and overview.
 
 :func:`run_campaign` decides per recording from the resume key
-(:mod:`groanlab.content_key`: sha256 of the file's bytes, the settings' fingerprint,
+(:mod:`groanlab._util.content_key`: sha256 of the file's bytes, the settings' fingerprint,
 groanlab's version) whether its stored row still holds: unchanged files are skipped
 (a ``touch`` changes nothing), changed ones re-analysed, removed ones dropped from the
-store. The work goes through :func:`groanlab.parallel.parallel_map` (local processes by
+store. The work goes through :func:`groanlab._util.parallel.parallel_map` (local processes by
 default, a Dask cluster with ``scheduler="tcp://HOST:PORT"``), one recording at a time
 per worker, so a worker's memory is bounded by one decoded recording plus a constant.
 Conditions (side table > pattern > metadata > channels) are merged for every row on each
@@ -24,6 +24,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from groanlab._util.content_key import ResumeKey, resume_key
+from groanlab._util.parallel import parallel_map
 from groanlab.campaign.conditions import Pattern, merge_conditions, side_row
 from groanlab.campaign.inputs import Found
 from groanlab.campaign.record import Settings, Task, analyse_recording
@@ -35,9 +37,7 @@ from groanlab.campaign.store import (
     read_store,
     write_store,
 )
-from groanlab.content_key import ResumeKey, resume_key
 from groanlab.errors import DataQualityWarning
-from groanlab.parallel import parallel_map
 
 #: Threads hashing files (hashlib releases the GIL while reading and hashing).
 HASH_THREADS = 4
@@ -179,7 +179,7 @@ def run_campaign(found: Found, out: str | Path, *, pattern: Pattern | None = Non
     report, rrd : bool
         Also write each recording's HTML report / Rerun .rrd.
     scheduler, workers, progress
-        As for :func:`groanlab.parallel.parallel_map` (a progress bar with ETA).
+        As for :func:`groanlab._util.parallel.parallel_map` (a progress bar with ETA).
 
     Returns
     -------

@@ -5,7 +5,7 @@ One row per recording (key ``path``) and one per groan episode (key ``path`` +
 :data:`EPISODE_COLUMNS` (docs/campaign.md), then the conditions (named as the user named
 them, or SI with the unit in the name, each with ``<condition>_source``). Every row
 carries ``schema_version`` and the files' schema metadata too. Written atomically
-(:mod:`groanlab.atomic`) with pyarrow.
+(:mod:`groanlab._util.atomic`) with pyarrow.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from groanlab.atomic import atomic_path
+from groanlab._util.atomic import atomic_path
 from groanlab.errors import GroanlabError
 
 #: Version of the store's columns and their meaning; bump when they change.

@@ -134,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
         raise GroanlabError("campaign: give a folder, glob or file of recordings (or --list)")
     if args.workers is not None and args.workers < 1:
         raise GroanlabError(f"--workers must be >= 1, got {args.workers}")
-    from groanlab.atomic import make_folder
+    from groanlab._util.atomic import make_folder
     from groanlab.campaign import compile_pattern, find_recordings, run_campaign, side_table
     from groanlab.campaign.overview import write_overview
     from groanlab.campaign.store import RECORDING_COLUMNS

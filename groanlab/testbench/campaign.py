@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from groanlab.atomic import atomic_open, atomic_path
-from groanlab.jsonable import to_jsonable
-from groanlab.parallel import parallel_map
+from groanlab._util.atomic import atomic_open, atomic_path
+from groanlab._util.jsonable import to_jsonable
+from groanlab._util.parallel import parallel_map
 from groanlab.recording import Recording, Signal
 from groanlab.testbench import signals
 from groanlab.testbench.chain import measure
@@ -209,7 +209,7 @@ def write_campaign(folder: str | Path, cells: list[Cell] | None = None, *,
     snr_db_min : float
         Lowest SNR drawn (dB, up to 40).
     workers, progress
-        As for :func:`groanlab.parallel.parallel_map` (one task per cell).
+        As for :func:`groanlab._util.parallel.parallel_map` (one task per cell).
 
     Returns
     -------

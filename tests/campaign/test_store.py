@@ -8,6 +8,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
+from groanlab._util.output_marks import is_groanlab_output
 from groanlab.campaign.store import (
     EPISODE_COLUMNS,
     RECORDING_COLUMNS,
@@ -16,7 +17,6 @@ from groanlab.campaign.store import (
     write_store,
 )
 from groanlab.errors import GroanlabError
-from groanlab.output_marks import is_groanlab_output
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "campaign.md"
 

@@ -10,7 +10,7 @@ test bench: 2 directions x 2 pressures x 2 disc temperatures, groanlab CSV) anal
 into a results store with its overview page. An index page links the reports.
 
 The recordings come from the source tree's ``recordings/`` folder; when groanlab is
-installed without it, the synthetic ones are made afresh (:mod:`groanlab.examples`) in
+installed without it, the synthetic ones are made afresh (:mod:`groanlab.app.examples`) in
 the output folder. No step needs the network.
 """
 
@@ -25,14 +25,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from groanlab.atomic import make_folder
+from groanlab._util.atomic import make_folder
+from groanlab.app.examples import SPECS, write_examples
 from groanlab.cli import main as cli_main
 from groanlab.errors import GroanlabError
-from groanlab.examples import SPECS, write_examples
 from groanlab.viz import write_index
 
 DEFAULT_OUT = Path("groanlab-demo")
-SOURCE_RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+SOURCE_RECORDINGS = Path(__file__).resolve().parents[2] / "recordings"
 COLAS_EXAMPLE = Path("colas2019") / "k1002Nm_v42_excerpt30s.mat"
 #: The demo's campaign: cells of groanlab.testbench.campaign, one stop each.
 CAMPAIGN_PRESSURES_BAR, CAMPAIGN_TEMPERATURES_C = (5, 15), (20, 110)
