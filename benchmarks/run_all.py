@@ -3,6 +3,7 @@
 Each ``bench_*.py`` times a groanlab fast path and its baseline side by side in one
 process and prints the ratios; this script runs them one after the other (each in its own
 process, so peak-memory figures do not mix) and prints a summary of the wall time.
+The long ones (:data:`LONG`) run only when named.
 """
 
 from __future__ import annotations
@@ -13,12 +14,16 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+#: Benchmarks run only when named (they take an hour or more at their default size).
+LONG = ("bench_campaign",)
 
 
 def main(argv: list[str]) -> int:
     scripts = sorted(HERE.glob("bench_*.py"))
     if argv:
         scripts = [s for s in scripts if any(name in s.stem for name in argv)]
+    else:
+        scripts = [s for s in scripts if s.stem not in LONG]
     failed = []
     timings = []
     for script in scripts:
