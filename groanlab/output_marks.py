@@ -5,7 +5,7 @@ itself (or empty, or ``force``): a typo in ``--rrd``, ``-o`` or a spec's ``[outp
 must not destroy a user's file. The marks, one per kind of file:
 
 =========================  ===========================================================
-``.rrd``                   the ``RRF2`` header and the application id ``groanlab``
+``.rrd``, ``.rbl``         the ``RRF2`` header and the application id ``groanlab``
 ``.json``                  a top-level object with ``software.groanlab`` (or a
                            batch result's ``spec_fingerprint``)
 ``.html``                  ``<meta name="generator" content="groanlab ...">``
@@ -71,6 +71,7 @@ def _text_marked(path: Path) -> bool:
 
 _BY_SUFFIX = {
     ".rrd": lambda p: _head(p).startswith(b"RRF2") and RRD_MARK in _head(p),
+    ".rbl": lambda p: _head(p).startswith(b"RRF2") and RRD_MARK in _head(p),
     ".json": _json_marked,
     ".html": lambda p: HTML_MARK in _head(p),
     ".xml": lambda p: JUNIT_MARK in _head(p),

@@ -2,9 +2,9 @@
 
 Rerun logging (:mod:`groanlab.viz.rerun_log`), the matplotlib figures
 (:mod:`groanlab.viz.plots`) and the HTML report (:mod:`groanlab.viz.report`) all show the
-same things; this module picks them out of a :class:`~groanlab.recording.Recording`, an
-analysis result (an ``Analysis`` object or its ``to_dict()``) and a validation result
-dict, so that every view agrees. It also holds the escaping of untrusted names (Markdown
+same things; this module picks them out of a :class:`~groanlab.recording.Recording`, its
+:class:`~groanlab.analysis.Analysis` and a validation result dict, so that every view
+agrees. It also holds the escaping of untrusted names (Markdown
 text, file names) shared by the outputs.
 """
 
@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 import groanlab.analysis as analysis_defaults
+from groanlab.analysis import Analysis
 from groanlab.errors import GroanlabError
 from groanlab.recording import Recording, Signal
 from groanlab.signal.intervals import runs
@@ -35,15 +36,15 @@ KIND_COLORS: dict[str, tuple[int, int, int]] = {
     "measured": (31, 119, 180),
     "simulated": (214, 39, 40),
 }
-#: Colour of the filtered copy of a measured/simulated trace (a lighter shade).
-FILTERED_COLORS: dict[str, tuple[int, int, int]] = {
+#: Second colour of a kind: the raw copy of a high-passed trace and the other channels.
+SECOND_COLORS: dict[str, tuple[int, int, int]] = {
     "measured": (23, 190, 207),
     "simulated": (255, 127, 14),
 }
 
 
 @dataclass(frozen=True)
-class StickPhases:
+class StickIntervals:
     """Stick intervals and breakaway instants of one recording.
 
     Attributes
@@ -64,6 +65,19 @@ class StickPhases:
     def n(self) -> int:
         """Number of stick phases."""
         return int(self.intervals.shape[0])
+
+
+def typed_analyses(analyses: Mapping[str, Any] | None) -> dict[str, Analysis]:
+    """``{"measured": Analysis, "simulated": Analysis}`` checked: each value must be an
+    :class:`~groanlab.analysis.Analysis` (a dict cannot say what it is)."""
+    found = dict(analyses or {})
+    for kind, value in found.items():
+        if kind not in KIND_COLORS:
+            raise GroanlabError(f"analyses: unknown kind {kind!r} (measured, simulated)")
+        if not isinstance(value, Analysis):
+            raise GroanlabError(f"analyses[{kind!r}]: expected an Analysis from "
+                                f"groanlab.analyze, got {type(value).__name__}")
+    return found
 
 
 def kind_of(rec: Recording) -> str:
@@ -102,30 +116,6 @@ def filtered(sig: Signal, *, highpass_hz: float = DEFAULT_HIGHPASS_HZ) -> Signal
         return None
 
 
-def _field(obj: Any, *names: str) -> Any:
-    """The first of ``names`` present as a key (mapping) or attribute (object)."""
-    for name in names:
-        if isinstance(obj, Mapping):
-            if obj.get(name) is not None:
-                return obj[name]
-        elif getattr(obj, name, None) is not None:
-            return getattr(obj, name)
-    return None
-
-
-def _as_intervals(value: Any) -> np.ndarray:
-    """Stick intervals as a (k, 2) float array from pairs or ``{"start_s", "end_s"}``."""
-    rows = []
-    for item in value:
-        if isinstance(item, Mapping):
-            start = _field(item, "start_s", "start", "t_start")
-            end = _field(item, "end_s", "end", "t_end")
-        else:
-            start, end = item
-        rows.append((float(start), float(end)))
-    return np.asarray(rows, dtype=np.float64).reshape(-1, 2)
-
-
 def intervals_from_flag(t: np.ndarray, flag: np.ndarray) -> np.ndarray:
     """Runs of ``flag > 0.5`` as (k, 2) ``[start, end]`` times (s).
 
@@ -146,33 +136,26 @@ def intervals_from_flag(t: np.ndarray, flag: np.ndarray) -> np.ndarray:
         else np.empty((0, 2))
 
 
-def stick_phases(rec: Recording, analysis: Any = None) -> StickPhases | None:
-    """Stick phases from the analysis if it has them, else from a ``stick`` channel.
+def stick_intervals(rec: Recording, analysis: Analysis | None = None) -> StickIntervals | None:
+    """Stick intervals from the analysis if it found stick phases, else from a ``stick``
+    channel.
 
     Parameters
     ----------
     rec : Recording
         The recording (a simulated one carries a 0/1 ``stick`` channel).
-    analysis : Analysis or dict, optional
-        Result of ``groanlab.analysis.analyze``: a ``stick`` / ``stick_phases`` object with
-        ``intervals`` and ``breakaways`` (s), or ``stick_intervals`` pairs and
-        ``breakaways`` in a dict.
+    analysis : Analysis, optional
+        Result of :func:`groanlab.analysis.analyze` for ``rec``.
 
     Returns
     -------
-    StickPhases or None
+    StickIntervals or None
         ``None`` when neither source knows the stick phases.
     """
-    if analysis is not None:
-        raw = _field(analysis, "stick", "stick_phases", "stick_intervals")
-        if raw is not None:
-            # a StickPhases-like object (intervals + breakaways) or a list of pairs
-            holder = raw if hasattr(raw, "intervals") else analysis
-            intervals = _as_intervals(getattr(raw, "intervals", raw))
-            brk = _field(holder, "breakaways", "breakaway_times", "breakaway_times_s")
-            breakaways = (intervals[:, 1] if brk is None
-                          else np.asarray(brk, dtype=np.float64).reshape(-1))
-            return StickPhases(intervals, breakaways, "analysis")
+    if analysis is not None and analysis.stick is not None:
+        return StickIntervals(np.asarray(analysis.stick_intervals, dtype=np.float64).reshape(-1, 2),
+                              np.asarray(analysis.breakaways, dtype=np.float64).reshape(-1),
+                              "analysis")
     flag = role_signal(rec, "stick")
     if flag is None:
         return None
@@ -180,10 +163,10 @@ def stick_phases(rec: Recording, analysis: Any = None) -> StickPhases | None:
     # A stick run that lasts to the end of the recording has no breakaway.
     ends = intervals[:, 1]
     breakaways = ends[ends < flag.t_end] if flag.n else ends
-    return StickPhases(intervals, breakaways, flag.name)
+    return StickIntervals(intervals, breakaways, flag.name)
 
 
-def stick_flag(phases: StickPhases, t: np.ndarray) -> np.ndarray:
+def stick_flag(phases: StickIntervals, t: np.ndarray) -> np.ndarray:
     """0/1 stick state at the times ``t`` from the stick intervals."""
     if phases.n == 0:
         return np.zeros(t.shape, dtype=np.float64)
@@ -194,15 +177,13 @@ def stick_flag(phases: StickPhases, t: np.ndarray) -> np.ndarray:
     return inside.astype(np.float64)
 
 
-def stick_state(rec: Recording, analysis: Any, phases: StickPhases | None, *,
+def stick_state(rec: Recording, analysis: Analysis | None, phases: StickIntervals | None, *,
                 base: Signal | None = None) -> Signal | None:
     """The 0/1 stick state as a Signal: the analysis's ``stick_signal``, else the stick
     intervals of the analysis sampled on ``base`` (or the first trace channel), else the
     recording's ``stick`` channel. ``None`` when there is none of these."""
-    if analysis is not None:
-        sig = _field(analysis, "stick_signal")
-        if isinstance(sig, Signal):
-            return sig
+    if analysis is not None and analysis.stick_signal is not None:
+        return analysis.stick_signal
     if phases is not None and phases.source == "analysis":
         if base is None:
             base = next((s for s in rec if s.role in TRACE_ROLES), None)
@@ -213,40 +194,34 @@ def stick_state(rec: Recording, analysis: Any, phases: StickPhases | None, *,
     return role_signal(rec, "stick")
 
 
-def spectrum(rec: Recording, role: str, analysis: Any = None, *,
+def spectrum(rec: Recording, role: str, analysis: Analysis | None = None, *,
              channel: str | None = None) -> tuple[np.ndarray, np.ndarray, str] | None:
     """PSD ``(f [Hz], S [unit²/Hz], unit)`` of the ``role`` channel.
 
-    Taken from the analysis when it carries one (``psd`` / ``psds[role]`` as ``(f, S)`` or
-    ``{"f": ..., "S": ...}``), else computed with :meth:`Signal.psd` (Welch). ``None``
-    when the channel is missing or not uniformly sampled.
+    The analysis's own (``Analysis.psds[role]``) when it has one, else Welch
+    (:meth:`Signal.psd`, about 1 Hz bins). ``None`` when the channel is missing or not
+    uniformly sampled.
     """
     sig = role_signal(rec, role, channel=channel)
     unit = sig.unit if sig is not None else ""
-    if analysis is not None:
-        table = _field(analysis, "psds")
-        found = table.get(role) if isinstance(table, Mapping) else None
-        if found is None and role == "pad_accel":
-            found = _field(analysis, "psd")
-        if found is not None:
-            f, s = ((found["f"], found["S"]) if isinstance(found, Mapping) else found)
-            return np.asarray(f, dtype=float), np.asarray(s, dtype=float), unit
+    if analysis is not None and role in analysis.psds:
+        f, s = analysis.psds[role]
+        return np.asarray(f, dtype=float), np.asarray(s, dtype=float), unit
     if sig is None or not sig.is_uniform or sig.n < 16:
         return None
     f, s = sig.psd()
     return f, s, unit
 
 
-def rel_vel_signal(rec: Recording, analysis: Any = None) -> Signal | None:
+def rel_vel_signal(rec: Recording, analysis: Analysis | None = None) -> Signal | None:
     """The relative sliding velocity: the analysis's ``rel_vel`` Signal, else the channel."""
-    if analysis is not None:
-        sig = _field(analysis, "rel_vel")
-        if isinstance(sig, Signal):
-            return sig
+    if analysis is not None and analysis.rel_vel is not None:
+        return analysis.rel_vel
     return role_signal(rec, "rel_vel")
 
 
-def phase_portrait(rec: Recording, analysis: Any = None) -> tuple[Signal, Signal] | None:
+def phase_portrait(rec: Recording, analysis: Analysis | None = None
+                   ) -> tuple[Signal, Signal] | None:
     """``(displacement, velocity)`` for a phase portrait / limit cycle.
 
     Relative sliding velocity against its time integral (relative displacement) with the
@@ -268,6 +243,42 @@ def phase_portrait(rec: Recording, analysis: Any = None) -> tuple[Signal, Signal
     if not vel.is_uniform:
         vel = vel.resample(vel.rate)
     return vel.integrate().detrend(kind="linear"), vel
+
+
+#: Reference values of dB levels (ISO 1683): acceleration 1 µm/s², sound pressure 20 µPa.
+LEVEL_REFERENCES: dict[str, tuple[float, str]] = {"m/s^2": (1e-6, "1 µm/s²"),
+                                                  "Pa": (2e-5, "20 µPa")}
+#: Dynamic range of the spectrogram colour scale (dB below its maximum).
+SPECTROGRAM_RANGE_DB = 60.0
+#: Short-time window of the spectrogram (s): resolves bursts at up to about 10 Hz.
+SPECTROGRAM_WINDOW_S = 0.04
+
+
+def level_reference(unit: str) -> tuple[float, str]:
+    """Reference power of a dB level and its label: ``(1e-12, "(1 µm/s²)²")`` for m/s²,
+    (20 µPa)² for Pa (ISO 1683), else 1 unit²."""
+    value, label = LEVEL_REFERENCES.get(unit, (1.0, f"1 {unit or '-'}"))
+    return value ** 2, f"({label})²"
+
+
+def to_db(power: np.ndarray, reference: float) -> np.ndarray:
+    """``10 log10(power / reference)`` (dB); -inf where the power is 0."""
+    with np.errstate(divide="ignore"):
+        return 10.0 * np.log10(np.asarray(power, dtype=float) / reference)
+
+
+def short_time_spectrum(sig: Signal, *, window_s: float = SPECTROGRAM_WINDOW_S
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(t [s], f [Hz], S [unit²/Hz])`` of ``sig``: Hann windows of about ``window_s``
+    (a power of two in samples), 75 % overlap, mean removed; ``S`` has shape (f, t) and
+    ``t`` is the centre of each window (s from the recording start)."""
+    from scipy import signal as sps
+
+    nperseg = int(2 ** round(np.log2(max(sig.fs * window_s, 16))))
+    nperseg = min(nperseg, max(16, sig.n // 4))
+    f, t, S = sps.spectrogram(sig.values - np.mean(sig.values), fs=sig.fs, window="hann",
+                              nperseg=nperseg, noverlap=3 * nperseg // 4, scaling="density")
+    return t + sig.t0, f, S
 
 
 def envelope(t: np.ndarray, x: np.ndarray, *, max_points: int = 4000) -> tuple[np.ndarray,

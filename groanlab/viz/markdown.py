@@ -71,8 +71,8 @@ def recording_markdown(rec: Recording, analysis: Any = None) -> str:
     for warning in meta.get("warnings") or []:
         lines.append(f"- warning: {esc(warning)}")
     if analysis is not None:
-        data = analysis if isinstance(analysis, Mapping) else analysis.to_dict()
-        lines += ["", "## Analysis", "", *_table(["result", "value"], _scalars(data))]
+        lines += ["", "## Analysis", "",
+                  *_table(["result", "value"], _scalars(analysis.to_dict()))]
     return "\n".join(lines) + "\n"
 
 
@@ -88,10 +88,38 @@ def validation_markdown(validation: Mapping[str, Any]) -> str:
     for name, m in (validation.get("metrics") or {}).items():
         rows.append([esc(name), number(m.get("value")), number(m.get("tolerance")),
                      number(m.get("uncertainty")), esc(m.get("unit") or "-"),
-                     {"fail": "**FAIL**"}.get(metric_status(m), metric_status(m))])
-    lines += _table(["metric", "value", "tolerance", "uncertainty", "unit", "result"], rows)
+                     {"fail": "**FAIL**"}.get(metric_status(m), metric_status(m)),
+                     esc(m.get("description") or "-")])
+    lines += _table(["metric", "value", "tolerance", "uncertainty", "unit", "result",
+                     "criterion"], rows)
+    from groanlab.viz.facts import RULE
+
+    lines += ["", esc(RULE)]
     params = model.get("params") or {}
     if params:
         lines += ["", "## Parameters", ""]
         lines += _table(["parameter", "value"], [[esc(k), number(v)] for k, v in params.items()])
+    return "\n".join(lines) + "\n"
+
+
+def _rows_table(header: list[str], rows: list) -> list[str]:
+    return _table(header, [[esc(r.name), esc(r.value), esc(r.unit or "-"), esc(r.note or "-")]
+                           for r in rows])
+
+
+def conditions_markdown(measured: Recording | None, validation: Mapping[str, Any] | None,
+                        analysis: Any = None) -> str:
+    """Operating conditions with their sources, model parameters and friction
+    coefficients with units, and the settings (:mod:`groanlab.viz.facts`)."""
+    from groanlab.viz import facts
+
+    lines = ["# Conditions, model and settings", ""]
+    lines += _rows_table(["condition", "value", "unit", "source"],
+                         facts.conditions(measured, validation))
+    structure, friction = facts.parameters((validation or {}).get("model") or {})
+    for title, rows in (("Model parameters", structure), ("Friction coefficients", friction),
+                        ("Settings", facts.settings(analysis, validation))):
+        if rows:
+            lines += ["", f"## {title}", "", *_rows_table(["name", "value", "unit", "meaning"],
+                                                           rows)]
     return "\n".join(lines) + "\n"

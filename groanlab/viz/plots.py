@@ -42,7 +42,7 @@ def _colour(kind: str) -> tuple[float, float, float]:
 
 def _pairs(measured: Recording | None, simulated: Recording | None,
            analyses: Mapping[str, Any] | None) -> list[tuple[str, Recording, Any]]:
-    analyses = analyses or {}
+    analyses = content.typed_analyses(analyses)
     pairs = [(kind, rec, analyses.get(kind)) for kind, rec in
              (("measured", measured), ("simulated", simulated)) if rec is not None]
     if not pairs:
@@ -131,7 +131,7 @@ def stick_timeline(measured: Recording | None = None, simulated: Recording | Non
     """Stick phases as bars on a time axis, one row per recording, breakaways marked."""
     rows = []
     for kind, rec, analysis in _pairs(measured, simulated, analyses):
-        phases = content.stick_phases(rec, analysis)
+        phases = content.stick_intervals(rec, analysis)
         if phases is not None:
             rows.append((kind, phases, rec.duration))
     if not rows:

@@ -29,11 +29,13 @@ from typing import Any
 
 import numpy as np
 
+from groanlab.analysis import Analysis
 from groanlab.atomic import atomic_path
 from groanlab.errors import GroanlabError
 from groanlab.recording import Recording, Signal
 from groanlab.viz import content
-from groanlab.viz.markdown import recording_markdown, validation_markdown
+from groanlab.viz.content import markdown_escape
+from groanlab.viz.markdown import conditions_markdown, recording_markdown, validation_markdown
 
 APPLICATION_ID = "groanlab"
 
@@ -75,15 +77,18 @@ class SeriesLog:
         Entity path -> number of samples sent on the ``time`` timeline.
     ranges : dict
         Entity path -> (min, max) of the finite values, for the blueprint's y axes.
-    spectra : set
-        Entity paths of the PSD bar charts.
+    spectra : dict
+        Entity path of each PSD bar chart -> unit of its channel.
+    spectrograms : set
+        Entity paths of the spectrogram images.
     """
 
     def __init__(self, stream) -> None:
         self.stream = stream
         self.counts: dict[str, int] = {}
         self.ranges: dict[str, tuple[float, float]] = {}
-        self.spectra: set[str] = set()
+        self.spectra: dict[str, str] = {}
+        self.spectrograms: set[str] = set()
 
     def series(self, path: str, rec: Recording, t: np.ndarray, values: np.ndarray, *,
                name: str, color: tuple[int, int, int], points: bool = False) -> None:
@@ -144,7 +149,7 @@ def log_recording(log: SeriesLog, rec: Recording, *, analysis: Any = None, pad: 
         Cutoff of the "filtered" accelerations (Hz).
     """
     kind = content.kind_of(rec)
-    color, light = content.KIND_COLORS[kind], content.FILTERED_COLORS[kind]
+    color, light = content.KIND_COLORS[kind], content.SECOND_COLORS[kind]
     used: set[str] = set()
     for part, role, chosen in (("pad", "pad_accel", pad), ("disc", "disc_accel", disc)):
         sig = content.role_signal(rec, role, channel=chosen)
@@ -152,12 +157,12 @@ def log_recording(log: SeriesLog, rec: Recording, *, analysis: Any = None, pad: 
             continue
         used.add(sig.name)
         log.series(f"{kind}/{part}/raw", rec, sig.t, sig.values,
-            name=_series_name(kind, f"{part} raw", sig), color=color)
+            name=_series_name(kind, f"{part} raw", sig), color=light)
         filt = content.filtered(sig, highpass_hz=highpass_hz)
         if filt is not None:
             log.series(f"{kind}/{part}/filtered", rec, filt.t, filt.values,
                 name=_series_name(kind, f"{part} high-pass {highpass_hz:g} Hz", filt),
-                color=light)
+                color=color)
     vel = content.rel_vel_signal(rec, analysis)
     if vel is not None:
         used.add(vel.name)
@@ -171,13 +176,14 @@ def log_recording(log: SeriesLog, rec: Recording, *, analysis: Any = None, pad: 
         log.series(path, rec, sig.t, sig.values, name=_series_name(kind, sig.name, sig),
                    color=light)
     _log_spectra(log, rec, kind, analysis, pad=pad, disc=disc)
+    _log_spectrogram(log, rec, kind, analysis, pad=pad, highpass_hz=highpass_hz)
     log.stream.log(f"{kind}/info", _rr().TextDocument(recording_markdown(rec, analysis),
                                                       media_type="text/markdown"), static=True)
 
 
 def _log_stick(log: SeriesLog, rec: Recording, kind: str, analysis: Any,
                vel: Signal | None, used: set[str]) -> None:
-    phases = content.stick_phases(rec, analysis)
+    phases = content.stick_intervals(rec, analysis)
     state = content.stick_state(rec, analysis, phases, base=vel)
     if phases is None or state is None:
         return
@@ -192,24 +198,88 @@ def _log_stick(log: SeriesLog, rec: Recording, kind: str, analysis: Any,
                    points=True)
 
 
-def _log_spectra(log: SeriesLog, rec: Recording, kind: str, analysis: Any, *,
+def _band(analysis: Analysis | None) -> tuple[float, float] | None:
+    band = analysis.features.get("groan_band_hz") if analysis is not None else None
+    return (float(band[0]), float(band[1])) if band else None
+
+
+def _log_spectra(log: SeriesLog, rec: Recording, kind: str, analysis: Analysis | None, *,
                  pad: str | None, disc: str | None) -> None:
+    """PSDs as dB bar charts over frequency (Hz), within the groan band when known."""
     rr = _rr()
-    for part, role, chosen in (("pad", "pad_accel", pad), ("disc", "disc_accel", disc)):
+    band = _band(analysis)
+    for part, role, chosen in (("pad", "pad_accel", pad), ("disc", "disc_accel", disc),
+                               ("microphone", "microphone", None)):
         found = content.spectrum(rec, role, analysis, channel=chosen)
         if found is None:
             continue
-        f, s, _unit = found
-        log.stream.log(f"{kind}/psd/{part}",
-                       rr.BarChart(s, abscissa=f, color=content.KIND_COLORS[kind]), static=True)
-        log.spectra.add(f"{kind}/psd/{part}")
+        f, s, unit = found
+        keep = (f > 0) & (s > 0)
+        if band is not None:
+            keep &= (f >= band[0]) & (f <= band[1])
+        if not keep.any():
+            continue
+        ref, _label = content.level_reference(unit)
+        path = f"{kind}/psd/{part}"
+        log.stream.log(path, rr.BarChart(content.to_db(s[keep], ref), abscissa=f[keep],
+                                         color=content.KIND_COLORS[kind]), static=True)
+        log.spectra[path] = unit
 
 
-def log_validation(stream, validation: Mapping[str, Any]) -> None:
-    """Log the metric table and verdict of a validation result as a Markdown document."""
-    stream.log("validation/metrics",
-               _rr().TextDocument(validation_markdown(validation), media_type="text/markdown"),
-               static=True)
+def _log_spectrogram(log: SeriesLog, rec: Recording, kind: str, analysis: Analysis | None,
+                     *, pad: str | None, highpass_hz: float) -> None:
+    """The spectrogram (dB) of the pad acceleration and microphone as one image each.
+
+    Image axes: column j is the short-time window centred at ``t_j`` (the time range
+    and step are in the entity's ``axes`` text document), row 0 the highest frequency
+    of the band (top) and the last row the lowest; colours ``magma`` over
+    :data:`~groanlab.viz.content.SPECTROGRAM_RANGE_DB` dB below the maximum.
+    """
+    from matplotlib import colormaps
+
+    rr = _rr()
+    band = _band(analysis)
+    for part, role, chosen in (("pad", "pad_accel", pad), ("microphone", "microphone", None)):
+        sig = content.role_signal(rec, role, channel=chosen)
+        if sig is None or not sig.is_uniform or sig.n < 64:
+            continue
+        t, f, S = content.short_time_spectrum(content.filtered(sig, highpass_hz=highpass_hz)
+                                              or sig)
+        lo, hi = band if band is not None else (f[1], f[-1])
+        keep = (f >= lo) & (f <= hi)
+        if keep.sum() < 2 or t.size < 2:
+            continue
+        ref, label = content.level_reference(sig.unit)
+        level = content.to_db(S[keep], ref)[::-1]  # highest frequency on top
+        top = float(np.max(level[np.isfinite(level)])) if np.isfinite(level).any() else 0.0
+        scaled = np.clip((level - top) / content.SPECTROGRAM_RANGE_DB + 1.0, 0.0, 1.0)
+        rgb = (colormaps["magma"](np.nan_to_num(scaled))[..., :3] * 255).astype(np.uint8)
+        path = f"{kind}/spectrogram/{part}"
+        log.stream.log(path, rr.Image(rgb), static=True)
+        axes = (f"# {kind} spectrogram: {markdown_escape(sig.name)}\n\n"
+                f"- columns: {t.size} short-time windows centred at {t[0]:.4g} .. "
+                f"{t[-1]:.4g} s (step {t[1] - t[0]:.3g} s) on the `time` timeline\n"
+                f"- rows: {f[keep][-1]:.4g} Hz (top) .. {f[keep][0]:.4g} Hz (bottom), "
+                f"{f[1] - f[0]:.3g} Hz apart\n"
+                f"- colour: magma, {top - content.SPECTROGRAM_RANGE_DB:.1f} .. {top:.1f} dB "
+                f"re {label}/Hz\n")
+        log.stream.log(f"{path}/axes", rr.TextDocument(axes, media_type="text/markdown"),
+                       static=True)
+        log.spectrograms.add(path)
+
+
+def log_validation(stream, validation: Mapping[str, Any] | None, *,
+                   measured: Recording | None = None, analysis: Analysis | None = None) -> None:
+    """Log the verdict and metric table (``validation/metrics``, with a validation) and the
+    conditions, parameters and settings (``validation/conditions``) as Markdown."""
+    rr = _rr()
+    if validation is not None:
+        stream.log("validation/metrics",
+                   rr.TextDocument(validation_markdown(validation), media_type="text/markdown"),
+                   static=True)
+    stream.log("validation/conditions",
+               rr.TextDocument(conditions_markdown(measured, validation, analysis),
+                               media_type="text/markdown"), static=True)
 
 
 def _y_axis(log: SeriesLog, prefixes: list[str]):
@@ -224,8 +294,9 @@ def _y_axis(log: SeriesLog, prefixes: list[str]):
 
 
 def default_blueprint(log: SeriesLog, *, kinds: list[str], has_validation: bool):
-    """The default layout: pad and disc panels stacked (measured over simulated),
-    rel_vel and stick below; PSDs, metrics and recording info on the right.
+    """The default layout: one view per channel with measured and simulated overlaid
+    (high-passed accelerations), relative velocity and stick phases below, the raw traces
+    in tabs; PSDs (dB), spectrograms, metrics, conditions and recording info on the right.
 
     Every time-series view shows the whole recording: an infinite visible time range,
     and a y axis spanning all its values (the viewer does not always fit it at first).
@@ -235,32 +306,47 @@ def default_blueprint(log: SeriesLog, *, kinds: list[str], has_validation: bool)
                                   end=rrb.TimeRangeBoundary.infinite())
              for timeline in ("time", "timestamp")]
 
-    def view(prefixes: list[str], title: str):
-        return rrb.TimeSeriesView(origin="/", contents=[f"{p}/**" for p in prefixes],
-                                  name=title, time_ranges=whole,
-                                  axis_y=_y_axis(log, prefixes))
+    def view(paths: list[str], title: str):
+        return rrb.TimeSeriesView(origin="/", contents=[f"{p}/**" for p in paths] + paths,
+                                  name=title, time_ranges=whole, axis_y=_y_axis(log, paths))
 
-    left = []
+    left, raw = [], []
     for part in ("pad", "disc"):
-        for kind in kinds:
-            if f"{kind}/{part}/raw" in log.counts:
-                left.append(view([f"{kind}/{part}"], f"{part} acceleration · {kind}"))
+        shown = [(f"{k}/{part}/filtered" if f"{k}/{part}/filtered" in log.counts
+                  else f"{k}/{part}/raw") for k in kinds if f"{k}/{part}/raw" in log.counts]
+        if shown:
+            left.append(view(shown, f"{part} acceleration · " + " vs ".join(
+                p.split("/")[0] for p in shown)))
+        raw += [view([f"{k}/{part}/raw"], f"{part} raw · {k}") for k in kinds
+                if f"{k}/{part}/raw" in log.counts]
     for what, title in (("rel_vel", "relative velocity"), ("stick", "stick phases")):
         prefixes = [f"{kind}/{what}" for kind in kinds if _has_prefix(log, f"{kind}/{what}")]
         if prefixes:
-            left.append(view(prefixes, title))
-    for kind in kinds:
-        if _has_prefix(log, f"{kind}/channels"):
-            left.append(view([f"{kind}/channels"], f"other channels · {kind}"))
+            left.append(view(prefixes, title + " · " + " vs ".join(
+                p.split("/")[0] for p in prefixes)))
+    raw += [view([f"{k}/channels"], f"other channels · {k}") for k in kinds
+            if _has_prefix(log, f"{k}/channels")]
+    if raw:
+        left.append(rrb.Tabs(*raw, name="raw and other channels"))
     right = []
-    for part in ("pad", "disc"):
+    for part in ("pad", "disc", "microphone"):
         paths = [f"{k}/psd/{part}" for k in kinds if f"{k}/psd/{part}" in log.spectra]
         if paths:
+            _, label = content.level_reference(log.spectra[paths[0]])
             right.append(rrb.BarChartView(origin="/", contents=paths, name=(
-                f"PSD {part} acceleration ((m/s^2)^2/Hz over Hz)")))
-    if has_validation:
-        right.append(rrb.TextDocumentView(origin="validation/metrics", name="metrics"))
-    right += [rrb.TextDocumentView(origin=f"{k}/info", name=f"{k} recording") for k in kinds]
+                f"PSD {part} (dB re {label}/Hz over Hz)")))
+    images = [rrb.Spatial2DView(origin=path, name=f"spectrogram {path.split('/')[-1]} · "
+                                f"{path.split('/')[0]} (time →, frequency ↑)")
+              for path in sorted(log.spectrograms)]
+    if images:
+        right.append((rrb.Horizontal if len(images) <= 2 else rrb.Tabs)(
+            *images, name="spectrograms"))
+    texts = ([rrb.TextDocumentView(origin="validation/metrics", name="metrics")]
+             if has_validation else [])
+    texts.append(rrb.TextDocumentView(origin="validation/conditions",
+                                      name="conditions, model, settings"))
+    texts += [rrb.TextDocumentView(origin=f"{k}/info", name=f"{k} recording") for k in kinds]
+    right.append(rrb.Tabs(*texts, name="text"))
     layout = rrb.Horizontal(rrb.Vertical(*left), rrb.Vertical(*right), column_shares=[3, 2])
     return rrb.Blueprint(layout, rrb.TimePanel(state="collapsed", timeline="time",
                                        play_state="paused"),
@@ -275,9 +361,10 @@ def _has_prefix(log: SeriesLog, prefix: str) -> bool:
 def log_all(stream, *, measured: Recording | None = None, simulated: Recording | None = None,
             analyses: Mapping[str, Any] | None = None,
             validation: Mapping[str, Any] | None = None, pad: str | None = None,
-            disc: str | None = None,
-            highpass_hz: float = content.DEFAULT_HIGHPASS_HZ) -> dict[str, int]:
-    """Log recordings, analyses and validation to ``stream`` and send the blueprint.
+            disc: str | None = None, highpass_hz: float = content.DEFAULT_HIGHPASS_HZ,
+            blueprint_path: str | os.PathLike | None = None) -> dict[str, int]:
+    """Log recordings, analyses and validation to ``stream`` and send the blueprint
+    (also saved to ``blueprint_path``, an ``.rbl`` file, when given).
 
     ``analyses`` maps ``"measured"``/``"simulated"`` to an Analysis or its dict.
     ``simulated`` is logged under ``simulated/`` whatever its metadata says; without an
@@ -291,7 +378,7 @@ def log_all(stream, *, measured: Recording | None = None, simulated: Recording |
     """
     if measured is None and simulated is None:
         raise GroanlabError("nothing to log: give a measured and/or a simulated recording")
-    analyses = analyses or {}
+    analyses = content.typed_analyses(analyses)
     log = SeriesLog(stream)
     kinds = []
     start = (measured if measured is not None else simulated).start_ns
@@ -303,13 +390,25 @@ def log_all(stream, *, measured: Recording | None = None, simulated: Recording |
         kinds.append(kind)
         log_recording(log, rec, analysis=analyses.get(kind), pad=pad, disc=disc,
                       highpass_hz=highpass_hz)
-    if validation is not None:
-        log_validation(stream, validation)
+    log_validation(stream, validation, measured=measured,
+                   analysis=analyses.get("measured") or analyses.get("simulated"))
     if start is not None:
         stream.send_recording_start_time_nanos(int(start))
-    stream.send_blueprint(default_blueprint(log, kinds=kinds,
-                                            has_validation=validation is not None))
+    blueprint = default_blueprint(log, kinds=kinds, has_validation=validation is not None)
+    stream.send_blueprint(blueprint)
+    if blueprint_path is not None:
+        save_blueprint(blueprint, blueprint_path)
     return log.counts
+
+
+def save_blueprint(blueprint, path: str | os.PathLike) -> Path:
+    """Write ``blueprint`` to an ``.rbl`` file (``--blueprint FILE.rbl``), atomically."""
+    path = Path(path)
+    if path.suffix.lower() != ".rbl":
+        raise GroanlabError(f"--blueprint {path}: a Rerun blueprint's name must end in .rbl")
+    with atomic_path(path) as tmp:
+        blueprint.save(APPLICATION_ID, tmp)
+    return path
 
 
 def new_stream(name: str | None = None):
@@ -324,8 +423,8 @@ def new_stream(name: str | None = None):
 def write_rrd(path: str | os.PathLike, *, measured: Recording | None = None,
               simulated: Recording | None = None, analyses: Mapping[str, Any] | None = None,
               validation: Mapping[str, Any] | None = None, pad: str | None = None,
-              disc: str | None = None,
-              highpass_hz: float = content.DEFAULT_HIGHPASS_HZ) -> dict[str, int]:
+              disc: str | None = None, highpass_hz: float = content.DEFAULT_HIGHPASS_HZ,
+              blueprint_path: str | os.PathLike | None = None) -> dict[str, int]:
     """Write recordings, analyses and validation to an ``.rrd`` file, atomically.
 
     The one entry point for ``--rrd FILE`` on ``view``, ``analyze``, ``simulate`` and
@@ -346,7 +445,8 @@ def write_rrd(path: str | os.PathLike, *, measured: Recording | None = None,
         stream = new_stream(Path(source).name if source else path.stem)
         stream.save(tmp)
         sent = log_all(stream, measured=measured, simulated=simulated, analyses=analyses,
-                       validation=validation, pad=pad, disc=disc, highpass_hz=highpass_hz)
+                       validation=validation, pad=pad, disc=disc, highpass_hz=highpass_hz,
+                       blueprint_path=blueprint_path)
         stream.flush()
         stream.disconnect()
     return sent
@@ -357,8 +457,8 @@ def log_live(target: str, *, url: str | None = None, web_port: int | None = None
              measured: Recording | None = None, simulated: Recording | None = None,
              analyses: Mapping[str, Any] | None = None,
              validation: Mapping[str, Any] | None = None, pad: str | None = None,
-             disc: str | None = None,
-             highpass_hz: float = content.DEFAULT_HIGHPASS_HZ
+             disc: str | None = None, highpass_hz: float = content.DEFAULT_HIGHPASS_HZ,
+             blueprint_path: str | os.PathLike | None = None
              ) -> tuple[Any, Any, dict[str, int]]:
     """Log to a live viewer: ``"spawn"`` a native one, ``"connect"`` to ``url``, or
     ``"serve_web"`` the bundled web viewer (HTTP on ``web_port``, default 9090, reading
@@ -391,7 +491,8 @@ def log_live(target: str, *, url: str | None = None, web_port: int | None = None
         stream.connect_grpc(served.grpc_url)
     try:
         counts = log_all(stream, measured=measured, simulated=simulated, analyses=analyses,
-                         validation=validation, pad=pad, disc=disc, highpass_hz=highpass_hz)
+                         validation=validation, pad=pad, disc=disc, highpass_hz=highpass_hz,
+                         blueprint_path=blueprint_path)
         stream.flush()
     except BaseException:
         if served is not None:

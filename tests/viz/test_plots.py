@@ -14,8 +14,10 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from matplotlib.figure import Figure
 
+from groanlab.analysis import Analysis
 from groanlab.errors import GroanlabError
 from groanlab.recording import Recording, Signal
+from groanlab.signal.stickslip import stick_from_mask
 from groanlab.viz import plots
 from groanlab.viz.content import envelope
 
@@ -88,7 +90,8 @@ def test_psd_overlay_peak_and_parseval():
 def test_psd_overlay_prefers_the_analysis_spectrum():
     rec = _sine_recording(amplitude=1.0, f0=40.0, seconds=2, synthetic=False)
     f = np.array([0.0, 10.0, 20.0, 30.0])
-    fig = plots.psd_overlay(rec, analyses={"measured": {"psds": {"pad_accel": (f, f + 1)}}})
+    fig = plots.psd_overlay(rec, analyses={"measured": Analysis(
+        features={}, psds={"pad_accel": (f, f + 1)})})
     line = fig.axes[0].get_lines()[0]
     np.testing.assert_array_equal(line.get_xdata(), f[1:])  # f = 0 cannot go on log axes
     np.testing.assert_array_equal(line.get_ydata(), f[1:] + 1)
@@ -97,9 +100,11 @@ def test_psd_overlay_prefers_the_analysis_spectrum():
 def test_stick_timeline_bars_are_the_intervals():
     rec = stick_slip_recording(synthetic=True)
     intervals = [[0.1, 0.3], [0.5, 0.55]]
+    mask = np.zeros(rec["stick"].n, bool)
+    mask[200:600] = mask[1000:1100] = True  # 2 kHz: the intervals above
     fig = plots.stick_timeline(stick_slip_recording(synthetic=False), rec,
-                               analyses={"measured": {"stick_intervals": intervals,
-                                                      "breakaways": [0.3, 0.55]}})
+                               analyses={"measured": Analysis(
+                                   features={}, stick=stick_from_mask(mask, FS))})
     (ax,) = fig.axes
     bars = list(ax.collections)
     assert len(bars) == 2

@@ -43,11 +43,12 @@ def test_colas_excerpt_to_rrd_keeps_every_sample_and_each_breakaway(tmp_path, co
                                          "Scalars:scalars"), force.values)
 
 
-def test_colas_excerpt_report_draws_force_trace_and_stick_timeline(tmp_path, colas):
+def test_colas_excerpt_report_draws_force_trace_and_stick_intervals(tmp_path, colas):
     rec, analysis = colas
-    html = write_report(tmp_path, measured=rec, analyses={"measured": analysis})["report"]
+    html = write_report(tmp_path, measured=rec, analyses={"measured": analysis},
+                        pdf=False)["report"]
     text = html.read_text()
-    for key in ("traces", "stick", "psd_force"):
+    for key in ("traces", "overview", "psd_force_full"):
         assert f'data-figure="{key}"' in text
     assert 'data-missing="phase"' in text  # no velocity channel: said, not faked
     assert f"{analysis['n_stick_phases']}" in text

@@ -8,7 +8,9 @@ from xml.etree import ElementTree as ET
 import numpy as np
 import pytest
 
+from groanlab.analysis import Analysis
 from groanlab.errors import GroanlabError
+from groanlab.signal.stickslip import stick_from_mask
 from groanlab.viz.report import report_dir, write_index, write_report
 from groanlab.viz.report.render import software_versions
 
@@ -26,8 +28,10 @@ def report(tmp_path_factory):
     validation = validation_result(passed=False)
     validation["metrics"]["r200"]["value"] = float("nan")
     written = write_report(out, measured=measured, simulated=simulated, validation=validation,
-                           analyses={"measured": {"stick_intervals": [[0.1, 0.2]],
-                                                  "r200": np.float64(0.4)}})
+                           analyses={"measured": Analysis(
+                               features={"r200": np.float64(0.4)},
+                               stick=stick_from_mask(np.arange(measured["rel_vel"].n) < 400,
+                                                     measured["rel_vel"].fs))}, pdf=False)
     return out, written
 
 
@@ -71,7 +75,8 @@ def test_junit_marks_undecided_metrics_skipped(tmp_path):
     validation = validation_result(passed=True)
     validation["verdict"] = "undecided"
     validation["metrics"]["r200"].update({"pass": False, "status": "undecided"})
-    write_report(tmp_path, measured=stick_slip_recording(synthetic=False), validation=validation)
+    write_report(tmp_path, measured=stick_slip_recording(synthetic=False), validation=validation,
+                 pdf=False)
     root = ET.parse(tmp_path / "junit.xml").getroot()
     assert root.attrib["failures"] == "0" and root.attrib["skipped"] == "1"
     cases = {c.attrib["name"]: c for c in root.iter("testcase")}
@@ -90,7 +95,7 @@ def test_html_escapes_every_untrusted_name(report):
     assert "../../x" in html
     assert "http://" not in html.replace('xmlns="http://www.w3.org/2000/svg"', "").replace(
         'xmlns:xlink="http://www.w3.org/1999/xlink"', "").split("<metadata>")[0]
-    assert html.count("<svg") == 5
+    assert html.count("<svg") == html.count("<figure") >= 7
     assert "Content-Security-Policy" in html
 
 
@@ -107,11 +112,11 @@ def test_html_lists_history_calibration_metrics_and_software(report):
 
 def test_report_without_validation_has_no_junit(tmp_path):
     rec = stick_slip_recording(synthetic=False)
-    written = write_report(tmp_path, measured=rec)
+    written = write_report(tmp_path, measured=rec, pdf=False)
     assert set(written) == {"report", "results"}
     assert json.loads(written["results"].read_text())["verdict"] is None
     html = written["report"].read_text()
-    assert "no validation" in html and 'data-missing="stick"' in html
+    assert "no validation" in html and 'data-missing="psd_force_full"' in html
     assert 'href="junit.xml"' not in html
 
 
@@ -126,7 +131,7 @@ def test_index_links_reports_and_refuses_outside_paths(tmp_path):
     entries = []
     for name, passed in (("<script>alert(1)</script>.csv", True), ("../../x.mcap", False)):
         folder = report_dir(tmp_path, name)
-        written = write_report(folder, measured=stick_slip_recording(synthetic=False),
+        written = write_report(folder, measured=stick_slip_recording(synthetic=False), pdf=False,
                                validation=validation_result(passed=passed))
         entries.append({"name": name, "report": written["report"],
                         "validation": validation_result(passed=passed)})
@@ -145,9 +150,9 @@ def test_bad_output_folder_and_empty_input(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     with pytest.raises(GroanlabError, match="not a folder"):
-        write_report(blocker, measured=stick_slip_recording(synthetic=False))
+        write_report(blocker, measured=stick_slip_recording(synthetic=False), pdf=False)
     with pytest.raises(GroanlabError, match="give a measured"):
-        write_report(tmp_path / "r")
+        write_report(tmp_path / "r", pdf=False)
 
 
 def test_calibration_column_and_control_characters(tmp_path):
@@ -161,7 +166,7 @@ def test_calibration_column_and_control_characters(tmp_path):
     validation = validation_result()
     validation["metrics"]["bell\x07metric"] = {"value": 1.0, "tolerance": 0.5, "pass": False,
                                                "unit": "m\x00s"}
-    written = write_report(tmp_path, measured=rec, validation=validation)
+    written = write_report(tmp_path, measured=rec, validation=validation, pdf=False)
     html = written["report"].read_text()
     assert "<td>Pad accel X, x 2, sign flipped</td>" in html
     cases = ET.parse(written["junit"]).getroot().iter("testcase")

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from PIL import Image
 
+from groanlab.analysis import analyze
 from groanlab.viz.report import write_report
 
 from .chromium import headless_page
@@ -21,8 +24,11 @@ def test_report_renders_offline_with_every_figure_and_no_script(tmp_path):
     measured = stick_slip_recording(synthetic=False, extra_names=HOSTILE)
     simulated = stick_slip_recording(synthetic=True)
     out = tmp_path / "out"
-    written = write_report(out, measured=measured, simulated=simulated,
-                           validation=validation_result(passed=False))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        analyses = {"measured": analyze(measured), "simulated": analyze(simulated)}
+    written = write_report(out, measured=measured, simulated=simulated, analyses=analyses,
+                           validation=validation_result(passed=False), pdf=False)
     url = written["report"].resolve().as_uri()
     with headless_page(tmp_path / "profile") as page:
         page.open(url, allowed_prefix=url)
@@ -31,6 +37,12 @@ def test_report_renders_offline_with_every_figure_and_no_script(tmp_path):
         drawn = page.evaluate("Array.from(document.querySelectorAll('figure.plot > svg'))"
                               ".filter(s => s.getBoundingClientRect().width > 300"
                               " && s.querySelectorAll('path').length > 10).length")
+        order = page.evaluate("[document.querySelector('#metrics').getBoundingClientRect()"
+                              ".bottom, document.querySelector('#verdict')"
+                              ".getBoundingClientRect().bottom, document.querySelector("
+                              "'figure.plot').getBoundingClientRect().top]")
+        closed = page.evaluate("[document.querySelector('#full-band').open, document."
+                               "querySelectorAll('#full-band figure.plot').length]")
         scripts = page.evaluate("document.scripts.length")
         dialogs = page.evaluate("window.__dialogs")
         text = page.evaluate("document.body.innerText")
@@ -39,15 +51,20 @@ def test_report_renders_offline_with_every_figure_and_no_script(tmp_path):
         failed = page.evaluate("document.querySelectorAll('tr.metric.fail').length")
         shot = page.screenshot(tmp_path / "report.png")
         requests, blocked = list(page.requests), list(page.blocked)
-    # every figure the report promises: traces, two PSDs, stick timeline, phase portrait
-    assert figures == svgs == drawn == 5
+    # overview, zoomed traces, two PSDs, third octaves, spectrograms, phase portrait;
+    # the full-band PSDs of pad and disc wait, closed, in <details>
+    assert figures == svgs == drawn == 9
+    assert closed == [False, 2]
+    metrics_bottom, verdict_bottom, first_figure_top = order
+    assert verdict_bottom < metrics_bottom < first_figure_top
     assert scripts == 0 and dialogs == []
     for name in HOSTILE:
         assert name in names
         assert name in text
     assert failed == 1 and "FAIL (1 passed / 1 failed / 0 undecided)" in text
     # no request left the file: only the page itself was ever asked for
-    assert requests and set(requests) == {url}, requests
+    # (and the spectrograms' pixels, data: URLs inside the file)
+    assert requests and {r for r in requests if not r.startswith("data:image/png;")} == {url}
     assert blocked == []
     pixels = np.asarray(Image.open(shot).convert("RGB"))
     assert pixels.shape[0] > 2000 and pixels.shape[1] >= 1200

@@ -13,7 +13,7 @@ import groanlab
 from groanlab.errors import GroanlabError
 from groanlab.recording import Recording, Signal
 from groanlab.viz import rerun_log
-from groanlab.viz.content import stick_phases
+from groanlab.viz.content import stick_intervals
 
 from .conftest import START_NS, stick_slip_recording
 from .rrd_reading import column, rerun_cli, static_entities, temporal_row_counts, text_document
@@ -47,7 +47,7 @@ def test_sample_counts_match_the_input_exactly(written):
             assert counts[f"{kind}/{part}/filtered"] == n
         assert counts[f"{kind}/rel_vel"] == n
     assert counts["simulated/stick/state"] == simulated["stick"].n
-    phases = stick_phases(simulated)
+    phases = stick_intervals(simulated)
     assert counts["simulated/stick/breakaway"] == phases.breakaways.size > 0
     for name in HOSTILE:
         entity = f"measured/channels/{rerun_log.entity_part(name)}"
@@ -79,13 +79,21 @@ def test_static_content_psd_styling_and_text(written):
     names = column(path, "measured/pad/raw", "SeriesLines:names")
     assert list(names) == ["measured pad raw [m/s^2]"]
     f, s = measured.by_role("pad_accel").psd()
+    keep = (f > 0) & (s > 0)
     chunk = next(c for c in rrc.RrdReader(path).stream() if c.entity_path == "/measured/psd/pad")
-    bar = chunk.to_record_batch().column("BarChart:values").to_pylist()[0][0]
-    assert bar["shape"] == [f.size]
-    np.testing.assert_allclose(bar["buffer"], s)
+    batch = chunk.to_record_batch()
+    bar = batch.column("BarChart:values").to_pylist()[0][0]
+    assert bar["shape"] == [keep.sum()]
+    # dB re (1 µm/s²)²/Hz (ISO 1683) against frequency in Hz
+    np.testing.assert_allclose(bar["buffer"], 10 * np.log10(s[keep] / 1e-12), rtol=1e-6)
+    np.testing.assert_allclose(batch.column("BarChart:abscissa").to_pylist()[0][0]["buffer"],
+                               f[keep])
     metrics = text_document(path, "validation/metrics")
     assert "FAIL \\(1 passed / 1 failed / 0 undecided\\)" in metrics
-    assert "| r200 | 0.9 | 0.5 | 0.05 | 1 | **FAIL** |" in metrics
+    assert "| r200 | 0.9 | 0.5 | 0.05 | 1 | **FAIL** | energy ratio below 200 Hz |" in metrics
+    conditions = text_document(path, "validation/conditions")
+    assert "| brake\\_pressure | 2e\\+05 | Pa | recording metadata |" in conditions
+    assert "| k1 | 2e\\+04 |" in conditions
     info = text_document(path, "measured/info")
     assert "\\<script\\>alert\\(1\\)\\</script\\>" in info
     assert "<script>" not in info
@@ -126,17 +134,23 @@ def test_one_send_per_signal_never_per_sample():
     assert calls["log"] < 30
 
 
-def test_analysis_dict_drives_stick_markers(tmp_path, measured):
-    analysis = {"stick_intervals": [[0.1, 0.2], [0.5, 0.7]], "breakaways": [0.2, 0.7],
-                "stick_fraction": 0.15, "r200": 0.4}
+def test_analysis_stick_phases_drive_stick_markers(tmp_path, measured):
+    from groanlab.analysis import Analysis
+    from groanlab.signal.stickslip import stick_from_mask
+
+    t = measured["rel_vel"].t
+    inside = ((t >= 0.1) & (t <= 0.2)) | ((t >= 0.5) & (t <= 0.7))
+    state = Signal("stick", inside.astype(float), "1", fs=measured["rel_vel"].fs)
+    analysis = Analysis(features={"stick_fraction": 0.15, "r200": 0.4},
+                        stick=stick_from_mask(inside, state.fs), stick_signal=state)
+    assert analysis.breakaways.size == 2
     path = tmp_path / "a.rrd"
     rerun_log.write_rrd(path, measured=measured, analyses={"measured": analysis})
     counts = temporal_row_counts(path)
     assert counts["measured/stick/breakaway"] == 2
     flag = column(path, "measured/stick/state", "Scalars:scalars")
     t = measured["rel_vel"].t
-    expected = ((t >= 0.1) & (t <= 0.2)) | ((t >= 0.5) & (t <= 0.7))
-    np.testing.assert_array_equal(flag, expected.astype(float))
+    np.testing.assert_array_equal(flag, inside.astype(float))
     assert "| stick\\_fraction | 0.15 |" in text_document(path, "measured/info")
 
 
@@ -175,10 +189,8 @@ def test_every_rerun_call_lives_in_rerun_log():
 
 
 def test_analysis_object_with_stick_phases_and_psd(tmp_path, measured):
-    """An Analysis-like object: a StickPhases from signal.stickslip, its own rel_vel Signal
-    and PSD, and to_dict() for the summary."""
-    from types import SimpleNamespace
-
+    """An Analysis with StickPhases from signal.stickslip, its own rel_vel Signal and PSD."""
+    from groanlab.analysis import Analysis
     from groanlab.signal.stickslip import stick_from_mask
 
     pad = measured.by_role("pad_accel")
@@ -186,9 +198,8 @@ def test_analysis_object_with_stick_phases_and_psd(tmp_path, measured):
     phases = stick_from_mask(mask, pad.fs, t0=pad.t0)
     rel_vel = Signal("rel_vel (analysis)", np.where(mask, 0.0, 0.01), "m/s", fs=pad.fs)
     f = np.linspace(0, 1000, 11)
-    analysis = SimpleNamespace(stick=phases, rel_vel=rel_vel,
-                               psds={"pad_accel": (f, np.arange(11.0))},
-                               to_dict=lambda: {"n_stick_phases": phases.n_stick_phases})
+    analysis = Analysis(features={"n_stick_phases": phases.n_stick_phases}, stick=phases,
+                        rel_vel=rel_vel, psds={"pad_accel": (f, np.arange(11.0))})
     path = tmp_path / "obj.rrd"
     sent = rerun_log.write_rrd(path, measured=measured, analyses={"measured": analysis})
     assert sent["measured/stick/breakaway"] == phases.breakaways.size > 10
@@ -198,7 +209,8 @@ def test_analysis_object_with_stick_phases_and_psd(tmp_path, measured):
                                   rel_vel.values)
     chunk = next(c for c in rrc.RrdReader(path).stream() if c.entity_path == "/measured/psd/pad")
     bar = chunk.to_record_batch().column("BarChart:values").to_pylist()[0][0]
-    assert bar["buffer"] == list(np.arange(11.0))
+    np.testing.assert_allclose(bar["buffer"], 10 * np.log10(np.arange(1.0, 11.0) / 1e-12),
+                               rtol=1e-6)
     assert f"| n\\_stick\\_phases | {phases.n_stick_phases} |" in text_document(
         path, "measured/info")
 
@@ -217,25 +229,64 @@ def _blueprint(path: Path) -> dict[str, dict]:
     return found
 
 
-def test_default_blueprint_stacks_measured_over_simulated_and_shows_everything(written):
+def test_default_blueprint_overlays_measured_and_simulated_and_shows_everything(written):
     path, measured, _, _ = written
     bp = _blueprint(path)
     names = {p: row["display_name"][0] for p, row in bp.items() if "display_name" in row}
     root = next(row for row in bp.values() if "contents" in row
                 and all(c.startswith("container/") for c in row["contents"]))
     left, right = (bp[c]["contents"] for c in root["contents"])
-    assert [names[v] for v in left][:6] == [
-        "pad acceleration · measured", "pad acceleration · simulated",
-        "disc acceleration · measured", "disc acceleration · simulated",
-        "relative velocity", "stick phases"]
-    assert [names[v] for v in right][:3] == [
-        "PSD pad acceleration ((m/s^2)^2/Hz over Hz)",
-        "PSD disc acceleration ((m/s^2)^2/Hz over Hz)", "metrics"]
-    for view in left:
+    both = "measured vs simulated"
+    assert [names[v] for v in left] == [
+        f"pad acceleration · {both}", f"disc acceleration · {both}",
+        f"relative velocity · {both}", "stick phases · simulated",  # measured: no stick
+        "raw and other channels"]
+    queries = {v: " ".join(bp[f"{v}/ViewContents"]["query"]) for v in left[:4]}
+    for view, part in zip(left[:2], ("pad", "disc")):  # one view, both recordings
+        assert f"measured/{part}/filtered" in queries[view]
+        assert f"simulated/{part}/filtered" in queries[view]
+    raw = [names[v] for v in bp[left[-1]]["contents"]]
+    assert raw[:4] == ["pad raw · measured", "pad raw · simulated", "disc raw · measured",
+                       "disc raw · simulated"]
+    assert [names[v] for v in right] == [
+        "PSD pad (dB re (1 µm/s²)²/Hz over Hz)", "PSD disc (dB re (1 µm/s²)²/Hz over Hz)",
+        "spectrograms", "text"]
+    spectrograms = [names[v] for v in bp[right[2]]["contents"]]
+    assert spectrograms == ["spectrogram pad · measured (time →, frequency ↑)",
+                            "spectrogram pad · simulated (time →, frequency ↑)"]
+    texts = [names[v] for v in bp[right[3]]["contents"]]
+    assert texts == ["metrics", "conditions, model, settings", "measured recording",
+                     "simulated recording"]
+    for view in left[:4]:
         ranges = bp[f"{view}/VisibleTimeRanges"]["ranges"]
         assert {r["timeline"] for r in ranges} == {"time", "timestamp"}
         assert all(r["range"] == {"start": None, "end": None} for r in ranges)  # infinite
     lo, hi = bp[f"{left[0]}/ScalarAxis"]["range"][0]
-    pad = measured.by_role("pad_accel").values
+    pad = measured.by_role("pad_accel").highpass(2.0).values
     assert lo < pad.min() and hi > pad.max()
     assert bp["time_panel"]["timeline"] == ["time"]
+
+
+def test_spectrogram_image_has_its_axes_documented(written):
+    """The image's columns are the short-time windows on the time timeline."""
+    path, measured, _, _ = written
+    from groanlab.viz.content import short_time_spectrum
+
+    t, f, _ = short_time_spectrum(measured.by_role("pad_accel").highpass(2.0))
+    chunk = next(c for c in rrc.RrdReader(path).stream()
+                 if c.entity_path == "/measured/spectrogram/pad")
+    fmt = chunk.to_record_batch().column("Image:format").to_pylist()[0][0]
+    assert (fmt["width"], fmt["height"]) == (t.size, f.size - 1)  # f = 0 left out
+    axes = text_document(path, "measured/spectrogram/pad/axes")
+    assert f"{t.size} short-time windows" in axes and "`time` timeline" in axes
+
+
+def test_blueprint_file_is_saved_and_replaced(tmp_path, measured):
+    rbl = tmp_path / "layout.rbl"
+    for _ in range(2):  # the second run replaces groanlab's own blueprint file
+        rerun_log.write_rrd(tmp_path / "a.rrd", measured=measured, blueprint_path=rbl)
+    reader = rrc.RrdReader(rbl)
+    assert len(reader.blueprints()) == 1
+    with pytest.raises(GroanlabError, match=r"\.rbl"):
+        rerun_log.write_rrd(tmp_path / "b.rrd", measured=measured,
+                            blueprint_path=tmp_path / "layout.txt")

@@ -22,6 +22,17 @@ def colour_fraction(pixels: np.ndarray, rgb: tuple[int, int, int], *, tol: int =
     return float(close.mean())
 
 
+def magma_fraction(pixels: np.ndarray) -> float:
+    """Fraction of pixels in the spectrograms' colour map (magma), greys excluded."""
+    from matplotlib import colormaps
+
+    lut = (colormaps["magma"](np.linspace(0.15, 1.0, 64))[:, :3] * 255).astype(int)
+    rgb = pixels[::3, ::3, :3].reshape(-1, 3).astype(int)
+    coloured = rgb[np.ptp(rgb, axis=1) > 40]
+    near = np.min(np.abs(coloured[:, None, :] - lut[None]).max(axis=2), axis=1) <= 10
+    return float(near.sum()) / rgb.shape[0]
+
+
 def test_headless_viewer_screenshot_shows_both_recordings(tmp_path):
     rrd = tmp_path / "demo.rrd"
     rerun_log.write_rrd(rrd, measured=stick_slip_recording(synthetic=False),
@@ -35,10 +46,13 @@ def test_headless_viewer_screenshot_shows_both_recordings(tmp_path):
     assert shot.is_file(), result.stderr[-2000:]
     pixels = np.asarray(Image.open(shot).convert("RGB"))
     assert pixels.shape[0] >= 800 and pixels.shape[1] >= 1280
-    # Not blank: many distinct colours, and the traces of both kinds are drawn.
+    # Not blank: many distinct colours, the traces of both kinds (measured blue, simulated
+    # red, overlaid in one view per channel: test_rerun_log checks the layout) and the
+    # spectrogram images are drawn.
     distinct = np.unique(pixels.reshape(-1, 3)[::7], axis=0).shape[0]
     assert distinct > 200
     assert pixels.std() > 10
     assert colour_fraction(pixels, KIND_COLORS["measured"]) > 0.002
     assert colour_fraction(pixels, KIND_COLORS["simulated"]) > 0.002
+    assert magma_fraction(pixels) > 0.01  # the spectrogram images
     print(f"viewer screenshot: {shot}")

@@ -6,6 +6,7 @@
                    figures (inline SVG), metric table, model and parameters, software
     results.json   the validation result (docs/design.md, JSON shapes) plus the analyses
     junit.xml      one test case per metric (only with a validation result)
+    report.pdf     the page printed by headless Chromium (when Chromium is on PATH)
 
 :func:`write_index` writes ``index.html`` for a batch, linking each recording's report;
 :func:`report_dir` gives each recording its own sub-folder with a sanitised name. Every
@@ -24,8 +25,9 @@ from groanlab.atomic import atomic_open, make_folder
 from groanlab.errors import GroanlabError
 from groanlab.jsonable import to_jsonable
 from groanlab.recording import Recording
-from groanlab.viz.content import VERDICTS, safe_filename, verdict_line
+from groanlab.viz.content import VERDICTS, safe_filename, typed_analyses, verdict_line
 from groanlab.viz.report.junit import junit_xml
+from groanlab.viz.report.pdf import PDF_FILE, chromium_path, print_pdf
 from groanlab.viz.report.render import render_index, render_report
 
 REPORT_FILE = "report.html"
@@ -65,8 +67,11 @@ def _validation_dict(validation: Any) -> dict[str, Any] | None:
 
 def write_report(out_dir: str | os.PathLike, *, measured: Recording | None = None,
                  simulated: Recording | None = None, analyses: Mapping[str, Any] | None = None,
-                 validation: Any = None, title: str | None = None) -> dict[str, Path]:
-    """Write ``report.html``, ``results.json`` and (with a validation) ``junit.xml``.
+                 validation: Any = None, title: str | None = None,
+                 zoom: tuple[float, float] | None = None,
+                 pdf: bool | None = None) -> dict[str, Path]:
+    """Write ``report.html``, ``results.json``, (with a validation) ``junit.xml`` and
+    (with Chromium) ``report.pdf``.
 
     Parameters
     ----------
@@ -75,17 +80,24 @@ def write_report(out_dir: str | os.PathLike, *, measured: Recording | None = Non
     measured, simulated : Recording, optional
         The measured recording and the model run alongside it (at least one).
     analyses : mapping, optional
-        ``"measured"``/``"simulated"`` -> Analysis or its ``to_dict()``.
+        ``"measured"``/``"simulated"`` -> :class:`~groanlab.analysis.Analysis`.
     validation : dict or object with ``to_dict()``, optional
         The validation result in the shape docs/design.md gives.
     title : str, optional
         Report title; default the recording's file name.
+    zoom : (float, float), optional
+        Zoom window of the time traces (s, ``--zoom A:B``); default 5 cycles from the
+        breakaway nearest the middle of the longest episode
+        (:func:`groanlab.viz.zoom.choose_zoom`).
+    pdf : bool, optional
+        Also print ``report.pdf`` with headless Chromium: ``None`` (default) when
+        Chromium is on PATH, ``True`` to require it (an error without), ``False`` never.
 
     Returns
     -------
     dict
-        ``{"report": path, "results": path, "junit": path}`` (``junit`` only with a
-        validation).
+        ``{"report": path, "results": path, "junit": path, "pdf": path}`` (``junit``
+        only with a validation, ``pdf`` only when printed).
     """
     if measured is None and simulated is None:
         raise GroanlabError("report: give a measured and/or a simulated recording")
@@ -94,18 +106,19 @@ def write_report(out_dir: str | os.PathLike, *, measured: Recording | None = Non
     main = measured if measured is not None else simulated
     source = main.meta.get("source")
     title = title or (Path(str(source)).name if source else "recording")
+    analyses = typed_analyses(analyses)
     html = render_report(title=title, measured=measured, simulated=simulated,
-                         analyses=analyses, validation=result)
+                         analyses=analyses, validation=result, zoom=zoom)
     written = {"report": out / REPORT_FILE, "results": out / RESULTS_FILE}
     with atomic_open(written["report"], "w", encoding="utf-8") as fh:
         fh.write(html)
+    if pdf or (pdf is None and chromium_path() is not None):
+        written["pdf"] = print_pdf(html, out / PDF_FILE)
     from groanlab import __version__
 
     document = dict(result or {"verdict": None, "metrics": {}})
     document.setdefault("software", {"groanlab": __version__})  # the mark of its output
-    document.setdefault("analyses", {
-        kind: (a if isinstance(a, Mapping) else a.to_dict())
-        for kind, a in (analyses or {}).items()})
+    document.setdefault("analyses", {kind: a.to_dict() for kind, a in analyses.items()})
     with atomic_open(written["results"], "w", encoding="utf-8") as fh:
         json.dump(to_jsonable(document), fh, indent=2, allow_nan=False)
         fh.write("\n")
