@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -313,13 +313,78 @@ class Signal:
             step += f", linear detrend, highpass {highpass_hz:g} Hz order {order}"
         return self.derive(values, step, unit=integrated_unit(self.unit))
 
-    def psd(self, **options: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Welch power spectral density: ``(f [Hz], S [unit²/Hz])``.
+    def psd(self, *, nperseg: int | None = None, window: str = "hann",
+            detrend: str = "constant", noverlap: int | None = None
+            ) -> tuple[np.ndarray, np.ndarray]:
+        """One-sided Welch power spectral density (:func:`groanlab.signal.spectral.welch_psd`).
 
-        ``options`` are passed to :func:`groanlab.signal.spectral.welch_psd`.
+        Parameters
+        ----------
+        nperseg : int, optional
+            Segment length (samples); default about 1 Hz bins
+            (:func:`groanlab.signal.spectral.default_nperseg`).
+        window : str
+            Window of each segment (:func:`scipy.signal.get_window` name).
+        detrend : {"constant", "linear", "none"}
+            Per-segment detrending.
+        noverlap : int, optional
+            Overlap of the segments (samples); default half a segment.
+
+        Returns
+        -------
+        f : ndarray
+            Frequencies (Hz), 0 to fs/2.
+        S : ndarray
+            PSD in ``unit``²/Hz.
         """
         fs = self._require_uniform("psd")
-        return spectral.welch_psd(self.values, fs, **options)
+        return spectral.welch_psd(self.values, fs, nperseg=nperseg, window=window,
+                                  detrend=detrend, noverlap=noverlap)
+
+    # ----------------------------------------------------------------- display
+    def summary(self) -> str:
+        """One line: name, role, unit, samples, rate, time span, range, processing steps."""
+        finite = self.values[np.isfinite(self.values)]
+        span = (f"{finite.min():.4g} .. {finite.max():.4g} {self.unit or '-'}" if finite.size
+                else "no finite value")
+        rate = f"{self.fs:g} Hz" if self.fs is not None else f"~{self.rate:.4g} Hz (non-uniform)"
+        return (f"{self.name!r} [{self.role or 'no role'}] {self.n} samples at {rate}, "
+                f"{self.t0:.4g} .. {self.t_end:.4g} s, {span}, "
+                f"{len(self.history)} processing steps")
+
+    def __repr__(self) -> str:
+        lines = [f"Signal {self.summary()}"]
+        lines += [f"  {i + 1}. {step}" for i, step in enumerate(self.history[:REPR_LINES])]
+        if len(self.history) > REPR_LINES:
+            lines.append(f"  ... {len(self.history) - REPR_LINES} more steps")
+        return "\n".join(lines)
+
+    def _repr_html_(self) -> str:
+        return html_table(f"Signal {self.name}", ("field", "value"),
+                          [("role", self.role or "-"), ("unit", self.unit or "-"),
+                           ("samples", str(self.n)), ("rate (Hz)", f"{self.rate:.6g}"),
+                           ("time (s)", f"{self.t0:.6g} .. {self.t_end:.6g}"),
+                           *((f"step {i + 1}", h) for i, h in enumerate(self.history))])
+
+
+#: Rows a ``repr`` lists before "... N more" (so that it fits one screen).
+REPR_LINES = 20
+
+
+def html_table(title: str, header: Sequence[str], rows: Sequence[Sequence[str]], *,
+               more: int = 0) -> str:
+    """A small escaped HTML table for notebooks (``_repr_html_``), at most
+    :data:`REPR_LINES` rows, then a "... N more" line."""
+    from html import escape
+
+    shown = list(rows)[:REPR_LINES]
+    more += max(len(rows) - REPR_LINES, 0)
+    head = "".join(f"<th>{escape(str(h))}</th>" for h in header)
+    body = "".join("<tr>" + "".join(f"<td>{escape(str(c))}</td>" for c in row) + "</tr>"
+                   for row in shown)
+    tail = f"<p>... {more} more</p>" if more else ""
+    return (f"<div><strong>{escape(title)}</strong><table><tr>{head}</tr>{body}</table>"
+            f"{tail}</div>")
 
 
 def integrated_unit(unit: str) -> str:
@@ -378,6 +443,34 @@ class Recording:
 
     def __reduce__(self):  # so recordings travel to worker processes (pickle)
         return (type(self), (list(self.signals.values()), dict(self.meta)))
+
+    # ----------------------------------------------------------------- display
+    def _title(self) -> str:
+        source = self.meta.get("source") or "recording"
+        kind = "simulated" if self.meta.get("synthetic") else str(self.meta.get("format") or "-")
+        duration = f"{self.duration:.4g} s" if len(self) else "empty"
+        return f"Recording {source} ({kind}), {duration}, {len(self)} channels"
+
+    def __repr__(self) -> str:
+        lines = [self._title()]
+        conditions = self.meta.get("conditions") or {}
+        if conditions:
+            lines.append("  conditions: " + ", ".join(f"{k} = {v:.4g}" if isinstance(
+                v, int | float) else f"{k} = {v}" for k, v in conditions.items()))
+        sigs = list(self)
+        lines += [f"  {sig.summary()}" for sig in sigs[:REPR_LINES]]
+        if len(sigs) > REPR_LINES:
+            lines.append(f"  ... {len(sigs) - REPR_LINES} more channels")
+        warnings = list(self.meta.get("warnings") or [])
+        if warnings:
+            lines.append(f"  {len(warnings)} warnings, first: {warnings[0][:120]}")
+        return "\n".join(lines)
+
+    def _repr_html_(self) -> str:
+        rows = [(s.name, s.role or "-", s.unit or "-", str(s.n), f"{s.rate:.6g}",
+                 str(len(s.history))) for s in self]
+        return html_table(self._title(), ("channel", "role", "unit", "samples", "rate (Hz)",
+                                          "steps"), rows)
 
     # ----------------------------------------------------------------- access
     def __getitem__(self, name: str) -> Signal:

@@ -121,6 +121,40 @@ class Analysis:
     def __getitem__(self, key: str) -> Any:
         return self.features[key]
 
+    #: Features a ``repr`` shows, with their units.
+    SHOWN = (("groan_frequency_hz", "Hz"), ("stick_slip_frequency_hz", "Hz"),
+             ("burst_rate_hz", "Hz"), ("stick_fraction", ""), ("n_stick_phases", ""),
+             ("mean_stick_s", "s"), ("mean_slip_s", "s"), ("level_rms_m_s2", "m/s²"),
+             ("r200", ""), ("spectral_centroid_hz", "Hz"), ("spl_db", "dB"))
+
+    def _rows(self) -> list[tuple[str, str]]:
+        def fmt(value: Any, unit: str) -> str:
+            if isinstance(value, float):
+                return f"{value:.4g} {unit}".strip()
+            return "-" if value is None else f"{value} {unit}".strip()
+
+        f = self.features
+        rows = [("groan", f"{'yes' if f.get('groan') else 'no'} (confidence "
+                          f"{fmt(f.get('groan_confidence'), '')})")]
+        rows += [(k, fmt(f[k], unit)) for k, unit in self.SHOWN if k in f]
+        rows.append(("episodes", str(len(self.episodes))))
+        rows.append(("channels", ", ".join(f"{r}={c}" for r, c in self.channels.items())
+                     or "-"))
+        return rows
+
+    def __repr__(self) -> str:
+        lines = ["Analysis", *(f"  {k}: {v}" for k, v in self._rows())]
+        lines += [f"  warning: {w[:140]}" for w in self.warnings[:3]]
+        if len(self.warnings) > 3:
+            lines.append(f"  ... {len(self.warnings) - 3} more warnings")
+        return "\n".join(lines)
+
+    def _repr_html_(self) -> str:
+        from groanlab.recording import html_table
+
+        return html_table("Analysis", ("result", "value"),
+                          [*self._rows(), *(("warning", w) for w in self.warnings)])
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: the features, stick intervals, breakaways, harmonics,
         episodes, channels, settings and warnings (SI units, snake_case keys)."""

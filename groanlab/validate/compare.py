@@ -97,6 +97,37 @@ class Validation:
         """The JSON-ready result."""
         return self.result
 
+    def _rows(self) -> list[tuple[str, ...]]:
+        def fmt(value: Any) -> str:
+            return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+        return [(name, row["status"], fmt(row.get("value")), fmt(row.get("tolerance")),
+                 fmt(row.get("uncertainty")), row.get("unit") or "-")
+                for name, row in self.result["metrics"].items()]
+
+    def _title(self) -> str:
+        statuses = [row["status"] for row in self.result["metrics"].values()]
+        model = self.result.get("model") or {}
+        return (f"Validation {self.result['verdict'].upper()} ({statuses.count('pass')} "
+                f"passed / {statuses.count('fail')} failed / {statuses.count('undecided')} "
+                f"undecided): model {model.get('name', '-')} ({model.get('friction', '-')}) "
+                f"against {self.result.get('recording', {}).get('path', '-')}")
+
+    def __repr__(self) -> str:
+        rows = self._rows()
+        lines = [self._title()]
+        lines += [f"  {name:<28} {status:<9} {value} (tol {tol}, u {u}) [{unit}]"
+                  for name, status, value, tol, u, unit in rows[:20]]
+        if len(rows) > 20:
+            lines.append(f"  ... {len(rows) - 20} more metrics")
+        return "\n".join(lines)
+
+    def _repr_html_(self) -> str:
+        from groanlab.recording import html_table
+
+        return html_table(self._title(), ("metric", "result", "value", "tolerance",
+                                          "uncertainty", "unit"), self._rows())
+
 
 def analysis_options(spec: ValidationSpec) -> dict[str, Any]:
     """Keyword options of :func:`groanlab.analysis.analyze` from the spec."""
