@@ -29,8 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from groanlab._util.atomic import atomic_path
 from groanlab.analysis import Analysis
-from groanlab.atomic import atomic_path
 from groanlab.errors import GroanlabError
 from groanlab.recording import Recording, Signal
 from groanlab.viz import content
@@ -269,7 +269,8 @@ def _log_spectrogram(log: SeriesLog, rec: Recording, kind: str, analysis: Analys
 
 
 def log_validation(stream, validation: Mapping[str, Any] | None, *,
-                   measured: Recording | None = None, analysis: Analysis | None = None) -> None:
+                   measured: Recording | None = None, simulated: Recording | None = None,
+                   analysis: Analysis | None = None) -> None:
     """Log the verdict and metric table (``validation/metrics``, with a validation) and the
     conditions, parameters and settings (``validation/conditions``) as Markdown."""
     rr = _rr()
@@ -278,7 +279,7 @@ def log_validation(stream, validation: Mapping[str, Any] | None, *,
                    rr.TextDocument(validation_markdown(validation), media_type="text/markdown"),
                    static=True)
     stream.log("validation/conditions",
-               rr.TextDocument(conditions_markdown(measured, validation, analysis),
+               rr.TextDocument(conditions_markdown(measured, validation, analysis, simulated),
                                media_type="text/markdown"), static=True)
 
 
@@ -390,7 +391,7 @@ def log_all(stream, *, measured: Recording | None = None, simulated: Recording |
         kinds.append(kind)
         log_recording(log, rec, analysis=analyses.get(kind), pad=pad, disc=disc,
                       highpass_hz=highpass_hz)
-    log_validation(stream, validation, measured=measured,
+    log_validation(stream, validation, measured=measured, simulated=simulated,
                    analysis=analyses.get("measured") or analyses.get("simulated"))
     if start is not None:
         stream.send_recording_start_time_nanos(int(start))

@@ -153,6 +153,6 @@ def test_pdf_has_the_same_section_headings(pair_report):
     titles = [t.decode() for t in re.findall(rb"/Title\s*\(([^)]*)\)", pdf)]
     for _, heading in SECTIONS:
         assert heading in titles
-    from groanlab.output_marks import replaceable
+    from groanlab._util.output_marks import replaceable
 
     assert replaceable(written["pdf"])  # a later report may replace it

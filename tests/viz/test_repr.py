@@ -44,7 +44,8 @@ def test_650_channel_mcap_fits_one_screen(wide_mcap):
 def test_signal_repr_is_a_summary_with_its_history():
     sig = stick_slip_recording(synthetic=False)["Pad accel X"]
     text = repr(sig)
-    assert text.splitlines()[0].startswith("Signal 'Pad accel X' [pad_accel] 4000 samples at 2000 Hz")
+    assert text.splitlines()[0].startswith(
+        "Signal 'Pad accel X' [pad_accel] 4000 samples at 2000 Hz")
     assert "1. read from rig.csv" in text and "2. scale x9.80665" in text
     assert "<td>m/s^2</td>" in sig._repr_html_()
 
@@ -75,5 +76,5 @@ def test_psd_options_are_keywords_with_defaults():
     params = inspect.signature(Signal.psd).parameters
     assert list(params) == ["self", "nperseg", "window", "detrend", "noverlap"]
     sig = stick_slip_recording(synthetic=False)["Pad accel X"]
-    f, s = sig.psd(nperseg=256)
+    f, _ = sig.psd(nperseg=256)
     assert f[1] == pytest.approx(2000 / 256)

@@ -15,7 +15,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from groanlab.atomic import atomic_path
+from groanlab._util.atomic import atomic_path
 from groanlab.errors import GroanlabError
 
 PDF_FILE = "report.pdf"
