@@ -62,7 +62,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``groanlab validate``."""
     add_model_args(p)
     p.add_argument("--rrd", metavar="FILE", help="write measured and simulated to a Rerun .rrd")
-    p.add_argument("--report", metavar="DIR", help="write an HTML/JSON/JUnit report here")
+    p.add_argument("--report", metavar="DIR", help="write an HTML/JSON/JUnit report here "
+                   "(and report.pdf when Chromium is on PATH)")
+    p.add_argument("--zoom", metavar="A:B", default=None,
+                   help="zoom window of the report's time traces (s; default 5 cycles from "
+                        "the breakaway nearest the middle of the longest episode)")
+    p.add_argument("--blueprint", metavar="FILE.rbl", default=None,
+                   help="with --rrd, also save the Rerun blueprint to this .rbl file")
     p.add_argument("--results", metavar="DIR",
                    help="batch: folder of per-recording results (makes re-runs resume)")
 
@@ -151,12 +157,13 @@ def _human_batch(summary: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def write_one_report(outcome, folder: Path) -> Path:
-    """One recording's HTML/JSON/JUnit report into ``folder``; returns ``folder``."""
+def write_one_report(outcome, folder: Path, *, zoom: tuple[float, float] | None = None
+                     ) -> Path:
+    """One recording's HTML/JSON/JUnit(/PDF) report into ``folder``; returns ``folder``."""
     from groanlab.viz import write_report
 
     write_report(folder, measured=outcome.measured, simulated=outcome.simulated,
-                 analyses=outcome.analyses, validation=outcome.result)
+                 analyses=outcome.analyses, validation=outcome.result, zoom=zoom)
     return folder
 
 
@@ -196,6 +203,9 @@ def _run_batch(args: argparse.Namespace, spec) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Validate; exit 0 on pass, 1 on fail or undecided (2 for bad input, raised)."""
+    from groanlab.viz.zoom import parse_zoom
+
+    zoom = parse_zoom(args.zoom) if args.zoom else None  # bad flags before any work
     spec = load_target(args, rrd=args.rrd, report=args.report, results=args.results)
     if is_batch(spec):
         return _run_batch(args, spec)
@@ -206,8 +216,9 @@ def run(args: argparse.Namespace) -> int:
         from groanlab.viz import write_rrd
 
         write_rrd(spec.rrd, measured=outcome.measured, simulated=outcome.simulated,
-                  analyses=outcome.analyses, validation=outcome.result)
+                  analyses=outcome.analyses, validation=outcome.result,
+                  blueprint_path=args.blueprint)
     if spec.report is not None:
-        write_one_report(outcome, Path(spec.report))
+        write_one_report(outcome, Path(spec.report), zoom=zoom)
     emit(args, outcome.result, _human_one)
     return 0 if outcome.passed else 1

@@ -32,8 +32,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", metavar="NAME", default=None,
                    help="read as this format instead of guessing from suffix and content")
     add_read_args(p)
-    p.add_argument("--model", metavar="PRESET", default=None,
-                   help="also simulate this model preset at the recording's rate and length")
+    p.add_argument("--model", metavar="PRESET|MODEL.toml", default=None,
+                   help="also simulate this model (a preset or a TOML model file) at the "
+                        "recording's rate and length")
+    p.add_argument("--friction", metavar="LAW", default=None,
+                   help="friction law of --model (default: the model's)")
+    p.add_argument("--channels", metavar="MAP.toml", default=None,
+                   help="channel mapping with calibration: a TOML file whose [channels] "
+                        "table maps roles to channels (as analyze --channels)")
+    p.add_argument("--blueprint", metavar="FILE.rbl", default=None,
+                   help="also save the Rerun blueprint (the layout) to this .rbl file")
     add_set_args(p)
     p.add_argument("--transient", metavar="S", default="0.5",
                    help="simulated start-up time discarded before the model run (s)")
@@ -75,7 +83,7 @@ def _alongside(rec, args: argparse.Namespace, pad: str | None):
     """The model run at the recording's rate, length and start, or ``None``."""
     if args.model is None:
         return None
-    from groanlab.models.presets import preset
+    from groanlab.cli.simulate import build_model
     from groanlab.validate.alongside import simulate_alongside
     from groanlab.viz.content import role_signal
 
@@ -85,7 +93,7 @@ def _alongside(rec, args: argparse.Namespace, pad: str | None):
 
         raise GroanlabError(f"--model needs a uniformly sampled pad acceleration in "
                             f"{rec.meta.get('source')} (give --pad CH)")
-    model = preset(args.model, **parse_sets(args.params))
+    model = build_model(args.model, parse_sets(args.params), args.friction)
     return simulate_alongside(model, fs=base.fs, n=base.n, t0=base.t0,
                               transient_s=parse_value(args.transient, "--transient"),
                               roles=SIMULATED_ROLES)
@@ -130,7 +138,10 @@ def run(args: argparse.Namespace) -> int:
 
     target = _target(args)
     serve = _serve_options(args) if target != "rrd" else {}  # bad flags before any work
-    rec = read(args.recording, format=args.format, strict=args.strict,
+    from groanlab.cli.analyze import load_mapping
+
+    mapping = load_mapping(args.channels) if args.channels else None
+    rec = read(args.recording, format=args.format, strict=args.strict, channels=mapping,
                t_from=args.t_from, t_to=args.t_to, fs=args.fs, time_column=args.time_column)
     from groanlab.viz.content import DEFAULT_HIGHPASS_HZ
 
@@ -139,7 +150,8 @@ def run(args: argparse.Namespace) -> int:
     simulated = _alongside(rec, args, args.pad)
     analyses = _analyses({"measured": rec, "simulated": simulated}, args, highpass_hz)
     options = {"measured": rec, "simulated": simulated, "pad": args.pad, "disc": args.disc,
-               "analyses": analyses, "highpass_hz": highpass_hz}
+               "analyses": analyses, "highpass_hz": highpass_hz,
+               "blueprint_path": args.blueprint}
     served = None
     if target == "rrd":
         counts = rerun_log.write_rrd(args.rrd, **options)
@@ -149,7 +161,8 @@ def run(args: argparse.Namespace) -> int:
     data = {"recording": args.recording, "target": target, "rrd": args.rrd,
             "analysed": sorted(analyses),
             "url": served.grpc_url if served else (args.connect or None),
-            "model": args.model, "entities": counts, "samples": sum(counts.values())}
+            "model": args.model, "blueprint": args.blueprint, "entities": counts,
+            "samples": sum(counts.values())}
     if served is not None:
         data.update(web_url=served.web_url, bind=served.bind)
     try:

@@ -127,6 +127,18 @@ def _parameter_units(model_name: str | None) -> dict[str, tuple[str, str]]:
     return found
 
 
+def model_of(validation: Mapping[str, Any] | None, simulated: Recording | None
+             ) -> dict[str, Any]:
+    """The model entry of the validation, else the one the simulated recording carries
+    (``name``, ``friction``, ``params``), else ``{}``."""
+    model = dict((validation or {}).get("model") or {})
+    if not model and simulated is not None and simulated.meta.get("model"):
+        meta = simulated.meta
+        model = {"name": meta["model"], "friction": meta.get("friction"),
+                 "params": dict(meta.get("params") or {})}
+    return model
+
+
 def parameters(model: Mapping[str, Any]) -> tuple[list[Row], list[Row]]:
     """``(structure parameters, friction coefficients)`` of the model, with units."""
     from groanlab.models.friction import LAWS

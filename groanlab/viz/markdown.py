@@ -108,7 +108,7 @@ def _rows_table(header: list[str], rows: list) -> list[str]:
 
 
 def conditions_markdown(measured: Recording | None, validation: Mapping[str, Any] | None,
-                        analysis: Any = None) -> str:
+                        analysis: Any = None, simulated: Recording | None = None) -> str:
     """Operating conditions with their sources, model parameters and friction
     coefficients with units, and the settings (:mod:`groanlab.viz.facts`)."""
     from groanlab.viz import facts
@@ -116,7 +116,7 @@ def conditions_markdown(measured: Recording | None, validation: Mapping[str, Any
     lines = ["# Conditions, model and settings", ""]
     lines += _rows_table(["condition", "value", "unit", "source"],
                          facts.conditions(measured, validation))
-    structure, friction = facts.parameters((validation or {}).get("model") or {})
+    structure, friction = facts.parameters(facts.model_of(validation, simulated))
     for title, rows in (("Model parameters", structure), ("Friction coefficients", friction),
                         ("Settings", facts.settings(analysis, validation))):
         if rows:

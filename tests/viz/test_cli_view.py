@@ -19,7 +19,7 @@ from groanlab.recording import Signal
 from groanlab.viz.rerun_log import entity_part
 
 from .conftest import FS, stick_slip_recording
-from .rrd_reading import rerun_env, temporal_row_counts
+from .rrd_reading import column, rerun_env, temporal_row_counts, text_document
 
 HOSTILE = ("<script>alert(1)</script>", "../../x")
 
@@ -66,6 +66,33 @@ def test_view_with_a_model_run_alongside(tmp_path, capsys, rig_csv):
     n = groanlab.read(rig_csv, t_from=0.5).by_role("pad_accel").n
     assert counts["measured/pad/raw"] == counts["simulated/pad/raw"] == n
     assert counts["simulated/stick/state"] == n
+
+
+def test_view_takes_a_toml_model_a_friction_law_a_channel_map_and_saves_the_blueprint(
+        tmp_path, capsys, rig_csv):
+    from groanlab.models.presets import preset
+    from groanlab.models.toml import save_model
+
+    model_file = tmp_path / "rig_model.toml"
+    save_model(preset("caliper-disc-2dof", F=12.0), model_file)
+    mapping = tmp_path / "map.toml"
+    mapping.write_text('[channels.pad_accel]\nsource = "Pad accel X"\nfactor = 2.0\n'
+                       '[channels]\ndisc_accel = "Disc accel"\n', encoding="utf-8")
+    out_file, rbl = tmp_path / "t.rrd", tmp_path / "layout.rbl"
+    code, out, _ = _view(capsys, rig_csv, "--rrd", out_file, "--model", model_file,
+                         "--friction", "stribeck", "--channels", mapping, "--blueprint", rbl,
+                         "--transient", "0.2", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["blueprint"] == str(rbl) and rbl.stat().st_size > 0
+    counts = temporal_row_counts(out_file)
+    n = groanlab.read(rig_csv).by_role("pad_accel").n
+    assert counts["measured/pad/raw"] == counts["simulated/pad/raw"] == n
+    raw = groanlab.read(rig_csv)["Pad accel X"].values
+    np.testing.assert_allclose(column(out_file, "measured/pad/raw", "Scalars:scalars"),
+                               2.0 * raw)  # the map's calibration was applied
+    conditions = text_document(out_file, "validation/conditions")
+    assert "| mu\\_H | 0\\.6 | 1 |" in conditions  # the --friction law's coefficients
 
 
 @pytest.mark.parametrize("args, message", [

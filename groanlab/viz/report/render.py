@@ -179,9 +179,7 @@ def report_context(*, title: str, measured: Recording | None, simulated: Recordi
                     if isinstance(v, int | float) and not isinstance(v, bool)]
     figures, missing = _figures(measured, simulated, analyses, window)
     verdict, verdict_class = _verdict(validation)
-    model = dict((validation or {}).get("model") or {})
-    if not model and simulated is not None and simulated.meta.get("model"):
-        model = {"name": simulated.meta["model"], "params": simulated.meta.get("params", {})}
+    model = facts.model_of(validation, simulated)
     structure, friction = facts.parameters(model)
     return {
         "title": title, "verdict": verdict, "verdict_class": verdict_class,
