@@ -103,7 +103,13 @@ def fast_tanh(x: float) -> float:
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def slip_magnitude(law: int, c0: float, c1: float, c2: float, c3: float, u: float) -> float:
-    """|mu| of a switch law while sliding at speed ``u`` (>= 0), continued smoothly to u < 0.
+    """|mu| of a switch law while sliding at speed ``u`` (>= 0), continued to u < 0.
+
+    For ``u < 0`` (trial stages of a step that overshoots the end of a slip phase) the
+    Stribeck law is continued by its tangent at 0, ``(mu_H - mu_G)(1 - c_mu u) + mu_G``
+    (value and slope continuous), not by ``exp(-c_mu u)``: a too-large trial step after a
+    breakaway reaches ``c_mu |u| > 709``, where the exponential overflows to inf, and
+    the stages' ``inf - inf`` gives a NaN error estimate instead of a rejected step.
 
     Parameters
     ----------
@@ -116,6 +122,8 @@ def slip_magnitude(law: int, c0: float, c1: float, c2: float, c3: float, u: floa
     """
     if law == COULOMB:
         return c1
+    if u < 0.0:
+        return (c0 - c1) * (1.0 - c2 * u) + c1
     return (c0 - c1) * math.exp(-c2 * u) + c1
 
 
@@ -124,7 +132,7 @@ def slip_magnitude_slope(law: int, c0: float, c1: float, c2: float, c3: float, u
     """d|mu|/du of a switch law while sliding at speed ``u`` (1/(m/s) or 1/(rad/s))."""
     if law == COULOMB:
         return 0.0
-    return -(c0 - c1) * c2 * math.exp(-c2 * u)
+    return -(c0 - c1) * c2 * math.exp(-c2 * max(u, 0.0))
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")

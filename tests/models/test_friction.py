@@ -76,3 +76,15 @@ def test_fast_tanh_matches_libm_tanh_to_round_off():
     assert np.array_equal(ours[tiny], x[tiny])
     assert fast_tanh(25.0) == 1.0 and fast_tanh(-25.0) == -1.0
     assert np.isnan(fast_tanh(np.nan))
+
+
+def test_stribeck_slip_branch_is_continued_by_its_tangent_below_zero_speed():
+    from groanlab.models.friction import STRIBECK, slip_magnitude, slip_magnitude_slope
+    c = (0.6, 0.4, 11.68, 0.0)
+    # u >= 0: Seemann-Hetzler eq. 9; u < 0: the tangent at 0, so no overflow far out
+    assert slip_magnitude(STRIBECK, *c, 0.05) == pytest.approx(0.2 * np.exp(-0.584) + 0.4)
+    assert slip_magnitude(STRIBECK, *c, -0.1) == pytest.approx(0.2 * (1 + 1.168) + 0.4)
+    assert np.isfinite(slip_magnitude(STRIBECK, *c, -1e3))  # exp(11680) would be inf
+    assert slip_magnitude_slope(STRIBECK, *c, -5.0) == pytest.approx(-0.2 * 11.68)
+    h = 1e-9  # value and slope continuous at 0
+    assert slip_magnitude(STRIBECK, *c, -h) == pytest.approx(slip_magnitude(STRIBECK, *c, h))

@@ -190,3 +190,22 @@ def test_bench_and_engine_agree_on_the_rig(law, coefficients):
     assert bench.stick_slip_frequency_hz == pytest.approx(engine["stick_slip_frequency_hz"],
                                                           rel=1e-5)
     assert bench.stick_fraction == pytest.approx(engine["stick_fraction"], abs=2e-4)
+
+
+def test_bench_and_engine_agree_on_a_stiff_one_dof_stribeck_case():
+    """Matrix case 001 (minimal-1dof, Stribeck, 16 Hz): the engine's first slip step after
+    the long stick used to overflow the law's continuation and give NaN states."""
+    import numpy as np
+
+    from groanlab.engine.simulate import simulate
+    params = {"m": 5.0, "k": 615559.16, "c": 7.8458, "F": 6715.46, "V": 0.0855935}
+    coefficients = {"mu_H": 0.6, "mu_G": 0.4, "c_mu": 11.683}
+    sim = simulate(preset("minimal-1dof", friction="stribeck", **params, **coefficients),
+                   duration=1.5, fs=5000.0, transient=0.5)
+    assert np.all(np.isfinite(sim.by_role("pad_accel").values))
+    engine = sim.meta["simulation"]["features"]
+    bench = generate("minimal-1dof", law="stribeck", coefficients=coefficients,
+                     params=params, duration=1.0, fs=5000.0, transient=0.5).truth
+    assert bench.stick_slip_frequency_hz == pytest.approx(engine["stick_slip_frequency_hz"],
+                                                          rel=1e-4)
+    assert bench.stick_fraction == pytest.approx(engine["stick_fraction"], abs=1e-3)
