@@ -4,7 +4,9 @@
    analyse, score the chosen metrics) on a 6 s recording at 25.6 kHz through a
    measurement chain (caliper-disc-2dof), against a whole ``validate_model`` of the same
    recording (which reads, conditions and analyses the measured side too, and scores
-   every segment); and where the evaluation's time goes.
+   every segment, at the recording's rate); and where the evaluation's time goes. The
+   fit works at the rate of :mod:`groanlab.validate.fitrate` (the recording decimated
+   so that the spectral band and the stick-slip cycles keep their samples).
 
 1. ``validate_batch`` of 8 rig-like recordings (caliper-disc-2dof, 4 s at 4 kHz) on the
    local process pool against the same validations in a plain loop in this process.
@@ -17,10 +19,13 @@ Run: ``python benchmarks/bench_validate.py``.
 
 from __future__ import annotations
 
+import os
 import sys
 import tempfile
+import time
 import warnings
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 from _util import report, timed
@@ -58,14 +63,35 @@ def bench_fit_cost() -> None:
         ours_s, r = timed(lambda: calibrate.residuals(theta, problem), repeat=3)
         base_s, _ = timed(lambda: validate_model(spec), repeat=1)
         report(f"fit cost evaluation, {DURATION_S:g} s at {FS_EXPORT / 1000:g} kHz "
-               f"(cost {float(r @ r):.3g})", ours_s, base_s, baseline="validate_model")
+               f"(fit rate {problem.how.fs:g} Hz, cost {float(r @ r):.3g})", ours_s, base_s,
+               baseline="validate_model")
         sim_s, sim_rec = timed(lambda: calibrate._simulated(theta, problem), repeat=3)
-        ana_s, sim = timed(lambda: analyse(sim_rec, spec), repeat=3)
+        ana_s, sim = timed(lambda: analyse(sim_rec, spec, lowpass_hz=problem.lowpass_hz),
+                           repeat=3)
         met_s, _ = timed(lambda: metric_values(problem.measured, sim, band=problem.band,
                                                conditioning=problem.how.conditioning),
                          repeat=3)
         print(f"  of which: simulate + condition {sim_s:.3f} s, analyse {ana_s:.3f} s, "
               f"metrics {met_s:.3f} s")
+        cpu_s = cpu_seconds(lambda: calibrate.residuals(theta, problem), repeat=3)
+        print(f"  CPU time of one evaluation {cpu_s:.3f} s (this process; wall time counts "
+              f"other load too: load average {os.getloadavg()[0]:.1f})")
+        with mock.patch.object(calibrate, "decimation_factor", lambda *args: 1):
+            full, _, _ = calibrate._problem(spec, fit_params, spec.recording_paths()[0])
+        full_s, r_full = timed(lambda: calibrate.residuals(theta, full), repeat=2)
+        report(f"  the same at the recording's rate, {full.how.fs:g} Hz "
+               f"(cost {float(r_full @ r_full):.3g})", ours_s, full_s,
+               baseline="full-rate evaluation")
+
+
+def cpu_seconds(fn, *, repeat: int) -> float:
+    """Least CPU time (s) of this process over ``repeat`` calls of ``fn``."""
+    best = float("inf")
+    for _ in range(repeat):
+        start = time.process_time()
+        fn()
+        best = min(best, time.process_time() - start)
+    return best
 
 
 def bench_batch() -> None:

@@ -38,6 +38,7 @@ import tomli_w
 from groanlab.atomic import atomic_open
 from groanlab.errors import GroanlabError, GroanlabWarning, ParameterError
 from groanlab.parallel import parallel_map
+from groanlab.recording import Recording
 from groanlab.validate import metrics as mx
 from groanlab.validate.alongside import build_model, measurement
 from groanlab.validate.compare import (
@@ -50,6 +51,7 @@ from groanlab.validate.compare import (
     signed_deviation,
 )
 from groanlab.validate.conditioning import condition
+from groanlab.validate.fitrate import decimated, decimation_factor
 from groanlab.validate.fitresult import FitResult, FittedParameter
 from groanlab.validate.observe import Observation
 from groanlab.validate.profile import (
@@ -269,15 +271,17 @@ def _slices(problem: _Problem, theta: np.ndarray, lower: np.ndarray, upper: np.n
 def _problem(spec: ValidationSpec, params: Sequence[FitParameter], recording: Path | str
              ) -> tuple[_Problem, dict[str, float], Any]:
     raw = measurement(spec, recording)
-    how = alongside(spec, raw)
-    meas_rec = condition(raw, how.conditioning)
+    how, meas_rec, meas = _measured_side(spec, raw)
+    f_ss = meas.features.get("stick_slip_frequency_hz") or math.nan
+    if not math.isfinite(f_ss):
+        raise GroanlabError(f"{recording}: the recording shows no stick-slip to fit "
+                            "(stick-slip features are missing)")
+    factor = decimation_factor(how.fs, how.n, how.conditioning.lowpass_hz, f_ss)
+    if factor > 1:
+        how, meas_rec, meas = _measured_side(spec, decimated(raw, factor))
     model = build_model(spec.model, how.conditions)
     starts = _check_names(params, model.params, model.friction)
     lowpass_hz = how.conditioning.lowpass_hz
-    meas = analyse(meas_rec, spec, lowpass_hz=lowpass_hz)
-    if not math.isfinite(meas.features.get("stick_slip_frequency_hz") or math.nan):
-        raise GroanlabError(f"{recording}: the recording shows no stick-slip to fit "
-                            "(stick-slip features are missing)")
     segments = []
     for a, b in mx.segment_bounds(meas_rec.t_start, meas_rec.t_end,
                                   max(spec.segments, FIT_SEGMENTS)):
@@ -292,6 +296,14 @@ def _problem(spec: ValidationSpec, params: Sequence[FitParameter], recording: Pa
                        np.array([spec.metrics[n].tolerance for n in names]),
                        psd_band(spec, how.conditioning), meas, tuple(segments))
     return problem, starts, model
+
+
+def _measured_side(spec: ValidationSpec, raw: Recording
+                   ) -> tuple[Alongside, Recording, Observation]:
+    """The alongside settings, the conditioned measurement and its observation."""
+    how = alongside(spec, raw)
+    meas_rec = condition(raw, how.conditioning)
+    return how, meas_rec, analyse(meas_rec, spec, lowpass_hz=how.conditioning.lowpass_hz)
 
 
 def _flat_combination(evals: Evaluations, jac: np.ndarray, theta: np.ndarray,
