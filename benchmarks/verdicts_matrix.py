@@ -44,8 +44,10 @@ FACTORS = (0.6, 0.4, 0.25)
 MIN_SHIFT = 0.15
 
 
-def _cases(out: Path, limit: int | None, workers: int | None) -> list[dict]:
-    chosen = [c for c in matrix(16) if c.kind == "groan" and c.chain.snr_db >= MIN_SNR_DB]
+def _cases(out: Path, limit: int | None, workers: int | None, select: str = ""
+           ) -> list[dict]:
+    chosen = [c for c in matrix(16) if c.kind == "groan" and c.chain.snr_db >= MIN_SNR_DB
+              and select in c.name]
     chosen = chosen[:limit] if limit else chosen
     todo = [c for c in chosen if not (out / f"{c.name}.truth.json").exists()]
     parallel_map(write_one, [(c, str(out)) for c in todo], workers=workers,
@@ -158,12 +160,35 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--limit", type=int, default=None)
     parser.add_argument("--fits", type=int, default=0)
     parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--select", default="", help="only cases whose name contains this")
+    parser.add_argument("--skip-verdicts", action="store_true",
+                        help="fits only (the stiffness is the most sensitive one)")
+    parser.add_argument("--json", default=None, help="write the rows to this file")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    cases = _cases(out, args.limit, args.workers)
-    rows = parallel_map(verdicts_of, [(str(out), c) for c in cases], workers=args.workers,
+    cases = _cases(out, args.limit, args.workers, args.select)
+    if args.skip_verdicts:
+        rows = parallel_map(stiffness_row, cases, workers=args.workers, progress="stiffness")
+    else:
+        rows = _verdicts(out, cases, args.workers)
+    fits = _fits(out, cases, rows, args.fits, args.workers) if args.fits else []
+    if args.json:
+        Path(args.json).write_text(json.dumps({"verdicts": rows, "fits": fits}, indent=1))
+    print(f"wall time {time.perf_counter() - start:.0f} s")
+    return 0
+
+
+def stiffness_row(case: dict) -> dict:
+    """The row of a case without verdicts: its most sensitive stiffness (a picklable task)."""
+    warnings.simplefilter("ignore")
+    name, factor, shift = stiffness_perturbation(case)
+    return {"case": case["case"], "stiffness": name, "factor": factor, "shift": shift}
+
+
+def _verdicts(out: Path, cases: list[dict], workers: int | None) -> list[dict]:
+    rows = parallel_map(verdicts_of, [(str(out), c) for c in cases], workers=workers,
                         progress="verdicts")
     labels = ["true", "stiffness", "delta_mu_x0.6", "delta_mu_x1.5"]
     counts = {k: {"pass": 0, "fail": 0, "undecided": 0, "error": 0} for k in labels}
@@ -179,27 +204,31 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(rows)} stick-slip recordings with SNR >= {MIN_SNR_DB:g} dB:")
     for label in labels:
         print(f"  {label:<14} " + ", ".join(f"{v} {k}" for k, v in counts[label].items()))
-    if args.fits:
-        picked = [(str(out), c, r["stiffness"]) for c, r in zip(cases, rows, strict=True)
-                  ][: args.fits]
-        fits = parallel_map(fit_of, picked, workers=args.workers, progress="fits")
-        within = covered = total = 0
-        for row in fits:
-            for n in (k for k in row if isinstance(row[k], dict)):
-                p = row[n]
-                total += 1
-                within += p["within"] and p["identifiable"]
-                covered += bool(p["covered"])
-                note = "" if p["identifiable"] else ", not identifiable"
-                print(f"{row['case']:<44} {n:<9} truth {p['truth']:.5g} fit "
-                      f"{p['value']:.5g} +- {p['uncertainty']:.2g} "
-                      f"({p['relative_error']:.1%}{note})")
-            print(f"  {row['evaluations']} evaluations, {row['seconds']:.0f} s, cost "
-                  f"{row['cost']:.3g}; {'; '.join(row['warnings']) or 'no warning'}")
-        print(f"fits: {within}/{total} parameters recovered within 5 % / 10 %, "
-              f"{covered}/{total} covered by their 1-sigma interval")
-    print(f"wall time {time.perf_counter() - start:.0f} s")
-    return 0
+    return rows
+
+
+def _fits(out: Path, cases: list[dict], rows: list[dict], n: int,
+          workers: int | None) -> list[dict]:
+    picked = [(str(out), c, r["stiffness"]) for c, r in zip(cases, rows, strict=True)][:n]
+    fits = parallel_map(fit_of, picked, workers=workers, progress="fits")
+    reported = within = covered = total = 0
+    for row in fits:
+        for name in (k for k in row if isinstance(row[k], dict)):
+            p = row[name]
+            total += 1
+            reported += bool(p["identifiable"])
+            within += bool(p["within"] and p["identifiable"])
+            covered += bool(p["covered"])
+            note = "" if p["identifiable"] else ", not identifiable"
+            print(f"{row['case']:<44} {name:<9} truth {p['truth']:.5g} fit "
+                  f"{p['value']:.5g} +- {p['uncertainty']:.2g} "
+                  f"({p['relative_error']:.1%}{note})")
+        print(f"  {row['evaluations']} evaluations, {row['seconds']:.0f} s, cost "
+              f"{row['cost']:.3g}; {'; '.join(row['warnings']) or 'no warning'}")
+    print(f"fits: {reported}/{total} parameters reported identifiable; of those "
+          f"{within} recovered within 5 % (stiffness) / 10 % (delta_mu), {covered} "
+          "covered by their 1-sigma interval")
+    return fits
 
 
 if __name__ == "__main__":
