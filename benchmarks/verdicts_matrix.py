@@ -66,7 +66,9 @@ def write_one(item: tuple) -> list[str]:
 
 
 def _spec(out: Path, case: dict, params: dict):
-    channels = {role: name for role, name in case["channels"].items()}
+    # the truth names the channels as written; groanlab's MCAP reader prefixes the topic
+    prefix = "/groanlab/batch:" if case["file"].endswith(".mcap") else ""
+    channels = {role: prefix + name for role, name in case["channels"].items()}
     return spec_from_dict({"recording": str(out / case["file"]), "channels": channels,
                            "model": {"preset": case["topology"], "friction": case["law"],
                                      "params": {**case["params"], **case["coefficients"],
@@ -140,7 +142,11 @@ def fit_of(item: tuple[str, dict, str]) -> dict:
     spec = _spec(out, case, start)
     items = [f"{n}={0.3 * v:.6g}:{3 * v:.6g}" for n, v in truth.items()]
     t = time.perf_counter()
-    result = fit(spec, parse_fit(items), workers=1, progress=None).to_dict()
+    try:
+        result = fit(spec, parse_fit(items), workers=1, progress=None).to_dict()
+    except GroanlabError as exc:  # e.g. no stick-slip detected: a row, not a crash
+        return {"case": case["case"], "seconds": time.perf_counter() - t, "evaluations": 0,
+                "cost": math.nan, "warnings": [f"error: {exc}"]}
     row = {"case": case["case"], "seconds": time.perf_counter() - t,
            "evaluations": result["evaluations"], "cost": result["cost"],
            "warnings": result["warnings"]}
