@@ -14,10 +14,6 @@ import importlib
 import importlib.metadata
 from typing import Any
 
-from groanlab._util import kernel_cache
-
-kernel_cache.refresh()  # before any module with cached numba kernels is imported
-
 try:
     __version__ = importlib.metadata.version("groanlab")
 except importlib.metadata.PackageNotFoundError:  # a source tree that is not installed

@@ -101,4 +101,4 @@ def test_package_init_imports_nothing_heavy():
     tree = ast.parse((PKG / "__init__.py").read_text(encoding="utf-8"))
     top_imports = [n for n in tree.body if isinstance(n, ast.Import | ast.ImportFrom)]
     names = {a.name for n in top_imports for a in n.names}
-    assert names <= {"annotations", "importlib", "importlib.metadata", "Any", "kernel_cache"}, names
+    assert names <= {"annotations", "importlib", "importlib.metadata", "Any"}, names

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from groanlab._util import kernel_cache
 from groanlab.dynamics.lyapunov import (
     ATOL,
     QR_SPACING,
@@ -37,6 +38,8 @@ from groanlab.engine.simulate import initial_state
 from groanlab.errors import ParameterError
 from groanlab.models.friction import LAWS
 from groanlab.models.lumped import Model
+
+kernel_cache.install()  # before the cache=True kernels below
 
 #: Largest log shrink of a tangent vector between two QR decompositions.
 MAX_LOG_SHRINK = 500.0

@@ -21,6 +21,10 @@ import types
 import numba
 import numpy as np
 
+from groanlab._util import kernel_cache
+
+kernel_cache.install()  # before the cache=True kernels below
+
 #: Placeholders: every bound copy of :func:`tangent_kernel` has its own (see :func:`bind`).
 RHS = JAC = None
 

@@ -16,10 +16,13 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from groanlab._util import kernel_cache
 from groanlab.engine.contacts import contact_mu
 from groanlab.errors import ParameterError
 from groanlab.models.friction import LAWS, N_COEF, dmu_scalar
 from groanlab.models.lumped import Model
+
+kernel_cache.install()  # before the cache=True kernels below
 
 
 class ModelArrays(NamedTuple):

@@ -11,7 +11,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from groanlab._util import kernel_cache
 from groanlab.models.friction import mu_scalar, slip_magnitude
+
+kernel_cache.install()  # before the cache=True kernels below
 
 #: Event kinds of :func:`contact_event`.
 EV_SMOOTH, EV_SLIP, EV_STICK, EV_SECTION = 0, 1, 2, 3

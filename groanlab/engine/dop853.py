@@ -21,7 +21,10 @@ import numpy as np
 from numpy.polynomial import polynomial as npoly
 from scipy.integrate._ivp import dop853_coefficients as _coefficients
 
+from groanlab._util import kernel_cache
 from groanlab.engine.dopri import smooth_field, stage_input
+
+kernel_cache.install()  # before the cache=True kernels below
 
 #: Stages of a step (the 13th, f(t + h, y_new), is the next step's first: FSAL).
 STAGES = _coefficients.N_STAGES

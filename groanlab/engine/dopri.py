@@ -11,8 +11,11 @@ import math
 import numba
 import numpy as np
 
+from groanlab._util import kernel_cache
 from groanlab.engine.contacts import accel, rel_vel
 from groanlab.models.friction import mu_and_slope, mu_scalar
+
+kernel_cache.install()  # before the cache=True kernels below
 
 #: Where the stability region of Dormand-Prince 5(4) meets the negative real axis (h lambda).
 STABILITY_BOUNDARY = 3.3068

@@ -33,6 +33,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from groanlab._util import kernel_cache
 from groanlab.engine.contacts import (
     EV_SECTION,
     EV_SLIP,
@@ -104,6 +105,8 @@ from groanlab.engine.work import (
     STATUS_STEP_UNDERFLOW,
     work_arrays,
 )
+
+kernel_cache.install()  # before the cache=True kernels below
 
 #: Method switch of METHOD_AUTO: every CHECK_EVERY-th accepted explicit step is tested
 #: for stiffness, ``h rho > STIFF_HR`` (the step is stability-bound; ``rho`` from Hairer's

@@ -33,9 +33,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from groanlab._util import kernel_cache
 from groanlab.engine.contacts import rel_vel
 from groanlab.engine.dopri import smooth_field, smooth_field_slope
 from groanlab.models.friction import dmu_scalar
+
+kernel_cache.install()  # before the cache=True kernels below
 
 #: Stages of the method.
 STAGES = 8

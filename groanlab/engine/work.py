@@ -13,9 +13,12 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from groanlab._util import kernel_cache
 from groanlab.engine.dop853 import DENSE_TERMS, STAGES_DENSE
 from groanlab.engine.rodas import STAGES as RODAS_STAGES
 from groanlab.engine.stack import stack_array
+
+kernel_cache.install()  # before the cache=True kernels below
 
 #: Indices of the feature vector (features of contact 0, run statistics).
 F_STICK_TIME, F_RECORDED, F_ONSETS, F_FIRST_ONSET, F_LAST_ONSET, F_VMIN, F_VMAX = range(7)

@@ -45,7 +45,10 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from groanlab._util import kernel_cache
 from groanlab.errors import ParameterError
+
+kernel_cache.install()  # before the cache=True kernels below
 
 COULOMB, STRIBECK, TANH_EXP, LINEAR = 0, 1, 2, 3
 #: Length of the coefficient vector every law is packed into for the kernels.

@@ -30,6 +30,10 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from groanlab._util import kernel_cache
+
+kernel_cache.install()  # before the cache=True kernels below
+
 _XYZ = ("x", "y", "z")
 
 

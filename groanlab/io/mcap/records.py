@@ -21,7 +21,10 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
+from groanlab._util import kernel_cache
 from groanlab.errors import FormatError
+
+kernel_cache.install()  # before the cache=True kernels below
 
 MAGIC = b"\x89MCAP0\r\n"
 
