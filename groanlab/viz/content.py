@@ -43,8 +43,10 @@ FILTERED_COLORS: dict[str, tuple[int, int, int]] = {
 
 
 @dataclass(frozen=True)
-class StickPhases:
-    """Stick intervals and breakaway instants of one recording.
+class StickMarks:
+    """Stick intervals and breakaway instants of one recording, as the viewers mark them.
+
+    (The analysis's own result is :class:`groanlab.signal.phases.StickPhases`.)
 
     Attributes
     ----------
@@ -146,7 +148,7 @@ def intervals_from_flag(t: np.ndarray, flag: np.ndarray) -> np.ndarray:
         else np.empty((0, 2))
 
 
-def stick_phases(rec: Recording, analysis: Any = None) -> StickPhases | None:
+def stick_phases(rec: Recording, analysis: Any = None) -> StickMarks | None:
     """Stick phases from the analysis if it has them, else from a ``stick`` channel.
 
     Parameters
@@ -160,7 +162,7 @@ def stick_phases(rec: Recording, analysis: Any = None) -> StickPhases | None:
 
     Returns
     -------
-    StickPhases or None
+    StickMarks or None
         ``None`` when neither source knows the stick phases.
     """
     if analysis is not None:
@@ -172,7 +174,7 @@ def stick_phases(rec: Recording, analysis: Any = None) -> StickPhases | None:
             brk = _field(holder, "breakaways", "breakaway_times", "breakaway_times_s")
             breakaways = (intervals[:, 1] if brk is None
                           else np.asarray(brk, dtype=np.float64).reshape(-1))
-            return StickPhases(intervals, breakaways, "analysis")
+            return StickMarks(intervals, breakaways, "analysis")
     flag = role_signal(rec, "stick")
     if flag is None:
         return None
@@ -180,10 +182,10 @@ def stick_phases(rec: Recording, analysis: Any = None) -> StickPhases | None:
     # A stick run that lasts to the end of the recording has no breakaway.
     ends = intervals[:, 1]
     breakaways = ends[ends < flag.t_end] if flag.n else ends
-    return StickPhases(intervals, breakaways, flag.name)
+    return StickMarks(intervals, breakaways, flag.name)
 
 
-def stick_flag(phases: StickPhases, t: np.ndarray) -> np.ndarray:
+def stick_flag(phases: StickMarks, t: np.ndarray) -> np.ndarray:
     """0/1 stick state at the times ``t`` from the stick intervals."""
     if phases.n == 0:
         return np.zeros(t.shape, dtype=np.float64)
@@ -194,7 +196,7 @@ def stick_flag(phases: StickPhases, t: np.ndarray) -> np.ndarray:
     return inside.astype(np.float64)
 
 
-def stick_state(rec: Recording, analysis: Any, phases: StickPhases | None, *,
+def stick_state(rec: Recording, analysis: Any, phases: StickMarks | None, *,
                 base: Signal | None = None) -> Signal | None:
     """The 0/1 stick state as a Signal: the analysis's ``stick_signal``, else the stick
     intervals of the analysis sampled on ``base`` (or the first trace channel), else the
