@@ -48,6 +48,7 @@ _API: dict[str, str] = {
     "simulate_ensemble": "groanlab.engine.ensemble",
     "analyze": "groanlab.analysis",
     "Analysis": "groanlab.analysis",
+    "StickMethod": "groanlab.analysis.methods",
     "write_rrd": "groanlab.viz.rerun_log",
     "write_report": "groanlab.viz.report",
     "validate_model": "groanlab.validate.compare",

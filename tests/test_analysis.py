@@ -18,6 +18,7 @@ from rig_generator import rig_recording
 
 from groanlab._util.jsonable import to_jsonable
 from groanlab.analysis import OPTIONS, Analysis, analyze
+from groanlab.analysis.methods import StickMethod
 from groanlab.errors import GroanlabError, ParameterError
 from groanlab.recording import Recording, Signal
 from groanlab.signal.spectral import welch_psd
@@ -143,14 +144,15 @@ def test_simulated_channels_without_a_pad():
     with warnings.catch_warnings(record=True):
         warnings.simplefilter("always")
         result = analyze(rec)
-    assert result.settings["stick_method"] == "stick channel"
+    assert result.settings["stick_method"] is StickMethod.STICK_CHANNEL
+    assert json.loads(json.dumps(result.to_dict()))["settings"]["stick_method"] == "stick channel"
     assert result["stick_fraction"] == pytest.approx(0.5, abs=0.01)
     assert result["stick_slip_frequency_hz"] == pytest.approx(5.0, rel=0.01)
     assert any("no pad channel" in w for w in result.warnings)
     only_v = Recording([rec["rel_vel"]])
     with warnings.catch_warnings(record=True):
         warnings.simplefilter("always")
-        assert analyze(only_v).settings["stick_method"] == "rel_vel threshold"
+        assert analyze(only_v).settings["stick_method"] is StickMethod.REL_VEL
 
 
 def test_friction_force_route_on_measured_data():

@@ -32,6 +32,7 @@ import numpy as np
 
 from groanlab.analysis import groan as verdicts
 from groanlab.analysis.inputs import Inputs, pick_inputs
+from groanlab.analysis.methods import StickMethod
 from groanlab.errors import DataQualityWarning, GroanlabError, ParameterError
 from groanlab.recording import Recording, Signal
 from groanlab.signal import filters, groan, phases, slipevents, spectral, stickslip
@@ -163,7 +164,7 @@ def _options(given: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _stick(inp: Inputs, opt: Mapping[str, Any], highpass_hz: float) -> tuple[
-        phases.StickPhases | None, str]:
+        phases.StickPhases | None, StickMethod]:
     if inp.pad is not None and inp.pad_kind in ("accel", "vel"):
         disc = inp.disc.values if inp.disc is not None else None
         found = stickslip.stick_phases(
@@ -172,19 +173,19 @@ def _stick(inp: Inputs, opt: Mapping[str, Any], highpass_hz: float) -> tuple[
             exit_sigma=opt["exit_sigma"], enter_s=opt["enter_s"],
             min_stick_s=opt["min_stick_s"], min_slip_s=opt["min_slip_s"],
             level_tolerance=opt["level_tolerance"])
-        return found, "pad-disc relative acceleration" if inp.pad_kind == "accel" else (
-            "pad-disc relative velocity")
+        return found, (StickMethod.PAD_ACCEL if inp.pad_kind == "accel"
+                       else StickMethod.PAD_VEL)
     if inp.stick_flag is not None:
         sig = inp.stick_flag
         rel = inp.rel_vel.values if inp.rel_vel is not None and inp.rel_vel.n == sig.n else None
         return stickslip.stick_from_mask(sig.values > 0.5, sig.fs, t0=sig.t0,
-                                         rel_vel=rel), "stick channel"
+                                         rel_vel=rel), StickMethod.STICK_CHANNEL
     if inp.rel_vel is not None:
         sig = inp.rel_vel
         return stickslip.stick_from_rel_vel(
             sig.values, sig.fs, t0=sig.t0, threshold=opt["rel_vel_threshold"],
-            min_stick_s=opt["min_stick_s"], min_slip_s=opt["min_slip_s"]), "rel_vel threshold"
-    return None, "none"
+            min_stick_s=opt["min_stick_s"], min_slip_s=opt["min_slip_s"]), StickMethod.REL_VEL
+    return None, StickMethod.NONE
 
 
 def _spectrum(inp: Inputs, opt: Mapping[str, Any], highpass_hz: float,
@@ -312,14 +313,14 @@ def analyze(rec: Recording, *, pad: str | None = None, disc: str | None = None,
                                          drop_window_s=opt["drop_window_s"],
                                          threshold_sigma=opt["threshold_sigma"])
         if stick is None:
-            stick, method = events.stick_phases(), "friction-force drops"
+            stick, method = events.stick_phases(), StickMethod.FORCE_DROPS
     if stick is None:
         notes.append("no pad, rel_vel, stick or friction-force channel: no stick phases")
     found = verdicts.verdict(stick, method, events=events)
-    breakaways = events.peaks if method == "friction-force drops" else None
+    breakaways = events.peaks if method is StickMethod.FORCE_DROPS else None
     episodes: tuple[slipevents.Episode, ...] = ()
     if found.groan:
-        rms_of = inp.pad_filtered(highpass_hz, opt["order"]) if method.startswith("pad") else (
+        rms_of = inp.pad_filtered(highpass_hz, opt["order"]) if method.from_pad else (
             None if inp.force is None else inp.force.values - np.median(inp.force.values))
         episodes = tuple(slipevents.groan_episodes(
             found.stick, breakaways=breakaways, values=rms_of, max_gap_s=opt["max_gap_s"],
@@ -390,7 +391,7 @@ def _notes(notes: list[str], feats: dict, stick, found, accel_psd, inp: Inputs) 
         notes.append(f"no stick-slip found: {found.reason}")
 
 
-def _signals(inp: Inputs, stick, method: str) -> tuple[Signal | None, Signal | None]:
+def _signals(inp: Inputs, stick, method: StickMethod) -> tuple[Signal | None, Signal | None]:
     """The relative velocity and the 0/1 stick state as Signals on the analysed samples."""
     if stick is None:
         return None, None

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from groanlab._util.units import STANDARD_GRAVITY
+from groanlab.analysis.methods import StickMethod
 from groanlab.signal import evidence, groan, slipevents
 from groanlab.signal.phases import StickPhases
 
@@ -47,7 +48,7 @@ def _empty(stick: StickPhases) -> StickPhases:
                        resonance_hz=stick.resonance_hz)
 
 
-def verdict(stick: StickPhases | None, method: str, *,
+def verdict(stick: StickPhases | None, method: StickMethod, *,
             events: slipevents.ForceEvents | None = None) -> Verdict:
     """Stick-slip or not, from the stick phases of ``method``.
 
@@ -58,11 +59,11 @@ def verdict(stick: StickPhases | None, method: str, *,
     """
     if stick is None:
         return Verdict(False, 0.0, None, "no channel to find stick phases in", {})
-    if method == "stick channel":
+    if method is StickMethod.STICK_CHANNEL:
         n = stick.breakaways.size
         ok = n >= 3 and 0.0 < stick.stick_fraction < 1.0
         p, ev = float(ok), {"n_cycles": int(n)}
-    elif method == "friction-force drops" and events is not None:
+    elif method is StickMethod.FORCE_DROPS and events is not None:
         ev = evidence.force_evidence(events.smooth, events.fs, events.t0, events.peaks,
                                      events.troughs, stick.confidence)
         p = evidence.force_probability(ev)
