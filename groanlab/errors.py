@@ -9,9 +9,24 @@ read up to the damage, a gap reported) are announced with :class:`RecoveryWarnin
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 
 class GroanlabError(Exception):
-    """Bad input or usage: a one-line, user-facing message (exit code 2)."""
+    """Bad input or usage: a one-line, user-facing message (exit code 2).
+
+    Parameters
+    ----------
+    *args
+        The message (and any further arguments, as for ``Exception``).
+    parameters : sequence of str
+        Names of the library arguments the message names as written (``"t_from"``,
+        ``"fit"``, ``"out_dir"``); the command line writes its flags in their place.
+    """
+
+    def __init__(self, *args: object, parameters: Sequence[str] = ()) -> None:
+        super().__init__(*args)
+        self.parameters = tuple(parameters)
 
 
 class ChannelError(GroanlabError, KeyError):

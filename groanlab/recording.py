@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from groanlab.errors import ChannelError, GroanlabError
+from groanlab.errors import ChannelError, GroanlabError, ParameterError
 from groanlab.signal import filters, spectral
 
 #: Channel roles: what a channel means physically (docs/design.md "Data model").
@@ -332,9 +332,21 @@ def _fmt_opt(x: float | None) -> str:
     return "" if x is None else f"{x:g}"
 
 
-def _window_indices(sig: Signal, t_from: float | None, t_to: float | None) -> tuple[int, int]:
+def check_window(t_from: float | None, t_to: float | None) -> None:
+    """Raise :class:`~groanlab.errors.ParameterError` unless ``t_from <= t_to`` (s).
+
+    Parameters
+    ----------
+    t_from, t_to : float or None
+        Start and end of a time window in seconds; ``None`` leaves that side open.
+    """
     if t_from is not None and t_to is not None and t_to < t_from:
-        raise GroanlabError(f"time window --from {t_from:g} s is after --to {t_to:g} s")
+        raise ParameterError(f"time window t_from {t_from:g} s is after t_to {t_to:g} s",
+                             parameters=("t_from", "t_to"))
+
+
+def _window_indices(sig: Signal, t_from: float | None, t_to: float | None) -> tuple[int, int]:
+    check_window(t_from, t_to)
     if sig.time is not None:
         lo = 0 if t_from is None else int(np.searchsorted(sig.time, t_from, side="left"))
         hi = sig.n if t_to is None else int(np.searchsorted(sig.time, t_to, side="right"))

@@ -28,7 +28,8 @@ from groanlab.errors import GroanlabError, Terminated
 FORCE_ENV = "GROANLAB_FORCE"
 
 
-def make_folder(path: str | os.PathLike, *, output: str | os.PathLike | None = None) -> Path:
+def make_folder(path: str | os.PathLike, *, output: str | os.PathLike | None = None,
+                parameter: str | None = None) -> Path:
     """Create the folder ``path`` and its parents (if missing) and return it.
 
     Parameters
@@ -36,7 +37,10 @@ def make_folder(path: str | os.PathLike, *, output: str | os.PathLike | None = N
     path : path-like
         The folder.
     output : path-like, optional
-        What the folder is for (an output file or option), named in the error.
+        The output file the folder is for, named in the error.
+    parameter : str, optional
+        The caller's argument that named the folder (``"out_dir"``), named in the error
+        instead of ``output`` (the command line shows its flag there).
 
     Raises
     ------
@@ -44,14 +48,16 @@ def make_folder(path: str | os.PathLike, *, output: str | os.PathLike | None = N
         The folder cannot be made: a file is in the way, no permission, ...
     """
     folder = Path(path)
+    label = parameter or output or folder
+    named = (parameter,) if parameter else ()
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except (FileExistsError, NotADirectoryError):
-        raise GroanlabError(f"{output or folder}: cannot create the folder {folder} "
-                            "(a file is in the way)") from None
+        raise GroanlabError(f"{label}: cannot create the folder {folder} "
+                            "(a file is in the way)", parameters=named) from None
     except OSError as exc:
-        raise GroanlabError(f"{output or folder}: cannot create the folder {folder} "
-                            f"({exc.strerror or exc})") from None
+        raise GroanlabError(f"{label}: cannot create the folder {folder} "
+                            f"({exc.strerror or exc})", parameters=named) from None
     return folder
 
 
@@ -74,7 +80,7 @@ def check_replaceable(path: str | os.PathLike, *, force: bool | None = None) -> 
         raise GroanlabError(f"{final}: is a folder, give a file name")
     if not (forced() if force is None else force) and not replaceable(final):
         raise GroanlabError(f"{final}: exists and is not groanlab output; not replaced "
-                            "(give --force to replace it)")
+                            "(force=True or GROANLAB_FORCE=1 replaces it)")
     return final
 
 

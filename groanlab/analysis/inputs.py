@@ -95,7 +95,8 @@ def _require_si(sig: Signal | None, where: str) -> Signal | None:
     if sig is not None and sig.unit and not is_si(sig.unit):
         raise GroanlabError(f"{where}: channel {sig.name!r} is in {sig.unit!r}, which "
                             "groanlab cannot convert to SI; give its unit in a channel "
-                            "mapping (--channels) or correct the header")
+                            "mapping (channels) or correct the header",
+                            parameters=("channels",))
     return sig
 
 
@@ -174,8 +175,8 @@ def pick_inputs(rec: Recording, *, pad: str | None = None, disc: str | None = No
     channels = {role: sig.name for role, sig in used.items() if sig is not None}
     if not channels:
         raise GroanlabError(f"{where}: no channel to analyse (no pad, disc, rel_vel, stick or "
-                            "friction-force channel by role; name them with --pad/"
-                            "--friction-force)")
+                            "friction-force channel by role; name them with pad/force)",
+                            parameters=("pad", "force"))
     return Inputs(pad=pad_sig, pad_kind=pad_kind if pad_sig is not None else None,
                   disc=disc_sig, pad_disp=checked["pad_disp"], force=checked["force"],
                   rel_vel=checked["rel_vel"], stick_flag=checked["stick"],

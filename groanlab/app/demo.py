@@ -112,8 +112,8 @@ def run_demo(out: Path = DEFAULT_OUT, *, as_json: bool = False,
     """
     out = Path(out)
     if out.exists() and not out.is_dir():
-        raise GroanlabError(f"--out {out}: exists and is not a folder")
-    make_folder(out, output="--out")
+        raise GroanlabError(f"out {out}: exists and is not a folder", parameters=("out",))
+    make_folder(out, parameter="out")
     recordings = recordings_folder(out)
     done = []
     for step in steps(recordings, out):

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import re
 import sys
 import warnings
 
@@ -56,13 +57,26 @@ def build_parser() -> argparse.ArgumentParser:
         mod = importlib.import_module(f"groanlab.cli.{modname}")
         p = sub.add_parser(verb, help=mod.HELP, description=mod.HELP)
         mod.add_arguments(p)
+        flags = parameter_flags(p, mod)  # before the options every verb has
         p.add_argument("--json", action="store_true",
                        help="machine-readable JSON on stdout (snake_case keys, SI units)")
         p.add_argument("--force", action="store_true",
                        help="replace existing output files even if they are not "
                             "groanlab output")
-        p.set_defaults(_run=mod.run)
+        p.set_defaults(_run=mod.run, _flags=flags)
     return parser
+
+
+def parameter_flags(parser: argparse.ArgumentParser, verb: object) -> dict[str, str]:
+    """Library argument name -> this verb's flag, for the errors that name arguments.
+
+    Every option's ``dest`` gives its longest flag (``t_from`` -> ``--from``); a verb
+    module's ``PARAMETER_FLAGS`` adds the arguments named otherwise
+    (``{"out_dir": "--report"}``).
+    """
+    flags = {a.dest: max(a.option_strings, key=len) for a in parser._actions
+             if a.option_strings and a.dest != "help"}
+    return {**flags, **getattr(verb, "PARAMETER_FLAGS", {})}
 
 
 def _format_warning(message, category, filename, lineno, file=None, line=None) -> str:
@@ -94,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
             warnings.showwarning = _show_warning
             code = args._run(args)
     except GroanlabError as exc:
-        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        print(f"error: {_one_line(exc, args._flags)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
@@ -113,11 +127,22 @@ def main(argv: list[str] | None = None) -> int:
     return EXIT_OK if code is None else int(code)
 
 
-def _one_line(exc: BaseException) -> str:
-    """The message on one line, control characters escaped (as ``inspect`` prints names)."""
+def as_flags(exc: BaseException, flags: dict[str, str]) -> str:
+    """The message of ``exc`` with the arguments it names (``exc.parameters``) written as
+    the command line's flags."""
+    text = str(exc)
+    for name in getattr(exc, "parameters", ()):
+        if name in flags:
+            text = re.sub(rf"(?<![\w-]){re.escape(name)}(?!\w)", flags[name], text)
+    return text
+
+
+def _one_line(exc: BaseException, flags: dict[str, str] | None = None) -> str:
+    """The message on one line, control characters escaped (as ``inspect`` prints names);
+    with ``flags``, the arguments it names written as flags (:func:`as_flags`)."""
     from groanlab.cli.common import safe_text
 
-    text = str(exc).strip() or type(exc).__name__
+    text = (as_flags(exc, flags) if flags else str(exc)).strip() or type(exc).__name__
     return safe_text(" ".join(text.split()))
 
 

@@ -32,6 +32,8 @@ from groanlab.cli.common import (
 )
 
 HELP = "find stick phases, stick-slip frequency, spectral features and groan episodes"
+#: Library arguments whose flag is not named after them (errors name the arguments).
+PARAMETER_FLAGS = {"force": "--friction-force", "path": "--rrd"}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

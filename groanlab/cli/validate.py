@@ -34,6 +34,8 @@ from groanlab.cli.common import (
 from groanlab.errors import GroanlabError
 
 HELP = "validate a model against a recording (or a batch): metrics, verdict, report"
+#: Library arguments whose flag is not named after them (errors name the arguments).
+PARAMETER_FLAGS = {"out_dir": "--report", "path": "--rrd"}
 
 
 def add_model_args(p: argparse.ArgumentParser) -> None:

@@ -21,6 +21,8 @@ from groanlab.cli.common import (
 )
 
 HELP = "show a recording (and a model run alongside it) in the Rerun viewer or an .rrd file"
+#: Library arguments whose flag is not named after them (errors name the arguments).
+PARAMETER_FLAGS = {"path": "--rrd", "url": "--connect"}
 
 #: Channels of the model run shown beside the recording (the engine makes all of them).
 SIMULATED_ROLES = ("pad_accel", "disc_accel", "rel_vel", "stick")

@@ -28,7 +28,7 @@ from groanlab.errors import FormatError, GroanlabError, RecoveryWarning
 from groanlab.io import csv, hdf5, lvm, mat, mcap, mdf, tdms, uff, wav
 from groanlab.io.channels import Channel, apply_mapping, parse_mapping
 from groanlab.io.roles import guess_role
-from groanlab.recording import Recording
+from groanlab.recording import Recording, check_window
 
 #: Format name -> reader module. The one list of formats: docs and --help use it.
 FORMATS: dict[str, ModuleType] = {mod.NAME: mod for mod in (csv, mcap, mat, hdf5, tdms, mdf,
@@ -132,8 +132,7 @@ def read(path: str | os.PathLike, *, format: str | None = None,
     Recording
     """
     path = Path(path)
-    if t_from is not None and t_to is not None and t_to < t_from:
-        raise GroanlabError(f"time window --from {t_from:g} s is after --to {t_to:g} s")
+    check_window(t_from, t_to)
     mod = detect_format(path, format)
     if format is not None:
         _check_input(path)
@@ -153,7 +152,7 @@ def read(path: str | os.PathLike, *, format: str | None = None,
                                **timing)
             except RecoveryWarning as w:
                 text = str(w) if str(w).startswith(str(path)) else f"{path}: {w}"
-                raise FormatError(f"{text} (--strict)") from None
+                raise FormatError(f"{text} (strict)", parameters=("strict",)) from None
     else:
         rec = mod.read(path, channels=names, t_from=t_from, t_to=t_to, strict=False,
                        **timing)

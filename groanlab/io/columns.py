@@ -17,7 +17,7 @@ from groanlab._util.units import conversion, is_si
 from groanlab.errors import ChannelError, GroanlabError
 from groanlab.io import quality
 from groanlab.io.csv.layout import split_unit
-from groanlab.recording import Signal, uniform_rate
+from groanlab.recording import Signal, check_window, uniform_rate
 
 #: Longest time from the first sample groanlab accepts (s): about 30,000 years.
 MAX_TIME_S = 1e12
@@ -103,8 +103,7 @@ def resolve_name(requested: str, available: Mapping[str, Any],
 
 def window_bounds(t: np.ndarray, t_from: float | None, t_to: float | None) -> tuple[int, int]:
     """Index range ``lo:hi`` of sorted ``t`` with ``t_from <= t <= t_to``."""
-    if t_from is not None and t_to is not None and t_to < t_from:
-        raise GroanlabError(f"time window --from {t_from:g} s is after --to {t_to:g} s")
+    check_window(t_from, t_to)
     lo = 0 if t_from is None else int(np.searchsorted(t, t_from, "left"))
     hi = t.size if t_to is None else int(np.searchsorted(t, t_to, "right"))
     return lo, max(lo, hi)
@@ -193,8 +192,7 @@ def _append_signals(built: Built, cols: Mapping[str, tuple[np.ndarray, str, dict
 def uniform_window(n: int, fs: float, t0: float, t_from: float | None,
                    t_to: float | None) -> tuple[int, int]:
     """Index range ``lo:hi`` of the samples ``t0 + i / fs`` (i < n) within the window."""
-    if t_from is not None and t_to is not None and t_to < t_from:
-        raise GroanlabError(f"time window --from {t_from:g} s is after --to {t_to:g} s")
+    check_window(t_from, t_to)
     slack = 1e-9  # sample intervals: a bound on a sample is inside the window
     lo = 0 if t_from is None else int(np.ceil((t_from - t0) * fs - slack))
     hi = n if t_to is None else int(np.floor((t_to - t0) * fs + slack)) + 1

@@ -99,17 +99,20 @@ def parse_fit(items: Sequence[str]) -> list[FitParameter]:
         name, sep, spec = item.partition("=")
         parts = spec.split(":")
         if not sep or not name.strip() or len(parts) not in (2, 3):
-            raise GroanlabError(f"--fit expects NAME=LOW:HIGH[:START], got {item!r}")
+            raise GroanlabError(f"fit expects NAME=LOW:HIGH[:START], got {item!r}",
+                                parameters=("fit",))
         try:
             values = [float(p) for p in parts]
         except ValueError:
-            raise GroanlabError(f"--fit {name}: bounds must be numbers, got {spec!r}") from None
+            raise GroanlabError(f"fit {name}: bounds must be numbers, got {spec!r}",
+                                parameters=("fit",)) from None
         if not all(math.isfinite(v) for v in values) or not values[0] < values[1]:
-            raise GroanlabError(f"--fit {name}: need finite LOW < HIGH, got {spec!r}")
+            raise GroanlabError(f"fit {name}: need finite LOW < HIGH, got {spec!r}",
+                                parameters=("fit",))
         start = values[2] if len(values) == 3 else None
         out.append(FitParameter(name.strip(), values[0], values[1], start))
     if len({p.name for p in out}) != len(out):
-        raise GroanlabError("--fit: a parameter is named twice")
+        raise GroanlabError("fit: a parameter is named twice", parameters=("fit",))
     return out
 
 
@@ -137,19 +140,20 @@ def _check_names(params: Sequence[FitParameter], model_params: Mapping[str, floa
         if p.name in COMBINATIONS:
             laws = COMBINATIONS[p.name]
             if friction not in laws:
-                raise ParameterError(f"--fit {p.name}: only for friction laws "
-                                     f"{', '.join(laws)}, not {friction}")
+                raise ParameterError(f"fit {p.name}: only for friction laws "
+                                     f"{', '.join(laws)}, not {friction}", parameters=("fit",))
             target, ref = laws[friction]
             current = model_params[target] - model_params[ref]
         elif p.name in model_params:
             current = model_params[p.name]
         else:
-            raise ParameterError(f"--fit {p.name}: unknown parameter (known: "
-                                 f"{', '.join([*model_params, *COMBINATIONS])})")
+            raise ParameterError(f"fit {p.name}: unknown parameter (known: "
+                                 f"{', '.join([*model_params, *COMBINATIONS])})",
+                                 parameters=("fit",))
         start = current if p.start is None else p.start
         if not p.lower <= start <= p.upper:
-            raise ParameterError(f"--fit {p.name}: start {start:g} lies outside "
-                                 f"{p.lower:g}..{p.upper:g}")
+            raise ParameterError(f"fit {p.name}: start {start:g} lies outside "
+                                 f"{p.lower:g}..{p.upper:g}", parameters=("fit",))
         starts[p.name] = start
     return starts
 
@@ -158,7 +162,8 @@ def chosen_metrics(spec: ValidationSpec) -> tuple[str, ...]:
     """The metrics the cost adds up: exactly the spec's enabled ones."""
     names = tuple(n for n, m in spec.metrics.items() if m.enabled)
     if not names:
-        raise GroanlabError("fit: no metric is enabled (choose some with --metrics)")
+        raise GroanlabError("fit: no metric is enabled (choose some with metrics)",
+                            parameters=("metrics",))
     return names
 
 
@@ -357,7 +362,7 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     FitResult
     """
     if not params:
-        raise GroanlabError("nothing to fit: give --fit NAME=LOW:HIGH")
+        raise GroanlabError("nothing to fit: give fit NAME=LOW:HIGH", parameters=("fit",))
     unconditioned = build_model(spec.model, {})  # bad names fail before any reading
     _check_names(params, unconditioned.params, unconditioned.friction)
     if recording is None:

@@ -247,10 +247,10 @@ def parse_metric_names(items: list[str] | None) -> tuple[str, ...] | None:
                                 if n.strip()))
     unknown = [n for n in names if n not in METRICS]
     if unknown:
-        raise GroanlabError(f"--metrics: unknown metric {unknown[0]!r} (known: "
-                            f"{', '.join(METRICS)})")
+        raise GroanlabError(f"metrics: unknown metric {unknown[0]!r} (known: "
+                            f"{', '.join(METRICS)})", parameters=("metrics",))
     if not names:
-        raise GroanlabError("--metrics: name at least one metric")
+        raise GroanlabError("metrics: name at least one metric", parameters=("metrics",))
     return names
 
 
@@ -269,7 +269,8 @@ def select_metrics(spec: ValidationSpec, names: tuple[str, ...] | None) -> Valid
 def spec_for_recording(recording: str, overrides: dict[str, Any]) -> ValidationSpec:
     """The spec of the short form ``groanlab validate RECORDING --model ...``."""
     if "preset" not in overrides.get("model", {}) and "file" not in overrides.get("model", {}):
-        raise GroanlabError(f"{recording}: give --model PRESET (or a spec TOML file)")
+        raise GroanlabError(f"{recording}: give model PRESET (or a spec TOML file)",
+                            parameters=("model",))
     return spec_from_dict({"recording": str(Path(recording).resolve()), **overrides},
                           name="command line")
 

@@ -338,9 +338,11 @@ def write_rrd(path: str | os.PathLike, *, measured: Recording | None = None,
     """
     path = Path(path)
     if path.is_dir():
-        raise GroanlabError(f"--rrd {path}: is a directory, give a file name")
+        raise GroanlabError(f"path {path}: is a directory, give a file name",
+                            parameters=("path",))
     if path.suffix.lower() != ".rrd":
-        raise GroanlabError(f"--rrd {path}: a Rerun recording's name must end in .rrd")
+        raise GroanlabError(f"path {path}: a Rerun recording's name must end in .rrd",
+                            parameters=("path",))
     source = (measured or simulated).meta.get("source") if (measured or simulated) else None
     with atomic_path(path) as tmp:
         stream = new_stream(Path(source).name if source else path.stem)
@@ -382,7 +384,8 @@ def log_live(target: str, *, url: str | None = None, web_port: int | None = None
         stream.spawn()
     elif target == "connect":
         if url is not None and not url.startswith(("rerun://", "rerun+http://", "rerun+https://")):
-            raise GroanlabError(f"--connect {url}: expected rerun+http://HOST:PORT/proxy")
+            raise GroanlabError(f"url {url}: expected rerun+http://HOST:PORT/proxy",
+                                parameters=("url",))
         stream.connect_grpc(url)
     else:
         from groanlab.viz.web_viewer import start_web_viewer

@@ -106,11 +106,11 @@ def rerun_program() -> Path:
     try:
         import rerun_cli
     except ImportError:
-        raise GroanlabError("--serve-web needs the rerun command-line program "
+        raise GroanlabError("the web viewer needs the rerun command-line program "
                             "(package rerun-sdk)") from None
     exe = Path(rerun_cli.__file__).with_name("rerun" + (".exe" if os.name == "nt" else ""))
     if not exe.is_file():
-        raise GroanlabError(f"--serve-web: the rerun program is missing ({exe})")
+        raise GroanlabError(f"web viewer: the rerun program is missing ({exe})")
     return exe
 
 
@@ -180,7 +180,8 @@ def start_web_viewer(*, bind: str = LOOPBACK, web_port: int | None = None,
     web = check_port(DEFAULT_WEB_PORT if web_port is None else web_port, "--web-port")
     grpc = check_port(DEFAULT_GRPC_PORT if grpc_port is None else grpc_port, "--grpc-port")
     if web == grpc:
-        raise GroanlabError(f"--web-port and --grpc-port are both {web}")
+        raise GroanlabError(f"web_port and grpc_port are both {web}",
+                            parameters=("web_port", "grpc_port"))
     _ensure_free(bind, grpc, "--grpc-port")
     _ensure_free(bind, web, "--web-port")
     log = tempfile.TemporaryFile()
@@ -194,7 +195,7 @@ def start_web_viewer(*, bind: str = LOOPBACK, web_port: int | None = None,
     while not (_listening(bind, grpc) and _listening(bind, web)):
         if not viewer.running() or time.monotonic() > deadline:
             viewer.stop()
-            raise GroanlabError(f"--serve-web: the web viewer did not start on "
+            raise GroanlabError(f"the web viewer did not start on "
                                 f"{_host(bind)}:{web} / :{grpc} ({_last_line(log)})")
         time.sleep(0.2)
     return viewer

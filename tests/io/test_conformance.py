@@ -182,8 +182,10 @@ def test_wrong_suffix_is_read_by_content(made, tmp_path):
 
 def test_a_window_ending_before_it_starts_is_refused_for_every_format(made):
     _name, path = made
-    with pytest.raises(groanlab.GroanlabError, match=r"--from 0\.3 s is after --to 0\.1 s"):
+    with pytest.raises(groanlab.ParameterError,
+                       match=r"t_from 0\.3 s is after t_to 0\.1 s") as err:
         groanlab.read(path, t_from=0.3, t_to=0.1)
+    assert err.value.parameters == ("t_from", "t_to")
 
 
 def test_a_spec_toml_given_as_recording_says_so(tmp_path):

@@ -27,8 +27,9 @@ def test_parse_fit_and_combinations():
     assert (k1.name, k1.lower, k1.upper, k1.start) == ("k1", 5000.0, 20000.0, None)
     assert dmu.start == 0.3
     for bad in ("k1", "k1=5:1", "k1=a:b", "k1=1:2:3:4"):
-        with pytest.raises(GroanlabError, match="--fit"):
+        with pytest.raises(GroanlabError, match=r"^fit ") as err:
             parse_fit([bad])
+        assert err.value.parameters == ("fit",)
     with pytest.raises(GroanlabError, match="named twice"):
         parse_fit(["k1=1:2", "k1=2:3"])
     base = {"mu_s": 0.6, "mu_k": 0.4, "mu_H": 0.5, "mu_G": 0.3}

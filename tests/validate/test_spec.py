@@ -169,5 +169,5 @@ def test_metrics_option_scores_exactly_the_named_metrics_with_the_spec_tolerance
     r = metric_residuals(values, names, [0.02, 0.3, 0.6])
     assert r[:2] == pytest.approx([-0.5, 2.0]) and r[2] == 1e3
     for bad in (["no_such_metric"], [" , "]):
-        with pytest.raises(GroanlabError, match="--metrics"):
+        with pytest.raises(GroanlabError, match=r"^metrics: "):
             parse_metric_names(bad)

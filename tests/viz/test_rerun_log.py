@@ -155,7 +155,7 @@ def test_bad_targets_raise_groanlab_errors(tmp_path, measured):
         rerun_log.write_rrd(tmp_path / "x.rrd")
     with pytest.raises(GroanlabError, match="is a directory"):
         rerun_log.write_rrd(tmp_path, measured=measured)
-    with pytest.raises(GroanlabError, match="--connect"):
+    with pytest.raises(GroanlabError, match=r"^url http://localhost:1: expected"):
         rerun_log.log_live("connect", url="http://localhost:1", measured=measured)
     with pytest.raises(GroanlabError, match="unknown live target"):
         rerun_log.log_live("teleport", measured=measured)

@@ -37,11 +37,12 @@ INDEX_FILE = "index.html"
 def _output_dir(out_dir: str | os.PathLike) -> Path:
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise GroanlabError(f"--report {out}: exists and is not a folder")
+        raise GroanlabError(f"out_dir {out}: exists and is not a folder",
+                            parameters=("out_dir",))
     if out.suffix.lower() in (".html", ".json", ".xml", ".rrd"):
-        raise GroanlabError(f"--report {out}: a report is a folder (report.html, "
-                            "results.json and junit.xml go inside it)")
-    return make_folder(out, output="--report")
+        raise GroanlabError(f"out_dir {out}: a report is a folder (report.html, "
+                            "results.json and junit.xml go inside it)", parameters=("out_dir",))
+    return make_folder(out, parameter="out_dir")
 
 
 def report_dir(out_dir: str | os.PathLike, name: str) -> Path:
