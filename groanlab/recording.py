@@ -13,6 +13,7 @@ pressure, speed) and the channel roles (which channel is the pad accelerometer, 
 from __future__ import annotations
 
 import dataclasses
+import mmap
 import re
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -51,11 +52,45 @@ _NAME_WITH_UNIT = re.compile(r"^(?P<name>.*?)\s*[\[(](?P<unit>[^\[\]()]*)[\])]\s
 UNIFORM_RTOL = 1e-6
 
 
+def _memory_mapped(arr: np.ndarray) -> bool:
+    """Whether ``arr`` (or an array it views) maps a file (``np.memmap``, ``mmap``)."""
+    base: Any = arr
+    while base is not None:
+        if isinstance(base, np.memmap | mmap.mmap):
+            return True
+        base = getattr(base, "base", None)
+    return False
+
+
+def _writable_somewhere(arr: np.ndarray) -> bool:
+    """Whether ``arr`` or any array it views can be written to."""
+    base: Any = arr
+    while isinstance(base, np.ndarray):
+        if base.flags.writeable:
+            return True
+        base = base.base
+    return False
+
+
 def _frozen_array(values: Any, dtype=np.float64) -> np.ndarray:
-    """A read-only view of ``values`` as ``dtype`` (no copy when already that dtype)."""
-    arr = np.asarray(values, dtype=dtype).view()
-    arr.flags.writeable = False
-    return arr
+    """``values`` as a read-only ``dtype`` array nobody else can change.
+
+    An array the caller could still write to (directly or through the array it views) is
+    copied; read-only arrays (another Signal's values) and memory-mapped files are
+    viewed, not copied.
+    """
+    arr = np.asarray(values, dtype=dtype)
+    if isinstance(values, np.ndarray):  # converted to dtype: a new array of our own
+        fresh = not np.may_share_memory(arr, values)
+    else:  # a list is copied; a pandas Series or a buffer may hand out its own memory
+        fresh = isinstance(values, list | tuple)
+    if fresh or (_writable_somewhere(arr) and not _memory_mapped(arr)):
+        owned = arr if fresh else arr.copy()
+        owned.flags.writeable = False
+        return owned
+    view = arr.view()
+    view.flags.writeable = False
+    return view
 
 
 def uniform_rate(t: np.ndarray) -> float | None:

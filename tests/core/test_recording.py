@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from groanlab.errors import ChannelError, GroanlabError
@@ -27,8 +28,37 @@ def test_signal_is_immutable_and_does_not_freeze_caller_array():
     with pytest.raises(ValueError):
         s.values[0] = 1.0
     x[0] = 2.0  # caller's array stays writable
+    assert s.values[0] == 0.0  # and writing to it leaves the Signal as it was
     with pytest.raises(AttributeError):
         s.name = "y"
+
+
+def test_a_signal_copies_what_the_caller_can_still_write():
+    x = np.arange(6.0)
+    t = np.arange(6.0) / 10
+    readonly_view = x[::2]
+    readonly_view.flags.writeable = False  # read-only, but x still writes to its memory
+    series = pd.Series(x.copy())
+    signals = [Signal("a", x, fs=1.0), Signal("b", readonly_view, fs=1.0),
+               Signal("c", series, fs=1.0), Signal("d", x, time=t)]
+    x[:] = -1.0
+    series[:] = -1.0  # the caller's Series is not frozen either
+    t[:] = 9.0
+    assert [float(s.values[0]) for s in signals] == [0.0, 0.0, 0.0, 0.0]
+    assert signals[3].time[0] == 0.0
+
+
+def test_a_signal_shares_read_only_and_memory_mapped_arrays(tmp_path):
+    first = Signal("a", np.arange(4.0), fs=1.0)
+    again = Signal("b", first.values, fs=1.0)
+    assert np.shares_memory(first.values, again.values)  # nobody can write to it
+    path = tmp_path / "big.npy"
+    np.save(path, np.arange(1000.0))
+    mapped = np.load(path, mmap_mode="r+")
+    sig = Signal("m", mapped, fs=1.0)
+    assert np.shares_memory(sig.values, mapped) and not sig.values.flags.writeable
+    from_list = Signal("l", [1.0, 2.0], fs=1.0)
+    assert from_list.values.base is None and not from_list.values.flags.writeable
 
 
 def test_from_times_detects_uniform_and_nonuniform():
