@@ -42,7 +42,6 @@ ROLES: tuple[str, ...] = (
     "microphone",
     "temperature",
     "stick",
-    "microphone",
 )
 
 #: ``"Pad accel X [m/s^2]"``, ``"t (ms)"``: a channel name followed by its unit.

@@ -8,7 +8,7 @@ import pytest
 
 from groanlab.errors import ChannelError, GroanlabError
 from groanlab.io.roles import guess_role
-from groanlab.recording import Recording, Signal, uniform_rate
+from groanlab.recording import ROLES, Recording, Signal, uniform_rate
 
 
 def ramp(name="a", n=101, fs=100.0, t0=0.0, **kw):
@@ -189,3 +189,7 @@ def test_signals_and_recordings_pickle_for_worker_processes():
 ])
 def test_guess_role_checks_the_unit(name, unit, role):
     assert guess_role(name, unit) == role
+
+
+def test_each_role_is_listed_once():
+    assert len(set(ROLES)) == len(ROLES)
