@@ -98,22 +98,21 @@ def sources_digest() -> str:
     return digest_of(ROOT)
 
 
-def _keyed_on_sources(base: type) -> type:
+def _keyed_on_sources(base: Any) -> type:
     """A subclass of numba locator ``base`` for groanlab's functions, digest in the stamp."""
 
-    def from_function(cls: type, py_func: Any, py_file: str) -> Any:
-        if not Path(py_file).resolve().is_relative_to(ROOT):
-            return None
-        return super(locator, cls).from_function(py_func, py_file)
+    class Keyed(base):
+        @classmethod
+        def from_function(cls, py_func: Any, py_file: str) -> Any:
+            if not Path(py_file).resolve().is_relative_to(ROOT):
+                return None
+            return super().from_function(py_func, py_file)
 
-    def get_source_stamp(self: Any) -> Any:
-        return (super(locator, self).get_source_stamp(), sources_digest())
+        def get_source_stamp(self) -> Any:
+            return (super().get_source_stamp(), sources_digest())
 
-    locator = type(f"Groanlab{base.__name__}", (base,), {
-        "from_function": classmethod(from_function),
-        "get_source_stamp": get_source_stamp,
-    })
-    return locator
+    Keyed.__name__ = Keyed.__qualname__ = f"Groanlab{base.__name__}"
+    return Keyed
 
 
 @functools.cache
@@ -125,6 +124,6 @@ def install() -> None:
     """
     from numba.core import caching  # a kernel module imports numba anyway
 
-    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl  # numba < 0.61
+    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl  # type: ignore[attr-defined]
     classes = impl._locator_classes
     impl._locator_classes = [_keyed_on_sources(c) for c in classes] + list(classes)

@@ -144,12 +144,12 @@ def _raise_for_item(index: int, item: Any, exc: BaseException, text: str) -> Non
     where = f"item {index} ({_short_repr(item)})"
     if isinstance(exc, GroanlabError):
         try:
-            new = type(exc)(f"{where}: {exc}")
+            new = type(exc)(f"{where}: {exc}", parameters=exc.parameters)
         except Exception:
-            new = GroanlabError(f"{where}: {exc}")
-        new.item_index, new.item = index, item
+            new = GroanlabError(f"{where}: {exc}", parameters=exc.parameters)
+        new.item_index, new.item = index, item  # type: ignore[attr-defined]
         raise new from exc
-    exc.item_index, exc.item = index, item
+    exc.item_index, exc.item = index, item  # type: ignore[attr-defined]
     exc.add_note(f"raised by parallel_map for {where}; worker traceback:\n{text}")
     raise exc
 

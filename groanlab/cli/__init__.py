@@ -17,6 +17,7 @@ import os
 import re
 import sys
 import warnings
+from typing import NoReturn
 
 #: Verb name -> module in groanlab.cli. Order is the order of ``--help``.
 VERBS: dict[str, str] = {
@@ -38,7 +39,7 @@ EXIT_OK, EXIT_FAIL, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2 (argparse prints usage too)
+    def error(self, message: str) -> NoReturn:  # one line, exit 2 (argparse prints usage too)
         from groanlab.cli.common import safe_text
 
         self.exit(EXIT_USAGE, f"error: {safe_text(self.prog)}: {safe_text(message)}\n")
@@ -79,7 +80,8 @@ def parameter_flags(parser: argparse.ArgumentParser, verb: object) -> dict[str, 
     return {**flags, **getattr(verb, "PARAMETER_FLAGS", {})}
 
 
-def _format_warning(message, category, filename, lineno, file=None, line=None) -> str:
+def _format_warning(message: Warning | str, category: type[Warning], filename: str,
+                    lineno: int, line: str | None = None) -> str:
     return f"warning: {message}\n"
 
 
