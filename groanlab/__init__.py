@@ -14,10 +14,6 @@ import importlib
 import importlib.metadata
 from typing import Any
 
-from groanlab._util import kernel_cache
-
-kernel_cache.refresh()  # before any module with cached numba kernels is imported
-
 try:
     __version__ = importlib.metadata.version("groanlab")
 except importlib.metadata.PackageNotFoundError:  # a source tree that is not installed
@@ -53,6 +49,7 @@ _API: dict[str, str] = {
     "simulate_ensemble": "groanlab.engine.ensemble",
     "analyze": "groanlab.analysis",
     "Analysis": "groanlab.analysis",
+    "StickMethod": "groanlab.analysis.methods",
     "write_rrd": "groanlab.viz.rerun_log",
     "write_report": "groanlab.viz.report",
     "validate_model": "groanlab.validate.compare",

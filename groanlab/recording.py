@@ -13,6 +13,7 @@ pressure, speed) and the channel roles (which channel is the pad accelerometer, 
 from __future__ import annotations
 
 import dataclasses
+import mmap
 import re
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -23,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from groanlab._util.limits import check_samples
-from groanlab.errors import ChannelError, GroanlabError
+from groanlab.errors import ChannelError, GroanlabError, ParameterError
 from groanlab.signal import filters, spectral
 
 #: Channel roles: what a channel means physically (docs/design.md "Data model").
@@ -42,7 +43,6 @@ ROLES: tuple[str, ...] = (
     "microphone",
     "temperature",
     "stick",
-    "microphone",
 )
 
 #: ``"Pad accel X [m/s^2]"``, ``"t (ms)"``: a channel name followed by its unit.
@@ -52,11 +52,45 @@ _NAME_WITH_UNIT = re.compile(r"^(?P<name>.*?)\s*[\[(](?P<unit>[^\[\]()]*)[\])]\s
 UNIFORM_RTOL = 1e-6
 
 
+def _memory_mapped(arr: np.ndarray) -> bool:
+    """Whether ``arr`` (or an array it views) maps a file (``np.memmap``, ``mmap``)."""
+    base: Any = arr
+    while base is not None:
+        if isinstance(base, np.memmap | mmap.mmap):
+            return True
+        base = getattr(base, "base", None)
+    return False
+
+
+def _writable_somewhere(arr: np.ndarray) -> bool:
+    """Whether ``arr`` or any array it views can be written to."""
+    base: Any = arr
+    while isinstance(base, np.ndarray):
+        if base.flags.writeable:
+            return True
+        base = base.base
+    return False
+
+
 def _frozen_array(values: Any, dtype=np.float64) -> np.ndarray:
-    """A read-only view of ``values`` as ``dtype`` (no copy when already that dtype)."""
-    arr = np.asarray(values, dtype=dtype).view()
-    arr.flags.writeable = False
-    return arr
+    """``values`` as a read-only ``dtype`` array nobody else can change.
+
+    An array the caller could still write to (directly or through the array it views) is
+    copied; read-only arrays (another Signal's values) and memory-mapped files are
+    viewed, not copied.
+    """
+    arr = np.asarray(values, dtype=dtype)
+    if isinstance(values, np.ndarray):  # converted to dtype: a new array of our own
+        fresh = not np.may_share_memory(arr, values)
+    else:  # a list is copied; a pandas Series or a buffer may hand out its own memory
+        fresh = isinstance(values, list | tuple)
+    if fresh or (_writable_somewhere(arr) and not _memory_mapped(arr)):
+        owned = arr if fresh else arr.copy()
+        owned.flags.writeable = False
+        return owned
+    view = arr.view()
+    view.flags.writeable = False
+    return view
 
 
 def uniform_rate(t: np.ndarray) -> float | None:
@@ -402,9 +436,21 @@ def _fmt_opt(x: float | None) -> str:
     return "" if x is None else f"{x:g}"
 
 
-def _window_indices(sig: Signal, t_from: float | None, t_to: float | None) -> tuple[int, int]:
+def check_window(t_from: float | None, t_to: float | None) -> None:
+    """Raise :class:`~groanlab.errors.ParameterError` unless ``t_from <= t_to`` (s).
+
+    Parameters
+    ----------
+    t_from, t_to : float or None
+        Start and end of a time window in seconds; ``None`` leaves that side open.
+    """
     if t_from is not None and t_to is not None and t_to < t_from:
-        raise GroanlabError(f"time window --from {t_from:g} s is after --to {t_to:g} s")
+        raise ParameterError(f"time window t_from {t_from:g} s is after t_to {t_to:g} s",
+                             parameters=("t_from", "t_to"))
+
+
+def _window_indices(sig: Signal, t_from: float | None, t_to: float | None) -> tuple[int, int]:
+    check_window(t_from, t_to)
     if sig.time is not None:
         lo = 0 if t_from is None else int(np.searchsorted(sig.time, t_from, side="left"))
         hi = sig.n if t_to is None else int(np.searchsorted(sig.time, t_to, side="right"))

@@ -14,8 +14,10 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import re
 import sys
 import warnings
+from typing import NoReturn
 
 #: Verb name -> module in groanlab.cli. Order is the order of ``--help``.
 VERBS: dict[str, str] = {
@@ -38,7 +40,7 @@ EXIT_OK, EXIT_FAIL, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2 (argparse prints usage too)
+    def error(self, message: str) -> NoReturn:  # one line, exit 2 (argparse prints usage too)
         from groanlab.cli.common import safe_text
 
         self.exit(EXIT_USAGE, f"error: {safe_text(self.prog)}: {safe_text(message)}\n")
@@ -57,16 +59,30 @@ def build_parser() -> argparse.ArgumentParser:
         mod = importlib.import_module(f"groanlab.cli.{modname}")
         p = sub.add_parser(verb, help=mod.HELP, description=mod.HELP)
         mod.add_arguments(p)
+        flags = parameter_flags(p, mod)  # before the options every verb has
         p.add_argument("--json", action="store_true",
                        help="machine-readable JSON on stdout (snake_case keys, SI units)")
         p.add_argument("--force", action="store_true",
                        help="replace existing output files even if they are not "
                             "groanlab output")
-        p.set_defaults(_run=mod.run)
+        p.set_defaults(_run=mod.run, _flags=flags)
     return parser
 
 
-def _format_warning(message, category, filename, lineno, file=None, line=None) -> str:
+def parameter_flags(parser: argparse.ArgumentParser, verb: object) -> dict[str, str]:
+    """Library argument name -> this verb's flag, for the errors that name arguments.
+
+    Every option's ``dest`` gives its longest flag (``t_from`` -> ``--from``); a verb
+    module's ``PARAMETER_FLAGS`` adds the arguments named otherwise
+    (``{"out_dir": "--report"}``).
+    """
+    flags = {a.dest: max(a.option_strings, key=len) for a in parser._actions
+             if a.option_strings and a.dest != "help"}
+    return {**flags, **getattr(verb, "PARAMETER_FLAGS", {})}
+
+
+def _format_warning(message: Warning | str, category: type[Warning], filename: str,
+                    lineno: int, line: str | None = None) -> str:
     return f"warning: {message}\n"
 
 
@@ -95,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
             warnings.showwarning = _show_warning
             code = args._run(args)
     except GroanlabError as exc:
-        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        print(f"error: {_one_line(exc, args._flags)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
@@ -138,11 +154,22 @@ def _out_of_memory(args: argparse.Namespace, exc: MemoryError) -> str:
             "--from/--to, fewer channels, or more memory)")
 
 
-def _one_line(exc: BaseException | str) -> str:
-    """The message on one line, control characters escaped (as ``inspect`` prints names)."""
+def as_flags(exc: BaseException | str, flags: dict[str, str]) -> str:
+    """The message of ``exc`` with the arguments it names (``exc.parameters``) written as
+    the command line's flags."""
+    text = str(exc)
+    for name in getattr(exc, "parameters", ()):
+        if name in flags:
+            text = re.sub(rf"(?<![\w-]){re.escape(name)}(?!\w)", flags[name], text)
+    return text
+
+
+def _one_line(exc: BaseException | str, flags: dict[str, str] | None = None) -> str:
+    """The message on one line, control characters escaped (as ``inspect`` prints names);
+    with ``flags``, the arguments it names written as flags (:func:`as_flags`)."""
     from groanlab.cli.common import safe_text
 
-    text = str(exc).strip() or type(exc).__name__
+    text = (as_flags(exc, flags) if flags else str(exc)).strip() or type(exc).__name__
     return safe_text(" ".join(text.split()))
 
 

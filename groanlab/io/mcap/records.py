@@ -21,8 +21,11 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
+from groanlab._util import kernel_cache
 from groanlab._util.limits import DecodedBudget
 from groanlab.errors import FormatError, ResourceLimitError
+
+kernel_cache.install()  # before the cache=True kernels below
 
 MAGIC = b"\x89MCAP0\r\n"
 
