@@ -2,8 +2,9 @@
 
 :func:`lyapunov_spectrum` integrates the state and the tangent vectors with an adaptive
 Dormand-Prince 5(4) (:mod:`groanlab.dynamics.tangent`), re-orthonormalises them by QR
-on a time grid and fits each exponent as the least-squares slope of its accumulated log
-stretch (:mod:`groanlab.dynamics.growth`), with a batch-means standard error. By default
+on a time grid and fits each exponent as the bump-weighted least-squares slope of its
+accumulated log stretch (:mod:`groanlab.dynamics.growth`: super-convergent on a regular
+motion), with a batch-means standard error. By default
 it runs until every exponent's standard error is at most
 ``CONVERGENCE_FRACTION * max(|lambda_1|, LAMBDA_FLOOR)`` or ``WALL_BUDGET`` seconds of
 compute have passed (``stopped_by``: ``"converged"`` or ``"budget"``; ``"duration"`` for
@@ -164,10 +165,14 @@ def _history(rows: np.ndarray, k: int) -> np.ndarray:
 
 def run_spectrum(kernel: Callable, x0: np.ndarray, p, *, k: int, qr_dt: float,
                  duration: float | None, transient: float, t0: float = 0.0,
-                 rtol: float = RTOL, atol: float = ATOL, budget: float = WALL_BUDGET
+                 rtol: float = RTOL, atol: float = ATOL, budget: float = WALL_BUDGET,
+                 scale: np.ndarray | None = None
                  ) -> tuple[np.ndarray, np.ndarray, float, float, str, np.ndarray,
                             np.ndarray, float]:
     """The measurement loop: transient, then QR rows until converged, budget or duration.
+
+    ``scale`` (d,) is the diagonal metric of the tangent vectors
+    (:func:`groanlab.dynamics.tangent.tangent_kernel`); default ones.
 
     Returns
     -------
@@ -181,14 +186,16 @@ def run_spectrum(kernel: Callable, x0: np.ndarray, p, *, k: int, qr_dt: float,
     x : array
         Final state.
     compute : float
-        Wall time spent (s).
+        Wall time spent (s), the kernel's compilation left out.
     """
-    start = time.perf_counter()
     d = x0.size
     x, t, h = x0.copy(), float(t0), qr_dt / 10
+    scale = np.ones(d) if scale is None else np.asarray(scale, dtype=np.float64)
+    kernel(x, np.eye(d)[:, :k].copy(), p, scale, t, h, rtol, atol, qr_dt, 0, 0)  # compile
+    start = time.perf_counter()
     if transient > 0:
         n = max(round(transient / qr_dt), 1)
-        x, _, t, h, _, steps = kernel(x, np.eye(d)[:, :k].copy(), p, t, h, rtol, atol,
+        x, _, t, h, _, steps = kernel(x, np.eye(d)[:, :k].copy(), p, scale, t, h, rtol, atol,
                                       transient / n, n, MAX_STEPS_PER_ROW * n)
         if steps < 0:
             raise ParameterError("lyapunov: the trajectory diverged during the transient")
@@ -198,7 +205,7 @@ def run_spectrum(kernel: Callable, x0: np.ndarray, p, *, k: int, qr_dt: float,
     chunk = MIN_ROWS if duration is None else total
     stopped_by = "duration"
     while True:
-        x, Q, t, h, rows, steps = kernel(x, Q, p, t, h, rtol, atol, qr_dt, chunk,
+        x, Q, t, h, rows, steps = kernel(x, Q, p, scale, t, h, rtol, atol, qr_dt, chunk,
                                          MAX_STEPS_PER_ROW * chunk)
         rows = rows.copy()
         rows[:, 1:] += offset

@@ -87,6 +87,19 @@ def qr_interval(model: Model, arrays=None) -> float:
     return float(min(candidates))
 
 
+def tangent_scale(arrays) -> np.ndarray:
+    """Metric of the tangent vectors of ``z = [q, q']``: ``omega_i`` on ``q_i``, 1 on ``q_i'``.
+
+    ``omega_i = sqrt(|(M^-1 K)_ii|)`` (rad/s), the frequency of coordinate ``i`` alone;
+    a coordinate without stiffness (a free rigid body) takes the largest of them (1 if
+    none). In this metric an undamped mode's linearisation is close to a rotation.
+    """
+    omega = np.sqrt(np.abs(np.diag(arrays.MiK)))
+    fallback = float(omega.max()) if omega.size and omega.max() > 0 else 1.0
+    omega = np.where(omega > 0, omega, fallback)
+    return np.concatenate([omega, np.ones(omega.size)])
+
+
 def settled_state(model: Model, x0=None, *, rtol: float = RTOL) -> tuple[np.ndarray, float,
                                                                          list[str]]:
     """The state after a settled transient (:func:`groanlab.dynamics.settle.settle`)."""
@@ -149,9 +162,10 @@ def model_lyapunov(model: Model, *, duration: float | None = None,
         measure_transient = transient
     qr_dt = check_time("dt", dt) or qr_interval(model, A)
     result = run_spectrum(model_tangent, z0, A, k=k, qr_dt=qr_dt, duration=duration,
-                          transient=measure_transient, rtol=rtol, atol=ATOL, budget=budget)
+                          transient=measure_transient, rtol=rtol, atol=ATOL, budget=budget,
+                          scale=tangent_scale(A))
     notes = [*notes, f"adaptive Dormand-Prince 5(4) on state and tangent vectors (rtol "
-                     f"{rtol:g}), QR every {qr_dt:.4g} s",
+                     f"{rtol:g}), QR every {qr_dt:.4g} s in the metric omega_i q_i, q_i'",
              "smooth friction law: no stick constraint"]
     return spectrum_from(result, transient=transient, qr_dt=qr_dt, backend="numba",
                          notes=notes)

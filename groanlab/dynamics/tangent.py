@@ -1,9 +1,8 @@
 """State and tangent vectors of ``x' = f(t, x, p)`` by an adaptive Dormand-Prince 5(4).
 
 One kernel, :func:`tangent_kernel`, written once in plain Python; the right-hand side
-and Jacobian are its globals ``RHS``/``JAC``, bound by :func:`bind` (as
-:mod:`groanlab.dynamics.benettin` does) so that user ODEs run compiled or interpreted
-and a model's vector field runs from numba's disk cache.
+and Jacobian are its globals ``RHS``/``JAC``, bound by :func:`bind`, so that user ODEs
+run compiled or interpreted and a model's vector field runs from numba's disk cache.
 
 The extended system ``x' = f``, ``Q' = J(t, x) Q`` (``Q`` d x k) and ``s' = tr J`` is
 advanced with the Dormand-Prince 5(4) pair, the step controlled on the state and the
@@ -12,6 +11,12 @@ Q R`` (QR decomposition), ``log |R_ii|`` is added to the accumulated stretch ``S
 the row ``(t, S, s)`` is recorded, for the growth-rate fit of
 :mod:`groanlab.dynamics.growth`. Since the trace is integrated with the same stages,
 ``sum S_i`` and ``s`` agree to the integration error (Liouville).
+
+The tangent vectors live in scaled coordinates ``D dx``, ``D = diag(scale)`` (a constant
+change of coordinates leaves the exponents unchanged). For a mechanical state ``[q, q']``
+the scale ``omega_i`` on the displacements makes an undamped oscillator's linearisation
+a rotation: the log stretch then no longer oscillates by ``log(omega)`` each half
+period, and the fitted growth rate converges in a few periods instead of hundreds.
 """
 
 from __future__ import annotations
@@ -43,8 +48,17 @@ def _norm(e, y, ynew, rtol, atol):
     return total
 
 
-def tangent_kernel(x, Q, p, t, h, rtol, atol, qr_dt, n_rows, max_steps):
+def _tangent(J, Q, scale):
+    """``D J D^-1 Q`` with ``D = diag(scale)``: the tangent field in scaled coordinates."""
+    return (J @ (Q / scale.reshape(-1, 1))) * scale.reshape(-1, 1)
+
+
+def tangent_kernel(x, Q, p, scale, t, h, rtol, atol, qr_dt, n_rows, max_steps):
     """Advance ``x`` and ``Q`` over ``n_rows`` QR intervals of ``qr_dt`` (see module).
+
+    ``Q`` holds the tangent vectors in the scaled coordinates ``diag(scale) dx``
+    (``scale`` (d,) > 0; ones for none): the QR decompositions, and so the log
+    stretches, use that norm. Exponents do not depend on it; their convergence does.
 
     Returns
     -------
@@ -65,7 +79,7 @@ def tangent_kernel(x, Q, p, t, h, rtol, atol, qr_dt, n_rows, max_steps):
     trace_integral = 0.0
     f1 = RHS(t, x, p)
     J1 = JAC(t, x, p)
-    G1 = J1 @ Q
+    G1 = _tangent(J1, Q, scale)
     row = 0
     steps = 0
     grid = t + qr_dt
@@ -80,27 +94,27 @@ def tangent_kernel(x, Q, p, t, h, rtol, atol, qr_dt, n_rows, max_steps):
         x2 = x + hh * A21 * f1
         Q2 = Q + hh * A21 * G1
         f2, J2 = RHS(t + C2 * hh, x2, p), JAC(t + C2 * hh, x2, p)
-        G2 = J2 @ Q2
+        G2 = _tangent(J2, Q2, scale)
         x3 = x + hh * (A31 * f1 + A32 * f2)
         Q3 = Q + hh * (A31 * G1 + A32 * G2)
         f3, J3 = RHS(t + C3 * hh, x3, p), JAC(t + C3 * hh, x3, p)
-        G3 = J3 @ Q3
+        G3 = _tangent(J3, Q3, scale)
         x4 = x + hh * (A41 * f1 + A42 * f2 + A43 * f3)
         Q4 = Q + hh * (A41 * G1 + A42 * G2 + A43 * G3)
         f4, J4 = RHS(t + C4 * hh, x4, p), JAC(t + C4 * hh, x4, p)
-        G4 = J4 @ Q4
+        G4 = _tangent(J4, Q4, scale)
         x5 = x + hh * (A51 * f1 + A52 * f2 + A53 * f3 + A54 * f4)
         Q5 = Q + hh * (A51 * G1 + A52 * G2 + A53 * G3 + A54 * G4)
         f5, J5 = RHS(t + C5 * hh, x5, p), JAC(t + C5 * hh, x5, p)
-        G5 = J5 @ Q5
+        G5 = _tangent(J5, Q5, scale)
         x6 = x + hh * (A61 * f1 + A62 * f2 + A63 * f3 + A64 * f4 + A65 * f5)
         Q6 = Q + hh * (A61 * G1 + A62 * G2 + A63 * G3 + A64 * G4 + A65 * G5)
         f6, J6 = RHS(t + hh, x6, p), JAC(t + hh, x6, p)
-        G6 = J6 @ Q6
+        G6 = _tangent(J6, Q6, scale)
         xn = x + hh * (B1 * f1 + B3 * f3 + B4 * f4 + B5 * f5 + B6 * f6)
         Qn = Q + hh * (B1 * G1 + B3 * G3 + B4 * G4 + B5 * G5 + B6 * G6)
         f7, J7 = RHS(t + hh, xn, p), JAC(t + hh, xn, p)
-        G7 = J7 @ Qn
+        G7 = _tangent(J7, Qn, scale)
         ex = hh * (E1 * f1 + E3 * f3 + E4 * f4 + E5 * f5 + E6 * f6 + E7 * f7)
         eQ = hh * (E1 * G1 + E3 * G3 + E4 * G4 + E5 * G5 + E6 * G6 + E7 * G7)
         ext[:d], ext_new[:d], err[:d] = x, xn, ex
@@ -130,15 +144,16 @@ def tangent_kernel(x, Q, p, t, h, rtol, atol, qr_dt, n_rows, max_steps):
                 rows[row, k + 1] = trace_integral
                 row += 1
                 grid = t + qr_dt
-                G1 = J1 @ Q
+                G1 = _tangent(J1, Q, scale)
         factor = 0.9 * max(e, 1e-10) ** -0.2
         hh_next = hh * min(5.0, max(0.2, factor))
         h = hh_next if (e > 1.0 or not last) else max(h, hh_next)
     return x, Q, t, h, rows, steps
 
 
-#: The error norm compiled (a global of every compiled bound kernel).
+#: The error norm and the scaled tangent field compiled (globals of every compiled kernel).
 _norm_compiled = numba.njit(cache=True)(_norm)
+_tangent_compiled = numba.njit(cache=True)(_tangent)
 
 
 def bind(rhs, jac, *, jit: bool, cache: bool = False, name: str = "tangent_bound"):
@@ -156,9 +171,10 @@ def bind(rhs, jac, *, jit: bool, cache: bool = False, name: str = "tangent_bound
     name : str
         Qualified name of the bound kernel.
     """
-    norm = _norm_compiled if jit else _norm
+    helpers = ({"_norm": _norm_compiled, "_tangent": _tangent_compiled} if jit
+               else {"_norm": _norm, "_tangent": _tangent})
     bound = types.FunctionType(tangent_kernel.__code__,
-                               {**globals(), "RHS": rhs, "JAC": jac, "_norm": norm}, name)
+                               {**globals(), "RHS": rhs, "JAC": jac, **helpers}, name)
     bound.__qualname__ = name
     bound.__doc__ = tangent_kernel.__doc__
     return numba.njit(cache=cache)(bound) if jit else bound
