@@ -109,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     settings = RunSettings(duration=args.duration, transient=args.transient, section=section)
     result = bifurcation(model, name, np.linspace(start, stop, n), settings=settings,
                          mode=args.mode or "restart", check_convergence=args.check_convergence,
-                         scheduler=args.scheduler, workers=args.workers)
+                         scheduler=args.scheduler, workers=args.workers).to_dict()
     if args.output:
         from groanlab.models.presets import preset_spec
         from groanlab.viz.plots import bifurcation_diagram

@@ -15,14 +15,19 @@ of rel_vel) it counts the maxima per period, which is how Wei et al. read their 
 (a slip peak and a stick hump alternate: "2T"); with a crossing section (rel_vel rising
 through the sliding speed) a period-2 orbit may cross once per period.
 
-Classification: :func:`groanlab.dynamics.runs.classify_run`.
+Classification: :func:`groanlab.dynamics.runs.classify_run`. The result is a
+:class:`BifurcationDiagram` of :class:`BifurcationPoint` (``to_dict()``: the JSON of
+``groanlab bifurcation``).
 """
 
 from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any, NamedTuple
+
+import numpy as np
 
 from groanlab._util.parallel import parallel_map
 from groanlab._util.progress import bar
@@ -30,6 +35,110 @@ from groanlab.dynamics.convergence import check_period
 from groanlab.dynamics.runs import RunSettings, classify_run, integrate_run
 from groanlab.errors import ParameterError
 from groanlab.models.lumped import Model
+
+
+@dataclass(frozen=True)
+class BifurcationPoint:
+    """One value of the swept parameter and the verdict of its kept window.
+
+    Attributes
+    ----------
+    value : float
+        Value of the swept parameter (its unit).
+    status : str
+        ``"periodic"``, ``"equilibrium"``, ``"aperiodic"`` or ``"still settling"``.
+    period : int or None
+        Section points per orbit (1 for an equilibrium; None when aperiodic or settling).
+    n_section_points, max_period_checked : int
+        Section points of the kept window; the longest period they can test.
+    tolerance : float
+        Period tolerance (unit of the channel).
+    transient : float
+        Time integrated before the kept window (s).
+    section : array
+        Channel at the section points of the kept window (its last ones, SI).
+    notes : tuple of str
+    convergence : dict or None
+        :func:`groanlab.dynamics.convergence.check_period`'s result, when asked for.
+    """
+
+    value: float
+    status: str
+    period: int | None
+    n_section_points: int
+    max_period_checked: int
+    tolerance: float
+    transient: float
+    section: np.ndarray
+    notes: tuple[str, ...] = ()
+    convergence: dict[str, Any] | None = None
+
+    @property
+    def aperiodic(self) -> bool:
+        """Settled, with no period up to the checked one."""
+        return self.status == "aperiodic"
+
+    @property
+    def settling(self) -> bool:
+        """Successive windows never agreed within the longest transient."""
+        return self.status == "still settling"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form (``section`` as a list; ``convergence`` only when computed)."""
+        out = {"value": self.value, "status": self.status, "period": self.period,
+               "aperiodic": self.aperiodic, "settling": self.settling,
+               "n_section_points": self.n_section_points,
+               "max_period_checked": self.max_period_checked, "tolerance": self.tolerance,
+               "transient": self.transient, "notes": list(self.notes),
+               "section": np.asarray(self.section, dtype=float).tolist()}
+        if self.convergence is not None:
+            out["convergence"] = self.convergence
+        return out
+
+
+@dataclass(frozen=True)
+class BifurcationDiagram:
+    """A sweep of one parameter: how it was run and one :class:`BifurcationPoint` per value.
+
+    Attributes
+    ----------
+    param : str
+        Swept parameter.
+    model : str
+        Model name.
+    mode : str
+        ``"restart"`` or ``"continuation"``.
+    channel : str or None
+        Reported channel of the section values.
+    settings : RunSettings
+    points : tuple of BifurcationPoint
+        In sweep order.
+    """
+
+    param: str
+    model: str
+    mode: str
+    channel: str | None
+    settings: RunSettings
+    points: tuple[BifurcationPoint, ...]
+
+    @property
+    def periods(self) -> dict[float, int | None]:
+        """``{value: period}`` of every point."""
+        return {p.value: p.period for p in self.points}
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``groanlab bifurcation`` (docs/design.md "JSON shapes")."""
+        return {"param": self.param, "model": self.model, "mode": self.mode,
+                "channel": self.channel, "settings": settings_dict(self.settings),
+                "points": [p.to_dict() for p in self.points]}
+
+
+def _point(value: float, raw: Mapping[str, Any]) -> BifurcationPoint:
+    return BifurcationPoint(value, raw["status"], raw["period"], int(raw["n_section_points"]),
+                            int(raw["max_period_checked"]), float(raw["tolerance"]),
+                            float(raw["transient"]), np.asarray(raw["section"], dtype=float),
+                            tuple(raw.get("notes", ())), raw.get("convergence"))
 
 
 def _model_for(rebuild: Callable, friction: str, changes: Mapping[str, float]) -> Model:
@@ -76,7 +185,7 @@ def sweep_jobs(model: Model, name: str, values: Sequence[float],
 def bifurcation(model: Model, name: str, values: Sequence[float], *,
                 settings: RunSettings | None = None, mode: str = "restart", x0=None,
                 check_convergence: bool = False, scheduler: Any = None, workers: int | None = None,
-                progress: str | None = "bifurcation") -> dict[str, Any]:
+                progress: str | None = "bifurcation") -> BifurcationDiagram:
     """Bifurcation diagram of ``model`` over parameter ``name``.
 
     Parameters
@@ -102,13 +211,11 @@ def bifurcation(model: Model, name: str, values: Sequence[float], *,
 
     Returns
     -------
-    dict
-        ``{"param": name, "model": ..., "mode": ..., "settings": {...}, "points":
-        [{"value", "status", "period", "aperiodic", "settling", "n_section_points",
-        "tolerance", "transient", "notes", "section"}, ...]}`` (docs/design.md "JSON shapes"),
-        ``section`` being the report channel at the section points of the kept window,
-        ``status`` one of ``"periodic"``, ``"equilibrium"``, ``"aperiodic"``,
-        ``"still settling"``.
+    BifurcationDiagram
+        ``to_dict()`` is ``{"param": name, "model": ..., "mode": ..., "channel": ...,
+        "settings": {...}, "points": [{"value", "status", "period", "aperiodic",
+        "settling", "n_section_points", "max_period_checked", "tolerance", "transient",
+        "notes", "section"}, ...]}``.
     """
     settings = settings or RunSettings()
     if mode not in ("restart", "continuation"):
@@ -128,16 +235,9 @@ def bifurcation(model: Model, name: str, values: Sequence[float], *,
                 state = point["final_state"]
                 points.append(point)
                 progress_bar.update(1)
-    for value, point in zip(values, points):
-        point["value"] = value
-        point.pop("final_state")
-    channel = points[0].pop("channel") if points else None
-    for point in points[1:]:
-        point.pop("channel")
-    return {"param": name, "model": model.name, "mode": mode, "channel": channel,
-            "settings": settings_dict(settings),
-            "points": [{"value": p["value"], **{k: v for k, v in p.items() if k != "value"}}
-                       for p in points]}
+    channel = points[0]["channel"] if points else None
+    return BifurcationDiagram(name, model.name, mode, channel, settings,
+                              tuple(_point(v, p) for v, p in zip(values, points)))
 
 
 def settings_dict(settings: RunSettings) -> dict[str, Any]:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -44,16 +46,20 @@ def test_maxima_section_of_the_coulomb_oscillator_and_bad_sections():
 def test_wei_defaults_give_period_one_at_600_and_period_two_at_980_newton(mode):
     result = bifurcation(preset("wei-4dof"), "F_N", [600.0, 980.0], mode=mode, workers=2,
                          progress=None)
-    assert [p["period"] for p in result["points"]] == [1, 2]
-    assert [p["status"] for p in result["points"]] == ["periodic", "periodic"]
-    assert result["channel"] == "rel_vel"
-    assert result["settings"]["section"]["kind"] == "maxima"
-    assert result["settings"]["transient"] == "settled"
-    low, high = sorted(result["points"][1]["section"][-2:])
+    assert [p.period for p in result.points] == [1, 2]
+    assert [p.status for p in result.points] == ["periodic", "periodic"]
+    assert result.periods == {600.0: 1, 980.0: 2}
+    data = result.to_dict()
+    assert data["channel"] == "rel_vel"
+    assert data["settings"]["section"]["kind"] == "maxima"
+    assert data["settings"]["transient"] == "settled"
+    assert [p["period"] for p in data["points"]] == [1, 2]
+    json.dumps(data)  # plain JSON types
+    low, high = sorted(result.points[1].section[-2:])
     assert high - low > 0.01  # slip peak and stick hump alternate
     # the settled transient is at least the decay time of the slowest linear mode
-    assert all(p["transient"] >= linear_settle_time(preset("wei-4dof"))[0]
-               for p in result["points"])
+    assert all(p.transient >= linear_settle_time(preset("wei-4dof"))[0]
+               for p in result.points)
 
 
 def test_linear_settle_time_is_the_slowest_decay_to_one_thousandth():
@@ -75,10 +81,10 @@ def test_a_decaying_oscillation_is_still_settling_not_aperiodic():
                    alpha=0.05)
     settings = RunSettings(duration=0.5, max_transient=3.0)
     (point,) = bifurcation(model, "F", [10.0], settings=settings, workers=1,
-                           progress=None)["points"]
-    assert point["status"] == "still settling" and point["settling"]
-    assert point["period"] is None and point["aperiodic"] is False
-    assert any("still settling" in note for note in point["notes"])
+                           progress=None).points
+    assert point.status == "still settling" and point.settling
+    assert point.period is None and point.aperiodic is False
+    assert any("still settling" in note for note in point.notes)
 
 
 @pytest.mark.slow
@@ -87,12 +93,12 @@ def test_wei_section_agrees_with_an_independent_lsoda_run(force, period):
     from wei_reference import rel_vel_maxima, smallest_period
 
     model = preset("wei-4dof", F_N=force)
-    (point,) = bifurcation(model, "F_N", [force], workers=1, progress=None)["points"]
+    (point,) = bifurcation(model, "F_N", [force], workers=1, progress=None).points
     p = {**model.params, **dict(model.contacts[0].coefficients)}
-    start = point["transient"]
+    start = point.transient
     maxima = rel_vel_maxima(p, duration=start + 1.0, keep_after=start)
-    assert point["period"] == smallest_period(maxima, point["tolerance"]) == period
-    ours = np.sort(np.asarray(point["section"])[-period:])
+    assert point.period == smallest_period(maxima, point.tolerance) == period
+    ours = np.sort(point.section[-period:])
     np.testing.assert_allclose(ours, np.sort(maxima[-period:]), atol=1e-5)
 
 
@@ -107,10 +113,10 @@ def test_sweep_through_a_dask_cluster_equals_the_local_pool_and_continuation():
         remote = bifurcation(model, "F", values, settings=settings,
                              scheduler=cluster.scheduler_address)
     continued = bifurcation(model, "F", values, settings=settings, mode="continuation")
-    for a, b, c in zip(local["points"], remote["points"], continued["points"]):
-        assert a["period"] == b["period"] == c["period"] == 1
-        np.testing.assert_allclose(a["section"], b["section"], rtol=0, atol=0)
-        np.testing.assert_allclose(a["section"][-1], c["section"][-1], rtol=1e-4)
+    for a, b, c in zip(local.points, remote.points, continued.points):
+        assert a.period == b.period == c.period == 1
+        np.testing.assert_allclose(a.section, b.section, rtol=0, atol=0)
+        np.testing.assert_allclose(a.section[-1], c.section[-1], rtol=1e-4)
 
 
 def test_bad_sweeps_raise():
@@ -133,3 +139,19 @@ def test_a_failing_sweep_value_is_named_by_its_parameter_in_the_error():
     assert repr(jobs[1]) == "F=6"
     with pytest.raises(ParameterError, match=r"^item 0 \(F=5\): no periodic orbit$"):
         parallel_map(_fail_for, jobs, scheduler="serial", progress=None)
+
+
+def test_a_slowly_growing_oscillation_never_settles_as_aperiodic():
+    from groanlab.dynamics.settle import Window, windows_agree
+
+    # maxima of an oscillation growing like exp(0.05 t) (unstable sliding, alpha = 0.11
+    # of the linear 1-DOF): 5 % per 1 s window, within the aperiodic agreement band
+    t = np.arange(32) * 0.0628
+    first, second = 0.06 * np.exp(0.05 * t), 0.06 * np.exp(0.05 * (t + 2.0))
+    a = Window(first, "rel_vel", -first[-1], first[-1], np.zeros(2))
+    b = Window(second, "rel_vel", -second[-1], second[-1], np.zeros(2))
+    assert not windows_agree(a, b, 8)
+    rng = np.random.default_rng(1)
+    chaotic = [Window(v, "rel_vel", -0.1, 0.1, np.zeros(2))
+               for v in rng.uniform(0.05, 0.1, size=(2, 32))]
+    assert windows_agree(*chaotic, 8)
