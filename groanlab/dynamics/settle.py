@@ -167,12 +167,19 @@ def classify_window(win: Window, max_period: int):
                            atol=win.tolerance, max_period=max_period)
 
 
+def _monotone(values: np.ndarray) -> bool:
+    """Whether successive section points only rise or only fall."""
+    steps = np.diff(values)
+    return steps.size > 0 and bool(np.all(steps > 0) or np.all(steps < 0))
+
+
 def windows_agree(a: Window, b: Window, max_period: int) -> bool:
     """Whether two successive windows show the same attractor.
 
     Both still; or both periodic with the same period and the same points (each within
     the period tolerance); or both aperiodic with section extremes and channel ranges
-    within ``APERIODIC_AGREEMENT`` of the range.
+    within ``APERIODIC_AGREEMENT`` of the range, neither window's section points
+    monotone (a growing or decaying oscillation is a transient, however slow).
     """
     if a.still and b.still:
         return abs(a.high - b.high) <= PERIOD_RANGE_FRACTION * max(abs(a.high), 1e-300)
@@ -181,7 +188,8 @@ def windows_agree(a: Window, b: Window, max_period: int) -> bool:
     if va.period is not None and va.period == vb.period:
         p = va.period
         return bool(np.all(np.abs(np.sort(a.values[-p:]) - np.sort(b.values[-p:])) <= tol))
-    if va.aperiodic and vb.aperiodic and a.values.size and b.values.size:
+    if va.aperiodic and vb.aperiodic and a.values.size and b.values.size and not (
+            _monotone(a.values) or _monotone(b.values)):
         scale = APERIODIC_AGREEMENT * max(a.range, b.range)
         return (abs(a.range - b.range) <= scale
                 and abs(a.values.max() - b.values.max()) <= scale
