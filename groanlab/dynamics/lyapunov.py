@@ -6,10 +6,10 @@ on a time grid and fits each exponent as the bump-weighted least-squares slope o
 accumulated log stretch (:mod:`groanlab.dynamics.growth`: super-convergent on a regular
 motion), with a batch-means standard error. By default
 it runs until every exponent's standard error is at most
-``CONVERGENCE_FRACTION * max(|lambda_1|, LAMBDA_FLOOR)`` or ``WALL_BUDGET`` seconds of
-compute have passed (``stopped_by``: ``"converged"`` or ``"budget"``; ``"duration"`` for
-a fixed ``duration``). :func:`run_spectrum` is the loop, shared with models
-(:func:`groanlab.dynamics.model_lyapunov.model_lyapunov`).
+``CONVERGENCE_FRACTION * max(|lambda_1|, LAMBDA_FLOOR)`` or the next doubling of the
+record would overrun ``WALL_BUDGET`` seconds of compute (``stopped_by``: ``"converged"``
+or ``"budget"``; ``"duration"`` for a fixed ``duration``). :func:`run_spectrum` is the
+loop, shared with models (:func:`groanlab.dynamics.model_lyapunov.model_lyapunov`).
 
 Beside the exponents it reports ``jacobian_trace_mean``, the fitted growth rate of
 ``int tr J dt`` along the same trajectory: the sum of a full spectrum must equal it
@@ -221,15 +221,13 @@ def run_spectrum(kernel: Callable, x0: np.ndarray, p, *, k: int, qr_dt: float,
         if converged(rates, errors) and len(all_rows) >= MIN_ROWS:
             stopped_by = "converged"
             break
-        if time.perf_counter() - start > budget:
+        if 2 * (time.perf_counter() - start) > budget:  # doubling would overrun it
             stopped_by = "budget"
             break
         chunk = len(all_rows)  # double the record
-    grid = np.concatenate([[all_rows[0, 0] - qr_dt], all_rows[:, 0]])
-    trace = np.concatenate([[0.0], all_rows[:, k + 1]])
-    trace_mean = float(fit_growth(grid, trace[:, None])[0][0])
-    return (rates, errors, trace_mean, float(all_rows[-1, 0] - grid[0]), stopped_by,
-            _history(all_rows, k), x, time.perf_counter() - start)
+    trace_mean = float(fit_growth(all_rows[:, 0], all_rows[:, k + 1:k + 2])[0][0])
+    return (rates, errors, trace_mean, float(all_rows[-1, 0] - all_rows[0, 0] + qr_dt),
+            stopped_by, _history(all_rows, k), x, time.perf_counter() - start)
 
 
 def default_qr_interval(J0: np.ndarray) -> float:
