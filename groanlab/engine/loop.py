@@ -226,9 +226,9 @@ def integrate(A, y0, st, out, plane, sizes):
             h *= 0.25
             continue
         expo = -0.125 if eighth else -0.2  # DOP853's error exponent 1/8, else 1/5
-        if e > 1.0:
+        if not e <= 1.0:  # a NaN norm (overflowing trial stages) is rejected too
             cnt[C_REJECTED] += 1
-            h *= max(SHRINK_MIN, 0.9 * math.exp(expo * math.log(e)))
+            h *= SHRINK_MIN if e != e else max(SHRINK_MIN, 0.9 * math.exp(expo * math.log(e)))
             just_rejected = True
             continue
         th_ev, j_ev, have_q = _switch_events(A, w, plane, h, eighth)
