@@ -229,14 +229,14 @@ class Signal:
         """Sample times in seconds from the recording start (computed for uniform bases)."""
         if self.time is not None:
             return self.time
-        return self.t0 + np.arange(self.n) / self.fs
+        return self.t0 + np.arange(self.n) / self.rate
 
     @property
     def t_end(self) -> float:
         """Time of the last sample (s)."""
         if self.n == 0:
             return self.t0
-        return float(self.time[-1]) if self.time is not None else self.t0 + (self.n - 1) / self.fs
+        return float(self.time[-1]) if self.time is not None else self.t0 + (self.n - 1) / self.rate
 
     @property
     def duration(self) -> float:
@@ -274,7 +274,7 @@ class Signal:
         step = f"window {_fmt_opt(t_from)}..{_fmt_opt(t_to)} s"
         if self.time is not None:
             return self.derive(self.values[lo:hi], step, time=self.time[lo:hi])
-        return self.derive(self.values[lo:hi], step, t0=self.t0 + lo / self.fs)
+        return self.derive(self.values[lo:hi], step, t0=self.t0 + lo / self.rate)
 
     def resample(self, fs: float | None = None, *, t: np.ndarray | None = None) -> Signal:
         """Linear interpolation onto a uniform rate ``fs`` or onto the times ``t``.
@@ -456,8 +456,9 @@ def _window_indices(sig: Signal, t_from: float | None, t_to: float | None) -> tu
         hi = sig.n if t_to is None else int(np.searchsorted(sig.time, t_to, side="right"))
         return lo, hi
     eps = 1e-9
-    lo = 0 if t_from is None else max(0, int(np.ceil((t_from - sig.t0) * sig.fs - eps)))
-    hi = sig.n if t_to is None else min(sig.n, int(np.floor((t_to - sig.t0) * sig.fs + eps)) + 1)
+    fs = sig.rate
+    lo = 0 if t_from is None else max(0, int(np.ceil((t_from - sig.t0) * fs - eps)))
+    hi = sig.n if t_to is None else min(sig.n, int(np.floor((t_to - sig.t0) * fs + eps)) + 1)
     return min(lo, sig.n), max(hi, min(lo, sig.n))
 
 
@@ -533,10 +534,10 @@ class Recording:
             if sig.meta.get("header") == name:
                 return sig
         m = _NAME_WITH_UNIT.match(name)
-        sig = self.signals.get(m.group("name")) if m else None
-        if sig is not None and m.group("unit").strip() in (
-                sig.unit, sig.meta.get("raw_unit"), sig.meta.get("unit_original")):
-            return sig
+        named = self.signals.get(m.group("name")) if m else None
+        if m and named is not None and m.group("unit").strip() in (
+                named.unit, named.meta.get("raw_unit"), named.meta.get("unit_original")):
+            return named
         raise ChannelError(self._missing(name))
 
     def _missing(self, name: str) -> str:
@@ -643,9 +644,9 @@ class Recording:
         a, b = self.start_ns, other.start_ns
         if (a is None) != (b is None):
             raise GroanlabError("merge: one recording has an absolute start time, the other not")
-        start = None if a is None else min(a, b)
-        shift_a = 0.0 if a is None else (a - start) * 1e-9
-        shift_b = 0.0 if b is None else (b - start) * 1e-9
+        start = None if a is None or b is None else min(a, b)
+        shift_a = 0.0 if a is None or start is None else (a - start) * 1e-9
+        shift_b = 0.0 if b is None or start is None else (b - start) * 1e-9
         clash = set(self.signals) & set(other.signals)
         if clash:
             raise GroanlabError(f"merge: both recordings have channel(s) {sorted(clash)}")

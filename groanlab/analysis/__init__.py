@@ -202,7 +202,7 @@ def _stick(inp: Inputs, opt: Mapping[str, Any], highpass_hz: float) -> tuple[
     if inp.pad is not None and inp.pad_kind in ("accel", "vel"):
         disc = inp.disc.values if inp.disc is not None else None
         found = stickslip.stick_phases(
-            inp.pad.values, disc, inp.fs, kind=inp.pad_kind, t0=inp.pad.t0,
+            inp.pad.values, disc, inp.pad.rate, kind=inp.pad_kind, t0=inp.pad.t0,
             baseline_s=1.0 / highpass_hz, enter_sigma=opt["enter_sigma"],
             exit_sigma=opt["exit_sigma"], enter_s=opt["enter_s"],
             min_stick_s=opt["min_stick_s"], min_slip_s=opt["min_slip_s"],
@@ -212,12 +212,12 @@ def _stick(inp: Inputs, opt: Mapping[str, Any], highpass_hz: float) -> tuple[
     if inp.stick_flag is not None:
         sig = inp.stick_flag
         rel = inp.rel_vel.values if inp.rel_vel is not None and inp.rel_vel.n == sig.n else None
-        return stickslip.stick_from_mask(sig.values > 0.5, sig.fs, t0=sig.t0,
+        return stickslip.stick_from_mask(sig.values > 0.5, sig.rate, t0=sig.t0,
                                          rel_vel=rel), StickMethod.STICK_CHANNEL
     if inp.rel_vel is not None:
         sig = inp.rel_vel
         return stickslip.stick_from_rel_vel(
-            sig.values, sig.fs, t0=sig.t0, threshold=opt["rel_vel_threshold"],
+            sig.values, sig.rate, t0=sig.t0, threshold=opt["rel_vel_threshold"],
             min_stick_s=opt["min_stick_s"], min_slip_s=opt["min_slip_s"]), StickMethod.REL_VEL
     return None, StickMethod.NONE
 
@@ -229,12 +229,12 @@ def _spectrum(inp: Inputs, opt: Mapping[str, Any], highpass_hz: float,
     nperseg = opt["nperseg"]
     for sig in (inp.pad, inp.disc):
         if sig is not None and sig.role:
-            psds[sig.role] = spectral.welch_psd(sig.values, sig.fs, nperseg=nperseg)
+            psds[sig.role] = spectral.welch_psd(sig.values, sig.rate, nperseg=nperseg)
     if inp.pad_disp is not None:
         disp, source = inp.pad_disp.values, f"{inp.pad_disp.name} (pad_disp)"
-        fs = inp.pad_disp.fs
+        fs = inp.pad_disp.rate
     elif inp.pad is not None:
-        fs = inp.pad.fs
+        fs = inp.pad.rate
         if inp.pad_kind == "accel":
             disp = filters.integrate_twice(inp.pad.values, fs, highpass_hz=highpass_hz,
                                            order=opt["order"])
@@ -249,7 +249,7 @@ def _spectrum(inp: Inputs, opt: Mapping[str, Any], highpass_hz: float,
             return psds, "none"
         notes.append(f"no pad channel: spectral features computed on {other.name!r}, "
                      "not on the pad displacement")
-        disp, fs, source = other.values - np.mean(other.values), other.fs, other.name
+        disp, fs, source = other.values - np.mean(other.values), other.rate, other.name
     psds["pad_disp"] = spectral.welch_psd(disp, fs, nperseg=nperseg)
     return psds, source
 
@@ -259,7 +259,7 @@ def _acceleration_psd(inp: Inputs) -> tuple[np.ndarray, np.ndarray] | None:
     or from a velocity times (2 pi f)²."""
     if inp.pad is None:
         return None
-    f, S = groan.groan_spectrum(inp.pad.values, inp.pad.fs)
+    f, S = groan.groan_spectrum(inp.pad.values, inp.pad.rate)
     return (f, S) if inp.pad_kind == "accel" else (f, S * (2 * np.pi * f) ** 2)
 
 
@@ -271,7 +271,8 @@ def _spectral_features(feats: dict, psds: dict, accel_psd, fundamental: float, o
     nan = float("nan")
     feats.update(groan_frequency_hz=nan, level_rms_m_s2=nan, level_rms_g=nan)
     if accel_psd is not None:
-        feats.update(verdicts.acceleration_features(*accel_psd, band, exclude=hum))
+        f, S = accel_psd
+        feats.update(verdicts.acceleration_features(f, S, band, exclude=hum))
     harmonics: dict[str, Any] = {}
     disp = psds.get("pad_disp")
     if disp is not None:
@@ -356,7 +357,7 @@ def _analyze(rec: Recording, *, pad: str | None, disc: str | None, force: str | 
     stick, method = _stick(inp, opt, highpass_hz)
     events = None
     if inp.force is not None:
-        events = slipevents.force_events(inp.force.values, inp.force.fs, t0=inp.force.t0,
+        events = slipevents.force_events(inp.force.values, inp.force.rate, t0=inp.force.t0,
                                          despike_s=opt["despike_s"],
                                          drop_window_s=opt["drop_window_s"],
                                          threshold_sigma=opt["threshold_sigma"])
@@ -365,9 +366,10 @@ def _analyze(rec: Recording, *, pad: str | None, disc: str | None, force: str | 
     if stick is None:
         notes.append("no pad, rel_vel, stick or friction-force channel: no stick phases")
     found = verdicts.verdict(stick, method, events=events)
-    breakaways = events.peaks if method is StickMethod.FORCE_DROPS else None
+    breakaways = (events.peaks if events is not None and method is StickMethod.FORCE_DROPS
+                  else None)
     episodes: tuple[slipevents.Episode, ...] = ()
-    if found.groan:
+    if found.groan and found.stick is not None:
         rms_of = inp.pad_filtered(highpass_hz, opt["order"]) if method.from_pad else (
             None if inp.force is None else inp.force.values - np.median(inp.force.values))
         episodes = tuple(slipevents.groan_episodes(
@@ -413,7 +415,7 @@ def _sound(feats: dict, mic: Signal, psds: dict, notes: list[str]) -> None:
         notes.append(f"microphone channel {mic.name!r} is in {mic.unit!r}, not Pa: no sound "
                      "pressure level")
         return
-    psds["microphone"] = spectral.welch_psd(mic.values - np.mean(mic.values), mic.fs)
+    psds["microphone"] = spectral.welch_psd(mic.values - np.mean(mic.values), mic.rate)
     feats.update(verdicts.sound_features(*psds["microphone"]))
 
 
@@ -423,7 +425,7 @@ STRONG_VIBRATION_SIGMAS = 10.0
 
 def _notes(notes: list[str], feats: dict, stick, found, accel_psd, inp: Inputs) -> None:
     """Warnings on the verdict and on the resolution of the frequencies reported."""
-    if accel_psd is not None:
+    if accel_psd is not None and inp.pad is not None:
         df = float(accel_psd[0][1] - accel_psd[0][0])
         notes.extend(verdicts.resolution_notes(feats, df=df, duration=inp.pad.duration))
     if stick is None or found.groan:
@@ -444,13 +446,14 @@ def _signals(inp: Inputs, stick, method: StickMethod) -> tuple[Signal | None, Si
     if stick is None:
         return None, None
     base = inp.pad or inp.stick_flag or inp.rel_vel or inp.force
+    past = base.history if base is not None else ()
     meta = {"role": "stick", "source": "groanlab.analysis"}
     stick_sig = Signal("stick", stick.mask.astype(np.float64), unit="1", fs=stick.fs,
-                       t0=stick.t0, meta=meta, history=(*base.history, f"stick: {method}"))
+                       t0=stick.t0, meta=meta, history=(*past, f"stick: {method}"))
     rel_vel_sig = None
     if stick.rel_vel is not None:
         rel_vel_sig = Signal("rel_vel", stick.rel_vel, unit="m/s", fs=stick.fs, t0=stick.t0,
                              meta={"role": "rel_vel", "source": "groanlab.analysis"},
-                             history=(*base.history, f"relative velocity: {method}, "
+                             history=(*past, f"relative velocity: {method}, "
                                       "zero in every stick phase"))
     return rel_vel_sig, stick_sig

@@ -138,6 +138,11 @@ def _run_all(arrays: Sequence[ModelArrays], y0: np.ndarray, *, t_end: float, met
         return list(pool.map(one, range(len(arrays))))
 
 
+def _change(param: str, value: Any) -> dict[str, Any]:
+    """The keyword arguments of ``Model.with_params`` that set one parameter."""
+    return {param: float(value)}
+
+
 def simulate_ensemble(model: Model, *, param: str | None, values: Sequence[Any],
                       duration: float, transient: float = 0.0,
                       section: Hyperplane | Mapping[str, Any] | None = None, x0: Any = None,
@@ -174,7 +179,7 @@ def simulate_ensemble(model: Model, *, param: str | None, values: Sequence[Any],
         Features, section points and crossing counts per run.
     """
     check_run(duration=duration, transient=transient, rtol=rtol, atol=atol)
-    models = [model if param is None else model.with_params(**{param: float(v)})
+    models = [model if param is None else model.with_params(**_change(param, v))
               for v in values]
     if not models:
         raise ParameterError("ensemble: no parameter values")

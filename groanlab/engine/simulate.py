@@ -299,9 +299,9 @@ def groan_features(info: dict[str, Any], pad: Signal | None,
     nan = float("nan")
     out.update(groan_frequency_hz=nan, level_rms_m_s2=nan, level_rms_g=nan)
     if pad is not None:
-        x = pad.values[math.ceil(transient * pad.fs):]
+        x = pad.values[math.ceil(transient * pad.rate):]
         if x.size >= spectral.MIN_PSD_SAMPLES and np.any(x != x[0]):
-            out.update(acceleration_features(*groan_spectrum(x, pad.fs), GROAN_BAND_HZ))
+            out.update(acceleration_features(*groan_spectrum(x, pad.rate), GROAN_BAND_HZ))
     return out
 
 
@@ -311,7 +311,7 @@ def _channels(model: Model, Y, Acc, Rf, St, fs: float, method: str) -> list[Sign
     sensors = list(model.sensors.items())
     weights = np.array([np.concatenate([s.q, s.v, s.a, s.force]) for _, s in sensors]).T
     offsets = np.array([s.offset for _, s in sensors])
-    values = np.hstack([Y, Acc, Rf]) @ weights + offsets if sensors else None
+    values = np.hstack([Y, Acc, Rf]) @ weights + offsets if sensors else np.empty((0, 0))
     signals = []
     for i, (name, s) in enumerate(sensors):
         meta = {"role": s.role} if s.role else {}

@@ -262,7 +262,7 @@ class Model:
             Steady sliding speed at the contact (m/s), e.g. wheel speed x friction radius.
             The ``sliding_speed`` parameter is scaled in proportion (drives are linear).
         """
-        changes: dict[str, float] = {}
+        changes: dict[str, Any] = {}  # parameter name -> value (SI)
         now = self.conditions()
         if normal_force is not None:
             changes[self._operating_param("normal_force")] = float(normal_force)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.viz.chromium import headless_page
+from viz.chromium import headless_page
 
 #: Drives a real browser (still run in CI).
 pytestmark = pytest.mark.system
