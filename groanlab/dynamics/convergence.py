@@ -131,7 +131,8 @@ def check_chaos(model: Model, *, duration: float | None, transient: float | None
     base = base or model_lyapunov(model, transient=transient, **options)
     reference = chaos_verdict(base)
     longer = TRANSIENT_FACTOR * max(base.transient, 1.0)
-    runs = [("longer transient", model, dict(transient=longer)),
+    runs: list[tuple[str, Any, dict[str, Any]]] = [
+            ("longer transient", model, dict(transient=longer)),
             ("tighter tolerance", model, dict(transient=transient,
                                                rtol=RTOL / TOLERANCE_FACTOR))]
     smoother = less_smoothing(model)

@@ -55,7 +55,7 @@ def steady_state(K: np.ndarray, load: np.ndarray) -> np.ndarray:
     load = np.asarray(load, dtype=float)
     q0, *_ = np.linalg.lstsq(K, load, rcond=1e-12)
     residual = np.linalg.norm(K @ q0 - load)
-    if residual > STEADY_STATE_RESIDUAL * max(np.linalg.norm(load), 1e-300):
+    if residual > STEADY_STATE_RESIDUAL * max(float(np.linalg.norm(load)), 1e-300):
         raise ParameterError(
             "no steady sliding state: the static load pushes a rigid-body mode of K "
             f"(residual {residual:.3g} of {np.linalg.norm(load):.3g})")

@@ -31,6 +31,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numba
 import numpy as np
@@ -309,7 +310,7 @@ def lyapunov_spectrum(rhs: Callable, jac: Callable, x0: Sequence[float], *,
         raise ParameterError(f"lyapunov: rhs must return shape ({d},) and jac ({d}, {d}), "
                              f"got {f0.shape} and {J0.shape}")
     qr_dt = check_time("dt", dt) or default_qr_interval(J0)
-    options = dict(k=k, qr_dt=qr_dt, duration=duration, transient=transient, t0=t0,
+    options: dict[str, Any] = dict(k=k, qr_dt=qr_dt, duration=duration, transient=transient, t0=t0,
                    rtol=rtol, atol=atol, budget=budget)
     result, backend = None, "python"
     if jit:

@@ -157,7 +157,7 @@ def model_lyapunov(model: Model, *, duration: float | None = None,
     k = d if n_exponents is None else int(n_exponents)
     if not 1 <= k <= d:
         raise ParameterError(f"n_exponents = {n_exponents} must be in 1..{d}")
-    notes = []
+    notes: list[str] = []
     if transient is None:
         z0, transient, notes = settled_state(model, z0, rtol=rtol)
         measure_transient = 0.0

@@ -27,7 +27,7 @@ from groanlab.engine.ensemble import hyperplane, rel_vel_section
 from groanlab.engine.kernel import ATOL, RTOL, Hyperplane, KernelResult, Outputs, Tolerances
 from groanlab.engine.simulate import check_run, initial_state, resolve_method
 from groanlab.errors import ParameterError
-from groanlab.models.lumped import Model
+from groanlab.models.lumped import Model, Sensor
 
 #: Section points kept per run at most.
 MAX_SECTION_POINTS = 100_000
@@ -96,7 +96,7 @@ class SectionRun:
     final_state: np.ndarray
 
 
-def _sensor(model: Model, name: str | None, role: str) -> tuple[str, object]:
+def _sensor(model: Model, name: str | None, role: str) -> tuple[str, Sensor]:
     if name is not None:
         try:
             return name, model.sensors[name]

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -161,8 +162,8 @@ def _grid_matrices(model: Model, name1: str, values1: np.ndarray, name2: str,
             rho = v1 if name1 == RHO else (v2 if name2 == RHO else None)
             key = tuple(sorted(params.items()))
             if key not in cache:
-                m = model.with_params(**{k: float(v) for k, v in params.items()}) \
-                    if params else model
+                changes: dict[str, Any] = {k: float(v) for k, v in params.items()}
+                m = model.with_params(**changes) if changes else model
                 cache[key] = (m, contact_arrays(m))
             m, arrays = cache[key]
             slope = arrays.slope if rho is None else np.full_like(arrays.slope, rho)
@@ -170,6 +171,8 @@ def _grid_matrices(model: Model, name1: str, values1: np.ndarray, name2: str,
             if out is None:
                 out = np.empty((len(values1), len(values2), *A.shape))
             out[i, j] = A
+    if out is None:  # an empty grid
+        return np.empty((len(values1), len(values2), 0, 0))
     return out
 
 

@@ -45,7 +45,7 @@ def _one_value(job: tuple, *, duration: float, transient: float, fs: float | Non
     features = rec.meta["simulation"]["features"]
     names = [s.name for s in rec.signals.values() if s.role == "pad_disp"]
     channel = rec[names[0]] if names else next(iter(rec.signals.values()))
-    x = channel.values[math.ceil(transient * channel.fs):]
+    x = channel.values[math.ceil(transient * channel.rate):]
     frequency = features["stick_slip_frequency_hz"]
     fraction = features["stick_fraction"]
     fraction = math.nan if fraction is None else fraction  # no stick-slip

@@ -107,7 +107,7 @@ def validate_one(recording: Path, *, spec: ValidationSpec, results: Path | None,
     result["spec_fingerprint"] = fingerprint
     result["resume_key"] = None if key is None else key.to_dict()
     result = to_jsonable(result)
-    if store:
+    if store and results is not None:
         with atomic_open(result_path(results, recording), "w", encoding="utf-8") as fh:
             json.dump(result, fh, indent=1, allow_nan=False)
     return result

@@ -313,7 +313,7 @@ def _measured_side(spec: ValidationSpec, raw: Recording
 
 def _flat_combination(evals: Evaluations, jac: np.ndarray, theta: np.ndarray,
                       lower: np.ndarray, upper: np.ndarray, slices: Sequence[Slice]
-                      ) -> list[str]:
+                      ) -> list[int]:
     """The indices of the parameters of the weakest direction when stepping ±SLICE_SPAN along it
     raises the cost by less than COMBINATION_RISE of what the single parameters' slices
     rise (a combination the metrics do not see)."""

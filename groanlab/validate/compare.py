@@ -316,7 +316,7 @@ def software() -> dict[str, str]:
 def _segment_pairs(meas_rec: Recording, sim_rec: Recording, spec: ValidationSpec, *,
                    lowpass_hz: float) -> list[tuple[Observation, Observation]]:
     bounds = mx.segment_bounds(meas_rec.t_start, meas_rec.t_end, spec.segments)
-    pairs = []
+    pairs: list[tuple[Observation, Observation]] = []
     if spec.segments < 2:
         return pairs
     for a, b in bounds:
@@ -388,7 +388,7 @@ def sensor_settings(spec: ValidationSpec, meas_rec: Recording) -> dict[str, Any]
     measured channel (:func:`~groanlab.signal.intervals.white_noise_sigma`, from second
     differences, in which the smooth motion cancels), drawn with ``seed`` (default 0).
     """
-    settings = {k: v for k, v in spec.sensor.items() if k != "match_noise"}
+    settings: dict[str, Any] = {k: v for k, v in spec.sensor.items() if k != "match_noise"}
     if spec.sensor.get("match_noise", True):
         settings["noise_rms"] = {r: white_noise_sigma(meas_rec.by_role(r).values)
                                  for r in SENSOR_ROLES if r in meas_rec.roles}

@@ -202,7 +202,8 @@ def log_spectral_distance(f: np.ndarray, s_model: np.ndarray, s_measured: np.nda
     return float(np.sqrt(np.mean((10.0 * np.log10(a / b)) ** 2)))
 
 
-def mean_cycle(x: np.ndarray, starts: Sequence[int], *, n_phase: int = 64) -> np.ndarray:
+def mean_cycle(x: np.ndarray, starts: Sequence[int] | np.ndarray, *,
+               n_phase: int = 64) -> np.ndarray:
     """The average period-normalised cycle of ``x``.
 
     Parameters

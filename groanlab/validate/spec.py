@@ -63,6 +63,7 @@ from groanlab.validate.tomlcheck import (
     get_number,
     get_str,
     get_table,
+    require_number,
 )
 
 _TOP = ("recording", "format", "fs", "time_column", "channels", "analysis", "model",
@@ -396,7 +397,7 @@ def _model(doc: TomlDoc, table: dict[str, Any], base: Path) -> ModelSpec:
     if (preset is None) == (file is None):
         raise doc.error(m, "give exactly one of model.preset or model.file")
     params = get_table(doc, table, m, "params")
-    values = {k: get_number(doc, params, (*m, "params"), k) for k in params}
+    values = {k: require_number(doc, params, (*m, "params"), k) for k in params}
     return ModelSpec(preset=preset, file=None if file is None else Path(_rel(base, file)),
                      friction=get_str(doc, table, m, "friction"), params=values,
                      transient_s=get_number(doc, table, m, "transient_s",
@@ -407,7 +408,7 @@ def _numbers(doc: TomlDoc, data: dict[str, Any], name: str,
              known: tuple[str, ...]) -> dict[str, float]:
     table = get_table(doc, data, (), name)
     check_keys(doc, table, (name,), known)
-    return {k: get_number(doc, table, (name,), k) for k in table}
+    return {k: require_number(doc, table, (name,), k) for k in table}
 
 
 def _sensor(doc: TomlDoc, table: dict[str, Any]) -> dict[str, Any]:
@@ -444,7 +445,7 @@ def _metrics(doc: TomlDoc, table: dict[str, Any]) -> dict[str, MetricSetting]:
             settings[name] = MetricSetting(tol, get_bool(doc, entry, path, "enabled", True),
                                            band)
         else:
-            settings[name] = MetricSetting(get_number(doc, table, ("metrics",), name))
+            settings[name] = MetricSetting(require_number(doc, table, ("metrics",), name))
         if not settings[name].tolerance >= 0:
             raise doc.error(path, f"tolerance of {name} must be >= 0")
     return settings

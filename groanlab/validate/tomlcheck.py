@@ -13,7 +13,7 @@ import re
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, overload
 
 from groanlab.errors import GroanlabError
 
@@ -120,6 +120,12 @@ def check_keys(doc: TomlDoc, table: Mapping[str, Any], path: tuple[str, ...],
             raise doc.error((*path, key), f"unknown key {key!r} (known: {', '.join(known)})")
 
 
+@overload
+def get_number(doc: TomlDoc, table: Mapping[str, Any], path: tuple[str, ...], key: str,
+               default: float, *, positive: bool = False) -> float: ...
+@overload
+def get_number(doc: TomlDoc, table: Mapping[str, Any], path: tuple[str, ...], key: str,
+               default: None = None, *, positive: bool = False) -> float | None: ...
 def get_number(doc: TomlDoc, table: Mapping[str, Any], path: tuple[str, ...], key: str,
                default: float | None = None, *, positive: bool = False) -> float | None:
     """``table[key]`` as a finite float (ints accepted, bools not), or ``default``."""
@@ -135,6 +141,15 @@ def get_number(doc: TomlDoc, table: Mapping[str, Any], path: tuple[str, ...], ke
         raise doc.error((*path, key), f"{key} must be > 0, got {value:g}")
     return value
 
+
+
+def require_number(doc: TomlDoc, table: Mapping[str, Any], path: tuple[str, ...], key: str,
+                   *, positive: bool = False) -> float:
+    """``table[key]`` as a finite float (:func:`get_number`); the key must be there."""
+    value = get_number(doc, table, path, key, positive=positive)
+    if value is None:
+        raise doc.error((*path, key), f"{key} is missing")
+    return value
 
 def get_int(doc: TomlDoc, table: Mapping[str, Any], path: tuple[str, ...], key: str,
             default: int, *, minimum: int = 1) -> int:

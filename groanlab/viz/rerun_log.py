@@ -142,7 +142,7 @@ def _series_name(kind: str, what: str, sig: Signal) -> str:
 
 def log_recording(log: SeriesLog, rec: Recording, *, analysis: Any = None, pad: str | None = None,
                   disc: str | None = None,
-                  highpass_hz: float = content.DEFAULT_HIGHPASS_HZ) -> dict[str, int]:
+                  highpass_hz: float = content.DEFAULT_HIGHPASS_HZ) -> None:
     """Log one recording (and its analysis) under ``measured/`` or ``simulated/``.
 
     Parameters
@@ -388,12 +388,13 @@ def log_all(stream, *, measured: Recording | None = None, simulated: Recording |
     dict
         Entity path -> number of samples on the ``time`` timeline.
     """
-    if measured is None and simulated is None:
+    main = measured if measured is not None else simulated
+    if main is None:
         raise GroanlabError("nothing to log: give a measured and/or a simulated recording")
     analyses = content.typed_analyses(analyses)
     log = SeriesLog(stream)
     kinds = []
-    start = (measured if measured is not None else simulated).start_ns
+    start = main.start_ns
     for kind, rec in (("measured", measured), ("simulated", simulated)):
         if rec is None:
             continue
@@ -454,7 +455,8 @@ def write_rrd(path: str | os.PathLike, *, measured: Recording | None = None,
     if path.suffix.lower() != ".rrd":
         raise GroanlabError(f"path {path}: a Rerun recording's name must end in .rrd",
                             parameters=("path",))
-    source = (measured or simulated).meta.get("source") if (measured or simulated) else None
+    main = measured if measured is not None else simulated
+    source = main.meta.get("source") if main is not None else None
     with atomic_path(path) as tmp:
         stream = new_stream(Path(source).name if source else path.stem)
         stream.save(tmp)

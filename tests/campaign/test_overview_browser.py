@@ -6,7 +6,6 @@ import csv
 from pathlib import Path
 
 import pytest
-
 from viz.chromium import headless_page
 
 #: Drives a real browser (still run in CI).

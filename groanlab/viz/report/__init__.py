@@ -100,11 +100,11 @@ def write_report(out_dir: str | os.PathLike, *, measured: Recording | None = Non
         ``{"report": path, "results": path, "junit": path, "pdf": path}`` (``junit``
         only with a validation, ``pdf`` only when printed).
     """
-    if measured is None and simulated is None:
+    main = measured if measured is not None else simulated
+    if main is None:
         raise GroanlabError("report: give a measured and/or a simulated recording")
     out = _output_dir(out_dir)
     result = _validation_dict(validation)
-    main = measured if measured is not None else simulated
     source = main.meta.get("source")
     title = title or (Path(str(source)).name if source else "recording")
     analyses = typed_analyses(analyses)
