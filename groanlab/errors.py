@@ -45,6 +45,14 @@ class ResourceLimitError(GroanlabError):
     refused before the memory is allocated; the message names the input and the limit."""
 
 
+class ForeignFileError(GroanlabError):
+    """An output path holds a file that is not groanlab output; it is kept.
+
+    Its ``parameters`` name ``force``, the overwrite switch of every writing verb (the
+    command line's ``--force``), whatever else a verb calls ``force``.
+    """
+
+
 class ParameterError(GroanlabError, ValueError):
     """A model or analysis parameter is unknown or out of its valid range."""
 

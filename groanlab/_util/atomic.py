@@ -22,7 +22,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from groanlab._util.output_marks import replaceable
-from groanlab.errors import GroanlabError, Terminated
+from groanlab.errors import ForeignFileError, GroanlabError, Terminated
 
 #: Environment variable that lets every write replace files that are not groanlab output.
 FORCE_ENV = "GROANLAB_FORCE"
@@ -79,8 +79,9 @@ def check_replaceable(path: str | os.PathLike, *, force: bool | None = None) -> 
     if final.is_dir() and not final.is_symlink():
         raise GroanlabError(f"{final}: is a folder, give a file name")
     if not (forced() if force is None else force) and not replaceable(final):
-        raise GroanlabError(f"{final}: exists and is not groanlab output; not replaced "
-                            "(force=True or GROANLAB_FORCE=1 replaces it)")
+        raise ForeignFileError(f"{final}: exists and is not groanlab output; not replaced "
+                               "(set force, or GROANLAB_FORCE=1, to replace it)",
+                               parameters=("force",))
     return final
 
 

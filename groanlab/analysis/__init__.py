@@ -339,7 +339,7 @@ def analyze(rec: Recording, *, pad: str | None = None, disc: str | None = None,
                         highpass_hz=highpass_hz, options=options)
     except GroanlabError as exc:  # from the signal functions, which know no file
         source = str(rec.meta.get("source") or "")
-        if not source or source in str(exc):
+        if not source or source in str(exc) or exc.parameters:  # about an argument
             raise
         raise type(exc)(f"{source}: {exc}") from None
 

@@ -30,7 +30,7 @@ EPISODE_KEYS = ("start_s", "end_s", "n_cycles", "stick_slip_frequency_hz", "stic
 
 
 @dataclass(frozen=True)
-class Settings:
+class CampaignSettings:
     """What every recording of one campaign run is analysed with.
 
     Attributes
@@ -93,7 +93,7 @@ def _safe_name(name: str) -> str:
     return report_dir("/", name).name
 
 
-def _outputs(task: Task, settings: Settings, rec, analysis, outcome) -> dict[str, str]:
+def _outputs(task: Task, settings: CampaignSettings, rec, analysis, outcome) -> dict[str, str]:
     """Write the recording's report and .rrd when asked; their paths relative to the store."""
     written: dict[str, str] = {}
     out = Path(settings.out)
@@ -123,7 +123,7 @@ def _validate(task: Task, spec):
     return validate_model(replace(spec, recordings=(task.path,)), recording=Path(task.path))
 
 
-def _analysed(task: Task, settings: Settings) -> tuple[dict, list[dict]]:
+def _analysed(task: Task, settings: CampaignSettings) -> tuple[dict, list[dict]]:
     from groanlab.analysis import DEFAULT_HIGHPASS_HZ, analyze
     from groanlab.io import read
 
@@ -151,7 +151,7 @@ def _analysed(task: Task, settings: Settings) -> tuple[dict, list[dict]]:
     return row, episodes
 
 
-def analyse_recording(task: Task, settings: Settings) -> dict[str, Any]:
+def analyse_recording(task: Task, settings: CampaignSettings) -> dict[str, Any]:
     """Analyse one recording; a bad one is an error row, never an exception.
 
     Returns

@@ -28,7 +28,7 @@ from groanlab._util.content_key import ResumeKey, resume_key
 from groanlab._util.parallel import parallel_map
 from groanlab.campaign.conditions import Pattern, merge_conditions, side_row
 from groanlab.campaign.inputs import Found
-from groanlab.campaign.record import Settings, Task, analyse_recording
+from groanlab.campaign.record import CampaignSettings, Task, analyse_recording
 from groanlab.campaign.store import (
     EPISODE_COLUMNS,
     RECORDING_COLUMNS,
@@ -198,7 +198,7 @@ def run_campaign(found: Found, out: str | Path, *, pattern: Pattern | None = Non
     keep = {n for n, k in zip(names, keys, strict=True) if _reusable(stored.get(n), k)}
     tasks = [Task(str(p), n, None if k is None else k.to_dict())
              for p, n, k in zip(found.paths, names, keys, strict=True) if n not in keep]
-    settings = Settings(out=str(out.resolve()), fingerprint=fingerprint, options=options,
+    settings = CampaignSettings(out=str(out.resolve()), fingerprint=fingerprint, options=options,
                         spec=spec, report=report, rrd=rrd)
     fresh = parallel_map(functools.partial(analyse_recording, settings=settings), tasks,
                          scheduler=scheduler, workers=workers, progress=progress,

@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_USAGE
     warnings.formatwarning = _format_warning
     from groanlab._util.atomic import FORCE_ENV, sigterm_unwinds
-    from groanlab.errors import GroanlabError, GroanlabWarning, Terminated
+    from groanlab.errors import ForeignFileError, GroanlabError, GroanlabWarning, Terminated
 
     if args.force:  # an environment variable: worker processes inherit it
         os.environ[FORCE_ENV] = "1"
@@ -111,7 +111,8 @@ def main(argv: list[str] | None = None) -> int:
             warnings.showwarning = _show_warning
             code = args._run(args)
     except GroanlabError as exc:
-        print(f"error: {_one_line(exc, args._flags)}", file=sys.stderr)
+        flags = {"force": "--force"} if isinstance(exc, ForeignFileError) else args._flags
+        print(f"error: {_one_line(exc, flags)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)

@@ -160,7 +160,7 @@ def _one_value(job: tuple, *, settings: RunSettings, x0,
     return point
 
 
-class SweepJob(NamedTuple):
+class SweepValue(NamedTuple):
     """One value of a sweep: the model's builder, friction law and parameter changes."""
 
     rebuild: Callable
@@ -172,7 +172,7 @@ class SweepJob(NamedTuple):
 
 
 def sweep_jobs(model: Model, name: str, values: Sequence[float],
-               fixed: Mapping[str, float] | None = None) -> list[SweepJob]:
+               fixed: Mapping[str, float] | None = None) -> list[SweepValue]:
     """Picklable per-value jobs ``(rebuild, friction, params)`` for a parameter sweep."""
     if model.rebuild is None:
         raise ParameterError(f"model {model.name!r} was not built from parameters; it cannot "
@@ -181,7 +181,7 @@ def sweep_jobs(model: Model, name: str, values: Sequence[float],
         raise ParameterError(f"model {model.name!r} has no parameter {name!r} (known: "
                              f"{', '.join(model.params)})")
     base = dict(fixed or {})
-    return [SweepJob(model.rebuild, model.friction, {**base, name: float(v)}) for v in values]
+    return [SweepValue(model.rebuild, model.friction, {**base, name: float(v)}) for v in values]
 
 
 def bifurcation(model: Model, name: str, values: Sequence[float], *,

@@ -160,7 +160,7 @@ def test_ragged_row_skipped_with_line_number(tmp_path):
         rec = groanlab.read(path)
     np.testing.assert_array_equal(rec["a"].values, [1, 3, 5])
     assert any("skipped 2 row" in w for w in rec.meta["warnings"])
-    with pytest.raises(FormatError, match="--strict"):
+    with pytest.raises(FormatError, match=r"\(strict\)"):
         groanlab.read(path, strict=True)
 
 

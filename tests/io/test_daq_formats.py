@@ -108,7 +108,7 @@ def test_a_truncated_wav_is_read_up_to_the_cut_or_refused_with_strict(tmp_path):
     with pytest.warns(RecoveryWarning, match="truncated"):
         part = groanlab.read(cut)
     np.testing.assert_array_equal(part["ch1"].values, rec["mic"].values[:400])
-    with pytest.raises(FormatError, match=r"truncated.*--strict"):
+    with pytest.raises(FormatError, match=r"truncated.*\(strict\)"):
         groanlab.read(cut, strict=True)
 
 

@@ -84,6 +84,9 @@ def zero_matrix_mat(path: Path, n: int) -> Path:
 def run_measured(args: list[str], env: dict[str, str] | None = None):
     """(exit code, stderr, peak RSS in MB, CPU s) of ``groanlab args`` in a child.
 
+    The peak is the child's own ``VmHWM``: ``ru_maxrss`` would carry the forking test
+    process's peak over ``exec`` (Linux keeps it across both).
+
     CPU time (user + system, interpreter start included) rather than wall time: the
     shared test machine may be loaded many times over.
     """
@@ -91,7 +94,8 @@ def run_measured(args: list[str], env: dict[str, str] | None = None):
     code = ("import resource, sys\nfrom groanlab.cli import main\ntry:\n"
             "    rc = main(sys.argv[1:])\nexcept SystemExit as exc:\n    rc = exc.code\n"
             "use = resource.getrusage(resource.RUSAGE_SELF)\n"
-            "sys.stderr.write('\\nMEASURED %d %.2f\\n' % (use.ru_maxrss, "
+            "hwm = next(ln for ln in open('/proc/self/status') if ln.startswith('VmHWM'))\n"
+            "sys.stderr.write('\\nMEASURED %d %.2f\\n' % (int(hwm.split()[1]), "
             "use.ru_utime + use.ru_stime))\nsys.exit(rc)\n")
     proc = subprocess.run([sys.executable, "-c", code, *args], env=full_env, text=True,
                           capture_output=True, timeout=600)
