@@ -108,7 +108,7 @@ def bench_batch() -> None:
             return [validate_model(spec, recording=p).result["verdict"] for p in paths]
 
         def pooled():
-            return [r["verdict"] for r in validate_batch(spec, progress=None)["recordings"]]
+            return [r.verdict for r in validate_batch(spec, progress=None).recordings]
 
         base_s, verdicts = timed(serial, repeat=1)
         ours_s, same = timed(pooled, repeat=1)

@@ -80,8 +80,5 @@ def run(args: argparse.Namespace) -> int:
 
     rec = read(args.path, format=args.format, strict=args.strict, fs=args.fs,
                time_column=args.time_column)
-    info = summarize(rec)
-    for entry, sig in zip(info["channels"], rec, strict=True):
-        entry["role_guessed"] = bool(sig.meta.get("role_guessed", False))
-    emit(args, info, human_summary)
+    emit(args, summarize(rec).to_dict(), human_summary)
     return 0

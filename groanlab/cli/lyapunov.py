@@ -93,10 +93,10 @@ def run(args: argparse.Namespace) -> int:
         spectrum = model_lyapunov(model, duration=args.duration, transient=args.transient,
                                   dt=args.dt, n_exponents=k, budget=args.budget)
     data = {"model": model.name, "params": dict(model.params), **spectrum.to_dict(),
-            **chaos_verdict(spectrum)}
+            **chaos_verdict(spectrum).to_dict()}
     if args.check_convergence:
         data["convergence"] = check_chaos(model, duration=args.duration,
                                           transient=args.transient, n_exponents=k,
-                                          base=spectrum)
+                                          base=spectrum).to_dict()
     emit(args, data, human_summary)
     return 0

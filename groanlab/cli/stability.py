@@ -15,9 +15,12 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from groanlab.cli.common import add_model_args, emit, fmt, parse_range, parse_sets, save_figure
+
+if TYPE_CHECKING:
+    from groanlab.dynamics.stability import StabilityMap
 
 HELP = "linear stability of steady sliding: eigenvalues, frequencies, Hurwitz, stability maps"
 
@@ -88,17 +91,16 @@ def run(args: argparse.Namespace) -> int:
     if args.rho is not None:
         raise GroanlabError("--rho with --map: put rho on an axis of the map instead")
     result = stability_map(model, (n1, np.linspace(a1, b1, k1)), (n2, np.linspace(a2, b2, k2)))
+    data = result.to_dict()
     if args.output:
         _plot(result, args.output)
-        result["plot"] = args.output
-    emit(args, result, human_map)
+        data["plot"] = args.output
+    emit(args, data, human_map)
     return 0
 
 
-def _plot(result: Mapping[str, Any], path: str) -> None:
-    import numpy as np
-
+def _plot(result: StabilityMap, path: str) -> None:
     from groanlab.viz.plots import stability_map as draw
 
-    (x, y), (x_name, y_name) = result["values"], result["params"]
-    save_figure(draw(x, y, np.transpose(result["stable"]), x_name=x_name, y_name=y_name), path)
+    (x, y), (x_name, y_name) = result.values, result.params
+    save_figure(draw(x, y, result.stable.T, x_name=x_name, y_name=y_name), path)

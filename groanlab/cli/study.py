@@ -76,13 +76,13 @@ def run(args: argparse.Namespace) -> int:
     result = parameter_study(model, name, np.linspace(start, stop, n), duration=args.duration,
                              transient=args.transient, scheduler=args.scheduler,
                              workers=args.workers)
+    data = result.to_dict()
     if args.output:
         from groanlab.viz.plots import parameter_study as draw
 
-        series = {c: [p[c] for p in result["points"]] for c in COLUMNS}
-        units = {**COLUMNS, "amplitude": result["points"][0].get("amplitude_unit") or ""}
-        save_figure(draw([p["value"] for p in result["points"]], series, param=name,
-                         units=units), args.output)
-        result["plot"] = args.output
-    emit(args, result, human_summary)
+        series = {c: result.column(c) for c in COLUMNS}
+        units = {**COLUMNS, "amplitude": result.points[0].amplitude_unit or ""}
+        save_figure(draw(result.values, series, param=name, units=units), args.output)
+        data["plot"] = args.output
+    emit(args, data, human_summary)
     return 0

@@ -192,15 +192,15 @@ def _run_batch(args: argparse.Namespace, spec) -> int:
         write_index(spec.report, [
             {"name": Path(r["recording"]["path"]).name, "validation": r,
              "report": (Path(r["report"]) / "report.html") if r.get("report") else None,
-             "error": r.get("error")} for r in summary["results"]])
-    data = {k: v for k, v in summary.items() if k != "results"}
+             "error": r.get("error")} for r in summary.results])
+    data = {k: v for k, v in summary.to_dict().items() if k != "results"}
     emit(args, data, _human_batch)
-    if summary["n_recordings"] and summary["n_error"] == summary["n_recordings"]:
+    if summary.n_recordings and summary.n_error == summary.n_recordings:
         # nothing could be validated: bad input (exit 2), not a failed validation (1)
-        first = next(r for r in summary["recordings"] if r["verdict"] == "error")
+        first = next(r for r in summary.recordings if r.verdict == "error")
         raise GroanlabError(f"no recording of the batch could be validated "
-                            f"({summary['n_error']} errors; first: {first['error']})")
-    return 0 if summary["verdict"] == "pass" else 1
+                            f"({summary.n_error} errors; first: {first.error})")
+    return 0 if summary.verdict == "pass" else 1
 
 
 def run(args: argparse.Namespace) -> int:

@@ -156,7 +156,7 @@ def run(args: argparse.Namespace) -> int:
                "blueprint_path": args.blueprint}
     served = None
     if target == "rrd":
-        counts = rerun_log.write_rrd(args.rrd, **options)
+        counts = dict(rerun_log.write_rrd(args.rrd, **options).entities)
     else:
         stream, served, counts = rerun_log.log_live(target, url=args.connect or None,
                                                     **serve, **options)

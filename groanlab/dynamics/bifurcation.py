@@ -31,7 +31,7 @@ import numpy as np
 
 from groanlab._util.parallel import parallel_map
 from groanlab._util.progress import bar
-from groanlab.dynamics.convergence import check_period
+from groanlab.dynamics.convergence import PeriodCheck, check_period
 from groanlab.dynamics.runs import RunSettings, classify_run, integrate_run
 from groanlab.engine import kernel
 from groanlab.engine.arrays import model_arrays
@@ -60,7 +60,7 @@ class BifurcationPoint:
     section : array
         Channel at the section points of the kept window (its last ones, SI).
     notes : tuple of str
-    convergence : dict or None
+    convergence : PeriodCheck or None
         :func:`groanlab.dynamics.convergence.check_period`'s result, when asked for.
     """
 
@@ -73,7 +73,7 @@ class BifurcationPoint:
     transient: float
     section: np.ndarray
     notes: tuple[str, ...] = ()
-    convergence: dict[str, Any] | None = None
+    convergence: PeriodCheck | None = None
 
     @property
     def aperiodic(self) -> bool:
@@ -94,7 +94,7 @@ class BifurcationPoint:
                "transient": self.transient, "notes": list(self.notes),
                "section": np.asarray(self.section, dtype=float).tolist()}
         if self.convergence is not None:
-            out["convergence"] = self.convergence
+            out["convergence"] = self.convergence.to_dict()
         return out
 
 
@@ -206,8 +206,8 @@ def bifurcation(model: Model, name: str, values: Sequence[float], *,
         Initial state (restart: of every value; continuation: of the first).
     check_convergence : bool
         Re-run every value with a longer transient, tighter tolerances and less
-        smoothing (:func:`groanlab.dynamics.convergence.check_period`); each point gets
-        ``"convergence": {"converged": ..., "variants": [...]}``.
+        smoothing (:func:`groanlab.dynamics.convergence.check_period`); each point's
+        ``convergence`` is the :class:`~groanlab.dynamics.convergence.PeriodCheck`.
     scheduler, workers, progress
         Passed to :func:`groanlab._util.parallel.parallel_map` (restart mode).
 

@@ -7,16 +7,18 @@ Each verdict is re-computed with
 - less smoothing of the friction law (``tanh-exp``: ``sigma`` times ``SMOOTHING_FACTOR``;
   ``linear``: ``v_eps`` divided by it; switch laws have no smoothing to reduce),
 
-and the output says whether the verdict held (``converged``) beside every variant's
-verdict.
+and the result (:class:`PeriodCheck`, :class:`ChaosCheck`) says whether the verdict held
+(``converged``) beside every variant's verdict.
 
-Chaos verdict of a spectrum (:func:`chaos_verdict`): ``"chaotic"``, ``"regular"`` or
-``"undecided"`` from the maximal exponent's 2-sigma interval.
+Chaos verdict of a spectrum (:func:`chaos_verdict`, a :class:`ChaosVerdict`):
+``"chaotic"``, ``"regular"`` or ``"undecided"`` from the maximal exponent's 2-sigma
+interval.
 """
 
 from __future__ import annotations
 
-import dataclasses
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -49,8 +51,8 @@ def longer_transient(settings: RunSettings, base_transient: float) -> RunSetting
     """``settings`` with TRANSIENT_FACTOR times the transient the base run integrated."""
     longer = TRANSIENT_FACTOR * float(base_transient)
     if settings.transient is not None:
-        return dataclasses.replace(settings, transient=longer)
-    return dataclasses.replace(settings, min_transient=longer,
+        return replace(settings, transient=longer)
+    return replace(settings, min_transient=longer,
                                max_transient=max(settings.max_transient,
                                                  longer + 2 * settings.duration))
 
@@ -60,7 +62,7 @@ def period_variants(model: Model, settings: RunSettings,
     """The re-runs of a period verdict: (label, model, settings)."""
     out = [("longer transient", model, longer_transient(settings, base_transient)),
            ("tighter tolerance", model,
-            dataclasses.replace(settings, rtol=settings.rtol / TOLERANCE_FACTOR,
+            replace(settings, rtol=settings.rtol / TOLERANCE_FACTOR,
                                 atol=settings.atol / TOLERANCE_FACTOR))]
     smoother = less_smoothing(model)
     if smoother is not None:
@@ -68,31 +70,121 @@ def period_variants(model: Model, settings: RunSettings,
     return out
 
 
+@dataclass(frozen=True)
+class PeriodVariant:
+    """One re-run of a period verdict.
+
+    Attributes
+    ----------
+    name : str
+        What changed (``"longer transient"``, ``"tighter tolerance"``,
+        ``"less smoothing (sigma = ...)"``).
+    status : str
+        ``"periodic"``, ``"equilibrium"``, ``"aperiodic"`` or ``"still settling"``.
+    period : int or None
+        Section points per orbit (None when aperiodic or settling).
+    aperiodic : bool
+    transient : float
+        Time integrated before the kept window (s).
+    """
+
+    name: str
+    status: str
+    period: int | None
+    aperiodic: bool
+    transient: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form: the attributes by name."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class PeriodCheck:
+    """A period verdict and its re-runs (:func:`check_period`).
+
+    Attributes
+    ----------
+    converged : bool
+        Every variant found the base period and status, and the base run settled.
+    period : int or None
+        The base run's period.
+    status : str
+        The base run's status.
+    variants : tuple of PeriodVariant
+    """
+
+    converged: bool
+    period: int | None
+    status: str
+    variants: tuple[PeriodVariant, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"converged", "period", "status", "variants": [{"name", "status", "period",
+        "aperiodic", "transient"}, ...]}``."""
+        return {"converged": self.converged, "period": self.period, "status": self.status,
+                "variants": [v.to_dict() for v in self.variants]}
+
+
 def check_period(model: Model, settings: RunSettings, *, x0=None,
-                 base: dict | None = None) -> dict[str, Any]:
+                 base: Mapping[str, Any] | None = None) -> PeriodCheck:
     """Re-run a period verdict with the variants; ``converged`` if every period agrees.
+
+    Parameters
+    ----------
+    model : Model
+    settings : RunSettings
+        How the base verdict was (or is) computed.
+    x0 : array (2n,), optional
+        Initial state.
+    base : mapping, optional
+        The base run's verdict (:func:`groanlab.dynamics.runs.period_verdict`), when
+        already computed.
 
     Returns
     -------
-    dict
-        ``{"converged": bool, "period": base period, "variants": [{"name", "status",
-        "period", "aperiodic", "transient"}, ...]}``.
+    PeriodCheck
     """
     base = base if base is not None else period_verdict(model, settings, x0)
     variants = []
     for label, variant_model, variant_settings in period_variants(model, settings,
                                                                   base["transient"]):
         verdict = period_verdict(variant_model, variant_settings, x0)
-        variants.append({"name": label, "status": verdict["status"],
-                         "period": verdict["period"], "aperiodic": verdict["aperiodic"],
-                         "transient": verdict["transient"]})
-    held = all(v["period"] == base["period"] and v["status"] == base["status"]
-               for v in variants)
-    return {"converged": held and base["status"] != "still settling",
-            "period": base["period"], "status": base["status"], "variants": variants}
+        variants.append(PeriodVariant(label, verdict["status"], verdict["period"],
+                                      bool(verdict["aperiodic"]),
+                                      float(verdict["transient"])))
+    held = all(v.period == base["period"] and v.status == base["status"] for v in variants)
+    return PeriodCheck(held and base["status"] != "still settling", base["period"],
+                       base["status"], tuple(variants))
 
 
-def chaos_verdict(spectrum: LyapunovSpectrum) -> dict[str, Any]:
+@dataclass(frozen=True)
+class ChaosVerdict:
+    """The chaos verdict of one Lyapunov spectrum (:func:`chaos_verdict`).
+
+    Attributes
+    ----------
+    verdict : str
+        ``"chaotic"``, ``"regular"`` or ``"undecided"``.
+    maximal_exponent : float
+        ``lambda_1`` (1/s).
+    uncertainty : float
+        Two standard errors of ``lambda_1`` (1/s).
+    zero_band : float
+        Exponents within it count as zero (1/s).
+    """
+
+    verdict: str
+    maximal_exponent: float
+    uncertainty: float
+    zero_band: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form: the attributes by name."""
+        return asdict(self)
+
+
+def chaos_verdict(spectrum: LyapunovSpectrum) -> ChaosVerdict:
     """``"chaotic"``, ``"regular"`` or ``"undecided"`` from the maximal exponent (1/s).
 
     With ``lambda_1`` and its standard error ``sigma``, and the zero band ``eps =
@@ -112,20 +204,66 @@ def chaos_verdict(spectrum: LyapunovSpectrum) -> dict[str, Any]:
         verdict = "regular"
     else:
         verdict = "undecided"
-    return {"verdict": verdict, "maximal_exponent": maximal, "uncertainty": 2 * sigma,
-            "zero_band": band}
+    return ChaosVerdict(verdict, float(maximal), 2 * sigma, band)
+
+
+@dataclass(frozen=True)
+class ChaosVariant:
+    """One re-run of a chaos verdict: what changed (``name``) and its verdict."""
+
+    name: str
+    chaos: ChaosVerdict
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"name", "verdict", "maximal_exponent", "uncertainty", "zero_band"}``."""
+        return {"name": self.name, **self.chaos.to_dict()}
+
+
+@dataclass(frozen=True)
+class ChaosCheck:
+    """A chaos verdict and its re-runs (:func:`check_chaos`).
+
+    Attributes
+    ----------
+    converged : bool
+        Every variant reached the base verdict.
+    base : ChaosVerdict
+        The verdict of the base spectrum.
+    variants : tuple of ChaosVariant
+    """
+
+    converged: bool
+    base: ChaosVerdict
+    variants: tuple[ChaosVariant, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"converged", "verdict", "maximal_exponent", "uncertainty", "zero_band",
+        "variants": [...]}``."""
+        return {"converged": self.converged, **self.base.to_dict(),
+                "variants": [v.to_dict() for v in self.variants]}
 
 
 def check_chaos(model: Model, *, duration: float | None, transient: float | None,
                 x0=None, n_exponents: int | None = None,
-                base: LyapunovSpectrum | None = None) -> dict[str, Any]:
+                base: LyapunovSpectrum | None = None) -> ChaosCheck:
     """Re-run a Lyapunov verdict: longer transient, tighter tolerance, less smoothing.
+
+    Parameters
+    ----------
+    model : Model
+        A model with a smooth friction law.
+    duration, transient : float or None
+        As for :func:`groanlab.dynamics.model_lyapunov.model_lyapunov` (s).
+    x0 : array (2n,), optional
+        Initial state.
+    n_exponents : int, optional
+        Exponents computed (default all).
+    base : LyapunovSpectrum, optional
+        The base spectrum, when already computed.
 
     Returns
     -------
-    dict
-        ``{"converged": bool, "verdict": ..., "variants": [{"name", "verdict",
-        "maximal_exponent", "uncertainty"}, ...]}``.
+    ChaosCheck
     """
     options = dict(duration=duration, x0=x0, n_exponents=n_exponents)
     base = base or model_lyapunov(model, transient=transient, **options)
@@ -139,9 +277,8 @@ def check_chaos(model: Model, *, duration: float | None, transient: float | None
     if smoother is not None:
         runs.append((f"less smoothing ({smoother[1]})", smoother[0],
                      dict(transient=transient)))
-    variants = []
-    for label, variant_model, extra in runs:
-        spectrum = model_lyapunov(variant_model, **options, **extra)
-        variants.append({"name": label, **chaos_verdict(spectrum)})
-    return {"converged": all(v["verdict"] == reference["verdict"] for v in variants),
-            **reference, "variants": variants}
+    variants = tuple(ChaosVariant(label, chaos_verdict(model_lyapunov(variant_model,
+                                                                      **options, **extra)))
+                     for label, variant_model, extra in runs)
+    return ChaosCheck(all(v.chaos.verdict == reference.verdict for v in variants),
+                      reference, variants)

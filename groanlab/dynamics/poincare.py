@@ -23,6 +23,7 @@ smallest ``n`` wins.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.signal
@@ -62,6 +63,12 @@ class PeriodVerdict:
     def aperiodic(self) -> bool:
         """True when no period was found."""
         return self.period is None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form: the attributes by name and ``aperiodic`` (``tolerance`` a list)."""
+        return {"period": self.period, "aperiodic": self.aperiodic, "n_points": self.n_points,
+                "max_period_checked": self.max_period_checked,
+                "tolerance": np.asarray(self.tolerance, dtype=float).tolist()}
 
 
 def _as_points(points) -> np.ndarray:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -94,6 +95,12 @@ class SectionRun:
     values: np.ndarray
     channel: str
     final_state: np.ndarray
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form: the attributes by name, arrays as (nested) lists."""
+        return {"times": self.times.tolist(), "states": self.states.tolist(),
+                "values": self.values.tolist(), "channel": self.channel,
+                "final_state": self.final_state.tolist()}
 
 
 def _sensor(model: Model, name: str | None, role: str) -> tuple[str, Sensor]:

@@ -176,8 +176,53 @@ def _grid_matrices(model: Model, name1: str, values1: np.ndarray, name2: str,
     return out
 
 
+@dataclass(frozen=True)
+class StabilityMap:
+    """Stability of steady sliding over a grid of two parameters (:func:`stability_map`).
+
+    Attributes
+    ----------
+    model : str
+        Model name.
+    params : tuple of str
+        The two parameter names (rows, columns).
+    values : tuple of array
+        Their grid values (their units; ``rho`` in s/m).
+    stable : array (n1, n2) of bool
+        Stable by the eigenvalues.
+    stable_hurwitz : array (n1, n2) of bool
+        Stable by the Liénard–Chipart test.
+    max_real_part : array (n1, n2)
+        Largest eigenvalue real part (1/s).
+    agree : bool
+        The two grids are equal.
+    border, border_hurwitz : tuple of dict
+        ``{name1: x, name2: y}`` midpoints between neighbours with different verdicts,
+        by the eigenvalues and by the Hurwitz grid.
+    """
+
+    model: str
+    params: tuple[str, str]
+    values: tuple[np.ndarray, np.ndarray]
+    stable: np.ndarray
+    stable_hurwitz: np.ndarray
+    max_real_part: np.ndarray
+    agree: bool
+    border: tuple[dict[str, float], ...]
+    border_hurwitz: tuple[dict[str, float], ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``groanlab stability --map`` (arrays as nested lists)."""
+        return {"model": self.model, "params": list(self.params),
+                "values": [v.tolist() for v in self.values],
+                "stable": self.stable.tolist(), "stable_hurwitz": self.stable_hurwitz.tolist(),
+                "max_real_part": np.asarray(self.max_real_part).tolist(),
+                "agree": self.agree, "border": list(self.border),
+                "border_hurwitz": list(self.border_hurwitz)}
+
+
 def stability_map(model: Model, first: tuple[str, Sequence[float]],
-                  second: tuple[str, Sequence[float]]) -> dict:
+                  second: tuple[str, Sequence[float]]) -> StabilityMap:
     """Stability of steady sliding over a grid of two parameters, vectorised.
 
     Parameters
@@ -189,12 +234,8 @@ def stability_map(model: Model, first: tuple[str, Sequence[float]],
 
     Returns
     -------
-    dict
-        ``params`` (the two names), ``values`` (two lists), ``stable`` (n1 x n2 bool, by
-        the eigenvalues), ``stable_hurwitz`` (n1 x n2, by Liénard–Chipart),
-        ``max_real_part`` (1/s), ``agree`` (the two grids are equal), ``border`` (list
-        of ``{name1: x, name2: y}`` midpoints between neighbours with different verdicts),
-        ``border_hurwitz`` (the same from the Hurwitz grid).
+    StabilityMap
+        Verdicts by the eigenvalues and by Liénard–Chipart, n1 x n2, and their borders.
     """
     (name1, values1), (name2, values2) = first, second
     for name in (name1, name2):
@@ -207,12 +248,10 @@ def stability_map(model: Model, first: tuple[str, Sequence[float]],
     v2 = np.asarray(values2, dtype=float)
     grid = assess_grid(_grid_matrices(model, name1, v1, name2, v2))
     stable, hurwitz = grid["stable_eigenvalues"], grid["stable_hurwitz"]
-    return {"model": model.name, "params": [name1, name2], "values": [v1, v2],
-            "stable": stable, "stable_hurwitz": hurwitz,
-            "max_real_part": grid["max_real_part"],
-            "agree": bool(np.array_equal(stable, hurwitz)),
-            "border": border(stable, name1, v1, name2, v2),
-            "border_hurwitz": border(hurwitz, name1, v1, name2, v2)}
+    return StabilityMap(model.name, (name1, name2), (v1, v2), stable, hurwitz,
+                        grid["max_real_part"], bool(np.array_equal(stable, hurwitz)),
+                        tuple(border(stable, name1, v1, name2, v2)),
+                        tuple(border(hurwitz, name1, v1, name2, v2)))
 
 
 def border(stable: np.ndarray, name1: str, v1: np.ndarray, name2: str,
@@ -220,7 +259,7 @@ def border(stable: np.ndarray, name1: str, v1: np.ndarray, name2: str,
     """Midpoints between grid neighbours whose verdicts differ (the stability border)."""
     points = []
     for i, j in zip(*np.nonzero(stable[1:, :] != stable[:-1, :])):
-        points.append({name1: 0.5 * (v1[i] + v1[i + 1]), name2: float(v2[j])})
+        points.append({name1: float(0.5 * (v1[i] + v1[i + 1])), name2: float(v2[j])})
     for i, j in zip(*np.nonzero(stable[:, 1:] != stable[:, :-1])):
-        points.append({name1: float(v1[i]), name2: 0.5 * (v2[j] + v2[j + 1])})
+        points.append({name1: float(v1[i]), name2: float(0.5 * (v2[j] + v2[j + 1]))})
     return points

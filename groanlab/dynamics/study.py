@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -33,15 +34,106 @@ COLUMNS: dict[str, str] = {
 }
 
 
-def _one_value(job: tuple, *, duration: float, transient: float, fs: float | None) -> dict:
+@dataclass(frozen=True)
+class StudyPoint:
+    """The features of one value of a parameter study.
+
+    Attributes
+    ----------
+    value : float
+        Value of the studied parameter (its unit).
+    stick_slip_frequency_hz : float
+        Stick onsets per second (Hz).
+    stick_fraction : float
+        Fraction of time stuck (1; NaN without stick-slip).
+    mean_stick_s : float
+        Mean stick duration (s; NaN without stick-slip).
+    amplitude : float
+        Half the peak-to-peak of ``amplitude_channel`` after the transient (its unit).
+    groan_frequency_hz : float
+        Peak of the pad-acceleration spectrum (Hz).
+    stick_slip : bool
+        At least two stick phases.
+    amplitude_channel, amplitude_unit : str or None
+        The channel the amplitude is of and its unit (None when the run failed).
+    error : str or None
+        Why the run failed (its features are then NaN).
+    """
+
+    value: float
+    stick_slip_frequency_hz: float
+    stick_fraction: float
+    mean_stick_s: float
+    amplitude: float
+    groan_frequency_hz: float
+    stick_slip: bool
+    amplitude_channel: str | None
+    amplitude_unit: str | None = None
+    error: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form: the attributes by name (``error`` and ``amplitude_unit`` only when
+        set)."""
+        out = asdict(self)
+        for key in ("error", "amplitude_unit"):
+            if out[key] is None:
+                del out[key]
+        return out
+
+
+@dataclass(frozen=True)
+class ParameterStudy:
+    """Stick-slip features against one parameter (:func:`parameter_study`).
+
+    Attributes
+    ----------
+    param : str
+        Studied parameter.
+    model : str
+        Model name.
+    duration, transient : float
+        Simulated time per value and the part excluded from the features (s).
+    points : tuple of StudyPoint
+        In the order of the values.
+    """
+
+    param: str
+    model: str
+    duration: float
+    transient: float
+    points: tuple[StudyPoint, ...]
+
+    @property
+    def values(self) -> np.ndarray:
+        """The studied values."""
+        return np.array([p.value for p in self.points], dtype=float)
+
+    def column(self, name: str) -> np.ndarray:
+        """One feature (a key of :data:`COLUMNS`) over the values, as floats."""
+        if name not in COLUMNS:
+            raise GroanlabError(f"study: no column {name!r} (known: {', '.join(COLUMNS)})")
+        return np.array([getattr(p, name) for p in self.points], dtype=float)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``groanlab study``: ``{"param", "model", "duration", "transient",
+        "columns": {name: unit}, "points": [{"value", <columns>, "stick_slip",
+        "amplitude_channel", ...}, ...]}``."""
+        return {"param": self.param, "model": self.model, "duration": self.duration,
+                "transient": self.transient, "columns": dict(COLUMNS),
+                "points": [p.to_dict() for p in self.points]}
+
+
+def _one_value(job: tuple, *, name: str, duration: float, transient: float,
+               fs: float | None) -> StudyPoint:
     rebuild, friction, changes = job
+    value = float(changes[name])
     model = rebuild(dict(changes), friction)
     rate = fs or max(200.0, 20.0 * highest_frequency_hz(model))
     try:
         rec = simulate(model, duration=duration, fs=rate, transient=transient)
     except GroanlabError as exc:
-        return {"error": str(exc), **{k: math.nan for k in COLUMNS}, "stick_slip": False,
-                "amplitude_channel": None}
+        return StudyPoint(value, math.nan, math.nan, math.nan, math.nan, math.nan, False,
+                          None, error=str(exc))
     features = rec.meta["simulation"]["features"]
     names = [s.name for s in rec.signals.values() if s.role == "pad_disp"]
     channel = rec[names[0]] if names else next(iter(rec.signals.values()))
@@ -50,19 +142,17 @@ def _one_value(job: tuple, *, duration: float, transient: float, fs: float | Non
     fraction = features["stick_fraction"]
     fraction = math.nan if fraction is None else fraction  # no stick-slip
     stick_slip = features["n_stick_phases"] >= 2
-    return {"stick_slip_frequency_hz": frequency,
-            "stick_fraction": fraction,
-            "mean_stick_s": fraction / frequency if stick_slip and frequency > 0 else math.nan,
-            "amplitude": 0.5 * float(np.ptp(x)) if x.size else math.nan,
-            "amplitude_channel": channel.name, "amplitude_unit": channel.unit,
-            "groan_frequency_hz": features["groan_frequency_hz"],
-            "stick_slip": bool(stick_slip)}
+    return StudyPoint(value, frequency, fraction,
+                      fraction / frequency if stick_slip and frequency > 0 else math.nan,
+                      0.5 * float(np.ptp(x)) if x.size else math.nan,
+                      features["groan_frequency_hz"], bool(stick_slip), channel.name,
+                      channel.unit)
 
 
 def parameter_study(model, name: str, values: Sequence[float], *, duration: float = 20.0,
                     transient: float = 10.0, fs: float | None = None, scheduler: Any = None,
                     workers: int | None = None,
-                    progress: str | None = "study") -> dict[str, Any]:
+                    progress: str | None = "study") -> ParameterStudy:
     """Stick-slip features of ``model`` against parameter ``name``.
 
     Parameters
@@ -82,18 +172,15 @@ def parameter_study(model, name: str, values: Sequence[float], *, duration: floa
 
     Returns
     -------
-    dict
-        ``{"param", "model", "columns": {name: unit}, "points": [{"value", <columns>,
-        "stick_slip", "amplitude_channel"}, ...]}``.
+    ParameterStudy
+        One :class:`StudyPoint` per value, in order.
     """
     if not (math.isfinite(transient) and 0 <= transient < duration):
         raise GroanlabError(f"study: transient = {transient} s must be >= 0 and < duration "
                             f"= {duration} s")
     values = [float(v) for v in values]
     jobs = sweep_jobs(model, name, values)
-    run_one = functools.partial(_one_value, duration=float(duration),
+    run_one = functools.partial(_one_value, name=name, duration=float(duration),
                                 transient=float(transient), fs=fs)
     rows = parallel_map(run_one, jobs, scheduler=scheduler, workers=workers, progress=progress)
-    return {"param": name, "model": model.name, "duration": duration, "transient": transient,
-            "columns": dict(COLUMNS),
-            "points": [{"value": v, **row} for v, row in zip(values, rows)]}
+    return ParameterStudy(name, model.name, float(duration), float(transient), tuple(rows))

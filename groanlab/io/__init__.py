@@ -23,11 +23,11 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from groanlab._util.units import is_si
 from groanlab.errors import FormatError, GroanlabError, RecoveryWarning
 from groanlab.io import csv, hdf5, lvm, mat, mcap, mdf, tdms, uff, wav
 from groanlab.io.channels import Channel, apply_mapping, parse_mapping
 from groanlab.io.roles import guess_role
+from groanlab.io.summary import ChannelSummary, RecordingSummary, summarize
 from groanlab.recording import Recording, check_window
 
 #: Format name -> reader module. The one list of formats: docs and --help use it.
@@ -211,48 +211,21 @@ def write(rec: Recording, path: str | os.PathLike, *, format: str | None = None,
 
 def inspect(path: str | os.PathLike, *, format: str | None = None,
             strict: bool = False, fs: float | None = None,
-            time_column: str | None = None) -> dict[str, Any]:
+            time_column: str | None = None) -> RecordingSummary:
     """Summary of a recording: format, duration, start time and every numeric channel.
 
     Returns
     -------
-    dict
-        ``{"path", "format", "duration_s", "start_ns", "time_source", "channels": [{"name",
-        "samples", "rate_hz", "uniform", "unit", "unit_original", "unit_si", "role",
-        "t_start_s", "t_end_s"}]}`` (``unit`` SI after conversion; ``unit_si`` false for
-        a unit groanlab could not convert, or none)
-        (the JSON of ``groanlab inspect``).
+    RecordingSummary
+        ``to_dict()`` is ``{"path", "format", "duration_s", "start_ns", "time_source",
+        "warnings", "channels": [{"name", "samples", "rate_hz", "uniform", "unit",
+        "unit_original", "unit_si", "role", "role_guessed", "t_start_s", "t_end_s"}]}``
+        (``unit`` SI after conversion; ``unit_si`` false for a unit groanlab could not
+        convert, or none), the JSON of ``groanlab inspect``.
     """
     rec = read(path, format=format, strict=strict, fs=fs, time_column=time_column)
     return summarize(rec)
 
 
-def summarize(rec: Recording) -> dict[str, Any]:
-    """The :func:`inspect` dictionary of an already read Recording."""
-    return {
-        "path": rec.meta.get("source"),
-        "format": rec.meta.get("format"),
-        "duration_s": rec.duration,
-        "start_ns": rec.start_ns,
-        "time_source": rec.meta.get("time_source"),
-        "warnings": list(rec.meta.get("warnings", [])),
-        "channels": [
-            {
-                "name": s.name,
-                "samples": s.n,
-                "rate_hz": s.rate,
-                "uniform": s.is_uniform,
-                "unit": s.unit,
-                "unit_original": s.meta.get("unit_original", s.meta.get("raw_unit", s.unit)),
-                "unit_si": is_si(s.unit),
-                "role": s.role,
-                "t_start_s": s.t0,
-                "t_end_s": s.t_end,
-            }
-            for s in rec
-        ],
-    }
-
-
-__all__ = ["FORMATS", "READERS", "Channel", "detect_format", "inspect", "read", "summarize",
-           "write"]
+__all__ = ["FORMATS", "READERS", "Channel", "ChannelSummary", "RecordingSummary",
+           "detect_format", "inspect", "read", "summarize", "write"]

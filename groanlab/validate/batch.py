@@ -19,8 +19,8 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
-from collections.abc import Callable
-from dataclasses import replace
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -113,12 +113,104 @@ def validate_one(recording: Path, *, spec: ValidationSpec, results: Path | None,
     return result
 
 
-def summary_row(result: dict[str, Any], *, resumed: bool) -> dict[str, Any]:
-    """One line of the batch summary."""
-    return {"path": result.get("recording", {}).get("path"), "verdict": result["verdict"],
-            "failed": list(result.get("failed", [])),
-            "undecided": list(result.get("undecided", [])), "error": result.get("error"),
-            "resumed": resumed}
+@dataclass(frozen=True)
+class BatchRow:
+    """One line of the batch summary.
+
+    Attributes
+    ----------
+    path : str or None
+        The recording.
+    verdict : str
+        ``"pass"``, ``"fail"``, ``"undecided"`` or ``"error"``.
+    failed, undecided : tuple of str
+        Metrics that failed or could not be decided.
+    error : str or None
+        Why the recording could not be validated.
+    resumed : bool
+        Its result was reused from the results folder.
+    """
+
+    path: str | None
+    verdict: str
+    failed: tuple[str, ...]
+    undecided: tuple[str, ...]
+    error: str | None
+    resumed: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form: the attributes by name (``failed`` and ``undecided`` as lists)."""
+        return {"path": self.path, "verdict": self.verdict, "failed": list(self.failed),
+                "undecided": list(self.undecided), "error": self.error,
+                "resumed": self.resumed}
+
+
+def summary_row(result: Mapping[str, Any], *, resumed: bool) -> BatchRow:
+    """One line of the batch summary from a recording's result."""
+    return BatchRow(result.get("recording", {}).get("path"), result["verdict"],
+                    tuple(result.get("failed", [])), tuple(result.get("undecided", [])),
+                    result.get("error"), resumed)
+
+
+@dataclass(frozen=True)
+class BatchSummary:
+    """A batch validation (:func:`validate_batch`).
+
+    Attributes
+    ----------
+    verdict : str
+        :func:`batch_verdict` of the rows: ``"pass"`` only when every recording passes.
+    recordings : tuple of BatchRow
+        One per recording, in the spec's order.
+    results : tuple of dict
+        The full result of each recording (the JSON stored in the results folder).
+    n_resumed : int
+        Results reused from the results folder.
+    """
+
+    verdict: str
+    recordings: tuple[BatchRow, ...]
+    results: tuple[dict[str, Any], ...]
+    n_resumed: int
+
+    @property
+    def n_recordings(self) -> int:
+        """Recordings in the batch."""
+        return len(self.recordings)
+
+    def count(self, verdict: str) -> int:
+        """Recordings with ``verdict``."""
+        return sum(1 for r in self.recordings if r.verdict == verdict)
+
+    @property
+    def n_pass(self) -> int:
+        """Recordings that passed."""
+        return self.count("pass")
+
+    @property
+    def n_fail(self) -> int:
+        """Recordings that failed."""
+        return self.count("fail")
+
+    @property
+    def n_undecided(self) -> int:
+        """Recordings with an undecided verdict."""
+        return self.count("undecided")
+
+    @property
+    def n_error(self) -> int:
+        """Recordings that could not be validated."""
+        return self.count("error")
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"verdict", "n_recordings", "n_pass", "n_fail", "n_undecided", "n_error",
+        "n_resumed", "recordings": [rows], "results": [full results]}``."""
+        return {"verdict": self.verdict, "n_recordings": self.n_recordings,
+                "n_pass": self.n_pass, "n_fail": self.n_fail,
+                "n_undecided": self.n_undecided, "n_error": self.n_error,
+                "n_resumed": self.n_resumed,
+                "recordings": [r.to_dict() for r in self.recordings],
+                "results": list(self.results)}
 
 
 def batch_verdict(verdicts: list[str]) -> str:
@@ -132,7 +224,7 @@ def batch_verdict(verdicts: list[str]) -> str:
 def validate_batch(spec: ValidationSpec, *, results: str | Path | None = None,
                    scheduler: Any = None, workers: int | None = None,
                    progress: str | None = "validate",
-                   reporter: Reporter | None = None) -> dict[str, Any]:
+                   reporter: Reporter | None = None) -> BatchSummary:
     """Validate every recording of ``spec`` against its model.
 
     Parameters
@@ -151,10 +243,9 @@ def validate_batch(spec: ValidationSpec, *, results: str | Path | None = None,
 
     Returns
     -------
-    dict
-        ``{"verdict", "n_recordings", "n_pass", "n_fail", "n_undecided", "n_error",
-        "n_resumed", "recordings": [summary rows], "results": [full results]}``; the
-        verdict (:func:`batch_verdict`) is ``"pass"`` only when every recording passes.
+    BatchSummary
+        One row and one full result per recording; the verdict (:func:`batch_verdict`)
+        is ``"pass"`` only when every recording passes.
     """
     paths = spec.recording_paths()
     folder = Path(results) if results is not None else spec.results
@@ -172,10 +263,6 @@ def validate_batch(spec: ValidationSpec, *, results: str | Path | None = None,
                          progress=progress)
     everything = {**done, **dict(zip(todo, fresh, strict=True))}
     ordered = [everything[i] for i in range(len(paths))]
-    rows = [summary_row(r, resumed=i in done) for i, r in enumerate(ordered)]
-    counts = {v: sum(1 for r in rows if r["verdict"] == v)
-              for v in ("pass", "fail", "undecided", "error")}
-    return {"verdict": batch_verdict([r["verdict"] for r in rows]),
-            "n_recordings": len(rows), "n_pass": counts["pass"], "n_fail": counts["fail"],
-            "n_undecided": counts["undecided"], "n_error": counts["error"],
-            "n_resumed": len(done), "recordings": rows, "results": ordered}
+    rows = tuple(summary_row(r, resumed=i in done) for i, r in enumerate(ordered))
+    return BatchSummary(batch_verdict([r.verdict for r in rows]), rows, tuple(ordered),
+                        len(done))

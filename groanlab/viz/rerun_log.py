@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -433,11 +434,37 @@ def new_stream(name: str | None = None):
     return stream
 
 
+@dataclass(frozen=True)
+class RrdFile:
+    """An ``.rrd`` file :func:`write_rrd` wrote and what went into it.
+
+    Attributes
+    ----------
+    path : Path
+        The file.
+    entities : mapping
+        Entity path -> number of samples written on the ``time`` timeline.
+    """
+
+    path: Path
+    entities: Mapping[str, int]
+
+    @property
+    def samples(self) -> int:
+        """Samples written over all entities."""
+        return sum(self.entities.values())
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"path", "entities": {entity: samples}, "samples"}``."""
+        return {"path": str(self.path), "entities": dict(self.entities),
+                "samples": self.samples}
+
+
 def write_rrd(path: str | os.PathLike, *, measured: Recording | None = None,
               simulated: Recording | None = None, analyses: Mapping[str, Any] | None = None,
               validation: Mapping[str, Any] | None = None, pad: str | None = None,
               disc: str | None = None, highpass_hz: float = content.DEFAULT_HIGHPASS_HZ,
-              blueprint_path: str | os.PathLike | None = None) -> dict[str, int]:
+              blueprint_path: str | os.PathLike | None = None) -> RrdFile:
     """Write recordings, analyses and validation to an ``.rrd`` file, atomically.
 
     The one entry point for ``--rrd FILE`` on ``view``, ``analyze``, ``simulate`` and
@@ -445,8 +472,8 @@ def write_rrd(path: str | os.PathLike, *, measured: Recording | None = None,
 
     Returns
     -------
-    dict
-        Entity path -> number of samples written on the ``time`` timeline.
+    RrdFile
+        The path and, per entity path, the samples written on the ``time`` timeline.
     """
     path = Path(path)
     if path.is_dir():
@@ -465,7 +492,7 @@ def write_rrd(path: str | os.PathLike, *, measured: Recording | None = None,
                        blueprint_path=blueprint_path)
         stream.flush()
         stream.disconnect()
-    return sent
+    return RrdFile(path, sent)
 
 
 #: Where Rerun's SDK connects without a URL (its viewer's default gRPC address).

@@ -36,9 +36,9 @@ def test_seemann_hetzler_map_over_d1_and_rho_hurwitz_border_equals_eigenvalue_bo
     model = preset("seemann-hetzler-2dof")
     result = stability_map(model, ("d1", np.linspace(0, 100, 51)),
                            ("rho", np.linspace(-0.5, 0.1, 61)))
-    assert result["agree"]
-    assert result["border"] == result["border_hurwitz"] and len(result["border"]) > 40
-    stable = result["stable"]
+    assert result.agree
+    assert result.border == result.border_hurwitz and len(result.border) > 40
+    stable = result.stable
     assert not stable[:, 0].any() and stable[1:, -1].all()  # rho = -0.5 unstable, +0.1 stable
 
 
@@ -51,12 +51,12 @@ def test_with_tyre_damping_the_border_is_the_one_dof_pad_border():
     rho = np.linspace(-0.02, 0.0, 2001)
     result = stability_map(model, ("d1", [10.0, 50.0, 100.0]), ("rho", rho))
     expected = -model.params["d2"] / model.params["N"]
-    for row in result["stable"]:
+    for row in result.stable:
         first_stable = rho[np.argmax(row)]
         assert row[np.argmax(row):].all()
         assert first_stable == pytest.approx(expected, abs=2e-5)
     undamped_tyre = stability_map(model, ("d1", [0.0]), ("rho", rho))
-    assert not undamped_tyre["stable"].any()  # d1 = 0, rho = 0: an undamped tyre mode
+    assert not undamped_tyre.stable.any()  # d1 = 0, rho = 0: an undamped tyre mode
 
 
 def test_wei_zero_eigenvalue_is_reported_as_marginal():

@@ -14,7 +14,7 @@ def test_stick_slip_frequency_rises_with_k1():
     values = np.linspace(5000, 40000, 8)
     study = parameter_study(preset("caliper-disc-2dof"), "k1", values, duration=100.0,
                             transient=60.0, workers=2, progress=None)
-    frequency = np.array([p["stick_slip_frequency_hz"] for p in study["points"]])
+    frequency = study.column("stick_slip_frequency_hz")
     assert np.all(np.isfinite(frequency))
     rho, _ = scipy.stats.spearmanr(values, frequency)
     assert rho > 0.9  # rising; measured 0.93: one outlier at k1 = 20000 N/m (0.47 Hz)
@@ -29,7 +29,7 @@ def test_stick_slip_vanishes_as_the_belt_speed_grows():
     values = [0.001, 0.01, 0.02, 0.05, 0.1]
     study = parameter_study(preset("caliper-disc-2dof"), "v_belt", values, duration=30.0,
                             transient=15.0, workers=2, progress=None)
-    fraction = [p["stick_fraction"] for p in study["points"]]
-    assert [p["stick_slip"] for p in study["points"]] == [True, True, True, False, False]
+    fraction = study.column("stick_fraction")
+    assert [p.stick_slip for p in study.points] == [True, True, True, False, False]
     assert fraction[0] > fraction[1] > fraction[2] > 0
     assert np.isnan(fraction[3]) and np.isnan(fraction[4])  # no stick-slip: no fraction

@@ -212,7 +212,7 @@ def test_inspect_and_read_agree_across_formats(tmp_path):
     for label, path in _versions(tmp_path).items():
         info = groanlab.inspect(path)
         rec = groanlab.read(path)
-        by_name = {c["name"]: c for c in info["channels"]}
+        by_name = {c.name: c for c in info.channels}
         assert list(by_name) == rec.names, label
         for role in ("pad_accel", "disc_accel"):
             sig = rec.by_role(role)
@@ -222,11 +222,11 @@ def test_inspect_and_read_agree_across_formats(tmp_path):
             np.testing.assert_array_equal(sig.values, want.values, err_msg=label)
             np.testing.assert_allclose(sig.t, want.t, rtol=0, atol=1e-9, err_msg=label)
             # inspect: the same numbers as read
-            assert entry["samples"] == sig.n == N, label
-            assert entry["rate_hz"] == sig.rate and entry["rate_hz"] == pytest.approx(FS)
-            assert entry["role"] == role, label
-            assert entry["t_start_s"] == sig.t0 == 0.0
-            assert entry["t_end_s"] == sig.t_end == pytest.approx((N - 1) / FS)
-        assert info["duration_s"] == rec.duration == pytest.approx((N - 1) / FS)
+            assert entry.samples == sig.n == N, label
+            assert entry.rate_hz == sig.rate and entry.rate_hz == pytest.approx(FS)
+            assert entry.role == role, label
+            assert entry.t_start_s == sig.t0 == 0.0
+            assert entry.t_end_s == sig.t_end == pytest.approx((N - 1) / FS)
+        assert info.duration_s == rec.duration == pytest.approx((N - 1) / FS)
         if label != "mat":  # MAT holds relative times only
-            assert info["start_ns"] == rec.start_ns == START_NS, label
+            assert info.start_ns == rec.start_ns == START_NS, label

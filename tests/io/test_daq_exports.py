@@ -232,9 +232,9 @@ def test_unknown_unit_kept_with_a_warning_and_refused_by_analysis():
     path = _tmp(text)
     with pytest.warns(DataQualityWarning, match=r"unit 'counts' is not one groanlab can "):
         info = groanlab.inspect(path)
-    pad, b = info["channels"]
-    assert (pad["unit"], pad["unit_original"], pad["unit_si"]) == ("counts", "counts", False)
-    assert (b["unit"], b["unit_original"], b["unit_si"]) == ("m/s^2", "g", True)
+    pad, b = info.channels
+    assert (pad.unit, pad.unit_original, pad.unit_si) == ("counts", "counts", False)
+    assert (b.unit, b.unit_original, b.unit_si) == ("m/s^2", "g", True)
     from groanlab.analysis import analyze
 
     with warnings.catch_warnings():
@@ -271,8 +271,8 @@ def test_imperial_csv_analyses_to_the_numbers_of_its_si_copy(tmp_path):
         for a, b, c, d in zip(t.tolist(), vel.tolist(), disp.tolist(), force.tolist(),
                               strict=True)))
     info = groanlab.inspect(imperial)
-    assert [c["unit_si"] for c in info["channels"]] == [True, True, True]
-    assert [c["unit_original"] for c in info["channels"]] == ["in/s", "in", "kip"]
+    assert [c.unit_si for c in info.channels] == [True, True, True]
+    assert [c.unit_original for c in info.channels] == ["in/s", "in", "kip"]
     results = []
     for path in (si, imperial):
         with warnings.catch_warnings():

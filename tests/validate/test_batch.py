@@ -32,7 +32,7 @@ def run_batch(spec, **kwargs):
 
 
 def verdicts(summary):
-    return {row["path"].rsplit("/", 1)[-1]: row["verdict"] for row in summary["recordings"]}
+    return {row.path.rsplit("/", 1)[-1]: row.verdict for row in summary.recordings}
 
 
 @pytest.fixture(scope="module")
@@ -50,26 +50,26 @@ def test_batch_judges_each_recording_and_resumes(batch_dir, pooled):
     # b.csv is the noisier recording of the true model: it never fails, and may be
     # undecided (2 s in 4 segments: a stick-fraction uncertainty near half the tolerance)
     assert found.pop("b.csv") in ("pass", "undecided")
-    assert first["recordings"][1]["failed"] == []
+    assert first.recordings[1].failed == ()
     assert found == {"a.csv": "pass", "c.csv": "fail", "d.csv": "error"}
-    assert (first["n_pass"] + first["n_undecided"], first["n_fail"], first["n_error"],
-            first["n_resumed"]) == (2, 1, 1, 0)
-    assert first["verdict"] == "fail"
-    error_row = first["recordings"][3]
-    assert "d.csv" in error_row["error"] and "\n" not in error_row["error"]
-    assert "stick_slip_frequency_error" in first["recordings"][2]["failed"]
+    assert (first.n_pass + first.n_undecided, first.n_fail, first.n_error,
+            first.n_resumed) == (2, 1, 1, 0)
+    assert first.verdict == "fail"
+    error_row = first.recordings[3]
+    assert "d.csv" in error_row.error and "\n" not in error_row.error
+    assert "stick_slip_frequency_error" in first.recordings[2].failed
     for path in spec.recording_paths():
         assert result_path(results, path).is_file()
     # an interrupted batch: one result is missing, the rest are taken as stored
     result_path(results, spec.recording_paths()[1]).unlink()
     again = run_batch(spec, results=results, workers=2)
-    assert again["n_resumed"] == 3 and verdicts(again) == verdicts(first)
-    assert [r["resumed"] for r in again["recordings"]] == [True, False, True, True]
-    assert again["results"][1]["metrics"] == first["results"][1]["metrics"]
+    assert again.n_resumed == 3 and verdicts(again) == verdicts(first)
+    assert [r.resumed for r in again.recordings] == [True, False, True, True]
+    assert again.results[1]["metrics"] == first.results[1]["metrics"]
     # another spec (a tolerance changed) recomputes everything
     stricter = with_overrides(spec, {"metrics": {"stick_fraction_difference": 0.01}})
     third = run_batch(stricter, results=results, workers=2)
-    assert third["n_resumed"] == 0
+    assert third.n_resumed == 0
 
 
 def test_dask_local_cluster_gives_the_same_results_as_the_pool(batch_dir, pooled):
@@ -81,7 +81,7 @@ def test_dask_local_cluster_gives_the_same_results_as_the_pool(batch_dir, pooled
             distributed.Client(cluster) as client:
         remote = run_batch(spec, scheduler=client)
     assert verdicts(remote) == verdicts(local)
-    for a, b in zip(local["results"], remote["results"], strict=True):
+    for a, b in zip(local.results, remote.results, strict=True):
         assert a["metrics"] == b["metrics"]
 
 
@@ -111,15 +111,15 @@ def test_resume_revalidates_only_the_recording_whose_content_changed(two_runs):
                   **short)
     os.utime(folder / "runs" / "b.csv")  # same bytes, newer time
     again = run_batch(spec, results=folder / "results", scheduler="serial")
-    assert [r["resumed"] for r in again["recordings"]] == [False, True]
+    assert [r.resumed for r in again.recordings] == [False, True]
     assert verdicts(again) == {"a.csv": "fail", "b.csv": "pass"}
-    assert again["results"][1]["metrics"] == first["results"][1]["metrics"]
-    key = again["results"][0]["resume_key"]
+    assert again.results[1]["metrics"] == first.results[1]["metrics"]
+    key = again.results[0]["resume_key"]
     from groanlab import __version__
     from groanlab._util.content_key import file_sha256
 
     assert key["content_sha256"] == file_sha256(folder / "runs" / "a.csv")
-    assert key["version"] == __version__ and key["settings"] == again["results"][0][
+    assert key["version"] == __version__ and key["settings"] == again.results[0][
         "spec_fingerprint"]
 
 
@@ -140,7 +140,7 @@ def test_an_internal_error_on_one_recording_is_an_error_row(two_runs, monkeypatc
     fresh = folder / "fresh"
     summary = run_batch(spec, results=fresh, scheduler="serial")
     assert verdicts(summary) == {"a.csv": "error", "b.csv": "pass"}
-    row = summary["recordings"][0]
-    assert "a.csv" in row["error"] and "internal error ZeroDivisionError" in row["error"]
+    row = summary.recordings[0]
+    assert "a.csv" in row.error and "internal error ZeroDivisionError" in row.error
     assert not result_path(fresh, spec.recording_paths()[0]).exists()
     assert result_path(fresh, spec.recording_paths()[1]).is_file()

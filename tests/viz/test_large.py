@@ -42,7 +42,7 @@ def test_three_million_samples_per_channel_round_trip(tmp_path, long_pair):
     path = tmp_path / "long.rrd"
     sent = write_rrd(path, measured=measured, simulated=simulated)
     counts = temporal_row_counts(path)
-    assert counts == sent
+    assert counts == sent.entities
     assert counts["measured/pad/raw"] == counts["simulated/stick/state"] == N
     assert counts["simulated/stick/breakaway"] == int(N / FS * 37.0)
     result = rerun_cli("rrd", "verify", str(path), home=tmp_path / "home", timeout=600)
@@ -51,6 +51,6 @@ def test_three_million_samples_per_channel_round_trip(tmp_path, long_pair):
 
 def test_report_of_a_long_recording_stays_small(tmp_path, long_pair):
     measured, simulated = long_pair
-    html = write_report(tmp_path, measured=measured, simulated=simulated, pdf=False)["report"]
+    html = write_report(tmp_path, measured=measured, simulated=simulated, pdf=False).report
     assert html.stat().st_size < 5 * 2**20
     assert html.read_text().count("<svg") == 5

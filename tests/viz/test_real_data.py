@@ -33,7 +33,7 @@ def test_colas_excerpt_to_rrd_keeps_every_sample_and_each_breakaway(tmp_path, co
     path = tmp_path / "colas.rrd"
     sent = write_rrd(path, measured=rec, analyses={"measured": analysis})
     counts = temporal_row_counts(path)
-    assert counts == sent
+    assert counts == sent.entities
     assert counts[f"measured/channels/{force.name}"] == force.n
     assert counts["measured/stick/breakaway"] == analysis.breakaways.size > 10
     np.testing.assert_array_equal(
@@ -46,7 +46,7 @@ def test_colas_excerpt_to_rrd_keeps_every_sample_and_each_breakaway(tmp_path, co
 def test_colas_excerpt_report_draws_force_trace_and_stick_intervals(tmp_path, colas):
     rec, analysis = colas
     html = write_report(tmp_path, measured=rec, analyses={"measured": analysis},
-                        pdf=False)["report"]
+                        pdf=False).report
     text = html.read_text()
     for key in ("traces", "overview", "psd_force_full"):
         assert f'data-figure="{key}"' in text

@@ -39,7 +39,7 @@ def test_files_are_written_inside_the_folder_only(report):
     out, written = report
     assert sorted(p.name for p in out.iterdir()) == ["junit.xml", "report.html",
                                                      "results.json"]
-    assert all(p.parent == out for p in written.values())
+    assert all(p.parent == out for p in written.paths.values())
     assert not list(out.parent.glob("x")) and not list(out.parent.parent.glob("x"))
 
 
@@ -113,9 +113,9 @@ def test_html_lists_history_calibration_metrics_and_software(report):
 def test_report_without_validation_has_no_junit(tmp_path):
     rec = stick_slip_recording(synthetic=False)
     written = write_report(tmp_path, measured=rec, pdf=False)
-    assert set(written) == {"report", "results"}
-    assert json.loads(written["results"].read_text())["verdict"] is None
-    html = written["report"].read_text()
+    assert set(written.paths) == {"report", "results"}
+    assert json.loads(written.results.read_text())["verdict"] is None
+    html = written.report.read_text()
     assert "no validation" in html and 'data-missing="psd_force_full"' in html
     assert 'href="junit.xml"' not in html
 
@@ -133,7 +133,7 @@ def test_index_links_reports_and_refuses_outside_paths(tmp_path):
         folder = report_dir(tmp_path, name)
         written = write_report(folder, measured=stick_slip_recording(synthetic=False), pdf=False,
                                validation=validation_result(passed=passed))
-        entries.append({"name": name, "report": written["report"],
+        entries.append({"name": name, "report": written.report,
                         "validation": validation_result(passed=passed)})
     entries.append({"name": "broken.csv", "report": None, "error": "no such file"})
     index = write_index(tmp_path, entries)
@@ -167,9 +167,9 @@ def test_calibration_column_and_control_characters(tmp_path):
     validation["metrics"]["bell\x07metric"] = {"value": 1.0, "tolerance": 0.5, "pass": False,
                                                "unit": "m\x00s"}
     written = write_report(tmp_path, measured=rec, validation=validation, pdf=False)
-    html = written["report"].read_text()
+    html = written.report.read_text()
     assert "<td>Pad accel X, x 2, sign flipped</td>" in html
-    cases = ET.parse(written["junit"]).getroot().iter("testcase")
+    cases = ET.parse(written.junit).getroot().iter("testcase")
     assert "bell\ufffdmetric" in {c.attrib["name"] for c in cases}
-    assert json.loads(written["results"].read_text())["metrics"]["bell\x07metric"]["unit"] \
+    assert json.loads(written.results.read_text())["metrics"]["bell\x07metric"]["unit"] \
         == "m\x00s"

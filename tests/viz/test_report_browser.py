@@ -29,7 +29,7 @@ def test_report_renders_offline_with_every_figure_and_no_script(tmp_path):
         analyses = {"measured": analyze(measured), "simulated": analyze(simulated)}
     written = write_report(out, measured=measured, simulated=simulated, analyses=analyses,
                            validation=validation_result(passed=False), pdf=False)
-    url = written["report"].resolve().as_uri()
+    url = written.report.resolve().as_uri()
     with headless_page(tmp_path / "profile") as page:
         page.open(url, allowed_prefix=url)
         figures = page.evaluate("document.querySelectorAll('figure.plot').length")

@@ -106,7 +106,7 @@ def pair_report(tmp_path_factory):
 
 def test_verdict_counts_and_metrics_come_before_the_first_figure(pair_report):
     written, _, _ = pair_report
-    page = written["report"].read_text(encoding="utf-8")
+    page = written.report.read_text(encoding="utf-8")
     assert "FAIL (1 passed / 0 failed / 1 undecided)" in page
     assert page.index('id="verdict"') < page.index('id="metrics"') < page.index("<figure")
     assert page.index('id="rule"') < page.index("<figure")
@@ -118,7 +118,7 @@ def test_each_figure_says_what_it_draws(pair_report):
     """data-panels and data-channels match the caption, the SVG's panel groups and the
     recordings' channel names."""
     written, measured, simulated = pair_report
-    page = written["report"].read_text(encoding="utf-8")
+    page = written.report.read_text(encoding="utf-8")
     names = {"measured": set(measured.names), "simulated": set(simulated.names)}
     figures = re.findall(r'<figure class="plot" id="figure-([a-z_]+)" data-figure="\1"\s+'
                          r'data-panels="([^"]*)" data-channels="([^"]*)">(.*?)</figure>',
@@ -148,11 +148,11 @@ def test_each_figure_says_what_it_draws(pair_report):
 def test_pdf_has_the_same_section_headings(pair_report):
     """Chromium's document outline (from the headings) lists the report's sections."""
     written, _, _ = pair_report
-    pdf = written["pdf"].read_bytes()
+    pdf = written.pdf.read_bytes()
     assert pdf.startswith(b"%PDF-")
     titles = [t.decode() for t in re.findall(rb"/Title\s*\(([^)]*)\)", pdf)]
     for _, heading in SECTIONS:
         assert heading in titles
     from groanlab._util.output_marks import replaceable
 
-    assert replaceable(written["pdf"])  # a later report may replace it
+    assert replaceable(written.pdf)  # a later report may replace it

@@ -39,7 +39,7 @@ def written(tmp_path_factory):
 def test_sample_counts_match_the_input_exactly(written):
     path, measured, simulated, sent = written
     counts = temporal_row_counts(path)
-    assert counts == sent
+    assert counts == sent.entities
     n = measured["Pad accel X"].n
     for kind in ("measured", "simulated"):
         for part in ("pad", "disc"):
@@ -160,8 +160,8 @@ def test_non_uniform_and_empty_channels(tmp_path):
                      Signal("empty", np.array([]), "V", fs=10.0)], {"source": "x.csv"})
     path = tmp_path / "nu.rrd"
     sent = rerun_log.write_rrd(path, measured=rec)
-    assert sent == {"measured/pad/raw": 300}  # no filter or PSD on a non-uniform base
-    assert temporal_row_counts(path) == sent
+    assert sent.entities == {"measured/pad/raw": 300}  # no filter or PSD on a non-uniform base
+    assert temporal_row_counts(path) == sent.entities
 
 
 def test_bad_targets_raise_groanlab_errors(tmp_path, measured):
@@ -210,7 +210,7 @@ def test_analysis_object_with_stick_phases_and_psd(tmp_path, measured):
                         rel_vel=rel_vel, psds={"pad_accel": (f, np.arange(11.0))})
     path = tmp_path / "obj.rrd"
     sent = rerun_log.write_rrd(path, measured=measured, analyses={"measured": analysis})
-    assert sent["measured/stick/breakaway"] == phases.breakaways.size > 10
+    assert sent.entities["measured/stick/breakaway"] == phases.breakaways.size > 10
     np.testing.assert_array_equal(column(path, "measured/stick/breakaway", "time"),
                                   np.round(phases.breakaways * 1e9).astype(np.int64))
     np.testing.assert_array_equal(column(path, "measured/rel_vel", "Scalars:scalars"),

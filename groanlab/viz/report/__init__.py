@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -58,6 +59,38 @@ def report_dir(out_dir: str | os.PathLike, name: str) -> Path:
     return target
 
 
+@dataclass(frozen=True)
+class ReportFiles:
+    """The files :func:`write_report` wrote.
+
+    Attributes
+    ----------
+    report, results : Path
+        ``report.html`` and ``results.json``.
+    junit : Path or None
+        ``junit.xml`` (only with a validation).
+    pdf : Path or None
+        ``report.pdf`` (only when printed).
+    """
+
+    report: Path
+    results: Path
+    junit: Path | None = None
+    pdf: Path | None = None
+
+    @property
+    def paths(self) -> dict[str, Path]:
+        """Name -> path of every file written (``report``, ``results``, ``junit``,
+        ``pdf``)."""
+        named = {"report": self.report, "results": self.results, "junit": self.junit,
+                 "pdf": self.pdf}
+        return {name: path for name, path in named.items() if path is not None}
+
+    def to_dict(self) -> dict[str, str]:
+        """JSON form: name -> path of every file written."""
+        return {name: str(path) for name, path in self.paths.items()}
+
+
 def _validation_dict(validation: Any) -> dict[str, Any] | None:
     if validation is None:
         return None
@@ -70,7 +103,7 @@ def write_report(out_dir: str | os.PathLike, *, measured: Recording | None = Non
                  simulated: Recording | None = None, analyses: Mapping[str, Any] | None = None,
                  validation: Any = None, title: str | None = None,
                  zoom: tuple[float, float] | None = None,
-                 pdf: bool | None = None) -> dict[str, Path]:
+                 pdf: bool | None = None) -> ReportFiles:
     """Write ``report.html``, ``results.json``, (with a validation) ``junit.xml`` and
     (with Chromium) ``report.pdf``.
 
@@ -96,9 +129,8 @@ def write_report(out_dir: str | os.PathLike, *, measured: Recording | None = Non
 
     Returns
     -------
-    dict
-        ``{"report": path, "results": path, "junit": path, "pdf": path}`` (``junit``
-        only with a validation, ``pdf`` only when printed).
+    ReportFiles
+        The paths written (``junit`` only with a validation, ``pdf`` only when printed).
     """
     main = measured if measured is not None else simulated
     if main is None:
@@ -110,24 +142,26 @@ def write_report(out_dir: str | os.PathLike, *, measured: Recording | None = Non
     analyses = typed_analyses(analyses)
     html = render_report(title=title, measured=measured, simulated=simulated,
                          analyses=analyses, validation=result, zoom=zoom)
-    written = {"report": out / REPORT_FILE, "results": out / RESULTS_FILE}
-    with atomic_open(written["report"], "w", encoding="utf-8") as fh:
+    report, results = out / REPORT_FILE, out / RESULTS_FILE
+    with atomic_open(report, "w", encoding="utf-8") as fh:
         fh.write(html)
+    printed = None
     if pdf or (pdf is None and chromium_path() is not None):
-        written["pdf"] = print_pdf(html, out / PDF_FILE)
+        printed = print_pdf(html, out / PDF_FILE)
     from groanlab import __version__
 
     document = dict(result or {"verdict": None, "metrics": {}})
     document.setdefault("software", {"groanlab": __version__})  # the mark of its output
     document.setdefault("analyses", {kind: a.to_dict() for kind, a in analyses.items()})
-    with atomic_open(written["results"], "w", encoding="utf-8") as fh:
+    with atomic_open(results, "w", encoding="utf-8") as fh:
         json.dump(to_jsonable(document), fh, indent=2, allow_nan=False)
         fh.write("\n")
+    junit = None
     if result is not None:
-        written["junit"] = out / JUNIT_FILE
-        with atomic_open(written["junit"], "wb") as fh:
+        junit = out / JUNIT_FILE
+        with atomic_open(junit, "wb") as fh:
             fh.write(junit_xml(result, suite=title))
-    return written
+    return ReportFiles(report, results, junit, printed)
 
 
 def write_index(out_dir: str | os.PathLike,
@@ -172,4 +206,4 @@ def write_index(out_dir: str | os.PathLike,
     return path
 
 
-__all__ = ["report_dir", "write_index", "write_report"]
+__all__ = ["ReportFiles", "report_dir", "write_index", "write_report"]
