@@ -15,25 +15,24 @@ session. ``HYPOTHESIS_PROFILE=long`` runs 20 times more inputs.
 
 from __future__ import annotations
 
-import json
 import os
-import subprocess
-import sys
 import textwrap
 from pathlib import Path
+
+from mutants import run_child
 
 LONG = os.environ.get("HYPOTHESIS_PROFILE") == "long"
 PER_FORMAT = 1000 if LONG else 50
 TESTS = Path(__file__).resolve().parents[1]
 
 CHILD = textwrap.dedent("""
-    import collections, json, sys, warnings
+    import json, sys
     from pathlib import Path
     import numpy as np
-    sys.path.insert(0, sys.argv[3])
+    sys.path[:0] = [sys.argv[3], sys.argv[4]]
     import daq_makers as dm
+    from mutants import mutant, read_each
     import groanlab
-    from groanlab.errors import GroanlabError
     from groanlab.recording import Recording, Signal
 
     folder, n = Path(sys.argv[1]), int(sys.argv[2])
@@ -47,39 +46,13 @@ CHILD = textwrap.dedent("""
         ".h5": groanlab.write(rec, folder / "b.h5"), ".wav": groanlab.write(rec, folder / "b.wav"),
         ".unv": dm.REAL_DAQ / "uff" / "time-history-not-all-columns-filled.uff"}
     rng = np.random.default_rng(20261218)
-    outcomes = collections.Counter()
-    for suffix, base in bases.items():
-        whole = base.read_bytes()
-        target = folder / f"mutant{suffix}"
-        for _ in range(n):
-            data = bytearray(whole)
-            if rng.random() < 0.3:
-                data = data[: int(rng.integers(1, len(data)))]
-            else:
-                for _ in range(int(rng.integers(1, 6))):
-                    data[int(rng.integers(0, len(data)))] = int(rng.integers(0, 256))
-            target.write_bytes(bytes(data))
-            (folder / f"last{suffix}").write_bytes(bytes(data))
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                try:
-                    groanlab.read(target)
-                    outcomes["ok"] += 1
-                except GroanlabError as exc:
-                    outcomes["error"] += 1
-                    assert "\\n" not in str(exc).strip()
-                except Exception as exc:
-                    outcomes[f"{suffix} {type(exc).__name__}: {exc}"[:160]] += 1
-    print(json.dumps(outcomes))
+    cases = ((suffix, mutant(base.read_bytes(), rng))
+             for suffix, base in bases.items() for _ in range(n))
+    print(json.dumps(read_each(cases, folder)))
 """)
 
 
 def test_damaged_daq_files_never_crash(tmp_path):
-    proc = subprocess.run([sys.executable, "-c", CHILD, str(tmp_path), str(PER_FORMAT),
-                           str(TESTS / "io")], capture_output=True, text=True, timeout=1800)
-    assert proc.returncode == 0, (f"child died with {proc.returncode} (last inputs: "
-                                  f"{tmp_path}/last.*): {proc.stderr[-2000:]}")
-    outcomes = json.loads(proc.stdout.strip().splitlines()[-1])
-    assert set(outcomes) <= {"ok", "error"}, outcomes
+    outcomes = run_child(CHILD, tmp_path, str(PER_FORMAT), str(TESTS / "io"), timeout=1800)
     assert outcomes["ok"] > 0 and outcomes["error"] > 0
     assert sum(outcomes.values()) == 7 * PER_FORMAT
