@@ -14,7 +14,9 @@
 from __future__ import annotations
 
 import csv
+import functools
 import io
+from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -43,17 +45,16 @@ def _conditions(rows: list[dict[str, Any]]) -> list[str]:
     return (["direction"] if any(r.get("direction") for r in rows) else []) + has
 
 
-def _figure_makers(rows: list[dict[str, Any]]) -> list[tuple[str, str, Any]]:
+def _figure_makers(rows: list[dict[str, Any]]) -> list[tuple[str, str, Callable[[], Any]]]:
     axes = figures.condition_axes(rows, tuple(RECORDING_COLUMNS))
-    makers = []
+    makers: list[tuple[str, str, Callable[[], Any]]] = []
     for other in ("temperature", "speed"):
         if "pressure" in axes and other in axes:
             x, y = axes["pressure"], axes[other]
             cells = figures.occurrence_cells(rows, x, y)
             for d in sorted({c["direction"] for c in cells}):
                 makers.append((f"occurrence_{other}_{d}", f"Groan rate over {x} x {y}, {d}",
-                               lambda x=x, y=y, d=d, cells=cells:
-                               figures.occurrence_map(cells, x, y, d)))
+                               functools.partial(figures.occurrence_map, cells, x, y, d)))
     numeric = [c for c in _conditions(rows) if c != "direction"
                and figures._numeric(rows, c)
                and len({r.get(c) for r in rows if r.get(c) is not None}) > 1][:MAX_PANELS]
@@ -62,11 +63,11 @@ def _figure_makers(rows: list[dict[str, Any]]) -> list[tuple[str, str, Any]]:
                            ("level_rms_m_s2", "level RMS (m/s²)")):
             makers.append((f"{key}_vs_conditions", f"{label} of the groaning stops against "
                            "each condition",
-                           lambda key=key, label=label: figures.against_conditions(
-                               rows, key, label, numeric)))
+                           functools.partial(figures.against_conditions, rows, key, label,
+                                             numeric)))
     makers.append(("trend", "Groan frequency and level over the stop index "
                    "(dotted: recordings that could not be analysed)",
-                   lambda: figures.trend(rows)))
+                   functools.partial(figures.trend, rows)))
     return makers
 
 

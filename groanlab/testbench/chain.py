@@ -304,7 +304,7 @@ def measure(truth: np.ndarray, fs_truth: float, chain: Chain, *, seed: int = 0) 
     y += chain.offset_m_s2 + chain.drift_m_s2_per_s * t
     if chain.unit == "g":
         y = y / STANDARD_GRAVITY
-    if chain.bits is not None:
+    if chain.bits is not None and chain.full_scale is not None:  # both or neither: above
         y = quantise(y, chain.bits, chain.full_scale)
     return Measured(t=stamp(y.size, chain.fs, chain.time_decimals), values=y, unit=chain.unit,
                     fs=chain.fs, clean=clean, chain=chain, seed=seed)

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from groanlab._util.units import STANDARD_GRAVITY
+from groanlab.errors import ParameterError
 from groanlab.testbench import signals
 from groanlab.testbench.chain import Chain, Measured, band_rms, measure
 from groanlab.testbench.generator import generate
@@ -36,7 +37,7 @@ class CaseData:
     case: Case
     channels: dict = field(repr=False)
     truth: dict
-    truth_pad_accel: np.ndarray = field(default=None, repr=False)
+    truth_pad_accel: np.ndarray | None = field(default=None, repr=False)
 
 
 def nice_full_scale(peak: float) -> float:
@@ -66,6 +67,8 @@ def _quiet_truth(case: Case, fs: float) -> np.ndarray:
 
 
 def _bench(case: Case, fs: float):
+    if case.topology is None or case.law is None:
+        raise ParameterError(f"case {case.name}: a simulated case names its topology and law")
     kick = 0.0
     if case.signal.get("start") == "sliding":
         kick = case.signal["kick_fraction"] * case.signal["drive"]

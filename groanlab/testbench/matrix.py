@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -194,13 +195,14 @@ def _log_uniform(rng: np.random.Generator, low: float, high: float) -> float:
 
 def _groan_case(i: int, design_name: str, chain_name: str, rng: np.random.Generator) -> Case:
     design = DESIGNS[design_name]
-    bursty = design.burst_ratio is not None
+    ratio = design.burst_ratio
+    bursty = ratio is not None
     target = _log_uniform(rng, 40.0 if bursty else 15.0, 300.0)
     level = _log_uniform(rng, 2.0, 150.0)
     params, coefficients = _scaled(design, target, level)
-    burst = target / design.burst_ratio if bursty else None
+    burst = target / ratio if ratio is not None else None
     # about 60 cycles (continuous) or 4.5 bursts: enough for the features, files stay small
-    duration = float(np.clip(4.5 / burst, 1.0, 3.0)) if bursty else \
+    duration = float(np.clip(4.5 / burst, 1.0, 3.0)) if burst is not None else \
         float(np.clip(60.0 / target, 0.5, 2.0))
     chain = dataclasses.replace(CHAINS[chain_name], snr_db=round(float(rng.uniform(15, 40)), 1))
     kind = "bursty-groan" if bursty else "groan"
@@ -216,10 +218,10 @@ def _groan_case(i: int, design_name: str, chain_name: str, rng: np.random.Genera
 def _quiet_case(i: int, kind: str, chain_name: str, rng: np.random.Generator) -> Case:
     base = CHAINS[chain_name]
     seed = int(rng.integers(2 ** 31))
-    common = dict(name=f"{i:03d}_{kind}_{chain_name}", kind=kind, chain_name=chain_name,
-                  file_format=CHAIN_FORMAT[chain_name], duration_s=1.0 if kind == "sliding"
-                  else 2.0, transient_s=0.0,
-                  seed=seed)
+    common: dict[str, Any] = dict(
+        name=f"{i:03d}_{kind}_{chain_name}", kind=kind, chain_name=chain_name,
+        file_format=CHAIN_FORMAT[chain_name], duration_s=1.0 if kind == "sliding" else 2.0,
+        transient_s=0.0, seed=seed)
     snr = dataclasses.replace(base, snr_db=round(float(rng.uniform(15, 40)), 1))
     level = _log_uniform(rng, 0.5, 50.0)
     if kind == "sliding":

@@ -175,7 +175,7 @@ def integrate(topo: Topology, law: SwitchLaw, *, duration: float, fs: float,
         if sol.status == -1:
             raise GroanlabError(f"test bench: integration failed at t = {t:g} s: {sol.message}")
         t_end = sol.t_events[0][0] if sol.status == 1 else duration
-        j = np.searchsorted(t_out, t_end, side="left")
+        j = int(np.searchsorted(t_out, t_end, side="left"))
         if j > k:
             z_out[k:j] = sol.sol(t_out[k:j]).T
             mode_out[k:j] = mode

@@ -100,6 +100,8 @@ def base_model(model: ModelSpec) -> Model:
     """The preset or user model of the spec with its friction law (no overrides yet)."""
     if model.preset is not None:
         return preset(model.preset, friction=model.friction)
+    if model.file is None:
+        raise ParameterError("[model]: give a preset or a file")
     built = load_model(model.file)
     return built.with_params(friction=model.friction) if model.friction else built
 
@@ -129,7 +131,7 @@ def build_model(model: ModelSpec, conditions: Mapping[str, Any],
              if v is not None and built.operating.get(k) not in explicit}
     if given:
         built = built.with_conditions(**given)
-    return built.with_params(**explicit) if explicit else built
+    return built.with_params(friction=None, **explicit) if explicit else built
 
 
 def simulate_alongside(model: Model, *, fs: float, n: int, t0: float = 0.0,

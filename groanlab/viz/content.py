@@ -108,7 +108,7 @@ def role_signal(rec: Recording, role: str, *, channel: str | None = None) -> Sig
 def filtered(sig: Signal, *, highpass_hz: float = DEFAULT_HIGHPASS_HZ) -> Signal | None:
     """``sig`` high-passed at ``highpass_hz``, or ``None`` when it cannot be (non-uniform,
     too short for the filter, or a cutoff above Nyquist)."""
-    if not sig.is_uniform or sig.n < 32 or highpass_hz >= sig.fs / 2:
+    if sig.fs is None or sig.n < 32 or highpass_hz >= sig.fs / 2:
         return None
     try:
         return sig.highpass(highpass_hz)
@@ -274,9 +274,12 @@ def short_time_spectrum(sig: Signal, *, window_s: float = SPECTROGRAM_WINDOW_S
     ``t`` is the centre of each window (s from the recording start)."""
     from scipy import signal as sps
 
-    nperseg = int(2 ** round(np.log2(max(sig.fs * window_s, 16))))
+    fs = sig.fs
+    if fs is None:
+        raise GroanlabError(f"{sig.name}: a spectrogram needs a uniformly sampled signal")
+    nperseg = int(2 ** round(np.log2(max(fs * window_s, 16))))
     nperseg = min(nperseg, max(16, sig.n // 4))
-    f, t, S = sps.spectrogram(sig.values - np.mean(sig.values), fs=sig.fs, window="hann",
+    f, t, S = sps.spectrogram(sig.values - np.mean(sig.values), fs=fs, window="hann",
                               nperseg=nperseg, noverlap=3 * nperseg // 4, scaling="density")
     return t + sig.t0, f, S
 
