@@ -110,8 +110,8 @@ def _u32(buf, pos, little):
 def _copy_doubles(buf, src, out, i, count, little):
     """Bit patterns of ``count`` float64 at ``buf[src:]`` into column ``i`` of uint64 ``out``.
 
-    Field-major output (one row per field) measured fastest: 127 ns per Imu message
-    against 158 ns for message-major uint64 rows and 310 ns for byte rows + transpose.
+    Field-major output (one row per field): each field's row is read as float64 without
+    a transpose.
     """
     for k in range(count):
         value = np.uint64(0)
@@ -126,46 +126,68 @@ def _copy_doubles(buf, src, out, i, count, little):
 
 
 @numba.njit(cache=True)
+def _payload(buf, o, length):
+    """``(little, base)`` of the plain-CDR payload at ``buf[o:]`` of ``length`` bytes:
+    its byte order and where its data start (after the 4-byte encapsulation header);
+    ``base`` -1 for anything else (shorter than 16 bytes, XCDR2, a parameter list)."""
+    if length < 16 or buf[o] != 0 or buf[o + 1] > 1:
+        return False, -1
+    return buf[o + 1] == 1, o + 4
+
+
+@numba.njit(cache=True)
+def _holds(length, pos, count):
+    """The payload of ``length`` bytes is its 4-byte header, ``pos`` bytes, ``count``
+    float64 and at most 3 bytes of padding."""
+    need = 4 + pos + 8 * count
+    return need <= length and length - need <= 3
+
+
+@numba.njit(cache=True)
+def _stamped_message(buf, o, length, n_doubles, stamp_ns, out, i):
+    """Decode message ``i`` (header stamp, then ``n_doubles`` float64); False if it is
+    not of that layout."""
+    little, base = _payload(buf, o, length)
+    if base < 0:
+        return False
+    sec = _u32(buf, base, little)
+    if sec >= 2147483648:
+        sec -= 4294967296  # builtin_interfaces/Time.sec is int32
+    pos = (12 + _u32(buf, base + 8, little) + 7) // 8 * 8  # after frame_id, aligned to 8
+    if not _holds(length, pos, n_doubles):
+        return False
+    stamp_ns[i] = sec * 1000000000 + _u32(buf, base + 4, little)
+    _copy_doubles(buf, base + pos, out, i, n_doubles, little)
+    return True
+
+
+@numba.njit(cache=True)
+def _multiarray_message(buf, o, length, n_values, data_offset, out, i):
+    """Decode message ``i`` (empty ``layout.dim``, ``data_offset``, ``n_values`` float64);
+    False if it is not of that layout."""
+    little, base = _payload(buf, o, length)
+    if base < 0:
+        return False
+    if _u32(buf, base, little) != 0 or _u32(buf, base + 8, little) != n_values:
+        return False
+    pos = 16 if n_values > 0 else 12
+    if not _holds(length, pos, n_values):
+        return False
+    data_offset[i] = _u32(buf, base + 4, little)
+    _copy_doubles(buf, base + pos, out, i, n_values, little)
+    return True
+
+
+@numba.njit(cache=True)
 def _stamped_kernel(buf, offs, lens, n_doubles, stamp_ns, out, ok):
     for i in range(offs.size):
-        o, length = offs[i], lens[i]
-        ok[i] = False
-        if length < 16 or buf[o] != 0 or buf[o + 1] > 1:
-            continue
-        little = buf[o + 1] == 1
-        base = o + 4
-        sec = _u32(buf, base, little)
-        if sec >= 2147483648:
-            sec -= 4294967296  # builtin_interfaces/Time.sec is int32
-        nanosec = _u32(buf, base + 4, little)
-        frame_len = _u32(buf, base + 8, little)
-        pos = (12 + frame_len + 7) // 8 * 8
-        need = 4 + pos + 8 * n_doubles
-        if need > length or length - need > 3:
-            continue
-        stamp_ns[i] = sec * 1000000000 + nanosec
-        _copy_doubles(buf, base + pos, out, i, n_doubles, little)
-        ok[i] = True
+        ok[i] = _stamped_message(buf, offs[i], lens[i], n_doubles, stamp_ns, out, i)
 
 
 @numba.njit(cache=True)
 def _multiarray_kernel(buf, offs, lens, n_values, data_offset, out, ok):
     for i in range(offs.size):
-        o, length = offs[i], lens[i]
-        ok[i] = False
-        if length < 16 or buf[o] != 0 or buf[o + 1] > 1:
-            continue
-        little = buf[o + 1] == 1
-        base = o + 4
-        if _u32(buf, base, little) != 0 or _u32(buf, base + 8, little) != n_values:
-            continue
-        pos = 16 if n_values > 0 else 12
-        need = 4 + pos + 8 * n_values
-        if need > length or length - need > 3:
-            continue
-        data_offset[i] = _u32(buf, base + 4, little)
-        _copy_doubles(buf, base + pos, out, i, n_values, little)
-        ok[i] = True
+        ok[i] = _multiarray_message(buf, offs[i], lens[i], n_values, data_offset, out, i)
 
 
 # ===================================================================== entry point
