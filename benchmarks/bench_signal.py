@@ -15,6 +15,14 @@ checks that the results agree, and prints the ratios. Peak memory is measured fo
 in a fresh process (``VmHWM``, every allocator counted) as the resident memory added
 by the call; groanlab reads the input as a memory map (so the input pages it touches
 count in its figure), scipy gets it loaded in memory (not counted in its figure).
+
+    python benchmarks/bench_signal.py --stick [--repeat 3]
+
+times stick detection's run-wise helpers on the relative acceleration of a 10 s,
+25.6 kHz campaign-bench recording (``bench_campaign.write_recordings``) against the
+same computation run by run with numpy (a median, a parabola fit, a fold bin at a
+time), checks that both give the same numbers, prints the ratios, and the CPU time
+of one ``groanlab.analyze`` of the recording.
 """
 
 from __future__ import annotations
@@ -74,7 +82,12 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=float, default=1e8, help="samples (default 1e8)")
     parser.add_argument("--repeat", type=int, default=1, help="timed runs, best kept")
+    parser.add_argument("--stick", action="store_true",
+                        help="stick detection's helpers against run-by-run numpy")
     args = parser.parse_args(argv)
+    if args.stick:
+        from bench_stick_helpers import stick_rows
+        return stick_rows(max(args.repeat, 3))
     n = int(args.n)
     from scipy import signal as sps
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from groanlab.signal.intervals import mask_from_runs, runs
+from groanlab.signal.intervals import mask_from_runs, run_medians, runs
 from groanlab.signal.spectral import welch_psd
 
 #: Mains frequencies looked for (Hz).
@@ -104,9 +104,9 @@ class Conditioned:
         return lowpass(np.asarray(x, dtype=np.float64) - self.hum, fs, self.lowpass_hz)
 
 
-def _tone(x: np.ndarray, t: np.ndarray, f0: float) -> tuple[float, float]:
-    """Least-squares ``(a, b)`` of ``a cos(2 pi f0 t) + b sin(2 pi f0 t)`` fitted to ``x``."""
-    c, s = np.cos(2 * np.pi * f0 * t), np.sin(2 * np.pi * f0 * t)
+def _tone(x: np.ndarray, c: np.ndarray, s: np.ndarray) -> tuple[float, float]:
+    """Least-squares ``(a, b)`` of ``a c + b s`` fitted to ``x``, with ``c`` and ``s`` the
+    cosine and sine of the tone on the samples of ``x``."""
     cc, cs, ss = float(np.sum(c * c)), float(np.sum(c * s)), float(np.sum(s * s))
     xc, xs = float(np.sum(x * c)), float(np.sum(x * s))
     det = cc * ss - cs * cs
@@ -148,8 +148,9 @@ def _mains_frequency(xq: np.ndarray, t: np.ndarray, mains: float, fs: float,
     step = 0.05 / (span * HUM_HARMONICS * mains)  # a 7th harmonic within 0.05 / span Hz
     grid = np.arange(-clock_tolerance, clock_tolerance + step, step)
     power = np.zeros(grid.size)
+    turn = np.exp(-2j * np.pi * mains * t)
     for k in orders:
-        z = xq * np.exp(-2j * np.pi * k * mains * t)
+        z = xq * turn**k
         sums = np.bincount(key, z.real) + 1j * np.bincount(key, z.imag)
         phase = np.exp(-2j * np.pi * k * mains * np.outer(grid, t_chunk))
         power += np.abs(phase @ sums) ** 2
@@ -189,10 +190,17 @@ def hum_lines(x: np.ndarray, fs: float, quiet: np.ndarray, sigma: float, *,
     tuple of (f_hz, a, b)
         Tones ``a cos(2 pi f t) + b sin(2 pi f t)`` (``t`` from the first sample).
     """
+    return tuple(line[:3] for line in _hum_fit(x, fs, quiet, sigma, cycle_hz=cycle_hz,
+                                               clock_tolerance=clock_tolerance))
+
+
+def _hum_fit(x: np.ndarray, fs: float, quiet: np.ndarray, sigma: float, *,
+             cycle_hz: float | None, clock_tolerance: float) -> list[tuple]:
+    """The tones of :func:`hum_lines` as ``(f_hz, a, b, mains_hz, order)``."""
     x = np.asarray(x, dtype=np.float64)
     idx = np.flatnonzero(_eroded(np.asarray(quiet, dtype=bool)))
     if idx.size < MIN_QUIET_SAMPLES:
-        return ()
+        return []
     t = idx / fs
     xq = x[idx] - np.mean(x[idx])
     error = sigma * np.sqrt(2.0 / idx.size)  # standard error of a fitted amplitude
@@ -200,21 +208,25 @@ def hum_lines(x: np.ndarray, fs: float, quiet: np.ndarray, sigma: float, *,
     found = []
     for mains in MAINS_HZ:
         f_mains = _mains_frequency(xq, t, mains, fs, clock_tolerance, cycle_hz)
+        base = np.exp(2j * np.pi * f_mains * t)
+        phasor = np.ones_like(base)
         for k in range(1, HUM_HARMONICS + 1):
             f0 = k * f_mains
             if f0 > 0.45 * fs:
                 break
-            a, b = _tone(xq, t, f0)
+            phasor *= base  # exp(2 pi i k f t): the k-th harmonic, without a cos per tone
+            c, s = phasor.real.copy(), phasor.imag.copy()
+            a, b = _tone(xq, c, s)
             amp = np.hypot(a, b)
             if amp < max(HUM_SIGMAS * error, HUM_MIN_SIGMA * sigma):
                 continue
-            a1, b1 = _tone(xq[:half], t[:half], f0)
-            a2, b2 = _tone(xq[half:], t[half:], f0)
+            a1, b1 = _tone(xq[:half], c[:half], s[:half])
+            a2, b2 = _tone(xq[half:], c[half:], s[half:])
             if np.hypot(a1 - a2, b1 - b2) > 0.5 * amp:
                 continue
             if all(abs(f0 - g[0]) > 1.0 for g in found):
-                found.append((float(f0), a, b))
-    return tuple(found)
+                found.append((float(f0), a, b, f_mains, k))
+    return found
 
 
 def remove_hum(x: np.ndarray, fs: float, quiet: np.ndarray, sigma: float, *,
@@ -232,15 +244,31 @@ def remove_hum(x: np.ndarray, fs: float, quiet: np.ndarray, sigma: float, *,
             continue
         if x.size - hi < block // 2:
             hi = x.size
-        lines = hum_lines(x[lo:hi], fs, quiet[lo:hi], sigma, cycle_hz=cycle_hz)
-        t = np.arange(hi - lo) / fs
-        for f0, a, b in lines:
-            out[lo:hi] -= a * np.cos(2 * np.pi * f0 * t) + b * np.sin(2 * np.pi * f0 * t)
+        lines = _hum_fit(x[lo:hi], fs, quiet[lo:hi], sigma, cycle_hz=cycle_hz,
+                         clock_tolerance=HUM_CLOCK_TOLERANCE)
+        out[lo:hi] -= _tones(lines, np.arange(hi - lo) / fs)
+        for f0, *_ in lines:
             if all(abs(f0 - g) > 1.0 for g in found):
                 found.append(round(f0, 3))
         if hi == x.size:
             break
     return out, tuple(sorted(found))
+
+
+def _tones(lines: list[tuple], t: np.ndarray) -> np.ndarray:
+    """Sum of the tones ``a cos(2 pi f t) + b sin(2 pi f t)`` of :func:`_hum_fit`'s lines,
+    each harmonic from the powers of its mains fundamental's phasor."""
+    total = np.zeros(t.size)
+    for mains in sorted({line[3] for line in lines}):
+        orders = {line[4]: line for line in lines if line[3] == mains}
+        base = np.exp(2j * np.pi * mains * t)
+        phasor = np.ones_like(base)
+        for k in range(1, max(orders) + 1):
+            phasor *= base
+            if k in orders:
+                _, a, b, _, _ = orders[k]
+                total += a * phasor.real + b * phasor.imag
+    return total
 
 
 def folded_hum(x: np.ndarray, fs: float) -> np.ndarray:
@@ -256,26 +284,25 @@ def folded_hum(x: np.ndarray, fs: float) -> np.ndarray:
     x = np.asarray(x, dtype=np.float64)
     hum = np.zeros_like(x)
     block = max(MIN_QUIET_SAMPLES, round(FOLD_BLOCK_S * fs))
+    starts = np.arange(0, x.size, block)
+    starts = starts[(starts == 0) | (x.size - starts >= block)]  # a short tail joins
+    sizes = np.diff(np.append(starts, x.size))
+    which = np.repeat(np.arange(starts.size), sizes)  # block of each sample
+    t = (np.arange(x.size) - starts[which]) / fs
     for mains in MAINS_HZ:
         if fs < 8 * mains:
             continue
-        rest = x - hum
-        for lo in range(0, x.size, block):
-            hi = x.size if x.size - lo < 2 * block else lo + block
-            t = np.arange(hi - lo) / fs
-            cycles = (t * mains % 1.0) * FOLD_BINS
-            phase = np.floor(cycles).astype(np.int64)
-            order = np.argsort(phase, kind="stable")
-            seg = rest[lo:hi][order]
-            edges = np.searchsorted(phase[order], np.arange(FOLD_BINS + 1))
-            medians = np.array([np.median(seg[edges[k]:edges[k + 1]])
-                                if edges[k + 1] > edges[k] else 0.0
-                                for k in range(FOLD_BINS)])
-            profile = np.interp(cycles - 0.5, np.arange(FOLD_BINS), medians,
+        cycles = (t * mains % 1.0) * FOLD_BINS
+        label = which * FOLD_BINS + np.floor(cycles).astype(np.int64)
+        small = label.astype(np.uint16) if starts.size * FOLD_BINS < 2**16 else label
+        order = np.argsort(small, kind="stable")  # a radix sort for 16-bit labels
+        edges = np.searchsorted(label[order], np.arange(starts.size * FOLD_BINS + 1))
+        medians = run_medians((x - hum)[order], np.column_stack([edges[:-1], edges[1:]]))
+        medians = np.nan_to_num(medians).reshape(starts.size, FOLD_BINS)
+        for k, (lo, n) in enumerate(zip(starts, sizes, strict=True)):
+            profile = np.interp(cycles[lo:lo + n] - 0.5, np.arange(FOLD_BINS), medians[k],
                                 period=FOLD_BINS)  # linear between bin centres
-            hum[lo:hi] += profile - np.median(medians)
-            if hi == x.size:
-                break
+            hum[lo:lo + n] += profile - np.median(medians[k])
     return hum
 
 

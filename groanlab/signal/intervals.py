@@ -107,10 +107,74 @@ def rolling_median(x: np.ndarray, window: int, *, blocks: int = 9) -> np.ndarray
     window = min(int(window), x.size)  # a longer window is the whole record
     block = max(1, window // blocks)
     n_blocks = -(-x.size // block)
-    padded = np.full(n_blocks * block, np.nan)
-    padded[:x.size] = x
-    medians = np.nanmedian(padded.reshape(n_blocks, block), axis=1)
+    whole = x.size // block
+    if np.isnan(x).any():
+        padded = np.full(n_blocks * block, np.nan)
+        padded[:x.size] = x
+        medians = np.nanmedian(padded.reshape(n_blocks, block), axis=1)
+    else:  # the same numbers, without a median call per block
+        medians = row_medians(x[:whole * block].reshape(whole, block).copy())
+        if whole < n_blocks:
+            medians = np.append(medians, np.median(x[whole * block:]))
     smooth = ndimage.median_filter(medians, size=min(blocks, n_blocks) | 1, mode="mirror")
     centres = (np.arange(n_blocks) + 0.5) * block - 0.5
     centres[-1] = (n_blocks - 1) * block + (x.size - (n_blocks - 1) * block - 1) / 2
     return np.interp(np.arange(x.size), centres, smooth)
+
+
+def _run_index(bounds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sample indices of the runs laid end to end, each sample's run number, run lengths."""
+    bounds = np.asarray(bounds, dtype=np.int64).reshape(-1, 2)
+    lengths = np.maximum(bounds[:, 1] - bounds[:, 0], 0)
+    first = np.cumsum(lengths) - lengths
+    index = np.repeat(bounds[:, 0] - first, lengths) + np.arange(int(lengths.sum()))
+    return index, np.repeat(np.arange(lengths.size), lengths), lengths
+
+
+def row_medians(table: np.ndarray) -> np.ndarray:
+    """``np.median(table, axis=1)``, the same numbers, by a sort of the rows (faster than
+    numpy's partition for rows of a few hundred samples); ``table`` is sorted in place."""
+    table.sort(axis=1)
+    width = table.shape[1]
+    lo, hi = table[:, (width - 1) // 2], table[:, width // 2]
+    return lo.copy() if width % 2 else (lo + hi) / 2.0
+
+
+def run_medians(x: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+    """Median of ``x`` over each ``[start, stop)`` of ``bounds``, a few sorts for all runs.
+
+    The same numbers as ``np.median`` run by run (the middle sample, or the mean of the
+    two middle ones); NaN for an empty run. Runs may overlap. Runs of similar length
+    (same parity, lengths within a factor of 2) share one sort of rows padded with as
+    many ``-inf`` before as ``+inf`` after, which leaves the middle in place.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    bounds = np.asarray(bounds, dtype=np.int64).reshape(-1, 2)
+    lengths = np.maximum(bounds[:, 1] - bounds[:, 0], 0)
+    out = np.full(lengths.size, np.nan)
+    octave = np.zeros(lengths.size, dtype=np.int64)
+    octave[lengths > 0] = np.floor(np.log2(lengths[lengths > 0])).astype(np.int64)
+    for key in np.unique(2 * octave[lengths > 0] + lengths[lengths > 0] % 2):
+        rows = np.flatnonzero((lengths > 0) & (2 * octave + lengths % 2 == key))
+        size = lengths[rows]
+        width = int(size.max())
+        left = (width - size) // 2
+        table = np.full((rows.size, width), np.inf)
+        table[np.arange(width)[None, :] < left[:, None]] = -np.inf
+        index, _, _ = _run_index(bounds[rows])
+        # flat position: row start + left pad + place in the run
+        table.reshape(-1)[index + np.repeat(np.arange(rows.size) * width + left
+                                            - bounds[rows, 0], size)] = x[index]
+        out[rows] = row_medians(table)
+    return out
+
+
+def run_sums(values: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Sums of consecutive pieces of ``values`` of the given ``lengths`` (0 for an empty one)."""
+    lengths = np.asarray(lengths, dtype=np.int64)
+    out = np.zeros(lengths.size)
+    full = lengths > 0
+    if values.size:
+        starts = (np.cumsum(lengths) - lengths)[full]
+        out[full] = np.add.reduceat(values, starts)
+    return out

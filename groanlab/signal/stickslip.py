@@ -32,15 +32,19 @@ Times are seconds from the recording start (``t0`` is the time of the first samp
 from __future__ import annotations
 
 import numpy as np
+from scipy import fft as sp_fft
 from scipy.integrate import cumulative_trapezoid
 
 from groanlab.errors import GroanlabError
 from groanlab.signal import conditioning
 from groanlab.signal.intervals import (
+    _run_index,
     clean_runs,
     mask_from_runs,
     robust_sigma,
     rolling_median,
+    run_medians,
+    run_sums,
     runs,
     white_noise_sigma,
 )
@@ -57,25 +61,32 @@ MIN_SAMPLES = 64
 ANCHOR_PIECE_S = 0.02
 
 
-def _is_flat(a: np.ndarray, limit: float) -> bool:
-    """True unless a parabola fitted to ``a`` varies by more than ``limit`` across it.
+def _flat_runs(a: np.ndarray, bounds: np.ndarray, limit: float) -> np.ndarray:
+    """Whether each run of ``a`` is flat: a parabola fitted to it varies by at most
+    ``limit`` across it (always for runs under 4 samples).
 
     A slip acceleration passing through zero (a ramp) or touching it (a parabola) leaves a
     brief quiet run that is not stick; noise around zero in stick fits a flat curve. The
     least-squares parabola is ``b1 u + b2 (u² - m)`` in the discrete orthogonal basis
-    of the centred sample index ``u``.
+    of the centred sample index ``u`` (all runs at once, sums per run).
     """
-    n = a.size
-    if n < 4:
-        return True
-    u = np.arange(n) - (n - 1) / 2
-    p2 = u * u - (n * n - 1) / 12.0
-    b1 = float(np.dot(a, u) / np.dot(u, u))
-    b2 = float(np.dot(a, p2) / np.dot(p2, p2))
-    ends = u[[0, -1]]
-    points = [*ends, -b1 / (2 * b2)] if b2 and abs(b1 / (2 * b2)) < ends[-1] else list(ends)
-    values = [b1 * x + b2 * x * x for x in points]
-    return max(values) - min(values) <= limit
+    bounds = np.asarray(bounds, dtype=np.int64).reshape(-1, 2)
+    index, label, lengths = _run_index(bounds)
+    n = lengths.astype(np.float64)
+    u = (index - bounds[label, 0]) - (n[label] - 1) / 2
+    p2 = u * u - (n[label] * n[label] - 1) / 12.0
+    y = a[index]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        b1 = run_sums(y * u, lengths) / run_sums(u * u, lengths)
+        b2 = run_sums(y * p2, lengths) / run_sums(p2 * p2, lengths)
+        vertex = -b1 / (2 * b2)
+    end = (n - 1) / 2
+    ends = np.column_stack([b1 * -end + b2 * end * end, b1 * end + b2 * end * end])
+    inside = (b2 != 0) & (np.abs(b1 / (2 * np.where(b2 != 0, b2, 1.0))) < end)
+    at_vertex = np.where(inside, b1 * vertex + b2 * vertex * vertex, ends[:, 0])
+    values = np.column_stack([ends, at_vertex])
+    spread = values.max(axis=1) - values.min(axis=1)
+    return (lengths < 4) | (spread <= limit)
 
 
 def _quiet_runs(a: np.ndarray, sigma: float, *, enter_sigma: float, exit_sigma: float,
@@ -86,12 +97,13 @@ def _quiet_runs(a: np.ndarray, sigma: float, *, enter_sigma: float, exit_sigma: 
     calm = mag < enter_sigma * sigma
     calm_len = np.convolve(calm.astype(np.int64), np.ones(enter_n, dtype=np.int64),
                            mode="full")[enter_n - 1:]  # calm samples in [i, i + enter_n)
-    out = []
-    for start, stop in bounds:
-        ok = np.flatnonzero(calm_len[start:stop - enter_n + 1] == enter_n)
-        if ok.size:
-            out.append((start + int(ok[0]), stop))
-    return np.asarray(out, dtype=np.int64).reshape(-1, 2)
+    entries = np.flatnonzero(calm_len == enter_n)
+    if not len(bounds) or not entries.size:
+        return np.empty((0, 2), dtype=np.int64)
+    k = np.searchsorted(entries, bounds[:, 0])  # first calm entry at or after each start
+    first = entries[np.minimum(k, entries.size - 1)]
+    ok = (k < entries.size) & (first < bounds[:, 1] - enter_n + 1)
+    return np.column_stack([first[ok], bounds[ok, 1]]).astype(np.int64).reshape(-1, 2)
 
 
 def _breakaway_onset(mag: np.ndarray, start: int, stop: int, sigma: float) -> int:
@@ -156,7 +168,7 @@ def anchor_levels(x: np.ndarray, bounds: np.ndarray, *, piece: int | None = None
                 else np.array([a, b]) for a, b in bounds]
         bounds = np.concatenate([np.column_stack([c[:-1], c[1:]]) for c in cuts])
     centres = bounds.mean(axis=1)
-    levels = np.array([np.median(x[a:b]) for a, b in bounds])
+    levels = run_medians(x, bounds)
     return x - np.interp(np.arange(x.size), centres, levels)
 
 
@@ -178,7 +190,7 @@ def _reject_level_outliers(bounds: np.ndarray, rel_vel: np.ndarray,
     if len(bounds) < 3:
         return bounds
     n = rel_vel.size
-    levels = np.array([np.median(rel_vel[a:b]) for a, b in bounds])
+    levels = run_medians(rel_vel, bounds)
     lo_edge = np.concatenate(([0], bounds[:-1, 1]))
     hi_edge = np.concatenate((bounds[1:, 0], [n]))
     low = np.array([np.min(rel_vel[a:b]) for a, b in zip(lo_edge, hi_edge, strict=True)])
@@ -195,8 +207,7 @@ def _reject_level_outliers(bounds: np.ndarray, rel_vel: np.ndarray,
 def _centred_runs(bounds: np.ndarray, rel_acc: np.ndarray, limit: float) -> np.ndarray:
     """Runs in which the median of ``rel_acc`` is within ``limit`` of zero: stick phases
     proper, not the brief quiet moment of a slip whose acceleration passes zero."""
-    keep = [abs(np.median(rel_acc[a:b])) <= limit for a, b in bounds]
-    return bounds[np.asarray(keep, dtype=bool)]
+    return bounds[np.abs(run_medians(rel_acc, bounds)) <= limit]
 
 
 #: A gap between stick runs shorter than the shortest slip is merged only if ``|a|`` in it
@@ -209,15 +220,18 @@ def _merge_spikes(bounds: np.ndarray, rel_acc: np.ndarray, min_slip: int,
     """Runs with the short, weak gaps between them merged (see :data:`SPIKE_SIGMAS`)."""
     if len(bounds) < 2:
         return bounds
-    merged = [list(bounds[0])]
-    for start, stop in bounds[1:]:
-        gap = rel_acc[merged[-1][1]:start]
-        if start - merged[-1][1] < min_slip and (gap.size == 0
-                                                 or np.max(np.abs(gap)) < limit):
-            merged[-1][1] = stop
-        else:
-            merged.append([start, stop])
-    return np.asarray(merged, dtype=np.int64).reshape(-1, 2)
+    gaps = np.column_stack([bounds[:-1, 1], bounds[1:, 0]])
+    _, _, lengths = _run_index(gaps)
+    peaks = np.zeros(len(gaps))
+    full = lengths > 0
+    if np.any(full):
+        index, _, _ = _run_index(gaps[full])
+        peaks[full] = np.maximum.reduceat(np.abs(rel_acc[index]),
+                                          (np.cumsum(lengths[full]) - lengths[full]))
+    joined = (gaps[:, 1] - gaps[:, 0] < min_slip) & ((lengths == 0) | (peaks < limit))
+    first = np.flatnonzero(np.concatenate(([True], ~joined)))  # runs that open a group
+    last = np.append(first[1:] - 1, len(bounds) - 1)
+    return np.column_stack([bounds[first, 0], bounds[last, 1]]).astype(np.int64)
 
 
 def _candidates(rel_acc: np.ndarray, sigma: float, *, enter_sigma: float, exit_sigma: float,
@@ -225,9 +239,8 @@ def _candidates(rel_acc: np.ndarray, sigma: float, *, enter_sigma: float, exit_s
     """Quiet runs (hysteresis) that are not a slip passing through zero, cleaned."""
     bounds = _quiet_runs(rel_acc, sigma, enter_sigma=enter_sigma, exit_sigma=exit_sigma,
                          enter_n=enter_n)
-    flat = [(a, b) for a, b in bounds if _is_flat(rel_acc[a:b], exit_sigma * sigma)]
-    merged = _merge_spikes(np.asarray(flat, dtype=np.int64).reshape(-1, 2), rel_acc,
-                           min_slip, SPIKE_SIGMAS * exit_sigma * sigma)
+    flat = bounds[_flat_runs(rel_acc, bounds, exit_sigma * sigma)]
+    merged = _merge_spikes(flat, rel_acc, min_slip, SPIKE_SIGMAS * exit_sigma * sigma)
     # a stick phase cut by the window's edge is shorter than the others: it counts too
     length = merged[:, 1] - merged[:, 0]
     at_edge = (merged[:, 0] == 0) | (merged[:, 1] == rel_acc.size)
@@ -275,8 +288,10 @@ def cycle_period(bounds: np.ndarray, n: int, fs: float) -> float | None:
         return None
     m = mask_from_runs(bounds, n).astype(np.float64)
     m -= m.mean()
-    spec = np.fft.rfft(m, 2 * n)
-    ac = np.fft.irfft(spec * np.conj(spec))[: n // MIN_CYCLES_FOR_PERIOD]
+    lags = n // MIN_CYCLES_FOR_PERIOD
+    size = sp_fft.next_fast_len(n + lags, real=True)  # no wrap-around below ``lags``
+    spec = sp_fft.rfft(m, size)
+    ac = sp_fft.irfft(spec.real**2 + spec.imag**2, size)[:lags]
     if ac.size < 8 or ac[0] <= 0:
         return None
     ac /= ac[0]
