@@ -1,7 +1,8 @@
 """Tiny shared helpers for the benchmarks: wall time, peak memory, a side-by-side report.
 
 Every benchmark runs groanlab and its baseline in one process, side by side, and prints
-the ratio (DESIGN.md: speed is measured here, never asserted in a timed test)::
+the ratio (docs/design.md, "Habits": speed is measured here, never asserted in a timed
+test)::
 
     from _util import peak_memory, report, timed
 
