@@ -125,7 +125,7 @@ def _copy_doubles(buf, src, out, i, count, little):
         out[k, i] = value
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _payload(buf, o, length):
     """``(little, base)`` of the plain-CDR payload at ``buf[o:]`` of ``length`` bytes:
     its byte order and where its data start (after the 4-byte encapsulation header);
@@ -135,7 +135,7 @@ def _payload(buf, o, length):
     return buf[o + 1] == 1, o + 4
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _holds(length, pos, count):
     """The payload of ``length`` bytes is its 4-byte header, ``pos`` bytes, ``count``
     float64 and at most 3 bytes of padding."""
@@ -143,7 +143,7 @@ def _holds(length, pos, count):
     return need <= length and length - need <= 3
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _stamped_message(buf, o, length, n_doubles, stamp_ns, out, i):
     """Decode message ``i`` (header stamp, then ``n_doubles`` float64); False if it is
     not of that layout."""
@@ -161,7 +161,7 @@ def _stamped_message(buf, o, length, n_doubles, stamp_ns, out, i):
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _multiarray_message(buf, o, length, n_values, data_offset, out, i):
     """Decode message ``i`` (empty ``layout.dim``, ``data_offset``, ``n_values`` float64);
     False if it is not of that layout."""
