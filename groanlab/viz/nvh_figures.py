@@ -21,10 +21,10 @@ from groanlab.errors import GroanlabError
 from groanlab.recording import Recording, Signal
 from groanlab.signal.octave import band_edges, band_powers
 from groanlab.viz import content
+from groanlab.viz.spectrogram import spectrogram_levels
 from groanlab.viz.zoom import ZoomWindow
 
 level_reference, to_db = content.level_reference, content.to_db
-short_time_spectrum = content.short_time_spectrum
 
 _LABELS = {"pad_accel": "pad acceleration", "disc_accel": "disc acceleration",
            "rel_vel": "relative velocity", "friction_force": "friction force",
@@ -257,7 +257,9 @@ def spectrograms(recordings: Mapping[str, Recording | None], *,
     grid = []
     for role in roles:
         row = [(kind, content.role_signal(rec, role)) for kind, rec in pairs]
-        row = [(k, s) for k, s in row if s is not None and s.is_uniform and s.n >= 64]
+        row = [(k, s, spectrogram_levels(s, band_hz=band_hz, highpass_hz=highpass_hz))
+               for k, s in row if s is not None]
+        row = [(k, s, levels) for k, s, levels in row if levels is not None]
         if row:
             grid.append((role, row))
     if not grid:
@@ -266,16 +268,12 @@ def spectrograms(recordings: Mapping[str, Recording | None], *,
     fig, axes = _figure(len(grid), cols, height=2.6, sharex="col")
     panels, drawn = [], []
     for r, (role, row) in enumerate(grid):
-        for c, (kind, sig) in enumerate(row):
+        for c, (kind, sig, levels) in enumerate(row):
             ax = axes[r, c]
-            t, f, S = short_time_spectrum(content.filtered(sig, highpass_hz=highpass_hz) or sig)
-            keep = (f >= band_hz[0]) & (f <= band_hz[1])
-            ref, ref_label = level_reference(sig.unit)
-            level = to_db(S[keep], ref)
-            top = float(np.nanmax(level[np.isfinite(level)])) if np.isfinite(level).any() else 0
-            mesh = ax.pcolormesh(t, f[keep], level, shading="nearest", cmap="magma",
-                                 vmin=top - content.SPECTROGRAM_RANGE_DB, vmax=top, rasterized=True)
-            fig.colorbar(mesh, ax=ax, label=f"dB re {ref_label}/Hz", pad=0.01)
+            lo, hi = levels.range_db
+            mesh = ax.pcolormesh(levels.t, levels.f, levels.level, shading="nearest",
+                                 cmap="magma", vmin=lo, vmax=hi, rasterized=True)
+            fig.colorbar(mesh, ax=ax, label=f"dB re {levels.reference}/Hz", pad=0.01)
             title = f"{kind} {_LABELS.get(role, role)}"
             ax.set_title(title, fontsize="small", loc="left")
             ax.set_ylabel("frequency (Hz)")

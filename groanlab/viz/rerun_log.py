@@ -39,6 +39,10 @@ from groanlab.viz.markdown import conditions_markdown, recording_markdown, valid
 
 APPLICATION_ID = "groanlab"
 
+#: Line width (UI points) of the overlaid series per kind: the measured line is the wider,
+#: so that it shows on both sides of a simulated line lying on it.
+LINE_WIDTHS: dict[str, float] = {"measured": 3.0, "simulated": 1.5}
+
 #: Live targets of :func:`log_live`.
 LIVE_TARGETS = ("spawn", "connect", "serve_web")
 
@@ -102,7 +106,8 @@ class SeriesLog:
         self.spectrograms: set[str] = set()
 
     def series(self, path: str, rec: Recording, t: np.ndarray, values: np.ndarray, *,
-               name: str, color: tuple[int, int, int], points: bool = False) -> None:
+               name: str, color: tuple[int, int, int], points: bool = False,
+               width: float = 1.5) -> None:
         """Send one scalar series with ``send_columns``, and its static styling.
 
         Parameters
@@ -121,12 +126,14 @@ class SeriesLog:
             RGB colour.
         points : bool
             Markers (``SeriesPoints``) instead of a line.
+        width : float
+            Line width (UI points).
         """
         rr = _rr()
         values = np.asarray(values, dtype=np.float64)
         style = (rr.SeriesPoints(colors=[color], names=[name], markers=["down"],
                                  marker_sizes=[6.0]) if points
-                 else rr.SeriesLines(colors=[color], names=[name], widths=[1.5]))
+                 else rr.SeriesLines(colors=[color], names=[name], widths=[width]))
         self.stream.log(path, style, static=True)
         self.stream.send_columns(path, indexes=_indexes(rec, np.asarray(t, dtype=np.float64)),
                                  columns=rr.Scalars.columns(scalars=values), strict=True)
@@ -173,12 +180,12 @@ def log_recording(log: SeriesLog, rec: Recording, *, analysis: Any = None, pad: 
         if filt is not None:
             log.series(f"{kind}/{part}/filtered", rec, filt.t, filt.values,
                 name=_series_name(kind, f"{part} high-pass {highpass_hz:g} Hz", filt),
-                color=color)
+                color=color, width=LINE_WIDTHS[kind])
     vel = content.rel_vel_signal(rec, analysis)
     if vel is not None:
         used.add(vel.name)
         log.series(f"{kind}/rel_vel", rec, vel.t, vel.values,
-            name=_series_name(kind, "rel_vel", vel), color=color)
+            name=_series_name(kind, "rel_vel", vel), color=color, width=LINE_WIDTHS[kind])
     _log_stick(log, rec, kind, analysis, vel, used)
     for sig in rec:
         if sig.name in used or sig.n == 0:
@@ -202,7 +209,7 @@ def _log_stick(log: SeriesLog, rec: Recording, kind: str, analysis: Any,
     if state is content.role_signal(rec, "stick"):
         used.add(state.name)  # the channel itself; else it is also shown as recorded
     log.series(f"{kind}/stick/state", rec, state.t, state.values,
-               name=f"{kind} stick (1 = stick)", color=color)
+               name=f"{kind} stick (1 = stick)", color=color, width=LINE_WIDTHS[kind])
     if phases.breakaways.size:
         log.series(f"{kind}/stick/breakaway", rec, phases.breakaways,
                    np.ones(phases.breakaways.size), name=f"{kind} breakaway", color=color,
@@ -239,44 +246,58 @@ def _log_spectra(log: SeriesLog, rec: Recording, kind: str, analysis: Analysis |
 
 def _log_spectrogram(log: SeriesLog, rec: Recording, kind: str, analysis: Analysis | None,
                      *, pad: str | None, highpass_hz: float) -> None:
-    """The spectrogram (dB) of the pad acceleration and microphone as one image each.
+    """The scrolling spectrogram (dB) of the pad acceleration and microphone.
 
-    Image axes: column j is the short-time window centred at ``t_j`` (the time range
-    and step are in the entity's ``axes`` text document), row 0 the highest frequency
-    of the band (top) and the last row the lowest; colours ``magma`` over
-    :data:`~groanlab.viz.content.SPECTROGRAM_RANGE_DB` dB below the maximum.
+    One RGB image per frame on the ``time`` timeline
+    (:func:`groanlab.viz.spectrogram.scrolling_frames`): the spectrogram over
+    :data:`~groanlab.viz.spectrogram.SPAN_S` s centred on the time cursor, marked by a
+    vertical line (``…/cursor``); the axes are in the entity's ``axes`` text document.
     """
-    from matplotlib import colormaps
+    from groanlab.viz.spectrogram import scrolling_frames, spectrogram_levels
 
     rr = _rr()
-    band = _band(analysis)
     for part, role, chosen in (("pad", "pad_accel", pad), ("microphone", "microphone", None)):
         sig = content.role_signal(rec, role, channel=chosen)
-        if sig is None or not sig.is_uniform or sig.n < 64:
+        levels = (spectrogram_levels(sig, band_hz=_band(analysis), highpass_hz=highpass_hz)
+                  if sig is not None else None)
+        if levels is None:
             continue
-        t, f, S = content.short_time_spectrum(content.filtered(sig, highpass_hz=highpass_hz)
-                                              or sig)
-        lo, hi = band if band is not None else (f[1], f[-1])
-        keep = (f >= lo) & (f <= hi)
-        if keep.sum() < 2 or t.size < 2:
-            continue
-        ref, label = content.level_reference(sig.unit)
-        level = content.to_db(S[keep], ref)[::-1]  # highest frequency on top
-        top = float(np.max(level[np.isfinite(level)])) if np.isfinite(level).any() else 0.0
-        scaled = np.clip((level - top) / content.SPECTROGRAM_RANGE_DB + 1.0, 0.0, 1.0)
-        rgb = (colormaps["magma"](np.nan_to_num(scaled))[..., :3] * 255).astype(np.uint8)
+        scroll = scrolling_frames(levels, t_start=sig.t0)
         path = f"{kind}/spectrogram/{part}"
-        log.stream.log(path, rr.Image(rgb), static=True)
-        axes = (f"# {kind} spectrogram: {markdown_escape(sig.name)}\n\n"
-                f"- columns: {t.size} short-time windows centred at {t[0]:.4g} .. "
-                f"{t[-1]:.4g} s (step {t[1] - t[0]:.3g} s) on the `time` timeline\n"
-                f"- rows: {f[keep][-1]:.4g} Hz (top) .. {f[keep][0]:.4g} Hz (bottom), "
-                f"{f[1] - f[0]:.3g} Hz apart\n"
-                f"- colour: magma, {top - content.SPECTROGRAM_RANGE_DB:.1f} .. {top:.1f} dB "
-                f"re {label}/Hz\n")
-        log.stream.log(f"{path}/axes", rr.TextDocument(axes, media_type="text/markdown"),
-                       static=True)
+        k, height, width = scroll.frames.shape[:3]
+        frame_format = rr.components.ImageFormat(width=width, height=height,
+                                                 color_model="RGB", channel_datatype="U8")
+        log.stream.log(path, rr.Image.from_fields(magnification_filter="Nearest"), static=True)
+        log.stream.send_columns(path, indexes=_indexes(rec, scroll.times),
+                                columns=rr.Image.columns(buffer=scroll.frames.reshape(k, -1),
+                                                         format=[frame_format] * k),
+                                strict=True)
+        log.counts[path] = int(scroll.times.size)
+        x = scroll.centre_column + 0.5
+        log.stream.log(f"{path}/cursor", rr.LineStrips2D(
+            [[[x, 0.0], [x, float(scroll.frames.shape[1])]]], colors=[(255, 255, 255)],
+            radii=rr.Radius.ui_points(0.75)), static=True)
+        log.stream.log(f"{path}/axes", rr.TextDocument(
+            spectrogram_axes(kind, sig.name, scroll.to_dict()), media_type="text/markdown"),
+            static=True)
         log.spectrograms.add(path)
+
+
+def spectrogram_axes(kind: str, channel: str, geometry: Mapping[str, Any]) -> str:
+    """Markdown describing the axes of a scrolling spectrogram
+    (:meth:`~groanlab.viz.spectrogram.ScrollingFrames.to_dict`)."""
+    g = geometry
+    lo, hi = g["level_range_db"]
+    return (f"# {kind} spectrogram: {markdown_escape(channel)}\n\n"
+            f"- scrolls with the time cursor on the `time` timeline: {g['frames']} frames, "
+            f"a new one every {g['frame_step_s']:.3g} s\n"
+            f"- columns: {g['width_px']} short-time windows {g['window_step_s']:.3g} s "
+            f"apart ({g['span_s']:.3g} s); the white line (column {g['centre_column'] + 1})"
+            " is the window at the cursor, earlier windows left, later right; grey: "
+            "beyond the record\n"
+            f"- rows: {g['f_top_hz']:.4g} Hz (top) .. {g['f_bottom_hz']:.4g} Hz (bottom), "
+            f"bins {g['bin_hz']:.3g} Hz apart, {g['rows_per_bin']} pixel rows each\n"
+            f"- colour: magma, {lo:.1f} .. {hi:.1f} dB re {g['reference']}/Hz\n")
 
 
 def log_validation(stream, validation: Mapping[str, Any] | None, *,

@@ -21,6 +21,8 @@ from typing import Any
 
 import websocket
 
+from .processes import end_process
+
 CHROMIUM_FLAGS = (
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
     "--disable-component-update", "--disable-sync", "--no-first-run",
@@ -155,12 +157,7 @@ def headless_page(profile: Path, *, timeout: float = 60.0) -> Iterator[Page]:
         finally:
             ws.close()
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        end_process(proc)
 
 
 def _browser_call(ws, page: Page, method: str, **params: Any) -> dict[str, Any]:

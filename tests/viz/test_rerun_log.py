@@ -275,18 +275,56 @@ def test_default_blueprint_overlays_measured_and_simulated_and_shows_everything(
     assert bp["time_panel"]["timeline"] == ["time"]
 
 
-def test_spectrogram_image_has_its_axes_documented(written):
-    """The image's columns are the short-time windows on the time timeline."""
-    path, measured, _, _ = written
-    from groanlab.viz.content import short_time_spectrum
+def _spectrogram_frames(path: Path, entity: str) -> tuple[np.ndarray, np.ndarray]:
+    """Times (s) and RGB frames (k, h, w, 3) of a scrolling spectrogram in an .rrd."""
+    times, frames = [], []
+    for chunk in rrc.RrdReader(path).stream():
+        if chunk.entity_path != "/" + entity or chunk.is_static:
+            continue
+        batch = chunk.to_record_batch()
+        times += (batch.column("time").cast("int64").to_numpy() / 1e9).tolist()
+        for buffer, fmt in zip(batch.column("Image:buffer").to_pylist(),
+                               batch.column("Image:format").to_pylist()):
+            f = fmt[0]
+            frames.append(np.asarray(buffer[0], dtype=np.uint8).reshape(f["height"],
+                                                                          f["width"], 3))
+    return np.array(times), np.stack(frames)
 
-    t, f, _ = short_time_spectrum(measured.by_role("pad_accel").highpass(2.0))
-    chunk = next(c for c in rrc.RrdReader(path).stream()
-                 if c.entity_path == "/measured/spectrogram/pad")
-    fmt = chunk.to_record_batch().column("Image:format").to_pylist()[0][0]
-    assert (fmt["width"], fmt["height"]) == (t.size, f.size - 1)  # f = 0 left out
+
+def test_spectrogram_scrolls_with_the_time_cursor(tmp_path):
+    """A pad tone at 150 Hz for the first second and 450 Hz after it: the frame shown at
+    the cursor has its brightest row at the tone of that instant in its centre column
+    (the window at the cursor), grey beyond the record's start, and frames every 50 ms on
+    the ``time`` timeline from the record's start."""
+    fs, n = 2000.0, 4000
+    t = np.arange(n) / fs
+    tone = np.where(t < 1.0, np.sin(2 * np.pi * 150 * t), np.sin(2 * np.pi * 450 * t))
+    rec = Recording([Signal("pad", tone, "m/s^2", fs=fs, meta={"role": "pad_accel"})],
+                    {"source": "tones.csv"})
+    path = tmp_path / "tones.rrd"
+    sent = rerun_log.write_rrd(path, measured=rec)
+    times, frames = _spectrogram_frames(path, "measured/spectrogram/pad")
+    assert sent["measured/spectrogram/pad"] == times.size == frames.shape[0]
+    assert times[0] == 0.0 and np.all(np.diff(times) > 0) and times[-1] < 2.0
+    np.testing.assert_allclose(np.diff(times[1:]), 0.048, atol=1e-9)  # 6 windows of 8 ms
+    # Hann windows of 64 samples: bins 31.25 Hz apart, 31.25 .. 1000 Hz (0 Hz left out).
+    height, width = frames.shape[1:3]
+    bins = 32
+    assert height % bins == 0 and width % 2 == 1
+    centre = width // 2
+    for cursor, expected_hz in ((0.5, 150.0), (1.5, 450.0)):
+        k = np.searchsorted(times, cursor, side="right") - 1
+        brightness = frames[k, :, centre].astype(int).sum(axis=1)
+        row = int(np.argmax(brightness)) // (height // bins)
+        assert abs(1000.0 - 31.25 * row - expected_hz) <= 31.25, cursor
+    first = frames[0]
+    assert (first[:, : centre - 2] == (48, 48, 48)).all()  # before the record: no data
+    assert not (first[:, centre:] == (48, 48, 48)).all(axis=-1).any()
     axes = text_document(path, "measured/spectrogram/pad/axes")
-    assert f"{t.size} short-time windows" in axes and "`time` timeline" in axes
+    assert f"{times.size} frames" in axes and "`time` timeline" in axes
+    assert f"{width} short-time windows" in axes and "1000 Hz (top)" in axes
+    verify = rerun_cli("rrd", "verify", str(path), home=tmp_path)
+    assert verify.returncode == 0, verify.stderr[-2000:]
 
 
 def test_blueprint_file_is_saved_and_replaced(tmp_path, measured):
