@@ -13,6 +13,9 @@ Entity layout, for ``KIND`` = ``measured`` or ``simulated``::
     KIND/stick/breakaway                 markers at the breakaway instants
     KIND/channels/NAME                   every other channel (NAME escaped)
     KIND/psd/pad, KIND/psd/disc          Welch PSD, static bar charts over frequency (Hz)
+    KIND/spectrogram/pad                 spectrogram (dB) scrolling with the time cursor:
+                                         one image per frame on ``time``; ``…/cursor``
+                                         (the window at the cursor) and ``…/axes`` (text)
     KIND/info                            recording summary and processing history
     validation/metrics                   metric table and verdict (Markdown, escaped)
 
