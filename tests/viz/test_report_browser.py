@@ -85,3 +85,37 @@ def test_the_request_log_sees_and_blocks_external_requests(tmp_path):
         page.open(url, allowed_prefix=url)
         blocked = set(page.blocked)
     assert blocked == {"http://example.com/x.png", "https://cdn.example.org/a.css"}
+
+
+def test_demo_report_puts_verdict_and_metrics_above_the_first_figure(tmp_path, capsys):
+    """The report ``groanlab demo`` writes for the CSV rig recording (its validate step),
+    in headless Chromium: verdict and metric table above the first figure, every figure
+    drawn, and with Chromium on PATH report.pdf beside it."""
+    import shutil
+    from pathlib import Path
+
+    from groanlab.cli import main
+
+    spec = Path(__file__).resolve().parents[2] / "recordings" / "rig_caliper_disc_csv.toml"
+    out = tmp_path / "rig_caliper_disc_csv"
+    assert main(["validate", str(spec), "--report", str(out)]) == 0
+    capsys.readouterr()
+    url = (out / "report.html").resolve().as_uri()
+    with headless_page(tmp_path / "profile") as page:
+        page.open(url, allowed_prefix=url)
+        order = page.evaluate("[document.querySelector('#verdict').getBoundingClientRect()"
+                              ".bottom, document.querySelector('#metrics table')"
+                              ".getBoundingClientRect().bottom, document.querySelector("
+                              "'figure.plot').getBoundingClientRect().top]")
+        rows = page.evaluate("document.querySelectorAll('tr.metric').length")
+        verdict = page.evaluate("document.querySelector('#verdict').innerText")
+        drawn = page.evaluate("Array.from(document.querySelectorAll('figure.plot > svg'))"
+                              ".filter(s => s.getBoundingClientRect().width > 300).length")
+        shot = page.screenshot(tmp_path / "demo-report.png")
+    verdict_bottom, table_bottom, first_figure_top = order
+    assert verdict_bottom < table_bottom < first_figure_top
+    assert rows == 12 and "PASS (12 passed / 0 failed / 0 undecided)" in verdict
+    assert drawn >= 7
+    assert Image.open(shot).size[1] > 2000
+    if shutil.which("chromium") is not None:
+        assert (out / "report.pdf").read_bytes().startswith(b"%PDF-")
