@@ -93,7 +93,8 @@ class SeriesLog:
     Attributes
     ----------
     counts : dict
-        Entity path -> number of samples sent on the ``time`` timeline.
+        Entity path -> number of samples sent on the ``time`` timeline (frames, for a
+        spectrogram).
     ranges : dict
         Entity path -> (min, max) of the finite values, for the blueprint's y axes.
     spectra : dict

@@ -304,7 +304,7 @@ def test_spectrogram_scrolls_with_the_time_cursor(tmp_path):
     path = tmp_path / "tones.rrd"
     sent = rerun_log.write_rrd(path, measured=rec)
     times, frames = _spectrogram_frames(path, "measured/spectrogram/pad")
-    assert sent["measured/spectrogram/pad"] == times.size == frames.shape[0]
+    assert sent.entities["measured/spectrogram/pad"] == times.size == frames.shape[0]
     assert times[0] == 0.0 and np.all(np.diff(times) > 0) and times[-1] < 2.0
     np.testing.assert_allclose(np.diff(times[1:]), 0.048, atol=1e-9)  # 6 windows of 8 ms
     # Hann windows of 64 samples: bins 31.25 Hz apart, 31.25 .. 1000 Hz (0 Hz left out).
