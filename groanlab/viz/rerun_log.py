@@ -263,8 +263,9 @@ def _log_spectrogram(log: SeriesLog, rec: Recording, kind: str, analysis: Analys
     rr = _rr()
     for part, role, chosen in (("pad", "pad_accel", pad), ("microphone", "microphone", None)):
         sig = content.role_signal(rec, role, channel=chosen)
-        levels = (spectrogram_levels(sig, band_hz=_band(analysis), highpass_hz=highpass_hz)
-                  if sig is not None else None)
+        if sig is None:
+            continue
+        levels = spectrogram_levels(sig, band_hz=_band(analysis), highpass_hz=highpass_hz)
         if levels is None:
             continue
         scroll = scrolling_frames(levels, t_start=sig.t0)
