@@ -22,6 +22,10 @@ SPAN_S = 2.0
 FRAME_STEP_S = 0.05
 #: Most frames per spectrogram (the step grows for long records; keeps the .rrd small).
 MAX_FRAMES = 600
+#: Most bytes of all frames of one spectrogram (RGB, before the .rrd's compression).
+MAX_BYTES = 12_000_000
+#: Most frequency rows of a frame: finer bins are merged (mean power) above it.
+MAX_ROWS = 128
 #: Width : height of a frame, reached by drawing each frequency bin as several pixel rows.
 ASPECT = 3.0
 #: Colour of the columns beyond either end of the record (RGB).
@@ -81,6 +85,25 @@ def spectrogram_levels(sig: Signal, *, band_hz: tuple[float, float] | None = Non
     finite = np.isfinite(level)
     top = float(np.max(level[finite])) if finite.any() else 0.0
     return SpectrogramLevels(t, f[keep], level, top, label)
+
+
+def merged_bins(levels: SpectrogramLevels, max_rows: int = MAX_ROWS) -> SpectrogramLevels:
+    """``levels`` with at most ``max_rows`` frequency bins: runs of ``ceil(r / max_rows)``
+    adjacent bins merged into one (mean power, at the mean frequency); unchanged when it
+    has no more than ``max_rows``."""
+    rows = levels.f.size
+    group = -(-rows // max_rows)
+    if group <= 1:
+        return levels
+    usable = rows // group * group
+    with np.errstate(over="ignore"):
+        power = 10.0 ** (levels.level[:usable] / 10.0)
+    mean = power.reshape(-1, group, power.shape[1]).mean(axis=1)
+    level = content.to_db(mean, 1.0)
+    f = levels.f[:usable].reshape(-1, group).mean(axis=1)
+    finite = np.isfinite(level)
+    top = float(np.max(level[finite])) if finite.any() else levels.top_db
+    return SpectrogramLevels(levels.t, f, level, top, levels.reference)
 
 
 def colour_image(levels: SpectrogramLevels) -> np.ndarray:
@@ -147,7 +170,8 @@ class ScrollingFrames:
 
 def scrolling_frames(levels: SpectrogramLevels, *, t_start: float | None = None,
                      span_s: float = SPAN_S, frame_step_s: float = FRAME_STEP_S,
-                     max_frames: int = MAX_FRAMES) -> ScrollingFrames:
+                     max_frames: int = MAX_FRAMES, max_bytes: int = MAX_BYTES
+                     ) -> ScrollingFrames:
     """Cut ``levels`` into frames of about ``span_s`` seconds centred on the time cursor.
 
     Parameters
@@ -165,15 +189,21 @@ def scrolling_frames(levels: SpectrogramLevels, *, t_start: float | None = None,
         would need more than ``max_frames``.
     max_frames : int
         Upper bound on the number of frames.
+    max_bytes : int
+        Upper bound on the bytes of all frames (the step grows to keep within it); the
+        frequency bins are merged to at most :data:`MAX_ROWS` first.
     """
+    levels = merged_bins(levels)
     image = colour_image(levels)
     rows, n_windows = image.shape[:2]
     step = levels.step_s
     width = min(n_windows, max(1, round(span_s / step)))
     width -= 1 - width % 2  # odd: a centre column
     half = width // 2
-    per_frame = max(1, round(frame_step_s / step), -(-n_windows // max_frames))
     rows_per_bin = max(1, min(8, round(width / (ASPECT * rows))))
+    frame_bytes = width * rows * rows_per_bin * 3
+    per_frame = max(1, round(frame_step_s / step), -(-n_windows // max_frames),
+                    -(-n_windows * frame_bytes // max_bytes))
     tall = np.repeat(image, rows_per_bin, axis=0)
     blank = np.broadcast_to(np.array(NO_DATA_RGB, dtype=np.uint8), (tall.shape[0], half, 3))
     padded = np.concatenate([blank, tall, blank], axis=1)
