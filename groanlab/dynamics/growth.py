@@ -11,9 +11,18 @@ Das & Yorke 2018, "Super convergence of ergodic averages for quasiperiodic orbit
 Nonlinearity 31, 491). For a chaotic motion, whose ``S`` wanders like a random walk
 about ``lambda t``, it converges like ``1/sqrt(T)`` as any average does.
 
-The standard error is the batch-means one: the record is cut into ``N_BATCHES`` equal
+The standard error is the batch-means one: the record is cut into ``n_batches`` equal
 batches, the slope is fitted in each (with its own bump), and the standard error is their
-standard deviation over ``sqrt(N_BATCHES)``.
+standard deviation over ``sqrt(n_batches)``. That is the random-walk model of a chaotic
+motion, whose batches are independent estimates; ``N_BATCHES`` of them. On a periodic
+orbit the batches' scatter is the fit's truncation error at the batch length, which falls
+faster than any power of it, while the whole record's error is smaller still: there
+``N_BATCHES_REGULAR`` batches, each a quarter of the record, bound it.
+
+Exponents of one Oseledets space (a complex Floquet pair; the flow direction and a
+rigid-body mode) are equal: only the sum of their log stretches is defined, its split
+among the Gram-Schmidt vectors wanders with the rotation inside the space.
+:func:`tie_degenerate` reports such a group by the mean of its summed stretch.
 """
 
 from __future__ import annotations
@@ -22,8 +31,10 @@ import itertools
 
 import numpy as np
 
-#: Batches of the batch-means standard error.
+#: Batches of the batch-means standard error (random-walk model: chaotic motion).
 N_BATCHES = 16
+#: Batches on a periodic orbit (bounded oscillation about the line).
+N_BATCHES_REGULAR = 4
 
 
 def bump_weights(t: np.ndarray) -> np.ndarray:
@@ -82,4 +93,40 @@ def fit_growth(t: np.ndarray, S: np.ndarray, n_batches: int = N_BATCHES
     errors = np.where(np.isfinite(rates),
                       np.std(np.where(np.isfinite(batch), batch, 0.0), axis=0, ddof=1)
                       / np.sqrt(n_batches), 0.0)
+    return rates, errors
+
+
+def tie_degenerate(t: np.ndarray, S: np.ndarray, rates: np.ndarray, errors: np.ndarray,
+                   tie: float, n_batches: int = N_BATCHES) -> tuple[np.ndarray, np.ndarray]:
+    """Groups of exponents closer than ``tie`` (1/s) reported as one of multiplicity m.
+
+    Adjacent exponents (in decreasing order) within ``tie`` of each other form a group;
+    each member gets the group's summed stretch fitted and divided by m, and its standard
+    error over m. Collapsed (``-inf``) exponents stay alone.
+
+    Parameters
+    ----------
+    t, S : arrays (m,), (m, k)
+        The record fitted by :func:`fit_growth`.
+    rates, errors : arrays (k,)
+        Its result (1/s).
+    tie : float
+        Largest difference of two exponents of one group (1/s).
+
+    Returns
+    -------
+    rates, errors : arrays (k,)
+        In the input's order.
+    """
+    rates, errors = np.array(rates, dtype=float), np.array(errors, dtype=float)
+    groups: list[list[int]] = []
+    for i in np.argsort(-rates, kind="stable"):
+        if groups and np.isfinite(rates[i]) and rates[groups[-1][-1]] - rates[i] <= tie:
+            groups[-1].append(int(i))
+        else:
+            groups.append([int(i)])
+    for group in (g for g in groups if len(g) > 1):
+        rate, error = fit_growth(t, np.sum(np.asarray(S)[:, group], axis=1)[:, None],
+                                 n_batches)
+        rates[group], errors[group] = rate[0] / len(group), error[0] / len(group)
     return rates, errors

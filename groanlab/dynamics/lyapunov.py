@@ -4,7 +4,12 @@
 Dormand-Prince 5(4) (:mod:`groanlab.dynamics.tangent`), re-orthonormalises them by QR
 on a time grid and fits each exponent as the bump-weighted least-squares slope of its
 accumulated log stretch (:mod:`groanlab.dynamics.growth`: super-convergent on a regular
-motion), with a batch-means standard error. By default
+motion), with a batch-means standard error, over the record's last half: during the
+first the tangent vectors still turn towards the Oseledets directions (the mixing of two
+exponents decays like ``exp(-(lambda_i - lambda_j) t)``, 0.2 s for wei-4dof's 0 and
+-4.7 1/s), which inflates an early batch by O(1 / batch length). Exponents closer than
+the convergence target are one exponent of multiplicity m
+(:func:`groanlab.dynamics.growth.tie_degenerate`). By default
 it runs until every exponent's standard error is at most
 ``CONVERGENCE_FRACTION * max(|lambda_1|, LAMBDA_FLOOR)`` or the next doubling of the
 record would overrun ``WALL_BUDGET`` seconds of compute (``stopped_by``: ``"converged"``
@@ -36,7 +41,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from groanlab.dynamics.growth import N_BATCHES, fit_growth
+from groanlab.dynamics.growth import N_BATCHES, N_BATCHES_REGULAR, fit_growth, tie_degenerate
 from groanlab.dynamics.tangent import bind
 from groanlab.errors import ParameterError
 
@@ -49,6 +54,8 @@ WALL_BUDGET = 60.0
 QR_SPACING = 10.0
 #: Fewest QR rows a fit uses (before it may stop).
 MIN_ROWS = 8 * N_BATCHES
+#: Fraction of the record left out of the fit while the tangent vectors align.
+ALIGNMENT_FRACTION = 0.5
 #: Integrator tolerances on the state (the tangent vectors use rtol on both).
 RTOL, ATOL = 1e-8, 1e-12
 #: Running estimates kept for the convergence history.
@@ -149,13 +156,42 @@ def check_time(name: str, value: float | None, *, positive: bool = True) -> floa
     return value
 
 
+def convergence_target(rates: np.ndarray) -> float:
+    """Largest standard error (1/s): CONVERGENCE_FRACTION * max(|lambda_1|, LAMBDA_FLOOR)."""
+    finite = rates[np.isfinite(rates)]
+    top = abs(float(finite.max())) if finite.size else 0.0
+    return CONVERGENCE_FRACTION * max(top, LAMBDA_FLOOR)
+
+
 def converged(rates: np.ndarray, errors: np.ndarray) -> bool:
     """Whether every finite exponent's standard error meets the convergence target."""
     finite = np.isfinite(rates)
-    if not finite.any():
-        return True
-    target = CONVERGENCE_FRACTION * max(abs(float(rates[finite].max())), LAMBDA_FLOOR)
-    return bool(np.all(errors[finite] <= target))
+    return bool(np.all(errors[finite] <= convergence_target(rates)))
+
+
+def fit_record(rows: np.ndarray, k: int, *, regular: bool = False
+               ) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """Exponents, standard errors and mean trace from the QR rows ``(t, S_1..S_k, s)``.
+
+    The first ``ALIGNMENT_FRACTION`` of the rows is left out; ``regular`` (a periodic
+    orbit or an equilibrium) takes ``N_BATCHES_REGULAR`` batches, else ``N_BATCHES``.
+
+    Returns
+    -------
+    rates, errors : arrays (k,)
+        Unsorted (1/s); degenerate groups tied (:func:`tie_degenerate`).
+    trace_mean : float
+        Fitted growth of ``int tr J dt`` (1/s).
+    n_rows : int
+        Rows fitted.
+    """
+    kept = rows[int(ALIGNMENT_FRACTION * len(rows)):]
+    n_batches = N_BATCHES_REGULAR if regular else N_BATCHES
+    t, S = kept[:, 0], kept[:, 1:k + 1]
+    rates, errors = fit_growth(t, S, n_batches)
+    rates, errors = tie_degenerate(t, S, rates, errors, convergence_target(rates), n_batches)
+    trace_mean = float(fit_growth(t, kept[:, k + 1:k + 2], n_batches)[0][0])
+    return rates, errors, trace_mean, len(kept)
 
 
 def _history(rows: np.ndarray, k: int) -> np.ndarray:
@@ -167,13 +203,14 @@ def _history(rows: np.ndarray, k: int) -> np.ndarray:
 def run_spectrum(kernel: Callable, x0: np.ndarray, p, *, k: int, qr_dt: float,
                  duration: float | None, transient: float, t0: float = 0.0,
                  rtol: float = RTOL, atol: float = ATOL, budget: float = WALL_BUDGET,
-                 scale: np.ndarray | None = None
+                 scale: np.ndarray | None = None, regular: bool = False
                  ) -> tuple[np.ndarray, np.ndarray, float, float, str, np.ndarray,
                             np.ndarray, float]:
     """The measurement loop: transient, then QR rows until converged, budget or duration.
 
     ``scale`` (d,) is the diagonal metric of the tangent vectors
-    (:func:`groanlab.dynamics.tangent.tangent_kernel`); default ones.
+    (:func:`groanlab.dynamics.tangent.tangent_kernel`); default ones. ``regular``: the
+    trajectory is known periodic (the error model of :func:`fit_record`).
 
     Returns
     -------
@@ -216,17 +253,16 @@ def run_spectrum(kernel: Callable, x0: np.ndarray, p, *, k: int, qr_dt: float,
                                  f"many steps) at t = {t:.6g} s")
         offset = rows[-1, 1:].copy()
         all_rows = np.concatenate(chunks)
-        rates, errors = fit_growth(all_rows[:, 0], all_rows[:, 1:k + 1])
+        rates, errors, trace_mean, n_fitted = fit_record(all_rows, k, regular=regular)
         if duration is not None:
             break
-        if converged(rates, errors) and len(all_rows) >= MIN_ROWS:
+        if converged(rates, errors) and n_fitted >= MIN_ROWS:
             stopped_by = "converged"
             break
         if 2 * (time.perf_counter() - start) > budget:  # doubling would overrun it
             stopped_by = "budget"
             break
         chunk = len(all_rows)  # double the record
-    trace_mean = float(fit_growth(all_rows[:, 0], all_rows[:, k + 1:k + 2])[0][0])
     return (rates, errors, trace_mean, float(all_rows[-1, 0] - all_rows[0, 0] + qr_dt),
             stopped_by, _history(all_rows, k), x, time.perf_counter() - start)
 
@@ -242,6 +278,8 @@ def spectrum_from(result: tuple, *, transient: float, qr_dt: float, backend: str
     """A sorted :class:`LyapunovSpectrum` from :func:`run_spectrum`'s result."""
     rates, errors, trace_mean, measured, stopped_by, history, x, compute = result
     order = np.argsort(-rates, kind="stable")
+    notes = [*notes, f"fitted over the last {1 - ALIGNMENT_FRACTION:.0%} of the "
+                     f"{measured:.4g} s record (the tangent vectors align during the first)"]
     return LyapunovSpectrum(rates[order], errors[order], trace_mean, measured, transient,
                             qr_dt, stopped_by, history, np.asarray(x), backend, notes,
                             compute)

@@ -16,10 +16,13 @@ Switch laws (Coulomb, Stribeck with exact stick) are handled by
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numba
 import numpy as np
 
 from groanlab._util import kernel_cache
+from groanlab.dynamics.growth import N_BATCHES_REGULAR
 from groanlab.dynamics.lyapunov import (
     ATOL,
     QR_SPACING,
@@ -31,7 +34,7 @@ from groanlab.dynamics.lyapunov import (
     spectrum_from,
 )
 from groanlab.dynamics.runs import default_section
-from groanlab.dynamics.settle import settle
+from groanlab.dynamics.settle import settle, settled_point
 from groanlab.dynamics.tangent import bind
 from groanlab.engine.arrays import jacobian, model_arrays, rhs
 from groanlab.engine.simulate import initial_state
@@ -103,14 +106,40 @@ def tangent_scale(arrays) -> np.ndarray:
     return np.concatenate([omega, np.ones(omega.size)])
 
 
-def settled_state(model: Model, x0=None, *, rtol: float = RTOL) -> tuple[np.ndarray, float,
-                                                                         list[str]]:
+@dataclass(frozen=True)
+class SettledState:
+    """Where a spectrum starts after a settled transient.
+
+    Attributes
+    ----------
+    state : array (2n,)
+    transient : float
+        Time integrated (s).
+    regular : bool
+        The kept window is periodic or an equilibrium (the error model of
+        :func:`groanlab.dynamics.lyapunov.fit_record`).
+    notes : list of str
+    """
+
+    state: np.ndarray
+    transient: float
+    regular: bool
+    notes: list[str]
+
+
+def settled_state(model: Model, x0=None, *, rtol: float = RTOL) -> SettledState:
     """The state after a settled transient (:func:`groanlab.dynamics.settle.settle`)."""
     run = settle(model, duration=SETTLE_WINDOW, section=default_section(), x0=x0,
                  rtol=rtol, atol=ATOL)
-    notes = [f"transient settled after {run.transient + SETTLE_WINDOW:.4g} s"] if run.settled \
-        else [f"transient not settled after {run.transient + SETTLE_WINDOW:.4g} s"]
-    return run.window.final_state, run.transient + SETTLE_WINDOW, notes
+    transient = run.transient + SETTLE_WINDOW
+    status = settled_point(run)["status"]
+    regular = run.settled and status in ("periodic", "equilibrium")
+    notes = [f"transient settled after {transient:.4g} s ({status})" if run.settled
+             else f"transient not settled after {transient:.4g} s"]
+    if regular:
+        notes.append(f"{status}: standard errors from {N_BATCHES_REGULAR} batches (a bounded "
+                     "oscillation about the growth line, not a random walk)")
+    return SettledState(run.window.final_state, transient, regular, notes)
 
 
 def model_lyapunov(model: Model, *, duration: float | None = None,
@@ -158,15 +187,18 @@ def model_lyapunov(model: Model, *, duration: float | None = None,
     if not 1 <= k <= d:
         raise ParameterError(f"n_exponents = {n_exponents} must be in 1..{d}")
     notes: list[str] = []
+    regular = False
     if transient is None:
-        z0, transient, notes = settled_state(model, z0, rtol=rtol)
+        settled = settled_state(model, z0, rtol=rtol)
+        z0, transient, regular, notes = (settled.state, settled.transient, settled.regular,
+                                         settled.notes)
         measure_transient = 0.0
     else:
         measure_transient = transient
     qr_dt = check_time("dt", dt) or qr_interval(model, A)
     result = run_spectrum(model_tangent, z0, A, k=k, qr_dt=qr_dt, duration=duration,
                           transient=measure_transient, rtol=rtol, atol=ATOL, budget=budget,
-                          scale=tangent_scale(A))
+                          scale=tangent_scale(A), regular=regular)
     notes = [*notes, f"adaptive Dormand-Prince 5(4) on state and tangent vectors (rtol "
                      f"{rtol:g}), QR every {qr_dt:.4g} s in the metric omega_i q_i, q_i'",
              "smooth friction law: no stick constraint"]

@@ -12,6 +12,13 @@ the row ``(t, S, s)`` is recorded, for the growth-rate fit of
 :mod:`groanlab.dynamics.growth`. Since the trace is integrated with the same stages,
 ``sum S_i`` and ``s`` agree to the integration error (Liouville).
 
+Between grid points a QR decomposition is also made (without a row) as soon as the
+volume has contracted by ``exp(-MAX_SHRINK)`` since the last one (``int tr J dt <
+-MAX_SHRINK``): a direction that shrinks much faster than the others is otherwise left
+below the integration's relative accuracy inside the first vectors' span, and its log
+stretch saturates (a stick phase of a smooth law contracts by ``exp(-400)`` within one
+grid interval; the exponent came out at a twelfth of its value).
+
 The tangent vectors live in scaled coordinates ``D dx``, ``D = diag(scale)`` (a constant
 change of coordinates leaves the exponents unchanged). For a mechanical state ``[q, q']``
 the scale ``omega_i`` on the displacements makes an undamped oscillator's linearisation
@@ -42,6 +49,8 @@ A61, A62, A63, A64, A65 = 9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 
 B1, B3, B4, B5, B6 = 35 / 384, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84
 E1, E3, E4, E5 = 71 / 57600, -71 / 16695, 71 / 1920, -17253 / 339200
 E6, E7 = 22 / 525, -1 / 40
+#: Largest volume contraction (log) between two QR decompositions.
+MAX_SHRINK = 5.0
 
 
 def _norm(e, y, ynew, rtol, atol):
@@ -81,6 +90,7 @@ def tangent_kernel(x, Q, p, scale, t, h, rtol, atol, qr_dt, n_rows, max_steps):
     rows = np.zeros((n_rows, k + 2))
     S = np.zeros(k)
     trace_integral = 0.0
+    trace_at_qr = 0.0
     f1 = RHS(t, x, p)
     J1 = JAC(t, x, p)
     G1 = _tangent(J1, Q, scale)
@@ -138,17 +148,19 @@ def tangent_kernel(x, Q, p, scale, t, h, rtol, atol, qr_dt, n_rows, max_steps):
             t = grid if last else t + hh
             x, Q, f1, J1, G1 = xn, Qn, f7, J7, G7
             steps += 1
-            if last:
+            if last or trace_integral - trace_at_qr < -MAX_SHRINK:
                 Qr, R = np.linalg.qr(Q)
                 Q = np.ascontiguousarray(Qr)
                 for i in range(k):
                     S[i] += np.log(abs(R[i, i]))
+                trace_at_qr = trace_integral
+                G1 = _tangent(J1, Q, scale)
+            if last:
                 rows[row, 0] = t
                 rows[row, 1:k + 1] = S
                 rows[row, k + 1] = trace_integral
                 row += 1
                 grid = t + qr_dt
-                G1 = _tangent(J1, Q, scale)
         factor = 0.9 * max(e, 1e-10) ** -0.2
         hh_next = hh * min(5.0, max(0.2, factor))
         h = hh_next if (e > 1.0 or not last) else max(h, hh_next)

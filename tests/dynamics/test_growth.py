@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from groanlab.dynamics.growth import bump_weights, fit_growth, slopes
+from groanlab.dynamics.growth import bump_weights, fit_growth, slopes, tie_degenerate
 
 
 def test_a_periodic_ripple_about_a_line_leaves_the_slope_to_round_off():
@@ -41,3 +41,19 @@ def test_bump_weights_and_degenerate_records():
     rate, error = fit_growth(np.linspace(0, 1, 100), collapsed)
     assert rate[1] == -np.inf and error[1] == 0.0
     assert np.all(np.isinf(fit_growth(np.linspace(0, 1, 10), np.ones((10, 1)))[1]))
+
+
+def test_an_equal_pair_whose_split_wanders_is_tied_to_the_mean_of_its_sum():
+    # a complex Floquet pair: S1 + S2 = -10 t exactly, the split u(t) between the two
+    # Gram-Schmidt vectors oscillates slowly (a 30 s component: two batches per period)
+    t = np.linspace(0.0, 200.0, 8001)
+    u = 2.0 * np.sin(1.3 * t) + 1.5 * np.sin(0.21 * t + 1.0)
+    S = np.column_stack([-5 * t + u, -5 * t - u, -9 * t + 0.1 * np.sin(3 * t)])
+    rates, errors = fit_growth(t, S)
+    assert errors[0] > 0.01 and abs(rates[0] - rates[1]) < 0.05  # the split's scatter
+    tied, tied_errors = tie_degenerate(t, S, rates, errors, tie=0.05)
+    np.testing.assert_allclose(tied, [-5.0, -5.0, -9.0], atol=1e-9)
+    assert tied_errors[0] == tied_errors[1] < 1e-9
+    assert tied_errors[2] == errors[2]  # a distinct exponent is left alone
+    apart, _ = tie_degenerate(t, S, rates, errors, tie=1e-6)
+    np.testing.assert_array_equal(apart, rates)

@@ -75,10 +75,22 @@ def test_rossler_with_defaults_converges_to_the_reference():
 def test_the_fitted_slope_beats_the_ratio_on_a_rotating_non_normal_pair():
     # x'' + 0.5 x' + 1e4 x = 0: both exponents are exactly -0.25 1/s; log stretches
     # oscillate by ~log(100) about the line, which a ratio S(T)/T would carry as 4.6/T
+    # (the fit uses the record's last 20 s)
     A = np.array([[0.0, 1.0], [-1e4, -0.5]])
     s = lyapunov_spectrum(lambda t, x, p: A @ x, lambda t, x, p: A.copy(), [1e-3, 0.0],
-                          duration=20.0, jit=False)
+                          duration=40.0, jit=False)
     np.testing.assert_allclose(s.exponents, [-0.25, -0.25], rtol=0.01)
+
+
+def test_a_direction_shrinking_by_exp_minus_2000_between_grid_points_keeps_its_exponent():
+    # x' = A x with eigenvalues 0 and -2000 (triangular A): with the QR grid at 0.25 s the
+    # second direction would fall below the integration's relative accuracy inside the
+    # first one's span; the decompositions made as the volume contracts keep it
+    A = np.array([[0.0, 1.0], [0.0, -2000.0]])
+    s = lyapunov_spectrum(lambda t, x, p: A @ x, lambda t, x, p: A.copy(), [1.0, 1.0],
+                          duration=8.0, dt=0.25, jit=False)
+    np.testing.assert_allclose(s.exponents, [0.0, -2000.0], atol=1e-6 * 2000)
+    assert s.sum == pytest.approx(-2000.0, rel=1e-6)
 
 
 def test_linear_system_gives_the_real_parts_of_its_eigenvalues():
