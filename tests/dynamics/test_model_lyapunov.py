@@ -39,15 +39,19 @@ def test_wei_spectrum_sum_equals_the_mean_jacobian_trace_and_has_the_rigid_zero(
 @pytest.mark.parametrize("alpha, expected, tolerance", [
     (0.05, -0.25, 0.0025), (0.09, -0.05, 0.0005), (0.11, 0.0, 0.02)])
 def test_linear_law_1dof_with_defaults(alpha, expected, tolerance):
-    # steady sliding: Re lambda = -(c - alpha F) / (2 m); alpha = 0.11: a stick-slip cycle
-    # (whose large negative exponent keeps a standard error above the target: budget)
+    # steady sliding: Re lambda = -(c - alpha F) / (2 m); alpha = 0.11: a stick-slip cycle,
+    # lambda_1 = 0 (the flow direction) and lambda_2 = the mean trace (Liouville). The
+    # budget is wall time: raised so that a loaded machine does not decide the test
     model = preset("minimal-1dof", friction="linear", m=1, k=1e4, c=1, F=10, V=0.1,
                    alpha=alpha)
-    s = model_lyapunov(model)
-    assert s.stopped_by == ("converged" if alpha < 0.1 else "budget")
+    s = model_lyapunov(model, budget=600.0)
+    assert s.stopped_by == "converged"
     assert s.exponents[0] == pytest.approx(expected, abs=tolerance)
     if alpha < 0.1:
         assert s.exponents[1] == pytest.approx(expected, abs=tolerance)
+    else:  # the stick phases contract by exp(-477) per QR interval: not a saturated -600
+        assert s.exponents[1] == pytest.approx(s.jacobian_trace_mean, rel=1e-6)
+        assert s.uncertainties[1] <= 0.05 * 0.1
 
 
 def test_switch_laws_are_refused_and_bad_options_raise():
