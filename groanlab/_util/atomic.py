@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import os
 import re
+import shutil
 import signal
 import tempfile
 from collections.abc import Iterator
@@ -103,13 +104,21 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
-    """Remove the temporary files in ``folder`` whose writing process is gone.
+def remove_stale_temporaries(folder: str | os.PathLike, *, prefix: str = ".") -> list[Path]:
+    """Remove the temporary files (and scratch folders) in ``folder`` whose process is gone.
+
+    Parameters
+    ----------
+    folder : path-like
+        The folder to clean.
+    prefix : str
+        Only names starting with it (``".groanlab-"`` in the system's temporary folder,
+        which other programs share).
 
     Returns
     -------
     list of Path
-        The files removed (those of live processes are kept).
+        The entries removed (those of live processes are kept).
     """
     removed: list[Path] = []
     try:
@@ -118,12 +127,33 @@ def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
         return removed
     for name in names:
         m = _TEMPORARY.match(name)
-        if m and not _alive(int(m.group(1))):
+        if m and name.startswith(prefix) and not _alive(int(m.group(1))):
             path = Path(folder) / name
             with contextlib.suppress(OSError):
-                path.unlink()
+                if path.is_dir() and not path.is_symlink():
+                    shutil.rmtree(path)
+                else:
+                    path.unlink()
                 removed.append(path)
     return removed
+
+
+@contextlib.contextmanager
+def scratch_folder(purpose: str) -> Iterator[Path]:
+    """A private folder ``.groanlab-PURPOSE.PID.XXXXXXXX.tmp`` in the system's temporary
+    folder, removed after the block (also on Ctrl-C and SIGTERM); those of killed
+    processes are removed when the next one is made.
+
+    Parameters
+    ----------
+    purpose : str
+        A word naming what it is for (``"print"``, ``"mdf"``).
+    """
+    base = tempfile.gettempdir()
+    remove_stale_temporaries(base, prefix=".groanlab-")
+    with tempfile.TemporaryDirectory(prefix=f".groanlab-{purpose}.{os.getpid()}.",
+                                     suffix=".tmp", dir=base) as work:
+        yield Path(work)
 
 
 def _temporary_prefix(final: Path) -> str:

@@ -16,6 +16,11 @@ How an MDF file becomes channels:
 Channels whose values are texts (verbal conversions), byte arrays or structures, and
 groups whose master is not time (angle, distance), are listed in
 ``meta["skipped_channels"]``.
+
+asammdf copies a file whose identification block says "unfinalized" into a temporary
+folder to finalise it, and leaves the copy behind when the file then fails to open (any
+damaged file whose flag bytes happen to be non-zero); it is given a temporary folder of
+groanlab's own (:func:`groanlab._util.atomic.scratch_folder`), removed after every read.
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from groanlab._util.atomic import scratch_folder
 from groanlab._util.limits import DecodedBudget
 from groanlab.errors import FormatError
 from groanlab.io import columns, daq
@@ -74,7 +80,8 @@ def _load(path: Path, channels: Sequence[str] | None
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # asammdf warns about foreign blocks it skips
-        with MDF(path) as mdf:
+        with scratch_folder("mdf") as scratch, \
+                MDF(path, temporary_folder=scratch) as mdf:
             found, skipped = _catalogue(path, mdf)
             names = daq.wanted(path, list(found), channels)
             selected = mdf.select([(None, *found[n]) for n in names], raw=False,

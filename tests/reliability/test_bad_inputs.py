@@ -147,3 +147,20 @@ def test_inputs_are_not_modified(corpus, capsys):
         _run(["inspect", str(path)], capsys)
     assert all(p.read_bytes() == data for p, data in files.items())
     assert all(p.stat().st_mtime_ns == stamps[p] for p in files)
+
+
+def test_reading_the_corpus_leaves_no_file_behind(corpus, tmp_path, monkeypatch, capsys):
+    """No reader leaves a file in the temporary folder or beside its input. asammdf
+    copied every damaged ``.mf4`` whose "unfinalized" flag bytes were non-zero to
+    ``TMPDIR/<hex>_garbage.mf4`` and kept the copy when the file failed to open; under
+    strace no other reader (npTDMS, h5py, pyuff, soundfile, scipy) creates a file."""
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr("tempfile.tempdir", str(scratch))
+    folders = {p.parent for p in corpus if p.parent.is_dir()}
+    before = {f: sorted(f.iterdir()) for f in folders}
+    assert any(p.suffix == ".mf4" for p in corpus)
+    for path in corpus:
+        _run(["inspect", str(path)], capsys)
+    assert sorted(scratch.iterdir()) == []
+    assert {f: sorted(f.iterdir()) for f in folders} == before

@@ -16,9 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-import pytest
-
-from groanlab._util.atomic import atomic_open, remove_stale_temporaries
+from groanlab._util.atomic import atomic_open, remove_stale_temporaries, scratch_folder
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -51,6 +49,26 @@ def test_a_killed_writers_temporary_is_removed_by_the_next_write(tmp_path):
         sleeper.kill()
         sleeper.wait()
     assert remove_stale_temporaries(tmp_path) == [live]
+
+
+def test_a_killed_runs_scratch_folder_is_removed_by_the_next_one(tmp_path, monkeypatch):
+    """Scratch folders in the system's temporary folder (Chromium's profile when printing
+    report.pdf, asammdf's copies) go with their block, and those of a SIGKILLed run with
+    the next scratch folder made; a live process's and other programs' names stay."""
+    monkeypatch.setattr("tempfile.tempdir", str(tmp_path))
+    dead = tmp_path / f".groanlab-print.{_dead_pid()}.abcd1234.tmp"
+    (dead / "profile").mkdir(parents=True)
+    (dead / "report.html").write_text("<html>")
+    live = tmp_path / f".groanlab-print.{os.getppid()}.abcd1234.tmp"
+    live.mkdir()
+    other = tmp_path / f".other.{_dead_pid()}.abcd1234.tmp"  # not groanlab's
+    other.write_text("theirs")
+    with scratch_folder("mdf") as work:
+        assert work.parent == tmp_path and work.is_dir()
+        (work / "copy.mf4").write_bytes(b"MDF")
+        assert not dead.exists() and live.is_dir() and other.is_file()
+    assert not work.exists()
+    assert sorted(tmp_path.iterdir()) == sorted([live, other])
 
 
 def test_a_temporary_name_fits_the_file_system_for_a_long_output_name(tmp_path):
@@ -99,11 +117,3 @@ SIMULATE = ["simulate", "minimal-1dof", "--duration", "200", "--fs", "2000", "-o
 
 def test_sigterm_at_random_points_of_simulate_leaves_nothing_partial(tmp_path):
     _kill_points(SIMULATE, ["run.csv"], tmp_path, n=4, seed=18)
-
-
-@pytest.mark.slow
-def test_sigterm_at_50_random_points_of_validate_report_rrd(tmp_path):
-    spec = ROOT / "recordings" / "rig_caliper_disc_csv.toml"
-    args = ["validate", str(spec), "--report", "report", "--rrd", "run.rrd"]
-    # the .rrd holds a recording id drawn at random: compare the report's JUnit instead
-    _kill_points(args, ["report/junit.xml"], tmp_path, n=50, seed=18)

@@ -4,7 +4,9 @@ The page is printed as it is, with its collapsed parts (the full-band spectra) o
 so the PDF has the same sections and headings. Chromium runs with the network disabled
 (dead proxy, no name resolution) on a temporary copy of the page in the report folder;
 it is found on PATH as ``chromium``, ``chromium-browser``, ``google-chrome`` or
-``google-chrome-stable``.
+``google-chrome-stable``. Its home and temporary folder are a temporary folder of
+groanlab's, removed after the print, so that what Chromium leaves when it fails or is
+killed (``org.chromium.Chromium.*`` folders) goes with it.
 """
 
 from __future__ import annotations
@@ -12,10 +14,9 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
-import tempfile
 from pathlib import Path
 
-from groanlab._util.atomic import atomic_path
+from groanlab._util.atomic import atomic_path, scratch_folder
 from groanlab.errors import GroanlabError
 
 PDF_FILE = "report.pdf"
@@ -61,16 +62,16 @@ def print_pdf(html: str, path: Path) -> Path:
     if exe is None:
         raise GroanlabError("report.pdf needs Chromium on PATH (chromium or google-chrome)")
     path = Path(path)
-    with tempfile.TemporaryDirectory(prefix=".groanlab-print-") as work:
-        page = Path(work) / "report.html"
+    with scratch_folder("print") as work:
+        page = work / "report.html"
         page.write_text(printable(html), encoding="utf-8")
         with atomic_path(path) as tmp:
-            argv = [exe, *PRINT_FLAGS, f"--user-data-dir={Path(work) / 'profile'}",
+            argv = [exe, *PRINT_FLAGS, f"--user-data-dir={work / 'profile'}",
                     f"--print-to-pdf={tmp}", page.as_uri()]
             try:
                 done = subprocess.run(argv, capture_output=True, text=True,
                                       timeout=PRINT_TIMEOUT_S, check=False,
-                                      env={**os.environ, "HOME": work})
+                                      env={**os.environ, "HOME": str(work), "TMPDIR": str(work)})
             except subprocess.TimeoutExpired:
                 raise GroanlabError(f"report.pdf: Chromium took over {PRINT_TIMEOUT_S:g} s"
                                     ) from None
