@@ -23,7 +23,8 @@ the attributes ``item_index`` and ``item``).
 ``fn`` and the items must be picklable for the process pool (module-level functions,
 ``functools.partial`` of them); Dask uses cloudpickle, which also takes closures.
 
-Layer 0: no groanlab imports besides :mod:`groanlab.errors` and :mod:`groanlab._util.progress`.
+Layer 0: no groanlab imports besides :mod:`groanlab.errors`, :mod:`groanlab._util.progress`
+and :mod:`groanlab._util.dask_address`.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
 
 from groanlab._util import progress as _progress
+from groanlab._util.dask_address import check_address
 from groanlab.errors import GroanlabError
 
 #: How many chunks each worker gets: more balances uneven items, fewer saves round trips.
@@ -107,8 +109,8 @@ def parallel_map(fn: Callable[[Any], Any], items: Iterable[Any], *,
         if "://" not in scheduler:
             raise GroanlabError(
                 f"scheduler {scheduler!r}: expected None, 'serial', 'processes' or a Dask "
-                "address such as tcp://HOST:PORT")
-        client = _connect(scheduler)
+                "address such as tcp://HOST:PORT", parameters=("scheduler",))
+        client = _connect(check_address(scheduler))
         try:
             return _run_dask(fn, items, client, chunksize, progress)
         finally:
@@ -203,7 +205,7 @@ def _connect(address: str):
                             f"({exc})") from None
     try:
         return Client(address, timeout=CONNECT_TIMEOUT_S)
-    except (OSError, TimeoutError) as exc:
+    except (OSError, TimeoutError, ValueError) as exc:
         raise GroanlabError(f"cannot connect to the Dask scheduler {address}: {exc}") from None
 
 
