@@ -43,7 +43,13 @@ APPLICATION_ID = "groanlab"
 LIVE_TARGETS = ("spawn", "connect", "serve_web")
 
 
+#: Rust log filter of Rerun's SDK unless the user sets ``RUST_LOG``: its errors (a file
+#: writer stopped, a viewer unreachable) reach the user as groanlab's one ``error:`` line.
+RUST_LOG_DEFAULT = "off"
+
+
 def _rr():
+    os.environ.setdefault("RUST_LOG", RUST_LOG_DEFAULT)  # read when rerun starts logging
     import rerun as rr  # heavy: imported only when logging
 
     return rr
@@ -460,12 +466,34 @@ def write_rrd(path: str | os.PathLike, *, measured: Recording | None = None,
     with atomic_path(path) as tmp:
         stream = new_stream(Path(source).name if source else path.stem)
         stream.save(tmp)
-        sent = log_all(stream, measured=measured, simulated=simulated, analyses=analyses,
-                       validation=validation, pad=pad, disc=disc, highpass_hz=highpass_hz,
-                       blueprint_path=blueprint_path)
-        stream.flush()
-        stream.disconnect()
+        try:
+            sent = log_all(stream, measured=measured, simulated=simulated,
+                           analyses=analyses, validation=validation, pad=pad, disc=disc,
+                           highpass_hz=highpass_hz, blueprint_path=blueprint_path)
+            stream.flush()
+            stream.disconnect()
+        except RuntimeError as exc:  # Rerun's file writer thread stopped
+            raise GroanlabError(f"{path}: cannot be written ({write_failure(Path(tmp), exc)})"
+                                ) from None
     return sent
+
+
+def write_failure(tmp: Path, exc: BaseException) -> str:
+    """Why Rerun's file writer stopped writing ``tmp`` (it reports the OS error only in
+    its log): the file size limit (``ulimit -f``), a full disk, or its own message."""
+    import resource
+
+    try:
+        size = tmp.stat().st_size
+        free = os.statvfs(tmp.parent)
+    except OSError:
+        return str(exc)
+    limit, _ = resource.getrlimit(resource.RLIMIT_FSIZE)
+    if limit != resource.RLIM_INFINITY and size >= limit - 2**20:
+        return f"File too large: the file size limit (ulimit -f) is {limit} bytes"
+    if free.f_bavail * free.f_frsize < 2**20:
+        return "No space left on device"
+    return str(exc)
 
 
 #: Where Rerun's SDK connects without a URL (its viewer's default gRPC address).
