@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -439,11 +440,37 @@ def new_stream(name: str | None = None):
     return stream
 
 
+@dataclass(frozen=True)
+class RrdFile:
+    """An ``.rrd`` file :func:`write_rrd` wrote and what went into it.
+
+    Attributes
+    ----------
+    path : Path
+        The file.
+    entities : mapping
+        Entity path -> number of samples written on the ``time`` timeline.
+    """
+
+    path: Path
+    entities: Mapping[str, int]
+
+    @property
+    def samples(self) -> int:
+        """Samples written over all entities."""
+        return sum(self.entities.values())
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"path", "entities": {entity: samples}, "samples"}``."""
+        return {"path": str(self.path), "entities": dict(self.entities),
+                "samples": self.samples}
+
+
 def write_rrd(path: str | os.PathLike, *, measured: Recording | None = None,
               simulated: Recording | None = None, analyses: Mapping[str, Any] | None = None,
               validation: Mapping[str, Any] | None = None, pad: str | None = None,
               disc: str | None = None, highpass_hz: float = content.DEFAULT_HIGHPASS_HZ,
-              blueprint_path: str | os.PathLike | None = None) -> dict[str, int]:
+              blueprint_path: str | os.PathLike | None = None) -> RrdFile:
     """Write recordings, analyses and validation to an ``.rrd`` file, atomically.
 
     The one entry point for ``--rrd FILE`` on ``view``, ``analyze``, ``simulate`` and
@@ -451,8 +478,8 @@ def write_rrd(path: str | os.PathLike, *, measured: Recording | None = None,
 
     Returns
     -------
-    dict
-        Entity path -> number of samples written on the ``time`` timeline.
+    RrdFile
+        The path and, per entity path, the samples written on the ``time`` timeline.
     """
     path = Path(path)
     if path.is_dir():
@@ -475,7 +502,7 @@ def write_rrd(path: str | os.PathLike, *, measured: Recording | None = None,
         except RuntimeError as exc:  # Rerun's file writer thread stopped
             raise GroanlabError(f"{path}: cannot be written ({write_failure(Path(tmp), exc)})"
                                 ) from None
-    return sent
+    return RrdFile(path, sent)
 
 
 def write_failure(tmp: Path, exc: BaseException) -> str:
