@@ -262,7 +262,7 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
     recovered: list[str] = []
     t = None
     if raw_t is not None:
-        raw_t = raw_t.astype(np.float64) if raw_t.dtype.kind == "f" else raw_t
+        raw_t = raw_t.astype(np.float64, copy=False) if raw_t.dtype.kind == "f" else raw_t
         keep = np.isfinite(raw_t) if raw_t.dtype.kind == "f" else np.ones(n, bool)
         if not keep.all():
             recovered.append(f"{path}: skipped {int((~keep).sum())} sample(s) whose time "
