@@ -201,7 +201,13 @@ def _reject_level_outliers(bounds: np.ndarray, rel_vel: np.ndarray,
     at_low = (levels - low) <= (high - levels)
     side_low = np.sum(votes[at_low]) >= np.sum(votes[~at_low])
     distance = (levels - low) if side_low else (high - levels)
-    return bounds[distance <= tolerance * span]
+    # the measured velocity wanders inside a stick phase too (a causal anti-alias
+    # filter's and a mounting resonance's tails, low-frequency noise integrated): the
+    # run's level is its median, up to half its own wander from the run's extreme; a
+    # long run (quiet sliding between bursts) is allowed no more than the median run
+    wander = np.array([np.ptp(rel_vel[a:b]) for a, b in bounds])
+    wander = np.minimum(wander, np.median(wander))
+    return bounds[distance - 0.5 * wander <= tolerance * span]
 
 
 def _centred_runs(bounds: np.ndarray, rel_acc: np.ndarray, limit: float) -> np.ndarray:
