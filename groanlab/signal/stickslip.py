@@ -152,6 +152,20 @@ def relative_motion(pad: np.ndarray, disc: np.ndarray | None, fs: float, *, kind
     return raw - rolling_median(raw, max(3, round(baseline_s * fs))), raw
 
 
+def _pieces(bounds: np.ndarray, piece: int) -> np.ndarray:
+    """Runs longer than ``piece`` cut into pieces of ``piece`` samples, the last one
+    between half a piece and one and a half long; shorter runs whole."""
+    length = bounds[:, 1] - bounds[:, 0]
+    count = np.where(length > piece, -(-(length - piece // 2) // piece), 1)
+    run = np.repeat(np.arange(len(bounds)), count)
+    first = np.cumsum(count) - count
+    starts = bounds[run, 0] + piece * (np.arange(run.size) - first[run])
+    stops = np.append(starts[1:], 0)
+    last = first + count - 1
+    stops[last] = bounds[:, 1]
+    return np.column_stack([starts, stops])
+
+
 def anchor_levels(x: np.ndarray, bounds: np.ndarray, *, piece: int | None = None) -> np.ndarray:
     """``x`` minus its level in the stick runs: zero-velocity and zero-acceleration update.
 
@@ -164,12 +178,17 @@ def anchor_levels(x: np.ndarray, bounds: np.ndarray, *, piece: int | None = None
     if not len(bounds):
         return x - np.median(x)
     if piece:
-        cuts = [np.append(np.arange(a, b - piece // 2, piece), b) if b - a > piece
-                else np.array([a, b]) for a, b in bounds]
-        bounds = np.concatenate([np.column_stack([c[:-1], c[1:]]) for c in cuts])
+        bounds = _pieces(np.asarray(bounds, dtype=np.int64), piece)
     centres = bounds.mean(axis=1)
     levels = run_medians(x, bounds)
     return x - np.interp(np.arange(x.size), centres, levels)
+
+
+def _run_extremes(x: np.ndarray, bounds: np.ndarray, ufunc: np.ufunc) -> np.ndarray:
+    """``ufunc.reduce`` (``np.minimum`` or ``np.maximum``) of ``x`` over each non-empty
+    ``[start, stop)`` of ``bounds`` (they may overlap)."""
+    index, _, lengths = _run_index(bounds)
+    return ufunc.reduceat(x[index], np.cumsum(lengths) - lengths)
 
 
 def _reject_level_outliers(bounds: np.ndarray, rel_vel: np.ndarray,
@@ -193,8 +212,9 @@ def _reject_level_outliers(bounds: np.ndarray, rel_vel: np.ndarray,
     levels = run_medians(rel_vel, bounds)
     lo_edge = np.concatenate(([0], bounds[:-1, 1]))
     hi_edge = np.concatenate((bounds[1:, 0], [n]))
-    low = np.array([np.min(rel_vel[a:b]) for a, b in zip(lo_edge, hi_edge, strict=True)])
-    high = np.array([np.max(rel_vel[a:b]) for a, b in zip(lo_edge, hi_edge, strict=True)])
+    windows = np.column_stack([lo_edge, hi_edge])
+    low = _run_extremes(rel_vel, windows, np.minimum)
+    high = _run_extremes(rel_vel, windows, np.maximum)
     span = np.maximum(high - low, np.finfo(float).tiny)
     durations = (bounds[:, 1] - bounds[:, 0]).astype(np.float64)
     votes = np.minimum(durations, np.median(durations))  # a few long runs do not outvote
@@ -205,7 +225,8 @@ def _reject_level_outliers(bounds: np.ndarray, rel_vel: np.ndarray,
     # filter's and a mounting resonance's tails, low-frequency noise integrated): the
     # run's level is its median, up to half its own wander from the run's extreme; a
     # long run (quiet sliding between bursts) is allowed no more than the median run
-    wander = np.array([np.ptp(rel_vel[a:b]) for a, b in bounds])
+    wander = _run_extremes(rel_vel, bounds, np.maximum) - _run_extremes(rel_vel, bounds,
+                                                                      np.minimum)
     wander = np.minimum(wander, np.median(wander))
     return bounds[distance - 0.5 * wander <= tolerance * span]
 
