@@ -70,6 +70,10 @@ HUM_BLOCK_S = 2.0
 #: Fewest quiet samples a hum fit uses.
 MIN_QUIET_SAMPLES = 256
 
+#: Bins of the running median that smooths the PSD a resonance is looked for in (wider
+#: than a harmonic line of the stick-slip, narrower than a mounting resonance's bump).
+RESONANCE_MEDIAN_BINS = 9
+
 #: Smoothing cutoff as a share of the sample rate when no resonance is seen (above the
 #: groan, a quarter of the anti-alias filter's band edge).
 DEFAULT_CUTOFF_SHARE = 0.1
@@ -309,9 +313,16 @@ def folded_hum(x: np.ndarray, fs: float) -> np.ndarray:
 def resonance_hz(x: np.ndarray, fs: float, *, f_min: float) -> float | None:
     """The sensor's mounting resonance: the highest local maximum of the smoothed PSD
     above ``f_min`` (Hz) standing 6 dB over the PSD at 0.6 times its frequency and over
-    the PSD near fs/2; ``None`` if there is none."""
+    the PSD near fs/2; ``None`` if there is none.
+
+    The PSD is smoothed by a running median over :data:`RESONANCE_MEDIAN_BINS` bins: a
+    mounting resonance is a broad bump, while a harmonic line of the stick-slip (a few
+    bins wide) would otherwise pass for one and pull the detection smoothing down to a
+    few times the stick-slip frequency, blurring every stick edge.
+    """
     nperseg = int(min(x.size, 2 ** int(np.ceil(np.log2(max(fs / 50.0, 64))))))
     f, S = welch_psd(np.asarray(x, dtype=np.float64) - np.median(x), fs, nperseg=nperseg)
+    S = ndimage.median_filter(S, size=RESONANCE_MEDIAN_BINS, mode="nearest")
     band = np.flatnonzero((f >= f_min) & (f <= 0.45 * fs))
     if band.size < 5:
         return None
