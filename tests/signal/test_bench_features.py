@@ -22,9 +22,11 @@ CASES = {case.name: case for case in testbench.matrix(16)}
 
 STICK_SLIP = ["009_groan_1dof-coulomb_catman-g", "018_groan_1dof-coulomb_daq-16bit-60hz",
               "021_groan_rig-stribeck_daq-16bit-60hz", "045_groan_1dof-coulomb_catman-g",
-              "004_groan_sh-coulomb_lab-24bit", "042_groan_wei-coulomb_lab-24bit"]
+              "004_groan_sh-coulomb_lab-24bit", "042_groan_wei-coulomb_lab-24bit",
+              # harmonic lines of the stick-slip above 1.7 kHz, no visible resonance
+              "020_groan_rig-coulomb_daq-16bit-60hz"]
 #: Slower to simulate (about 40 s each on the shared machine).
-STICK_SLIP_SLOW = ["039_groan_rig-stribeck_lab-24bit"]
+STICK_SLIP_SLOW = ["039_groan_rig-stribeck_lab-24bit", "003_groan_rig-stribeck_lab-24bit"]
 WITHOUT = ["060_sliding_lab-24bit", "067_road_catman-g", "062_sweep_lab-24bit",
            "069_impacts_catman-g", "064_hum_lab-24bit", "073_road_daq-16bit-60hz",
            "065_noise_lab-24bit"]
