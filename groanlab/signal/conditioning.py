@@ -370,7 +370,8 @@ def noise_gain(fs: float, cutoff: float) -> float:
 
 
 def condition(x: np.ndarray, fs: float, *, quiet: np.ndarray, sigma: float,
-              cycle_hz: float | None = None) -> Conditioned:
+              cycle_hz: float | None = None,
+              breakaway_hz: float | None = None) -> Conditioned:
     """Hum fitted on the quiet samples, sensor resonance and detection cutoff.
 
     Parameters
@@ -384,13 +385,20 @@ def condition(x: np.ndarray, fs: float, *, quiet: np.ndarray, sigma: float,
     sigma : float
         White-noise sigma of ``x``.
     cycle_hz : float, optional
-        Stick-slip frequency if known: a resonance is looked for above 10 times it
-        (and above 1 kHz and 0.1 fs), and it bounds the smoothing cutoff.
+        Repeat frequency of the stick-slip pattern if known: its harmonics are the
+        groan's lines the hum search leaves alone.
+    breakaway_hz : float, optional
+        Rate of breakaways (default ``cycle_hz``); higher than ``cycle_hz`` in a
+        multi-slip cycle (several slips per pattern). A resonance is looked for above
+        10 times it (and above 1 kHz and 0.1 fs), and it bounds the smoothing cutoff:
+        the detection bandwidth follows the fastest cycle, whose short stick phases a
+        narrower smoothing would blur away.
     """
     x = np.asarray(x, dtype=np.float64)
     clean, hum_hz = remove_hum(x, fs, quiet, sigma, cycle_hz=cycle_hz)
-    f_min = max(1000.0, MIN_RESONANCE_SHARE * fs, 10.0 * (cycle_hz or 0.0))
+    fastest = breakaway_hz or cycle_hz
+    f_min = max(1000.0, MIN_RESONANCE_SHARE * fs, 10.0 * (fastest or 0.0))
     res = resonance_hz(clean, fs, f_min=f_min) if f_min < 0.4 * fs else None
-    cutoff = smoothing_cutoff(fs, res, cycle_hz)
+    cutoff = smoothing_cutoff(fs, res, fastest)
     return Conditioned(hum=x - clean, hum_hz=hum_hz, lowpass_hz=cutoff, resonance_hz=res,
                        noise_gain=noise_gain(fs, cutoff))

@@ -478,20 +478,22 @@ def _conditioning(raw: np.ndarray, fs: float, white: float, *, baseline: int,
     floor = NOISE_FLOOR_SHARE * float(np.std(look))
     sigma = max(white * conditioning.noise_gain(fs, cutoff), floor)
     bar = 2.0 * sigma
-    period = None
+    period = fastest = None
     for _ in range(CONDITIONING_PASSES):
         found = _candidates(look, bar, enter_sigma=enter_sigma, exit_sigma=exit_sigma,
                             **sizes)
         period = cycle_period(found, x.size, fs) or period
+        interval = breakaway_interval(found, fs)
+        fastest = min((p for p in (period, interval) if p), default=None)
         cond = conditioning.condition(x, fs, quiet=mask_from_runs(found, x.size),
-                                      sigma=white, cycle_hz=1.0 / period if period else None)
+                                      sigma=white, cycle_hz=1.0 / period if period else None,
+                                      breakaway_hz=1.0 / fastest if fastest else None)
         look = detrended(cond.filter(x, fs))
         anchors = _centred_runs(found, look, bar)
         if len(anchors):  # the running median's wander, taken out where a = 0
             look = anchor_levels(look, anchors, piece=round(ANCHOR_PIECE_S * fs))
         bar = sigma
-    interval = breakaway_interval(found, fs)
-    return cond, min((p for p in (period, interval) if p), default=None)
+    return cond, fastest
 
 
 def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
