@@ -24,7 +24,9 @@ STICK_SLIP = ["009_groan_1dof-coulomb_catman-g", "018_groan_1dof-coulomb_daq-16b
               "021_groan_rig-stribeck_daq-16bit-60hz", "045_groan_1dof-coulomb_catman-g",
               "004_groan_sh-coulomb_lab-24bit", "042_groan_wei-coulomb_lab-24bit",
               # harmonic lines of the stick-slip above 1.7 kHz, no visible resonance
-              "020_groan_rig-coulomb_daq-16bit-60hz"]
+              "020_groan_rig-coulomb_daq-16bit-60hz",
+              # a multi-slip cycle: breakaways several times faster than the pattern
+              "022_groan_sh-coulomb_daq-16bit-60hz"]
 #: Slower to simulate (about 40 s each on the shared machine).
 STICK_SLIP_SLOW = ["039_groan_rig-stribeck_lab-24bit", "003_groan_rig-stribeck_lab-24bit"]
 WITHOUT = ["060_sliding_lab-24bit", "067_road_catman-g", "062_sweep_lab-24bit",
