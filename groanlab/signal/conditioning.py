@@ -70,6 +70,10 @@ HUM_BLOCK_S = 2.0
 #: Fewest quiet samples a hum fit uses.
 MIN_QUIET_SAMPLES = 256
 
+#: Bins of the running median that smooths the PSD a resonance is looked for in (wider
+#: than a harmonic line of the stick-slip, narrower than a mounting resonance's bump).
+RESONANCE_MEDIAN_BINS = 9
+
 #: Smoothing cutoff as a share of the sample rate when no resonance is seen (above the
 #: groan, a quarter of the anti-alias filter's band edge).
 DEFAULT_CUTOFF_SHARE = 0.1
@@ -309,9 +313,16 @@ def folded_hum(x: np.ndarray, fs: float) -> np.ndarray:
 def resonance_hz(x: np.ndarray, fs: float, *, f_min: float) -> float | None:
     """The sensor's mounting resonance: the highest local maximum of the smoothed PSD
     above ``f_min`` (Hz) standing 6 dB over the PSD at 0.6 times its frequency and over
-    the PSD near fs/2; ``None`` if there is none."""
+    the PSD near fs/2; ``None`` if there is none.
+
+    The PSD is smoothed by a running median over :data:`RESONANCE_MEDIAN_BINS` bins: a
+    mounting resonance is a broad bump, while a harmonic line of the stick-slip (a few
+    bins wide) would otherwise pass for one and pull the detection smoothing down to a
+    few times the stick-slip frequency, blurring every stick edge.
+    """
     nperseg = int(min(x.size, 2 ** int(np.ceil(np.log2(max(fs / 50.0, 64))))))
     f, S = welch_psd(np.asarray(x, dtype=np.float64) - np.median(x), fs, nperseg=nperseg)
+    S = ndimage.median_filter(S, size=RESONANCE_MEDIAN_BINS, mode="nearest")
     band = np.flatnonzero((f >= f_min) & (f <= 0.45 * fs))
     if band.size < 5:
         return None
@@ -359,7 +370,8 @@ def noise_gain(fs: float, cutoff: float) -> float:
 
 
 def condition(x: np.ndarray, fs: float, *, quiet: np.ndarray, sigma: float,
-              cycle_hz: float | None = None) -> Conditioned:
+              cycle_hz: float | None = None,
+              breakaway_hz: float | None = None) -> Conditioned:
     """Hum fitted on the quiet samples, sensor resonance and detection cutoff.
 
     Parameters
@@ -373,13 +385,20 @@ def condition(x: np.ndarray, fs: float, *, quiet: np.ndarray, sigma: float,
     sigma : float
         White-noise sigma of ``x``.
     cycle_hz : float, optional
-        Stick-slip frequency if known: a resonance is looked for above 10 times it
-        (and above 1 kHz and 0.1 fs), and it bounds the smoothing cutoff.
+        Repeat frequency of the stick-slip pattern if known: its harmonics are the
+        groan's lines the hum search leaves alone.
+    breakaway_hz : float, optional
+        Rate of breakaways (default ``cycle_hz``); higher than ``cycle_hz`` in a
+        multi-slip cycle (several slips per pattern). A resonance is looked for above
+        10 times it (and above 1 kHz and 0.1 fs), and it bounds the smoothing cutoff:
+        the detection bandwidth follows the fastest cycle, whose short stick phases a
+        narrower smoothing would blur away.
     """
     x = np.asarray(x, dtype=np.float64)
     clean, hum_hz = remove_hum(x, fs, quiet, sigma, cycle_hz=cycle_hz)
-    f_min = max(1000.0, MIN_RESONANCE_SHARE * fs, 10.0 * (cycle_hz or 0.0))
+    fastest = breakaway_hz or cycle_hz
+    f_min = max(1000.0, MIN_RESONANCE_SHARE * fs, 10.0 * (fastest or 0.0))
     res = resonance_hz(clean, fs, f_min=f_min) if f_min < 0.4 * fs else None
-    cutoff = smoothing_cutoff(fs, res, cycle_hz)
+    cutoff = smoothing_cutoff(fs, res, fastest)
     return Conditioned(hum=x - clean, hum_hz=hum_hz, lowpass_hz=cutoff, resonance_hz=res,
                        noise_gain=noise_gain(fs, cutoff))
