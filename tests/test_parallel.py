@@ -21,6 +21,13 @@ def pid_and_square(x):
     return os.getpid(), x * x
 
 
+def blas_threads(_):
+    from threadpoolctl import threadpool_info
+
+    return [pool["num_threads"] for pool in threadpool_info()
+            if pool["user_api"] == "blas"]
+
+
 def fail_on_seven(x):
     if x == 7:
         raise ValueError(f"seven is bad: {x}")
@@ -46,6 +53,17 @@ def test_local_pool_keeps_input_order_and_uses_processes():
     if usable_cpus() >= 2:
         assert len({pid for pid, _ in out}) >= 1
         assert all(pid != os.getpid() for pid, _ in out)
+
+
+def test_pool_workers_run_blas_on_one_thread():
+    # numpy and scipy each load an OpenBLAS; the parent keeps its own thread count
+    import numpy  # noqa: F401
+    import scipy.linalg  # noqa: F401
+
+    parent = blas_threads(None)
+    out = parallel_map(blas_threads, range(4), workers=2, chunksize=1, progress=None)
+    assert all(threads and set(threads) == {1} for threads in out)
+    assert blas_threads(None) == parent
 
 
 def test_exception_names_the_failing_item():

@@ -13,6 +13,10 @@
   to that Dask scheduler for the call and closed afterwards.
 - ``scheduler=<distributed.Client>``: that client is used and left open.
 
+Each local worker process runs its BLAS (OpenBLAS, MKL ...) on one thread, as Dask's
+workers do: ``workers`` processes on as many cores, each with a multi-threaded BLAS,
+would oversubscribe the cores and spend CPU on spinning BLAS threads.
+
 Results come back in input order. Items are sent in chunks (a few per worker) so that a
 1000-value sweep costs a few dozen round trips, not a thousand. If ``fn`` raises for an
 item, the exception is raised in the caller, naming the item's index and value (a
@@ -124,6 +128,20 @@ def _chunks(n: int, chunksize: int | None, n_workers: int) -> list[range]:
     return [range(i, min(i + size, n)) for i in range(0, n, size)]
 
 
+def _single_threaded_blas() -> None:
+    """Pool-worker initializer: BLAS and OpenMP pools of this process on one thread."""
+    global _BLAS_LIMITS
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - threadpoolctl is a dependency
+        return
+    _BLAS_LIMITS = threadpool_limits(limits=1)
+
+
+#: The limits set in this worker process (kept so that they stay in force).
+_BLAS_LIMITS: Any = None
+
+
 def _run_chunk(fn: Callable, start: int, chunk: Sequence) -> tuple:
     """Worker side: ``("ok", results)`` or ``("error", index, exception, traceback)``."""
     out = []
@@ -179,7 +197,8 @@ def _run_pool(fn: Callable, items: list, chunks: list[range], n_workers: int,
               progress: Any) -> list:
     results: list = [None] * len(items)
     with _progress.bar(len(items), progress) as bar, \
-            ProcessPoolExecutor(max_workers=n_workers) as pool:
+            ProcessPoolExecutor(max_workers=n_workers,
+                                initializer=_single_threaded_blas) as pool:
         pending = {pool.submit(_run_chunk, fn, c.start, items[c.start:c.stop]): c.start
                    for c in chunks}
         try:
