@@ -64,6 +64,17 @@ class Task:
     key: dict[str, str] | None
 
 
+def warm_up() -> None:
+    """Import what analysing a recording needs (the readers and the analysis).
+
+    A worker does it once, on its first recording, unless it was forked from a process
+    that had done it (:func:`groanlab.campaign.run.run_campaign` calls it before it
+    starts local processes) or it ran this first (``distributed.Client.run(warm_up)``).
+    """
+    import groanlab.analysis
+    import groanlab.io  # noqa: F401
+
+
 def software() -> dict[str, str]:
     """Versions written into every row."""
     import numpy

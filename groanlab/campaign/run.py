@@ -5,8 +5,8 @@
 groanlab's version) whether its stored row still holds: unchanged files are skipped
 (a ``touch`` changes nothing), changed ones re-analysed, removed ones dropped from the
 store. The work goes through :func:`groanlab._util.parallel.parallel_map` (local processes by
-default, a Dask cluster with ``scheduler="tcp://HOST:PORT"``), one recording at a time
-per worker, so a worker's memory is bounded by one decoded recording plus a constant.
+default, a Dask cluster with ``scheduler="tcp://HOST:PORT"``), one recording per task,
+so a worker's memory is bounded by one decoded recording plus a constant.
 Conditions (side table > pattern > metadata > channels) are merged for every row on each
 run, so a new pattern or side table needs no re-analysis.
 """
@@ -28,7 +28,7 @@ from groanlab._util.content_key import ResumeKey, resume_key
 from groanlab._util.parallel import parallel_map
 from groanlab.campaign.conditions import Pattern, merge_conditions, side_row
 from groanlab.campaign.inputs import Found
-from groanlab.campaign.record import CampaignSettings, Task, analyse_recording
+from groanlab.campaign.record import CampaignSettings, Task, analyse_recording, warm_up
 from groanlab.campaign.store import (
     EPISODE_COLUMNS,
     RECORDING_COLUMNS,
@@ -200,9 +200,13 @@ def run_campaign(found: Found, out: str | Path, *, pattern: Pattern | None = Non
              for p, n, k in zip(found.paths, names, keys, strict=True) if n not in keep]
     settings = CampaignSettings(out=str(out.resolve()), fingerprint=fingerprint, options=options,
                         spec=spec, report=report, rrd=rrd)
+    if scheduler in (None, "processes") and len(tasks) > 1:
+        warm_up()  # once here: the forked workers inherit the imports
+    # one recording per task: a recording takes about a second, a task's round trip a
+    # millisecond; the last recordings spread over every worker and the bar counts each
     fresh = parallel_map(functools.partial(analyse_recording, settings=settings), tasks,
                          scheduler=scheduler, workers=workers, progress=progress,
-                         chunksize=1 if len(tasks) <= 64 else None)
+                         chunksize=1)
     for result in fresh:
         for message in result["warnings"]:
             warnings.warn(f"{result['row']['path']}: {message}", DataQualityWarning,
