@@ -14,8 +14,10 @@ and counts verdicts. With ``--fits N``, ``groanlab fit`` of that stiffness and
 cases: recovered within 5 % (stiffness) / 10 % (delta_mu), and whether the 1-sigma
 interval covers the truth.
 
-Run: ``python benchmarks/verdicts_matrix.py OUT/ [--limit N] [--fits N] [--workers N]``
-(the matrix is written into OUT/ first when it is not there).
+Run: ``python benchmarks/verdicts_matrix.py OUT/ [--seed N] [--select A,B] [--true-only]
+[--limit N] [--fits N] [--workers N] [--json ROWS]`` (the matrix of ``--seed`` is written
+into OUT/ first when it is not there). Each row of the true model lists the metrics
+that do not pass: value +- uncertainty (tolerance; measured -> model).
 """
 
 from __future__ import annotations
@@ -44,10 +46,11 @@ FACTORS = (0.6, 0.4, 0.25)
 MIN_SHIFT = 0.15
 
 
-def _cases(out: Path, limit: int | None, workers: int | None, select: str = ""
-           ) -> list[dict]:
-    chosen = [c for c in matrix(16) if c.kind == "groan" and c.chain.snr_db >= MIN_SNR_DB
-              and select in c.name]
+def _cases(out: Path, limit: int | None, workers: int | None, select: str = "",
+           seed: int = 16) -> list[dict]:
+    parts = select.split(",")
+    chosen = [c for c in matrix(seed) if c.kind == "groan" and c.chain.snr_db >= MIN_SNR_DB
+              and any(part in c.name for part in parts)]
     chosen = chosen[:limit] if limit else chosen
     todo = [c for c in chosen if not (out / f"{c.name}.truth.json").exists()]
     parallel_map(write_one, [(c, str(out)) for c in todo], workers=workers,
@@ -114,22 +117,33 @@ def delta_mu_params(case: dict, factor: float) -> dict:
     return {target: c[base] + factor * (c[target] - c[base])}
 
 
-def verdicts_of(item: tuple[str, dict]) -> dict:
-    out, case = Path(item[0]), item[1]
+def verdicts_of(item: tuple) -> dict:
+    """Verdicts of the true and (unless ``item[2]``, true only) perturbed models."""
+    out, case, true_only = Path(item[0]), item[1], item[2]
     warnings.simplefilter("ignore")
-    name, factor, shift = stiffness_perturbation(case)
-    runs = {"true": {}, f"{name}_x{factor:g}": {name: factor * case["params"][name]},
-            "delta_mu_x0.6": delta_mu_params(case, 0.6),
-            "delta_mu_x1.5": delta_mu_params(case, 1.5)}
-    row = {"case": case["case"], "stiffness": name, "factor": factor, "shift": shift}
+    runs: dict[str, dict] = {"true": {}}
+    row = {"case": case["case"], "stiffness": None, "factor": None, "shift": None}
+    if not true_only:
+        name, factor, shift = stiffness_perturbation(case)
+        runs.update({f"{name}_x{factor:g}": {name: factor * case["params"][name]},
+                     "delta_mu_x0.6": delta_mu_params(case, 0.6),
+                     "delta_mu_x1.5": delta_mu_params(case, 1.5)})
+        row.update(stiffness=name, factor=factor, shift=shift)
     for label, params in runs.items():
         try:
             result = validate_model(_spec(out, case, params)).result
-            row[label] = {"verdict": result["verdict"], "failed": result["failed"],
-                          "undecided": result["undecided"]}
         except Exception as exc:  # a bench row, not a crash: the message is the finding
             row[label] = {"verdict": "error", "error": str(exc)}
+            continue
+        row[label] = {"verdict": result["verdict"], "failed": result["failed"],
+                      "undecided": result["undecided"],
+                      "metrics": {n: {k: m.get(k) for k in DETAIL}
+                                  for n, m in result["metrics"].items()}}
     return row
+
+
+#: What a row keeps of each metric (for classifying the failures).
+DETAIL = ("status", "value", "uncertainty", "tolerance", "measured", "model")
 
 
 def fit_of(item: tuple[str, dict, str]) -> dict:
@@ -166,7 +180,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--limit", type=int, default=None)
     parser.add_argument("--fits", type=int, default=0)
     parser.add_argument("--workers", type=int, default=None)
-    parser.add_argument("--select", default="", help="only cases whose name contains this")
+    parser.add_argument("--select", default="",
+                        help="only cases whose name contains this (or one of A,B,...)")
+    parser.add_argument("--seed", type=int, default=16, help="seed of the matrix (16)")
+    parser.add_argument("--true-only", action="store_true",
+                        help="verdicts of the true model only (no perturbation)")
     parser.add_argument("--skip-verdicts", action="store_true",
                         help="fits only (the stiffness is the most sensitive one)")
     parser.add_argument("--json", default=None, help="write the rows to this file")
@@ -174,11 +192,11 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    cases = _cases(out, args.limit, args.workers, args.select)
+    cases = _cases(out, args.limit, args.workers, args.select, args.seed)
     if args.skip_verdicts:
         rows = parallel_map(stiffness_row, cases, workers=args.workers, progress="stiffness")
     else:
-        rows = _verdicts(out, cases, args.workers)
+        rows = _verdicts(out, cases, args.workers, args.true_only)
     fits = _fits(out, cases, rows, args.fits, args.workers) if args.fits else []
     if args.json:
         Path(args.json).write_text(json.dumps({"verdicts": rows, "fits": fits}, indent=1))
@@ -193,24 +211,58 @@ def stiffness_row(case: dict) -> dict:
     return {"case": case["case"], "stiffness": name, "factor": factor, "shift": shift}
 
 
-def _verdicts(out: Path, cases: list[dict], workers: int | None) -> list[dict]:
-    rows = parallel_map(verdicts_of, [(str(out), c) for c in cases], workers=workers,
-                        progress="verdicts")
-    labels = ["true", "stiffness", "delta_mu_x0.6", "delta_mu_x1.5"]
+def _verdicts(out: Path, cases: list[dict], workers: int | None,
+              true_only: bool = False) -> list[dict]:
+    rows = parallel_map(verdicts_of, [(str(out), c, true_only) for c in cases],
+                        workers=workers, progress="verdicts")
+    labels = ["true"] if true_only else ["true", "stiffness", "delta_mu_x0.6",
+                                         "delta_mu_x1.5"]
     counts = {k: {"pass": 0, "fail": 0, "undecided": 0, "error": 0} for k in labels}
     for row in rows:
-        stiff = next(k for k in row if k.startswith(row["stiffness"] + "_x"))
+        stiff = next((k for k in row if row["stiffness"] and
+                      k.startswith(row["stiffness"] + "_x")), None)
         for label in labels:
             counts[label][row[stiff if label == "stiffness" else label]["verdict"]] += 1
-        bad = row["true"].get("failed") or row["true"].get("undecided") or []
-        print(f"{row['case']:<44} true {row['true']['verdict']:<9} "
-              f"{stiff} {row[stiff]['verdict']:<9} (shift {row['shift']:.0%}) "
-              f"dmu x0.6 {row['delta_mu_x0.6']['verdict']:<9} "
-              f"x1.5 {row['delta_mu_x1.5']['verdict']:<9} {', '.join(bad)}")
+        others = "" if true_only else (
+            f"{stiff} {row[stiff]['verdict']:<9} (shift {row['shift']:.0%}) "
+            f"dmu x0.6 {row['delta_mu_x0.6']['verdict']:<9} "
+            f"x1.5 {row['delta_mu_x1.5']['verdict']:<9} ")
+        print(f"{row['case']:<44} true {row['true']['verdict']:<9} {others}"
+              f"{_missed(row['true'])}")
     print(f"{len(rows)} stick-slip recordings with SNR >= {MIN_SNR_DB:g} dB:")
     for label in labels:
         print(f"  {label:<14} " + ", ".join(f"{v} {k}" for k, v in counts[label].items()))
+    print("  true model, metrics not passing (recordings): " + _metric_counts(rows))
     return rows
+
+
+def _metric_counts(rows: list[dict]) -> str:
+    """``name fail n / undecided n`` over the true model's runs (most frequent first)."""
+    counts: dict[str, dict[str, int]] = {}
+    for row in rows:
+        for name, m in (row["true"].get("metrics") or {}).items():
+            if m["status"] != "pass":
+                counts.setdefault(name, {"fail": 0, "undecided": 0})[m["status"]] += 1
+    ranked = sorted(counts.items(), key=lambda kv: -sum(kv[1].values()))
+    return "; ".join(f"{n} fail {c['fail']} / undecided {c['undecided']}"
+                     for n, c in ranked) or "none"
+
+
+def _missed(run: dict) -> str:
+    """The true model's failed and undecided metrics: value +- uncertainty (tolerance),
+    measured -> model; or the error."""
+    if run["verdict"] == "error":
+        return run["error"]
+    parts = []
+    for name, m in run["metrics"].items():
+        if m["status"] != "pass":
+            parts.append(f"{name} {m['status']} {_g(m['value'])}+-{_g(m['uncertainty'])} "
+                         f"(tol {_g(m['tolerance'])}; {_g(m['measured'])}->{_g(m['model'])})")
+    return "; ".join(parts)
+
+
+def _g(x: float | None) -> str:
+    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.3g}"
 
 
 def _fits(out: Path, cases: list[dict], rows: list[dict], n: int,

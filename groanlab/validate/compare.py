@@ -11,7 +11,8 @@
    settings;
 4. compute every metric of :data:`~groanlab.validate.metrics.METRICS` on the whole
    window, and again on ``segments`` equal segment pairs for its uncertainty (the
-   standard error over segments);
+   standard error over segments; the stick metrics add the stick detector's own,
+   :mod:`~groanlab.validate.detection`);
 5. judge each metric against its tolerance and uncertainty
    (:func:`~groanlab.validate.metrics.status`): pass, fail or undecided; the verdict
    fails if any metric fails, else is undecided if any is, else passes.
@@ -54,6 +55,7 @@ from groanlab.validate.conditioning import (
     condition,
     find_conditioning,
 )
+from groanlab.validate.detection import detection_uncertainty, undetected_reason
 from groanlab.validate.observe import Observation, observe
 from groanlab.validate.sensor import SENSOR_ROLES
 from groanlab.validate.spec import ValidationSpec, load_spec
@@ -290,16 +292,26 @@ def score(meas: Observation, sim: Observation, spec: ValidationSpec, *,
         if setting is None or not setting.enabled:
             continue
         definition = mx.METRICS[name]
-        uncertainty = mx.standard_error([p[name][0] for p in parts if name in p])
+        u_segments = mx.standard_error([p[name][0] for p in parts if name in p])
+        u_detection = detection_uncertainty(name, meas.analysis.stick, sim.analysis.stick,
+                                            ratio=model / measured if measured else math.nan)
+        uncertainty = math.hypot(0.0 if math.isnan(u_segments) else u_segments, u_detection)
+        if math.isnan(u_segments) and u_detection == 0:
+            uncertainty = u_segments
         outcome = mx.status(name, value, uncertainty, setting.tolerance)
+        reason = undetected_reason(name, meas)
+        if reason:
+            outcome = "undecided"
         table[name] = {
             "value": value, "tolerance": setting.tolerance,
             "pass": outcome == "pass", "status": outcome,
-            "uncertainty": uncertainty,
+            "uncertainty": uncertainty, "uncertainty_detection": u_detection,
             "unit": definition.unit, "rule": definition.rule,
             "description": definition.description,
             "measured": measured, "model": model,
         }
+        if reason:
+            table[name]["reason"] = reason
     if "psd_log_spectral_distance" in table:
         table["psd_log_spectral_distance"]["band_hz"] = list(band)
     return table

@@ -27,7 +27,8 @@ aligned NRMSE                 ``min over lag of sqrt(mean((x_m(t+lag) - x_r(t))Â
 ============================  =========================================================
 
 The uncertainty of a metric is its standard error over segments of the recording:
-``std(values, ddof=1) / sqrt(K)`` for the metric evaluated on K segment pairs.
+``std(values, ddof=1) / sqrt(K)`` for the metric evaluated on K segment pairs; the
+stick metrics add the stick detector's own (:mod:`groanlab.validate.detection`).
 """
 
 from __future__ import annotations

@@ -1,0 +1,148 @@
+"""How well the stick detector pins down the stick features of one recording.
+
+A stick metric compares features (stick fraction, mean stick and slip durations,
+breakaways per second) that the stick detector measures cycle by cycle. Its uncertainty
+has two parts that the segment spread (:func:`~groanlab.validate.metrics.standard_error`)
+does not hold:
+
+- **resolution:** the detector places each edge on a sample, so a duration between two
+  edges is known to ``sqrt(2) / fs`` (one sample per edge, the edges independent) and a
+  share of a cycle to ``sqrt(2) / (fs · T)``; the breakaway rate ``(n - 1) / (t_last -
+  t_first)`` to ``sqrt(2) / (fs · (t_last - t_first))`` relative;
+- **consistency:** the detector's spread over the cycles (breakaway to breakaway) of the
+  stick fraction and durations, as the standard error of their mean,
+  ``std(ddof=1) / sqrt(n)`` over the n complete cycles (the mean of the cycles is what
+  the metric compares).
+
+:func:`detection_uncertainty` takes, per side, the larger of the two, and adds both
+sides in quadrature; for the relative metrics the uncertainties are relative to the
+means. Without at least :data:`MIN_CYCLES` complete cycles on a side the feature is not
+pinned down and the uncertainty is infinite (a finite value is then undecided).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from groanlab.signal.phases import StickPhases
+
+if TYPE_CHECKING:
+    from groanlab.validate.observe import Observation
+
+#: Fewest complete cycles (stick, slip, next stick) a spread is taken over.
+MIN_CYCLES = 3
+
+#: Metrics that need stick-slip cycles detected in the measurement.
+NEEDS_CYCLES: tuple[str, ...] = ("stick_slip_frequency_error", "stick_fraction_difference",
+                                 "mean_stick_error", "mean_slip_error",
+                                 "limit_cycle_distance")
+
+#: Stick metrics whose uncertainty holds the detector's -> the per-cycle quantity.
+DETECTED: dict[str, str] = {
+    "stick_fraction_difference": "fraction",
+    "mean_stick_error": "stick_s",
+    "mean_slip_error": "slip_s",
+    "stick_slip_frequency_error": "period_s",
+}
+
+
+@dataclass(frozen=True)
+class Cycles:
+    """The complete stick-slip cycles of one detection (s, each one per cycle).
+
+    Attributes
+    ----------
+    stick_s, slip_s, period_s : ndarray
+        Stick duration, the slip that follows it, and their sum (stick start to the
+        next stick start), s.
+    fs : float
+        Sample rate of the detection (Hz).
+    """
+
+    stick_s: np.ndarray
+    slip_s: np.ndarray
+    period_s: np.ndarray
+    fs: float
+
+    @property
+    def fraction(self) -> np.ndarray:
+        """Stick fraction of each cycle."""
+        return self.stick_s / self.period_s
+
+    def __len__(self) -> int:
+        return int(self.period_s.size)
+
+
+def cycles(stick: StickPhases | None) -> Cycles | None:
+    """The complete cycles of ``stick`` (None without a detection)."""
+    if stick is None:
+        return None
+    iv = np.asarray(stick.intervals, dtype=float).reshape(-1, 2)
+    if len(iv) < 2:
+        empty = np.empty(0)
+        return Cycles(empty, empty, empty, stick.fs)
+    stick_s = iv[:-1, 1] - iv[:-1, 0]
+    period_s = np.diff(iv[:, 0])
+    return Cycles(stick_s, period_s - stick_s, period_s, stick.fs)
+
+
+def side_uncertainty(c: Cycles | None, quantity: str) -> float:
+    """1-sigma detection uncertainty of one side's mean ``quantity`` (``"fraction"``,
+    ``"stick_s"``, ``"slip_s"``, ``"period_s"``): absolute for the fraction, relative to
+    the mean for the durations and the breakaway rate (``"period_s"``: the resolution of
+    the first and last breakaway over the span between them); infinite with fewer than
+    :data:`MIN_CYCLES` cycles."""
+    if c is None or len(c) < MIN_CYCLES:
+        return math.inf
+    edge = math.sqrt(2.0) / c.fs
+    if quantity == "period_s":
+        return edge / float(np.sum(c.period_s))
+    values = c.fraction if quantity == "fraction" else getattr(c, quantity)
+    spread = float(np.std(values, ddof=1)) / math.sqrt(len(c))
+    if quantity == "fraction":
+        return max(spread, edge / float(np.mean(c.period_s)))
+    mean = float(np.mean(values))
+    return max(spread, edge) / mean if mean > 0 else math.inf
+
+
+def detection_uncertainty(name: str, measured: StickPhases | None,
+                          model: StickPhases | None, *, ratio: float = 1.0) -> float:
+    """The detection part of the uncertainty of stick metric ``name`` (0 for a metric
+    the detector does not measure; infinite when a side has too few cycles).
+
+    ``ratio`` is model over measured feature: for a relative error ``m / r - 1`` the
+    sides' relative uncertainties ``ε`` give ``|m / r| · sqrt(ε_m² + ε_r²)``; for the
+    difference of stick fractions the absolute ones add in quadrature. A breakaway rate
+    is the inverse of the mean period, with the same relative uncertainty.
+    """
+    quantity = DETECTED.get(name)
+    if quantity is None:
+        return 0.0
+    u = math.hypot(side_uncertainty(cycles(measured), quantity),
+                   side_uncertainty(cycles(model), quantity))
+    if quantity == "fraction" or not math.isfinite(ratio):
+        return u
+    return abs(ratio) * u
+
+
+def undetected_reason(name: str, measured: Observation) -> str | None:
+    """Why metric ``name`` cannot be judged on this measurement, or None.
+
+    A stick metric needs stick-slip cycles detected in the measurement: without
+    :data:`MIN_CYCLES` of them the data cannot tell whether the model's stick phases
+    are right, and the metric is undecided (not failed). A model that does not stick
+    where the measurement does still fails (its value is NaN).
+    """
+    if name not in NEEDS_CYCLES:
+        return None
+    found = cycles(measured.analysis.stick)
+    if found is not None and len(found) >= MIN_CYCLES:
+        return None
+    reason = measured.features.get("stick_fraction_reason")
+    return ("the stick detector finds fewer than "
+            f"{MIN_CYCLES} stick-slip cycles in the measurement" + (f" ({reason})" if reason
+                                                                   else ""))
