@@ -30,6 +30,7 @@ import time
 import warnings
 from pathlib import Path
 
+from groanlab._util.atomic import atomic_open
 from groanlab._util.parallel import parallel_map
 from groanlab.engine import simulate
 from groanlab.errors import GroanlabError
@@ -146,9 +147,19 @@ def verdicts_of(item: tuple) -> dict:
 DETAIL = ("status", "value", "uncertainty", "tolerance", "measured", "model")
 
 
-def fit_of(item: tuple[str, dict, str]) -> dict:
-    out, case, name = Path(item[0]), item[1], item[2]
+def fit_of(item: tuple) -> dict:
+    """Fit one case (a picklable task); the row is also written to ``item[3]``/
+    ``<case>.fit.json`` when a folder is given, so an interrupted run keeps its fits."""
+    out, case, name, keep = Path(item[0]), item[1], item[2], item[3]
     warnings.simplefilter("ignore")
+    row = _fit_row(out, case, name)
+    if keep:
+        with atomic_open(Path(keep) / f"{case['case']}.fit.json", "w") as fh:
+            json.dump(row, fh, indent=1)
+    return row
+
+
+def _fit_row(out: Path, case: dict, name: str) -> dict:
     truth = {name: case["params"][name]}
     target, base = COMBINATIONS["delta_mu"][case["law"]]
     truth["delta_mu"] = case["coefficients"][target] - case["coefficients"][base]
@@ -188,6 +199,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--skip-verdicts", action="store_true",
                         help="fits only (the stiffness is the most sensitive one)")
     parser.add_argument("--json", default=None, help="write the rows to this file")
+    parser.add_argument("--keep-fits", default=None,
+                        help="folder: each fit's row as <case>.fit.json once it ends")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -197,7 +210,8 @@ def main(argv: list[str] | None = None) -> int:
         rows = parallel_map(stiffness_row, cases, workers=args.workers, progress="stiffness")
     else:
         rows = _verdicts(out, cases, args.workers, args.true_only)
-    fits = _fits(out, cases, rows, args.fits, args.workers) if args.fits else []
+    fits = _fits(out, cases, rows, args.fits, args.workers, args.keep_fits) \
+        if args.fits else []
     if args.json:
         Path(args.json).write_text(json.dumps({"verdicts": rows, "fits": fits}, indent=1))
     print(f"wall time {time.perf_counter() - start:.0f} s")
@@ -266,8 +280,11 @@ def _g(x: float | None) -> str:
 
 
 def _fits(out: Path, cases: list[dict], rows: list[dict], n: int,
-          workers: int | None) -> list[dict]:
-    picked = [(str(out), c, r["stiffness"]) for c, r in zip(cases, rows, strict=True)][:n]
+          workers: int | None, keep: str | None = None) -> list[dict]:
+    if keep:
+        Path(keep).mkdir(parents=True, exist_ok=True)
+    picked = [(str(out), c, r["stiffness"], keep)
+              for c, r in zip(cases, rows, strict=True)][:n]
     fits = parallel_map(fit_of, picked, workers=workers, progress="fits")
     reported = within = covered = total = 0
     for row in fits:
