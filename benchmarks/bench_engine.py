@@ -36,10 +36,12 @@ from scipy.integrate import solve_ivp
 import groanlab as gl
 from groanlab.engine import kernel
 from groanlab.engine.arrays import model_arrays, rhs
+from groanlab.engine.dopri import field_of_size, smooth_field
 from groanlab.engine.kernel import F_REJECTED, F_RHS, F_STEPS, SPECIALISE_FROM, Outputs
 from groanlab.engine.rodas import _factor, _solve
 from groanlab.engine.simulate import resolve_method
-from groanlab.models.friction import fast_tanh
+from groanlab.engine.work import work_arrays
+from groanlab.models.friction import fast_tanh, mu_scalar
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _util import per_call, report, timed
@@ -236,6 +238,64 @@ def kernels(repeat):
               f"steps/rejected/evaluations {counts[:3]} vs {counts[3:]}")
 
 
+@numba.njit(inline="always", error_model="numpy")
+def _field_of_size(A, z, K, s, R, n):
+    """:func:`groanlab.engine.dopri.smooth_field` with the number of DOF ``n`` an argument
+    (a constant where the caller passes one): what a literal-size right-hand side gains."""
+    coef = A.coef
+    for j in range(R.size):
+        vr = A.vd[j]
+        for k in range(n):
+            vr += A.W[j, k] * z[n + k]
+        R[j] = mu_scalar(A.law[j], coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3], vr)
+    field_of_size(A, z, K, s, R, n)
+
+
+@numba.njit(_nrt=False, error_model="numpy")
+def _rhs_stages(A, y0, sizes, count, constant_n):
+    """``count`` stages of the smooth right-hand side on the kernel's work arrays (each
+    stage's state moved by its result, so nothing is hoisted): as the kernel evaluates
+    them, or (``constant_n``) with the number of DOF a constant (1 or 4)."""
+    w = work_arrays(sizes)
+    for i in range(y0.size):
+        w.y[i] = y0[i]
+    n = y0.size // 2
+    total = 0.0
+    for _ in range(count):
+        if not constant_n:
+            smooth_field(A, w.y, w.K, 1, w.R)
+        elif n == 1:
+            _field_of_size(A, w.y, w.K, 1, w.R, 1)
+        else:
+            _field_of_size(A, w.y, w.K, 1, w.R, 4)
+        total += w.K[1, w.y.size - 1]
+        for i in range(w.y.size):
+            w.y[i] += 1e-30 * total
+    return total
+
+
+def rhs_stage():
+    """Where the shape-generic kernel loses: one stage of the smooth right-hand side with
+    the sizes at run time, with the number of DOF a constant, and on the per-shape work
+    arrays (sizes constant: loops unrolled, the state in registers), CPU time."""
+    count = 300_000
+    for label, model in (("wei-4dof", gl.preset("wei-4dof")),
+                         ("1-DOF belt", gl.preset("minimal-1dof", friction="tanh-exp"))):
+        arrays = model_arrays(model)
+        n2 = 2 * model.n_dof
+        y0 = np.full(n2, 1e-4)
+        y0[n2 // 2:] = 1e-3
+        times = []
+        for sizes, constant_n in ((kernel.sizes_of(n2, 1), False), (kernel.sizes_of(n2, 1), True),
+                                  (kernel.sizes_of(n2, 1, specialised=True), False)):
+            _rhs_stages(arrays, y0, sizes, 10, constant_n)
+            stages = functools.partial(_rhs_stages, arrays, y0, sizes, count, constant_n)
+            times.append(timed(stages, repeat=7, clock=time.process_time)[0] / count * 1e9)
+        print(f"kernels, one stage of the smooth right-hand side, {label}: sizes at run time "
+              f"{times[0]:.1f} ns, the DOF a constant {times[1]:.1f} ns, per-shape work arrays "
+              f"{times[2]:.1f} ns (CPU)")
+
+
 @numba.njit(cache=True)
 def _tanh_chain(count, x, scale, shift, libm):
     """A dependent chain of tanh evaluations (each input the last output): latency."""
@@ -390,6 +450,7 @@ def main(argv=None):
     if args.devices_only:
         return
     kernels(args.repeat)
+    rhs_stage()
     if args.kernels_only:
         return
     case("wei-4dof 0.2 s", gl.preset("wei-4dof"), 0.2, 20000.0)

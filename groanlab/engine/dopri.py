@@ -123,7 +123,14 @@ def smooth_field_slope(A, z, K, s, R, S):
 def field_of_coefficients(A, z, K, s, R):
     """Row ``s`` of ``K`` = ``[q', q'']`` at ``z``, the contacts adding ``A.MiBN R`` (``R``
     their friction coefficients)."""
-    n = z.size // 2
+    field_of_size(A, z, K, s, R, z.size // 2)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def field_of_size(A, z, K, s, R, n):
+    """:func:`field_of_coefficients` of a model of ``n`` DOF (``n`` a constant where the
+    caller passes one: loops of constant trip count; ``bench_engine.py --kernels-only``
+    measures what that gains on the shape-generic kernel's arrays)."""
     for i in range(n):
         a = A.a0[i]
         for k in range(n):
