@@ -175,7 +175,7 @@ class Plan(NamedTuple):
     use_sec: bool
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"}, _nrt=False)
+@numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
 def integrate(A, y0, st, out, plane, sizes):
     """Integrate from t = 0 to ``st.t_end``; outputs at ``k / st.fs`` while ``out.y`` has room.
 
