@@ -29,12 +29,11 @@ def test_both_kernels_take_the_same_steps_to_the_same_states(friction):
     generic, special = (_run(model, 2.0, 500.0, s) for s in (False, True))
     for k in (F_STEPS, F_REJECTED, F_RHS, F_STIFF_STEPS):
         assert generic.feat[k] == special.feat[k]
-    assert generic.ev.shape == special.ev.shape and generic.ev.shape[0] > 4
-    # the two compiled forms do not round identically, so the states part from
-    # the last bits on (bench_engine.py --kernels-only: up to 2.1e-11 of the range)
-    np.testing.assert_allclose(generic.ev[:, 0], special.ev[:, 0], rtol=1e-10, atol=0.0)
-    scale = np.max(np.abs(special.out_y), axis=0)
-    assert np.max(np.abs(generic.out_y - special.out_y) / scale) <= 1e-10
+    assert generic.ev.shape[0] > 4
+    # both forms compile the same operations in the same order (no FMA contraction, no
+    # reassociation), so they round alike: the same numbers to the last bit
+    for name in ("out_y", "out_a", "out_r", "out_s", "ev", "feat"):
+        assert np.array_equal(getattr(generic, name), getattr(special, name), equal_nan=True)
 
 
 def test_a_sweep_job_runs_its_shape_on_the_specialised_kernel_only_inside():
