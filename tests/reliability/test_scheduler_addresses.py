@@ -54,7 +54,7 @@ def test_odd_addresses_are_refused_naming_the_reason(address):
 def test_an_inproc_address_of_a_cluster_in_this_process_is_accepted():
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                                  dashboard_address=":0") as cluster:
+                                  dashboard_address="127.0.0.1:0") as cluster:
         assert check_address(cluster.scheduler_address) == cluster.scheduler_address
 
 

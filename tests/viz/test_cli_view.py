@@ -139,7 +139,8 @@ def test_view_connects_to_a_running_rerun_server(tmp_path, capsys, rig_csv):
     """``--connect URL`` streams to a live gRPC server (here one that saves to disk)."""
     port = _free_port()
     saved = tmp_path / "saved.rrd"
-    proc = subprocess.Popen([shutil.which("rerun"), "--port", str(port), "--save", str(saved)],
+    proc = subprocess.Popen([shutil.which("rerun"), "--bind", "127.0.0.1", "--port", str(port),
+                             "--save", str(saved)],
                             env=rerun_env(tmp_path / "home"), start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:

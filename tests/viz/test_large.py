@@ -53,4 +53,6 @@ def test_report_of_a_long_recording_stays_small(tmp_path, long_pair):
     measured, simulated = long_pair
     html = write_report(tmp_path, measured=measured, simulated=simulated, pdf=False).report
     assert html.stat().st_size < 5 * 2**20
-    assert html.read_text().count("<svg") == 5
+    text = html.read_text()
+    # every figure is one inline SVG, and the long record still gets all of them
+    assert text.count("<svg") == text.count("<figure") >= 5
