@@ -14,12 +14,16 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-#: Benchmarks run only when named (they take an hour or more at their default size).
+#: Run only when named: the campaign takes an hour or more at its default size.
 LONG = ("bench_campaign",)
+#: Not timing benchmarks of their own: they take a command line or a matrix folder
+#: (bench_compile profiles a command; bench_features scores a matrix; bench_stick_helpers
+#: holds the baselines bench_signal times).
+NOT_RUN = ("bench_compile", "bench_features", "bench_stick_helpers")
 
 
 def main(argv: list[str]) -> int:
-    scripts = sorted(HERE.glob("bench_*.py"))
+    scripts = [s for s in sorted(HERE.glob("bench_*.py")) if s.stem not in NOT_RUN]
     if argv:
         scripts = [s for s in scripts if any(name in s.stem for name in argv)]
     else:

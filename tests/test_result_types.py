@@ -21,7 +21,7 @@ import groanlab
 from groanlab._util.jsonable import to_jsonable
 
 #: Return types that are data given to groanlab or containers, not results.
-NOT_RESULTS = {"Recording", "Model", "ValidationSpec", "Trajectory", "Path", "list"}
+NOT_RESULTS = {"Recording", "Model", "ValidationSpec", "Path", "list"}
 
 
 def _public_functions():
@@ -136,3 +136,18 @@ def test_rrd_file_sums_its_entities():
     written = RrdFile(Path("a.rrd"), {"measured/pad/raw": 300, "measured/stick/state": 300})
     assert written.to_dict() == {"path": "a.rrd", "entities": dict(written.entities),
                                  "samples": 600}
+
+
+def test_a_trajectory_is_json_with_its_states_per_coordinate():
+    import json
+
+    model = groanlab.preset("minimal-1dof")
+    run = groanlab.trajectory(model, duration=0.05, fs=1000.0)
+    data = json.loads(json.dumps(run.to_dict()))
+    assert data["t"] == pytest.approx(run.t.tolist())
+    name = run.dof_names[0]
+    assert data["q"][name] == pytest.approx(run.q[:, 0].tolist())
+    assert data["v"][name] == pytest.approx(run.v[:, 0].tolist())
+    assert len(data["stick"]) == run.stick.shape[1] and len(data["stick"][0]) == run.t.size
+    assert data["stats"]["steps"] == run.stats["steps"]
+

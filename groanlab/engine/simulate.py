@@ -163,6 +163,17 @@ class Trajectory:
         """Velocities (ns, n)."""
         return self.y[:, len(self.dof_names):]
 
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: ``t`` (s), ``q`` and ``v`` per coordinate (SI), ``stick`` per contact
+        (0/1), and ``stats``."""
+        n = len(self.dof_names)
+        return {"t": self.t.tolist(),
+                "q": {name: self.y[:, i].tolist() for i, name in enumerate(self.dof_names)},
+                "v": {name: self.y[:, n + i].tolist()
+                      for i, name in enumerate(self.dof_names)},
+                "stick": self.stick.T.astype(int).tolist(),
+                "stats": dict(self.stats)}
+
 
 def trajectory(model: Model, *, duration: float, fs: float, x0: Any = None,
                rtol: float = RTOL, atol: float = ATOL, h_max: float | None = None,
