@@ -15,6 +15,7 @@ import argparse
 import importlib
 import os
 import re
+import resource  # imported here: an out-of-memory handler cannot map a module
 import sys
 import warnings
 from typing import NoReturn
@@ -141,8 +142,6 @@ _INPUT_ARGS = ("target", "path", "paths", "recording", "model", "spec")
 
 def _out_of_memory(args: argparse.Namespace, exc: MemoryError) -> str:
     """One line naming the verb's input and the memory limit it ran into."""
-    import resource
-
     given = next((getattr(args, name) for name in _INPUT_ARGS
                   if getattr(args, name, None) not in (None, [], "")), None)
     given = " ".join(map(str, given)) if isinstance(given, list | tuple) else given

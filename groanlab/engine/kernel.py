@@ -127,6 +127,12 @@ class KernelResult(NamedTuple):  # a named tuple: built in a tenth of a dataclas
     y0: np.ndarray
 
 
+
+#: Outputs below this size (bytes) that fail to allocate mean the process is out of
+#: memory (a MemoryError for the caller's handler to name the limit), not a run too long.
+LARGE_OUTPUT_BYTES = 256 * 2**20
+
+
 def run(arrays: ModelArrays, y0: np.ndarray, *, t_end: float, fs: float, method: str,
         tolerances: Tolerances, outputs: Outputs, section: Hyperplane | None = None,
         name: str = "", specialised: bool = False) -> KernelResult:
@@ -174,7 +180,10 @@ def run(arrays: ModelArrays, y0: np.ndarray, *, t_end: float, fs: float, method:
     try:
         out_y, out_s = np.empty((ns, n2)), np.empty((ns, nc), dtype=np.int8)
         out_a, out_r = np.empty((rows, n2 // 2)), np.empty((rows, nc))
-    except (MemoryError, ValueError):  # ValueError: larger than numpy can address
+    except (MemoryError, ValueError) as exc:  # ValueError: larger than numpy can address
+        wanted = ns * (8 * n2 + nc) + rows * 8 * (n2 // 2 + nc)
+        if isinstance(exc, MemoryError) and wanted < LARGE_OUTPUT_BYTES:
+            raise  # a small run: the process itself is out of memory, not this run too big
         raise ParameterError(f"duration = {t_end:g} s at fs = {fs:g} Hz is {ns:,} samples: "
                              "too many to hold in memory (shorten the run or lower fs)") from None
     ev = np.empty((int(outputs.transitions), 3))
