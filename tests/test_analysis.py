@@ -205,3 +205,23 @@ def test_analyze_returns_bounded_numbers_or_a_clear_error(pad, fs):
     assert (result["stick_slip_frequency_hz"] or 0.0) >= 0
     assert 0.0 <= result["groan_confidence"] <= 1.0
     json.dumps(to_jsonable(result.to_dict()), allow_nan=False)
+
+
+def test_a_missed_breakaway_does_not_slow_the_breakaway_rate():
+    """Bursty groan: intervals shorten through each burst (here from 3.75 ms to 3.21 ms,
+    as on the test bench). Dropping breakaways joins two intervals into one; the
+    median rate must stay that of the full sequence (the truth), not one interval off."""
+    from groanlab.analysis.groan import cycle_intervals, stick_slip_rate
+    from groanlab.signal.slipevents import Episode
+
+    intervals = np.linspace(3.75e-3, 3.21e-3, 10)
+    full = np.concatenate(([0.0], np.cumsum(intervals)))
+    truth = float(np.median(1.0 / intervals))
+    missed = np.delete(full, [3, 7])  # two breakaways the detector did not see
+    episode = Episode(start_s=0.0, end_s=float(full[-1]), n_cycles=missed.size,
+                      stick_slip_frequency_hz=0.0, stick_fraction=0.5, rms=1.0)
+    assert stick_slip_rate([episode], missed, 0.0) == pytest.approx(truth, rel=2e-3)
+    assert np.median(1.0 / np.diff(missed)) < 0.98 * truth  # what the plain median gives
+    assert cycle_intervals(np.diff(missed)).size == intervals.size
+    # a regular sequence without a miss is left alone
+    assert np.array_equal(cycle_intervals(intervals), intervals)

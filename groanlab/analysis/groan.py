@@ -103,14 +103,49 @@ def _reason(stick: StickPhases, ev: dict) -> str:
     return "quiet runs found but not stick-slip: " + ("; ".join(weak) or "weak evidence")
 
 
+#: An interval within this share of k >= 2 times its neighbours', which agree with each
+#: other within this share too, is k cycles with k - 1 breakaways missed (the slip too
+#: weak or the stick phase too short to be found).
+MISSED_TOLERANCE = 0.2
+
+
+def cycle_intervals(gaps: np.ndarray) -> np.ndarray:
+    """Breakaway intervals (s) of one episode with each missed breakaway put back: an
+    interval ``k`` times (within :data:`MISSED_TOLERANCE`) the median of its up to four
+    neighbours, ``k >= 2``, stands for ``k`` intervals of a ``k``-th of it, when those
+    neighbours are regular (their range within :data:`MISSED_TOLERANCE` of their median).
+
+    A missed breakaway joins two cycles into one interval of about twice the others; in
+    bursty groan, whose intervals shorten through each burst, the median over the
+    episode would otherwise move by one interval per miss, towards the slow end.
+    Irregular stick-slip (intervals scattered from one to the next) is left as it is: a
+    long interval there is a long cycle.
+    """
+    gaps = np.asarray(gaps, dtype=np.float64)
+    if gaps.size < 3:
+        return gaps
+    out = []
+    for i, gap in enumerate(gaps):
+        near = np.concatenate((gaps[max(0, i - 2):i], gaps[i + 1:i + 3]))
+        typical = float(np.median(near))
+        ratio = gap / typical
+        k = round(ratio)
+        regular = np.ptp(near) <= MISSED_TOLERANCE * typical
+        if regular and k >= 2 and abs(ratio - k) <= MISSED_TOLERANCE * k:
+            out.extend([gap / k] * k)
+        else:
+            out.append(gap)
+    return np.asarray(out)
+
+
 def stick_slip_rate(episodes: Sequence[slipevents.Episode], breakaways: np.ndarray,
                     fallback: float) -> float:
     """Median breakaway rate (Hz) inside the episodes: the median of ``1 / interval`` over
-    the intervals between successive breakaways of one episode (a missed breakaway
-    shifts it by one interval, not by the share of the missing ones); ``fallback``
-    without any."""
+    the intervals between successive breakaways of one episode, missed breakaways put
+    back (:func:`cycle_intervals`); ``fallback`` without any."""
     times = np.asarray(breakaways, dtype=np.float64)
-    gaps = [np.diff(times[(times >= e.start_s) & (times <= e.end_s)]) for e in episodes]
+    gaps = [cycle_intervals(np.diff(times[(times >= e.start_s) & (times <= e.end_s)]))
+            for e in episodes]
     gaps = np.concatenate(gaps) if gaps else np.empty(0)
     gaps = gaps[gaps > 0]
     return float(np.median(1.0 / gaps)) if gaps.size else float(fallback)

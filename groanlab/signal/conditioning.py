@@ -6,7 +6,7 @@ filter ring after every jump of the acceleration (breakaway, stick onset), white
 covers the rest. Stick detection needs quiet stick phases, so:
 
 1. hum: in stick the contact's relative acceleration is zero, so a tone at a multiple of
-   the mains frequency that the stick samples hold is hum (:func:`hum_lines` fits it
+   the mains frequency that the stick samples hold is hum (:func:`hum_tones` fits it
    there; :func:`folded_hum` gives a first estimate before stick phases are known) and
    is subtracted (:func:`remove_hum`): unlike a notch, this leaves the groan's own
    lines alone, however close to a mains multiple;
@@ -161,7 +161,7 @@ def _mains_frequency(xq: np.ndarray, t: np.ndarray, mains: float, fs: float,
     return mains * (1.0 + float(grid[int(np.argmax(power))]))
 
 
-def hum_lines(x: np.ndarray, fs: float, quiet: np.ndarray, sigma: float, *,
+def hum_tones(x: np.ndarray, fs: float, quiet: np.ndarray, sigma: float, *,
               cycle_hz: float | None = None,
               clock_tolerance: float = HUM_CLOCK_TOLERANCE) -> tuple[tuple, ...]:
     """Mains-hum tones of ``x``, fitted on its quiet (stick) samples only.
@@ -200,7 +200,7 @@ def hum_lines(x: np.ndarray, fs: float, quiet: np.ndarray, sigma: float, *,
 
 def _hum_fit(x: np.ndarray, fs: float, quiet: np.ndarray, sigma: float, *,
              cycle_hz: float | None, clock_tolerance: float) -> list[tuple]:
-    """The tones of :func:`hum_lines` as ``(f_hz, a, b, mains_hz, order)``."""
+    """The tones of :func:`hum_tones` as ``(f_hz, a, b, mains_hz, order)``."""
     x = np.asarray(x, dtype=np.float64)
     idx = np.flatnonzero(_eroded(np.asarray(quiet, dtype=bool)))
     if idx.size < MIN_QUIET_SAMPLES:
@@ -235,7 +235,7 @@ def _hum_fit(x: np.ndarray, fs: float, quiet: np.ndarray, sigma: float, *,
 
 def remove_hum(x: np.ndarray, fs: float, quiet: np.ndarray, sigma: float, *,
                cycle_hz: float | None = None) -> tuple[np.ndarray, tuple[float, ...]]:
-    """``x`` minus its hum, fitted by :func:`hum_lines` in blocks of :data:`HUM_BLOCK_S`
+    """``x`` minus its hum, fitted by :func:`hum_tones` in blocks of :data:`HUM_BLOCK_S`
     (mains frequency and phase wander over minutes); also the frequencies removed (Hz,
     those of the first block that had them)."""
     x = np.asarray(x, dtype=np.float64)
