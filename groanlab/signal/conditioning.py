@@ -230,7 +230,34 @@ def _hum_fit(x: np.ndarray, fs: float, quiet: np.ndarray, sigma: float, *,
                 continue
             if all(abs(f0 - g[0]) > 1.0 for g in found):
                 found.append((float(f0), a, b, f_mains, k))
-    return found
+    span = max(float(t[-1] - t[0]), 1.0 / fs)
+    return _without_gating_ghosts(found, cycle_hz, 2.0 / span)
+
+
+def _without_gating_ghosts(tones: list[tuple], cycle_hz: float | None,
+                           width: float) -> list[tuple]:
+    """``tones`` (``(f_hz, a, b, mains_hz, order)``) without those a stronger tone of the
+    other mains frequency puts there on samples gated at the stick-slip rate
+    ``cycle_hz``: within ``width`` (Hz) of ``g + k cycle_hz`` (``k != 0``) for a
+    stronger tone at ``g``.
+
+    The quiet samples repeat at the stick-slip rate, so a tone at ``g`` fitted on them
+    leaks into every ``g + k cycle_hz`` (a 50 Hz hum gated at 35 Hz shows at 120 Hz, a
+    60 Hz multiple); a weaker tone there cannot be told from that leakage, and
+    subtracting it would write a tone of its own into the stick phases. A recording
+    has one mains frequency, so only the other family's tones are dropped: a harmonic
+    of the same mains (150 Hz beside 50 Hz gated at 100 Hz) is hum in its own right.
+    """
+    if not cycle_hz or len(tones) < 2:
+        return list(tones)
+    kept: list[tuple] = []
+    for tone in sorted(tones, key=lambda line: -np.hypot(line[1], line[2])):
+        ghost = any(g[3] != tone[3]
+                    and abs(order := round((tone[0] - g[0]) / cycle_hz)) >= 1
+                    and abs(tone[0] - g[0] - order * cycle_hz) <= width for g in kept)
+        if not ghost:
+            kept.append(tone)
+    return sorted(kept)
 
 
 def remove_hum(x: np.ndarray, fs: float, quiet: np.ndarray, sigma: float, *,
