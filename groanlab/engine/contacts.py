@@ -85,7 +85,8 @@ def accel(A, y, mode, acc, R, gain):
 
 @numba.njit(cache=True, error_model="numpy")
 def forces(A, y, mode, acc, R, gain):
-    """:func:`accel` as a called (not inlined) function, for the cold paths."""
+    """:func:`accel` as a called (not inlined) function: for the cold paths and the samples
+    of full outputs."""
     accel(A, y, mode, acc, R, gain)
 
 
@@ -95,23 +96,35 @@ def stick_gain(A, mode, gain):
 
     Then ``lambda_S = gain_S . a_free`` makes ``w_j . q'' = 0`` for every stuck ``j``.
     Rows of contacts not stuck are zero. Allocates (``_nrt=True``: also when called from
-    the kernel's loop, which is compiled without reference counting).
+    the kernel's loop, which is compiled without reference counting). Loops, not array
+    expressions: those bring shape checks whose error messages take seconds to compile.
     """
-    gain[:, :] = 0.0
-    stuck = np.flatnonzero(mode == 2)
-    if stuck.size == 0:
+    nc, n = gain.shape
+    count = 0
+    for j in range(nc):
+        count += mode[j] == 2
+        for k in range(n):
+            gain[j, k] = 0.0
+    if count == 0:
         return
-    G = np.empty((stuck.size, stuck.size))
-    for a in range(stuck.size):
-        for b in range(stuck.size):
+    stuck = np.empty(count, dtype=np.int64)
+    count = 0
+    for j in range(nc):
+        if mode[j] == 2:
+            stuck[count] = j
+            count += 1
+    G = np.empty((count, count))
+    for a in range(count):
+        for b in range(count):
             g = 0.0
-            for k in range(A.W.shape[1]):
+            for k in range(n):
                 g += A.W[stuck[a], k] * A.MiB[k, stuck[b]]
             G[a, b] = g
     Ginv = np.linalg.inv(G)
-    for a in range(stuck.size):
-        for b in range(stuck.size):
-            gain[stuck[a]] -= Ginv[a, b] * A.W[stuck[b]]
+    for a in range(count):
+        for b in range(count):
+            for k in range(n):
+                gain[stuck[a], k] -= Ginv[a, b] * A.W[stuck[b], k]
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -160,24 +173,28 @@ def project_stuck(A, y, j):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def settle_modes(A, y, mode, fresh, acc, R, gain, initial):
-    """Consistent modes at state ``y``: stuck contacts whose force exceeds mu_0 N start sliding.
+def initial_modes(A, y, mode, fresh, acc, R, gain):
+    """The modes at the start: every switch contact from its sliding velocity (at ``v_rel
+    = 0`` it starts stuck), smooth contacts mode 0; then :func:`settle_modes`."""
+    for j in range(R.size):
+        if A.switch[j] == 0:
+            mode[j] = 0
+            continue
+        vr = rel_vel(A, y, j)
+        if abs(vr) <= 1e-15 * (1.0 + abs(A.vd[j])):
+            project_stuck(A, y, j)
+            mode[j] = 2
+        else:
+            mode[j] = 1 if vr > 0.0 else -1
+    settle_modes(A, y, mode, fresh, acc, R, gain)
 
-    With ``initial``, every switch contact is first set from its sliding velocity (at
-    ``v_rel = 0`` it starts stuck); smooth contacts are mode 0.
-    """
+
+@numba.njit(cache=True, error_model="numpy")
+def settle_modes(A, y, mode, fresh, acc, R, gain):
+    """Consistent modes at state ``y``: stuck contacts whose force exceeds mu_0 N start
+    sliding (a function of its own, not a flag: numba compiles a function once per
+    literal argument)."""
     nc = R.size
-    if initial:
-        for j in range(nc):
-            if A.switch[j] == 0:
-                mode[j] = 0
-                continue
-            vr = rel_vel(A, y, j)
-            if abs(vr) <= 1e-15 * (1.0 + abs(A.vd[j])):
-                project_stuck(A, y, j)
-                mode[j] = 2
-            else:
-                mode[j] = 1 if vr > 0.0 else -1
     for _ in range(nc + 1):
         stick_gain(A, mode, gain)
         forces(A, y, mode, acc, R, gain)

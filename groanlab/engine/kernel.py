@@ -20,6 +20,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from groanlab.engine import precompile
 from groanlab.engine.arrays import ModelArrays
 from groanlab.engine.loop import Out, Plane, Settings, integrate
 from groanlab.engine.stack import MAX_ELEMENTS
@@ -173,9 +174,37 @@ def run(arrays: ModelArrays, y0: np.ndarray, *, t_end: float, fs: float, method:
     GroanlabError
         If the integration failed (step size underflow, too many steps).
     """
+    n2, nc = y0.size, arrays.W.shape[0]
+    specialised = specialised or (n2, nc) in _SPECIALISED_SHAPES
+    args = arguments(arrays, y0, t_end=t_end, fs=fs, method=method, tolerances=tolerances,
+                     outputs=outputs, section=section, specialised=specialised)
+    written = _call(args, (n2, nc) if specialised else None)
+    out = args[3]
+    feat = out.feat
+    _check_status(feat, name, tolerances.max_steps)
+    if written < out.y.shape[0]:  # cannot happen for a run that ended well; never hand out garbage
+        raise GroanlabError(f"simulation of model {name!r} wrote {written} of "
+                            f"{out.y.shape[0]} samples")
+    n_ev = min(int(feat[F_TRANSITIONS]), out.ev.shape[0])
+    n_sec = min(int(feat[F_SECTIONS]), out.sec.shape[0])
+    return KernelResult(out.y, out.a, out.r, out.s, out.ev[:n_ev], out.sec[:n_sec], feat, method,
+                        y0)
+
+
+def arguments(arrays: ModelArrays, y0: np.ndarray, *, t_end: float, fs: float, method: str,
+              tolerances: Tolerances, outputs: Outputs, section: Hyperplane | None = None,
+              specialised: bool = False) -> tuple:
+    """The arguments of :func:`~groanlab.engine.loop.integrate` for one run of :func:`run`
+    (the same parameters): ``(arrays, y0, Settings, Out, Plane, sizes)``, the outputs
+    allocated.
+
+    Raises
+    ------
+    ParameterError
+        If the outputs do not fit in memory, or the model is too large.
+    """
     n2 = y0.size
     nc = arrays.W.shape[0]
-    specialised = specialised or (n2, nc) in _SPECIALISED_SHAPES
     ns, rows = int(outputs.samples), int(outputs.samples) if outputs.full else 0
     try:
         out_y, out_s = np.empty((ns, n2)), np.empty((ns, nc), dtype=np.int8)
@@ -188,23 +217,15 @@ def run(arrays: ModelArrays, y0: np.ndarray, *, t_end: float, fs: float, method:
                              "too many to hold in memory (shorten the run or lower fs)") from None
     ev = np.empty((int(outputs.transitions), 3))
     sec = np.empty((int(outputs.section_points), n2 + 1))
-    feat = np.empty(N_FEATURES)
     plane = section or Hyperplane(np.zeros(n2), 0.0, 0)
     tol = tolerances
     st = Settings(float(t_end), float(fs), float(tol.rtol), float(tol.atol), float(tol.h_max),
                   int(tol.max_steps), METHOD_CODES[method], float(outputs.t_record))
-    args = (arrays, np.ascontiguousarray(y0, dtype=np.float64), st,
-            Out(out_y, out_a, out_r, out_s, ev, sec, feat),
+    return (arrays, np.ascontiguousarray(y0, dtype=np.float64), st,
+            Out(out_y, out_a, out_r, out_s, ev, sec, np.empty(N_FEATURES)),
             Plane(np.ascontiguousarray(plane.normal, dtype=np.float64), float(plane.offset),
                   int(plane.direction)),
             sizes_of(n2, nc, specialised=specialised))
-    written = _call(args, (n2, nc) if specialised else None)
-    _check_status(feat, name, tol.max_steps)
-    if written < ns:  # cannot happen for a run that ended well; never hand out garbage
-        raise GroanlabError(f"simulation of model {name!r} wrote {written} of {ns} samples")
-    n_ev = min(int(feat[F_TRANSITIONS]), ev.shape[0])
-    n_sec = min(int(feat[F_SECTIONS]), sec.shape[0])
-    return KernelResult(out_y, out_a, out_r, out_s, ev[:n_ev], sec[:n_sec], feat, method, y0)
 
 
 #: Model shapes (2n, nc) whose runs take the shape-specialised kernel, with the number of
@@ -283,8 +304,12 @@ def _call(args: tuple, key: tuple[int, int] | None) -> int:
     entry = _ENTRY.get(key)
     if entry is not None:
         return entry(*args)
-    written = integrate(*args)
     signature = tuple(integrate.typeof_pyval(a) for a in args)
+    helper = precompile.start(signature)  # a second core compiles cold paths meanwhile
+    try:
+        written = integrate(*args)
+    finally:
+        precompile.stop(helper)
     compiled = integrate.overloads.get(signature)
     if compiled is not None:
         _ENTRY[key] = compiled.entry_point

@@ -16,10 +16,16 @@ For models whose contacts all use smooth laws the step can also be Rodas5P
 tolerances); every method's dense output has the same form (``Q``, up to 7 terms), so
 events and outputs are one code path.
 
-:func:`integrate` is the loop; each part of a step is an inlined helper: :func:`_step`
-(the method's step and error norm), :func:`_switch_events`, :func:`_recorded_events`,
+:func:`integrate` is the loop; each part of a step is a helper: :func:`_step` (the
+method's step and error norm), :func:`_switch_events`, :func:`_recorded_events`,
 :func:`_outputs`, :func:`_apply_event` (mode change), :func:`_accept` with
-:func:`_method_switch`. Its arguments are bundles (named tuples): the model
+:func:`_method_switch`. The parts every step of Dormand-Prince 5(4) runs are inlined; the
+cold ones are called (:func:`_start`, :func:`_finish`, :func:`_apply_event`, the method
+switch's stiffness test, the Rodas5P and DOP853 steps, DOP853's dense output, the
+switch-law step): numba's inlining and LLVM's optimisation take longer than linearly in
+the size of the function they work on, and the kernel compiles in a fraction of the time
+it takes with everything inlined into one function (docs/engine.md, design decisions).
+Its arguments are bundles (named tuples): the model
 (:class:`~groanlab.engine.arrays.ModelArrays`), :class:`Settings`, :class:`Out`,
 :class:`Plane` and the sizes of :func:`~groanlab.engine.work.work_arrays`. Call it
 through :func:`groanlab.engine.kernel.run`.
@@ -39,9 +45,9 @@ from groanlab.engine.contacts import (
     EV_SLIP,
     EV_SMOOTH,
     EV_STICK,
-    accel,
     contact_event,
     forces,
+    initial_modes,
     light_event,
     project_stuck,
     rel_vel,
@@ -200,9 +206,9 @@ def integrate(A, y0, st, out, plane, sizes):
         Number of output samples written. ``out.feat`` holds the features and statistics
         (``F_*``).
 
-    Compiled without numba's reference counting (``_nrt=False``: every inlined helper
-    would otherwise count references of each array it is passed), so nothing here
-    allocates: the work arrays are on the stack.
+    Compiled without numba's reference counting (``_nrt=False``: every helper would
+    otherwise count references of each array it is passed), as are the helpers it calls,
+    so nothing here allocates: the work arrays are on the stack.
     """
     w = work_arrays(sizes)
     plan = _start(A, y0, st, out, plane, w)
@@ -211,7 +217,8 @@ def integrate(A, y0, st, out, plane, sizes):
     stuck_since = 0.0 if w.flag[0] else np.nan
     h = _initial_step(w.y, w.f0, st)
     just_rejected = False
-    status = STATUS_OK
+    # int64, not the literal 0: a call typed first with a literal compiles twice
+    status = np.int64(STATUS_OK)
     while t < st.t_end:
         if cnt[C_STEPS] >= st.max_steps:
             status = STATUS_MAX_STEPS
@@ -242,7 +249,7 @@ def integrate(A, y0, st, out, plane, sizes):
             stuck_since = _apply_event(A, w, out, th_ev * h, j_ev, t, st.t_record,
                                        stuck_since)
         else:
-            h = _accept(A, w, plan, h, e, expo, eighth, just_rejected)
+            h = _accept(A, w, plan, h, e, expo, just_rejected)
             just_rejected = False
         if t >= st.t_record and w.R.size > 0:
             vr = rel_vel(A, w.y, 0)
@@ -251,7 +258,7 @@ def integrate(A, y0, st, out, plane, sizes):
     return _finish(A, w, out, t, st.t_record, stuck_since, status)
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
 def _start(A, y0, st, out, plane, w):
     """Initial state, modes, slope, first output sample and features; returns the Plan."""
     y, feat, cnt = w.y, out.feat, w.cnt
@@ -276,7 +283,7 @@ def _start(A, y0, st, out, plane, w):
     cnt[C_N_EXPLICIT] = cnt[C_CHECK_GAP] = CHECK_EVERY
     for i in range(n2):
         w.p[i] = (1.0 + 0.1 * i) / math.sqrt(n2 * (1.0 + 0.1 * n2) ** 2)
-    settle_modes(A, y, w.mode, w.fresh, w.acc, w.R, w.gain, True)
+    initial_modes(A, y, w.mode, w.fresh, w.acc, w.R, w.gain)
     sample_flags(A, y, w.mode, w.flag)
     forces(A, y, w.mode, w.acc, w.R, w.gain)
     _slope(y, w.acc, w.f0)
@@ -312,18 +319,10 @@ def _step(A, w, plan, h, rtol, atol):
     cnt = w.cnt
     cnt[C_STEPS] += 1
     if cnt[C_RODAS]:
-        if not cnt[C_SLOPE_AT_Y]:
-            contact_slopes(A, w.y, w.S)
-            cnt[C_SLOPE_AT_Y] = True
-        regular = rodas_step(A, w, h)
-        cnt[C_RHS] += RODAS_STAGES
-        if not regular:
-            return False, 0.0, False
-        return True, error_norm(w.err, w.y, w.ynew, rtol, atol), False
+        regular, e = _rodas_attempt(A, w, h, rtol, atol)
+        return regular, e, False
     if plan.high:
-        dop853_step(A, w, h)
-        cnt[C_RHS] += DOP853_STAGES
-        return True, dop853_error(w.K, h, w.y, w.ynew, rtol, atol), True
+        return True, _dop853_attempt(A, w, h, rtol, atol), True
     if plan.smooth:
         dopri_step(A, w, h, True)
     else:
@@ -332,15 +331,44 @@ def _step(A, w, plan, h, rtol, atol):
     return True, error_norm(w.err, w.y, w.ynew, rtol, atol), False
 
 
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
+def _rodas_attempt(A, w, h, rtol, atol):
+    """A Rodas5P step and its error norm: ``(regular, error norm)`` (``regular`` False:
+    a singular stage matrix). Called, not inlined (a cold path)."""
+    cnt = w.cnt
+    if not cnt[C_SLOPE_AT_Y]:
+        contact_slopes(A, w.y, w.S)
+        cnt[C_SLOPE_AT_Y] = True
+    cnt[C_RHS] += RODAS_STAGES
+    if not rodas_step(A, w, h):
+        return False, 0.0
+    return True, error_norm(w.err, w.y, w.ynew, rtol, atol)
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
+def _dop853_attempt(A, w, h, rtol, atol):
+    """A DOP853 step; returns its error norm (called, not inlined)."""
+    dop853_step(A, w, h)
+    w.cnt[C_RHS] += DOP853_STAGES
+    return dop853_error(w.K, h, w.y, w.ynew, rtol, atol)
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
+def _dop853_dense(A, w, h):
+    """DOP853's dense output of the last step, its three extra stages counted (called,
+    not inlined)."""
+    dop853_interpolant(A, w, h)
+    w.cnt[C_RHS] += DOP853_STAGES_DENSE - DOP853_STAGES - 1
+
+
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _dense_coefficients(A, w, h, eighth):
     """``w.Q`` of the last step of whichever method took it (DOP853's three extra stages
     counted as evaluations)."""
-    if w.cnt[C_RODAS]:
+    if w.cnt[C_RODAS]:  # inlined: a call per Rodas5P step costs more than it
         rodas_interpolant(w.K, w.y, w.ynew, h, w.Q)
     elif eighth:
-        dop853_interpolant(A, w, h)
-        w.cnt[C_RHS] += DOP853_STAGES_DENSE - DOP853_STAGES - 1
+        _dop853_dense(A, w, h)
     else:
         interpolant(w.K, w.Q)
 
@@ -351,7 +379,7 @@ def _switch_events(A, w, plane, h, eighth):
     have_q)`` (contact -1: none; ``have_q``: ``w.Q`` holds the step's dense output)."""
     y, ynew, mode, fresh = w.y, w.ynew, w.mode, w.fresh
     have_q = False
-    th_ev, j_ev = 2.0, -1
+    th_ev, j_ev = 2.0, np.int64(-1)  # int64, not the literal -1 (see integrate's status)
     for j in range(mode.size):
         if mode[j] == 0:
             continue
@@ -438,13 +466,13 @@ def _outputs(A, w, out, fs, t, h, t_hi, have_q, eighth):
         full = out.a.shape[0] > 0
         while cnt[C_OUT] < ns and t_out <= t_hi + 1e-12 * t_hi:
             dense(w.y, w.Q, h, (t_out - t) * inv_h, w.ytmp)
-            if full:
-                accel(A, w.ytmp, w.mode, w.acc, w.R, w.gain)
+            if full:  # called: a sample's forces cost more than the call
+                forces(A, w.ytmp, w.mode, w.acc, w.R, w.gain)
             _record(A, w, out, w.ytmp)
             t_out = cnt[C_OUT] * dt_out
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
 def _apply_event(A, w, out, h_event, j, t, t_record, stuck_since):
     """Redo the step exactly up to the event (size ``h_event``, ending at ``t``), then
     switch contact ``j``'s mode and settle the others; returns ``stuck_since``."""
@@ -462,7 +490,7 @@ def _apply_event(A, w, out, h_event, j, t, t_record, stuck_since):
     else:
         project_stuck(A, y, j)
         mode[j] = 2
-    settle_modes(A, y, mode, w.fresh, w.acc, w.R, w.gain, False)
+    settle_modes(A, y, mode, w.fresh, w.acc, w.R, w.gain)
     onset = mode[j] == 2
     if onset != was_stuck:
         cnt[C_TRANSITIONS] = _transition(out, cnt[C_TRANSITIONS], t, j, onset, t_record)
@@ -475,7 +503,7 @@ def _apply_event(A, w, out, h_event, j, t, t_record, stuck_since):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _accept(A, w, plan, h, e, expo, eighth, just_rejected):
+def _accept(A, w, plan, h, e, expo, just_rejected):
     """Take the step's end as the state, run the method switch; returns the next step."""
     y, cnt = w.y, w.cnt
     for i in range(y.size):
@@ -488,33 +516,42 @@ def _accept(A, w, plan, h, e, expo, eighth, just_rejected):
         for j in range(w.S.size):
             w.S[j] = w.S1[j]
     if plan.auto:
-        _method_switch(A, w, plan, h, eighth)
+        _method_switch(A, w, plan, h)
     # no growth right after a rejection (Hairer & Wanner's DOPRI5)
     fac = min(GROWTH_MAX, 0.9 * math.exp(expo * math.log(e))) if e > 0.0 else GROWTH_MAX
     return h * (min(fac, 1.0) if just_rejected else fac)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _method_switch(A, w, plan, h, eighth):
+def _method_switch(A, w, plan, h):
     """METHOD_AUTO after an accepted step of size ``h``: to Rodas5P where the explicit
-    steps are stability-bound, back where they are not (``STIFF_*``, ``CALM_*``)."""
+    steps are stability-bound (:func:`_stiffness_check`, every few explicit steps), back
+    where they are not (``CALM_*``: after every Rodas5P step; inlined, as a call per
+    Rodas5P step would cost more than the test)."""
     cnt = w.cnt
-    reach = plan.reach
     if cnt[C_RODAS]:
         rho = spectral_radius_step(A, w.S, w.p, w.Jp)
-        cnt[C_N_CALM] = cnt[C_N_CALM] + 1 if h * rho < CALM_HR * reach else 0
+        cnt[C_N_CALM] = cnt[C_N_CALM] + 1 if h * rho < CALM_HR * plan.reach else 0
         if cnt[C_N_CALM] >= CALM_STEPS:
             cnt[C_RODAS], cnt[C_N_CALM], cnt[C_N_STIFF] = False, 0, 0
-        return
+    elif cnt[C_N_EXPLICIT] > 1:
+        cnt[C_N_EXPLICIT] -= 1
+    else:
+        _stiffness_check(A, w, plan, h)
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
+def _stiffness_check(A, w, plan, h):
+    """The stiffness test of :func:`_method_switch` (``STIFF_*``; called, not inlined)."""
+    cnt = w.cnt
+    reach = plan.reach
     cnt[C_N_EXPLICIT] -= 1
-    if cnt[C_N_EXPLICIT] > 0:
-        return
     # Hairer's test, and the Jacobian's radius: Hairer's test misses stiffness at
     # round-off level (tight atol)
     contact_slopes(A, w.y, w.S)
     cnt[C_SLOPE_AT_Y] = True
     hr = h * spectral_radius_step(A, w.S, w.p, w.Jp)
-    if not eighth:  # Hairer's test is written for DOPRI5's stages
+    if not plan.high:  # Hairer's test is written for DOPRI5's stages
         hr = max(hr, stiffness_ratio(w.K))
     calm = hr < 0.25 * STIFF_HR * reach
     cnt[C_CHECK_GAP] = min(2 * cnt[C_CHECK_GAP], MAX_CHECK_GAP) if calm else CHECK_EVERY
@@ -529,7 +566,7 @@ def _method_switch(A, w, plan, h, eighth):
         cnt[C_RODAS], cnt[C_N_CALM], cnt[C_N_STIFF] = True, 0, 0
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
 def _finish(A, w, out, t, t_record, stuck_since, status):
     """Samples left by rounding at the very end, the last stick time, the statistics;
     returns the number of samples written."""

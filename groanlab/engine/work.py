@@ -99,3 +99,16 @@ def work_arrays(sizes):
                 _vector(s1, f8), _vector(c, f8), stack_array(c, s1, f8), _vector(c, f8),
                 _vector(c, f8), _vector(c, np.int64), _vector(c, np.bool_),
                 _vector(c, np.bool_), stack_array(1, N_COUNTERS, np.int64)[0])
+
+
+def work_type():
+    """The numba type of :class:`Work` as :func:`work_arrays` makes it for run-time sizes
+    (the type the loop passes to the functions it calls; typed, never run)."""
+
+    @numba.njit
+    def typed(n2, n, nc):
+        return work_arrays((n2, n, nc))
+
+    sig = (numba.types.int64,) * 3
+    typed.compile(sig)
+    return typed.overloads[sig].signature.return_type

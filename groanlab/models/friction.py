@@ -68,7 +68,7 @@ _TANH_Q = (-0.33333333333333326, 0.13333333333330813, -0.05396825396636394,
            -3.6986096809521603e-06, 7.386981472384082e-07, -7.41114097654018e-08)
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def _tanh_near_zero(x: float) -> float:
     """tanh(x) for ``|x| <= 1`` from :data:`_TANH_Q` (Estrin's scheme: depth four in t)."""
     c = _TANH_Q
@@ -84,7 +84,7 @@ def _tanh_near_zero(x: float) -> float:
     return x + (x * t) * ((b0 + b1 * t4) + (b2 + b3 * t4) * t8)
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def fast_tanh(x: float) -> float:
     """tanh(x) with a short dependency chain: the kernels' steps are latency-bound.
 
@@ -104,7 +104,7 @@ def fast_tanh(x: float) -> float:
     return math.copysign((1.0 - e) / (1.0 + e), x)
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def slip_magnitude(law: int, c0: float, c1: float, c2: float, c3: float, u: float) -> float:
     """|mu| of a switch law while sliding at speed ``u`` (>= 0), continued to u < 0.
 
@@ -138,11 +138,11 @@ def slip_magnitude_slope(law: int, c0: float, c1: float, c2: float, c3: float, u
     return -(c0 - c1) * c2 * math.exp(-c2 * max(u, 0.0))
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def _tanh_exp(c0: float, c1: float, c2: float, c3: float, v: float) -> tuple[float, float]:
     """``(mu, d mu / d v)`` of the ``tanh-exp`` law at ``v`` (coefficients ``mu_k, xi, alpha,
-    sigma``), from one pair of exponentials (inlined: a caller of one of them gets only
-    its arithmetic)."""
+    sigma``), from one pair of exponentials (LLVM inlines it: a caller of one of them
+    gets only its arithmetic)."""
     d = 1.0 / c1 - 1.0
     e = math.exp(-c2 * abs(v))
     th = fast_tanh(c3 * v)
@@ -151,7 +151,7 @@ def _tanh_exp(c0: float, c1: float, c2: float, c3: float, v: float) -> tuple[flo
     return mu, c0 * (d * (-c2 * sgn) * e * th + (1.0 + d * e) * c3 * (1.0 - th * th))
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def mu_scalar(law: int, c0: float, c1: float, c2: float, c3: float, v: float) -> float:
     """Friction coefficient at sliding velocity ``v`` (sign(0) = 0 for switch laws)."""
     if law == COULOMB or law == STRIBECK:
@@ -182,7 +182,7 @@ def dmu_scalar(law: int, c0: float, c1: float, c2: float, c3: float, v: float) -
     return -c1
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def mu_and_slope(law: int, c0: float, c1: float, c2: float, c3: float, v: float
                  ) -> tuple[float, float]:
     """``(mu_scalar, dmu_scalar)`` at ``v``, sharing the exponentials of ``tanh-exp``: for
