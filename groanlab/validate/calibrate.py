@@ -58,13 +58,12 @@ from groanlab.validate.profile import (
     COMBINATION_RISE,
     SLICE_SPAN,
     Slice,
-    bootstrap_sigma,
     end_rise,
     identifiability,
-    is_flat,
     is_rough,
     slice_grid,
     slice_jacobian,
+    slice_uncertainty,
     weakest_direction,
 )
 from groanlab.validate.search import Evaluations, multi_start, not_unique
@@ -169,6 +168,20 @@ def chosen_metrics(spec: ValidationSpec) -> tuple[str, ...]:
     return names
 
 
+def scored_metrics(names: Sequence[str], meas: Observation, how: Alongside
+                   ) -> tuple[str, ...]:
+    """The chosen metrics this recording can give: those of a sensor it does not record
+    (``rms_ratio_disc_accel`` without a disc channel) are left out, as the verdict
+    leaves them out of its table."""
+    given = metric_values(meas, meas, band=how.conditioning.band_hz,
+                          conditioning=how.conditioning)
+    kept = tuple(n for n in names if n in given)
+    if not kept:
+        raise GroanlabError("fit: none of the chosen metrics can be computed for this "
+                            "recording's sensors", parameters=("metrics",))
+    return kept
+
+
 def metric_residuals(values: Mapping[str, tuple[float, float, float]],
                      names: Sequence[str], tolerances: np.ndarray) -> np.ndarray:
     """``d_i / tol_i`` of the metrics ``names`` (:func:`signed_deviation`);
@@ -253,22 +266,29 @@ def _cost(r: np.ndarray) -> float:
 def _slices(problem: _Problem, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray,
             *, scheduler: Any, workers: int | None,
             progress: str | None) -> tuple[list[Slice], list[np.ndarray]]:
+    """Every parameter's slice through ``theta`` (the optimum, shared by all slices, is
+    evaluated once)."""
     grids = [slice_grid(theta[j], lower[j], upper[j]) for j in range(theta.size)]
-    points = []
+    points, index = [theta.copy()], []
     for j, grid in enumerate(grids):
+        rows = []
         for v in grid:
+            if v == theta[j]:
+                rows.append(0)
+                continue
             p = theta.copy()
             p[j] = v
+            rows.append(len(points))
             points.append(p)
+        index.append(rows)
     found = parallel_map(functools.partial(segment_residuals, problem=problem), points,
                          scheduler=scheduler, workers=workers, progress=progress)
-    slices, whole_rows, i = [], [], 0
+    slices, whole_rows = [], []
     for j, grid in enumerate(grids):
-        part = found[i: i + grid.size]
-        i += grid.size
+        part = [found[i] for i in index[j]]
         rows = np.array([w for w, _ in part])
         slices.append(Slice(problem.names[j], grid, np.sum(rows * rows, axis=1),
-                            np.array([s for _, s in part])))
+                            np.array([s for _, s in part]), rows))
         whole_rows.append(rows)
     return slices, whole_rows
 
@@ -295,7 +315,7 @@ def _problem(spec: ValidationSpec, params: Sequence[FitParameter], recording: Pa
                                            lowpass_hz=lowpass_hz)))
         except GroanlabError:
             continue
-    names = chosen_metrics(spec)
+    names = scored_metrics(chosen_metrics(spec), meas, how)
     problem = _Problem(spec, how, dict(model.params), model.friction,
                        tuple(p.name for p in params), names,
                        np.array([spec.metrics[n].tolerance for n in names]),
@@ -398,15 +418,13 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     ident["non_identifiable"] = sorted({*ident["non_identifiable"],
                                         *(problem.names[j] for j in weak)})
     span = upper - lower
-    final = residuals(theta, problem)
+    final = evals.at(theta)
     missing = [m for m, r in zip(problem.metrics, final, strict=True)
                if r == MISSING_RESIDUAL]
     fitted = []
     for j, p in enumerate(params):
-        sigma = bootstrap_sigma(slices[j])
-        identifiable = (not missing and p.name not in ident["non_identifiable"]
-                        and not is_flat(slices[j], sigma))
-        sigma = sigma if identifiable else math.inf
+        sigma, identifiable = slice_uncertainty(
+            slices[j], seen=not missing and p.name not in ident["non_identifiable"])
         fitted.append(FittedParameter(
             p.name, float(theta[j]), sigma, float(start[j]), p.lower, p.upper, identifiable,
             bool(min(theta[j] - p.lower, p.upper - theta[j]) <= BOUND_SHARE * span[j]),
@@ -423,7 +441,7 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
         params={p.name: p for p in fitted}, model_params=model_params, cost=_cost(final),
         cost_at_start=evals(start), metrics=problem.metrics,
         residuals=tuple(float(r) for r in final),
-        evaluations=len(evals.cost) + sum(s.values.size for s in slices),
+        evaluations=len(evals.cost) + sum(s.values.size - 1 for s in slices) + 1,
         starts=tuple(ends), warnings=warnings_,
         identifiability={k: v for k, v in ident.items() if k != "uncertainty"},
         recording=str(recording), model={"name": model.name, "friction": model.friction},

@@ -58,12 +58,15 @@ class Slice:
         Whole-window cost at each value.
     segment_residuals : ndarray (points, metrics, segments)
         Residual of each metric on each segment pair.
+    residuals : ndarray (points, metrics), optional
+        Whole-window residual of each metric (``cost`` is the sum of their squares).
     """
 
     name: str
     values: np.ndarray
     cost: np.ndarray
     segment_residuals: np.ndarray
+    residuals: np.ndarray | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Grid and costs as lists."""
@@ -121,6 +124,29 @@ def is_flat(one: Slice, sigma: float) -> bool:
         return True
     half = float(one.values[-1] - one.values[0]) / 2
     return not math.isfinite(sigma) or sigma > FLAT_SHARE * half
+
+
+def slice_uncertainty(one: Slice, *, seen: bool) -> tuple[float, bool]:
+    """1-σ of the slice's parameter and whether the data determine it.
+
+    Parameters
+    ----------
+    one : Slice
+        The parameter's slice through the optimum.
+    seen : bool
+        False when the Jacobian (or the step along its weakest direction) already shows
+        the parameter undetermined, or the model misses a metric at the optimum.
+
+    Returns
+    -------
+    (float, bool)
+        The bootstrap 1-σ (inf when not identifiable) and identifiable: seen, the
+        slice not flat (:func:`is_flat`) and not rough (:func:`is_rough`: several
+        separated minima leave the optimum undetermined along it).
+    """
+    sigma = bootstrap_sigma(one)
+    identifiable = seen and not is_flat(one, sigma) and not is_rough(one)
+    return (sigma if identifiable else math.inf), identifiable
 
 
 def end_rise(one: Slice) -> float:

@@ -2,7 +2,8 @@
 
 :func:`multi_start` evaluates the start and a scrambled Sobol sample of the parameter
 box (in parallel), then runs a bounded Nelder-Mead polish from each of the
-:data:`N_STARTS` best distinct points; :func:`not_unique` tells whether another polish
+:data:`N_STARTS` best distinct points (a polish that reaches an earlier one's end stops
+there); :func:`not_unique` tells whether another polish
 ended about as low as the best, elsewhere. Costs are cached per point
 (:class:`Evaluations`).
 """
@@ -28,14 +29,22 @@ LOCAL_EVALS_PER_PARAM = 30
 #: Two local ends farther apart than this share of a range, with costs within
 #: :data:`SAME_COST` (absolute) of each other, make the optimum not unique.
 DISTINCT_SHARE, SAME_COST = 0.05, 1.0
+#: A polish whose best point comes this close (share of a range) to an earlier end, no
+#: lower, has joined that end's valley and stops.
+JOINED_SHARE = DISTINCT_SHARE / 2
 
 
 def _cost(r: np.ndarray) -> float:
     return float(np.sum(r * r))
 
 
+def _key(theta: np.ndarray) -> tuple[float, ...]:
+    return tuple(np.round(np.asarray(theta, dtype=float), 12))
+
+
 class Evaluations:
-    """The cost ``sum r²`` at each evaluated point, computed once per point (a cache).
+    """The residuals and cost ``sum r²`` at each evaluated point, computed once per point
+    (a cache).
 
     ``residuals(theta) -> r`` must be picklable (the global stage runs it in workers).
     """
@@ -43,16 +52,24 @@ class Evaluations:
     def __init__(self, residuals: Callable[[np.ndarray], np.ndarray]) -> None:
         self.residuals = residuals
         self.cost: dict[tuple[float, ...], float] = {}
+        self.vectors: dict[tuple[float, ...], np.ndarray] = {}
 
-    def add(self, points: Sequence[np.ndarray], costs: Sequence[float]) -> None:
-        for p, c in zip(points, costs, strict=True):
-            self.cost[tuple(np.round(p, 12))] = c
+    def add(self, points: Sequence[np.ndarray], found: Sequence[np.ndarray]) -> None:
+        """Store the residual vectors ``found`` of ``points``."""
+        for p, r in zip(points, found, strict=True):
+            self.vectors[_key(p)] = np.asarray(r, dtype=float)
+            self.cost[_key(p)] = _cost(np.asarray(r, dtype=float))
+
+    def at(self, theta: np.ndarray) -> np.ndarray:
+        """The residual vector at ``theta`` (evaluated once)."""
+        key = _key(theta)
+        if key not in self.vectors:
+            self.add([theta], [self.residuals(np.asarray(theta, dtype=float))])
+        return self.vectors[key]
 
     def __call__(self, theta: np.ndarray) -> float:
-        key = tuple(np.round(theta, 12))
-        if key not in self.cost:
-            self.cost[key] = _cost(self.residuals(np.asarray(theta)))
-        return self.cost[key]
+        self.at(theta)
+        return self.cost[_key(theta)]
 
 
 def _global_stage(evals: Evaluations, lower: np.ndarray, upper: np.ndarray,
@@ -67,7 +84,7 @@ def _global_stage(evals: Evaluations, lower: np.ndarray, upper: np.ndarray,
     found = parallel_map(evals.residuals, trials, scheduler=scheduler, workers=workers,
                          progress=progress)
     costs = [_cost(r) for r in found]
-    evals.add(trials, costs)
+    evals.add(trials, found)
     return [np.asarray(trials[i], dtype=float) for i in np.argsort(costs, kind="stable")]
 
 
@@ -83,18 +100,32 @@ def _distinct(points: Sequence[np.ndarray], span: np.ndarray, n: int) -> list[np
 
 
 def _polish(evals: Evaluations, start: np.ndarray, lower: np.ndarray,
-            upper: np.ndarray) -> tuple[np.ndarray, float]:
-    """Bounded Nelder-Mead from ``start`` in the unit box; (end point, cost)."""
+            upper: np.ndarray, earlier: Sequence[np.ndarray] = ()) -> tuple[np.ndarray, float]:
+    """Bounded Nelder-Mead from ``start`` in the unit box; (end point, cost).
+
+    The polish stops once its best point comes within :data:`JOINED_SHARE` of a range
+    of an ``earlier`` end without being lower there: it has joined that valley.
+    """
     span = upper - lower
     u0 = (start - lower) / span
     simplex = [u0] + [np.clip(u0 + SIMPLEX_STEP * np.eye(u0.size)[j]
                               * (1 if u0[j] + SIMPLEX_STEP <= 1 else -1), 0, 1)
                       for j in range(u0.size)]
-    result = minimize(lambda u: evals(lower + np.clip(u, 0, 1) * span), u0,
-                      method="Nelder-Mead", bounds=[(0.0, 1.0)] * u0.size,
+
+    def point(u: np.ndarray) -> np.ndarray:
+        return lower + np.clip(u, 0, 1) * span
+
+    def joined(intermediate_result: Any) -> None:
+        theta = point(intermediate_result.x)
+        if any(np.max(np.abs(theta - e) / span) <= JOINED_SHARE and evals(theta) >= evals(e)
+               for e in earlier):
+            raise StopIteration
+
+    result = minimize(lambda u: evals(point(u)), u0, method="Nelder-Mead",
+                      bounds=[(0.0, 1.0)] * u0.size, callback=joined if earlier else None,
                       options={"initial_simplex": np.array(simplex), "xatol": SIMPLEX_XTOL,
                                "fatol": 1e-3, "maxfev": LOCAL_EVALS_PER_PARAM * u0.size})
-    theta = lower + np.clip(result.x, 0, 1) * span
+    theta = point(result.x)
     return theta, evals(theta)
 
 
@@ -107,9 +138,10 @@ def multi_start(evals: Evaluations, lower: np.ndarray, upper: np.ndarray,
     """
     ranked = _global_stage(evals, lower, upper, start, n_global, scheduler=scheduler,
                            workers=workers, progress=progress)
-    ends = []
+    ends: list[dict[str, Any]] = []
     for point in _distinct(ranked, upper - lower, N_STARTS):
-        theta, cost = _polish(evals, point, lower, upper)
+        theta, cost = _polish(evals, point, lower, upper,
+                              [np.array(e["end"]) for e in ends])
         ends.append({"start": point.tolist(), "end": theta.tolist(), "cost": cost})
     best = min(ends, key=lambda e: e["cost"])
     return np.array(best["end"]), float(best["cost"]), ends

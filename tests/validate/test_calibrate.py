@@ -145,6 +145,23 @@ def test_flat_and_rough_slices_are_recognised():
     assert not is_rough(Slice("a", grid, (grid - 10.0) ** 2, empty))
 
 
+def test_a_rough_slice_leaves_its_parameter_undetermined():
+    """Several separated minima along a slice: no 1-sigma is honest, so not identifiable
+    (a bootstrap over segments would put every replicate in the same grid point)."""
+    from groanlab.validate.profile import Slice, slice_uncertainty
+
+    grid = np.linspace(0.88, 1.12, 9)
+    optima = np.array([0.96, 1.02, 1.05, 0.99, 1.01, 0.97])
+    r = (grid[:, None, None] - optima[None, None, :]) / 0.1
+    bowl = Slice("x", grid, np.sum(np.mean(r, axis=2) ** 2, axis=1), r)
+    sigma, identifiable = slice_uncertainty(bowl, seen=True)
+    assert identifiable and 0 < sigma < 0.05
+    assert slice_uncertainty(bowl, seen=False) == (math.inf, False)
+    spikes = bowl.cost + np.array([0, 0, 0, 0, 0, 9.0, 0, 0, 0])  # a jump of one metric
+    rough = Slice("x", grid, spikes, r)
+    assert slice_uncertainty(rough, seen=True) == (math.inf, False)
+
+
 def test_a_combination_follows_its_fitted_reference():
     base = {"mu_s": 0.6, "mu_k": 0.4}
     assert physical_params({"delta_mu": 0.2, "mu_k": 0.3}, base, "coulomb") == pytest.approx(
