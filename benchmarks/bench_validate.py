@@ -19,7 +19,9 @@ Run: ``python benchmarks/bench_validate.py``.
 
 from __future__ import annotations
 
+import cProfile
 import os
+import pstats
 import sys
 import tempfile
 import time
@@ -76,12 +78,41 @@ def bench_fit_cost() -> None:
         cpu_s = cpu_seconds(lambda: calibrate.residuals(theta, problem), repeat=3)
         print(f"  CPU time of one evaluation {cpu_s:.3f} s (this process; wall time counts "
               f"other load too: load average {os.getloadavg()[0]:.1f})")
+        shares = time_shares(lambda: calibrate.residuals(theta, problem), STAGES)
+        print("  shares of its CPU time (cProfile, cumulative): " + ", ".join(
+            f"{label} {share:.0%}" for label, share in shares.items()))
         with mock.patch.object(calibrate, "decimation_factor", lambda *args: 1):
             full, _, _ = calibrate._problem(spec, fit_params, spec.recording_paths()[0])
         full_s, r_full = timed(lambda: calibrate.residuals(theta, full), repeat=2)
         report(f"  the same at the recording's rate, {full.how.fs:g} Hz "
                f"(cost {float(r_full @ r_full):.3g})", ours_s, full_s,
                baseline="full-rate evaluation")
+
+
+#: Stages of a cost evaluation: label -> (module path ending, function name).
+STAGES = {
+    "transient (states only)": ("engine/simulate.py", "trajectory"),
+    "window simulation": ("engine/simulate.py", "simulate"),
+    "sensor view + hum subtraction": ("validate/conditioning.py", "condition"),
+    "stick detector": ("signal/stickslip.py", "stick_phases"),
+    "rest of the analysis": ("analysis/__init__.py", "_analyze"),
+    "metric band-limiting (observe)": ("validate/observe.py", "observe"),
+    "metrics": ("validate/compare.py", "metric_values"),
+}
+
+
+def time_shares(fn, stages: dict[str, tuple[str, str]]) -> dict[str, float]:
+    """Share of ``fn``'s profiled time spent in each stage (cumulative time of the named
+    function; "rest of the analysis" is the analysis less the stick detector)."""
+    profile = cProfile.Profile()
+    profile.runcall(fn)
+    stats = pstats.Stats(profile).stats
+    total = max(v[3] for v in stats.values())
+    found = {label: sum(v[3] for (path, _, func), v in stats.items()
+                        if path.endswith(end) and func == name)
+             for label, (end, name) in stages.items()}
+    found["rest of the analysis"] -= found["stick detector"]
+    return {label: t / total for label, t in found.items()}
 
 
 def cpu_seconds(fn, *, repeat: int) -> float:

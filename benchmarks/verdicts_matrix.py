@@ -30,6 +30,8 @@ import time
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 from groanlab._util.atomic import atomic_open
 from groanlab._util.parallel import parallel_map
 from groanlab.engine import simulate
@@ -40,6 +42,7 @@ from groanlab.testbench.matrix import matrix
 from groanlab.testbench.topologies import TOPOLOGIES
 from groanlab.validate.calibrate import COMBINATIONS, fit, parse_fit
 from groanlab.validate.compare import validate_model
+from groanlab.validate.profile import Slice, slice_uncertainty
 from groanlab.validate.spec import spec_from_dict
 
 MIN_SNR_DB = 20.0
@@ -166,22 +169,44 @@ def _fit_row(out: Path, case: dict, name: str) -> dict:
     start = {name: 1.5 * truth[name], **delta_mu_params(case, 0.5)}
     spec = _spec(out, case, start)
     items = [f"{n}={0.3 * v:.6g}:{3 * v:.6g}" for n, v in truth.items()]
-    t = time.perf_counter()
+    t, cpu = time.perf_counter(), time.process_time()
     try:
-        result = fit(spec, parse_fit(items), workers=1, progress=None).to_dict()
+        found = fit(spec, parse_fit(items), workers=1, progress=None)
     except GroanlabError as exc:  # e.g. no stick-slip detected: a row, not a crash
-        return {"case": case["case"], "seconds": time.perf_counter() - t, "evaluations": 0,
+        return {"case": case["case"], "seconds": time.perf_counter() - t,
+                "cpu_seconds": time.process_time() - cpu, "evaluations": 0,
                 "cost": math.nan, "warnings": [f"error: {exc}"]}
+    result = found.to_dict()
+    flagged = set(result["identifiability"]["non_identifiable"])
+    missing = any(w.startswith("at the optimum the model does not produce")
+                  for w in result["warnings"])
     row = {"case": case["case"], "seconds": time.perf_counter() - t,
+           "cpu_seconds": time.process_time() - cpu,
            "evaluations": result["evaluations"], "cost": result["cost"],
-           "warnings": result["warnings"]}
+           "warnings": result["warnings"], "metrics": result["metrics"]["names"],
+           "slices": {n: {"values": p.profile.values.tolist(), "cost": p.profile.cost.tolist(),
+                          "segment_residuals": p.profile.segment_residuals.tolist(),
+                          "residuals": p.profile.residuals.tolist(),
+                          "seen": not missing and n not in flagged}
+                      for n, p in found.params.items()}}
     for n, v in truth.items():
-        p = result["params"][n]
-        err = abs(p["value"] - v) / v
-        row[n] = {"truth": v, "value": p["value"], "uncertainty": p["uncertainty"],
-                  "identifiable": p["identifiable"], "relative_error": err,
-                  "within": err <= (0.10 if n == "delta_mu" else 0.05),
-                  "covered": p["identifiable"] and abs(p["value"] - v) <= p["uncertainty"]}
+        row[n] = {"truth": v, "value": result["params"][n]["value"]}
+    return scored(row)
+
+
+def scored(row: dict) -> dict:
+    """``row`` with each parameter's uncertainty, identifiable, relative error, within
+    and covered, from its kept slice by :func:`~groanlab.validate.profile.
+    slice_uncertainty` (what the fit reports; a kept row is rescored the same way)."""
+    for n, s in row.get("slices", {}).items():
+        p = row[n]
+        one = Slice(n, np.array(s["values"]), np.array(s["cost"]),
+                    np.array(s["segment_residuals"], dtype=float))
+        sigma, identifiable = slice_uncertainty(one, seen=s["seen"])
+        err = abs(p["value"] - p["truth"]) / p["truth"]
+        p.update(uncertainty=sigma, identifiable=identifiable, relative_error=err,
+                 within=err <= (0.10 if n == "delta_mu" else 0.05),
+                 covered=identifiable and abs(p["value"] - p["truth"]) <= sigma)
     return row
 
 
@@ -201,7 +226,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", default=None, help="write the rows to this file")
     parser.add_argument("--keep-fits", default=None,
                         help="folder: each fit's row as <case>.fit.json once it ends")
+    parser.add_argument("--rescore", action="store_true",
+                        help="no fits: score the rows kept in --keep-fits DIR (of the "
+                        "cases chosen) from their slices")
     args = parser.parse_args(argv)
+    if args.rescore:
+        return _rescore(Path(args.keep_fits), args.select)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
@@ -215,6 +245,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps({"verdicts": rows, "fits": fits}, indent=1))
     print(f"wall time {time.perf_counter() - start:.0f} s")
+    return 0
+
+
+def _rescore(folder: Path, select: str) -> int:
+    parts = select.split(",")
+    rows = [scored(json.loads(p.read_text())) for p in sorted(folder.glob("*.fit.json"))
+            if any(part in p.name for part in parts)]
+    _summary(rows)
     return 0
 
 
@@ -286,9 +324,15 @@ def _fits(out: Path, cases: list[dict], rows: list[dict], n: int,
     picked = [(str(out), c, r["stiffness"], keep)
               for c, r in zip(cases, rows, strict=True)][:n]
     fits = parallel_map(fit_of, picked, workers=workers, progress="fits")
+    _summary(fits)
+    return fits
+
+
+def _summary(fits: list[dict]) -> None:
+    """Each fit's parameters, then recovery and coverage over the identifiable ones."""
     reported = within = covered = total = 0
     for row in fits:
-        for name in (k for k in row if isinstance(row[k], dict)):
+        for name in (k for k in row if isinstance(row[k], dict) and "truth" in row[k]):
             p = row[name]
             total += 1
             reported += bool(p["identifiable"])
@@ -298,13 +342,12 @@ def _fits(out: Path, cases: list[dict], rows: list[dict], n: int,
             print(f"{row['case']:<44} {name:<9} truth {p['truth']:.5g} fit "
                   f"{p['value']:.5g} +- {p['uncertainty']:.2g} "
                   f"({p['relative_error']:.1%}{note})")
-        print(f"  {row['evaluations']} evaluations, {row['seconds']:.0f} s, cost "
+        print(f"  {row['evaluations']} evaluations, {row['seconds']:.0f} s "
+              f"({row.get('cpu_seconds', math.nan):.0f} s CPU), cost "
               f"{row['cost']:.3g}; {'; '.join(row['warnings']) or 'no warning'}")
     print(f"fits: {reported}/{total} parameters reported identifiable; of those "
           f"{within} recovered within 5 % (stiffness) / 10 % (delta_mu), {covered} "
           "covered by their 1-sigma interval")
-    return fits
-
 
 if __name__ == "__main__":
     sys.exit(main())
