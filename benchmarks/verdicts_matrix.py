@@ -42,7 +42,7 @@ from groanlab.testbench.matrix import matrix
 from groanlab.testbench.topologies import TOPOLOGIES
 from groanlab.validate.calibrate import COMBINATIONS, fit, parse_fit
 from groanlab.validate.compare import validate_model
-from groanlab.validate.profile import Slice, slice_uncertainty
+from groanlab.validate.profile import Slice, uncertainties
 from groanlab.validate.spec import spec_from_dict
 
 MIN_SNR_DB = 20.0
@@ -196,13 +196,14 @@ def _fit_row(out: Path, case: dict, name: str) -> dict:
 
 def scored(row: dict) -> dict:
     """``row`` with each parameter's uncertainty, identifiable, relative error, within
-    and covered, from its kept slice by :func:`~groanlab.validate.profile.
-    slice_uncertainty` (what the fit reports; a kept row is rescored the same way)."""
-    for n, s in row.get("slices", {}).items():
+    and covered, from its kept slices by :func:`~groanlab.validate.profile.
+    uncertainties`, the fit's own rule (a kept row is rescored the same way)."""
+    kept = row.get("slices", {})
+    slices = [Slice(n, np.array(s["values"]), np.array(s["cost"]),
+                    np.array(s["segment_residuals"], dtype=float)) for n, s in kept.items()]
+    found = uncertainties(slices, [s["seen"] for s in kept.values()])
+    for n, (sigma, identifiable) in zip(kept, found, strict=True):
         p = row[n]
-        one = Slice(n, np.array(s["values"]), np.array(s["cost"]),
-                    np.array(s["segment_residuals"], dtype=float))
-        sigma, identifiable = slice_uncertainty(one, seen=s["seen"])
         err = abs(p["value"] - p["truth"]) / p["truth"]
         p.update(uncertainty=sigma, identifiable=identifiable, relative_error=err,
                  within=err <= (0.10 if n == "delta_mu" else 0.05),

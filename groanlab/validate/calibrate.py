@@ -63,7 +63,7 @@ from groanlab.validate.profile import (
     is_rough,
     slice_grid,
     slice_jacobian,
-    slice_uncertainty,
+    uncertainties,
     weakest_direction,
 )
 from groanlab.validate.search import Evaluations, multi_start, not_unique
@@ -422,9 +422,10 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     missing = [m for m, r in zip(problem.metrics, final, strict=True)
                if r == MISSING_RESIDUAL]
     fitted = []
+    found = uncertainties(slices, [not missing and p.name not in ident["non_identifiable"]
+                                   for p in params])
     for j, p in enumerate(params):
-        sigma, identifiable = slice_uncertainty(
-            slices[j], seen=not missing and p.name not in ident["non_identifiable"])
+        sigma, identifiable = found[j]
         fitted.append(FittedParameter(
             p.name, float(theta[j]), sigma, float(start[j]), p.lower, p.upper, identifiable,
             bool(min(theta[j] - p.lower, p.upper - theta[j]) <= BOUND_SHARE * span[j]),

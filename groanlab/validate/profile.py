@@ -40,6 +40,8 @@ FLAT_SHARE = 0.5
 COMBINATION_RISE = 0.05
 #: Depth of a secondary local minimum of a slice that makes its cost surface rough.
 ROUGH_COST = 1.0
+#: Grid points on each side of a slice's lowest point over which the cost must rise.
+BOWL_STEPS = 2
 #: Relative singular value below which a parameter direction counts as unidentifiable.
 IDENTIFIABILITY_RCOND = 0.05
 
@@ -140,13 +142,27 @@ def slice_uncertainty(one: Slice, *, seen: bool) -> tuple[float, bool]:
     Returns
     -------
     (float, bool)
-        The bootstrap 1-σ (inf when not identifiable) and identifiable: seen, the
-        slice not flat (:func:`is_flat`) and not rough (:func:`is_rough`: several
-        separated minima leave the optimum undetermined along it).
+        The 1-σ (inf when not identifiable): the bootstrap's, at least the grid's own
+        resolution ``step / sqrt(12)`` (a minimum placed on a grid point is known to
+        that step); and identifiable: seen, the slice not flat (:func:`is_flat`) and
+        a bowl around its lowest point (:func:`is_bowl`; a jump of a metric next to
+        the optimum leaves it undetermined there). A rough slice whose other minima
+        lie up the bowl's walls is warned about but keeps its parameter.
     """
-    sigma = bootstrap_sigma(one)
-    identifiable = seen and not is_flat(one, sigma) and not is_rough(one)
+    step = float(np.min(np.diff(one.values))) if one.values.size > 1 else 0.0
+    sigma = max(bootstrap_sigma(one), step / math.sqrt(12.0))
+    identifiable = seen and not is_flat(one, sigma) and is_bowl(one)
     return (sigma if identifiable else math.inf), identifiable
+
+
+def uncertainties(slices: Sequence[Slice], seen: Sequence[bool]
+                  ) -> list[tuple[float, bool]]:
+    """:func:`slice_uncertainty` of each slice; when one slice is not a bowl
+    (:func:`is_bowl`) the optimum itself is not resolved, and the other parameters,
+    whose values are conditional on it, are not identifiable either."""
+    resolved = all(is_bowl(one) for one in slices)
+    return [slice_uncertainty(one, seen=s and resolved)
+            for one, s in zip(slices, seen, strict=True)]
 
 
 def end_rise(one: Slice) -> float:
@@ -154,17 +170,32 @@ def end_rise(one: Slice) -> float:
     return float(min(one.cost[0], one.cost[-1]) - np.min(one.cost))
 
 
-def is_rough(one: Slice) -> bool:
-    """True when the slice has two separated local minima, each at least
-    :data:`ROUGH_COST` below the highest point between them."""
+def _separated_minima(one: Slice) -> list[tuple[int, int]]:
+    """Pairs of local minima of the slice with a ridge at least :data:`ROUGH_COST`
+    above the higher of the two between them."""
     c = one.cost
     minima = [i for i in range(c.size)
               if (i == 0 or c[i] <= c[i - 1]) and (i == c.size - 1 or c[i] <= c[i + 1])]
-    for a, b in itertools.combinations(minima, 2):
-        ridge = float(np.max(c[a: b + 1]))
-        if b - a > 1 and ridge - max(c[a], c[b]) >= ROUGH_COST:
-            return True
-    return False
+    return [(a, b) for a, b in itertools.combinations(minima, 2)
+            if b - a > 1 and float(np.max(c[a: b + 1])) - max(c[a], c[b]) >= ROUGH_COST]
+
+
+def is_rough(one: Slice) -> bool:
+    """True when the slice has two separated local minima, each at least
+    :data:`ROUGH_COST` below the highest point between them."""
+    return bool(_separated_minima(one))
+
+
+def is_bowl(one: Slice, *, steps: int = BOWL_STEPS) -> bool:
+    """True when the cost rises monotonically from the slice's lowest point over
+    ``steps`` grid points on each side (as far as the grid goes): a valley the grid
+    resolves, which the parabola through the lowest point and its neighbours and the
+    bootstrap over segments assume."""
+    c = one.cost
+    low = int(np.argmin(c))
+    right = c[low: low + steps + 1]
+    left = c[max(low - steps, 0): low + 1][::-1]
+    return bool(np.all(np.diff(right) > 0) and np.all(np.diff(left) > 0))
 
 
 def slice_jacobian(slices: Sequence[Slice], centre: np.ndarray,

@@ -145,10 +145,16 @@ def test_flat_and_rough_slices_are_recognised():
     assert not is_rough(Slice("a", grid, (grid - 10.0) ** 2, empty))
 
 
-def test_a_rough_slice_leaves_its_parameter_undetermined():
-    """Several separated minima along a slice: no 1-sigma is honest, so not identifiable
-    (a bootstrap over segments would put every replicate in the same grid point)."""
-    from groanlab.validate.profile import Slice, slice_uncertainty
+def test_a_jump_next_to_the_optimum_leaves_the_parameter_undetermined():
+    """A metric jumping next to a slice's lowest point (a hole, not a bowl): its minimum
+    is not resolved, so not identifiable (a bootstrap over segments would put every
+    replicate in one grid point)."""
+    from groanlab.validate.profile import (
+        Slice,
+        is_rough,
+        slice_uncertainty,
+        uncertainties,
+    )
 
     grid = np.linspace(0.88, 1.12, 9)
     optima = np.array([0.96, 1.02, 1.05, 0.99, 1.01, 0.97])
@@ -160,6 +166,14 @@ def test_a_rough_slice_leaves_its_parameter_undetermined():
     spikes = bowl.cost + np.array([0, 0, 0, 0, 0, 9.0, 0, 0, 0])  # a jump of one metric
     rough = Slice("x", grid, spikes, r)
     assert slice_uncertainty(rough, seen=True) == (math.inf, False)
+    # a jump far up the bowl's wall: rough (warned about), the optimum still unique
+    far = Slice("x", grid, bowl.cost + np.array([0, 9.0, 0, 0, 0, 0, 0, 0, 0]), r)
+    assert is_rough(far) and slice_uncertainty(far, seen=True)[1]
+    # the optimum not resolved along one parameter: the others, conditional on it, neither
+    assert [ok for _, ok in uncertainties([bowl, rough], [True, True])] == [False, False]
+    assert [ok for _, ok in uncertainties([bowl, far], [True, True])] == [True, True]
+    # a minimum on a grid point is known to the grid's step at best
+    assert slice_uncertainty(bowl, seen=True)[0] >= 0.03 / math.sqrt(12)
 
 
 def test_a_combination_follows_its_fitted_reference():
