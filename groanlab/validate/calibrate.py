@@ -18,7 +18,9 @@ optimum, the metrics are evaluated on the recording's segments; a bootstrap over
 segments gives the spread of the minimum (the 1-σ interval). A parameter whose
 slice is flat, or whose Jacobian direction the data do not see (singular values of
 ``J diag(θ)``, :func:`identifiability`), is reported not identifiable and not counted
-as fitted. Bounds that are hit are flagged.
+as fitted; so is every parameter when a slice is no bowl around the optimum (a metric
+jumping next to it: :func:`~groanlab.validate.profile.uncertainties`). Bounds that are
+hit are flagged.
 """
 
 from __future__ import annotations
