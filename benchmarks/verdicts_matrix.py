@@ -11,12 +11,15 @@ groanlab's engine), ``groanlab.validate`` runs
 
 and counts verdicts. With ``--fits N``, ``groanlab fit`` of that stiffness and
 ``delta_mu`` from starts 50 % away (x1.5 and x0.5, bounds x0.3..x3) on the first N
-cases: recovered within 5 % (stiffness) / 10 % (delta_mu), and whether the 1-sigma
-interval covers the truth.
+cases: recovered within 5 % (stiffness) / 10 % (delta_mu), whether the 1-sigma
+interval covers the truth, and the fit's cost at the truth (below the fit's own cost:
+the search missed the truth's valley). ``--keep-fits DIR`` writes each fit's row with
+its slices as it ends; ``--rescore --keep-fits DIR`` scores kept rows again without
+fitting (the fit's own rule, :func:`groanlab.validate.profile.uncertainties`).
 
 Run: ``python benchmarks/verdicts_matrix.py OUT/ [--seed N] [--select A,B] [--true-only]
-[--limit N] [--fits N] [--workers N] [--json ROWS]`` (the matrix of ``--seed`` is written
-into OUT/ first when it is not there). Each row of the true model lists the metrics
+[--limit N] [--fits N] [--workers N] [--json ROWS] [--keep-fits DIR [--rescore]]`` (the
+matrix of ``--seed`` is written into OUT/ first when it is not there). Each row of the true model lists the metrics
 that do not pass: value +- uncertainty (tolerance; measured -> model).
 """
 
@@ -40,6 +43,7 @@ from groanlab.models.presets import preset
 from groanlab.testbench.files import write_case
 from groanlab.testbench.matrix import matrix
 from groanlab.testbench.topologies import TOPOLOGIES
+from groanlab.validate import calibrate
 from groanlab.validate.calibrate import COMBINATIONS, fit, parse_fit
 from groanlab.validate.compare import validate_model
 from groanlab.validate.profile import Slice, uncertainties
@@ -191,7 +195,17 @@ def _fit_row(out: Path, case: dict, name: str) -> dict:
                       for n, p in found.params.items()}}
     for n, v in truth.items():
         row[n] = {"truth": v, "value": result["params"][n]["value"]}
+    row["cost_at_truth"] = cost_at(spec, parse_fit(items), out / case["file"],
+                                   list(truth.values()))
     return scored(row)
+
+
+def cost_at(spec, params: list, recording: Path, values: list[float]) -> float:
+    """The fit's cost at ``values`` (the truth): below the fit's own cost when the search
+    missed the valley, above it when the metrics do not point at the truth."""
+    problem, _, _ = calibrate._problem(spec, params, recording)
+    r = calibrate.residuals(np.array(values, dtype=float), problem)
+    return float(r @ r)
 
 
 def scored(row: dict) -> dict:
@@ -231,9 +245,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="no fits: score the rows kept in --keep-fits DIR (of the "
                         "cases chosen) from their slices")
     args = parser.parse_args(argv)
-    if args.rescore:
-        return _rescore(Path(args.keep_fits), args.select)
     out = Path(args.out)
+    if args.rescore:
+        warnings.simplefilter("ignore")
+        return _rescore(out, Path(args.keep_fits), args.select, args.seed)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     cases = _cases(out, args.limit, args.workers, args.select, args.seed)
@@ -249,10 +264,20 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _rescore(folder: Path, select: str) -> int:
+def _rescore(out: Path, folder: Path, select: str, seed: int) -> int:
     parts = select.split(",")
     rows = [scored(json.loads(p.read_text())) for p in sorted(folder.glob("*.fit.json"))
             if any(part in p.name for part in parts)]
+    cases = {c["case"]: c for c in _cases(out, None, 1, select, seed)}
+    for row in rows:  # rows kept without it: the cost at the truth, evaluated now
+        if "slices" in row and "cost_at_truth" not in row and row["case"] in cases:
+            case, names = cases[row["case"]], list(row["slices"])
+            start = {names[0]: 1.5 * row[names[0]]["truth"], **delta_mu_params(case, 0.5)}
+            items = [f"{n}={0.3 * row[n]['truth']:.6g}:{3 * row[n]['truth']:.6g}"
+                     for n in names]
+            row["cost_at_truth"] = cost_at(_spec(out, case, start), parse_fit(items),
+                                           out / case["file"],
+                                           [row[n]["truth"] for n in names])
     _summary(rows)
     return 0
 
@@ -345,10 +370,14 @@ def _summary(fits: list[dict]) -> None:
                   f"({p['relative_error']:.1%}{note})")
         print(f"  {row['evaluations']} evaluations, {row['seconds']:.0f} s "
               f"({row.get('cpu_seconds', math.nan):.0f} s CPU), cost "
-              f"{row['cost']:.3g}; {'; '.join(row['warnings']) or 'no warning'}")
+              f"{row['cost']:.3g} (at the truth {row.get('cost_at_truth', math.nan):.3g}); "
+              f"{'; '.join(row['warnings']) or 'no warning'}")
     print(f"fits: {reported}/{total} parameters reported identifiable; of those "
           f"{within} recovered within 5 % (stiffness) / 10 % (delta_mu), {covered} "
           "covered by their 1-sigma interval")
+    costs = [(r["cost"], r["cost_at_truth"]) for r in fits if "cost_at_truth" in r]
+    print(f"  the truth's cost is below the fit's on {sum(t < c for c, t in costs)} of "
+          f"{len(costs)} fits (the search missed its valley there)")
 
 if __name__ == "__main__":
     sys.exit(main())
