@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 
@@ -232,3 +233,35 @@ def test_coefficients_written_in_a_contact_are_fittable_parameters(tmp_path):
     path.write_text(two, encoding="utf-8")
     params = load_model(path).params
     assert (params["mu_H_0"], params["mu_H_1"], params["mu_G"]) == (0.6, 0.65, 0.4)
+
+
+@pytest.mark.slow
+def test_fit_recovers_the_test_bench_stiffness_it_reports_identifiable(tmp_path):
+    """One stick-slip case of the test bench's matrix (its own integrator and chain, not
+    groanlab's engine): caliper-disc-2dof, Coulomb, 166 Hz, 25.6 kHz lab chain. From
+    starts 50 % away (k1 x1.5, delta_mu x0.5, bounds x0.3..x3), what the fit reports
+    identifiable lies within 5 % (stiffness) / 10 % (delta_mu) and within 2 sigma."""
+    from groanlab.testbench.files import write_case
+    from groanlab.testbench.matrix import matrix
+    from groanlab.validate.spec import spec_from_dict
+
+    case = next(c for c in matrix(16) if c.name.startswith("002_groan_rig-coulomb"))
+    write_case(case, tmp_path)
+    truth_file = json.loads((tmp_path / f"{case.name}.truth.json").read_text())
+    mu_s, mu_k = case.coefficients["mu_s"], case.coefficients["mu_k"]
+    truth = {"k1": case.params["k1"], "delta_mu": mu_s - mu_k}
+    spec = spec_from_dict({
+        "recording": str(tmp_path / truth_file["file"]), "channels": truth_file["channels"],
+        "model": {"preset": case.topology, "friction": case.law,
+                  "params": {**case.params, **case.coefficients, "k1": 1.5 * truth["k1"],
+                             "mu_s": mu_k + 0.5 * truth["delta_mu"]}}}, name=case.name)
+    items = [f"{n}={0.3 * v:.6g}:{3 * v:.6g}" for n, v in truth.items()]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = fit(spec, parse_fit(items), workers=1, progress=None)
+    assert "k1" in result.fitted
+    for name in result.fitted:
+        p = result.params[name]
+        error = abs(p.value - truth[name])
+        assert error <= (0.10 if name == "delta_mu" else 0.05) * truth[name]
+        assert error <= 2 * p.uncertainty
