@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 
@@ -145,6 +146,37 @@ def test_flat_and_rough_slices_are_recognised():
     assert not is_rough(Slice("a", grid, (grid - 10.0) ** 2, empty))
 
 
+def test_a_jump_next_to_the_optimum_leaves_the_parameter_undetermined():
+    """A metric jumping next to a slice's lowest point (a hole, not a bowl): its minimum
+    is not resolved, so not identifiable (a bootstrap over segments would put every
+    replicate in one grid point)."""
+    from groanlab.validate.profile import (
+        Slice,
+        is_rough,
+        slice_uncertainty,
+        uncertainties,
+    )
+
+    grid = np.linspace(0.88, 1.12, 9)
+    optima = np.array([0.96, 1.02, 1.05, 0.99, 1.01, 0.97])
+    r = (grid[:, None, None] - optima[None, None, :]) / 0.1
+    bowl = Slice("x", grid, np.sum(np.mean(r, axis=2) ** 2, axis=1), r)
+    sigma, identifiable = slice_uncertainty(bowl, seen=True)
+    assert identifiable and 0 < sigma < 0.05
+    assert slice_uncertainty(bowl, seen=False) == (math.inf, False)
+    spikes = bowl.cost + np.array([0, 0, 0, 0, 0, 9.0, 0, 0, 0])  # a jump of one metric
+    rough = Slice("x", grid, spikes, r)
+    assert slice_uncertainty(rough, seen=True) == (math.inf, False)
+    # a jump far up the bowl's wall: rough (warned about), the optimum still unique
+    far = Slice("x", grid, bowl.cost + np.array([0, 9.0, 0, 0, 0, 0, 0, 0, 0]), r)
+    assert is_rough(far) and slice_uncertainty(far, seen=True)[1]
+    # the optimum not resolved along one parameter: the others, conditional on it, neither
+    assert [ok for _, ok in uncertainties([bowl, rough], [True, True])] == [False, False]
+    assert [ok for _, ok in uncertainties([bowl, far], [True, True])] == [True, True]
+    # a minimum on a grid point is known to the grid's step at best
+    assert slice_uncertainty(bowl, seen=True)[0] >= 0.03 / math.sqrt(12)
+
+
 def test_a_combination_follows_its_fitted_reference():
     base = {"mu_s": 0.6, "mu_k": 0.4}
     assert physical_params({"delta_mu": 0.2, "mu_k": 0.3}, base, "coulomb") == pytest.approx(
@@ -201,3 +233,35 @@ def test_coefficients_written_in_a_contact_are_fittable_parameters(tmp_path):
     path.write_text(two, encoding="utf-8")
     params = load_model(path).params
     assert (params["mu_H_0"], params["mu_H_1"], params["mu_G"]) == (0.6, 0.65, 0.4)
+
+
+@pytest.mark.slow
+def test_fit_recovers_the_test_bench_stiffness_it_reports_identifiable(tmp_path):
+    """One stick-slip case of the test bench's matrix (its own integrator and chain, not
+    groanlab's engine): caliper-disc-2dof, Coulomb, 166 Hz, 25.6 kHz lab chain. From
+    starts 50 % away (k1 x1.5, delta_mu x0.5, bounds x0.3..x3), what the fit reports
+    identifiable lies within 5 % (stiffness) / 10 % (delta_mu) and within 2 sigma."""
+    from groanlab.testbench.files import write_case
+    from groanlab.testbench.matrix import matrix
+    from groanlab.validate.spec import spec_from_dict
+
+    case = next(c for c in matrix(16) if c.name.startswith("002_groan_rig-coulomb"))
+    write_case(case, tmp_path)
+    truth_file = json.loads((tmp_path / f"{case.name}.truth.json").read_text())
+    mu_s, mu_k = case.coefficients["mu_s"], case.coefficients["mu_k"]
+    truth = {"k1": case.params["k1"], "delta_mu": mu_s - mu_k}
+    spec = spec_from_dict({
+        "recording": str(tmp_path / truth_file["file"]), "channels": truth_file["channels"],
+        "model": {"preset": case.topology, "friction": case.law,
+                  "params": {**case.params, **case.coefficients, "k1": 1.5 * truth["k1"],
+                             "mu_s": mu_k + 0.5 * truth["delta_mu"]}}}, name=case.name)
+    items = [f"{n}={0.3 * v:.6g}:{3 * v:.6g}" for n, v in truth.items()]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = fit(spec, parse_fit(items), workers=1, progress=None)
+    assert "k1" in result.fitted
+    for name in result.fitted:
+        p = result.params[name]
+        error = abs(p.value - truth[name])
+        assert error <= (0.10 if name == "delta_mu" else 0.05) * truth[name]
+        assert error <= 2 * p.uncertainty
