@@ -27,8 +27,8 @@ the attributes ``item_index`` and ``item``).
 ``fn`` and the items must be picklable for the process pool (module-level functions,
 ``functools.partial`` of them); Dask uses cloudpickle, which also takes closures.
 
-Layer 0: no groanlab imports besides :mod:`groanlab.errors`, :mod:`groanlab._util.progress`
-and :mod:`groanlab._util.dask_address`.
+Layer 0: no groanlab imports besides :mod:`groanlab.errors`, :mod:`groanlab._util.progress`,
+:mod:`groanlab._util.address_space` and :mod:`groanlab._util.dask_address`.
 """
 
 from __future__ import annotations
@@ -40,6 +40,7 @@ from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
 
+from groanlab._util import address_space
 from groanlab._util import progress as _progress
 from groanlab._util.dask_address import check_address
 from groanlab.errors import GroanlabError
@@ -140,6 +141,13 @@ def _single_threaded_blas() -> None:
     _BLAS_LIMITS = threadpool_limits(limits=1)
 
 
+def _init_worker() -> None:
+    """Pool-worker initializer: one BLAS thread; under ``ulimit -v`` adapted as the
+    parent is (:func:`groanlab._util.address_space.adapt`)."""
+    _single_threaded_blas()
+    address_space.adapt()
+
+
 #: The limits set in this worker process (kept so that they stay in force).
 _BLAS_LIMITS: Any = None
 
@@ -200,7 +208,7 @@ def _run_pool(fn: Callable, items: list, chunks: list[range], n_workers: int,
     results: list = [None] * len(items)
     with _progress.bar(len(items), progress) as bar, \
             ProcessPoolExecutor(max_workers=n_workers,
-                                initializer=_single_threaded_blas) as pool:
+                                initializer=_init_worker) as pool:
         pending = {pool.submit(_run_chunk, fn, c.start, items[c.start:c.stop]): c.start
                    for c in chunks}
         try:

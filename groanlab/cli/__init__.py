@@ -99,6 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     warnings.formatwarning = _format_warning
+    from groanlab._util import address_space
     from groanlab._util.atomic import FORCE_ENV, sigterm_unwinds
     from groanlab.errors import ForeignFileError, GroanlabError, GroanlabWarning, Terminated
 
@@ -106,6 +107,7 @@ def main(argv: list[str] | None = None) -> int:
         os.environ[FORCE_ENV] = "1"
 
     try:
+        address_space.adapt()  # under ulimit -v: an answer, not an abort (SIGABRT)
         with warnings.catch_warnings(), sigterm_unwinds():  # temporaries removed on SIGTERM
             # every warning about the input is shown, each time, as one 'warning:' line
             warnings.simplefilter("always", GroanlabWarning)
@@ -113,7 +115,10 @@ def main(argv: list[str] | None = None) -> int:
             code = args._run(args)
     except GroanlabError as exc:
         flags = {"force": "--force"} if isinstance(exc, ForeignFileError) else args._flags
-        print(f"error: {_one_line(exc, flags)}", file=sys.stderr)
+        # a kernel compile does not know the input it runs for: named here
+        where = (_named_input(args) if isinstance(exc, address_space.CompileLimitError)
+                 else "")
+        print(f"error: {where}{_one_line(exc, flags)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
@@ -140,17 +145,23 @@ def main(argv: list[str] | None = None) -> int:
 _INPUT_ARGS = ("target", "path", "paths", "recording", "model", "spec")
 
 
-def _out_of_memory(args: argparse.Namespace, exc: MemoryError) -> str:
-    """One line naming the verb's input and the memory limit it ran into."""
+def _named_input(args: argparse.Namespace) -> str:
+    """``"INPUT: "`` for the verb's input (:data:`_INPUT_ARGS`), ``""`` when it has none."""
     given = next((getattr(args, name) for name in _INPUT_ARGS
                   if getattr(args, name, None) not in (None, [], "")), None)
     given = " ".join(map(str, given)) if isinstance(given, list | tuple) else given
+    from groanlab.cli.common import safe_text
+
+    return f"{safe_text(str(given))}: " if given else ""
+
+
+def _out_of_memory(args: argparse.Namespace, exc: MemoryError) -> str:
+    """One line naming the verb's input and the memory limit it ran into."""
     soft = resource.getrlimit(resource.RLIMIT_AS)[0]
     limit = (f"the address-space limit of {soft / 1e9:.3g} GB (ulimit -v)"
              if soft != resource.RLIM_INFINITY else "the memory available")
-    what = f"{given}: " if given else ""
-    return (f"{what}{args.verb} ran out of memory ({type(exc).__name__}: {exc}) within "
-            f"{limit}; the input is beyond the resource limits (a shorter window "
+    return (f"{_named_input(args)}{args.verb} ran out of memory ({type(exc).__name__}: "
+            f"{exc}) within {limit}; the input is beyond the resource limits (a shorter window "
             "--from/--to, fewer channels, or more memory)")
 
 
