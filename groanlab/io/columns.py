@@ -32,8 +32,8 @@ class Built:
     problems: list[str] = field(default_factory=list)  # DataQualityWarning
 
 
-def seconds_from_start(values: np.ndarray, scale: float | None, *, shift: bool = True
-                       ) -> tuple[np.ndarray, int | None, float]:
+def seconds_from_start(values: np.ndarray, scale: float | None, *, shift: bool = True,
+                       overwrite: bool = False) -> tuple[np.ndarray, int | None, float]:
     """Seconds from the first sample, absolute start (epoch ns) and the shift applied.
 
     Parameters
@@ -45,6 +45,9 @@ def seconds_from_start(values: np.ndarray, scale: float | None, *, shift: bool =
         size, relative ones are taken as seconds).
     shift : bool
         Shift relative times to start at 0 (``False`` keeps them as they are).
+    overwrite : bool
+        ``values`` is the caller's own float64 array, which may become the seconds:
+        relative times are then scaled and shifted in place, with no copy.
 
     Returns
     -------
@@ -59,9 +62,14 @@ def seconds_from_start(values: np.ndarray, scale: float | None, *, shift: bool =
     if ns is not None:
         start = int(ns.min())
         return (ns - start) * 1e-9, start, 0.0
-    t = values.astype(np.float64) * (scale or 1.0)
+    in_place = overwrite and values.dtype == np.float64 and values.flags.writeable
+    t = values if in_place else values.astype(np.float64)  # one array, changed in place
+    if scale and scale != 1.0:  # None or 0: seconds, as written
+        t *= scale
     offset = float(t.min()) if shift and t.size else 0.0
-    return (t - offset if offset else t), None, offset
+    if offset:
+        t -= offset
+    return t, None, offset
 
 
 def select(available: Mapping[str, Any], channels: Sequence[str] | None, *, where: str,
@@ -114,7 +122,7 @@ def build_signals(t: np.ndarray | None, columns: Mapping[str, tuple[np.ndarray, 
                   t_from: float | None = None,
                   t_to: float | None = None, exact_fs: Any = None,
                   locate: Callable[[int], str] | None = None,
-                  resolution: float | None = None) -> Built:
+                  resolution: float | None = None, owned: bool = False) -> Built:
     """Signals from value columns on the time axis ``t`` (or the uniform rate ``fs``).
 
     Parameters
@@ -139,6 +147,10 @@ def build_signals(t: np.ndarray | None, columns: Mapping[str, tuple[np.ndarray, 
     resolution : float, optional
         Smallest digit (s) the times were printed with: times within it of a uniform
         grid are that grid (:func:`printed_uniform_rate`).
+    owned : bool
+        ``t`` and the value arrays are the reader's own (nobody else holds them): the
+        Signals keep them read-only without a copy (:func:`hand_over`), and a window
+        keeps a copy of what it holds, so that the rest can be freed.
     """
     built = Built([])
     cols = {name: (np.asarray(v, dtype=np.float64), unit, meta)
@@ -158,7 +170,9 @@ def build_signals(t: np.ndarray | None, columns: Mapping[str, tuple[np.ndarray, 
             t = t[order]
             cols = {k: (v[order], u, m) for k, (v, u, m) in cols.items()}
             built.recovered.append(note)
+            owned = True  # sorted copies of this function's own
     lo, hi = window_bounds(t, t_from, t_to)
+    whole = lo == 0 and hi == t.size
     t = t[lo:hi]
     built.problems += quality.time_problems(t, where=where)
     rate = fs if fs is not None else uniform_rate(t)
@@ -168,10 +182,37 @@ def build_signals(t: np.ndarray | None, columns: Mapping[str, tuple[np.ndarray, 
             abs(exact_fs - rate) <= 1e-9 * exact_fs:
         rate = float(exact_fs)
     t0 = float(t[0]) if t.size else 0.0
-    base = {"fs": rate, "t0": t0} if rate is not None else {"time": t}
-    _append_signals(built, {k: (v[lo:hi], u, m) for k, (v, u, m) in cols.items()}, base,
-                    t=t, where=where)
+    # the time base the Signals share: one read-only array (each would copy a writable one)
+    base = ({"fs": rate, "t0": t0} if rate is not None
+            else {"time": _kept(t, whole=whole) if owned else _frozen_copy(t)})
+    _append_signals(built, {k: (_kept(v[lo:hi], whole=whole) if owned else v[lo:hi], u, m)
+                            for k, (v, u, m) in cols.items()}, base, t=t, where=where)
     return built
+
+
+def hand_over(values: np.ndarray) -> np.ndarray:
+    """``values``, made read-only with every array it views, returned as it is.
+
+    A reader hands over an array nobody else holds: a
+    :class:`~groanlab.recording.Signal` keeps a read-only array without copying it (it
+    copies one that could still be written to).
+    """
+    base: Any = values
+    while isinstance(base, np.ndarray):
+        base.flags.writeable = False
+        base = base.base
+    return values
+
+
+def _kept(window: np.ndarray, *, whole: bool) -> np.ndarray:
+    """What a Signal keeps of a reader's own array: the array itself when the window is
+    all of it, else a copy of the window (the rest of the array can then be freed)."""
+    return hand_over(window if whole else window.copy())
+
+
+def _frozen_copy(values: np.ndarray) -> np.ndarray:
+    """A read-only copy of ``values`` (of an array the reader does not own)."""
+    return hand_over(values.copy())
 
 
 def _append_signals(built: Built, cols: Mapping[str, tuple[np.ndarray, str, dict]],

@@ -271,7 +271,8 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
             wanted = {k: v[keep] for k, v in wanted.items()}
         if raw_t.size == 0:
             raise FormatError(f"{path}: time vector {time_name!r} has no finite values")
-        t, meta["start_ns"], offset = columns.seconds_from_start(raw_t, None)
+        # the variables are the reader's own (scipy's or h5py's arrays, held nowhere else)
+        t, meta["start_ns"], offset = columns.seconds_from_start(raw_t, None, overwrite=True)
         kind = "epoch" if meta["start_ns"] is not None else "relative, s"
         meta["time_source"] = f"variable {time_name!r} ({kind})"
         if offset:
@@ -297,7 +298,7 @@ def read(path: str | os.PathLike, *, channels: Sequence[str] | None = None,
         t0 = 0.0
     table = {k: (v, "", {"variable": k}) for k, v in wanted.items()}
     built = columns.build_signals(t, table, where=str(path), fs=rate, t0=t0, t_from=t_from,
-                                  t_to=t_to)
+                                  t_to=t_to, owned=True)
     meta["warnings"] = (quality.announce(recovered + built.recovered, RecoveryWarning)
                         + quality.announce(notes + built.problems))
     if skipped:
