@@ -138,15 +138,20 @@ def test_sigterm_at_50_random_points_of_validate_report_rrd(tmp_path, scratch):
     (tmp_path / "spec.toml").write_text(spec_text("rig.csv"), encoding="utf-8")
     args = ["validate", "spec.toml", "--report", "report", "--rrd", "run.rrd"]
     outputs = ("report/junit.xml", "report/results.json")
+    code, _, err = _run(args, tmp_path, scratch)  # fills the kernel cache if it is cold
+    assert code in (0, 1), err
+    reference = {name: (tmp_path / name).read_bytes() for name in outputs}
+    rrd_size = (tmp_path / "run.rrd").stat().st_size
+    # the kill points span a warm run: a cold one (compiling) would put most of them
+    # after the end of every later, warm run
     start = time.monotonic()
     code, _, err = _run(args, tmp_path, scratch)
     duration = time.monotonic() - start
     assert code in (0, 1), err
-    reference = {name: (tmp_path / name).read_bytes() for name in outputs}
-    rrd_size = (tmp_path / "run.rrd").stat().st_size
+    _whole_validation(tmp_path, reference, rrd_size)
     rng = random.Random(18)
     for i in range(50):
-        shutil.rmtree(tmp_path / "report")
+        shutil.rmtree(tmp_path / "report", ignore_errors=True)  # none when killed early
         (tmp_path / "run.rrd").unlink(missing_ok=True)
         kill = (signal.SIGTERM, rng.uniform(0.2, duration))
         code, _, err = _run(args, tmp_path, scratch, kill=kill)
