@@ -17,7 +17,7 @@ from groanlab._util.units import conversion, is_si
 from groanlab.errors import ChannelError, GroanlabError
 from groanlab.io import quality
 from groanlab.io.csv.layout import split_unit
-from groanlab.recording import Signal, check_window, uniform_rate
+from groanlab.recording import Signal, check_window
 
 #: Longest time from the first sample groanlab accepts (s): about 30,000 years.
 MAX_TIME_S = 1e12
@@ -175,7 +175,7 @@ def build_signals(t: np.ndarray | None, columns: Mapping[str, tuple[np.ndarray, 
     whole = lo == 0 and hi == t.size
     t = t[lo:hi]
     built.problems += quality.time_problems(t, where=where)
-    rate = fs if fs is not None else uniform_rate(t)
+    rate = fs if fs is not None else quality.uniform_rate(t)
     if rate is None:
         rate = printed_uniform_rate(t, resolution)
     if rate is not None and isinstance(exact_fs, int | float) and \

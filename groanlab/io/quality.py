@@ -10,10 +10,15 @@ entry of ``rec.meta["warnings"]`` (see :func:`announce`), so that ``groanlab ins
   order); a larger backward jump (a clock reset, two runs concatenated) is an error.
 - **Duplicated timestamps and gaps** (:func:`time_problems`) are reported, never
   interpolated or dropped.
+- **A uniform base** (:func:`uniform_rate`): the rule of
+  :func:`groanlab.recording.uniform_rate`.
 - **Values** (:func:`value_problems`): NaN and inf runs, a constant channel, a clipped
   channel (runs pinned at its extreme value; not checked for flags and counters with
   few distinct values, nor for an extreme of exactly zero, which is rest, e.g. the
   relative velocity during stick).
+
+The time checks walk the sample intervals in blocks of :data:`BLOCK`, so that a long time
+vector costs no temporary arrays of its own size.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from collections.abc import Callable
 import numpy as np
 
 from groanlab.errors import DataQualityWarning, GroanlabError
+from groanlab.recording import UNIFORM_RTOL
 
 #: A backward time step shorter than this many median sample intervals may be sorted.
 SORTABLE_STEPS = 10
@@ -35,6 +41,8 @@ GAP_FACTOR = 3.0
 #: at least :data:`CLIP_RUN` samples, is reported as clipped.
 CLIP_SHARE = 0.005
 CLIP_RUN = 3
+#: Sample intervals per block of the time checks.
+BLOCK = 1 << 18
 #: Absolute times are told from relative ones by size: 1e8 s after the epoch is 1973.
 EPOCH_THRESHOLD_S = 1e8
 #: The latest absolute time int64 nanoseconds hold (2262-04-11), in s.
@@ -60,10 +68,14 @@ def epoch_ns(values: np.ndarray, scale: float | None) -> np.ndarray | None:
         Seconds per unit from the header (``None``: no unit given; then integer
         magnitudes pick ns, us, ms or s epochs).
     """
-    finite = values[np.isfinite(values)] if values.dtype.kind == "f" else values
-    if finite.size == 0:
+    if values.size == 0:
         return None
-    first, last = float(np.min(finite)), float(np.max(finite))
+    first, last = float(np.min(values)), float(np.max(values))
+    if not (np.isfinite(first) and np.isfinite(last)):  # NaN or inf among them
+        finite = values[np.isfinite(values)]
+        if finite.size == 0:
+            return None
+        first, last = float(np.min(finite)), float(np.max(finite))
     if first <= 0:
         return None
     if scale is None:
@@ -90,6 +102,38 @@ def typical_step(forward: np.ndarray) -> float:
     return float(np.median(forward[::stride]))
 
 
+def intervals(t: np.ndarray):
+    """``(i0, dt)`` over the sample intervals of ``t``: ``dt = np.diff(t)[i0:i0 + BLOCK]``,
+    block by block (no array of intervals the size of ``t``)."""
+    for i0 in range(0, t.size - 1, BLOCK):
+        yield i0, np.diff(t[i0:i0 + BLOCK + 1])
+
+
+def _typical_forward_step(t: np.ndarray, n_forward: int) -> float:
+    """:func:`typical_step` of the ``n_forward`` positive intervals of ``t``, drawn block
+    by block: the same strided sample."""
+    stride = max(1, n_forward // MEDIAN_SAMPLE)
+    picked, seen = [], 0
+    for _, dt in intervals(t):
+        forward = dt[dt > 0]
+        picked.append(forward[(-seen) % stride::stride].copy())  # not a view of the block
+        seen += forward.size
+    return float(np.median(np.concatenate(picked)))
+
+
+def uniform_rate(t: np.ndarray) -> float | None:
+    """:func:`groanlab.recording.uniform_rate` (the rate of a uniform ``t``, Hz, or
+    ``None``), its intervals checked block by block."""
+    if t.size < 2:
+        return None
+    mean = (t[-1] - t[0]) / (t.size - 1)
+    if mean <= 0:
+        return None
+    tol = UNIFORM_RTOL * mean + 4 * np.finfo(np.float64).eps * max(abs(t[0]), abs(t[-1]))
+    worst = max(float(np.max(np.abs(dt - mean))) for _, dt in intervals(t))
+    return 1.0 / mean if worst <= tol else None
+
+
 def order_time(t: np.ndarray, *, where: str, locate: Callable[[int], str] | None = None
                ) -> tuple[np.ndarray | None, str | None]:
     """The permutation that sorts ``t`` (``None`` if already in order) and a message.
@@ -108,10 +152,10 @@ def order_time(t: np.ndarray, *, where: str, locate: Callable[[int], str] | None
     GroanlabError
         When time jumps back by more than :data:`SORTABLE_STEPS` sample intervals.
     """
-    dt = np.diff(t)
-    back = np.flatnonzero(dt < 0)
-    if back.size == 0:
+    if not any(np.any(dt < 0) for _, dt in intervals(t)):
         return None, None
+    dt = np.diff(t)  # times out of order: the rare case, checked whole
+    back = np.flatnonzero(dt < 0)
     forward = dt[dt > 0]
     step = typical_step(forward) if forward.size else 0.0
     worst = int(back[np.argmin(dt[back])])
@@ -132,19 +176,27 @@ def time_problems(t: np.ndarray, *, where: str) -> list[str]:
     if t.size < 3:
         return []
     out = []
-    dt = np.diff(t)
-    dup = np.flatnonzero(dt == 0)
-    if dup.size:
-        out.append(f"{where}: {dup.size} duplicated timestamp(s), first at t={t[dup[0]]:.6g} s "
+    n_dup, first_dup, n_forward = 0, -1, 0
+    for i0, dt in intervals(t):
+        dup = np.flatnonzero(dt == 0)
+        if dup.size and first_dup < 0:
+            first_dup = i0 + int(dup[0])
+        n_dup += dup.size
+        n_forward += int(np.count_nonzero(dt > 0))
+    if n_dup:
+        out.append(f"{where}: {n_dup} duplicated timestamp(s), first at t={t[first_dup]:.6g} s "
                    "(kept as recorded)")
-    forward = dt[dt > 0]
-    if forward.size:
-        step = typical_step(forward)
-        gaps = np.flatnonzero(dt > GAP_FACTOR * step)
-        if gaps.size:
-            longest = int(gaps[np.argmax(dt[gaps])])
-            out.append(f"{where}: {gaps.size} gap(s) in time, longest {dt[longest]:.6g} s "
-                       f"after t={t[longest]:.6g} s ({dt[longest] / step:.3g} sample "
+    if n_forward:
+        step = _typical_forward_step(t, n_forward)
+        n_gaps, longest, widest = 0, -1, 0.0
+        for i0, dt in intervals(t):
+            gaps = np.flatnonzero(dt > GAP_FACTOR * step)
+            n_gaps += gaps.size
+            if gaps.size and float(dt[gaps].max()) > widest:
+                longest, widest = i0 + int(gaps[np.argmax(dt[gaps])]), float(dt[gaps].max())
+        if n_gaps:
+            out.append(f"{where}: {n_gaps} gap(s) in time, longest {widest:.6g} s "
+                       f"after t={t[longest]:.6g} s ({widest / step:.3g} sample "
                        "intervals; not interpolated)")
     return out
 

@@ -79,3 +79,44 @@ def test_epoch_detection(raw, scale, start):
     t, found, offset = columns.seconds_from_start(raw, scale)
     assert found == start
     assert t[0] == 0.0 and (offset == 0.0) == (start is not None or raw[0] == 0)
+
+
+def _times_with_problems(rng: np.random.Generator, n: int) -> np.ndarray:
+    """A 1 kHz base with duplicates, gaps and jitter at random places (some on block
+    edges of 64 intervals)."""
+    dt = np.full(n - 1, 1e-3)
+    picks = rng.choice(n - 1, size=12, replace=False)
+    dt[picks[:4]] = 0.0  # duplicates
+    dt[picks[4:8]] = rng.uniform(5e-3, 5e-2, 4)  # gaps
+    dt[[63, 64, 127]] = [0.0, 2e-2, 3e-2]  # on and beside block edges
+    dt[picks[8:]] *= 1.0 + rng.uniform(-1e-3, 1e-3, 4)
+    return np.concatenate(([0.0], np.cumsum(dt)))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_block_wise_time_checks_give_what_the_whole_array_gives(monkeypatch, seed):
+    rng = np.random.default_rng(seed)
+    t = _times_with_problems(rng, 1000 + seed * 37)
+    uniform = np.arange(2000 + seed) / 2000.0
+    jittered = uniform + rng.uniform(-1e-9, 1e-9, uniform.size)
+    whole = (quality.time_problems(t, where="f"), quality.uniform_rate(uniform),
+             quality.uniform_rate(jittered), quality.uniform_rate(t))
+    monkeypatch.setattr(quality, "BLOCK", 64)
+    blocks = (quality.time_problems(t, where="f"), quality.uniform_rate(uniform),
+              quality.uniform_rate(jittered), quality.uniform_rate(t))
+    assert blocks == whole
+    assert len(whole[0]) == 2  # the duplicates and the gaps are found
+    # the rule of recording.uniform_rate, which checks the whole array at once
+    from groanlab.recording import uniform_rate
+
+    assert whole[1:] == (uniform_rate(uniform), uniform_rate(jittered), uniform_rate(t))
+    assert whole[1] == pytest.approx(2000.0) and whole[3] is None
+
+
+def test_block_wise_median_step_is_the_strided_sample_of_all_intervals(monkeypatch):
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.5e-3, 1.5e-3, 250_001))
+    forward = np.diff(t)
+    monkeypatch.setattr(quality, "MEDIAN_SAMPLE", 1000)
+    monkeypatch.setattr(quality, "BLOCK", 777)
+    assert quality._typical_forward_step(t, forward.size) == quality.typical_step(forward)

@@ -36,14 +36,17 @@ def _mat(path: Path, n: int, *, compress: bool) -> int:
     return sum(v.nbytes for v in variables.values())
 
 
-@pytest.mark.parametrize("compress", [False, True])
-def test_a_large_mat_v5_file_peaks_within_2_5x_its_data(tmp_path, compress):
+@pytest.mark.parametrize(("compress", "most"), [(False, 1.6), (True, 2.2)])
+def test_a_large_mat_v5_file_peaks_near_its_data(tmp_path, compress, most):
     data = _mat(tmp_path / "big.mat", 2_000_000, compress=compress)  # 48 MB of doubles
     _mat(tmp_path / "small.mat", 1000, compress=compress)
     channels, big = _peak_bytes(tmp_path / "big.mat")
     _, base = _peak_bytes(tmp_path / "small.mat")
     assert channels == 2
     ratio = (big - base) / data
-    # measured on a 120 MB file: 2.4x (scipy's one copy of the variables, then the
-    # time base and the Recording's channels); the 4e8-double element: 4x
-    assert ratio <= 2.5, f"peak {ratio:.2f} x the data ({(big - base) / 1e6:.0f} MB)"
+    # scipy.io.loadmat holds the variables once (1.0x uncompressed; 1.37x with the
+    # inflated buffers of a compressed file, measured on 120 MB); the Signals keep its
+    # arrays without copies and the time checks go block by block. Measured on a 120 MB
+    # file: 1.37x uncompressed, 2.03x compressed (2.41x and 2.45x when each Signal
+    # copied its values and the time base was converted and checked whole)
+    assert ratio <= most, f"peak {ratio:.2f} x the data ({(big - base) / 1e6:.0f} MB)"
