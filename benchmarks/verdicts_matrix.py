@@ -19,8 +19,9 @@ fitting (the fit's own rule, :func:`groanlab.validate.profile.uncertainties`).
 
 Run: ``python benchmarks/verdicts_matrix.py OUT/ [--seed N] [--select A,B] [--true-only]
 [--limit N] [--fits N] [--workers N] [--json ROWS] [--keep-fits DIR [--rescore]]`` (the
-matrix of ``--seed`` is written into OUT/ first when it is not there). Each row of the true model lists the metrics
-that do not pass: value +- uncertainty (tolerance; measured -> model).
+matrix of ``--seed`` is written into OUT/ first when it is not there). Each row of the true
+model lists the metrics that do not pass: value +- uncertainty (tolerance; measured ->
+model).
 """
 
 from __future__ import annotations
