@@ -19,6 +19,9 @@ from groanlab.testbench.files import recording_of  # noqa: E402
 from groanlab.testbench.make import make_case  # noqa: E402
 
 CASES = {case.name: case for case in testbench.matrix(16)}
+#: Held-out cases (seed 1717) whose miss had a cause of its own.
+HELD_OUT = {case.name: case for case in testbench.matrix(1717)
+            if case.name in ("015_groan_wei-coulomb_catman-g",)}  # 120 Hz ghost of 50 Hz hum
 
 STICK_SLIP = ["009_groan_1dof-coulomb_catman-g", "018_groan_1dof-coulomb_daq-16bit-60hz",
               "021_groan_rig-stribeck_daq-16bit-60hz", "045_groan_1dof-coulomb_catman-g",
@@ -35,14 +38,14 @@ WITHOUT = ["060_sliding_lab-24bit", "067_road_catman-g", "062_sweep_lab-24bit",
 
 
 def _analysed(name: str):
-    data = make_case(CASES[name])
+    data = make_case(CASES.get(name) or HELD_OUT[name])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return data.truth, analyze(recording_of(data)).to_dict()
 
 
-@pytest.mark.parametrize("name", STICK_SLIP + [pytest.param(n, marks=pytest.mark.slow)
-                                               for n in STICK_SLIP_SLOW])
+@pytest.mark.parametrize("name", STICK_SLIP + list(HELD_OUT)
+                         + [pytest.param(n, marks=pytest.mark.slow) for n in STICK_SLIP_SLOW])
 def test_stick_slip_features_match_the_bench(name):
     truth, got = _analysed(name)
     assert truth["groan"] and got["groan"] and got["groan_confidence"] > 0.9
