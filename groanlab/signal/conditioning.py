@@ -21,6 +21,7 @@ covers the rest. Stick detection needs quiet stick phases, so:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy import ndimage
@@ -386,6 +387,46 @@ def lowpass(x: np.ndarray, fs: float, cutoff: float) -> np.ndarray:
     """
     width = np.sqrt(np.log(2.0) / 2.0) / (np.pi * cutoff) * fs  # kernel sigma (samples)
     return ndimage.gaussian_filter1d(np.asarray(x, dtype=np.float64), width, mode="nearest")
+
+
+#: Length of the windows :func:`quiet_noise_sigma` measures local RMS in, in kernel
+#: sigmas of the smoothing, and the share of the quietest windows it reads.
+QUIET_WINDOW_WIDTHS = 6.0
+QUIET_SHARE = 0.1
+
+
+def _quiet_level(y: np.ndarray, fs: float, cutoff: float) -> float:
+    """The :data:`QUIET_SHARE` quantile of the RMS of ``y`` over consecutive windows of
+    :data:`QUIET_WINDOW_WIDTHS` kernel sigmas of :func:`lowpass` at ``cutoff``."""
+    width = np.sqrt(np.log(2.0) / 2.0) / (np.pi * cutoff) * fs
+    window = max(8, round(QUIET_WINDOW_WIDTHS * width))
+    n = y.size // window
+    if n < 10:
+        return float("inf")
+    rms = np.sqrt(np.mean(y[:n * window].reshape(n, window) ** 2, axis=1))
+    return float(np.quantile(rms, QUIET_SHARE))
+
+
+@lru_cache(maxsize=64)
+def _quiet_level_of_white_noise(fs: float, cutoff: float) -> float:
+    """:func:`_quiet_level` of unit white noise after :func:`lowpass` (a fixed seed)."""
+    noise = lowpass(np.random.default_rng(0).standard_normal(2**16), fs, cutoff)
+    return _quiet_level(noise, fs, cutoff) / float(np.std(noise))
+
+
+def quiet_noise_sigma(y: np.ndarray, fs: float, cutoff: float) -> float:
+    """Noise sigma of a signal ``y`` smoothed by :func:`lowpass` at ``cutoff`` (Hz), read in
+    its quietest stretches: the low decile of its local RMS, scaled by what that decile
+    is for white noise through the same smoothing.
+
+    The second differences a white-noise sigma is usually taken from also take in what
+    the smoothing removes: at a few samples per slip, the anti-alias filter's ringing
+    near 0.4 fs fills every stick phase (16.3 m/s^2 from second differences against the
+    noise's 1.15 m/s^2 on a 5 kHz field IMU recording of 189 Hz stick-slip). The quiet
+    stretches of the smoothed signal are stick phases or plain noise.
+    """
+    return _quiet_level(np.asarray(y, dtype=np.float64), fs, cutoff) \
+        / _quiet_level_of_white_noise(float(fs), float(cutoff))
 
 
 def noise_gain(fs: float, cutoff: float) -> float:

@@ -455,7 +455,8 @@ CONDITIONING_PASSES = 3
 
 def _conditioning(raw: np.ndarray, fs: float, white: float, *, baseline: int,
                   enter_sigma: float,
-                  exit_sigma: float) -> tuple[conditioning.Conditioned, float | None]:
+                  exit_sigma: float
+                  ) -> tuple[conditioning.Conditioned, float | None, float]:
     """Hum, resonance and detection smoothing (:mod:`~groanlab.signal.conditioning`) and
     the cycle period (the shorter of :func:`cycle_period` and :func:`breakaway_interval`),
     from first looks at the stick runs (shortest runs in samples).
@@ -476,7 +477,9 @@ def _conditioning(raw: np.ndarray, fs: float, white: float, *, baseline: int,
 
     look = conditioning.lowpass(detrended(x - conditioning.folded_hum(x, fs)), fs, cutoff)
     floor = NOISE_FLOOR_SHARE * float(np.std(look))
-    sigma = max(white * conditioning.noise_gain(fs, cutoff), floor)
+    gain = conditioning.noise_gain(fs, cutoff)
+    white = min(white, conditioning.quiet_noise_sigma(look, fs, cutoff) / gain)
+    sigma = max(white * gain, floor)
     bar = 2.0 * sigma
     period = fastest = None
     for _ in range(CONDITIONING_PASSES):
@@ -493,7 +496,7 @@ def _conditioning(raw: np.ndarray, fs: float, white: float, *, baseline: int,
         if len(anchors):  # the running median's wander, taken out where a = 0
             look = anchor_levels(look, anchors, piece=round(ANCHOR_PIECE_S * fs))
         bar = sigma
-    return cond, fastest
+    return cond, fastest, white
 
 
 def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
@@ -555,8 +558,8 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
                             "motion): constant or duplicated channels?")
     white = white_noise_sigma(rel_acc)
     baseline = max(3, round(baseline_s * fs))
-    cond, period = _conditioning(raw, fs, white, baseline=baseline, enter_sigma=enter_sigma,
-                                 exit_sigma=exit_sigma)
+    cond, period, white = _conditioning(raw, fs, white, baseline=baseline,
+                                        enter_sigma=enter_sigma, exit_sigma=exit_sigma)
     raw = cond.filter(raw, fs)
     rel_acc = raw - rolling_median(raw, baseline)
     scale = float(np.sqrt(np.mean(rel_acc**2)))

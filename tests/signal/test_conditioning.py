@@ -34,3 +34,26 @@ def test_a_hum_tone_is_fitted_on_gated_samples_without_ghost_tones():
     amp = np.hypot(tones[0][1], tones[0][2])
     assert amp == pytest.approx(2.0, rel=0.02)
     assert not any(abs(f - 120.0) < 2.0 for f in freqs)
+
+
+def test_the_detection_noise_is_read_in_the_quietest_stretches():
+    """White noise of sigma 1 everywhere, and in 70 % of each 190 Hz cycle a ringing at
+    0.4 fs (an anti-alias filter's) of amplitude 6 that the detection smoothing removes:
+    second differences read the ringing, the quiet stretches of the smoothed signal
+    only the noise."""
+    from groanlab.signal.conditioning import lowpass, quiet_noise_sigma
+    from groanlab.signal.intervals import white_noise_sigma
+
+    fs, cutoff = 5000.0, 500.0
+    rng = np.random.default_rng(7)
+    t = np.arange(2**15) / fs
+    ringing = 6.0 * np.sin(2 * np.pi * 0.4 * fs * t) * ((t * 190.0) % 1.0 < 0.7)
+    x = rng.standard_normal(t.size) + ringing
+    assert white_noise_sigma(x) > 3.0
+    gain = np.std(lowpass(rng.standard_normal(t.size), fs, cutoff))
+    # (the ringing switched on and off leaks sidebands into the detection band: 1.13)
+    assert quiet_noise_sigma(lowpass(x, fs, cutoff), fs, cutoff) / gain == \
+        pytest.approx(1.0, rel=0.2)
+    noise = rng.standard_normal(t.size)  # plain noise reads as itself
+    assert quiet_noise_sigma(lowpass(noise, fs, cutoff), fs, cutoff) / gain == \
+        pytest.approx(1.0, rel=0.1)
