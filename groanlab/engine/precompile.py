@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import multiprocessing
 import os
 import signal
 import subprocess
@@ -107,11 +108,14 @@ def _cores() -> int:
 
 def start(signature: tuple) -> subprocess.Popen | None:
     """The second process, if it is worth starting for the loop's ``signature``: the loop
-    not yet compiled in this process nor in the cache, a second core, not turned off."""
+    not yet compiled in this process nor in the cache, a second core, not turned off, and
+    this process not itself a worker of a pool (whose workers would each start one and
+    compile the same share side by side)."""
     from groanlab.engine.loop import integrate
 
-    if (os.environ.get(SWITCH) == "0" or _cores() < 2 or signature in integrate.overloads
-            or loop_is_cached(signature)):
+    if (os.environ.get(SWITCH) == "0" or _cores() < 2
+            or multiprocessing.parent_process() is not None
+            or signature in integrate.overloads or loop_is_cached(signature)):
         return None
     env = dict(os.environ)
     root = str(Path(__file__).resolve().parents[2])  # this groanlab, not another

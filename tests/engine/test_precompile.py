@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import subprocess
 import sys
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -50,6 +52,22 @@ def test_nothing_is_started_for_a_loop_compiled_or_cached_or_when_turned_off(mon
     assert not precompile.loop_is_cached(never)
     monkeypatch.setenv(precompile.SWITCH, "0")
     assert precompile.start(signature) is None
+
+
+def _started_in_a_worker(signature) -> bool:
+    helper = precompile.start(signature)
+    precompile.stop(helper)
+    return helper is not None
+
+
+def test_a_worker_of_a_pool_starts_no_second_process():
+    model = gl.preset("wheel-2dof")
+    gl.trajectory(model, duration=0.01, fs=1000.0)
+    signature = _loop_signature(model)
+    never = (*signature[:-1], integrate.typeof_pyval(kernel.sizes_of(6, 7, specialised=True)))
+    assert not precompile.loop_is_cached(never)  # a first compile: this process would start one
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
+        assert pool.submit(_started_in_a_worker, never).result(timeout=300) is False
 
 
 def test_the_second_process_runs_to_the_end_on_a_warm_cache():
