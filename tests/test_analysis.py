@@ -225,3 +225,7 @@ def test_a_missed_breakaway_does_not_slow_the_breakaway_rate():
     assert cycle_intervals(np.diff(missed)).size == intervals.size
     # a regular sequence without a miss is left alone
     assert np.array_equal(cycle_intervals(intervals), intervals)
+    # irregular stick-slip: a long cycle beside neighbours scattered by 13 % (as in the
+    # measured Colas 2019 record at 1002 N/m, 42 um/s) is a long cycle, not a miss
+    scattered = np.array([1.30, 0.75, 0.66, 0.72, 0.68, 0.74])
+    assert np.array_equal(cycle_intervals(scattered), scattered)

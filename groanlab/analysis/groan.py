@@ -103,17 +103,22 @@ def _reason(stick: StickPhases, ev: dict) -> str:
     return "quiet runs found but not stick-slip: " + ("; ".join(weak) or "weak evidence")
 
 
-#: An interval within this share of k >= 2 times its neighbours', which agree with each
-#: other within this share too, is k cycles with k - 1 breakaways missed (the slip too
-#: weak or the stick phase too short to be found).
+#: An interval within this share of k >= 2 times its neighbours' is k cycles with k - 1
+#: breakaways missed (the slip too weak or the stick phase too short to be found).
 MISSED_TOLERANCE = 0.2
+
+#: The neighbours count as regular groan when their range is within this share of their
+#: median: a self-excited limit cycle repeats to a few per cent, while measured irregular
+#: stick-slip (Colas 2019, k = 1002 N/m, 42 um/s: 13 % next to a long interval) holds
+#: long cycles that are not missed breakaways.
+REGULAR_SPREAD = 0.1
 
 
 def cycle_intervals(gaps: np.ndarray) -> np.ndarray:
     """Breakaway intervals (s) of one episode with each missed breakaway put back: an
     interval ``k`` times (within :data:`MISSED_TOLERANCE`) the median of its up to four
     neighbours, ``k >= 2``, stands for ``k`` intervals of a ``k``-th of it, when those
-    neighbours are regular (their range within :data:`MISSED_TOLERANCE` of their median).
+    neighbours are regular (their range within :data:`REGULAR_SPREAD` of their median).
 
     A missed breakaway joins two cycles into one interval of about twice the others; in
     bursty groan, whose intervals shorten through each burst, the median over the
@@ -130,7 +135,7 @@ def cycle_intervals(gaps: np.ndarray) -> np.ndarray:
         typical = float(np.median(near))
         ratio = gap / typical
         k = round(ratio)
-        regular = np.ptp(near) <= MISSED_TOLERANCE * typical
+        regular = np.ptp(near) <= REGULAR_SPREAD * typical
         if regular and k >= 2 and abs(ratio - k) <= MISSED_TOLERANCE * k:
             out.extend([gap / k] * k)
         else:
