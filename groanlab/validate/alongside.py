@@ -4,9 +4,11 @@
 :func:`operating_conditions` finds the normal force and sliding speed (given, derived
 from recorded brake pressure × piston area and wheel speed × friction radius, or from
 the recording's metadata); :func:`build_model` makes the model with them;
-:func:`simulate_alongside` simulates it at the recording's sample rate over the
-recording's window (after a discarded transient) and returns what its accelerometers
-would record (:func:`~groanlab.validate.sensor.sensor_view`).
+:func:`simulate_alongside` simulates it over the recording's window (after a discarded
+transient), samples its accelerations at the recording's rate as a converter does
+(:func:`converter_samples`: band-limited below the new Nyquist frequency, then taken)
+and returns what its accelerometers would record
+(:func:`~groanlab.validate.sensor.sensor_view`).
 """
 
 from __future__ import annotations
@@ -25,8 +27,18 @@ from groanlab.models.lumped import Model
 from groanlab.models.presets import preset
 from groanlab.models.toml import load_model
 from groanlab.recording import Recording
+from groanlab.signal.filters import lowpass
 from groanlab.validate.sensor import SENSOR_ROLES, sensor_view
 from groanlab.validate.spec import ModelSpec, ValidationSpec
+
+#: The model is simulated at this multiple of the recording's rate before its sensors
+#: are sampled (:func:`converter_samples`).
+OVERSAMPLING = 2
+#: Cutoff of the converter's anti-alias low-pass as a share of the recording's rate (the
+#: top of the band the metrics compare, ``conditioning.ANTI_ALIAS_FRACTION``), and its
+#: Butterworth order (zero phase: twice that in effect).
+CONVERTER_CUTOFF_SHARE = 0.4
+CONVERTER_ORDER = 8
 
 
 def measurement(spec: ValidationSpec, path: str | Path) -> Recording:
@@ -134,11 +146,32 @@ def build_model(model: ModelSpec, conditions: Mapping[str, Any],
     return built.with_params(friction=None, **explicit) if explicit else built
 
 
+def converter_samples(x: np.ndarray, fs: float, factor: int) -> np.ndarray:
+    """Samples at ``fs / factor`` of an acceleration simulated at ``fs``, as a converter takes them.
+
+    A friction force jumps at every stick onset and breakaway, so a lumped model's
+    acceleration is not band-limited: read at the recording's rate it aliases, and a
+    short slip (a few samples) is smeared over the stick phases around it, where the
+    stick detector then finds no quiet run. A converter low-passes before it samples;
+    so is the model's acceleration here: zero-phase Butterworth (order
+    :data:`CONVERTER_ORDER`) at :data:`CONVERTER_CUTOFF_SHARE` of the new rate, then
+    every ``factor``-th sample (``factor`` 1: ``x`` unchanged).
+    """
+    if factor == 1:
+        return np.asarray(x, dtype=float)
+    fs_out = fs / factor
+    return lowpass(x, fs, CONVERTER_CUTOFF_SHARE * fs_out, order=CONVERTER_ORDER)[::factor]
+
+
 def simulate_alongside(model: Model, *, fs: float, n: int, t0: float = 0.0,
                        transient_s: float = 0.0,
                        sensor: Mapping[str, Any] | None = None,
                        roles: tuple[str, ...] = SENSOR_ROLES) -> Recording:
-    """Simulate ``model`` at ``fs`` for ``n`` samples after a transient, as sensors see it.
+    """Simulate ``model`` for ``n`` samples at ``fs`` after a transient, as sensors see it.
+
+    The model runs at :data:`OVERSAMPLING` times ``fs``; its sensor accelerations are
+    sampled at ``fs`` through the converter's low-pass (:func:`converter_samples`), the
+    other channels (``rel_vel``, ``stick`` ...) every :data:`OVERSAMPLING`-th sample.
 
     Parameters
     ----------
@@ -175,11 +208,11 @@ def simulate_alongside(model: Model, *, fs: float, n: int, t0: float = 0.0,
         if not np.all(np.isfinite(x0)):
             raise GroanlabError(f"model {model.name!r}: the simulation diverged during the "
                                 f"{transient_s:g} s transient (non-finite states)")
-    sim = simulate(model, duration=(n - 1) / fs, fs=fs, x0=x0)
+    sim = simulate(model, duration=(n - 1) / fs, fs=OVERSAMPLING * fs, x0=x0)
     missing = [r for r in roles if r not in sim.roles]
     if missing:
         raise GroanlabError(f"model {model.name!r} has no {', '.join(missing)} sensor")
-    view = sensor_view(sim, roles=roles, **dict(sensor or {}))
+    view = sensor_view(_sampled(sim, roles, fs), roles=roles, **dict(sensor or {}))
     keep = [view.by_role(r) for r in roles]
     step = f"drop {skip / fs:g} s transient, place on the recording's window at {t0:g} s"
     out = []
@@ -190,3 +223,18 @@ def simulate_alongside(model: Model, *, fs: float, n: int, t0: float = 0.0,
                                 f"expected {n}")
         out.append(sig.derive(values, step, fs=fs, t0=t0, time=None))
     return Recording(out, {**sim.meta, "source": f"simulated {model.name}"})
+
+
+def _sampled(sim: Recording, roles: tuple[str, ...], fs: float) -> Recording:
+    """The channels ``roles`` of ``sim`` (simulated at OVERSAMPLING x ``fs``) at ``fs``."""
+    out = []
+    for role in roles:
+        sig = sim.by_role(role)
+        if role in SENSOR_ROLES:
+            values = converter_samples(sig.values, sig.rate, OVERSAMPLING)
+            step = (f"sampled at {fs:g} Hz through a zero-phase anti-alias low-pass at "
+                    f"{CONVERTER_CUTOFF_SHARE * fs:g} Hz")
+        else:
+            values, step = sig.values[::OVERSAMPLING], f"every {OVERSAMPLING}th sample"
+        out.append(sig.derive(values, step, fs=fs, t0=sig.t0, time=None))
+    return Recording(out, dict(sim.meta))

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import platform
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -38,10 +38,11 @@ from groanlab.analysis import DEFAULT_HIGHPASS_HZ, analyze
 from groanlab.errors import GroanlabError
 from groanlab.models.lumped import Model
 from groanlab.recording import Recording
+from groanlab.signal.filters import integrate_twice
 from groanlab.signal.hum import line_mask
 from groanlab.signal.intervals import white_noise_sigma
 from groanlab.signal.octave import band_edges, band_powers
-from groanlab.signal.spectral import welch_psd
+from groanlab.signal.spectral import band_power_ratio, welch_psd
 from groanlab.validate import metrics as mx
 from groanlab.validate.alongside import (
     build_model,
@@ -52,6 +53,7 @@ from groanlab.validate.alongside import (
 from groanlab.validate.conditioning import (
     GROAN_BAND_HZ,
     Conditioning,
+    compared_hum,
     condition,
     find_conditioning,
 )
@@ -141,20 +143,24 @@ def analysis_options(spec: ValidationSpec) -> dict[str, Any]:
 
 def analyse(rec: Recording, spec: ValidationSpec, *, t_from: float | None = None,
             t_to: float | None = None, lowpass_hz: float | None = None) -> Observation:
-    """Analyse ``rec`` (measured or simulated alike) and extract what the metrics need
-    (accelerations band-limited at ``lowpass_hz``)."""
+    """Analyse ``rec`` (measured or simulated alike, as recorded) and extract what the
+    metrics need (accelerations without the hum lines ``rec`` is marked with,
+    :func:`~groanlab.validate.conditioning.condition`, band-limited at ``lowpass_hz``)."""
     roles = rec.roles
     analysis = analyze(rec, pad=roles["pad_accel"], disc=roles.get("disc_accel"),
                        t_from=t_from, t_to=t_to, **analysis_options(spec))
-    obs = observe(analysis, rec.window(t_from, t_to), lowpass_hz=lowpass_hz)
+    obs = observe(analysis, rec.window(t_from, t_to), lowpass_hz=lowpass_hz,
+                  hum_hz=compared_hum(rec))
     obs.features.update(band_features(obs, lowpass_hz))
     return obs
 
 
 def band_features(obs: Observation, top_hz: float | None) -> dict[str, float]:
-    """Spectral features of the pad acceleration within ``GROAN_BAND_HZ`` (below
-    ``top_hz``): ``groan_frequency_hz`` (the PSD's peak; kept when the analysis reports
-    it) and ``band_centroid_hz`` (its centre of gravity there)."""
+    """Spectral features of the compared (hum-free, band-limited) pad acceleration:
+    ``groan_frequency_hz`` (the PSD's peak within ``GROAN_BAND_HZ`` below ``top_hz``;
+    kept when the analysis reports it), ``band_centroid_hz`` (its centre of gravity
+    there) and ``r200`` (Seemann-Hetzler eq. 10 of its double integral, with the
+    analysis' high-pass, order, segment and band)."""
     pad = obs.accel["pad_accel"]
     f, S = welch_psd(pad, obs.fs, nperseg=_psd_segment(obs.fs, pad.size))
     hi = GROAN_BAND_HZ[1] if top_hz is None else min(GROAN_BAND_HZ[1], top_hz)
@@ -166,6 +172,10 @@ def band_features(obs: Observation, top_hz: float | None) -> dict[str, float]:
                "band_centroid_hz": float(np.sum(f_in * s_in) / np.sum(s_in))}
     if "groan_frequency_hz" in obs.features:
         del out["groan_frequency_hz"]
+    settings = obs.analysis.settings
+    disp = integrate_twice(pad, obs.fs, highpass_hz=obs.highpass_hz, order=settings["order"])
+    out["r200"] = band_power_ratio(*welch_psd(disp, obs.fs, nperseg=settings["nperseg"]),
+                                   f_band=settings["band_hz"])
     return out
 
 
@@ -379,7 +389,26 @@ def alongside(spec: ValidationSpec, meas_rec: Recording) -> Alongside:
                      tuple(r for r in SENSOR_ROLES if r in meas_rec.roles),
                      sensor_settings(spec, meas_rec),
                      operating_conditions(meas_rec, spec.conditions),
-                     find_conditioning(meas_rec, highpass_hz))
+                     detection_input(spec, meas_rec, find_conditioning(meas_rec, highpass_hz)))
+
+
+def detection_input(spec: ValidationSpec, meas_rec: Recording,
+                    conditioning: Conditioning) -> Conditioning:
+    """``conditioning`` with ``detect_hum_free`` set: whether the measurement's stick
+    detection is more confident (``stick_confidence``) with the hum tones subtracted
+    than as recorded (ties and failures: as recorded). Both sides then get the same."""
+    if not conditioning.hum_hz:
+        return conditioning
+
+    def confidence(hum_free: bool) -> float:
+        rec = condition(meas_rec, replace(conditioning, detect_hum_free=hum_free))
+        try:
+            value = analyse(rec, spec).features.get("stick_confidence")
+        except GroanlabError:
+            return -math.inf
+        return -math.inf if value is None or math.isnan(value) else float(value)
+
+    return replace(conditioning, detect_hum_free=confidence(True) > confidence(False))
 
 
 def run_alongside(spec: ValidationSpec, how: Alongside, *,

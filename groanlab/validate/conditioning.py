@@ -1,4 +1,4 @@
-"""What both sides go through before the analysis: hum tones taken out, the band kept.
+"""What both sides go through before they are compared: hum tones out, the band kept.
 
 A recording measured through a chain (mounting resonance, anti-alias filter, mains
 hum, noise) differs from the model's sensors where the chain acts. Rather than guess
@@ -6,18 +6,28 @@ the chain and apply it to the model, validation compares only where the chain do
 not act, and treats both sides alike (one :class:`Conditioning`, found once on the
 measurement):
 
+- the stick detector gets both sides as recorded, or both with the hum tones
+  subtracted, whichever of the two detections of the *measurement* is the more
+  confident (``stick_confidence``, :attr:`Conditioning.detect_hum_free`, decided in
+  :func:`groanlab.validate.compare.alongside`). The detector takes hum out itself,
+  fitted in the stick samples, where the contact's relative acceleration is known to be
+  zero (:mod:`groanlab.signal.conditioning`); a tone fitted over the whole record
+  instead takes a share of a stick-slip line next to a mains multiple with it (a 49 Hz
+  fundamental beside 50 Hz hum) and leaves the detector a beat in the stick phases.
+  Strong hum (a third of the signal's RMS) can hide the stick phases from the
+  detector's own search, and there the tones subtracted first are the better input;
 - the hum lines of the measured sensors (:func:`groanlab.signal.hum.hum_lines`: lines
   within 0.5 % of a mains multiple that no stick-slip harmonic explains) are fitted as
-  stationary tones and subtracted from the measured *and* the simulated sensors
-  (:func:`~groanlab.signal.hum.subtract_lines`: a notch would ring after every
-  breakaway, into the stick phases), so the stick detector and the spectra meet no hum,
-  and the spectral metrics leave those bins out;
+  stationary tones and subtracted from the accelerations the metrics compare, measured
+  *and* simulated (:func:`~groanlab.signal.hum.subtract_lines`, in
+  :mod:`groanlab.validate.observe`), and the spectral metrics leave those bins out;
 - the metrics compare both within the spectral band, below ``min(groan_band_hz[1],
   ANTI_ALIAS_FRACTION · fs)`` (:func:`spectral_band`): the accelerations they compare
   are low-passed there (:mod:`groanlab.validate.observe`), so a mounting resonance above
-  it and the anti-alias roll-off are out of the comparison. The stick detector gets the
-  hum-free signals unfiltered: its noise model is white noise, which a low-pass would
-  break.
+  it and the anti-alias roll-off are out of the comparison.
+
+:func:`condition` subtracts the lines from the samples (``detect_hum_free``) or marks
+the recording with them (``meta["compared_hum_hz"]``) for the compared accelerations.
 """
 
 from __future__ import annotations
@@ -34,6 +44,8 @@ from groanlab.validate.sensor import SENSOR_ROLES
 GROAN_BAND_HZ: tuple[float, float] = (10.0, 1000.0)
 #: Share of the sample rate below which an anti-alias filter leaves the signal alone.
 ANTI_ALIAS_FRACTION = 0.4
+#: Metadata key of the hum lines (Hz) to subtract from a recording's compared accelerations.
+COMPARED_HUM_KEY = "compared_hum_hz"
 
 
 @dataclass(frozen=True)
@@ -53,17 +65,22 @@ class Conditioning:
     noise_density : dict
         Sensor role -> one-sided PSD of the measured channel's white-noise floor,
         ``2 σ² / fs`` ((m/s²)²/Hz), σ from second differences.
+    detect_hum_free : bool
+        Whether the stick detector gets both sides with the hum tones subtracted (else
+        as recorded; the compared accelerations are hum-free either way).
     """
 
     hum_hz: tuple[float, ...]
     lowpass_hz: float
     band_hz: tuple[float, float]
     noise_density: dict[str, float]
+    detect_hum_free: bool = False
 
     def to_dict(self) -> dict[str, object]:
         """JSON-ready settings (Hz, (m/s²)²/Hz)."""
         return {"hum_hz": list(self.hum_hz), "lowpass_hz": self.lowpass_hz,
-                "band_hz": list(self.band_hz), "noise_density": dict(self.noise_density)}
+                "band_hz": list(self.band_hz), "noise_density": dict(self.noise_density),
+                "detect_hum_free": self.detect_hum_free}
 
 
 def spectral_band(fs: float, highpass_hz: float,
@@ -96,9 +113,17 @@ def find_conditioning(measured: Recording, highpass_hz: float,
 
 
 def condition(rec: Recording, conditioning: Conditioning) -> Recording:
-    """``rec`` with the hum tones subtracted from its sensor channels (before the analysis)."""
+    """``rec`` as the stick detector and the metrics get it.
+
+    With ``detect_hum_free`` the hum tones are subtracted from its sensor channels;
+    otherwise the samples stay as recorded and the lines go to
+    ``meta["compared_hum_hz"]``, which :func:`groanlab.validate.observe.observe`
+    subtracts from the sensor accelerations the metrics compare.
+    """
     if not conditioning.hum_hz:
         return rec
+    if not conditioning.detect_hum_free:
+        return Recording(list(rec), {**rec.meta, COMPARED_HUM_KEY: list(conditioning.hum_hz)})
     out = []
     step = f"hum tones subtracted at {', '.join(f'{h:g}' for h in conditioning.hum_hz)} Hz"
     for sig in rec:
@@ -109,3 +134,8 @@ def condition(rec: Recording, conditioning: Conditioning) -> Recording:
                                 conditioning.hum_hz)
         out.append(sig.derive(values, step))
     return Recording(out, dict(rec.meta))
+
+
+def compared_hum(rec: Recording) -> tuple[float, ...]:
+    """The hum lines (Hz) :func:`condition` marked ``rec`` with (none if unmarked)."""
+    return tuple(float(h) for h in rec.meta.get(COMPARED_HUM_KEY, ()))

@@ -1,23 +1,27 @@
 """How well the stick detector pins down the stick features of one recording.
 
 A stick metric compares features (stick fraction, mean stick and slip durations,
-breakaways per second) that the stick detector measures cycle by cycle. Its uncertainty
-has two parts that the segment spread (:func:`~groanlab.validate.metrics.standard_error`)
-does not hold:
+breakaways per second) that the stick detector measures cycle by cycle. The segment
+spread (:func:`~groanlab.validate.metrics.standard_error`) holds what varies along the
+record; what it does not hold is the detector's **resolution**: it places each edge
+within a sample, an error uniform over one sampling interval (standard deviation
+``1 / (sqrt(12) fs)``), so a duration between two edges is known to
+``e = sqrt(2) / (sqrt(12) fs)`` (the edges independent) and a share of a cycle to
+``e / T``; the breakaway rate ``(n - 1) / (t_last - t_first)`` to ``e / (t_last -
+t_first)`` relative. A bias of every edge by the same part of a sample does not
+average out over the cycles, so the resolution is not divided by their number.
 
-- **resolution:** the detector places each edge on a sample, so a duration between two
-  edges is known to ``sqrt(2) / fs`` (one sample per edge, the edges independent) and a
-  share of a cycle to ``sqrt(2) / (fs · T)``; the breakaway rate ``(n - 1) / (t_last -
-  t_first)`` to ``sqrt(2) / (fs · (t_last - t_first))`` relative;
-- **consistency:** the detector's spread over the cycles (breakaway to breakaway) of the
-  stick fraction and durations, as the standard error of their mean,
-  ``std(ddof=1) / sqrt(n)`` over the n complete cycles (the mean of the cycles is what
-  the metric compares).
+The spread of the per-cycle values is not added: it is mostly the motion's own (a
+multi-slip cycle of a two-mass system alternates stick phases of 4 and 30 ms), the
+same on both sides, and a mean over a patterned sequence is known far better than
+``std / sqrt(n)``. A detector that splits or merges phases irregularly makes the
+segments' means differ, and so shows in the segment spread (the batch-means estimate
+of the uncertainty of a mean of correlated values).
 
-:func:`detection_uncertainty` takes, per side, the larger of the two, and adds both
-sides in quadrature; for the relative metrics the uncertainties are relative to the
-means. Without at least :data:`MIN_CYCLES` complete cycles on a side the feature is not
-pinned down and the uncertainty is infinite (a finite value is then undecided).
+:func:`detection_uncertainty` adds both sides in quadrature; for the relative metrics
+the uncertainties are relative to the means. Without at least :data:`MIN_CYCLES`
+complete cycles on a side the feature is not pinned down and the uncertainty is
+infinite (a finite value is then undecided).
 """
 
 from __future__ import annotations
@@ -33,8 +37,12 @@ from groanlab.signal.phases import StickPhases
 if TYPE_CHECKING:
     from groanlab.validate.observe import Observation
 
-#: Fewest complete cycles (stick, slip, next stick) a spread is taken over.
+#: Fewest complete cycles (stick, slip, next stick) a feature is pinned down by.
 MIN_CYCLES = 3
+
+#: Standard deviation of a duration between two edges, in samples: each edge uniform
+#: within one sampling interval (1 / sqrt(12)), the two independent.
+EDGE_SAMPLES = math.sqrt(2.0 / 12.0)
 
 #: Metrics that need stick-slip cycles detected in the measurement.
 NEEDS_CYCLES: tuple[str, ...] = ("stick_slip_frequency_error", "stick_fraction_difference",
@@ -91,22 +99,20 @@ def cycles(stick: StickPhases | None) -> Cycles | None:
 
 
 def side_uncertainty(c: Cycles | None, quantity: str) -> float:
-    """1-sigma detection uncertainty of one side's mean ``quantity`` (``"fraction"``,
+    """1-sigma resolution of one side's mean ``quantity`` (``"fraction"``,
     ``"stick_s"``, ``"slip_s"``, ``"period_s"``): absolute for the fraction, relative to
-    the mean for the durations and the breakaway rate (``"period_s"``: the resolution of
-    the first and last breakaway over the span between them); infinite with fewer than
+    the mean for the durations and the breakaway rate (``"period_s"``: the first and
+    last breakaway over the span between them); infinite with fewer than
     :data:`MIN_CYCLES` cycles."""
     if c is None or len(c) < MIN_CYCLES:
         return math.inf
-    edge = math.sqrt(2.0) / c.fs
+    edge = EDGE_SAMPLES / c.fs
     if quantity == "period_s":
         return edge / float(np.sum(c.period_s))
-    values = c.fraction if quantity == "fraction" else getattr(c, quantity)
-    spread = float(np.std(values, ddof=1)) / math.sqrt(len(c))
     if quantity == "fraction":
-        return max(spread, edge / float(np.mean(c.period_s)))
-    mean = float(np.mean(values))
-    return max(spread, edge) / mean if mean > 0 else math.inf
+        return edge / float(np.mean(c.period_s))
+    mean = float(np.mean(getattr(c, quantity)))
+    return edge / mean if mean > 0 else math.inf
 
 
 def detection_uncertainty(name: str, measured: StickPhases | None,

@@ -16,6 +16,7 @@ import numpy as np
 from groanlab.analysis import Analysis
 from groanlab.recording import Recording
 from groanlab.signal.filters import fill_nonfinite, highpass, lowpass
+from groanlab.signal.hum import subtract_lines
 from groanlab.validate.sensor import SENSOR_ROLES
 
 
@@ -51,12 +52,14 @@ class Observation:
     cycle_starts: np.ndarray
 
 
-def observe(analysis: Analysis, rec: Recording, *,
-            lowpass_hz: float | None = None) -> Observation:
+def observe(analysis: Analysis, rec: Recording, *, lowpass_hz: float | None = None,
+            hum_hz: tuple[float, ...] = ()) -> Observation:
     """The :class:`Observation` of ``analysis``, which analysed the samples of ``rec``.
 
-    ``lowpass_hz`` band-limits the accelerations the metrics compare (Butterworth of the
-    analysis' order, zero phase); the analysis itself is not affected.
+    The accelerations the metrics compare have the tones at ``hum_hz`` (Hz) subtracted
+    (:func:`~groanlab.signal.hum.subtract_lines`) and are band-limited at ``lowpass_hz``
+    (Butterworth of the analysis' order, zero phase); the analysis itself is not
+    affected.
     """
     settings = analysis.settings
     fs, cutoff, order = float(settings["fs"]), float(settings["highpass_hz"]), settings["order"]
@@ -65,6 +68,8 @@ def observe(analysis: Analysis, rec: Recording, *,
         if role in rec.roles:
             sig = rec.by_role(role)
             values = fill_nonfinite(sig.values, sig.t)  # as the analysis did
+            if hum_hz:
+                values = subtract_lines(values, fs, hum_hz)
             accel[role] = highpass(values, fs, cutoff, order=order, edges="mirror")
             if lowpass_hz is not None and cutoff < lowpass_hz < fs / 2:
                 accel[role] = lowpass(accel[role], fs, lowpass_hz, order=order)

@@ -9,7 +9,13 @@ from groanlab.engine import simulate
 from groanlab.errors import ChannelError
 from groanlab.models.presets import preset
 from groanlab.recording import Recording, Signal
-from groanlab.validate.alongside import build_model, operating_conditions, simulate_alongside
+from groanlab.validate.alongside import (
+    OVERSAMPLING,
+    build_model,
+    converter_samples,
+    operating_conditions,
+    simulate_alongside,
+)
 from groanlab.validate.spec import ModelSpec
 
 
@@ -54,9 +60,28 @@ def test_simulation_is_placed_on_the_window_after_the_transient():
     assert placed.names == ["pad_accel", "disc_accel"]
     pad = placed["pad_accel"]
     assert (pad.n, pad.fs, pad.t0) == (n, fs, 10.0)
-    reference = simulate(model, duration=skip_s + (n - 1) / fs, fs=fs)["pad_accel"].values
+    fine = simulate(model, duration=skip_s + (n - 1) / fs, fs=OVERSAMPLING * fs)
+    reference = converter_samples(fine["pad_accel"].values, OVERSAMPLING * fs, OVERSAMPLING)
     # the window is integrated afresh from the transient's end state: the same
-    # trajectory to the integrator's tolerance, not bit for bit
+    # trajectory to the integrator's tolerance, not bit for bit; the zero-phase filter's
+    # edges differ (the reference runs on through the transient), the inside does not
     window = reference[int(skip_s * fs):]
-    np.testing.assert_allclose(pad.values, window, rtol=0, atol=1e-6 * np.abs(window).max())
+    inside = slice(100, -100)
+    np.testing.assert_allclose(pad.values[inside], window[inside], rtol=0,
+                               atol=1e-5 * np.abs(window).max())
     assert placed.meta["synthetic"] and placed.meta["model"] == "caliper-disc-2dof"
+
+
+def test_the_converter_keeps_the_band_and_takes_out_what_would_alias():
+    fs_fine, factor = 20_000.0, OVERSAMPLING
+    fs = fs_fine / factor
+    t = np.arange(40_000) / fs_fine
+    kept = np.sin(2 * np.pi * 0.2 * fs * t)        # 2 kHz: in the band
+    aliasing = np.sin(2 * np.pi * 0.8 * fs * t)    # 8 kHz: would fold onto 2 kHz
+    out = converter_samples(kept + aliasing, fs_fine, factor)
+    middle = slice(500, -500)
+    assert out.size == t.size // factor
+    np.testing.assert_allclose(out[middle], kept[::factor][middle], atol=1e-3)
+    # read without the low-pass, the 8 kHz tone lands on the 2 kHz one
+    folded = (kept + aliasing)[::factor]
+    assert np.abs(folded[middle] - kept[::factor][middle]).max() > 0.5

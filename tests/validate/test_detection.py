@@ -1,4 +1,4 @@
-"""The stick detector's part of a stick metric's uncertainty: resolution and spread."""
+"""The stick detector's part of a stick metric's uncertainty: its resolution."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import pytest
 
 from groanlab.signal.phases import StickPhases
 from groanlab.validate.detection import (
+    EDGE_SAMPLES,
     MIN_CYCLES,
     cycles,
     detection_uncertainty,
@@ -30,43 +31,41 @@ def phases(starts: np.ndarray, sticks: np.ndarray, fs: float = FS) -> StickPhase
     return StickPhases(intervals=intervals, mask=mask, fs=fs, t0=0.0)
 
 
-def test_a_steady_detection_is_known_to_one_sample_per_edge():
+def test_a_steady_detection_is_known_to_its_edges_within_a_sample():
     period, stick = 0.01, 0.008  # 100 Hz, stick fraction 0.8
     steady = phases(np.arange(20) * period, np.full(20, stick))
     found = cycles(steady)
     assert len(found) == 19
     np.testing.assert_allclose(found.fraction, 0.8)
-    # no spread: the resolution, sqrt(2) samples over the period (100 samples)
-    assert side_uncertainty(found, "fraction") == pytest.approx(math.sqrt(2) / 100)
-    # relative: sqrt(2) samples over the 80-sample stick and the 20-sample slip
-    assert side_uncertainty(found, "stick_s") == pytest.approx(math.sqrt(2) / 80)
-    assert side_uncertainty(found, "slip_s") == pytest.approx(math.sqrt(2) / 20)
+    # two edges, each uniform within one sample: sqrt(2/12) samples per duration
+    assert EDGE_SAMPLES == pytest.approx(math.sqrt(2) / math.sqrt(12))
+    # over the 100-sample period, the 80-sample stick and the 20-sample slip
+    assert side_uncertainty(found, "fraction") == pytest.approx(EDGE_SAMPLES / 100)
+    assert side_uncertainty(found, "stick_s") == pytest.approx(EDGE_SAMPLES / 80)
+    assert side_uncertainty(found, "slip_s") == pytest.approx(EDGE_SAMPLES / 20)
     # both sides alike: quadrature
     u = detection_uncertainty("stick_fraction_difference", steady, steady)
-    assert u == pytest.approx(2 / 100)
+    assert u == pytest.approx(math.sqrt(2) * EDGE_SAMPLES / 100)
 
 
-def test_a_detector_that_splits_cycles_spreads_and_cannot_decide():
+def test_a_multi_slip_pattern_is_the_motions_spread_not_the_detectors():
     period = 0.01
-    # every other stick phase found as 0.008 s, the others cut short at 0.004 s
+    # a two-mass cycle: stick phases of 8 and 4 ms alternate, the same on both sides
     sticks = np.where(np.arange(20) % 2 == 0, 0.008, 0.004)
-    scattered = phases(np.arange(20) * period, sticks)
-    steady = phases(np.arange(20) * period, np.full(20, 0.008))
-    spread = float(np.std(sticks[:-1] / period, ddof=1))
-    assert spread == pytest.approx(0.2, rel=0.03)
-    u = detection_uncertainty("stick_fraction_difference", scattered, steady)
-    assert u == pytest.approx(math.hypot(spread / math.sqrt(19), math.sqrt(2) / 100))
-    # a difference of 0.12 that the scattered detection cannot decide at 0.05 ...
-    assert status("stick_fraction_difference", 0.12, u, 0.05) == "undecided"
-    # ... and that fails with steady detections on both sides
-    u_steady = detection_uncertainty("stick_fraction_difference", steady, steady)
-    assert status("stick_fraction_difference", 0.12, u_steady, 0.05) == "fail"
+    pattern = phases(np.arange(20) * period, sticks)
+    assert float(np.std(cycles(pattern).fraction, ddof=1)) == pytest.approx(0.2, rel=0.03)
+    u = detection_uncertainty("stick_fraction_difference", pattern, pattern)
+    # the resolution only: a spread of 0.2 over 19 cycles (0.046) would leave a
+    # difference of 0.02 between two detections of the same pattern undecided
+    assert u == pytest.approx(math.sqrt(2) * EDGE_SAMPLES / 100)
+    assert status("stick_fraction_difference", 0.02, u, 0.05) == "pass"
+    assert status("stick_fraction_difference", 0.12, u, 0.05) == "fail"
 
 
-def test_the_breakaway_rate_is_known_to_one_sample_at_each_end():
+def test_the_breakaway_rate_is_known_to_its_end_points():
     steady = phases(np.arange(20) * 0.01, np.full(20, 0.008))
-    # 19 cycles over 0.19 s: sqrt(2) samples of 0.1 ms over 0.19 s, on each side
-    expected = math.sqrt(2) * (math.sqrt(2) / FS / 0.19)
+    # 19 cycles over 0.19 s: sqrt(2/12) samples of 0.1 ms over 0.19 s, on each side
+    expected = math.sqrt(2) * (EDGE_SAMPLES / FS / 0.19)
     assert detection_uncertainty("stick_slip_frequency_error", steady, steady) == \
         pytest.approx(expected)
 
