@@ -11,13 +11,17 @@ groanlab's engine), ``groanlab.validate`` runs
 
 and counts verdicts. With ``--fits N``, ``groanlab fit`` of that stiffness and
 ``delta_mu`` from starts 50 % away (x1.5 and x0.5, bounds x0.3..x3) on the first N
-cases: recovered within 5 % (stiffness) / 10 % (delta_mu), and whether the 1-sigma
-interval covers the truth.
+cases: recovered within 5 % (stiffness) / 10 % (delta_mu), whether the 1-sigma
+interval covers the truth, and the fit's cost at the truth (below the fit's own cost:
+the search missed the truth's valley). ``--keep-fits DIR`` writes each fit's row with
+its slices as it ends; ``--rescore --keep-fits DIR`` scores kept rows again without
+fitting (the fit's own rule, :func:`groanlab.validate.profile.uncertainties`).
 
 Run: ``python benchmarks/verdicts_matrix.py OUT/ [--seed N] [--select A,B] [--true-only]
-[--limit N] [--fits N] [--workers N] [--json ROWS]`` (the matrix of ``--seed`` is written
-into OUT/ first when it is not there). Each row of the true model lists the metrics
-that do not pass: value +- uncertainty (tolerance; measured -> model).
+[--limit N] [--fits N] [--workers N] [--json ROWS] [--keep-fits DIR [--rescore]]`` (the
+matrix of ``--seed`` is written into OUT/ first when it is not there). Each row of the true
+model lists the metrics that do not pass: value +- uncertainty (tolerance; measured ->
+model).
 """
 
 from __future__ import annotations
@@ -30,6 +34,8 @@ import time
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 from groanlab._util.atomic import atomic_open
 from groanlab._util.parallel import parallel_map
 from groanlab.engine import simulate
@@ -38,8 +44,10 @@ from groanlab.models.presets import preset
 from groanlab.testbench.files import write_case
 from groanlab.testbench.matrix import matrix
 from groanlab.testbench.topologies import TOPOLOGIES
+from groanlab.validate import calibrate
 from groanlab.validate.calibrate import COMBINATIONS, fit, parse_fit
 from groanlab.validate.compare import validate_model
+from groanlab.validate.profile import Slice, uncertainties
 from groanlab.validate.spec import spec_from_dict
 
 MIN_SNR_DB = 20.0
@@ -166,22 +174,55 @@ def _fit_row(out: Path, case: dict, name: str) -> dict:
     start = {name: 1.5 * truth[name], **delta_mu_params(case, 0.5)}
     spec = _spec(out, case, start)
     items = [f"{n}={0.3 * v:.6g}:{3 * v:.6g}" for n, v in truth.items()]
-    t = time.perf_counter()
+    t, cpu = time.perf_counter(), time.process_time()
     try:
-        result = fit(spec, parse_fit(items), workers=1, progress=None).to_dict()
+        found = fit(spec, parse_fit(items), workers=1, progress=None)
     except GroanlabError as exc:  # e.g. no stick-slip detected: a row, not a crash
-        return {"case": case["case"], "seconds": time.perf_counter() - t, "evaluations": 0,
+        return {"case": case["case"], "seconds": time.perf_counter() - t,
+                "cpu_seconds": time.process_time() - cpu, "evaluations": 0,
                 "cost": math.nan, "warnings": [f"error: {exc}"]}
+    result = found.to_dict()
+    flagged = set(result["identifiability"]["non_identifiable"])
+    missing = any(w.startswith("at the optimum the model does not produce")
+                  for w in result["warnings"])
     row = {"case": case["case"], "seconds": time.perf_counter() - t,
+           "cpu_seconds": time.process_time() - cpu,
            "evaluations": result["evaluations"], "cost": result["cost"],
-           "warnings": result["warnings"]}
+           "warnings": result["warnings"], "metrics": result["metrics"]["names"],
+           "slices": {n: {"values": p.profile.values.tolist(), "cost": p.profile.cost.tolist(),
+                          "segment_residuals": p.profile.segment_residuals.tolist(),
+                          "residuals": p.profile.residuals.tolist(),
+                          "seen": not missing and n not in flagged}
+                      for n, p in found.params.items()}}
     for n, v in truth.items():
-        p = result["params"][n]
-        err = abs(p["value"] - v) / v
-        row[n] = {"truth": v, "value": p["value"], "uncertainty": p["uncertainty"],
-                  "identifiable": p["identifiable"], "relative_error": err,
-                  "within": err <= (0.10 if n == "delta_mu" else 0.05),
-                  "covered": p["identifiable"] and abs(p["value"] - v) <= p["uncertainty"]}
+        row[n] = {"truth": v, "value": result["params"][n]["value"]}
+    row["cost_at_truth"] = cost_at(spec, parse_fit(items), out / case["file"],
+                                   list(truth.values()))
+    return scored(row)
+
+
+def cost_at(spec, params: list, recording: Path, values: list[float]) -> float:
+    """The fit's cost at ``values`` (the truth): below the fit's own cost when the search
+    missed the valley, above it when the metrics do not point at the truth."""
+    problem, _, _ = calibrate._problem(spec, params, recording)
+    r = calibrate.residuals(np.array(values, dtype=float), problem)
+    return float(r @ r)
+
+
+def scored(row: dict) -> dict:
+    """``row`` with each parameter's uncertainty, identifiable, relative error, within
+    and covered, from its kept slices by :func:`~groanlab.validate.profile.
+    uncertainties`, the fit's own rule (a kept row is rescored the same way)."""
+    kept = row.get("slices", {})
+    slices = [Slice(n, np.array(s["values"]), np.array(s["cost"]),
+                    np.array(s["segment_residuals"], dtype=float)) for n, s in kept.items()]
+    found = uncertainties(slices, [s["seen"] for s in kept.values()])
+    for n, (sigma, identifiable) in zip(kept, found, strict=True):
+        p = row[n]
+        err = abs(p["value"] - p["truth"]) / p["truth"]
+        p.update(uncertainty=sigma, identifiable=identifiable, relative_error=err,
+                 within=err <= (0.10 if n == "delta_mu" else 0.05),
+                 covered=identifiable and abs(p["value"] - p["truth"]) <= sigma)
     return row
 
 
@@ -201,8 +242,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", default=None, help="write the rows to this file")
     parser.add_argument("--keep-fits", default=None,
                         help="folder: each fit's row as <case>.fit.json once it ends")
+    parser.add_argument("--rescore", action="store_true",
+                        help="no fits: score the rows kept in --keep-fits DIR (of the "
+                        "cases chosen) from their slices")
     args = parser.parse_args(argv)
     out = Path(args.out)
+    if args.rescore:
+        warnings.simplefilter("ignore")
+        return _rescore(out, Path(args.keep_fits), args.select, args.seed)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     cases = _cases(out, args.limit, args.workers, args.select, args.seed)
@@ -215,6 +262,24 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps({"verdicts": rows, "fits": fits}, indent=1))
     print(f"wall time {time.perf_counter() - start:.0f} s")
+    return 0
+
+
+def _rescore(out: Path, folder: Path, select: str, seed: int) -> int:
+    parts = select.split(",")
+    rows = [scored(json.loads(p.read_text())) for p in sorted(folder.glob("*.fit.json"))
+            if any(part in p.name for part in parts)]
+    cases = {c["case"]: c for c in _cases(out, None, 1, select, seed)}
+    for row in rows:  # rows kept without it: the cost at the truth, evaluated now
+        if "slices" in row and "cost_at_truth" not in row and row["case"] in cases:
+            case, names = cases[row["case"]], list(row["slices"])
+            start = {names[0]: 1.5 * row[names[0]]["truth"], **delta_mu_params(case, 0.5)}
+            items = [f"{n}={0.3 * row[n]['truth']:.6g}:{3 * row[n]['truth']:.6g}"
+                     for n in names]
+            row["cost_at_truth"] = cost_at(_spec(out, case, start), parse_fit(items),
+                                           out / case["file"],
+                                           [row[n]["truth"] for n in names])
+    _summary(rows)
     return 0
 
 
@@ -286,9 +351,15 @@ def _fits(out: Path, cases: list[dict], rows: list[dict], n: int,
     picked = [(str(out), c, r["stiffness"], keep)
               for c, r in zip(cases, rows, strict=True)][:n]
     fits = parallel_map(fit_of, picked, workers=workers, progress="fits")
+    _summary(fits)
+    return fits
+
+
+def _summary(fits: list[dict]) -> None:
+    """Each fit's parameters, then recovery and coverage over the identifiable ones."""
     reported = within = covered = total = 0
     for row in fits:
-        for name in (k for k in row if isinstance(row[k], dict)):
+        for name in (k for k in row if isinstance(row[k], dict) and "truth" in row[k]):
             p = row[name]
             total += 1
             reported += bool(p["identifiable"])
@@ -298,13 +369,16 @@ def _fits(out: Path, cases: list[dict], rows: list[dict], n: int,
             print(f"{row['case']:<44} {name:<9} truth {p['truth']:.5g} fit "
                   f"{p['value']:.5g} +- {p['uncertainty']:.2g} "
                   f"({p['relative_error']:.1%}{note})")
-        print(f"  {row['evaluations']} evaluations, {row['seconds']:.0f} s, cost "
-              f"{row['cost']:.3g}; {'; '.join(row['warnings']) or 'no warning'}")
+        print(f"  {row['evaluations']} evaluations, {row['seconds']:.0f} s "
+              f"({row.get('cpu_seconds', math.nan):.0f} s CPU), cost "
+              f"{row['cost']:.3g} (at the truth {row.get('cost_at_truth', math.nan):.3g}); "
+              f"{'; '.join(row['warnings']) or 'no warning'}")
     print(f"fits: {reported}/{total} parameters reported identifiable; of those "
           f"{within} recovered within 5 % (stiffness) / 10 % (delta_mu), {covered} "
           "covered by their 1-sigma interval")
-    return fits
-
+    costs = [(r["cost"], r["cost_at_truth"]) for r in fits if "cost_at_truth" in r]
+    print(f"  the truth's cost is below the fit's on {sum(t < c for c, t in costs)} of "
+          f"{len(costs)} fits (the search missed its valley there)")
 
 if __name__ == "__main__":
     sys.exit(main())
