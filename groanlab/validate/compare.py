@@ -158,18 +158,21 @@ def analyse(rec: Recording, spec: ValidationSpec, *, t_from: float | None = None
 def band_features(obs: Observation, top_hz: float | None) -> dict[str, float]:
     """Spectral features of the compared (hum-free, band-limited) pad acceleration:
     ``groan_frequency_hz`` (the PSD's peak within ``GROAN_BAND_HZ`` below ``top_hz``;
-    kept when the analysis reports it), ``band_centroid_hz`` (its centre of gravity
-    there) and ``r200`` (Seemann-Hetzler eq. 10 of its double integral, with the
-    analysis' high-pass, order, segment and band)."""
+    kept when the analysis reports it), ``groan_lines_hz`` (:func:`groan_lines`),
+    ``band_centroid_hz`` (its centre of gravity there) and ``r200`` (Seemann-Hetzler
+    eq. 10 of its double integral, with the analysis' high-pass, order, segment and
+    band)."""
     pad = obs.accel["pad_accel"]
     f, S = welch_psd(pad, obs.fs, nperseg=_psd_segment(obs.fs, pad.size))
     hi = GROAN_BAND_HZ[1] if top_hz is None else min(GROAN_BAND_HZ[1], top_hz)
     inside = (f >= max(GROAN_BAND_HZ[0], obs.highpass_hz)) & (f <= hi)
-    out = {"groan_frequency_hz": math.nan, "band_centroid_hz": math.nan}
+    out: dict[str, Any] = {"groan_frequency_hz": math.nan, "band_centroid_hz": math.nan,
+                           "groan_lines_hz": []}
     if inside.any() and np.sum(S[inside]) > 0:
         f_in, s_in = f[inside], S[inside]
         out = {"groan_frequency_hz": float(f_in[np.argmax(s_in)]),
-               "band_centroid_hz": float(np.sum(f_in * s_in) / np.sum(s_in))}
+               "band_centroid_hz": float(np.sum(f_in * s_in) / np.sum(s_in)),
+               "groan_lines_hz": groan_lines(f_in, s_in)}
     if "groan_frequency_hz" in obs.features:
         del out["groan_frequency_hz"]
     settings = obs.analysis.settings
@@ -177,6 +180,36 @@ def band_features(obs: Observation, top_hz: float | None) -> dict[str, float]:
     out["r200"] = band_power_ratio(*welch_psd(disp, obs.fs, nperseg=settings["nperseg"]),
                                    f_band=settings["band_hz"])
     return out
+
+
+#: Lines of the pad-acceleration PSD this close (dB) to its peak are groan frequencies
+#: as much as the peak: a chain's resonance or roll-off tilts the spectrum by as much.
+GROAN_TIE_DB = 1.0
+
+
+def groan_lines(f: np.ndarray, S: np.ndarray) -> list[float]:
+    """Frequencies (Hz) of the local maxima of the PSD ``S`` within :data:`GROAN_TIE_DB`
+    of its highest, strongest first."""
+    inner = np.flatnonzero((S[1:-1] >= S[:-2]) & (S[1:-1] > S[2:])) + 1
+    peaks = np.append(inner, np.argmax(S))
+    near = np.unique(peaks[S[peaks] >= S.max() * 10 ** (-GROAN_TIE_DB / 10)])
+    return [float(f[i]) for i in near[np.argsort(S[near])[::-1]]]
+
+
+def groan_frequency_pair(measured: Mapping[str, Any], model: Mapping[str, Any]
+                         ) -> tuple[float, float]:
+    """The (measured, model) groan frequencies (Hz) compared: each side's
+    ``groan_frequency_hz`` or one of its ``groan_lines_hz``, the pair closest in relative
+    terms (two lines within :data:`GROAN_TIE_DB` make either the groan frequency)."""
+    def candidates(features: Mapping[str, Any]) -> list[float]:
+        return [_num(features, "groan_frequency_hz"),
+                *(float(h) for h in features.get("groan_lines_hz") or ())]
+
+    pairs = [(r, m) for r in candidates(measured) for m in candidates(model)
+             if math.isfinite(r) and math.isfinite(m)]
+    if not pairs:
+        return _num(measured, "groan_frequency_hz"), _num(model, "groan_frequency_hz")
+    return min(pairs, key=lambda rm: mx.relative_error(rm[1], rm[0]))
 
 
 def _psd_segment(fs: float, n: int) -> int:
@@ -248,8 +281,9 @@ def metric_values(meas: Observation, sim: Observation, *, band: tuple[float, flo
     nan = math.nan
     out: dict[str, tuple[float, float, float]] = {}
     for name, key in RELATIVE_METRICS.items():
-        out[name] = (mx.relative_error(_num(fs_, key), _num(fm, key)), _num(fm, key),
-                     _num(fs_, key))
+        r, m = (groan_frequency_pair(fm, fs_) if key == "groan_frequency_hz"
+                else (_num(fm, key), _num(fs_, key)))
+        out[name] = (mx.relative_error(m, r), r, m)
     for name, key in DIFFERENCE_METRICS.items():
         out[name] = (mx.difference(_num(fs_, key), _num(fm, key)), _num(fm, key),
                      _num(fs_, key))

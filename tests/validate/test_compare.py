@@ -5,10 +5,11 @@ from __future__ import annotations
 import json
 import warnings
 
+import numpy as np
 import pytest
 from validate_rig import PISTON_AREA, PRESSURE_BAR, STRUCTURE
 
-from groanlab.validate.compare import validate_model
+from groanlab.validate.compare import groan_frequency_pair, groan_lines, validate_model
 from groanlab.validate.metrics import METRICS
 from groanlab.validate.spec import load_spec, with_overrides
 
@@ -93,3 +94,17 @@ def test_disabled_metrics_are_left_out_and_tolerances_apply(rig_dir):
     assert result["metrics"]["mean_stick_error"]["status"] != "pass"
     assert result["failed"] + result["undecided"] == ["mean_stick_error"]
     assert result["verdict"] == result["metrics"]["mean_stick_error"]["status"]
+
+
+def test_two_lines_within_a_decibel_are_either_the_groan_frequency():
+    f = np.arange(0.0, 1000.0, 1.0)
+    lines = {518.0: 1.0, 645.0: 10 ** (-0.4 / 10), 771.0: 10 ** (-3 / 10)}
+    S = np.full(f.size, 1e-6)
+    for line, level in lines.items():
+        S[f == line] = level
+    assert groan_lines(f, S) == [518.0, 645.0]  # 771 Hz is 3 dB down
+    measured = {"groan_frequency_hz": 645.0, "groan_lines_hz": [645.0, 518.0]}
+    model = {"groan_frequency_hz": 518.0, "groan_lines_hz": [518.0, 645.0]}
+    assert groan_frequency_pair(measured, model) == (645.0, 645.0)
+    # a model whose only line is elsewhere is compared with the nearest measured one
+    assert groan_frequency_pair(measured, {"groan_frequency_hz": 700.0}) == (645.0, 700.0)
