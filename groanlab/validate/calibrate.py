@@ -15,7 +15,8 @@ about as low elsewhere the optimum is reported not unique.
 
 Uncertainty (:mod:`groanlab.validate.profile`): along each parameter through the
 optimum, the metrics are evaluated on the recording's segments; a bootstrap over the
-segments gives the spread of the minimum (the 1-σ interval). A parameter whose
+segments gives the spread of the minimum (the 1-σ interval, widened for the
+parameters' correlation in the Jacobian, since a slice holds the others). A parameter whose
 slice is flat, or whose Jacobian direction the data do not see (singular values of
 ``J diag(θ)``, :func:`identifiability`), is reported not identifiable and not counted
 as fitted; so is every parameter when a slice is no bowl around the optimum (a metric
@@ -425,7 +426,7 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
                if r == MISSING_RESIDUAL]
     fitted = []
     found = uncertainties(slices, [not missing and p.name not in ident["non_identifiable"]
-                                   for p in params])
+                                   for p in params], jac)
     for j, p in enumerate(params):
         sigma, identifiable = found[j]
         fitted.append(FittedParameter(

@@ -155,14 +155,33 @@ def slice_uncertainty(one: Slice, *, seen: bool) -> tuple[float, bool]:
     return (sigma if identifiable else math.inf), identifiable
 
 
-def uncertainties(slices: Sequence[Slice], seen: Sequence[bool]
-                  ) -> list[tuple[float, bool]]:
-    """:func:`slice_uncertainty` of each slice; when one slice is not a bowl
-    (:func:`is_bowl`) the optimum itself is not resolved, and the other parameters,
-    whose values are conditional on it, are not identifiable either."""
+def correlation_inflation(jac: np.ndarray) -> np.ndarray:
+    """Factor by which each parameter's 1-σ along its slice (the others held) widens when
+    the others are free: ``sqrt([(JᵀJ)⁻¹]_jj (JᵀJ)_jj)`` (≥ 1; 1 for uncorrelated
+    parameters, large along a valley of two that trade off)."""
+    info = jac.T @ jac
+    cov = np.linalg.pinv(info)
+    return np.sqrt(np.clip(np.diag(cov) * np.diag(info), 1.0, None))
+
+
+def uncertainties(slices: Sequence[Slice], seen: Sequence[bool],
+                  jac: np.ndarray | None = None) -> list[tuple[float, bool]]:
+    """:func:`slice_uncertainty` of each slice, widened by :func:`correlation_inflation`
+    of the Jacobian ``jac`` (the slices hold the other parameters; a correlated
+    parameter is free to trade off against them); a widened 1-σ beyond
+    :data:`FLAT_SHARE` of the slice's half-width is flat (not identifiable). When one
+    slice is not a bowl (:func:`is_bowl`) the optimum itself is not resolved, and the
+    other parameters, whose values are conditional on it, are not identifiable either."""
     resolved = all(is_bowl(one) for one in slices)
-    return [slice_uncertainty(one, seen=s and resolved)
-            for one, s in zip(slices, seen, strict=True)]
+    widen = np.ones(len(slices)) if jac is None else correlation_inflation(jac)
+    out = []
+    for one, s, factor in zip(slices, seen, widen, strict=True):
+        sigma, identifiable = slice_uncertainty(one, seen=s and resolved)
+        sigma *= float(factor)
+        if identifiable and sigma > FLAT_SHARE * float(one.values[-1] - one.values[0]) / 2:
+            sigma, identifiable = math.inf, False
+        out.append((sigma, identifiable))
+    return out
 
 
 def end_rise(one: Slice) -> float:

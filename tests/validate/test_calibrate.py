@@ -177,6 +177,17 @@ def test_a_jump_next_to_the_optimum_leaves_the_parameter_undetermined():
     assert slice_uncertainty(bowl, seen=True)[0] >= 0.03 / math.sqrt(12)
 
 
+def test_correlated_parameters_widen_their_slice_intervals():
+    """Slices hold the other parameters: for a Jacobian of two columns at 60 degrees the
+    free 1-sigma is 1/sin(60 deg) times the held one; orthogonal columns keep it."""
+    from groanlab.validate.profile import correlation_inflation
+
+    assert correlation_inflation(np.eye(2)) == pytest.approx([1.0, 1.0])
+    angle = np.radians(60.0)
+    jac = np.array([[1.0, math.cos(angle)], [0.0, math.sin(angle)]])
+    assert correlation_inflation(jac) == pytest.approx([1 / math.sin(angle)] * 2)
+
+
 def test_a_combination_follows_its_fitted_reference():
     base = {"mu_s": 0.6, "mu_k": 0.4}
     assert physical_params({"delta_mu": 0.2, "mu_k": 0.3}, base, "coulomb") == pytest.approx(
