@@ -18,7 +18,8 @@ its slices as it ends; ``--rescore --keep-fits DIR`` scores kept rows again with
 fitting (the fit's own rule, :func:`groanlab.validate.profile.uncertainties`).
 
 Run: ``python benchmarks/verdicts_matrix.py OUT/ [--seed N] [--select A,B] [--true-only]
-[--limit N] [--fits N] [--workers N] [--json ROWS] [--keep-fits DIR [--rescore]]`` (the
+[--limit N] [--fits N] [--workers N] [--json ROWS] [--keep-fits DIR [--rescore
+[--truth-cost]]]`` (the
 matrix of ``--seed`` is written into OUT/ first when it is not there). Each row of the true
 model lists the metrics that do not pass: value +- uncertainty (tolerance; measured ->
 model).
@@ -47,7 +48,7 @@ from groanlab.testbench.topologies import TOPOLOGIES
 from groanlab.validate import calibrate
 from groanlab.validate.calibrate import COMBINATIONS, fit, parse_fit
 from groanlab.validate.compare import validate_model
-from groanlab.validate.profile import Slice, uncertainties
+from groanlab.validate.profile import Slice, slice_jacobian, uncertainties
 from groanlab.validate.spec import spec_from_dict
 
 MIN_SNR_DB = 20.0
@@ -215,8 +216,11 @@ def scored(row: dict) -> dict:
     uncertainties`, the fit's own rule (a kept row is rescored the same way)."""
     kept = row.get("slices", {})
     slices = [Slice(n, np.array(s["values"]), np.array(s["cost"]),
-                    np.array(s["segment_residuals"], dtype=float)) for n, s in kept.items()]
-    found = uncertainties(slices, [s["seen"] for s in kept.values()])
+                    np.array(s["segment_residuals"], dtype=float), np.array(s["residuals"]))
+              for n, s in kept.items()]
+    jac = slice_jacobian(slices, np.array([row[n]["value"] for n in kept]),
+                         [one.residuals for one in slices]) if slices else None
+    found = uncertainties(slices, [s["seen"] for s in kept.values()], jac)
     for n, (sigma, identifiable) in zip(kept, found, strict=True):
         p = row[n]
         err = abs(p["value"] - p["truth"]) / p["truth"]
@@ -245,11 +249,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rescore", action="store_true",
                         help="no fits: score the rows kept in --keep-fits DIR (of the "
                         "cases chosen) from their slices")
+    parser.add_argument("--truth-cost", action="store_true",
+                        help="with --rescore: evaluate the cost at the truth (and at the "
+                        "fit's point) for kept rows without it")
     args = parser.parse_args(argv)
     out = Path(args.out)
     if args.rescore:
         warnings.simplefilter("ignore")
-        return _rescore(out, Path(args.keep_fits), args.select, args.seed)
+        return _rescore(out, Path(args.keep_fits), args.select, args.seed, args.truth_cost)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     cases = _cases(out, args.limit, args.workers, args.select, args.seed)
@@ -265,20 +272,23 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _rescore(out: Path, folder: Path, select: str, seed: int) -> int:
+def _rescore(out: Path, folder: Path, select: str, seed: int, truth_cost: bool) -> int:
     parts = select.split(",")
     rows = [scored(json.loads(p.read_text())) for p in sorted(folder.glob("*.fit.json"))
             if any(part in p.name for part in parts)]
-    cases = {c["case"]: c for c in _cases(out, None, 1, select, seed)}
+    cases = {c["case"]: c for c in _cases(out, None, 1, select, seed)} if truth_cost else {}
     for row in rows:  # rows kept without it: the cost at the truth, evaluated now
         if "slices" in row and "cost_at_truth" not in row and row["case"] in cases:
             case, names = cases[row["case"]], list(row["slices"])
             start = {names[0]: 1.5 * row[names[0]]["truth"], **delta_mu_params(case, 0.5)}
             items = [f"{n}={0.3 * row[n]['truth']:.6g}:{3 * row[n]['truth']:.6g}"
                      for n in names]
-            row["cost_at_truth"] = cost_at(_spec(out, case, start), parse_fit(items),
-                                           out / case["file"],
+            spec, params = _spec(out, case, start), parse_fit(items)
+            row["cost_at_truth"] = cost_at(spec, params, out / case["file"],
                                            [row[n]["truth"] for n in names])
+            # the fit's own point with the same code, so that the two compare
+            row["cost"] = cost_at(spec, params, out / case["file"],
+                                  [row[n]["value"] for n in names])
     _summary(rows)
     return 0
 
