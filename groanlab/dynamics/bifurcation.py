@@ -25,7 +25,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
@@ -33,6 +33,7 @@ from groanlab._util.parallel import parallel_map
 from groanlab._util.progress import bar
 from groanlab.dynamics.convergence import PeriodCheck, check_period
 from groanlab.dynamics.runs import RunSettings, classify_run, integrate_run
+from groanlab.dynamics.sweep import ParameterSweep, sweep_jobs
 from groanlab.engine import kernel
 from groanlab.engine.arrays import model_arrays
 from groanlab.errors import ParameterError
@@ -99,15 +100,13 @@ class BifurcationPoint:
 
 
 @dataclass(frozen=True)
-class BifurcationDiagram:
+class BifurcationDiagram(ParameterSweep):
     """A sweep of one parameter: how it was run and one :class:`BifurcationPoint` per value.
+
+    ``param`` and ``model`` as :class:`~groanlab.dynamics.sweep.ParameterSweep`.
 
     Attributes
     ----------
-    param : str
-        Swept parameter.
-    model : str
-        Model name.
     mode : str
         ``"restart"`` or ``"continuation"``.
     channel : str or None
@@ -117,8 +116,6 @@ class BifurcationDiagram:
         In sweep order.
     """
 
-    param: str
-    model: str
     mode: str
     channel: str | None
     settings: RunSettings
@@ -158,30 +155,6 @@ def _one_value(job: tuple, *, settings: RunSettings, x0,
     point["final_state"] = run.window.final_state
     point["channel"] = run.window.channel
     return point
-
-
-class SweepValue(NamedTuple):
-    """One value of a sweep: the model's builder, friction law and parameter changes."""
-
-    rebuild: Callable
-    friction: str
-    params: Mapping[str, float]
-
-    def __repr__(self) -> str:  # names the failing value in parallel_map's errors
-        return ", ".join(f"{k}={v:g}" for k, v in self.params.items())
-
-
-def sweep_jobs(model: Model, name: str, values: Sequence[float],
-               fixed: Mapping[str, float] | None = None) -> list[SweepValue]:
-    """Picklable per-value jobs ``(rebuild, friction, params)`` for a parameter sweep."""
-    if model.rebuild is None:
-        raise ParameterError(f"model {model.name!r} was not built from parameters; it cannot "
-                             "be swept")
-    if name not in model.params:
-        raise ParameterError(f"model {model.name!r} has no parameter {name!r} (known: "
-                             f"{', '.join(model.params)})")
-    base = dict(fixed or {})
-    return [SweepValue(model.rebuild, model.friction, {**base, name: float(v)}) for v in values]
 
 
 def bifurcation(model: Model, name: str, values: Sequence[float], *,

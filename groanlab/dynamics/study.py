@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 
 from groanlab._util.parallel import parallel_map
-from groanlab.dynamics.bifurcation import sweep_jobs
 from groanlab.dynamics.sections import highest_frequency_hz
+from groanlab.dynamics.sweep import ParameterSweep, sweep_jobs
 from groanlab.engine.simulate import simulate
 from groanlab.errors import GroanlabError
 
@@ -82,31 +82,22 @@ class StudyPoint:
 
 
 @dataclass(frozen=True)
-class ParameterStudy:
+class ParameterStudy(ParameterSweep):
     """Stick-slip features against one parameter (:func:`parameter_study`).
+
+    ``param`` and ``model`` as :class:`~groanlab.dynamics.sweep.ParameterSweep`.
 
     Attributes
     ----------
-    param : str
-        Studied parameter.
-    model : str
-        Model name.
     duration, transient : float
         Simulated time per value and the part excluded from the features (s).
     points : tuple of StudyPoint
         In the order of the values.
     """
 
-    param: str
-    model: str
     duration: float
     transient: float
     points: tuple[StudyPoint, ...]
-
-    @property
-    def values(self) -> np.ndarray:
-        """The studied values."""
-        return np.array([p.value for p in self.points], dtype=float)
 
     def column(self, name: str) -> np.ndarray:
         """One feature (a key of :data:`COLUMNS`) over the values, as floats."""
