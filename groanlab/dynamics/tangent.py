@@ -2,7 +2,9 @@
 
 One kernel, :func:`tangent_kernel`, written once in plain Python; the right-hand side
 and Jacobian are its globals ``RHS``/``JAC``, bound by :func:`bind`, so that user ODEs
-run compiled or interpreted and a model's vector field runs from numba's disk cache.
+run compiled or interpreted and a model's vector field runs from numba's disk cache. Its
+inner products (``STAGE``, ``COMBINE``) are loops where it is compiled and numpy where
+it is interpreted, summing in the same order (both give the same numbers).
 
 The extended system ``x' = f``, ``Q' = J(t, x) Q`` (``Q`` d x k) and ``s' = tr J`` is
 advanced with the Dormand-Prince 5(4) pair, the step controlled on the state and the
@@ -37,8 +39,9 @@ from groanlab._util import kernel_cache
 
 kernel_cache.install()  # before the cache=True kernels below
 
-#: Placeholders: every bound copy of :func:`tangent_kernel` has its own (see :func:`bind`).
-RHS = JAC = None
+#: Placeholders: every bound copy of :func:`tangent_kernel` has its own (see :func:`bind`);
+#: NORM, STAGE and COMBINE are the compiled or the numpy helpers below.
+RHS = JAC = NORM = STAGE = COMBINE = None
 
 C2, C3, C4, C5 = 1 / 5, 3 / 10, 4 / 5, 8 / 9
 A21 = 1 / 5
@@ -53,17 +56,79 @@ E6, E7 = 22 / 525, -1 / 40
 MAX_SHRINK = 5.0
 
 
-def _norm(e, y, ynew, rtol, atol):
+#: The pair as arrays: stage coefficients (row s: stage s + 1; row 6 the 5th-order
+#: weights, so stage 7 is at the new state), nodes, error weights.
+TABLEAU = np.zeros((7, 7))
+TABLEAU[1, :1] = A21
+TABLEAU[2, :2] = A31, A32
+TABLEAU[3, :3] = A41, A42, A43
+TABLEAU[4, :4] = A51, A52, A53, A54
+TABLEAU[5, :5] = A61, A62, A63, A64, A65
+TABLEAU[6, :6] = B1, 0.0, B3, B4, B5, B6
+NODES = np.array([0.0, C2, C3, C4, C5, 1.0, 1.0])
+ERRORS = np.array([E1, 0.0, E3, E4, E5, E6, E7])
+
+
+def _norm(e, y, ynew, rtol, atol, lo, hi):
+    """Sum of squared scaled errors of ``e[lo:hi]`` (the Hairer norm without the mean)."""
     total = 0.0
-    for i in range(e.size):
-        sc = atol + rtol * max(abs(y.flat[i]), abs(ynew.flat[i]))
-        total += (e.flat[i] / sc) ** 2
+    for i in range(lo, hi):
+        sc = atol + rtol * max(abs(y[i]), abs(ynew[i]))
+        total += (e[i] / sc) ** 2
     return total
 
 
-def _tangent(J, Q, scale):
-    """``D J D^-1 Q`` with ``D = diag(scale)``: the tangent field in scaled coordinates."""
-    return (J @ (Q / scale.reshape(-1, 1))) * scale.reshape(-1, 1)
+def _stage_loops(f, J, Y, scale, d, k, out):
+    """``out = [f, D J D^-1 Q]`` for ``Y = [x, Q.ravel()]``; returns ``tr J`` (loops:
+    the compiled kernels; zeros of ``J`` skipped)."""
+    trace = 0.0
+    for i in range(d):
+        out[i] = f[i]
+        trace += J[i, i]
+    out[d:] = 0.0
+    for i in range(d):
+        for j in range(d):
+            a = J[i, j]
+            if a != 0.0:
+                a *= scale[i] / scale[j]
+                for c in range(k):
+                    out[d + i * k + c] += a * Y[d + j * k + c]
+    return trace
+
+
+def _stage_numpy(f, J, Y, scale, d, k, out):
+    """:func:`_stage_loops` in numpy (the interpreted kernel), its sums in the same order
+    (both kernels give the same numbers)."""
+    out[:d] = f
+    Js = J * (scale.reshape(-1, 1) / scale.reshape(1, -1))
+    Q = Y[d:].reshape(d, k)
+    G = np.zeros((d, k))
+    for j in range(d):
+        G += Js[:, j:j + 1] * Q[j]
+    out[d:] = G.ravel()
+    trace = 0.0
+    for i in range(d):
+        trace += J[i, i]
+    return trace
+
+
+def _combine_loops(Y, K, weights, hh, out):
+    """``out = Y + hh sum_r weights[r] K[r]`` (loops; zero weights skipped)."""
+    out[:] = Y
+    for r in range(weights.size):
+        c = hh * weights[r]
+        if c != 0.0:
+            for i in range(Y.size):
+                out[i] += c * K[r, i]
+
+
+def _combine_numpy(Y, K, weights, hh, out):
+    """:func:`_combine_loops` in numpy, in the same order."""
+    out[:] = Y
+    for r in range(weights.size):
+        c = hh * weights[r]
+        if c != 0.0:
+            out += c * K[r]
 
 
 def tangent_kernel(x, Q, p, scale, t, h, rtol, atol, qr_dt, n_rows, max_steps):
@@ -72,6 +137,8 @@ def tangent_kernel(x, Q, p, scale, t, h, rtol, atol, qr_dt, n_rows, max_steps):
     ``Q`` holds the tangent vectors in the scaled coordinates ``diag(scale) dx``
     (``scale`` (d,) > 0; ones for none): the QR decompositions, and so the log
     stretches, use that norm. Exponents do not depend on it; their convergence does.
+    State and tangent vectors travel as one vector ``Y = [x, Q.ravel()]``; the stages
+    ``K`` (7, d + d k) are written in place.
 
     Returns
     -------
@@ -87,74 +154,53 @@ def tangent_kernel(x, Q, p, scale, t, h, rtol, atol, qr_dt, n_rows, max_steps):
         (``rows`` then filled up to the failure).
     """
     d, k = Q.shape
+    n = d + d * k
     rows = np.zeros((n_rows, k + 2))
     S = np.zeros(k)
-    trace_integral = 0.0
-    trace_at_qr = 0.0
-    f1 = RHS(t, x, p)
-    J1 = JAC(t, x, p)
-    G1 = _tangent(J1, Q, scale)
-    row = 0
-    steps = 0
+    Y, Ys, err, origin = np.empty(n), np.empty(n), np.empty(n), np.zeros(n)
+    Y[:d] = x
+    Y[d:] = Q.ravel()
+    K = np.zeros((7, n))
+    traces = np.zeros(7)
+    traces[0] = STAGE(RHS(t, Y[:d], p), JAC(t, Y[:d], p), Y, scale, d, k, K[0])
+    trace_integral = trace_at_qr = 0.0
+    row = steps = 0
     grid = t + qr_dt
-    ext = np.zeros(d + d * k)
-    ext_new = np.zeros(d + d * k)
-    err = np.zeros(d + d * k)
+    status = 0
     while row < n_rows:
         if steps >= max_steps:
-            return x, Q, t, h, rows[:row], -1
+            status = -1
+            break
         last = h >= grid - t
         hh = grid - t if last else h
-        x2 = x + hh * A21 * f1
-        Q2 = Q + hh * A21 * G1
-        f2, J2 = RHS(t + C2 * hh, x2, p), JAC(t + C2 * hh, x2, p)
-        G2 = _tangent(J2, Q2, scale)
-        x3 = x + hh * (A31 * f1 + A32 * f2)
-        Q3 = Q + hh * (A31 * G1 + A32 * G2)
-        f3, J3 = RHS(t + C3 * hh, x3, p), JAC(t + C3 * hh, x3, p)
-        G3 = _tangent(J3, Q3, scale)
-        x4 = x + hh * (A41 * f1 + A42 * f2 + A43 * f3)
-        Q4 = Q + hh * (A41 * G1 + A42 * G2 + A43 * G3)
-        f4, J4 = RHS(t + C4 * hh, x4, p), JAC(t + C4 * hh, x4, p)
-        G4 = _tangent(J4, Q4, scale)
-        x5 = x + hh * (A51 * f1 + A52 * f2 + A53 * f3 + A54 * f4)
-        Q5 = Q + hh * (A51 * G1 + A52 * G2 + A53 * G3 + A54 * G4)
-        f5, J5 = RHS(t + C5 * hh, x5, p), JAC(t + C5 * hh, x5, p)
-        G5 = _tangent(J5, Q5, scale)
-        x6 = x + hh * (A61 * f1 + A62 * f2 + A63 * f3 + A64 * f4 + A65 * f5)
-        Q6 = Q + hh * (A61 * G1 + A62 * G2 + A63 * G3 + A64 * G4 + A65 * G5)
-        f6, J6 = RHS(t + hh, x6, p), JAC(t + hh, x6, p)
-        G6 = _tangent(J6, Q6, scale)
-        xn = x + hh * (B1 * f1 + B3 * f3 + B4 * f4 + B5 * f5 + B6 * f6)
-        Qn = Q + hh * (B1 * G1 + B3 * G3 + B4 * G4 + B5 * G5 + B6 * G6)
-        f7, J7 = RHS(t + hh, xn, p), JAC(t + hh, xn, p)
-        G7 = _tangent(J7, Qn, scale)
-        ex = hh * (E1 * f1 + E3 * f3 + E4 * f4 + E5 * f5 + E6 * f6 + E7 * f7)
-        eQ = hh * (E1 * G1 + E3 * G3 + E4 * G4 + E5 * G5 + E6 * G6 + E7 * G7)
-        ext[:d], ext_new[:d], err[:d] = x, xn, ex
-        ext[d:], ext_new[d:], err[d:] = Q.ravel(), Qn.ravel(), eQ.ravel()
-        total = _norm(err[:d], ext[:d], ext_new[:d], rtol, atol)
-        total += _norm(err[d:], ext[d:], ext_new[d:], rtol, rtol)
-        e = np.sqrt(total / (d + d * k))
+        for s in range(1, 7):
+            COMBINE(Y, K, TABLEAU[s, :s], hh, Ys)
+            ts = t + NODES[s] * hh
+            traces[s] = STAGE(RHS(ts, Ys[:d], p), JAC(ts, Ys[:d], p), Ys, scale, d, k, K[s])
+        COMBINE(origin, K, ERRORS, hh, err)  # the error estimate
+        total = NORM(err, Y, Ys, rtol, atol, 0, d) + NORM(err, Y, Ys, rtol, rtol, d, n)
+        e = np.sqrt(total / n)
         if not np.isfinite(e):
-            if hh < 1e-300 or not np.all(np.isfinite(x)):
-                return x, Q, t, h, rows[:row], -1
+            if hh < 1e-300 or not np.all(np.isfinite(Y[:d])):
+                status = -1
+                break
             h = 0.2 * hh
             continue
         if e <= 1.0:
-            trace_integral += hh * (B1 * np.trace(J1) + B3 * np.trace(J3)
-                                    + B4 * np.trace(J4) + B5 * np.trace(J5)
-                                    + B6 * np.trace(J6))
+            trace_integral += hh * (B1 * traces[0] + B3 * traces[2] + B4 * traces[3]
+                                    + B5 * traces[4] + B6 * traces[5])
             t = grid if last else t + hh
-            x, Q, f1, J1, G1 = xn, Qn, f7, J7, G7
+            Y[:] = Ys
+            K[0, :] = K[6, :]
+            traces[0] = traces[6]
             steps += 1
             if last or trace_integral - trace_at_qr < -MAX_SHRINK:
-                Qr, R = np.linalg.qr(Q)
-                Q = np.ascontiguousarray(Qr)
+                Qr, R = np.linalg.qr(Y[d:].reshape(d, k))
+                Y[d:] = np.ascontiguousarray(Qr).ravel()
                 for i in range(k):
                     S[i] += np.log(abs(R[i, i]))
                 trace_at_qr = trace_integral
-                G1 = _tangent(J1, Q, scale)
+                traces[0] = STAGE(K[0, :d].copy(), JAC(t, Y[:d], p), Y, scale, d, k, K[0])
             if last:
                 rows[row, 0] = t
                 rows[row, 1:k + 1] = S
@@ -164,12 +210,15 @@ def tangent_kernel(x, Q, p, scale, t, h, rtol, atol, qr_dt, n_rows, max_steps):
         factor = 0.9 * max(e, 1e-10) ** -0.2
         hh_next = hh * min(5.0, max(0.2, factor))
         h = hh_next if (e > 1.0 or not last) else max(h, hh_next)
-    return x, Q, t, h, rows, steps
+    x_end, Q_end = Y[:d].copy(), Y[d:].reshape(d, k).copy()
+    return x_end, Q_end, t, h, rows[:row], (steps if status == 0 else -1)
 
 
-#: The error norm and the scaled tangent field compiled (globals of every compiled kernel).
-_norm_compiled = numba.njit(cache=True)(_norm)
-_tangent_compiled = numba.njit(cache=True)(_tangent)
+#: The helpers compiled (globals of every compiled kernel).
+_COMPILED_HELPERS = {"NORM": numba.njit(cache=True)(_norm),
+                     "STAGE": numba.njit(cache=True)(_stage_loops),
+                     "COMBINE": numba.njit(cache=True)(_combine_loops)}
+_PYTHON_HELPERS = {"NORM": _norm, "STAGE": _stage_numpy, "COMBINE": _combine_numpy}
 
 
 def bind(rhs, jac, *, jit: bool, cache: bool = False, name: str = "tangent_bound"):
@@ -187,8 +236,7 @@ def bind(rhs, jac, *, jit: bool, cache: bool = False, name: str = "tangent_bound
     name : str
         Qualified name of the bound kernel.
     """
-    helpers = ({"_norm": _norm_compiled, "_tangent": _tangent_compiled} if jit
-               else {"_norm": _norm, "_tangent": _tangent})
+    helpers = _COMPILED_HELPERS if jit else _PYTHON_HELPERS
     bound = types.FunctionType(tangent_kernel.__code__,
                                {**globals(), "RHS": rhs, "JAC": jac, **helpers}, name)
     bound.__qualname__ = name
