@@ -1,17 +1,23 @@
-"""Dynamics toolbox against plain scipy: a Lyapunov spectrum and a 1000-value sweep.
+"""Dynamics toolbox against plain scipy: Lyapunov spectra, a 1000-value sweep, switch laws.
 
-Run: ``python benchmarks/bench_dynamics.py [--values 1000] [--baseline-values 20]``
+Run: ``python benchmarks/bench_dynamics.py [--select ROW ...] [--values 1000]``
 
 1. Lorenz (10, 28, 8/3) spectrum over 200 time units: ``lyapunov_spectrum`` (numba
    adaptive Dormand-Prince 5(4) on state and tangent vectors, QR every 0.1) against
    ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-9) on the 12-dimensional variational
    system, QR every 0.1 time units.
 2. ``wei-4dof`` at F_N = 980 N, full spectrum (8 exponents) over 2 s of orbit after a
-   0.5 s transient: ``model_lyapunov`` (the same kernel on the engine's vector field,
-   QR every 10 / spectral radius of the sliding Jacobian) against Benettin/QR with
-   ``solve_ivp`` (RK45, rtol 1e-8, the 72-dimensional variational system written out
-   in numpy, same QR grid). Both fit the same quantity; the largest difference of the
-   exponents is printed beside the spread of the spectrum.
+   0.5 s transient, at matched error (CPU time): ``model_lyapunov`` (the adaptive
+   tangent kernel on the engine's vector field, QR every 10 / spectral radius of the
+   sliding Jacobian) at several ``--rtol`` against Benettin/QR with ``solve_ivp`` (RK45,
+   the 72-dimensional variational system written out in numpy, same QR grid, same
+   tangent metric) at several ``--baseline-rtol``. Each run's error is measured against
+   the closed facts of this orbit: two exponents exactly 0 (the flow direction of the
+   periodic orbit and the driveline's rigid-body mode) and the sum equal to the mean
+   Jacobian trace. Both records are fitted by the same estimator
+   (``lyapunov.fit_record``); the ratio estimate ``S(T) / T`` of each is printed beside
+   it. For each groanlab tolerance the ratio is taken against the cheapest baseline run
+   that is at least as accurate on both facts.
 3. Bifurcation sweep of a smooth friction oscillator (minimal-1dof with tanh-exp
    friction, V = 0.05 m/s) over F = 8..14 N, 1000 values, 3 s transient + 3 s
    recorded, section ``rel_vel`` rising through V: ``groanlab.bifurcation`` (engine:
@@ -20,15 +26,25 @@ Run: ``python benchmarks/bench_dynamics.py [--values 1000] [--baseline-values 20
    values, its time extrapolated to the full sweep. On the period-1 values of the
    subsample both find the same section points (the largest difference is printed;
    chaotic values are skipped: two integrators' trajectories diverge there).
+4. Switch-law spectra (``minimal-1dof`` and ``seemann-hetzler-2dof`` with Coulomb
+   friction, stick-slip cycles): ``switch_lyapunov`` (fixed-step RK4, located mode
+   changes, saltation matrices) at several steps against the Floquet exponents of the
+   engine's Poincaré map (exact stick, central differences; ``lambda_1 = 0`` exactly),
+   with the CPU time of the engine integrating the trajectory alone.
+
+``--select lorenz wei sweep switch`` runs some rows only.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -37,17 +53,27 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _util import report, timed
 
 from groanlab.dynamics.bifurcation import RunSettings, bifurcation
-from groanlab.dynamics.lyapunov import lyapunov_spectrum
-from groanlab.dynamics.model_lyapunov import model_lyapunov
+from groanlab.dynamics.lyapunov import fit_record, lyapunov_spectrum
+from groanlab.dynamics.model_lyapunov import model_lyapunov, qr_interval, tangent_scale
 from groanlab.dynamics.sections import Section
+from groanlab.dynamics.switch_lyapunov import switch_lyapunov
+from groanlab.engine import kernel
 from groanlab.engine.arrays import model_arrays
-from groanlab.engine.kernel import SPECIALISE_FROM
+from groanlab.engine.ensemble import rel_vel_section
+from groanlab.engine.kernel import SPECIALISE_FROM, Outputs, Tolerances
+from groanlab.engine.simulate import initial_state, resolve_method, trajectory
 from groanlab.models import preset
 from groanlab.models.friction import mu
 
 LORENZ = np.array([10.0, 28.0, 8.0 / 3.0])
 FRICTION = {"mu_k": 0.4, "xi": 2.0 / 3.0, "alpha": 20.0, "sigma": 300.0}
 BELT_SPEED = 0.05  # m/s
+#: Tolerances of the wei-4dof row: groanlab's (its default first) and the baseline's.
+WEI_RTOLS = (1e-8, 1e-7, 1e-6, 1e-5)
+WEI_BASELINE_RTOLS = (1e-6, 1e-7, 1e-8, 1e-9)
+#: Switch-law models of row 4 and their RK4 steps (factors of the default step).
+SWITCH_MODELS = ("minimal-1dof", "seemann-hetzler-2dof")
+SWITCH_DT_FACTORS = (4.0, 1.0)
 
 
 def lorenz_rhs(t, x, p):
@@ -86,54 +112,212 @@ def tanh_exp(v: float, c: dict) -> tuple[float, float]:
             c["mu_k"] * (d_decay * th + decay * c["sigma"] * (1.0 - th * th)))
 
 
-def scipy_model_lyapunov(model, *, transient: float, duration: float,
-                         tau: float) -> np.ndarray:
-    """Baseline: Benettin/QR with solve_ivp on a one-contact tanh-exp model's (z, Q)."""
+def scipy_model_rows(model, *, transient: float, duration: float, tau: float, rtol: float,
+                     scale: np.ndarray) -> np.ndarray:
+    """Baseline: Benettin/QR with ``solve_ivp`` on a one-contact tanh-exp model.
+
+    The state and its (2n)^2 variational system written out in numpy, the tangent vectors
+    in the metric ``D = diag(scale)`` (``Q' = D J D^-1 Q``) and ``s' = tr J`` beside
+    them; RK45 at ``rtol`` (atol 1e-12 on the state, ``rtol`` on Q and s), QR every
+    ``tau`` seconds.
+
+    Returns
+    -------
+    rows : array (m, 2n + 2)
+        ``(t, S_1..S_2n, int tr J dt)`` at every QR time (s, 1, 1), as groanlab's
+        tangent kernel records them.
+    """
     A = model_arrays(model)
     coef = dict(model.contacts[0].coefficients)
-    n = model.n_dof
+    n, d = model.n_dof, 2 * model.n_dof
     b, w = A.MiBN[:, 0], A.W[0]
+    D = np.asarray(scale, dtype=float)
 
     def field(z):
         v = z[n:]
         m, dm = tanh_exp(float(w @ v) + A.vd[0], coef)
         return np.concatenate([v, A.a0 - A.MiK @ z[:n] - A.MiC @ v + b * m]), dm
 
+    J = np.zeros((d, d))
+    J[:n, n:] = np.eye(n)
+    J[n:, :n] = -A.MiK
+
     def variational(t, y):
-        f, dm = field(y[:2 * n])
-        J = np.zeros((2 * n, 2 * n))
-        J[:n, n:] = np.eye(n)
-        J[n:, :n] = -A.MiK
+        f, dm = field(y[:d])
         J[n:, n:] = -A.MiC + dm * np.outer(b, w)
-        return np.concatenate([f, (J @ y[2 * n:].reshape(2 * n, 2 * n)).ravel()])
+        scaled = D[:, None] * J / D[None, :]
+        return np.concatenate([f, (scaled @ y[d:-1].reshape(d, d)).ravel(), [np.trace(J)]])
 
-    z = solve_ivp(lambda t, y: field(y)[0], (0, transient), np.zeros(2 * n), rtol=1e-8,
+    z = solve_ivp(lambda t, y: field(y)[0], (0, transient), np.zeros(d), rtol=rtol,
                   atol=1e-12).y[:, -1]
-    Q = np.eye(2 * n)
-    sums = np.zeros(2 * n)
-    for _ in range(round(duration / tau)):
-        y = solve_ivp(variational, (0, tau), np.concatenate([z, Q.ravel()]), rtol=1e-8,
-                      atol=1e-12).y[:, -1]
-        z, (Q, R) = y[:2 * n], np.linalg.qr(y[2 * n:].reshape(2 * n, 2 * n))
-        sums += np.log(np.abs(np.diag(R)))
-    return np.sort(sums / duration)[::-1]
+    atol = np.concatenate([np.full(d, 1e-12), np.full(d * d + 1, rtol)])
+    Q, S, trace, rows = np.eye(d), np.zeros(d), 0.0, []
+    for i in range(round(duration / tau)):
+        y = solve_ivp(variational, (0, tau), np.concatenate([z, Q.ravel(), [0.0]]),
+                      rtol=rtol, atol=atol).y[:, -1]
+        z, (Q, R), trace = y[:d], np.linalg.qr(y[d:-1].reshape(d, d)), trace + y[-1]
+        S += np.log(np.abs(np.diag(R)))
+        rows.append([transient + (i + 1) * tau, *S, trace])
+    return np.array(rows)
 
 
-def wei_spectrum_row() -> None:
-    """Row 2: the wei-4dof spectrum over 2 s of orbit, groanlab against solve_ivp."""
+class SpectrumFigures(NamedTuple):
+    """One run's wei-4dof spectrum by two estimators, its errors and its CPU time.
+
+    ``ratio``: Benettin's ``S_i(T) / T``; ``fitted``: the fit over the record's last
+    half (:func:`groanlab.dynamics.lyapunov.fit_record`), both sorted (1/s).
+    """
+
+    cpu_s: float
+    ratio: np.ndarray
+    fitted: np.ndarray
+    trace_mean: float
+
+    @property
+    def zero_error(self) -> float:
+        """Largest of ``|lambda_1|, |lambda_2|`` (1/s) of the fitted spectrum: both are
+        exactly 0 (the periodic orbit's flow direction, the rigid-body mode)."""
+        return float(np.max(np.abs(self.fitted[:2])))
+
+    @property
+    def sum_error(self) -> float:
+        """``|sum - mean trace| / |mean trace|`` of the fitted spectrum (1)."""
+        return abs(float(np.sum(self.fitted)) - self.trace_mean) / abs(self.trace_mean)
+
+    def line(self, name: str) -> str:
+        ratio_error = float(np.max(np.abs(self.ratio[:2])))
+        return (f"  {name:30s} CPU {self.cpu_s:7.2f} s; fitted {np.round(self.fitted, 3)} "
+                f"1/s: |lambda_1,2| <= {self.zero_error:.2e} 1/s, |sum - trace| / |trace| "
+                f"{self.sum_error:.1e}; S(T)/T: |lambda_1,2| <= {ratio_error:.3g} 1/s")
+
+
+def figures_of(rows: np.ndarray, cpu_s: float) -> SpectrumFigures:
+    """Both estimators of the QR rows ``(t, S_1..S_k, int tr J dt)``."""
+    k = rows.shape[1] - 2
+    rates, _, trace_mean, _ = fit_record(rows, k)
+    span = rows[-1, 0] - rows[0, 0] + (rows[1, 0] - rows[0, 0])
+    return SpectrumFigures(cpu_s, np.sort(rows[-1, 1:k + 1] / span)[::-1],
+                           np.sort(rates)[::-1], trace_mean)
+
+
+def wei_spectrum_row(ours_rtols: Sequence[float], base_rtols: Sequence[float]) -> None:
+    """Row 2: the wei-4dof spectrum over 2 s of orbit, groanlab against solve_ivp.
+
+    Each run's error is measured against the closed facts (two exponents exactly 0, the
+    sum equal to the mean Jacobian trace). For each groanlab tolerance the ratio is
+    taken against the cheapest baseline run whose errors are no larger (CPU time).
+    """
     model = preset("wei-4dof", F_N=980.0)
     transient, duration = 0.5, 2.0
-    run = lambda: model_lyapunov(model, duration=duration, transient=transient)  # noqa: E731
-    ours_s, ours = timed(run, repeat=2, warmup=1)
-    base_s, base = timed(lambda: scipy_model_lyapunov(model, transient=transient,
-                                                       duration=duration, tau=ours.dt),
-                         repeat=1)
-    print(f"  exponents groanlab {np.round(ours.exponents, 2)}\n"
-          f"            scipy    {np.round(base, 2)}\n"
-          f"  largest difference {np.max(np.abs(ours.exponents - base)):.3g} 1/s "
-          f"(spectrum spans {np.ptp(base):.4g} 1/s)")
-    report(f"wei-4dof Lyapunov spectrum (8 exponents), {duration:g} s of orbit", ours_s,
-           base_s, baseline="solve_ivp RK45 + QR")
+    A = model_arrays(model)
+    scale, tau = tangent_scale(A), qr_interval(model, A)
+    ours, base = {}, {}
+    for rtol in ours_rtols:
+        run = functools.partial(model_lyapunov, model, duration=duration,
+                                transient=transient, rtol=rtol)
+        cpu, spectrum = timed(run, repeat=2, warmup=1, clock=time.process_time)
+        ours[rtol] = SpectrumFigures(cpu, np.sort(spectrum.history[-1, 1:])[::-1],
+                                     spectrum.exponents, spectrum.jacobian_trace_mean)
+        print(ours[rtol].line(f"groanlab rtol {rtol:g}"), flush=True)
+    for rtol in base_rtols:
+        run = functools.partial(scipy_model_rows, model, transient=transient,
+                                duration=duration, tau=tau, rtol=rtol, scale=scale)
+        cpu, rows = timed(run, repeat=1, clock=time.process_time)
+        base[rtol] = figures_of(rows, cpu)
+        print(base[rtol].line(f"solve_ivp RK45 rtol {rtol:g}"), flush=True)
+    for rtol, mine in ours.items():
+        matched = [f for f in base.values()
+                   if f.zero_error <= mine.zero_error and f.sum_error <= mine.sum_error]
+        if not matched:
+            print(f"  groanlab rtol {rtol:g}: no baseline run as accurate (tighten it)")
+            continue
+        cheapest = min(matched, key=lambda f: f.cpu_s)
+        report(f"wei-4dof Lyapunov spectrum (8 exponents), {duration:g} s of orbit, "
+               f"groanlab rtol {rtol:g}, matched error, CPU time", mine.cpu_s,
+               cheapest.cpu_s, baseline="solve_ivp RK45 + QR")
+
+
+def poincare_return(arrays, y0: np.ndarray, *, plane, method: str, t_max: float,
+                    skip: float, rtol: float) -> tuple[float, np.ndarray]:
+    """The engine's first section crossing after ``skip`` seconds from ``y0``: (t, state)."""
+    run = kernel.run(arrays, y0, t_end=t_max, fs=1.0, method=method,
+                     tolerances=Tolerances(rtol, 1e-14),
+                     outputs=Outputs(section_points=1, t_record=skip), section=plane)
+    if not len(run.sec):
+        raise RuntimeError(f"no section crossing within {t_max} s")
+    return float(run.sec[0, 0]), run.sec[0, 1:].copy()
+
+
+def engine_floquet(model, *, transient: float, rtol: float = 1e-12,
+                   step: float = 1e-6) -> tuple[np.ndarray, float]:
+    """Reference spectrum of a switch-law stick-slip cycle from the engine's Poincaré map.
+
+    The engine (exact stick, located switches) integrates to the cycle; the Jacobian of
+    the return map to ``rel_vel`` rising through the sliding speed is taken by central
+    differences (relative step ``step``); its eigenvalues are the Floquet multipliers
+    but the flow's (1, absorbed by the section) and the stick collapse's (0). Exponents
+    ``log |mu| / T``, beside the flow direction's exact 0.
+
+    Returns
+    -------
+    exponents : array (2n,)
+        1/s, largest first: 0, the finite ones, then ``-inf`` for each multiplier below
+        1e-6 beyond the section's.
+    period : float
+        Return time (s).
+    """
+    A = model_arrays(model)
+    plane, method = rel_vel_section(model), resolve_method(model)
+    y = poincare_return(A, initial_state(model), plane=plane, method=method,
+                        t_max=transient + 10.0, skip=transient, rtol=rtol)[1]
+    period = poincare_return(A, y, plane=plane, method=method, t_max=10.0, skip=1e-4,
+                             rtol=rtol)[0]
+    d = y.size
+    size = np.maximum(np.abs(y), 1e-3 * np.max(np.abs(y)))
+    M = np.empty((d, d))
+    for i in range(d):
+        dy = np.zeros(d)
+        dy[i] = step * size[i]
+        ends = [poincare_return(A, y + sign * dy, plane=plane, method=method, t_max=10.0,
+                                skip=0.5 * period, rtol=rtol)[1] for sign in (1, -1)]
+        M[:, i] = (ends[0] - ends[1]) / (2 * dy[i])
+    mu = np.sort(np.abs(np.linalg.eigvals(M)))[::-1]
+    finite = mu[mu > 1e-6]
+    exponents = np.concatenate([[0.0], np.log(finite) / period,
+                                np.full(d - 1 - finite.size, -np.inf)])
+    return np.sort(exponents)[::-1], period
+
+
+def switch_row(model_name: str, dt_factors: Sequence[float]) -> None:
+    """Row 4: a switch-law spectrum, fixed-step RK4 against the engine's Floquet exponents.
+
+    The reference: :func:`engine_floquet` (engine, rtol 1e-12). Each RK4 run
+    (:func:`groanlab.dynamics.switch_lyapunov.switch_lyapunov`, 2 s after 1 s, step =
+    factor x its default) is scored by ``|lambda_1|`` (exactly 0) and the largest
+    difference of the finite exponents from the reference; beside it the CPU time of the
+    engine integrating the same 3 s of trajectory alone (``trajectory``, rtol 1e-8).
+    """
+    model = preset(model_name)
+    cpu, (reference, period) = timed(lambda: engine_floquet(model, transient=3.0),
+                                     repeat=1, clock=time.process_time)
+    print(f"  {model_name}: engine Floquet reference {np.round(reference, 4)} 1/s "
+          f"(return time {period * 1e3:.4g} ms, CPU {cpu:.2f} s)")
+    default = switch_lyapunov(model, duration=1e-3).dt
+    finite = np.isfinite(reference)
+    for factor in dt_factors:
+        cpu, s = timed(functools.partial(switch_lyapunov, model, duration=2.0, transient=1.0,
+                                         dt=factor * default),
+                       repeat=1, clock=time.process_time)
+        same = np.isfinite(s.exponents) == finite
+        error = (float(np.max(np.abs(s.exponents[finite] - reference[finite])))
+                 if same.all() else math.inf)
+        print(f"  RK4 step {factor * default:.3g} s: CPU {cpu:6.2f} s, exponents "
+              f"{np.round(s.exponents, 4)}, |lambda_1| {abs(s.exponents[0]):.2e}, "
+              f"largest difference from the reference {error:.3g} 1/s", flush=True)
+    trajectory(model, duration=0.01, fs=1000.0)  # compile
+    cpu, _ = timed(lambda: trajectory(model, duration=3.0, fs=1000.0), repeat=3,
+                   clock=time.process_time)
+    print(f"  engine trajectory alone, 3 s: CPU {cpu:.3f} s")
 
 
 def scipy_sections(F: float, transient: float, recorded: float) -> np.ndarray:
@@ -156,13 +340,8 @@ def scipy_sections(F: float, transient: float, recorded: float) -> np.ndarray:
     return y_ev[t_ev >= transient, 0]
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--values", type=int, default=1000)
-    parser.add_argument("--baseline-values", type=int, default=20)
-    parser.add_argument("--workers", type=int, default=None)
-    args = parser.parse_args()
-
+def lorenz_row() -> None:
+    """Row 1: the Lorenz spectrum over 200 time units, groanlab against solve_ivp."""
     duration = 200.0
     run = lambda: lyapunov_spectrum(lorenz_rhs, lorenz_jac, [1.0, 1.0, 1.0],  # noqa: E731
                                     params=LORENZ, duration=duration, transient=20.0, dt=0.1)
@@ -171,9 +350,11 @@ def main() -> None:
     print(f"  exponents groanlab {np.round(ours.exponents, 3)}, scipy {np.round(base, 3)}")
     report(f"Lorenz Lyapunov spectrum, {duration:g} time units", ours_s, base_s,
            baseline="solve_ivp RK45 + QR")
-    wei_spectrum_row()
 
-    values = np.linspace(8.0, 14.0, args.values)
+
+def sweep_row(n_values: int, baseline_values: int, workers: int | None) -> None:
+    """Row 3: a bifurcation sweep of ``n_values`` values against solve_ivp with events."""
+    values = np.linspace(8.0, 14.0, n_values)
     model = preset("minimal-1dof", friction="tanh-exp", V=BELT_SPEED, **FRICTION)
     settings = RunSettings(duration=3.0, transient=3.0, section=Section("crossing"))
     # compile (or load) the kernels: the shape-specialised one is what sweeps of at least
@@ -181,13 +362,13 @@ def main() -> None:
     bifurcation(model, "F", values[:SPECIALISE_FROM], settings=settings, workers=1,
                 progress=None)
     start = time.perf_counter()
-    sweep = bifurcation(model, "F", values, settings=settings, workers=args.workers,
+    sweep = bifurcation(model, "F", values, settings=settings, workers=workers,
                         progress=None)
     ours_s = time.perf_counter() - start
-    subsample = np.linspace(0, args.values - 1, args.baseline_values).round().astype(int)
+    subsample = np.linspace(0, n_values - 1, baseline_values).round().astype(int)
     start = time.perf_counter()
     baseline_points = [scipy_sections(values[i], 3.0, 3.0) for i in subsample]
-    base_s = (time.perf_counter() - start) * args.values / len(subsample)
+    base_s = (time.perf_counter() - start) * n_values / len(subsample)
     worst, compared = 0.0, 0
     for i, points in zip(subsample, baseline_points):  # chaotic values diverge: skip them
         ours_points = sweep.points[i].section
@@ -196,8 +377,31 @@ def main() -> None:
             compared += 1
     print(f"  period-1 values of the subsample compared: {compared}; largest section-point "
           f"difference {worst:.3g} m")
-    report(f"{args.values}-value bifurcation sweep (baseline: {len(subsample)} values, "
+    report(f"{n_values}-value bifurcation sweep (baseline: {len(subsample)} values, "
            "extrapolated)", ours_s, base_s, baseline="solve_ivp RK45 + events")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--values", type=int, default=1000)
+    parser.add_argument("--baseline-values", type=int, default=20)
+    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--select", nargs="+", choices=("lorenz", "wei", "sweep", "switch"),
+                        default=("lorenz", "wei", "sweep", "switch"), help="rows to run")
+    parser.add_argument("--rtol", type=float, nargs="+", default=WEI_RTOLS,
+                        help="groanlab tolerances of the wei-4dof row")
+    parser.add_argument("--baseline-rtol", type=float, nargs="+", default=WEI_BASELINE_RTOLS,
+                        help="solve_ivp tolerances of the wei-4dof row")
+    args = parser.parse_args()
+    if "lorenz" in args.select:
+        lorenz_row()
+    if "wei" in args.select:
+        wei_spectrum_row(args.rtol, args.baseline_rtol)
+    if "sweep" in args.select:
+        sweep_row(args.values, args.baseline_values, args.workers)
+    if "switch" in args.select:
+        for name in SWITCH_MODELS:
+            switch_row(name, SWITCH_DT_FACTORS)
 
 
 if __name__ == "__main__":
