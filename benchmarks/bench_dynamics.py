@@ -74,6 +74,8 @@ WEI_BASELINE_RTOLS = (1e-6, 1e-7, 1e-8, 1e-9)
 #: Switch-law models of row 4 and their RK4 steps (factors of the default step).
 SWITCH_MODELS = ("minimal-1dof", "seemann-hetzler-2dof")
 SWITCH_DT_FACTORS = (4.0, 1.0)
+#: Poincaré-map multipliers below this are collapsed (stick) or the section's own (flow).
+COLLAPSED_MULTIPLIER = 1e-4
 
 
 def lorenz_rhs(t, x, p):
@@ -282,7 +284,8 @@ def engine_floquet(model, *, transient: float, rtol: float = 1e-12,
                                 skip=0.5 * period, rtol=rtol)[1] for sign in (1, -1)]
         M[:, i] = (ends[0] - ends[1]) / (2 * dy[i])
     mu = np.sort(np.abs(np.linalg.eigvals(M)))[::-1]
-    finite = mu[mu > 1e-6]
+    print(f"  Poincare-map multipliers |mu| {mu}")
+    finite = mu[mu > COLLAPSED_MULTIPLIER][:d - 1]
     exponents = np.concatenate([[0.0], np.log(finite) / period,
                                 np.full(d - 1 - finite.size, -np.inf)])
     return np.sort(exponents)[::-1], period
