@@ -54,6 +54,8 @@ E1, E3, E4, E5 = 71 / 57600, -71 / 16695, 71 / 1920, -17253 / 339200
 E6, E7 = 22 / 525, -1 / 40
 #: Largest volume contraction (log) between two QR decompositions.
 MAX_SHRINK = 5.0
+#: A step below this fraction of |t| fails the run (step size underflow).
+STEP_UNDERFLOW = 1e-14
 
 
 #: The pair as arrays: stage coefficients (row s: stage s + 1; row 6 the 5th-order
@@ -173,6 +175,9 @@ def tangent_kernel(x, Q, p, scale, t, h, rtol, atol, qr_dt, n_rows, max_steps):
             break
         last = h >= grid - t
         hh = grid - t if last else h
+        if not last and hh < STEP_UNDERFLOW * abs(t):  # a blow-up: t cannot advance
+            status = -1
+            break
         for s in range(1, 7):
             COMBINE(Y, K, TABLEAU[s, :s], hh, Ys)
             ts = t + NODES[s] * hh
