@@ -115,10 +115,11 @@ def main(argv: list[str] | None = None) -> int:
             code = args._run(args)
     except GroanlabError as exc:
         flags = {"force": "--force"} if isinstance(exc, ForeignFileError) else args._flags
-        # a kernel compile does not know the input it runs for: named here
-        where = (_named_input(args) if isinstance(exc, address_space.CompileLimitError)
-                 else "")
-        print(f"error: {where}{_one_line(exc, flags)}", file=sys.stderr)
+        message = _one_line(exc, flags)
+        if isinstance(exc, address_space.CompileLimitError):  # knows not what it ran for
+            where = _named_input(args)
+            message = message if where[:-2] in message else where + message
+        print(f"error: {message}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)

@@ -203,6 +203,16 @@ def _run_batch(args: argparse.Namespace, spec) -> int:
     return 0 if summary.verdict == "pass" else 1
 
 
+def with_recording_named(exc: GroanlabError, what: str) -> GroanlabError:
+    """``exc`` with ``what`` (the recording) in front of its message, unless it names it:
+    an error of one validation (a model without a sensor the recording maps, say) says
+    which recording it is about."""
+    message = str(exc)
+    if what not in message and exc.args:
+        exc.args = (f"{what}: {exc.args[0]}", *exc.args[1:])
+    return exc
+
+
 def run(args: argparse.Namespace) -> int:
     """Validate; exit 0 on pass, 1 on fail or undecided (2 for bad input, raised)."""
     from groanlab.viz.zoom import parse_zoom
@@ -213,7 +223,10 @@ def run(args: argparse.Namespace) -> int:
         return _run_batch(args, spec)
     from groanlab.validate.compare import validate_model
 
-    outcome = validate_model(spec)
+    try:
+        outcome = validate_model(spec)
+    except GroanlabError as exc:
+        raise with_recording_named(exc, spec.recordings[0]) from None
     if spec.rrd is not None:
         from groanlab.viz import write_rrd
 
