@@ -3,12 +3,14 @@
 Each bad file is made here: an MCAP whose one zstd chunk inflates to 1 GiB of zeros
 (33 KB on disk), a MAT v5 variable of 4e7 zero doubles compressed to 0.3 MB, CSVs and
 MCAPs declaring absurd rates or constant times. Runs go through the command line in a
-child process whose peak RSS and CPU time are measured.
+child process whose peak RSS and CPU time are measured (the two small bombs under a 2 GB
+address-space limit).
 """
 
 from __future__ import annotations
 
 import os
+import resource
 import struct
 import subprocess
 import sys
@@ -81,8 +83,18 @@ def zero_matrix_mat(path: Path, n: int) -> Path:
     return path
 
 
-def run_measured(args: list[str], env: dict[str, str] | None = None):
-    """(exit code, stderr, peak RSS in MB, CPU s) of ``groanlab args`` in a child.
+#: The address-space limit (``ulimit -v``) of the children of the small-bomb cases (bytes).
+LIMIT_AS = 2 * 10**9
+
+
+def _limited_address_space() -> None:
+    resource.setrlimit(resource.RLIMIT_AS, (LIMIT_AS, LIMIT_AS))
+
+
+def run_measured(args: list[str], env: dict[str, str] | None = None, *,
+                 limited: bool = False):
+    """(exit code, stderr, peak RSS in MB, CPU s) of ``groanlab args`` in a child; with
+    ``limited``, under an address-space limit of :data:`LIMIT_AS`.
 
     The peak is the child's own ``VmHWM``: ``ru_maxrss`` would carry the forking test
     process's peak over ``exec`` (Linux keeps it across both).
@@ -98,7 +110,8 @@ def run_measured(args: list[str], env: dict[str, str] | None = None):
             "sys.stderr.write('\\nMEASURED %d %.2f\\n' % (int(hwm.split()[1]), "
             "use.ru_utime + use.ru_stime))\nsys.exit(rc)\n")
     proc = subprocess.run([sys.executable, "-c", code, *args], env=full_env, text=True,
-                          capture_output=True, timeout=600)
+                          capture_output=True, timeout=600,
+                          preexec_fn=_limited_address_space if limited else None)
     err, _, measured = proc.stderr.rpartition("MEASURED ")
     rss_kib, cpu = measured.split()
     return proc.returncode, err.strip(), int(rss_kib) / 1024, float(cpu)
@@ -144,7 +157,7 @@ def test_a_sample_count_beyond_the_limit_is_refused_before_allocating():
 def test_a_33_kb_mcap_inflating_to_1_gib_is_refused_within_1_gb_and_10_s(tmp_path):
     path = zero_chunk_mcap(tmp_path / "bomb.mcap", GIB)
     assert path.stat().st_size < 100_000
-    code, err, rss_mb, cpu = run_measured(["inspect", str(path)])
+    code, err, rss_mb, cpu = run_measured(["inspect", str(path)], limited=True)
     assert code == 2
     _one_error(err, str(path), "decoded-bytes budget", limits.ENV_MAX_DECODED)
     assert rss_mb < 1000 and cpu < 10, (rss_mb, cpu)
@@ -175,7 +188,7 @@ def test_the_budget_variable_raises_the_limit(tmp_path):
 def test_a_mat_v5_variable_beyond_the_budget_is_refused_before_scipy(tmp_path):
     path = zero_matrix_mat(tmp_path / "bomb.mat", 4 * 10**7)  # 320 MB of doubles
     assert path.stat().st_size < 1_000_000
-    code, err, rss_mb, cpu = run_measured(["inspect", str(path)])
+    code, err, rss_mb, cpu = run_measured(["inspect", str(path)], limited=True)
     assert code == 2
     _one_error(err, str(path), "decoded-bytes budget", limits.ENV_MAX_DECODED)
     assert rss_mb < 1000 and cpu < 10, (rss_mb, cpu)

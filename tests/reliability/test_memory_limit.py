@@ -137,5 +137,7 @@ def test_a_cold_compile_takes_at_most_the_address_space_the_check_asks_for(tmp_p
     code, before, peak = map(int, proc.stderr.split()[-3:])
     assert code == 0 and any(cold.rglob("*.nbc")), proc.stderr[-800:]
     taken = peak - before
+    print(f"cold compile: VmSize {before / 1e9:.3f} GB before, VmPeak {peak / 1e9:.3f} GB: "
+          f"{taken / 1e9:.3f} GB taken")
     assert taken <= address_space.COMPILE_BYTES, f"{taken / 1e9:.2f} GB"
     assert taken >= address_space.COMPILE_BYTES / 3, f"{taken / 1e9:.2f} GB"  # not far off
