@@ -34,8 +34,8 @@ ARROW_POOL_ENV = "ARROW_DEFAULT_MEMORY_POOL"
 #: ``VmSize`` before it, with room to spare (measured: 22 MB for ``loop.integrate``).
 LOAD_BYTES = 100_000_000
 #: Address space a cold compile of the engine's kernel adds (bytes), likewise (measured:
-#: 1.38 GB for ``loop.integrate``, 1.0 GB of it resident).
-COMPILE_BYTES = 1_500_000_000
+#: 0.25 GB for ``loop.integrate`` and its cold paths in one process).
+COMPILE_BYTES = 400_000_000
 
 
 class CompileLimitError(ResourceLimitError):

@@ -23,34 +23,40 @@ from groanlab._util.address_space import CompileLimitError, check_headroom
 ROOT = Path(__file__).resolve().parents[2]
 SPEC = ROOT / "recordings" / "rig_caliper_disc_csv.toml"
 LIMIT = 2 * 10**9
-#: CPU seconds (user + system) within which a limited run must answer.
+#: A limit that leaves less than a compile takes once validate reaches the engine's
+#: kernel (about 1.04 GB of address space in use there).
+SHORT_LIMIT = 13 * 10**8
+#: CPU seconds (user + system) within which a limited run must answer; a cold compile of
+#: the engine's kernel (no stall, but minutes of CPU on a loaded machine) gets more.
 ANSWER_CPU_S = 60.0
+COMPILE_CPU_S = 600.0
 
 
-def _limited() -> None:
-    resource.setrlimit(resource.RLIMIT_AS, (LIMIT, LIMIT))
-
-
-def _validate_limited(cwd: Path, **env: str) -> tuple[subprocess.CompletedProcess, float]:
-    """``groanlab validate SPEC`` under the limit; the result and its CPU time (s)."""
+def _validate_limited(cwd: Path, limit: int = LIMIT, **env: str
+                      ) -> tuple[subprocess.CompletedProcess, float]:
+    """``groanlab validate SPEC`` under ``limit`` (bytes); the result and its CPU time (s)."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.run([sys.executable, "-m", "groanlab", "validate", str(SPEC)], cwd=cwd,
                           env={**os.environ, "PYTHONPATH": str(ROOT), "GROANLAB_PROGRESS": "0",
                                **env},
-                          capture_output=True, text=True, timeout=900, preexec_fn=_limited)
+                          capture_output=True, text=True, timeout=1800,
+                          preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_AS,
+                                                                (limit, limit)))
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return proc, cpu
 
 
-def _assert_answer_naming_the_limit(proc: subprocess.CompletedProcess, cpu: float) -> None:
-    assert cpu < ANSWER_CPU_S, f"{cpu:.1f} s CPU"
+def _assert_answer_naming_the_limit(proc: subprocess.CompletedProcess, cpu: float, *,
+                                    limit_text: str = "2 GB", most_cpu: float = ANSWER_CPU_S
+                                    ) -> None:
+    assert cpu < most_cpu, f"{cpu:.1f} s CPU"
     assert proc.returncode in (0, 1, 2), (proc.returncode, proc.stderr[-800:])
     assert "LLVM ERROR" not in proc.stderr and "Traceback" not in proc.stderr
     if proc.returncode == 2:
         errors = [ln for ln in proc.stderr.splitlines() if ln.startswith("error:")]
         assert len(errors) == 1, proc.stderr
-        assert str(SPEC) in errors[0] and "ulimit -v" in errors[0] and "2 GB" in errors[0]
+        assert str(SPEC) in errors[0] and "ulimit -v" in errors[0] and limit_text in errors[0]
 
 
 def test_validate_under_a_2_gb_address_space_answers_without_an_internal_error(tmp_path):
@@ -58,14 +64,25 @@ def test_validate_under_a_2_gb_address_space_answers_without_an_internal_error(t
     _assert_answer_naming_the_limit(proc, cpu)
 
 
-def test_a_kernel_compile_under_a_2_gb_address_space_is_refused_not_aborted(tmp_path):
+def test_a_kernel_compile_short_of_address_space_is_refused_not_aborted(tmp_path):
     cold = tmp_path / "kernels"  # an empty kernel cache: numba must compile
     cold.mkdir()
-    proc, cpu = _validate_limited(tmp_path, NUMBA_CACHE_DIR=str(cold))
-    _assert_answer_naming_the_limit(proc, cpu)
+    proc, cpu = _validate_limited(tmp_path, SHORT_LIMIT, NUMBA_CACHE_DIR=str(cold),
+                                  GROANLAB_PRECOMPILE="0")
+    _assert_answer_naming_the_limit(proc, cpu, limit_text="1.3 GB")
     assert proc.returncode == 2, proc.stderr[-800:]
     assert "compile" in proc.stderr and "kernel cache" in proc.stderr
     assert not any(cold.rglob("*.nbc"))  # nothing compiled, nothing half-written
+
+
+@pytest.mark.slow
+def test_a_cold_kernel_compile_under_2_gb_answers(tmp_path):
+    """With an empty kernel cache under 2 GB: the compile fits in what is left (it
+    aborted while pyarrow's mimalloc held 1 GiB of the address space)."""
+    cold = tmp_path / "kernels"
+    cold.mkdir()
+    proc, cpu = _validate_limited(tmp_path, NUMBA_CACHE_DIR=str(cold))
+    _assert_answer_naming_the_limit(proc, cpu, most_cpu=COMPILE_CPU_S)
 
 
 def test_the_headroom_check_compares_the_limit_left_with_what_a_compile_takes():
@@ -127,12 +144,14 @@ print(code, min(starts), peak(), file=sys.stderr)
 @pytest.mark.slow
 def test_a_cold_compile_takes_at_most_the_address_space_the_check_asks_for(tmp_path):
     """The figure checked (COMPILE_BYTES) against a cold compile of the engine's kernel
-    without a limit: the peak address space above the use before the first compile."""
+    without a limit, all of it in this process: the peak address space above the use
+    before the first compile."""
     cold = tmp_path / "kernels"
     cold.mkdir()
-    proc = subprocess.run([sys.executable, "-c", _COMPILE_PEAK], cwd=tmp_path, timeout=900,
+    proc = subprocess.run([sys.executable, "-c", _COMPILE_PEAK], cwd=tmp_path, timeout=1800,
                           env={**os.environ, "PYTHONPATH": str(ROOT),
-                               "NUMBA_CACHE_DIR": str(cold), "GROANLAB_PROGRESS": "0"},
+                               "NUMBA_CACHE_DIR": str(cold), "GROANLAB_PROGRESS": "0",
+                               "GROANLAB_PRECOMPILE": "0"},  # the whole compile here
                           capture_output=True, text=True)
     code, before, peak = map(int, proc.stderr.split()[-3:])
     assert code == 0 and any(cold.rglob("*.nbc")), proc.stderr[-800:]
