@@ -289,10 +289,10 @@ def _slices(problem: _Problem, theta: np.ndarray, lower: np.ndarray, upper: np.n
     slices, whole_rows = [], []
     for j, grid in enumerate(grids):
         part = [found[i] for i in index[j]]
-        rows = np.array([w for w, _ in part])
-        slices.append(Slice(problem.names[j], grid, np.sum(rows * rows, axis=1),
-                            np.array([s for _, s in part]), rows))
-        whole_rows.append(rows)
+        residuals = np.array([w for w, _ in part])
+        slices.append(Slice(problem.names[j], grid, np.sum(residuals * residuals, axis=1),
+                            np.array([s for _, s in part]), residuals))
+        whole_rows.append(residuals)
     return slices, whole_rows
 
 
