@@ -93,8 +93,10 @@ def _frozen_array(values: Any, dtype=np.float64) -> np.ndarray:
     return view
 
 
-def uniform_rate(t: np.ndarray) -> float | None:
-    """Sample rate (Hz) of ``t`` if its spacing is uniform, else ``None``.
+def uniform_spacing(t: np.ndarray) -> tuple[float, float] | None:
+    """The mean interval of ``t`` and the deviation from it (both s) a uniform grid may
+    show: :data:`UNIFORM_RTOL` of the interval plus float64 rounding of the absolute
+    times; ``None`` for fewer than two samples or a non-increasing span.
 
     Parameters
     ----------
@@ -103,15 +105,27 @@ def uniform_rate(t: np.ndarray) -> float | None:
     """
     if t.size < 2:
         return None
-    dt = np.diff(t)
-    mean = (t[-1] - t[0]) / (t.size - 1)
+    mean = float((t[-1] - t[0]) / (t.size - 1))
     if mean <= 0:
         return None
-    # Tolerance: relative to the spacing, plus float64 rounding of the absolute times.
     tol = UNIFORM_RTOL * mean + 4 * np.finfo(np.float64).eps * max(abs(t[0]), abs(t[-1]))
-    if np.max(np.abs(dt - mean)) <= tol:
-        return 1.0 / mean
-    return None
+    return mean, float(tol)
+
+
+def uniform_rate(t: np.ndarray) -> float | None:
+    """Sample rate (Hz) of ``t`` if its spacing is uniform (:func:`uniform_spacing`),
+    else ``None``.
+
+    Parameters
+    ----------
+    t : ndarray
+        Sample times in seconds, increasing.
+    """
+    spacing = uniform_spacing(t)
+    if spacing is None:
+        return None
+    mean, tol = spacing
+    return 1.0 / mean if np.max(np.abs(np.diff(t) - mean)) <= tol else None
 
 
 @dataclass(frozen=True, eq=False)

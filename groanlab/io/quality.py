@@ -29,7 +29,7 @@ from collections.abc import Callable
 import numpy as np
 
 from groanlab.errors import DataQualityWarning, GroanlabError
-from groanlab.recording import UNIFORM_RTOL
+from groanlab.recording import uniform_spacing
 
 #: A backward time step shorter than this many median sample intervals may be sorted.
 SORTABLE_STEPS = 10
@@ -124,12 +124,10 @@ def _typical_forward_step(t: np.ndarray, n_forward: int) -> float:
 def uniform_rate(t: np.ndarray) -> float | None:
     """:func:`groanlab.recording.uniform_rate` (the rate of a uniform ``t``, Hz, or
     ``None``), its intervals checked block by block."""
-    if t.size < 2:
+    spacing = uniform_spacing(t)
+    if spacing is None:
         return None
-    mean = (t[-1] - t[0]) / (t.size - 1)
-    if mean <= 0:
-        return None
-    tol = UNIFORM_RTOL * mean + 4 * np.finfo(np.float64).eps * max(abs(t[0]), abs(t[-1]))
+    mean, tol = spacing
     worst = max(float(np.max(np.abs(dt - mean))) for _, dt in intervals(t))
     return 1.0 / mean if worst <= tol else None
 
