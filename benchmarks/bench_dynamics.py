@@ -27,10 +27,12 @@ Run: ``python benchmarks/bench_dynamics.py [--select ROW ...] [--values 1000]``
    subsample both find the same section points (the largest difference is printed;
    chaotic values are skipped: two integrators' trajectories diverge there).
 4. Switch-law spectra (``minimal-1dof`` and ``seemann-hetzler-2dof`` with Coulomb
-   friction, stick-slip cycles): ``switch_lyapunov`` (fixed-step RK4, located mode
-   changes, saltation matrices) at several steps against the Floquet exponents of the
-   engine's Poincaré map (exact stick, central differences; ``lambda_1 = 0`` exactly),
-   with the CPU time of the engine integrating the trajectory alone.
+   friction, stick-slip cycles): ``switch_lyapunov`` with its defaults (the engine's
+   switch model with tangent vectors and saltation matrices, fitted estimator, until
+   converged) against the Floquet exponents of the engine's map over one period (exact
+   stick, central differences; ``lambda_1 = 0`` exactly), beside the fixed-step RK4
+   baseline in Python (``switch_rk4.py``, located mode changes, saltation matrices,
+   ratio estimate) at several steps and lengths, CPU time.
 
 ``--select lorenz wei sweep switch`` runs some rows only.
 """
@@ -51,6 +53,7 @@ from scipy.integrate import solve_ivp
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _util import report, timed
+from switch_rk4 import switch_lyapunov as rk4_spectrum
 
 from groanlab.dynamics.bifurcation import RunSettings, bifurcation
 from groanlab.dynamics.lyapunov import fit_record, lyapunov_spectrum
@@ -61,7 +64,7 @@ from groanlab.engine import kernel
 from groanlab.engine.arrays import model_arrays
 from groanlab.engine.ensemble import rel_vel_section
 from groanlab.engine.kernel import SPECIALISE_FROM, Outputs, Tolerances
-from groanlab.engine.simulate import initial_state, resolve_method, trajectory
+from groanlab.engine.simulate import initial_state, resolve_method
 from groanlab.models import preset
 from groanlab.models.friction import mu
 
@@ -74,8 +77,12 @@ WEI_BASELINE_RTOLS = (1e-6, 1e-7, 1e-8, 1e-9)
 #: Switch-law models of row 4 and their RK4 steps (factors of the default step).
 SWITCH_MODELS = ("minimal-1dof", "seemann-hetzler-2dof")
 SWITCH_DT_FACTORS = (4.0, 1.0)
+#: Relative step of the central differences of the engine's period map.
+FLOQUET_STEP = 1e-5
 #: Poincaré-map multipliers below this are collapsed (stick) or the section's own (flow).
-COLLAPSED_MULTIPLIER = 1e-4
+COLLAPSED_MULTIPLIER = 1e-3
+#: Most section crossings per period of a switch-law cycle looked for.
+MAX_CYCLE_CROSSINGS = 64
 
 
 def lorenz_rhs(t, x, p):
@@ -240,40 +247,57 @@ def wei_spectrum_row(ours_rtols: Sequence[float], base_rtols: Sequence[float]) -
 
 
 def poincare_return(arrays, y0: np.ndarray, *, plane, method: str, t_max: float,
-                    skip: float, rtol: float) -> tuple[float, np.ndarray]:
-    """The engine's first section crossing after ``skip`` seconds from ``y0``: (t, state)."""
+                    skip: float, rtol: float, crossing: int = 1) -> tuple[float, np.ndarray]:
+    """The engine's ``crossing``-th section crossing after ``skip`` seconds from ``y0``:
+    (t, state)."""
     run = kernel.run(arrays, y0, t_end=t_max, fs=1.0, method=method,
                      tolerances=Tolerances(rtol, 1e-14),
-                     outputs=Outputs(section_points=1, t_record=skip), section=plane)
-    if not len(run.sec):
-        raise RuntimeError(f"no section crossing within {t_max} s")
-    return float(run.sec[0, 0]), run.sec[0, 1:].copy()
+                     outputs=Outputs(section_points=crossing, t_record=skip), section=plane)
+    if len(run.sec) < crossing:
+        raise RuntimeError(f"fewer than {crossing} section crossings within {t_max} s")
+    return float(run.sec[crossing - 1, 0]), run.sec[crossing - 1, 1:].copy()
+
+
+def cycle_crossings(arrays, y: np.ndarray, *, plane, method: str, rtol: float,
+                    most: int = MAX_CYCLE_CROSSINGS) -> tuple[int, float]:
+    """Crossings of the section per period of the cycle through ``y`` (a crossing), and
+    the period (s): the first later crossing whose state is ``y`` again (1e-6 of its
+    size)."""
+    run = kernel.run(arrays, y, t_end=10.0, fs=1.0, method=method,
+                     tolerances=Tolerances(rtol, 1e-14),
+                     outputs=Outputs(section_points=most, t_record=1e-4), section=plane)
+    size = np.maximum(np.abs(y), 1e-3 * np.max(np.abs(y)))
+    for i, row in enumerate(run.sec):
+        if np.all(np.abs(row[1:] - y) <= 1e-6 * size):
+            return i + 1, float(row[0])
+    raise RuntimeError(f"the orbit does not close within {most} section crossings")
 
 
 def engine_floquet(model, *, transient: float, rtol: float = 1e-12,
-                   step: float = 1e-6) -> tuple[np.ndarray, float]:
+                   step: float = FLOQUET_STEP) -> tuple[np.ndarray, float]:
     """Reference spectrum of a switch-law stick-slip cycle from the engine's Poincaré map.
 
     The engine (exact stick, located switches) integrates to the cycle; the Jacobian of
-    the return map to ``rel_vel`` rising through the sliding speed is taken by central
-    differences (relative step ``step``); its eigenvalues are the Floquet multipliers
-    but the flow's (1, absorbed by the section) and the stick collapse's (0). Exponents
-    ``log |mu| / T``, beside the flow direction's exact 0.
+    the map over one period, from a crossing of ``rel_vel`` rising through the sliding
+    speed to the crossing where the state comes back (:func:`cycle_crossings`), is taken
+    by central differences (relative step ``step``); its eigenvalues are the Floquet
+    multipliers but the flow's (1, absorbed by the section) and the stick collapse's (0;
+    the differences' round-off puts it near 1e-11 / ``step``, below COLLAPSED_MULTIPLIER).
+    Exponents ``log |mu| / T``, beside the flow direction's exact 0.
 
     Returns
     -------
     exponents : array (2n,)
         1/s, largest first: 0, the finite ones, then ``-inf`` for each multiplier below
-        1e-6 beyond the section's.
+        COLLAPSED_MULTIPLIER beyond the section's.
     period : float
-        Return time (s).
+        The cycle's period (s).
     """
     A = model_arrays(model)
     plane, method = rel_vel_section(model), resolve_method(model)
     y = poincare_return(A, initial_state(model), plane=plane, method=method,
                         t_max=transient + 10.0, skip=transient, rtol=rtol)[1]
-    period = poincare_return(A, y, plane=plane, method=method, t_max=10.0, skip=1e-4,
-                             rtol=rtol)[0]
+    crossings, period = cycle_crossings(A, y, plane=plane, method=method, rtol=rtol)
     d = y.size
     size = np.maximum(np.abs(y), 1e-3 * np.max(np.abs(y)))
     M = np.empty((d, d))
@@ -281,10 +305,11 @@ def engine_floquet(model, *, transient: float, rtol: float = 1e-12,
         dy = np.zeros(d)
         dy[i] = step * size[i]
         ends = [poincare_return(A, y + sign * dy, plane=plane, method=method, t_max=10.0,
-                                skip=0.5 * period, rtol=rtol)[1] for sign in (1, -1)]
+                                skip=1e-4, rtol=rtol, crossing=crossings)[1]
+                for sign in (1, -1)]
         M[:, i] = (ends[0] - ends[1]) / (2 * dy[i])
     mu = np.sort(np.abs(np.linalg.eigvals(M)))[::-1]
-    print(f"  Poincare-map multipliers |mu| {mu}")
+    print(f"  Poincare-map multipliers |mu| {mu} ({crossings} section crossings per period)")
     finite = mu[mu > COLLAPSED_MULTIPLIER][:d - 1]
     exponents = np.concatenate([[0.0], np.log(finite) / period,
                                 np.full(d - 1 - finite.size, -np.inf)])
@@ -292,35 +317,47 @@ def engine_floquet(model, *, transient: float, rtol: float = 1e-12,
 
 
 def switch_row(model_name: str, dt_factors: Sequence[float]) -> None:
-    """Row 4: a switch-law spectrum, fixed-step RK4 against the engine's Floquet exponents.
+    """Row 4: a switch-law spectrum with defaults against the engine's Floquet exponents,
+    beside the fixed-step RK4 baseline.
 
-    The reference: :func:`engine_floquet` (engine, rtol 1e-12). Each RK4 run
-    (:func:`groanlab.dynamics.switch_lyapunov.switch_lyapunov`, 2 s after 1 s, step =
-    factor x its default) is scored by ``|lambda_1|`` (exactly 0) and the largest
-    difference of the finite exponents from the reference; beside it the CPU time of the
-    engine integrating the same 3 s of trajectory alone (``trajectory``, rtol 1e-8).
+    The reference: :func:`engine_floquet` (engine, rtol 1e-12). ``switch_lyapunov`` runs
+    with its defaults (settled transient, until converged); the baseline
+    (``benchmarks/switch_rk4.py``: RK4 in Python with located mode changes and saltation
+    matrices, ratio estimate S(T)/T) 2 s after 1 s at each step factor x its default
+    step, and 8 s after 2 s at its default step. Each is scored by the largest
+    difference of the finite exponents from the reference (the same exponents must be
+    -inf), with its CPU time.
     """
     model = preset(model_name)
     cpu, (reference, period) = timed(lambda: engine_floquet(model, transient=3.0),
                                      repeat=1, clock=time.process_time)
     print(f"  {model_name}: engine Floquet reference {np.round(reference, 4)} 1/s "
-          f"(return time {period * 1e3:.4g} ms, CPU {cpu:.2f} s)")
-    default = switch_lyapunov(model, duration=1e-3).dt
+          f"(period {period * 1e3:.4g} ms, CPU {cpu:.2f} s)")
     finite = np.isfinite(reference)
-    for factor in dt_factors:
-        cpu, s = timed(functools.partial(switch_lyapunov, model, duration=2.0, transient=1.0,
-                                         dt=factor * default),
+
+    def error(exponents: np.ndarray) -> float:
+        if not np.array_equal(np.isfinite(exponents), finite):
+            return math.inf
+        return float(np.max(np.abs(exponents[finite] - reference[finite])))
+
+    switch_lyapunov(model, duration=0.1, transient=0.0)  # compile (or load) the kernel
+    ours_cpu, ours = timed(lambda: switch_lyapunov(model), repeat=1, clock=time.process_time)
+    ours_error = error(ours.exponents)
+    print(f"  groanlab (defaults): CPU {ours_cpu:6.2f} s, exponents "
+          f"{np.round(ours.exponents, 6)} +- {np.round(ours.uncertainties, 6)}, "
+          f"stopped by {ours.stopped_by} after {ours.duration:.4g} s measured, "
+          f"largest difference from the reference {ours_error:.3g} 1/s", flush=True)
+    default = rk4_spectrum(model, duration=1e-3).dt
+    runs = [(factor * default, 2.0, 1.0) for factor in dt_factors] + [(default, 8.0, 2.0)]
+    for dt, duration, transient in runs:
+        cpu, s = timed(functools.partial(rk4_spectrum, model, duration=duration,
+                                         transient=transient, dt=dt),
                        repeat=1, clock=time.process_time)
-        same = np.isfinite(s.exponents) == finite
-        error = (float(np.max(np.abs(s.exponents[finite] - reference[finite])))
-                 if same.all() else math.inf)
-        print(f"  RK4 step {factor * default:.3g} s: CPU {cpu:6.2f} s, exponents "
-              f"{np.round(s.exponents, 4)}, |lambda_1| {abs(s.exponents[0]):.2e}, "
-              f"largest difference from the reference {error:.3g} 1/s", flush=True)
-    trajectory(model, duration=0.01, fs=1000.0)  # compile
-    cpu, _ = timed(lambda: trajectory(model, duration=3.0, fs=1000.0), repeat=3,
-                   clock=time.process_time)
-    print(f"  engine trajectory alone, 3 s: CPU {cpu:.3f} s")
+        print(f"  RK4 step {dt:.3g} s, {duration:g} s after {transient:g} s: CPU "
+              f"{cpu:6.2f} s (x{cpu / ours_cpu:.3g} groanlab's), exponents "
+              f"{np.round(s.exponents, 4)}, largest difference from the reference "
+              f"{error(s.exponents):.3g} 1/s (x{error(s.exponents) / max(ours_error, 1e-300):.3g}"
+              " groanlab's)", flush=True)
 
 
 def scipy_sections(F: float, transient: float, recorded: float) -> np.ndarray:

@@ -19,13 +19,11 @@ a full spectrum equals the mean Jacobian trace.
 from __future__ import annotations
 
 import argparse
+import math
 from collections.abc import Mapping
 from typing import Any
 
 from groanlab.cli.common import add_model_args, emit, fmt, parse_sets
-
-#: Fixed run of a switch-law model (its stick is integrated by RK4 with located events).
-SWITCH_DURATION, SWITCH_TRANSIENT = 2.0, 1.0
 
 HELP = "Lyapunov spectrum (tangent equations + QR, run until converged) of a model"
 
@@ -51,10 +49,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "report whether the chaos verdict held")
 
 
+def _exponent(value: float | None, error: float) -> str:
+    """One exponent for human output; a collapsed direction (-inf, JSON null) named."""
+    if value is None or value == -math.inf:
+        return "-inf (collapsed)"
+    return f"{fmt(value, digits=5)} +- {fmt(error, digits=2)}"
+
+
 def human_summary(data: Mapping[str, Any]) -> str:
     """Exponents, their sum against the trace, and the verdict."""
-    exps = ", ".join(f"{fmt(x, digits=5)} +- {fmt(e, digits=2)}"
-                     for x, e in zip(data["exponents"], data["uncertainties"]))
+    exps = ", ".join(_exponent(x, e) for x, e in zip(data["exponents"],
+                                                      data["uncertainties"]))
     lines = [f"{data['model']}: Lyapunov exponents (1/s) {exps}",
              f"  stopped by {data['stopped_by']} after {fmt(data['duration'], 's')} measured "
              f"({fmt(data['compute_s'], 's')} of compute)",
@@ -83,15 +88,12 @@ def run(args: argparse.Namespace) -> int:
     model = build_model(args.preset, parse_sets(args.params), args.friction)
     k = 1 if args.max_only else None
     switch = any(LAWS[c.law].kind == "switch" for c in model.contacts)
-    if switch and (args.max_only or args.check_convergence):
-        raise GroanlabError("--max-only and --check-convergence need a smooth friction law "
-                            "(--friction tanh-exp or linear)")
-    if switch:
-        spectrum = switch_lyapunov(model, duration=args.duration or SWITCH_DURATION,
-                                   transient=args.transient or SWITCH_TRANSIENT, dt=args.dt)
-    else:
-        spectrum = model_lyapunov(model, duration=args.duration, transient=args.transient,
-                                  dt=args.dt, n_exponents=k, budget=args.budget)
+    if switch and args.check_convergence:
+        raise GroanlabError("--check-convergence needs a smooth friction law (--friction "
+                            "tanh-exp or linear): a switch law has no smoothing to reduce")
+    spectrum = (switch_lyapunov if switch else model_lyapunov)(
+        model, duration=args.duration, transient=args.transient, dt=args.dt, n_exponents=k,
+        budget=args.budget)
     data = {"model": model.name, "params": dict(model.params), **spectrum.to_dict(),
             **chaos_verdict(spectrum).to_dict()}
     if args.check_convergence:

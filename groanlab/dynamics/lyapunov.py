@@ -200,6 +200,14 @@ def _history(rows: np.ndarray, k: int) -> np.ndarray:
     return np.column_stack([t, rows[pick, 1:k + 1] / np.maximum(t, 1e-300)[:, None]])
 
 
+def _record_length(t: np.ndarray, qr_dt: float) -> float:
+    """Measured time (s) of rows at times ``t``: their count times their mean spacing
+    (``qr_dt`` for a single row)."""
+    if len(t) < 2:
+        return float(qr_dt)
+    return float((t[-1] - t[0]) * len(t) / (len(t) - 1))
+
+
 def run_spectrum(kernel: Callable, x0: np.ndarray, p, *, k: int, qr_dt: float,
                  duration: float | None, transient: float, t0: float = 0.0,
                  rtol: float = RTOL, atol: float = ATOL, budget: float = WALL_BUDGET,
@@ -263,7 +271,7 @@ def run_spectrum(kernel: Callable, x0: np.ndarray, p, *, k: int, qr_dt: float,
             stopped_by = "budget"
             break
         chunk = len(all_rows)  # double the record
-    return (rates, errors, trace_mean, float(all_rows[-1, 0] - all_rows[0, 0] + qr_dt),
+    return (rates, errors, trace_mean, _record_length(all_rows[:, 0], qr_dt),
             stopped_by, _history(all_rows, k), x, time.perf_counter() - start)
 
 

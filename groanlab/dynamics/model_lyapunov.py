@@ -142,6 +142,15 @@ def settled_state(model: Model, x0=None, *, rtol: float = RTOL) -> SettledState:
     return SettledState(run.window.final_state, transient, regular, notes)
 
 
+def start_state(model: Model, x0, n_exponents: int | None) -> tuple[np.ndarray, int]:
+    """The initial state (default at rest) and the number of exponents (default 2n)."""
+    z0 = initial_state(model, x0)
+    k = z0.size if n_exponents is None else int(n_exponents)
+    if not 1 <= k <= z0.size:
+        raise ParameterError(f"n_exponents = {n_exponents} must be in 1..{z0.size}")
+    return z0, k
+
+
 def model_lyapunov(model: Model, *, duration: float | None = None,
                    transient: float | None = None, dt: float | None = None, x0=None,
                    n_exponents: int | None = None, rtol: float = RTOL,
@@ -179,13 +188,9 @@ def model_lyapunov(model: Model, *, duration: float | None = None,
                                  f"{contact.law!r} has exact stick; use "
                                  "groanlab.dynamics.switch_lyapunov.switch_lyapunov")
     A = model_arrays(model)
+    z0, k = start_state(model, x0, n_exponents)
     duration = check_time("duration", duration)
     transient = check_time("transient", transient, positive=False)
-    z0 = initial_state(model, x0)
-    d = z0.size
-    k = d if n_exponents is None else int(n_exponents)
-    if not 1 <= k <= d:
-        raise ParameterError(f"n_exponents = {n_exponents} must be in 1..{d}")
     notes: list[str] = []
     regular = False
     if transient is None:
