@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from groanlab.dynamics.lyapunov import RTOL, LyapunovSpectrum
+from groanlab.dynamics.lyapunov import LAMBDA_FLOOR, RTOL, LyapunovSpectrum
 from groanlab.dynamics.model_lyapunov import model_lyapunov
 from groanlab.dynamics.runs import RunSettings, period_verdict
 from groanlab.models.lumped import Model
@@ -188,14 +188,16 @@ def chaos_verdict(spectrum: LyapunovSpectrum) -> ChaosVerdict:
     """``"chaotic"``, ``"regular"`` or ``"undecided"`` from the maximal exponent (1/s).
 
     With ``lambda_1`` and its standard error ``sigma``, and the zero band ``eps =
-    ZERO_BAND * max |lambda_i|`` (the flow direction of a periodic orbit has exponent 0
-    to within the integration error): chaotic if ``lambda_1 - 2 sigma > eps``, regular if
-    ``lambda_1 + 2 sigma <= eps``, else undecided (the 2-sigma interval straddles zero).
-    ``uncertainty`` is ``2 sigma``.
+    ZERO_BAND * max(max |lambda_i|, LAMBDA_FLOOR)`` over the finite exponents (the flow
+    direction of a periodic orbit has exponent 0 to within the integration error; the
+    floor keeps the band from vanishing where every other exponent collapsed to -inf,
+    as on a Coulomb stick-slip cycle): chaotic if ``lambda_1 - 2 sigma > eps``, regular
+    if ``lambda_1 + 2 sigma <= eps``, else undecided (the 2-sigma interval straddles
+    zero). ``uncertainty`` is ``2 sigma``.
     """
     finite = spectrum.exponents[np.isfinite(spectrum.exponents)]
     scale = float(np.max(np.abs(finite))) if finite.size else 0.0
-    band = ZERO_BAND * scale
+    band = ZERO_BAND * max(scale, LAMBDA_FLOOR)
     maximal = spectrum.maximal
     sigma = float(spectrum.uncertainties[0]) if len(spectrum.uncertainties) else np.inf
     if maximal - 2 * sigma > band:

@@ -90,3 +90,9 @@ def test_switch_lyapunov_refuses_smooth_laws_and_the_cli_uses_it(capsys):
     assert data["exponents"][1] is None and data["collapsed_dimensions"] == 1
     assert data["stopped_by"] == "converged" and abs(data["exponents"][0]) <= 0.02
     assert data["verdict"] == "regular"
+    # the maximal exponent alone: the flow direction never collapses; the zero band has
+    # its floor (every other exponent is gone)
+    assert main(["lyapunov", "minimal-1dof", "--max-only", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert len(data["exponents"]) == 1 and abs(data["exponents"][0]) <= 0.02
+    assert data["verdict"] == "regular" and data["zero_band"] == pytest.approx(1e-4)
