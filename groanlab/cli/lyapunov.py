@@ -8,7 +8,9 @@
 
 Defaults: the transient is settled (successive windows of rel_vel maxima agree) and the
 spectrum runs until every exponent's standard error is <= 0.05 max(|lambda_1|, 0.1 1/s)
-or the wall budget (60 s) is spent.
+or the wall budget (60 s) is spent. Smooth laws run ``model_lyapunov``; switch laws
+(Coulomb, Stribeck with exact stick) ``switch_lyapunov``: the engine's switch model with
+tangent vectors and saltation matrices, a stick onset's collapsed direction ``null``.
 
 JSON: ``{"exponents": [...], "uncertainties": [...], "stopped_by": "converged" |
 "budget" | "duration", "verdict": "chaotic" | "regular" | "undecided",
@@ -44,9 +46,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-only", action="store_true",
                    help="the maximal exponent alone (one tangent vector: cheaper)")
     p.add_argument("--check-convergence", action="store_true",
-                   help="re-run with a longer transient, a tighter tolerance and less "
-                        "smoothing; "
-                        "report whether the chaos verdict held")
+                   help="re-run with a longer transient, a tighter tolerance and (smooth "
+                        "laws) less smoothing; report whether the chaos verdict held")
 
 
 def _exponent(value: float | None, error: float) -> str:
@@ -79,21 +80,13 @@ def human_summary(data: Mapping[str, Any]) -> str:
 def run(args: argparse.Namespace) -> int:
     """Compute the spectrum and print it."""
     from groanlab.cli.simulate import build_model
-    from groanlab.dynamics.convergence import chaos_verdict, check_chaos
-    from groanlab.dynamics.model_lyapunov import model_lyapunov
-    from groanlab.dynamics.switch_lyapunov import switch_lyapunov
-    from groanlab.errors import GroanlabError
-    from groanlab.models import LAWS
+    from groanlab.dynamics.convergence import chaos_verdict, check_chaos, spectrum_function
 
     model = build_model(args.preset, parse_sets(args.params), args.friction)
     k = 1 if args.max_only else None
-    switch = any(LAWS[c.law].kind == "switch" for c in model.contacts)
-    if switch and args.check_convergence:
-        raise GroanlabError("--check-convergence needs a smooth friction law (--friction "
-                            "tanh-exp or linear): a switch law has no smoothing to reduce")
-    spectrum = (switch_lyapunov if switch else model_lyapunov)(
-        model, duration=args.duration, transient=args.transient, dt=args.dt, n_exponents=k,
-        budget=args.budget)
+    spectrum = spectrum_function(model)(model, duration=args.duration,
+                                        transient=args.transient, dt=args.dt,
+                                        n_exponents=k, budget=args.budget)
     data = {"model": model.name, "params": dict(model.params), **spectrum.to_dict(),
             **chaos_verdict(spectrum).to_dict()}
     if args.check_convergence:

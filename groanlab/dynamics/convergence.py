@@ -26,6 +26,8 @@ import numpy as np
 from groanlab.dynamics.lyapunov import LAMBDA_FLOOR, RTOL, LyapunovSpectrum
 from groanlab.dynamics.model_lyapunov import model_lyapunov
 from groanlab.dynamics.runs import RunSettings, period_verdict
+from groanlab.dynamics.switch_lyapunov import switch_lyapunov
+from groanlab.models.friction import LAWS
 from groanlab.models.lumped import Model
 
 TRANSIENT_FACTOR = 4.0
@@ -245,6 +247,13 @@ class ChaosCheck:
                 "variants": [v.to_dict() for v in self.variants]}
 
 
+def spectrum_function(model: Model):
+    """:func:`~groanlab.dynamics.switch_lyapunov.switch_lyapunov` for a model with a
+    switch-law contact, else :func:`~groanlab.dynamics.model_lyapunov.model_lyapunov`."""
+    switch = any(LAWS[c.law].kind == "switch" for c in model.contacts)
+    return switch_lyapunov if switch else model_lyapunov
+
+
 def check_chaos(model: Model, *, duration: float | None, transient: float | None,
                 x0=None, n_exponents: int | None = None,
                 base: LyapunovSpectrum | None = None) -> ChaosCheck:
@@ -253,7 +262,8 @@ def check_chaos(model: Model, *, duration: float | None, transient: float | None
     Parameters
     ----------
     model : Model
-        A model with a smooth friction law.
+        Smooth or switch friction laws (:func:`spectrum_function`; a switch law has no
+        smoothing variant).
     duration, transient : float or None
         As for :func:`groanlab.dynamics.model_lyapunov.model_lyapunov` (s).
     x0 : array (2n,), optional
@@ -268,7 +278,8 @@ def check_chaos(model: Model, *, duration: float | None, transient: float | None
     ChaosCheck
     """
     options = dict(duration=duration, x0=x0, n_exponents=n_exponents)
-    base = base or model_lyapunov(model, transient=transient, **options)
+    spectrum_of = spectrum_function(model)
+    base = base or spectrum_of(model, transient=transient, **options)
     reference = chaos_verdict(base)
     longer = TRANSIENT_FACTOR * max(base.transient, 1.0)
     runs: list[tuple[str, Any, dict[str, Any]]] = [
@@ -279,7 +290,7 @@ def check_chaos(model: Model, *, duration: float | None, transient: float | None
     if smoother is not None:
         runs.append((f"less smoothing ({smoother[1]})", smoother[0],
                      dict(transient=transient)))
-    variants = tuple(ChaosVariant(label, chaos_verdict(model_lyapunov(variant_model,
+    variants = tuple(ChaosVariant(label, chaos_verdict(spectrum_of(variant_model,
                                                                       **options, **extra)))
                      for label, variant_model, extra in runs)
     return ChaosCheck(all(v.chaos.verdict == reference.verdict for v in variants),

@@ -96,3 +96,8 @@ def test_switch_lyapunov_refuses_smooth_laws_and_the_cli_uses_it(capsys):
     data = json.loads(capsys.readouterr().out)
     assert len(data["exponents"]) == 1 and abs(data["exponents"][0]) <= 0.02
     assert data["verdict"] == "regular" and data["zero_band"] == pytest.approx(1e-4)
+    # the verdict re-run with a longer transient and a tighter tolerance (no smoothing)
+    assert main(["lyapunov", "minimal-1dof", "--check-convergence", "--json"]) == 0
+    conv = json.loads(capsys.readouterr().out)["convergence"]
+    assert conv["converged"] and [v["name"] for v in conv["variants"]] == [
+        "longer transient", "tighter tolerance"]
