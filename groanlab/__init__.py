@@ -69,6 +69,7 @@ _API: dict[str, str] = {
     "bifurcation": "groanlab.dynamics.bifurcation",
     "lyapunov_spectrum": "groanlab.dynamics.lyapunov",
     "model_lyapunov": "groanlab.dynamics.model_lyapunov",
+    "switch_lyapunov": "groanlab.dynamics.switch_lyapunov",
     "check_period": "groanlab.dynamics.convergence",
     "check_chaos": "groanlab.dynamics.convergence",
     "parameter_study": "groanlab.dynamics.study",
