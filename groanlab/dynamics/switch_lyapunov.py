@@ -49,6 +49,8 @@ from groanlab.engine.variational import (
     S_EVENTS,
     S_ONSETS,
     UNSET,
+    Carry,
+    Grid,
     switch_tangent,
 )
 from groanlab.engine.work import N_FEATURES
@@ -65,17 +67,17 @@ class SwitchKernel:
     """:func:`~groanlab.engine.variational.switch_tangent` with the call of
     :func:`groanlab.dynamics.tangent.tangent_kernel` (what ``run_spectrum`` calls).
 
-    The contact modes travel from one call to the next in ``mode``/``fresh``; ``stats``
-    counts mode changes, stick onsets and collapses (``S_*``) over every call.
+    The contact modes travel from one call to the next in ``carry``
+    (:class:`~groanlab.engine.variational.Carry`), whose ``stats`` count mode changes,
+    stick onsets, collapses and steps (``S_*``) over every call.
     """
 
     def __init__(self, arrays: ModelArrays, *, onset_rows: bool = False) -> None:
         n, nc = arrays.Mi.shape[0], arrays.W.shape[0]
         d = 2 * n
         self.arrays = arrays
-        self.mode = np.full(nc, UNSET, dtype=np.int64)
-        self.fresh = np.zeros(nc, dtype=np.bool_)
-        self.stats = np.zeros(N_STATS, dtype=np.int64)
+        self.carry = Carry(np.full(nc, UNSET, dtype=np.int64), np.zeros(nc, dtype=np.bool_),
+                           np.zeros(N_STATS, dtype=np.int64))
         self.out = Out(np.empty((0, d)), np.empty((0, n)), np.empty((0, nc)),
                        np.empty((0, nc), dtype=np.int8), np.empty((0, 3)),
                        np.empty((0, d + 1)), np.zeros(N_FEATURES))
@@ -83,22 +85,30 @@ class SwitchKernel:
         self.sizes = sizes_of(d, nc)
         self.onset_rows = onset_rows
 
+    @property
+    def stats(self) -> np.ndarray:
+        """Counts over every call (``S_*``)."""
+        return self.carry.stats
+
     def copy(self) -> SwitchKernel:
         """A kernel in the same modes, counting afresh."""
         twin = SwitchKernel(self.arrays, onset_rows=self.onset_rows)
-        twin.mode[:], twin.fresh[:] = self.mode, self.fresh
+        twin.carry.mode[:], twin.carry.fresh[:] = self.carry.mode, self.carry.fresh
         return twin
+
+    def _run(self, x, Q, scale, grid: Grid):
+        return switch_tangent(self.arrays, np.array(x, dtype=np.float64), Q, self.carry,
+                              np.asarray(scale, dtype=np.float64), grid, self.out,
+                              self.plane, self.sizes)
 
     def advance(self, z: np.ndarray, seconds: float, scale: np.ndarray, *, rtol: float,
                 spacing: float) -> np.ndarray:
         """The state ``seconds`` after ``z`` (one tangent vector, grid rows ``spacing``
         s apart): a transient, or a probe of the motion."""
         n = max(round(seconds / spacing), 1)
-        d = z.size
-        x, _, _, _, _, steps = switch_tangent(
-            self.arrays, np.array(z, dtype=np.float64), np.eye(d)[:, :1].copy(), self.mode,
-            self.fresh, self.stats, scale, 0.0, spacing / 10, float(rtol), ATOL,
-            seconds / n, n, MAX_STEPS_PER_ROW * n, False, self.out, self.plane, self.sizes)
+        grid = Grid(0.0, spacing / 10, float(rtol), ATOL, seconds / n, n,
+                    MAX_STEPS_PER_ROW * n, False)
+        x, _, _, _, _, steps = self._run(z, np.eye(z.size)[:, :1].copy(), scale, grid)
         if steps < 0:
             raise ParameterError("lyapunov: the trajectory diverged (or took too many "
                                  f"steps) within {seconds:g} s")
@@ -106,11 +116,9 @@ class SwitchKernel:
 
     def __call__(self, x, Q, p, scale, t, h, rtol, atol, qr_dt, n_rows, max_steps):
         """Advance over ``n_rows`` QR intervals (``p`` unused: the model is bound)."""
-        return switch_tangent(self.arrays, np.array(x, dtype=np.float64), Q, self.mode,
-                              self.fresh, self.stats, scale, float(t), float(h),
-                              float(rtol), float(atol), float(qr_dt), int(n_rows),
-                              int(max_steps), self.onset_rows, self.out, self.plane,
-                              self.sizes)
+        grid = Grid(float(t), float(h), float(rtol), float(atol), float(qr_dt), int(n_rows),
+                    int(max_steps), bool(self.onset_rows))
+        return self._run(x, Q, scale, grid)
 
 
 def switch_lyapunov(model: Model, *, duration: float | None = None,

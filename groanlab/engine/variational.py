@@ -33,15 +33,16 @@ adds:
   across switches; ``-inf`` from a stick onset on).
 
 The tangent vectors live in scaled coordinates ``diag(scale) dy`` (exponents do not depend
-on the metric). The arguments and results mirror
-:func:`groanlab.dynamics.tangent.tangent_kernel`, so that one measurement loop
-(:func:`groanlab.dynamics.lyapunov.run_spectrum`) serves both; the modes travel between
-calls in ``mode``/``fresh`` (``mode[0] = UNSET``: from the state, as a run starts).
+on the metric). The results mirror :func:`groanlab.dynamics.tangent.tangent_kernel`'s,
+so that one measurement loop (:func:`groanlab.dynamics.lyapunov.run_spectrum`) serves
+both; the modes travel between calls in a :class:`Carry` (``mode[0] = UNSET``: from the
+state, as a run starts), the call's times, tolerances and rows in a :class:`Grid`.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -264,32 +265,110 @@ def _row(rows, row, t, S, trace_integral):
     return row + 1
 
 
+class Carry(NamedTuple):
+    """What :func:`switch_tangent` carries from one call to the next: the contact modes
+    ``mode`` (nc, int64; ``mode[0] = UNSET``: from the state), ``fresh`` (nc, bool: a
+    slip phase just began) and the counts ``stats`` (``N_STATS``, int64, added to)."""
+
+    mode: np.ndarray
+    fresh: np.ndarray
+    stats: np.ndarray
+
+
+class Grid(NamedTuple):
+    """One call of :func:`switch_tangent`: start time and first step (s), tolerances of
+    the state (the tangent vectors are held to ``rtol``), the QR grid spacing (s), the
+    rows to write, the step budget, and ``onset_rows``: rows at contact 0's stick onsets
+    instead of the grid times (the grid's QR stays; on a periodic stick-slip orbit every
+    row is then at one phase, and its accumulated stretch on the growth line exactly)."""
+
+    t: float
+    h: float
+    rtol: float
+    atol: float
+    qr_dt: float
+    n_rows: int
+    max_steps: int
+    onset_rows: bool
+
+
+class Scratch(NamedTuple):
+    """Work arrays of the tangent vectors: stages ``G`` (7, d, k), the stage input or the
+    step's end ``Qnew`` (d, k), the Jacobian ``J`` (d, d) and its free part ``Jl`` (n, d),
+    a stage state ``Ys``, the field before an event ``f_minus`` and the event's normal."""
+
+    G: np.ndarray
+    Qnew: np.ndarray
+    J: np.ndarray
+    Jl: np.ndarray
+    Ys: np.ndarray
+    f_minus: np.ndarray
+    normal: np.ndarray
+
+
 @numba.njit(cache=True, error_model="numpy")
-def switch_tangent(A, x, Q0, mode_io, fresh_io, stats, scale, t, h, rtol, atol, qr_dt,
-                   n_rows, max_steps, onset_rows, out, plane, sizes):
-    """Advance ``x`` and ``Q0`` over ``n_rows`` QR intervals of ``qr_dt`` (see module).
+def _scratch(d, k):
+    n = d // 2
+    return Scratch(np.zeros((7, d, k)), np.empty((d, k)), np.empty((d, d)), np.empty((n, d)),
+                   np.empty(d), np.empty(d), np.empty(d))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _start_modes(A, w, carry):
+    """The modes of ``carry`` (or from ``w.y``), the stick gains, forces and slope."""
+    mode = carry.mode
+    if mode.size > 0 and mode[0] == UNSET:
+        initial_modes(A, w.y, w.mode, w.fresh, w.acc, w.R, w.gain)
+    else:
+        for j in range(mode.size):
+            w.mode[j] = mode[j]
+            w.fresh[j] = carry.fresh[j]
+        stick_gain(A, w.mode, w.gain)
+    forces(A, w.y, w.mode, w.acc, w.R, w.gain)
+    _slope(w.y, w.acc, w.f0)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _step_error(w, rtol, atol, tangent_err, d, k):
+    """Error norm of the step just taken: state (``atol + rtol |y|``) and tangent vectors
+    (``tangent_err``, :func:`tangent_step`'s sum, over ``rtol``) together."""
+    state_err = 0.0
+    for i in range(d):
+        sc = atol + rtol * max(abs(w.y[i]), abs(w.ynew[i]))
+        state_err += (w.err[i] / sc) ** 2
+    return math.sqrt((state_err + tangent_err / rtol**2) / (d + d * k))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _event(A, w, Q, sc, h_ev, j_ev, scale, out, t_ev):
+    """Contact ``j_ev``'s mode change ``h_ev`` into the step: the tangent vectors up to
+    it in the old modes, the mode change (``loop._apply_event``), the saltation matrix.
+    Returns ``(int tr J dt, log |det S|)``."""
+    d = w.y.size
+    switch_step(A, w, h_ev)
+    trace = tangent_step(A, w, Q, sc.G, h_ev, scale, sc.Jl, sc.J, sc.Ys, sc.Qnew)[1]
+    Q[:, :] = sc.Qnew
+    for i in range(d):
+        sc.f_minus[i] = w.f1[i]
+    event_normal(A, w.ynew, j_ev, w.mode, w.gain, sc.Jl, sc.normal)
+    _apply_event(A, w, out, h_ev, j_ev, t_ev, 0.0, np.nan)
+    return trace, saltation(Q, sc.f_minus, w.f0, sc.normal, scale)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def switch_tangent(A, x, Q0, carry, scale, grid, out, plane, sizes):
+    """Advance ``x`` and ``Q0`` over ``grid.n_rows`` QR intervals of ``grid.qr_dt`` (see
+    module).
 
     Parameters
     ----------
     A : ModelArrays
     x, Q0 : arrays (d,), (d, k)
         State and tangent vectors (scaled coordinates ``diag(scale) dy``).
-    mode_io, fresh_io : arrays (nc,) int64, bool
-        Contact modes in and out (``mode_io[0] = UNSET``: from the state).
-    stats : array (N_STATS,) int64
-        Counts added to (``S_*``).
+    carry : Carry
+        Modes in and out, counts added to.
     scale : array (d,)
-    t, h : float
-        Start time and first step (s).
-    rtol, atol : float
-        Tolerances of the state (the tangent vectors are held to ``rtol``).
-    qr_dt : float
-        QR grid spacing (s).
-    n_rows, max_steps : int
-    onset_rows : bool
-        Rows at contact 0's stick onsets instead of the grid (the grid's QR stays):
-        on a periodic stick-slip orbit every row is then at the same phase, and the
-        accumulated stretch of a row is on the growth line exactly.
+    grid : Grid
     out, plane, sizes
         The loop's output bundle (empty arrays: transitions counted), a section plane
         (none) and sizes (:func:`groanlab.engine.kernel.arguments`).
@@ -306,48 +385,29 @@ def switch_tangent(A, x, Q0, mode_io, fresh_io, stats, scale, t, h, rtol, atol, 
     """
     w = work_arrays(sizes)
     d, k = Q0.shape
-    n = d // 2
     for i in range(d):
         w.y[i] = x[i]
-    if mode_io.size > 0 and mode_io[0] == UNSET:
-        initial_modes(A, w.y, w.mode, w.fresh, w.acc, w.R, w.gain)
-    else:
-        for j in range(mode_io.size):
-            w.mode[j] = mode_io[j]
-            w.fresh[j] = fresh_io[j]
-        stick_gain(A, w.mode, w.gain)
-    forces(A, w.y, w.mode, w.acc, w.R, w.gain)
-    _slope(w.y, w.acc, w.f0)
+    _start_modes(A, w, carry)
     plan = Plan(False, False, False, 1.0, False)
-    Q, Qnew = Q0.copy(), np.empty((d, k))
-    G = np.zeros((7, d, k))
-    Jl, J = np.empty((n, d)), np.empty((d, d))
-    Ys, f_minus, normal = np.empty(d), np.empty(d), np.empty(d)
-    rows = np.zeros((n_rows, k + 2))
-    S = np.zeros(k)
+    Q, sc = Q0.copy(), _scratch(d, k)
+    rows, S = np.zeros((grid.n_rows, k + 2)), np.zeros(k)
+    t, h, stats = grid.t, grid.h, carry.stats
     trace_integral = 0.0
     shrink = shrink_at_qr = 0.0  # int tr J dt alone (finite): when to orthonormalise
-    row = steps = 0
-    grid = t + qr_dt
-    status = 0
+    row = steps = status = 0
+    next_grid = t + grid.qr_dt
     just_rejected = False
     onsets_before = onsets_seen = out.feat[F_ONSETS]
-    while row < n_rows:
-        if steps >= max_steps:
-            status = -1
-            break
-        last = h >= grid - t
-        hh = grid - t if last else h
-        if not last and hh < STEP_UNDERFLOW * abs(t):
+    while row < grid.n_rows:
+        last = h >= next_grid - t
+        hh = next_grid - t if last else h
+        if steps >= grid.max_steps or (not last and hh < STEP_UNDERFLOW * abs(t)):
             status = -1
             break
         switch_step(A, w, hh)
-        state_err = 0.0
-        for i in range(d):
-            sc = atol + rtol * max(abs(w.y[i]), abs(w.ynew[i]))
-            state_err += (w.err[i] / sc) ** 2
-        tangent_err, trace = tangent_step(A, w, Q, G, hh, scale, Jl, J, Ys, Qnew)
-        e = math.sqrt((state_err + tangent_err / rtol**2) / (d + d * k))
+        tangent_err, trace = tangent_step(A, w, Q, sc.G, hh, scale, sc.Jl, sc.J, sc.Ys,
+                                          sc.Qnew)
+        e = _step_error(w, grid.rtol, grid.atol, tangent_err, d, k)
         if not e <= 1.0:
             if hh < 1e-300 or not np.all(np.isfinite(w.y)):
                 status = -1
@@ -358,14 +418,7 @@ def switch_tangent(A, x, Q0, mode_io, fresh_io, stats, scale, t, h, rtol, atol, 
         th_ev, j_ev, _ = _switch_events(A, w, plane, hh, False)
         if j_ev >= 0:  # up to the event in the old modes, then the mode change
             h_ev = th_ev * hh
-            switch_step(A, w, h_ev)
-            trace = tangent_step(A, w, Q, G, h_ev, scale, Jl, J, Ys, Qnew)[1]
-            Q[:, :] = Qnew
-            for i in range(d):
-                f_minus[i] = w.f1[i]
-            event_normal(A, w.ynew, j_ev, w.mode, w.gain, Jl, normal)
-            _apply_event(A, w, out, h_ev, j_ev, t + h_ev, 0.0, np.nan)
-            log_det = saltation(Q, f_minus, w.f0, normal, scale)
+            trace, log_det = _event(A, w, Q, sc, h_ev, j_ev, scale, out, t + h_ev)
             t += h_ev
             trace_integral += trace + log_det
             shrink += trace
@@ -373,14 +426,14 @@ def switch_tangent(A, x, Q0, mode_io, fresh_io, stats, scale, t, h, rtol, atol, 
             _orthonormalise(Q, S, stats, True)
             shrink_at_qr = shrink
             steps += 1
-            if onset_rows and out.feat[F_ONSETS] > onsets_seen:
+            if grid.onset_rows and out.feat[F_ONSETS] > onsets_seen:
                 row = _row(rows, row, t, S, trace_integral)
             onsets_seen = out.feat[F_ONSETS]
             continue
-        Q[:, :] = Qnew
+        Q[:, :] = sc.Qnew
         trace_integral += trace
         shrink += trace
-        t = grid if last else t + hh
+        t = next_grid if last else t + hh
         h_next = _accept(A, w, plan, hh, e, -0.2, just_rejected)
         just_rejected = False
         h = max(h, h_next) if last else h_next
@@ -392,14 +445,14 @@ def switch_tangent(A, x, Q0, mode_io, fresh_io, stats, scale, t, h, rtol, atol, 
             _orthonormalise(Q, S, stats, False)
             shrink_at_qr = shrink
         if last:
-            if not onset_rows:
+            if not grid.onset_rows:
                 row = _row(rows, row, t, S, trace_integral)
-            grid = t + qr_dt
+            next_grid = t + grid.qr_dt
     for i in range(d):
         x[i] = w.y[i]
-    for j in range(mode_io.size):
-        mode_io[j] = w.mode[j]
-        fresh_io[j] = w.fresh[j]
+    for j in range(carry.mode.size):
+        carry.mode[j] = w.mode[j]
+        carry.fresh[j] = w.fresh[j]
     stats[S_ONSETS] += int(out.feat[F_ONSETS] - onsets_before)
     stats[S_STEPS] += steps
     return x, Q, t, h, rows[:row], (steps if status == 0 else -1)
