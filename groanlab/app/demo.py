@@ -20,6 +20,7 @@ import contextlib
 import io
 import json
 import shlex
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +31,7 @@ from groanlab.app.examples import SPECS, write_examples
 from groanlab.cli import main as cli_main
 from groanlab.errors import GroanlabError
 from groanlab.viz import write_index
+from groanlab.viz.report.pdf import prints_in_background
 
 DEFAULT_OUT = Path("groanlab-demo")
 SOURCE_RECORDINGS = Path(__file__).resolve().parents[2] / "recordings"
@@ -140,15 +142,19 @@ def run_demo(out: Path = DEFAULT_OUT, *, as_json: bool = False,
     recordings = recordings_folder(out)
     campaign_folder(out)
     done = []
-    for step in steps(recordings, out):
-        if not as_json:
-            echo(f"\n== {step.title}\n$ {step.command}")
-        code, result = run_step(step, as_json=as_json)
-        done.append({"title": step.title, "command": step.command, "exit_code": code,
-                     "result": result})
+    # Chromium prints each report's PDF on the other core while the next steps run
+    with prints_in_background() as failed_prints:
+        for step in steps(recordings, out):
+            if not as_json:
+                echo(f"\n== {step.title}\n$ {step.command}")
+            code, result = run_step(step, as_json=as_json)
+            done.append({"title": step.title, "command": step.command, "exit_code": code,
+                         "result": result})
+    for path, message in failed_prints:
+        print(f"error: {path}: {message}", file=sys.stderr)
     index = write_reports_index(out)
     codes = [s["exit_code"] for s in done]
-    exit_code = 2 if any(c >= 2 for c in codes) else (1 if any(codes) else 0)
+    exit_code = 2 if any(c >= 2 for c in codes) or failed_prints else (1 if any(codes) else 0)
     return {
         "out": str(out),
         "recordings": str(recordings),

@@ -11,9 +11,12 @@ killed (``org.chromium.Chromium.*`` folders) goes with it.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import subprocess
+import time
+from collections.abc import Iterator
 from pathlib import Path
 
 from groanlab._util.atomic import atomic_path, scratch_folder
@@ -50,34 +53,119 @@ def printable(html: str) -> str:
     return html.replace("<details ", "<details open ")
 
 
+class PendingPrint:
+    """A print of :func:`start_print` under way: :meth:`finish` waits for it and moves the
+    PDF into place, :meth:`cancel` stops it (the temporary files go either way)."""
+
+    def __init__(self, html: str, path: Path, exe: str) -> None:
+        self.path = Path(path)
+        self._files = contextlib.ExitStack()
+        with self._files:  # closed here only if starting fails
+            work = self._files.enter_context(scratch_folder("print"))
+            page = work / "report.html"
+            page.write_text(printable(html), encoding="utf-8")
+            self._tmp = self._files.enter_context(atomic_path(self.path))
+            self._log = work / "chromium.log"  # a file, not a pipe nobody reads meanwhile
+            argv = [exe, *PRINT_FLAGS, f"--user-data-dir={work / 'profile'}",
+                    f"--print-to-pdf={self._tmp}", page.as_uri()]
+            with open(self._log, "wb") as log:
+                self._process = subprocess.Popen(
+                    argv, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=log,
+                    env={**os.environ, "HOME": str(work), "TMPDIR": str(work)})
+            self._files = self._files.pop_all()
+        self._deadline = time.monotonic() + PRINT_TIMEOUT_S
+
+    def finish(self) -> Path:
+        """Wait for Chromium, then move the PDF into place; returns its path.
+
+        Raises
+        ------
+        GroanlabError
+            Chromium failed or took longer than :data:`PRINT_TIMEOUT_S`.
+        """
+        with self._files:
+            try:
+                self._process.wait(timeout=max(self._deadline - time.monotonic(), 0.0))
+            except subprocess.TimeoutExpired:
+                self._process.kill()
+                self._process.wait()
+                raise GroanlabError(f"report.pdf: Chromium took over {PRINT_TIMEOUT_S:g} s"
+                                    ) from None
+            if self._process.returncode != 0 or Path(self._tmp).stat().st_size == 0:
+                lines = self._log.read_text(encoding="utf-8", errors="replace").splitlines()
+                last = (lines or ["no message"])[-1].strip()
+                raise GroanlabError(f"report.pdf: Chromium failed ({last})")
+            with open(self._tmp, "ab") as fh:
+                fh.write(PDF_MARK)
+        return self.path
+
+    def cancel(self) -> None:
+        """Stop Chromium; nothing is written."""
+        if self._process.poll() is None:
+            self._process.kill()
+        self._process.wait()
+        stopped = GroanlabError("report.pdf: print cancelled")
+        self._files.__exit__(type(stopped), stopped, None)  # as a failed block: no rename
+
+
+def start_print(html: str, path: Path) -> PendingPrint:
+    """Start printing ``html`` to ``path`` with headless Chromium; returns at once.
+
+    Raises
+    ------
+    GroanlabError
+        Chromium is not on PATH.
+    """
+    exe = chromium_path()
+    if exe is None:
+        raise GroanlabError("report.pdf needs Chromium on PATH (chromium or google-chrome)")
+    return PendingPrint(html, path, exe)
+
+
 def print_pdf(html: str, path: Path) -> Path:
-    """Print ``html`` to ``path`` (atomically) with headless Chromium.
+    """Print ``html`` to ``path`` (atomically) with headless Chromium and wait for it;
+    within a :func:`prints_in_background` block, return once Chromium has started.
 
     Raises
     ------
     GroanlabError
         Chromium is not on PATH, fails or takes longer than :data:`PRINT_TIMEOUT_S`.
     """
-    exe = chromium_path()
-    if exe is None:
-        raise GroanlabError("report.pdf needs Chromium on PATH (chromium or google-chrome)")
-    path = Path(path)
-    with scratch_folder("print") as work:
-        page = work / "report.html"
-        page.write_text(printable(html), encoding="utf-8")
-        with atomic_path(path) as tmp:
-            argv = [exe, *PRINT_FLAGS, f"--user-data-dir={work / 'profile'}",
-                    f"--print-to-pdf={tmp}", page.as_uri()]
-            try:
-                done = subprocess.run(argv, capture_output=True, text=True,
-                                      timeout=PRINT_TIMEOUT_S, check=False,
-                                      env={**os.environ, "HOME": str(work), "TMPDIR": str(work)})
-            except subprocess.TimeoutExpired:
-                raise GroanlabError(f"report.pdf: Chromium took over {PRINT_TIMEOUT_S:g} s"
-                                    ) from None
-            if done.returncode != 0 or Path(tmp).stat().st_size == 0:
-                last = (done.stderr.strip().splitlines() or ["no message"])[-1]
-                raise GroanlabError(f"report.pdf: Chromium failed ({last})")
-            with open(tmp, "ab") as fh:
-                fh.write(PDF_MARK)
-    return path
+    pending = _BACKGROUND[-1] if _BACKGROUND else None
+    started = start_print(html, path)
+    if pending is None:
+        return started.finish()
+    pending.append(started)
+    return started.path
+
+
+#: The prints of each open :func:`prints_in_background` block, innermost last.
+_BACKGROUND: list[list[PendingPrint]] = []
+
+
+@contextlib.contextmanager
+def prints_in_background() -> Iterator[list[tuple[Path, str]]]:
+    """Within the block :func:`print_pdf` returns once Chromium has started, and the
+    prints run while the caller goes on; the block's end waits for them.
+
+    Yields
+    ------
+    list of (Path, str)
+        Filled at the block's end with the prints that failed: path and message.
+    """
+    pending: list[PendingPrint] = []
+    failed: list[tuple[Path, str]] = []
+    _BACKGROUND.append(pending)
+    try:
+        yield failed
+    except BaseException:
+        for started in pending:
+            started.cancel()
+        raise
+    finally:
+        _BACKGROUND.remove(pending)
+    for started in pending:
+        try:
+            started.finish()
+        except GroanlabError as exc:
+            failed.append((started.path, str(exc)))
