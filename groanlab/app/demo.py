@@ -29,6 +29,7 @@ from typing import Any
 from groanlab._util.atomic import make_folder
 from groanlab.app.examples import SPECS, write_examples
 from groanlab.cli import main as cli_main
+from groanlab.engine import precompile
 from groanlab.errors import GroanlabError
 from groanlab.viz import write_index
 from groanlab.viz.report.pdf import prints_in_background
@@ -139,6 +140,8 @@ def run_demo(out: Path = DEFAULT_OUT, *, as_json: bool = False,
     if out.exists() and not out.is_dir():
         raise GroanlabError(f"out {out}: exists and is not a folder", parameters=("out",))
     make_folder(out, parameter="out")
+    # an empty kernel cache: the engine's kernel compiles meanwhile, ready by the validations
+    precompile.warm_up()
     recordings = recordings_folder(out)
     campaign_folder(out)
     done = []

@@ -12,8 +12,14 @@ cold paths (:data:`SECOND`) while this process's compile of the loop compiles th
 then finds that share in the cache; :func:`stop` ends it (after the function it is
 compiling) once the loop is compiled. Nothing depends on it:
 if it fails or is slow, the loop's compile compiles what is missing itself.
-``GROANLAB_PRECOMPILE=0`` turns it off. (This module imports no numba itself, so it is no
-kernel source: editing it leaves the kernel cache valid.)
+``GROANLAB_PRECOMPILE=0`` turns it off.
+
+A command that knows it will run the kernel after some other work (``groanlab demo``
+reads and analyses recordings first) calls :func:`warm_up` at its start: a process
+(:data:`WARM_COMMAND`, :func:`warm`) then compiles the whole loop into the cache, with
+its own second process for the cold paths, and the first :func:`start` of this process
+waits for it instead of compiling the loop itself. (This module imports no numba itself,
+so it is no kernel source: editing it leaves the kernel cache valid.)
 """
 
 from __future__ import annotations
@@ -35,6 +41,10 @@ SWITCH = "GROANLAB_PRECOMPILE"
 #: What the second process runs (``python -c``; not ``-m``, which would import this
 #: module twice: the engine's package imports it).
 COMMAND = "from groanlab.engine.precompile import main; raise SystemExit(main())"
+#: What the warm-up process runs (:func:`warm`).
+WARM_COMMAND = "from groanlab.engine.precompile import warm; raise SystemExit(warm())"
+#: The warm-up process of :func:`warm_up`, while it may still be compiling.
+_WARMING: list[subprocess.Popen] = []
 
 
 #: The cold paths the second process compiles, in this order: the order in which the
@@ -45,19 +55,26 @@ SECOND = ("_rodas_attempt", "_dop853_dense", "_root", "_apply_event", "_stiffnes
           "_finish")
 
 
+def _tiny_run_arguments() -> tuple:
+    """:func:`groanlab.engine.kernel.arguments` of a run of no time of ``minimal-1dof``:
+    its loop signature is the shape-generic kernel's, that of every model."""
+    from groanlab.engine import kernel
+    from groanlab.engine.arrays import model_arrays
+    from groanlab.models.presets import preset
+
+    return kernel.arguments(model_arrays(preset("minimal-1dof")), np.zeros(2), t_end=1.0,
+                            fs=1.0, method="auto", tolerances=kernel.Tolerances(),
+                            outputs=kernel.Outputs())
+
+
 def cold_paths() -> dict[str, tuple[Any, tuple]]:
     """Each cold path of the shape-generic loop: name -> ``(function, argument types)``,
     the types those the loop calls it with."""
-    from groanlab.engine import dopri, kernel, loop
-    from groanlab.engine.arrays import model_arrays
+    from groanlab.engine import dopri, loop
     from groanlab.engine.work import work_type
-    from groanlab.models.presets import preset
 
     typeof = loop.integrate.typeof_pyval
-    args = kernel.arguments(model_arrays(preset("minimal-1dof")), np.zeros(2), t_end=1.0,
-                            fs=1.0, method="auto", tolerances=kernel.Tolerances(),
-                            outputs=kernel.Outputs())
-    A, y0, st, out, plane = (typeof(a) for a in args[:5])
+    A, y0, st, out, plane = (typeof(a) for a in _tiny_run_arguments()[:5])
     w = work_type()
     plan = typeof(loop.Plan(True, True, True, 1.0, True))
     f8, i8 = typeof(0.0), typeof(np.int64(0))
@@ -106,28 +123,53 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
-def start(signature: tuple) -> subprocess.Popen | None:
-    """The second process, if it is worth starting for the loop's ``signature``: the loop
-    not yet compiled in this process nor in the cache, a second core, not turned off, and
-    this process not itself a worker of a pool (whose workers would each start one and
-    compile the same share side by side)."""
+def _worth_starting(signature: tuple) -> bool:
+    """The loop not yet compiled for ``signature`` in this process nor in the cache, a
+    second core, not turned off, and this process not itself a worker of a pool (whose
+    workers would each start one and compile the same share side by side)."""
     from groanlab.engine.loop import integrate
 
-    if (os.environ.get(SWITCH) == "0" or _cores() < 2
-            or multiprocessing.parent_process() is not None
-            or signature in integrate.overloads or loop_is_cached(signature)):
-        return None
+    return not (os.environ.get(SWITCH) == "0" or _cores() < 2
+                or multiprocessing.parent_process() is not None
+                or signature in integrate.overloads or loop_is_cached(signature))
+
+
+def _launch(command: str) -> subprocess.Popen | None:
+    """``python -c command`` on this groanlab, silent; stopped at exit (:func:`stop`)."""
     env = dict(os.environ)
     root = str(Path(__file__).resolve().parents[2])  # this groanlab, not another
     env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
     try:
-        helper = subprocess.Popen([sys.executable, "-c", COMMAND], env=env,
-                                  stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                  stderr=subprocess.DEVNULL)
+        process = subprocess.Popen([sys.executable, "-c", command], env=env,
+                                   stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                   stderr=subprocess.DEVNULL)
     except OSError:
         return None
-    atexit.register(stop, helper)
-    return helper
+    atexit.register(stop, process)
+    return process
+
+
+def start(signature: tuple) -> subprocess.Popen | None:
+    """The second process, if it is worth starting for the loop's ``signature``
+    (:func:`_worth_starting`), after waiting for a warm-up (:func:`warm_up`) under way."""
+    while _WARMING:
+        _WARMING.pop().wait()
+    return _launch(COMMAND) if _worth_starting(signature) else None
+
+
+def warm_up() -> subprocess.Popen | None:
+    """Start compiling the shape-generic loop into the cache in another process now, if it
+    is worth it (as for :func:`start`), so that this process's first run finds it there
+    (:func:`start` waits for it). Returns the process, or ``None``."""
+    from groanlab.engine.loop import integrate
+
+    signature = tuple(integrate.typeof_pyval(a) for a in _tiny_run_arguments())
+    if _WARMING or not _worth_starting(signature):
+        return None
+    process = _launch(WARM_COMMAND)
+    if process is not None:
+        _WARMING.append(process)
+    return process
 
 
 def stop(helper: subprocess.Popen | None) -> None:
@@ -136,6 +178,18 @@ def stop(helper: subprocess.Popen | None) -> None:
     if helper is not None and helper.poll() is None:
         with contextlib.suppress(OSError):
             helper.send_signal(signal.SIGTERM)
+
+
+def warm() -> int:
+    """The warm-up process: one run of no time on the shape-generic kernel (compiled into
+    the cache, with a second process for the cold paths as any first run)."""
+    from groanlab.engine import kernel
+    from groanlab.engine.arrays import model_arrays
+    from groanlab.models.presets import preset
+
+    kernel.run(model_arrays(preset("minimal-1dof")), np.zeros(2), t_end=1e-9, fs=1.0,
+               method="auto", tolerances=kernel.Tolerances(), outputs=kernel.Outputs())
+    return 0
 
 
 def main() -> int:

@@ -77,3 +77,23 @@ def test_the_second_process_runs_to_the_end_on_a_warm_cache():
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stderr == ""
+
+
+def test_a_warm_up_is_not_started_for_a_cached_loop_and_is_waited_for():
+    model = gl.preset("wheel-2dof")
+    gl.trajectory(model, duration=0.01, fs=1000.0)
+    assert precompile.warm_up() is None  # the loop is in the cache: nothing to compile
+    # the first start() waits for a warm-up under way (here a stand-in that ends in 1 s)
+    stand_in = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(1)"])
+    precompile._WARMING.append(stand_in)
+    assert precompile.start(_loop_signature(model)) is None
+    assert stand_in.poll() == 0 and precompile._WARMING == []
+
+
+def test_the_warm_up_process_runs_to_the_end_on_a_warm_cache():
+    gl.trajectory(gl.preset("minimal-1dof"), duration=0.01, fs=1000.0)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    done = subprocess.run([sys.executable, "-c", precompile.WARM_COMMAND], env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stderr == ""
