@@ -79,6 +79,11 @@ RESONANCE_MEDIAN_BINS = 9
 #: groan, a quarter of the anti-alias filter's band edge).
 DEFAULT_CUTOFF_SHARE = 0.1
 
+#: The wider look's smoothing cutoff, as a share of the sample rate, and its cap on the
+#: detection cutoff: half the anti-alias filter's band edge (0.4 fs, 12 dB down there),
+#: for slips a few samples long that the default smoothing flattens.
+WIDE_CUTOFF_SHARE = 0.2
+
 
 @dataclass(frozen=True)
 class Conditioned:
@@ -365,15 +370,17 @@ def resonance_hz(x: np.ndarray, fs: float, *, f_min: float) -> float | None:
 
 
 def smoothing_cutoff(fs: float, resonance: float | None,
-                     cycle_hz: float | None = None) -> float:
+                     cycle_hz: float | None = None, *, wide: bool = False) -> float:
     """Cutoff (Hz, -3 dB) of the detection smoothing: a quarter of the resonance (48 dB
     down there); with a known stick-slip frequency :data:`CYCLE_BANDWIDTH` times it, not
     below :data:`MIN_CUTOFF_HZ` nor above :data:`MAX_CUTOFF_SHARE` of the sample rate (the
     noise falls with the bandwidth; edges stay on the jumps), else
-    :data:`DEFAULT_CUTOFF_SHARE` of the sample rate."""
-    cutoff = DEFAULT_CUTOFF_SHARE * fs
+    :data:`DEFAULT_CUTOFF_SHARE` of the sample rate. ``wide``: the look for slips of a few
+    samples, :data:`WIDE_CUTOFF_SHARE` of the sample rate in place of both shares."""
+    top = WIDE_CUTOFF_SHARE if wide else MAX_CUTOFF_SHARE
+    cutoff = (WIDE_CUTOFF_SHARE if wide else DEFAULT_CUTOFF_SHARE) * fs
     if cycle_hz:
-        cutoff = min(max(CYCLE_BANDWIDTH * cycle_hz, MIN_CUTOFF_HZ), MAX_CUTOFF_SHARE * fs)
+        cutoff = min(max(CYCLE_BANDWIDTH * cycle_hz, MIN_CUTOFF_HZ), top * fs)
     if resonance:
         cutoff = min(cutoff, 0.25 * resonance)
     return cutoff
@@ -439,7 +446,7 @@ def noise_gain(fs: float, cutoff: float) -> float:
 
 def condition(x: np.ndarray, fs: float, *, quiet: np.ndarray, sigma: float,
               cycle_hz: float | None = None,
-              breakaway_hz: float | None = None) -> Conditioned:
+              breakaway_hz: float | None = None, wide: bool = False) -> Conditioned:
     """Hum fitted on the quiet samples, sensor resonance and detection cutoff.
 
     Parameters
@@ -461,12 +468,14 @@ def condition(x: np.ndarray, fs: float, *, quiet: np.ndarray, sigma: float,
         10 times it (and above 1 kHz and 0.1 fs), and it bounds the smoothing cutoff:
         the detection bandwidth follows the fastest cycle, whose short stick phases a
         narrower smoothing would blur away.
+    wide : bool
+        The cutoff of the wider look (:func:`smoothing_cutoff`).
     """
     x = np.asarray(x, dtype=np.float64)
     clean, hum_hz = remove_hum(x, fs, quiet, sigma, cycle_hz=cycle_hz)
     fastest = breakaway_hz or cycle_hz
     f_min = max(1000.0, MIN_RESONANCE_SHARE * fs, 10.0 * (fastest or 0.0))
     res = resonance_hz(clean, fs, f_min=f_min) if f_min < 0.4 * fs else None
-    cutoff = smoothing_cutoff(fs, res, fastest)
+    cutoff = smoothing_cutoff(fs, res, fastest, wide=wide)
     return Conditioned(hum=x - clean, hum_hz=hum_hz, lowpass_hz=cutoff, resonance_hz=res,
                        noise_gain=noise_gain(fs, cutoff))

@@ -403,6 +403,67 @@ def _nearest_peak(mag: np.ndarray, edge: int, limit: int, sigma: float) -> int:
     return lo + int(np.argmax(mag[lo:hi + 1]))
 
 
+#: Breakaways whose median rise (10 to 90 % of the jump) takes more than this many times
+#: the median fall of the stick onsets ramp rather than jump (see :func:`refine_edges`).
+RAMP_RISE_RATIO = 2.0
+
+
+def _edge_width(mag: np.ndarray, peak: int, lo: int, hi: int, jump: float) -> float | None:
+    """Samples ``|a|`` takes between 90 % and 10 % of ``jump`` going from ``peak`` into the
+    stick phase: forward over ``[peak, hi)`` for a stick onset (``lo >= peak``), back over
+    ``[lo, peak]`` for a breakaway; ``None`` if it does not get down to 10 %."""
+    if hi <= lo:
+        return None
+    seg = mag[peak:hi] if lo >= peak else mag[lo:peak + 1][::-1]
+    below = [np.flatnonzero(seg < share * jump) for share in (0.9, 0.1)]
+    return float(below[1][0] - below[0][0]) if below[1].size else None
+
+
+def _ramp_foot(mag: np.ndarray, start: int, peak: int, jump: float) -> float | None:
+    """Where (fractional sample) a ramp of ``|a|`` rising to ``jump`` at ``peak`` leaves zero:
+    the line through its last crossings of 10 % and 50 % of ``jump`` before ``peak``,
+    extrapolated back to zero (steep enough there for the noise to move it little);
+    ``None`` without both crossings after ``start``."""
+    crossings = []
+    for share in (0.1, 0.5):
+        below = np.flatnonzero(mag[start:peak] < share * jump)
+        if not below.size:
+            return None
+        i = start + int(below[-1]) + 1
+        crossings.append(_crossing(mag, i, share * jump))
+    t10, t50 = crossings
+    return max(float(start), t10 - 0.25 * (t50 - t10))
+
+
+#: A quiet run entered without a stick onset's jump and longer than this many cycle
+#: periods is sliding gone quiet, not stick (see :func:`_without_quiet_sliding`).
+QUIET_SLIDING_PERIODS = 2.0
+
+
+def _without_quiet_sliding(bounds: np.ndarray, mag: np.ndarray, sigma: float,
+                           exit_level: float, rise: int, period: int | None) -> np.ndarray:
+    """``bounds`` without the quiet sliding between bursts of groan.
+
+    A stick phase begins with a stick onset, where the slip's deceleration stops at
+    once: ``|a|`` jumps to zero from at least twice ``exit_level`` (the largest ``|a|``
+    within ``rise`` samples before the run). Between bursts the pad slides on, and the
+    vibration decays into a quiet run without such a jump, however long. A run entered
+    that way and longer than :data:`QUIET_SLIDING_PERIODS` cycle periods (``period``
+    samples; a stick phase is shorter than its cycle) is dropped; a run at the start of
+    the record, whose entry is not seen, is kept.
+    """
+    if period is None or not len(bounds):
+        return bounds
+    keep = np.ones(len(bounds), dtype=bool)
+    long_runs = np.flatnonzero((bounds[:, 1] - bounds[:, 0] > QUIET_SLIDING_PERIODS * period)
+                               & (bounds[:, 0] > 0))
+    for k in long_runs:
+        a = int(bounds[k, 0])
+        peak = _nearest_peak(mag, a, max(0, a - rise), sigma)
+        keep[k] = mag[peak] >= 2 * exit_level
+    return bounds[keep]
+
+
 def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: float,
                  rise: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Stick starts and breakaways at half the jump of ``|a|``: in samples (for the mask)
@@ -413,12 +474,20 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
     the jump. The jump's height is the largest ``|a|`` within ``rise`` samples outside
     the stick phase; edges whose jump is below twice ``exit_level`` (a smooth onset)
     keep the threshold start and end the stick phase where ``|a|`` last was within
-    one ``sigma``.
+    one ``sigma``. So do breakaways that ramp up rather than jump: a friction law
+    continuous at zero slip speed (Stribeck's ``mu(0+) = mu_H``) lets the acceleration
+    grow from zero, and half its peak comes half the rise late. A stick onset is a jump
+    under either law (the slip's deceleration stops at once), so the median fall of the
+    onsets is the step response of the measurement chain and the smoothing; when the
+    breakaways' median rise lasts more than :data:`RAMP_RISE_RATIO` times that, they
+    ramp, and each breakaway is the foot of its ramp (:func:`_ramp_foot`). The law is
+    the contact's, so one rule holds for all breakaways of the record: mixing the two
+    would scatter the breakaway intervals by the difference.
     """
-    starts, ends, t_starts, t_ends = [], [], [], []
     n = mag.size
-    for a, b in bounds:
-        a, b = int(a), int(b)
+    heads, falls = [], []
+    for a, _ in bounds:
+        a = int(a)
         start, t_start = a, float(a)
         if a > 0:
             peak = _nearest_peak(mag, a, max(0, a - rise), sigma)
@@ -427,12 +496,29 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
                 found = _half_way(mag, peak, a + 1, 0.5 * jump, falling=True)
                 if found is not None:
                     start, t_start = found, _crossing(mag, found, 0.5 * jump)
+                    falls.append(_edge_width(mag, peak, peak, min(n, a + rise), jump))
+        heads.append((start, t_start))
+    peaks, rises = [], []
+    for (_, b), (start, _) in zip(bounds, heads, strict=True):
+        peak = _nearest_peak(mag, int(b), min(n - 1, int(b) + rise), sigma) if b < n else -1
+        peaks.append(peak)
+        if peak >= 0 and mag[peak] >= 2 * exit_level:
+            rises.append(_edge_width(mag, peak, start, peak, float(mag[peak])))
+    falls = [w for w in falls if w is not None]
+    rises = [w for w in rises if w is not None]
+    ramp = bool(falls and rises
+                and np.median(rises) > RAMP_RISE_RATIO * np.median(falls))
+    starts, ends, t_starts, t_ends = [], [], [], []
+    for (a, b), (start, t_start), peak in zip(bounds, heads, peaks, strict=True):
+        a, b = int(a), int(b)
         end = _breakaway_onset(mag, a, b, sigma)
         t_end = float(end)
         if b < n:
-            peak = _nearest_peak(mag, b, min(n - 1, b + rise), sigma)
             jump = float(mag[peak])
-            if jump >= 2 * exit_level:
+            foot = _ramp_foot(mag, start, peak, jump) if ramp else None
+            if jump >= 2 * exit_level and foot is not None:
+                end, t_end = max(start + 1, int(np.ceil(foot))), foot
+            elif jump >= 2 * exit_level and not ramp:
                 below = np.flatnonzero(mag[start:peak] < 0.5 * jump)
                 if below.size:
                     end = start + int(below[-1]) + 1
@@ -454,8 +540,7 @@ CONDITIONING_PASSES = 3
 
 
 def _conditioning(raw: np.ndarray, fs: float, white: float, *, baseline: int,
-                  enter_sigma: float,
-                  exit_sigma: float
+                  enter_sigma: float, exit_sigma: float, wide: bool = False
                   ) -> tuple[conditioning.Conditioned, float | None, float]:
     """Hum, resonance and detection smoothing (:mod:`~groanlab.signal.conditioning`) and
     the cycle period (the shorter of :func:`cycle_period` and :func:`breakaway_interval`),
@@ -466,11 +551,12 @@ def _conditioning(raw: np.ndarray, fs: float, white: float, *, baseline: int,
     signal.conditioning.folded_hum`) and sets its bar at twice the noise; each further
     look fits the hum on the runs found before and takes it out (and the wander of the
     running median, anchored to zero in them), so the runs grow to the whole stick
-    phases.
+    phases. ``wide``: the smoothing of :func:`~groanlab.signal.conditioning.
+    smoothing_cutoff` for slips of a few samples.
     """
     x = raw - np.median(raw)
     sizes = run_sizes(fs, None, min_stick_s=None, min_slip_s=None, enter_s=None)
-    cutoff = conditioning.smoothing_cutoff(fs, None)
+    cutoff = conditioning.smoothing_cutoff(fs, None, wide=wide)
 
     def detrended(y):
         return y - rolling_median(y, baseline)
@@ -490,7 +576,8 @@ def _conditioning(raw: np.ndarray, fs: float, white: float, *, baseline: int,
         fastest = min((p for p in (period, interval) if p), default=None)
         cond = conditioning.condition(x, fs, quiet=mask_from_runs(found, x.size),
                                       sigma=white, cycle_hz=1.0 / period if period else None,
-                                      breakaway_hz=1.0 / fastest if fastest else None)
+                                      breakaway_hz=1.0 / fastest if fastest else None,
+                                      wide=wide)
         look = detrended(cond.filter(x, fs))
         anchors = _centred_runs(found, look, bar)
         if len(anchors):  # the running median's wander, taken out where a = 0
@@ -558,8 +645,13 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
                             "motion): constant or duplicated channels?")
     white = white_noise_sigma(rel_acc)
     baseline = max(3, round(baseline_s * fs))
-    cond, period, white = _conditioning(raw, fs, white, baseline=baseline,
-                                        enter_sigma=enter_sigma, exit_sigma=exit_sigma)
+    looks = {"baseline": baseline, "enter_sigma": enter_sigma, "exit_sigma": exit_sigma}
+    cond, period, white_found = _conditioning(raw, fs, white, **looks)
+    if period is None:  # no cycle: slips too short for the default smoothing?
+        wide_look = _conditioning(raw, fs, white, **looks, wide=True)
+        if wide_look[1] is not None:
+            cond, period, white_found = wide_look
+    white = white_found
     raw = cond.filter(raw, fs)
     rel_acc = raw - rolling_median(raw, baseline)
     scale = float(np.sqrt(np.mean(rel_acc**2)))
@@ -585,6 +677,8 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     threshold = exit_sigma * sigma
     mag = np.abs(rel_acc)
     rise = max(2, round(2.0 * fs / cond.lowpass_hz)) if cond.lowpass_hz else 2
+    bounds = _without_quiet_sliding(bounds, mag, sigma, threshold, rise,
+                                    round(period * fs) if period else None)
     starts, ends, t_starts, t_ends = refine_edges(mag, bounds, sigma, threshold, rise)
     mask = mask_from_runs(np.column_stack([starts, ends]), rel_acc.size)
     slip = rel_acc[~mask]

@@ -22,6 +22,11 @@ CASES = {case.name: case for case in testbench.matrix(16)}
 #: Held-out cases (seed 1717) whose miss had a cause of its own.
 HELD_OUT = {case.name: case for case in testbench.matrix(1717)
             if case.name in ("015_groan_wei-coulomb_catman-g",)}  # 120 Hz ghost of 50 Hz hum
+#: Bursty 1-DOF groan with a Stribeck law: breakaways that ramp up, quiet sliding between
+#: the bursts (seed 16, and seed 4242's lab-chain case).
+BURSTY = {case.name: case for seed in (16, 4242) for case in testbench.matrix(seed)
+          if (seed, case.name) in ((16, "025_bursty-groan_1dof-bursty_daq-16bit-60hz"),
+                                   (4242, "007_bursty-groan_1dof-bursty_lab-24bit"))}
 
 STICK_SLIP = ["009_groan_1dof-coulomb_catman-g", "018_groan_1dof-coulomb_daq-16bit-60hz",
               "021_groan_rig-stribeck_daq-16bit-60hz", "045_groan_1dof-coulomb_catman-g",
@@ -38,7 +43,7 @@ WITHOUT = ["060_sliding_lab-24bit", "067_road_catman-g", "062_sweep_lab-24bit",
 
 
 def _analysed(name: str):
-    data = make_case(CASES.get(name) or HELD_OUT[name])
+    data = make_case(CASES.get(name) or HELD_OUT.get(name) or BURSTY[name])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return data.truth, analyze(recording_of(data)).to_dict()
@@ -65,3 +70,24 @@ def test_no_stick_slip_no_stick_phases(name):
     assert got["groan"] is False and got["groan_confidence"] < 0.5
     assert got["stick_fraction"] is None and got["stick_fraction_reason"]
     assert got["episodes"] == [] and got["stick_intervals"] == [] and got["n_stick_phases"] == 0
+
+
+@pytest.mark.parametrize("name", BURSTY)
+def test_bursty_groan_stick_fraction_leaves_the_sliding_between_bursts_out(name):
+    truth, got = _analysed(name)
+    assert truth["groan"] and got["groan"] and got["burst_rate_hz"] is not None
+    assert truth["stick_fraction"] < 0.15  # the sliding between bursts is most of the record
+    limit = 0.05 if truth["stick_slip_frequency_hz"] > 150 else 0.03
+    assert abs(got["stick_fraction"] - truth["stick_fraction"]) <= limit
+    period = 1.0 / truth["stick_slip_frequency_hz"]
+    assert max(b - a for a, b in got["stick_intervals"]) < period
+
+
+def test_slips_of_a_few_samples_are_found_by_the_wider_look():
+    """261 Hz stick-slip at 5 kHz (field IMU): a slip spans about 4 samples, which the
+    default smoothing at 0.1 fs flattens (no stick phase found)."""
+    truth, got = _analysed("029_groan_rig-coulomb_field-imu")
+    assert truth["groan"] and got["groan"]
+    assert got["stick_slip_frequency_hz"] == pytest.approx(truth["stick_slip_frequency_hz"],
+                                                           rel=0.01)
+    assert got["settings"]["detection_lowpass_hz"] > 0.15 * truth["fs_hz"]

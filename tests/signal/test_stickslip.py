@@ -188,3 +188,35 @@ def test_rel_vel_and_mask_routes():
 def test_bad_input_raises(pad, disc, kwargs):
     with pytest.raises(GroanlabError):
         stick_phases(pad, disc, 1000.0, **kwargs)
+
+
+def _ramp_breakaway_recording(fs: float = 25_600.0, period: float = 1 / 220.0,
+                              stick: float = 0.4, v_max: float = 0.03,
+                              noise: float = 0.4, seed: int = 5):
+    """Pad acceleration (m/s^2) of stick-slip whose slips start without a jump, as with a
+    friction law continuous at zero slip speed (Stribeck's mu(0+) = mu_H): the relative
+    velocity of a slip of length T is ``v = 27/4 v_max s^2 (1 - s)``, ``s = t / T``, so
+    the acceleration grows from 0 at the breakaway and jumps from ``-27/4 v_max / T``
+    to 0 at the stick onset; white noise of ``noise`` RMS. Also the exact breakaway
+    times (s) and stick fraction."""
+    n = round(1.0 * fs)
+    t = np.arange(n) / fs
+    phase = (t % period) / period  # stick for phase < stick, slip after
+    s = np.clip((phase - stick) / (1.0 - stick), 0.0, 1.0)
+    slip_s = (1.0 - stick) * period
+    acc = 27.0 / 4.0 * v_max / slip_s * (2 * s - 3 * s**2) * (phase >= stick)
+    acc += np.random.default_rng(seed).normal(0.0, noise, n)
+    breaks = np.arange(stick * period, t[-1] - period, period)
+    return acc, breaks, stick
+
+
+def test_breakaways_that_ramp_up_are_found_at_the_foot_of_the_ramp():
+    """Half the ramp's peak would come 0.1 of a slip late (0.27 ms here)."""
+    acc, breaks, stick = _ramp_breakaway_recording()
+    found = stick_phases(acc, None, 25_600.0)
+    inside = found.breakaways[(found.breakaways > breaks[0] - 1e-3)
+                              & (found.breakaways < breaks[-1] + 1e-3)]
+    assert inside.size == breaks.size
+    late = inside - breaks
+    assert np.max(np.abs(late)) <= 0.06e-3  # a slip lasts 2.7 ms
+    assert abs(found.stick_fraction - stick) <= 0.01
