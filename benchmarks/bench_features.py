@@ -11,7 +11,9 @@ the test bench":
 - stick-slip recordings with a Coulomb or Stribeck law, SNR >= 20 dB and a mounting
   resonance >= 20 times the stick-slip frequency (the *eligible* ones): stick-fraction
   error (limit 0.03, 0.05 above 150 Hz), stick-slip frequency error (limit 1 %), groan
-  frequency error in bins of the truth's periodogram (limit 1);
+  frequency error in bins of the truth's periodogram (limit 1), against its peak and
+  against the nearest of its lines within 1 dB of the peak (``groan_lines_hz``; two
+  harmonics that close are equally the groan; a truth without the key: the peak);
 - ``groan`` true on the stick-slip recordings, false on the others (limits 98 %);
 - the Brier score of ``groan_confidence`` (limit 0.05).
 
@@ -93,8 +95,11 @@ def one(folder: Path, case: dict) -> dict:
         row["frequency_error"] = got["stick_slip_frequency_hz"] / f_ss - 1.0
         f_true = truth.get("groan_frequency_hz")
         if f_true is not None and math.isfinite(got.get("groan_frequency_hz", math.nan)):
-            row["groan_frequency_bins"] = (abs(got["groan_frequency_hz"] - f_true)
-                                           / truth["spectrum_resolution_hz"])
+            bins = truth["spectrum_resolution_hz"]
+            row["groan_frequency_bins"] = abs(got["groan_frequency_hz"] - f_true) / bins
+            lines = truth.get("groan_lines_hz") or [f_true]
+            row["groan_line_bins"] = min(abs(got["groan_frequency_hz"] - f) / bins
+                                         for f in lines)
     return row
 
 
@@ -138,6 +143,9 @@ def summary(rows: list[dict]) -> list[str]:
         f"| ... groan frequency within one bin | "
         f"{_share(ok, lambda r: r.get('groan_frequency_bins', 9) <= 1.0)}"
         f" (worst {worst('groan_frequency_bins')} bins) | 1 bin |",
+        f"| ... groan frequency within one bin of a truth line within 1 dB of its peak | "
+        f"{_share(ok, lambda r: r.get('groan_line_bins', 9) <= 1.0)}"
+        f" (worst {worst('groan_line_bins')} bins) | 1 bin |",
     ]
 
 

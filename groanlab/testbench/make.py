@@ -14,7 +14,7 @@ from groanlab.testbench import signals
 from groanlab.testbench.chain import Chain, Measured, band_rms, measure
 from groanlab.testbench.generator import generate
 from groanlab.testbench.matrix import Case
-from groanlab.testbench.truth import GROAN_BAND_HZ, spectrum_peak, truth_of
+from groanlab.testbench.truth import GROAN_BAND_HZ, spectrum_lines, truth_of
 
 
 @dataclass(frozen=True)
@@ -121,13 +121,13 @@ def _truth_json(case: Case, run, pad: np.ndarray, fs: float, measured: Measured)
         truth = truth_of(run.events, duration=case.duration_s, stuck_at_start=bool(run.stick[0]),
                          pad_accel=pad[:n], fs=fs, band_hz=band).to_dict()
     else:
-        peak, width = spectrum_peak(pad[:n], fs, band) if np.any(pad) else \
-            (None, 1 / case.duration_s)
+        lines, width = spectrum_lines(pad[:n], fs, band) if np.any(pad) else \
+            ((), 1 / case.duration_s)
         truth = {"groan": False, "stick_fraction": None, "stick_intervals": [],
                  "n_stick_phases": 0, "stick_slip_frequency_hz": None, "episodes": [],
-                 "burst_rate_hz": None, "groan_frequency_hz": peak,
+                 "burst_rate_hz": None, "groan_frequency_hz": lines[0] if lines else None,
                  "groan_band_hz": list(band), "spectrum_resolution_hz": width,
-                 "pad_accel_rms_m_s2": float(np.std(pad[:n]))}
+                 "pad_accel_rms_m_s2": float(np.std(pad[:n])), "groan_lines_hz": list(lines)}
     clean = measured.clean
     noise_free = band_rms(clean, case.chain.fs, case.chain.snr_band_hz)
     return {

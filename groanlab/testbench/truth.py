@@ -13,7 +13,10 @@ Definitions (all from the exact event times, not from the sampled signal):
 - **burst rate**: ``1 / median`` interval between episode starts when there are three
   episodes or more (Hz), else None (continuous groan);
 - **groan frequency**: the peak in ``band_hz`` of the pad acceleration's periodogram
-  (Hann window over the whole record, mean removed; bin width ``fs / n``).
+  (Hann window over the whole record, mean removed; bin width ``fs / n``);
+- **groan lines**: the local maxima of that periodogram within :data:`GROAN_TIE_DB` of
+  the peak, the peak first: two harmonics that close are equally the groan (a
+  measurement chain's noise may turn them round), as for ``groan_frequency_error``.
 """
 
 from __future__ import annotations
@@ -26,6 +29,9 @@ from scipy.signal import periodogram
 EPISODE_GAP = 3.0
 MIN_BREAKAWAYS = 3
 GROAN_BAND_HZ = (10.0, 1000.0)
+
+#: Lines of the truth's periodogram this close to its peak (dB) are groan lines too.
+GROAN_TIE_DB = 1.0
 
 
 @dataclass(frozen=True)
@@ -56,6 +62,8 @@ class Truth:
         Bin width of that periodogram (Hz).
     pad_accel_rms_m_s2 : float
         RMS of the pad acceleration, mean removed (m/s^2).
+    groan_lines_hz : tuple of float
+        Periodogram lines within :data:`GROAN_TIE_DB` of the peak, the peak first (Hz).
     """
 
     groan: bool
@@ -69,6 +77,7 @@ class Truth:
     groan_band_hz: tuple
     spectrum_resolution_hz: float
     pad_accel_rms_m_s2: float
+    groan_lines_hz: tuple = ()
 
     def to_dict(self) -> dict:
         """JSON-ready dict (tuples become lists)."""
@@ -76,6 +85,7 @@ class Truth:
         out["stick_intervals"] = [list(p) for p in self.stick_intervals]
         out["episodes"] = [list(p) for p in self.episodes]
         out["groan_band_hz"] = list(self.groan_band_hz)
+        out["groan_lines_hz"] = list(self.groan_lines_hz)
         return out
 
 
@@ -103,14 +113,29 @@ def episodes_of(breakaways: np.ndarray) -> list[np.ndarray]:
     return [g for g in groups if g.size >= MIN_BREAKAWAYS]
 
 
+def spectrum_lines(values: np.ndarray, fs: float, band_hz=GROAN_BAND_HZ,
+                   tie_db: float = GROAN_TIE_DB) -> tuple[tuple[float, ...], float]:
+    """``(lines, bin width)`` of the Hann periodogram of ``values`` in band: the peak
+    frequency and the local maxima within ``tie_db`` of it, strongest first (Hz); no
+    line for a silent band."""
+    f, p = periodogram(values - np.mean(values), fs=fs, window="hann", detrend=False)
+    sel = np.flatnonzero((f >= band_hz[0]) & (f <= band_hz[1]))
+    width = fs / values.size
+    if not sel.size or not np.any(p[sel] > 0):
+        return (), width
+    q = p[sel]
+    inner = np.r_[False, (q[1:-1] >= q[:-2]) & (q[1:-1] > q[2:]), False]
+    top = int(np.argmax(q))
+    inner[top] = True
+    near = np.flatnonzero(inner & (q >= q[top] * 10 ** (-tie_db / 10)))
+    near = near[np.argsort(-q[near], kind="stable")]
+    return tuple(float(f[sel][k]) for k in near), width
+
+
 def spectrum_peak(values: np.ndarray, fs: float, band_hz=GROAN_BAND_HZ):
     """``(peak frequency or None, bin width)`` of the Hann periodogram of ``values`` in band."""
-    f, p = periodogram(values - np.mean(values), fs=fs, window="hann", detrend=False)
-    sel = (f >= band_hz[0]) & (f <= band_hz[1])
-    width = fs / values.size
-    if not sel.any() or not np.any(p[sel] > 0):
-        return None, width
-    return float(f[sel][np.argmax(p[sel])]), width
+    lines, width = spectrum_lines(values, fs, band_hz)
+    return (lines[0] if lines else None), width
 
 
 def truth_of(events, *, duration: float, stuck_at_start: bool, pad_accel: np.ndarray,
@@ -121,7 +146,8 @@ def truth_of(events, *, duration: float, stuck_at_start: bool, pad_accel: np.nda
     groups = episodes_of(breakaways)
     rates = np.concatenate([1.0 / np.diff(g) for g in groups]) if groups else np.array([])
     starts = np.array([g[0] for g in groups])
-    peak, width = spectrum_peak(pad_accel, fs, band_hz)
+    lines, width = spectrum_lines(pad_accel, fs, band_hz)
+    peak = lines[0] if lines else None
     rms = float(np.std(pad_accel))
     return Truth(
         groan=bool(groups),
@@ -135,4 +161,5 @@ def truth_of(events, *, duration: float, stuck_at_start: bool, pad_accel: np.nda
         groan_band_hz=tuple(float(x) for x in band_hz),
         spectrum_resolution_hz=width,
         pad_accel_rms_m_s2=rms,
+        groan_lines_hz=lines if rms > 0 else (),
     )

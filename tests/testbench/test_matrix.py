@@ -96,3 +96,16 @@ def test_case_truth_snr_and_range_are_the_chain_s():
                                                               if chain.unit == "g" else 1)
     assert data.truth["snr_db"] == chain.snr_db
     assert data.truth["chain"]["full_scale"] == chain.full_scale
+
+
+def test_groan_lines_are_the_periodogram_lines_within_a_decibel_of_its_peak():
+    from groanlab.testbench.truth import GROAN_TIE_DB, spectrum_lines
+
+    fs, n = 10_000.0, 10_000  # 1 Hz bins, every tone on a bin
+    t = np.arange(n) / fs
+    levels_db = {514.0: 0.0, 642.0: -0.3, 771.0: -3.0, 128.0: -0.9}
+    x = sum(10 ** (db / 20) * np.sin(2 * np.pi * f * t) for f, db in levels_db.items())
+    lines, width = spectrum_lines(x, fs)
+    assert width == 1.0 and GROAN_TIE_DB == 1.0
+    assert lines == (514.0, 642.0, 128.0)  # strongest first; 771 Hz is 3 dB down
+    assert spectrum_lines(np.zeros(n), fs) == ((), 1.0)
