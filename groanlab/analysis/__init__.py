@@ -272,6 +272,7 @@ def _spectral_features(feats: dict, psds: dict, accel_psd, fundamental: float, o
     feats.update(groan_frequency_hz=nan, level_rms_m_s2=nan, level_rms_g=nan)
     if accel_psd is not None:
         f, S = accel_psd
+        hum = groan.hum_off_groan_lines(hum, fundamental, float(f[1] - f[0]))
         feats.update(verdicts.acceleration_features(f, S, band, exclude=hum))
     harmonics: dict[str, Any] = {}
     disp = psds.get("pad_disp")

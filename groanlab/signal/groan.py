@@ -70,6 +70,29 @@ def _in_band(f: np.ndarray, band: tuple[float, float], exclude=()) -> np.ndarray
     return keep
 
 
+#: A hum line within this share of its frequency (or 1.5 bins) of a harmonic of the
+#: stick-slip frequency is a groan line too (the stick-slip frequency is known to 1 %).
+HARMONIC_TOLERANCE = 0.01
+
+
+def hum_off_groan_lines(hum_hz, cycle_hz: float | None, df: float) -> tuple[float, ...]:
+    """The hum lines (Hz) that lie on no harmonic of the stick-slip frequency ``cycle_hz``.
+
+    Hum is found on the stick samples, whatever the groan; where a mains multiple
+    coincides with a harmonic of the stick-slip (150 Hz hum under 149.5 Hz stick-slip),
+    the line is the groan's own as well, and leaving it out of the spectrum would leave
+    out the groan's line with it (the groan frequency would move to a sideband).
+    """
+    if not cycle_hz or not np.isfinite(cycle_hz) or cycle_hz <= 0:
+        return tuple(hum_hz)
+    kept = []
+    for line in hum_hz:
+        order = max(1, round(line / cycle_hz))
+        if abs(line - order * cycle_hz) > max(1.5 * df, HARMONIC_TOLERANCE * line):
+            kept.append(float(line))
+    return tuple(kept)
+
+
 def band_peak(f: np.ndarray, S: np.ndarray, band: tuple[float, float], *,
               exclude=()) -> float:
     """Frequency (Hz) of the highest PSD bin in ``band``, refined by a parabola through

@@ -23,10 +23,12 @@ CASES = {case.name: case for case in testbench.matrix(16)}
 HELD_OUT = {case.name: case for case in testbench.matrix(1717)
             if case.name in ("015_groan_wei-coulomb_catman-g",)}  # 120 Hz ghost of 50 Hz hum
 #: Bursty 1-DOF groan with a Stribeck law: breakaways that ramp up, quiet sliding between
-#: the bursts (seed 16, and seed 4242's lab-chain case).
+#: the bursts (seed 16, and seed 4242's lab-chain case); seed 4242's catman case groans at
+#: 150 Hz, on the third harmonic of its 50 Hz hum.
 BURSTY = {case.name: case for seed in (16, 4242) for case in testbench.matrix(seed)
           if (seed, case.name) in ((16, "025_bursty-groan_1dof-bursty_daq-16bit-60hz"),
-                                   (4242, "007_bursty-groan_1dof-bursty_lab-24bit"))}
+                                   (4242, "007_bursty-groan_1dof-bursty_lab-24bit"),
+                                   (4242, "052_bursty-groan_1dof-bursty_catman-g"))}
 
 STICK_SLIP = ["009_groan_1dof-coulomb_catman-g", "018_groan_1dof-coulomb_daq-16bit-60hz",
               "021_groan_rig-stribeck_daq-16bit-60hz", "045_groan_1dof-coulomb_catman-g",
@@ -81,6 +83,8 @@ def test_bursty_groan_stick_fraction_leaves_the_sliding_between_bursts_out(name)
     assert abs(got["stick_fraction"] - truth["stick_fraction"]) <= limit
     period = 1.0 / truth["stick_slip_frequency_hz"]
     assert max(b - a for a, b in got["stick_intervals"]) < period
+    assert abs(got["groan_frequency_hz"] - truth["groan_frequency_hz"]) <= \
+        truth["spectrum_resolution_hz"]
 
 
 def test_slips_of_a_few_samples_are_found_by_the_wider_look():

@@ -129,3 +129,18 @@ def test_spectrogram_follows_a_frequency_step():
 def test_bad_spectral_input_raises(call):
     with pytest.raises(GroanlabError):
         call()
+
+
+def test_hum_on_a_stick_slip_harmonic_stays_in_the_groan_spectrum():
+    from groanlab.signal.groan import band_peak, hum_off_groan_lines
+
+    assert hum_off_groan_lines((50.0, 150.0, 250.0), 149.5, 1.0) == (50.0, 250.0)
+    assert hum_off_groan_lines((50.0, 150.0), None, 1.0) == (50.0, 150.0)
+    assert hum_off_groan_lines((60.0, 300.0), 99.7, 1.0) == (60.0,)  # 3 x 99.7 within 1 %
+    # a 150 Hz groan line (plus hum) with sidebands 2 dB down at +-5.8 Hz (bursts)
+    f = np.arange(0.0, 1000.0, 1.0)
+    S = np.full(f.size, 1e-6)
+    S[150], S[144], S[156], S[50] = 1.0, 0.63, 0.63, 0.5
+    exclude = hum_off_groan_lines((50.0, 150.0), 149.5, 1.0)
+    assert band_peak(f, S, (10.0, 1000.0), exclude=exclude) == pytest.approx(150.0, abs=0.5)
+    assert abs(band_peak(f, S, (10.0, 1000.0), exclude=(50.0, 150.0)) - 150.0) > 5
