@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.signal import sosfilt, sosfilt_zi
 
 from groanlab.engine import simulate
 from groanlab.engine.simulate import trajectory
@@ -27,7 +28,7 @@ from groanlab.models.lumped import Model
 from groanlab.models.presets import preset
 from groanlab.models.toml import load_model
 from groanlab.recording import Recording
-from groanlab.signal.filters import lowpass
+from groanlab.signal.filters import butter_sos
 from groanlab.validate.sensor import SENSOR_ROLES, sensor_view
 from groanlab.validate.spec import ModelSpec, ValidationSpec
 
@@ -153,14 +154,21 @@ def converter_samples(x: np.ndarray, fs: float, factor: int) -> np.ndarray:
     acceleration is not band-limited: read at the recording's rate it aliases, and a
     short slip (a few samples) is smeared over the stick phases around it, where the
     stick detector then finds no quiet run. A converter low-passes before it samples;
-    so is the model's acceleration here: zero-phase Butterworth (order
-    :data:`CONVERTER_ORDER`) at :data:`CONVERTER_CUTOFF_SHARE` of the new rate, then
-    every ``factor``-th sample (``factor`` 1: ``x`` unchanged).
+    so is the model's acceleration here: a causal Butterworth (order
+    :data:`CONVERTER_ORDER`) at :data:`CONVERTER_CUTOFF_SHARE` of the new rate, started
+    in its steady state on the first sample, then every ``factor``-th sample
+    (``factor`` 1: ``x`` unchanged). Causal as an anti-alias filter ahead of the
+    sampler is: it rings after a friction jump, not before it. A zero-phase filter rings
+    on both sides, and lengthens every short slip by its pre-ringing (a 10 kHz
+    recording of 141 Hz stick-slip, slips of 0.68 ms: the model's detected mean slip
+    1.30 ms zero-phase, 0.88 ms causal).
     """
     if factor == 1:
         return np.asarray(x, dtype=float)
-    fs_out = fs / factor
-    return lowpass(x, fs, CONVERTER_CUTOFF_SHARE * fs_out, order=CONVERTER_ORDER)[::factor]
+    sos = butter_sos("lowpass", fs, CONVERTER_CUTOFF_SHARE * fs / factor, order=CONVERTER_ORDER)
+    x = np.asarray(x, dtype=float)
+    y, _ = sosfilt(sos, x, zi=sosfilt_zi(sos) * (x[0] if x.size else 0.0))
+    return y[::factor]
 
 
 def simulate_alongside(model: Model, *, fs: float, n: int, t0: float = 0.0,

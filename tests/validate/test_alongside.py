@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.signal import butter, sosfreqz
 
 from groanlab.engine import simulate
 from groanlab.errors import ChannelError
@@ -63,8 +64,8 @@ def test_simulation_is_placed_on_the_window_after_the_transient():
     fine = simulate(model, duration=skip_s + (n - 1) / fs, fs=OVERSAMPLING * fs)
     reference = converter_samples(fine["pad_accel"].values, OVERSAMPLING * fs, OVERSAMPLING)
     # the window is integrated afresh from the transient's end state: the same
-    # trajectory to the integrator's tolerance, not bit for bit; the zero-phase filter's
-    # edges differ (the reference runs on through the transient), the inside does not
+    # trajectory to the integrator's tolerance, not bit for bit; the converter filter's
+    # start differs (the reference runs on through the transient), the rest does not
     window = reference[int(skip_s * fs):]
     inside = slice(100, -100)
     np.testing.assert_allclose(pad.values[inside], window[inside], rtol=0,
@@ -81,7 +82,12 @@ def test_the_converter_keeps_the_band_and_takes_out_what_would_alias():
     out = converter_samples(kept + aliasing, fs_fine, factor)
     middle = slice(500, -500)
     assert out.size == t.size // factor
-    np.testing.assert_allclose(out[middle], kept[::factor][middle], atol=1e-3)
+    # causal, as an anti-alias filter before the converter: the 2 kHz tone comes out
+    # with the 8th-order Butterworth's gain and phase at 2 kHz (cutoff 0.4 fs)
+    _, h = sosfreqz(butter(8, 0.4 * fs, fs=fs_fine, output="sos"), [0.2 * fs], fs=fs_fine)
+    expected = np.abs(h[0]) * np.sin(2 * np.pi * 0.2 * fs * t + np.angle(h[0]))
+    assert np.abs(h[0]) == pytest.approx(1.0, abs=1e-4)
+    np.testing.assert_allclose(out[middle], expected[::factor][middle], atol=1e-3)
     # read without the low-pass, the 8 kHz tone lands on the 2 kHz one
     folded = (kept + aliasing)[::factor]
     assert np.abs(folded[middle] - kept[::factor][middle]).max() > 0.5
