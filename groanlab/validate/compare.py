@@ -38,10 +38,12 @@ from groanlab.analysis import DEFAULT_HIGHPASS_HZ, analyze
 from groanlab.errors import GroanlabError
 from groanlab.models.lumped import Model
 from groanlab.recording import Recording
+from groanlab.signal.conditioning import noise_gain
 from groanlab.signal.filters import integrate_twice
 from groanlab.signal.hum import line_mask
 from groanlab.signal.intervals import white_noise_sigma
 from groanlab.signal.octave import band_edges, band_powers
+from groanlab.signal.phases import StickPhases
 from groanlab.signal.spectral import band_power_ratio, welch_psd
 from groanlab.validate import metrics as mx
 from groanlab.validate.alongside import (
@@ -56,8 +58,14 @@ from groanlab.validate.conditioning import (
     compared_hum,
     condition,
     find_conditioning,
+    without_motion_lines,
 )
-from groanlab.validate.detection import detection_uncertainty, undetected_reason
+from groanlab.validate.detection import (
+    DETECTED,
+    detection_uncertainty,
+    segment_values,
+    undetected_reason,
+)
 from groanlab.validate.observe import Observation, observe
 from groanlab.validate.sensor import SENSOR_ROLES
 from groanlab.validate.spec import ValidationSpec, load_spec
@@ -175,11 +183,70 @@ def band_features(obs: Observation, top_hz: float | None) -> dict[str, float]:
                "groan_lines_hz": groan_lines(f_in, s_in)}
     if "groan_frequency_hz" in obs.features:
         del out["groan_frequency_hz"]
-    settings = obs.analysis.settings
-    disp = integrate_twice(pad, obs.fs, highpass_hz=obs.highpass_hz, order=settings["order"])
-    out["r200"] = band_power_ratio(*welch_psd(disp, obs.fs, nperseg=settings["nperseg"]),
-                                   f_band=settings["band_hz"])
+    out["r200"] = r200(displacement(obs), obs)
     return out
+
+
+def displacement(obs: Observation) -> np.ndarray:
+    """The compared pad acceleration integrated twice (m), with the analysis' high-pass
+    and order."""
+    return integrate_twice(obs.accel["pad_accel"], obs.fs, highpass_hz=obs.highpass_hz,
+                           order=obs.analysis.settings["order"])
+
+
+def r200(disp: np.ndarray, obs: Observation) -> float:
+    """Seemann-Hetzler's r200 (eq. 10) of the displacement ``disp``: its power below the
+    analysis' ``band_hz`` over its whole power, from a Welch PSD of the analysis' segment
+    (at most ``disp``'s length)."""
+    nperseg = obs.analysis.settings["nperseg"]
+    nperseg = None if nperseg is None else min(int(nperseg), disp.size)
+    return band_power_ratio(*welch_psd(disp, obs.fs, nperseg=nperseg),
+                            f_band=obs.analysis.settings["band_hz"])
+
+
+#: r200's pieces span at least this many periods of the analysis high-pass. The
+#: displacement's power lies at its lowest frequencies (the acceleration's spectrum over
+#: (2 pi f)^4), down to the high-pass, and a piece shorter than its period does not
+#: resolve them: its r200 is that of its few lowest bins.
+R200_PIECE_PERIODS = 1.0
+
+
+def r200_pieces(n: int, fs: float, highpass_hz: float, segments: int) -> int:
+    """How many pieces r200's uncertainty is taken over in a window of ``n`` samples:
+    ``segments``, fewer when they would be shorter than :data:`R200_PIECE_PERIODS`
+    periods of ``highpass_hz``; 0 when r200 cannot be judged (the window holds no
+    such piece, or one only while ``segments`` asks for an uncertainty)."""
+    fit = int(n * highpass_hz / (R200_PIECE_PERIODS * fs))
+    if fit < 1 or (segments >= 2 and fit < 2):
+        return 0
+    return min(segments, fit)
+
+
+def not_applicable(meas: Observation, spec: ValidationSpec) -> dict[str, str]:
+    """Metric -> why this measurement cannot give it (left out of the table and the
+    verdict, listed in the result's ``not_applicable``)."""
+    n = meas.accel["pad_accel"].size
+    if r200_pieces(n, meas.fs, meas.highpass_hz, spec.segments):
+        return {}
+    piece = R200_PIECE_PERIODS / meas.highpass_hz
+    need = piece * (2 if spec.segments >= 2 else 1)
+    return {"r200_difference": (
+        f"the window ({n / meas.fs:.3g} s) is shorter than {need:.3g} s: r200 needs pieces "
+        f"of {piece:.3g} s, {R200_PIECE_PERIODS:g} period of the {meas.highpass_hz:g} Hz "
+        "high-pass, to resolve the displacement's low frequencies"
+        + (", and two of them for its uncertainty" if spec.segments >= 2 else ""))}
+
+
+def r200_spread(meas: Observation, sim: Observation, pieces: int) -> float:
+    """Standard error of ``r200_model - r200_measured`` over ``pieces`` equal pieces of
+    the whole window's displacements (NaN with fewer than 2)."""
+    if pieces < 2:
+        return math.nan
+    d_m, d_s = displacement(meas), displacement(sim)
+    n = min(d_m.size, d_s.size)
+    return mx.standard_error([r200(b, sim) - r200(a, meas) for a, b in
+                              zip(np.array_split(d_m[:n], pieces),
+                                  np.array_split(d_s[:n], pieces), strict=True)])
 
 
 #: Lines of the pad-acceleration PSD this close (dB) to its peak are groan frequencies
@@ -325,18 +392,27 @@ def _nrmse(meas: Observation, sim: Observation) -> float:
 
 def score(meas: Observation, sim: Observation, spec: ValidationSpec, *,
           segments: list[tuple[Observation, Observation]],
-          conditioning: Conditioning) -> dict[str, dict[str, Any]]:
-    """The ``metrics`` table: value, tolerance, pass, uncertainty, unit, description."""
+          conditioning: Conditioning,
+          bounds: list[tuple[float, float]] | None = None) -> dict[str, dict[str, Any]]:
+    """The ``metrics`` table: value, tolerance, pass, uncertainty, unit, description.
+
+    The uncertainty of a stick metric is taken over the whole window's detections cut
+    at the segment ``bounds`` (s; :func:`~groanlab.validate.detection.segment_values`),
+    that of ``r200_difference`` over pieces of its own length (:func:`r200_spread`),
+    the others' over the analysed ``segments``; metrics :func:`not_applicable` to the
+    measurement are left out.
+    """
     band = psd_band(spec, conditioning)
     whole = metric_values(meas, sim, band=band, conditioning=conditioning)
     parts = [metric_values(m, s, band=band, conditioning=conditioning) for m, s in segments]
+    skipped = not_applicable(meas, spec)
     table: dict[str, dict[str, Any]] = {}
     for name, (value, measured, model) in whole.items():
         setting = spec.metrics.get(name)
-        if setting is None or not setting.enabled:
+        if setting is None or not setting.enabled or name in skipped:
             continue
         definition = mx.METRICS[name]
-        u_segments = mx.standard_error([p[name][0] for p in parts if name in p])
+        u_segments = _segment_uncertainty(name, meas, sim, parts, bounds, spec.segments)
         u_detection = detection_uncertainty(name, meas.analysis.stick, sim.analysis.stick,
                                             ratio=model / measured if measured else math.nan)
         uncertainty = math.hypot(0.0 if math.isnan(u_segments) else u_segments, u_detection)
@@ -359,6 +435,19 @@ def score(meas: Observation, sim: Observation, spec: ValidationSpec, *,
     if "psd_log_spectral_distance" in table:
         table["psd_log_spectral_distance"]["band_hz"] = list(band)
     return table
+
+
+def _segment_uncertainty(name: str, meas: Observation, sim: Observation,
+                         parts: list[dict[str, tuple[float, float, float]]],
+                         bounds: list[tuple[float, float]] | None, segments: int) -> float:
+    """The segment part of metric ``name``'s uncertainty (NaN when unknown)."""
+    if name == "r200_difference":
+        return r200_spread(meas, sim, r200_pieces(meas.accel["pad_accel"].size, meas.fs,
+                                                  meas.highpass_hz, segments))
+    if bounds and name in DETECTED:
+        return mx.standard_error(segment_values(name, meas.analysis.stick,
+                                                sim.analysis.stick, bounds))
+    return mx.standard_error([p[name][0] for p in parts if name in p])
 
 
 def software() -> dict[str, str]:
@@ -419,30 +508,49 @@ def alongside(spec: ValidationSpec, meas_rec: Recording) -> Alongside:
     """The :class:`Alongside` settings of the measured recording ``meas_rec``."""
     pad = meas_rec.by_role("pad_accel")
     highpass_hz = analysis_options(spec).get("highpass_hz", DEFAULT_HIGHPASS_HZ)
+    conditioning, stick = detection_input(spec, meas_rec,
+                                          find_conditioning(meas_rec, highpass_hz))
+    floors = noise_floors(meas_rec, stick)
+    conditioning = replace(conditioning, noise_density={
+        role: 2.0 * sigma ** 2 / meas_rec.by_role(role).rate for role, sigma in floors.items()})
     return Alongside(pad.rate, pad.n, pad.t0,
                      tuple(r for r in SENSOR_ROLES if r in meas_rec.roles),
-                     sensor_settings(spec, meas_rec),
-                     operating_conditions(meas_rec, spec.conditions),
-                     detection_input(spec, meas_rec, find_conditioning(meas_rec, highpass_hz)))
+                     sensor_settings(spec, floors),
+                     operating_conditions(meas_rec, spec.conditions), conditioning)
 
 
-def detection_input(spec: ValidationSpec, meas_rec: Recording,
-                    conditioning: Conditioning) -> Conditioning:
-    """``conditioning`` with ``detect_hum_free`` set: whether the measurement's stick
-    detection is more confident (``stick_confidence``) with the hum tones subtracted
-    than as recorded (ties and failures: as recorded). Both sides then get the same."""
+def _detection(spec: ValidationSpec, meas_rec: Recording, conditioning: Conditioning,
+               hum_free: bool) -> tuple[float, Observation | None]:
+    """(stick confidence, observation) of the measurement as the detector gets it with
+    or without the hum tones (-inf and None when the analysis fails)."""
+    rec = condition(meas_rec, replace(conditioning, detect_hum_free=hum_free))
+    try:
+        obs = analyse(rec, spec)
+    except GroanlabError:
+        return -math.inf, None
+    value = obs.features.get("stick_confidence")
+    return (-math.inf if value is None or math.isnan(value) else float(value)), obs
+
+
+def detection_input(spec: ValidationSpec, meas_rec: Recording, conditioning: Conditioning
+                    ) -> tuple[Conditioning, StickPhases | None]:
+    """``conditioning`` without the lines of the measured stick-slip series
+    (:func:`~groanlab.validate.conditioning.without_motion_lines`) and with
+    ``detect_hum_free`` set: whether the measurement's stick detection is more confident
+    (``stick_confidence``) with the hum tones subtracted than as recorded (ties and
+    failures: as recorded); both sides then get the same. Also the measurement's stick
+    detection so chosen (None when the analysis fails)."""
+    confidence, obs = _detection(spec, meas_rec, conditioning, False)
+    if obs is not None:
+        conditioning = without_motion_lines(
+            conditioning, obs.features.get("stick_slip_frequency_hz"))
     if not conditioning.hum_hz:
-        return conditioning
-
-    def confidence(hum_free: bool) -> float:
-        rec = condition(meas_rec, replace(conditioning, detect_hum_free=hum_free))
-        try:
-            value = analyse(rec, spec).features.get("stick_confidence")
-        except GroanlabError:
-            return -math.inf
-        return -math.inf if value is None or math.isnan(value) else float(value)
-
-    return replace(conditioning, detect_hum_free=confidence(True) > confidence(False))
+        return conditioning, None if obs is None else obs.analysis.stick
+    confidence_free, obs_free = _detection(spec, meas_rec, conditioning, True)
+    hum_free = confidence_free > confidence
+    chosen = obs_free if hum_free else obs
+    return (replace(conditioning, detect_hum_free=hum_free),
+            None if chosen is None else chosen.analysis.stick)
 
 
 def run_alongside(spec: ValidationSpec, how: Alongside, *,
@@ -456,17 +564,37 @@ def run_alongside(spec: ValidationSpec, how: Alongside, *,
     return model, condition(sim_rec, how.conditioning)
 
 
-def sensor_settings(spec: ValidationSpec, meas_rec: Recording) -> dict[str, Any]:
+def noise_floors(meas_rec: Recording, stick: StickPhases | None = None) -> dict[str, float]:
+    """Sensor role -> white-noise sigma (m/s²) of each measured sensor channel.
+
+    From second differences (:func:`~groanlab.signal.intervals.white_noise_sigma`, in
+    which a smooth motion cancels), and at most the white noise the stick detector reads
+    in the quiet stretches of the measured relative acceleration (``stick.noise`` over
+    the noise gain of its smoothing, :func:`~groanlab.signal.conditioning.noise_gain`):
+    the relative acceleration is one channel minus the other, so its noise is no less
+    than either channel's. Second differences also take in what is not smooth at the
+    sample rate: a slip a few samples long, an anti-alias filter's or a mounting
+    resonance's ringing after every friction jump (a 5 kHz field IMU recording of
+    189 Hz stick-slip: 10.1 m/s² from second differences, 1.6 m/s² read by the detector,
+    0.9 m/s² added by the chain).
+    """
+    bound = math.inf
+    if stick is not None and stick.lowpass_hz and math.isfinite(stick.noise) \
+            and stick.noise > 0:
+        bound = stick.noise / noise_gain(stick.fs, stick.lowpass_hz)
+    return {r: min(white_noise_sigma(meas_rec.by_role(r).values), bound)
+            for r in SENSOR_ROLES if r in meas_rec.roles}
+
+
+def sensor_settings(spec: ValidationSpec, floors: Mapping[str, float]) -> dict[str, Any]:
     """Sensor errors of the simulated view: the spec's, with matched noise by default.
 
     With ``match_noise`` the noise RMS of each sensor is the white-noise floor of the
-    measured channel (:func:`~groanlab.signal.intervals.white_noise_sigma`, from second
-    differences, in which the smooth motion cancels), drawn with ``seed`` (default 0).
+    measured channel (``floors``, :func:`noise_floors`), drawn with ``seed`` (default 0).
     """
     settings: dict[str, Any] = {k: v for k, v in spec.sensor.items() if k != "match_noise"}
     if spec.sensor.get("match_noise", True):
-        settings["noise_rms"] = {r: white_noise_sigma(meas_rec.by_role(r).values)
-                                 for r in SENSOR_ROLES if r in meas_rec.roles}
+        settings["noise_rms"] = dict(floors)
         settings.setdefault("seed", 0)
     return settings
 
@@ -508,14 +636,18 @@ def validate_model(spec: ValidationSpec | str | Path, *, recording: str | Path |
     model, sim_rec = run_alongside(spec, how)
     top = how.conditioning.lowpass_hz
     meas, sim = analyse(meas_rec, spec, lowpass_hz=top), analyse(sim_rec, spec, lowpass_hz=top)
+    bounds = (mx.segment_bounds(meas_rec.t_start, meas_rec.t_end, spec.segments)
+              if spec.segments >= 2 else None)
     table = score(meas, sim, spec,
                   segments=_segment_pairs(meas_rec, sim_rec, spec, lowpass_hz=top),
-                  conditioning=how.conditioning)
+                  conditioning=how.conditioning, bounds=bounds)
     pad = meas_rec.by_role("pad_accel")
     result = {
         "verdict": mx.combined_status([row["status"] for row in table.values()]),
         "failed": [name for name, row in table.items() if row["status"] == "fail"],
         "undecided": [name for name, row in table.items() if row["status"] == "undecided"],
+        "not_applicable": {name: reason for name, reason in not_applicable(meas, spec).items()
+                           if name in spec.metrics and spec.metrics[name].enabled},
         "metrics": table,
         "model": {"name": model.name, "friction": model.friction, "params": dict(model.params),
                   "conditions": model.conditions(),

@@ -32,18 +32,20 @@ the recording with them (``meta["compared_hum_hz"]``) for the compared accelerat
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field, replace
 
 from groanlab.recording import Recording
 from groanlab.signal.filters import fill_nonfinite
 from groanlab.signal.hum import hum_lines, subtract_lines
-from groanlab.signal.intervals import white_noise_sigma
 from groanlab.validate.sensor import SENSOR_ROLES
 
 #: The groan band (Hz): where creep groan and its harmonics are looked for.
 GROAN_BAND_HZ: tuple[float, float] = (10.0, 1000.0)
 #: Share of the sample rate below which an anti-alias filter leaves the signal alone.
 ANTI_ALIAS_FRACTION = 0.4
+#: Relative distance within which a hum line is on the measured stick-slip series.
+MOTION_LINE_TOLERANCE = 0.005
 #: Metadata key of the hum lines (Hz) to subtract from a recording's compared accelerations.
 COMPARED_HUM_KEY = "compared_hum_hz"
 
@@ -64,7 +66,8 @@ class Conditioning:
         below the low-pass.
     noise_density : dict
         Sensor role -> one-sided PSD of the measured channel's white-noise floor,
-        ``2 σ² / fs`` ((m/s²)²/Hz), σ from second differences.
+        ``2 σ² / fs`` ((m/s²)²/Hz), σ of :func:`groanlab.validate.compare.noise_floors`
+        (empty until the measurement's stick detection is known).
     detect_hum_free : bool
         Whether the stick detector gets both sides with the hum tones subtracted (else
         as recorded; the compared accelerations are hum-free either way).
@@ -73,7 +76,7 @@ class Conditioning:
     hum_hz: tuple[float, ...]
     lowpass_hz: float
     band_hz: tuple[float, float]
-    noise_density: dict[str, float]
+    noise_density: dict[str, float] = field(default_factory=dict)
     detect_hum_free: bool = False
 
     def to_dict(self) -> dict[str, object]:
@@ -98,18 +101,41 @@ def find_conditioning(measured: Recording, highpass_hz: float,
     pad = measured.by_role("pad_accel")
     band = spectral_band(pad.rate, highpass_hz, groan_band_hz)
     lines: set[float] = set()
-    density = {}
     for role in SENSOR_ROLES:
         if role in measured.roles:
             sig = measured.by_role(role)
-            values = fill_nonfinite(sig.values, sig.t)
-            lines |= set(hum_lines(values, sig.rate, f_max=band[1]))
-            density[role] = 2.0 * white_noise_sigma(values) ** 2 / sig.rate
+            lines |= set(hum_lines(fill_nonfinite(sig.values, sig.t), sig.rate,
+                                   f_max=band[1]))
     merged: list[float] = []
     for line in sorted(lines):  # the same line seen on two sensors a bin apart: once
         if not merged or line - merged[-1] > 1.0:
             merged.append(line)
-    return Conditioning(tuple(merged), band[1], band, density)
+    return Conditioning(tuple(merged), band[1], band, {})
+
+
+def without_motion_lines(conditioning: Conditioning, stick_slip_hz: float | None
+                         ) -> Conditioning:
+    """``conditioning`` without the hum lines that are the measured stick-slip series'.
+
+    When the measured stick-slip frequency (breakaways per second) is itself within
+    :data:`MOTION_LINE_TOLERANCE` of a hum line, a mains multiple, the spectrum cannot
+    tell hum from motion on that series: every harmonic of it is a mains multiple too
+    (a 250 Hz stick-slip beside 50 Hz mains), and a tone fitted there is the groan's
+    own line, taken out of both sides' compared accelerations. Those lines stay; the
+    others (the mains fundamental and multiples off the series) are hum.
+    """
+    if not stick_slip_hz or not math.isfinite(stick_slip_hz) or not conditioning.hum_hz:
+        return conditioning
+
+    def on_series(line: float) -> bool:
+        k = max(1, round(line / stick_slip_hz))
+        return abs(line / k - stick_slip_hz) <= MOTION_LINE_TOLERANCE * stick_slip_hz
+
+    if not any(abs(h - stick_slip_hz) <= MOTION_LINE_TOLERANCE * stick_slip_hz
+               for h in conditioning.hum_hz):
+        return conditioning
+    return replace(conditioning,
+                   hum_hz=tuple(h for h in conditioning.hum_hz if not on_series(h)))
 
 
 def condition(rec: Recording, conditioning: Conditioning) -> Recording:

@@ -26,11 +26,13 @@ infinite (a finite value is then undecided).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy import signal as sps
 
 from groanlab.signal.phases import StickPhases
 
@@ -69,12 +71,21 @@ class Cycles:
         next stick start), s.
     fs : float
         Sample rate of the detection (Hz).
+    start_s : ndarray
+        Time (s) of each cycle's stick start.
     """
 
     stick_s: np.ndarray
     slip_s: np.ndarray
     period_s: np.ndarray
     fs: float
+    start_s: np.ndarray
+
+    def within(self, t_from: float, t_to: float) -> Cycles:
+        """The cycles that start in ``[t_from, t_to)`` (s)."""
+        keep = (self.start_s >= t_from) & (self.start_s < t_to)
+        return Cycles(self.stick_s[keep], self.slip_s[keep], self.period_s[keep], self.fs,
+                      self.start_s[keep])
 
     @property
     def fraction(self) -> np.ndarray:
@@ -86,16 +97,86 @@ class Cycles:
 
 
 def cycles(stick: StickPhases | None) -> Cycles | None:
-    """The complete cycles of ``stick`` (None without a detection)."""
+    """The complete cycles of ``stick`` (None without a detection): from each stick start
+    to the next, leaving out a stick phase the window's start cuts (it starts on the
+    detection's first sample)."""
     if stick is None:
         return None
     iv = np.asarray(stick.intervals, dtype=float).reshape(-1, 2)
+    iv = iv[iv[:, 0] > stick.t0 + 0.5 / stick.fs]
     if len(iv) < 2:
         empty = np.empty(0)
-        return Cycles(empty, empty, empty, stick.fs)
+        return Cycles(empty, empty, empty, stick.fs, empty)
     stick_s = iv[:-1, 1] - iv[:-1, 0]
     period_s = np.diff(iv[:, 0])
-    return Cycles(stick_s, period_s - stick_s, period_s, stick.fs)
+    return Cycles(stick_s, period_s - stick_s, period_s, stick.fs, iv[:-1, 0])
+
+
+def cycle_feature(c: Cycles, quantity: str) -> float:
+    """One side's ``quantity`` over the cycles ``c``: the stick fraction
+    ``sum(stick) / sum(period)`` (``"fraction"``), the mean stick or slip duration
+    (``"stick_s"``, ``"slip_s"``, s), or cycles per second ``n / sum(period)``
+    (``"period_s"``, Hz); NaN without a cycle."""
+    if len(c) == 0:
+        return math.nan
+    total = float(np.sum(c.period_s))
+    if quantity == "fraction":
+        return float(np.sum(c.stick_s)) / total
+    if quantity == "period_s":
+        return len(c) / total
+    return float(np.mean(getattr(c, quantity)))
+
+
+def motion_lag(measured: StickPhases, model: StickPhases, *, max_lag_s: float) -> float:
+    """Lag (s) of the model's stick phases behind the measurement's: the shift within
+    ``±max_lag_s`` that best lines up the two stick masks (cross-correlation of the
+    masks less their means; 0 when they cannot be compared)."""
+    a = np.asarray(measured.mask, dtype=float)
+    b = np.asarray(model.mask, dtype=float)
+    if a.size == 0 or b.size == 0 or measured.fs != model.fs:
+        return 0.0
+    corr = sps.correlate(b - b.mean(), a - a.mean(), mode="full", method="fft")
+    lags = sps.correlation_lags(b.size, a.size, mode="full")
+    near = np.abs(lags) <= max_lag_s * measured.fs
+    if not np.any(near) or not np.any(corr[near] > 0):
+        return 0.0
+    best = lags[near][np.argmax(corr[near])]
+    return float(best / measured.fs + (model.t0 - measured.t0))
+
+
+def segment_values(name: str, measured: StickPhases | None, model: StickPhases | None,
+                   bounds: list[tuple[float, float]]) -> list[float]:
+    """Stick metric ``name`` on each of ``len(bounds)`` segment pairs of the whole window's
+    detections (signed: ``(m - r) / |r|``, or ``m - r`` for the stick fraction; empty for
+    a metric the detector does not measure).
+
+    The detector is not run again on a segment, whose few cycles it may not find at
+    all: each segment takes the cycles of each side that start in it. The model runs
+    from its own start, so its sequence of stick phases is the measurement's shifted
+    in time; a segment of a multi-slip pattern (stick phases of 16 to 90 ms repeating
+    every 0.24 s) would hold another part of the pattern on each side, and the segments'
+    rates differ by 7 % where the whole windows' agree to 0.1 %. So the model's segments
+    are cut at the measurement's shifted by :func:`motion_lag` (at most one segment),
+    both within the span the shift leaves on both sides, and the pairs hold the same
+    stretch of the motion. The spread of these values is the batch-means estimate of
+    the whole window's uncertainty.
+    """
+    quantity = DETECTED.get(name)
+    c_r, c_m = cycles(measured), cycles(model)
+    if quantity is None or c_r is None or c_m is None or not bounds:
+        return []
+    t_from, t_to, k = bounds[0][0], bounds[-1][1], len(bounds)
+    lag = motion_lag(measured, model, max_lag_s=(t_to - t_from) / k)
+    edges = np.linspace(t_from + max(0.0, -lag), t_to - max(0.0, lag), k + 1)
+    out = []
+    for a, b in itertools.pairwise(edges):
+        r = cycle_feature(c_r.within(a, b), quantity)
+        m = cycle_feature(c_m.within(a + lag, b + lag), quantity)
+        if quantity == "fraction":
+            out.append(m - r)
+        else:
+            out.append((m - r) / abs(r) if r else math.nan)
+    return out
 
 
 def side_uncertainty(c: Cycles | None, quantity: str) -> float:
