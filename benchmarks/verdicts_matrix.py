@@ -190,6 +190,7 @@ def _fit_row(out: Path, case: dict, name: str) -> dict:
            "cpu_seconds": time.process_time() - cpu,
            "evaluations": result["evaluations"], "cost": result["cost"],
            "warnings": result["warnings"], "metrics": result["metrics"]["names"],
+           "profiles": result["uncertainty_along"] == "profiles",
            "slices": {n: {"values": p.profile.values.tolist(), "cost": p.profile.cost.tolist(),
                           "segment_residuals": p.profile.segment_residuals.tolist(),
                           "residuals": p.profile.residuals.tolist(),
@@ -219,7 +220,8 @@ def scored(row: dict) -> dict:
                     np.array(s["segment_residuals"], dtype=float), np.array(s["residuals"]))
               for n, s in kept.items()]
     jac = slice_jacobian(slices, np.array([row[n]["value"] for n in kept]),
-                         [one.residuals for one in slices]) if slices else None
+                         [one.residuals for one in slices]) \
+        if slices and not row.get("profiles") else None
     found = uncertainties(slices, [s["seen"] for s in kept.values()], jac)
     for n, (sigma, identifiable) in zip(kept, found, strict=True):
         p = row[n]

@@ -8,16 +8,20 @@ analysed once; each evaluation simulates the model's sensors, conditions them as
 measurement (:mod:`groanlab.validate.conditioning`) and scores them.
 
 Stick-slip metrics are piecewise in θ (they move in sample steps) and the cost surface
-can have several valleys, so the search is a multi-start: a scrambled Sobol sample of
-the box (evaluated in parallel), then a bounded Nelder-Mead polish from each of the
-:data:`N_STARTS` best distinct points; the lowest end wins. When another start ends
-about as low elsewhere the optimum is reported not unique.
+can have several valleys, so the search is a multi-start
+(:mod:`groanlab.validate.search`): a scrambled Sobol sample of the log-parameter box
+(evaluated in parallel), then a local search from each of the ``N_STARTS`` best
+distinct points, along the valley of :data:`GUIDE_METRIC` (:mod:`groanlab.validate.valley`)
+when it is chosen; the lowest end wins. When another start ends about as low elsewhere
+the optimum is reported not unique.
 
 Uncertainty (:mod:`groanlab.validate.profile`): along each parameter through the
-optimum, the metrics are evaluated on the recording's segments; a bootstrap over the
-segments gives the spread of the minimum (the 1-σ interval, widened for the
-parameters' correlation in the Jacobian, since a slice holds the others). A parameter whose
-slice is flat, or whose Jacobian direction the data do not see (singular values of
+optimum (a profile: the others kept on the stick-slip frequency's valley,
+:mod:`groanlab.validate.slices`; a slice with the others held, widened for their
+correlation in the Jacobian, without that metric), the metrics are evaluated on the
+recording's segments; a bootstrap over the segments and the metrics gives the spread of
+the minimum (the 1-σ interval). A parameter whose
+profile is flat, or whose Jacobian direction the data do not see (singular values of
 ``J diag(θ)``, :func:`identifiability`), is reported not identifiable and not counted
 as fitted; so is every parameter when a slice is no bowl around the optimum (a metric
 jumping next to it: :func:`~groanlab.validate.profile.uncertainties`). Bounds that are
@@ -39,7 +43,6 @@ import numpy as np
 import tomli_w
 
 from groanlab._util.atomic import atomic_open
-from groanlab._util.parallel import parallel_map
 from groanlab.errors import GroanlabError, GroanlabWarning, ParameterError
 from groanlab.recording import Recording
 from groanlab.validate import metrics as mx
@@ -64,18 +67,25 @@ from groanlab.validate.profile import (
     end_rise,
     identifiability,
     is_rough,
-    slice_grid,
-    slice_jacobian,
     uncertainties,
     weakest_direction,
 )
-from groanlab.validate.search import Evaluations, multi_start, not_unique
+from groanlab.validate.search import Box, Evaluations, multi_start, not_unique
+from groanlab.validate.slices import (
+    neighbour_jacobian,
+    onto_profile,
+    run_slices,
+    slice_points,
+)
 from groanlab.validate.spec import ValidationSpec
 
 #: Residual given to a metric the model cannot produce (no stick-slip at all).
 MISSING_RESIDUAL = 1e3
 #: Segments of the recording for the bootstrap, at least.
 FIT_SEGMENTS = 6
+#: The metric whose valley the local search follows (continuous and monotone in the
+#: parameters that set the stick-slip frequency; :mod:`groanlab.validate.valley`).
+GUIDE_METRIC = "stick_slip_frequency_error"
 #: A value within this share of its range from a bound is "at the bound".
 BOUND_SHARE = 0.01
 
@@ -266,36 +276,6 @@ def _cost(r: np.ndarray) -> float:
     return float(np.sum(r * r))
 
 
-def _slices(problem: _Problem, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-            *, scheduler: Any, workers: int | None,
-            progress: str | None) -> tuple[list[Slice], list[np.ndarray]]:
-    """Every parameter's slice through ``theta`` (the optimum, shared by all slices, is
-    evaluated once)."""
-    grids = [slice_grid(theta[j], lower[j], upper[j]) for j in range(theta.size)]
-    points, index = [theta.copy()], []
-    for j, grid in enumerate(grids):
-        rows = []
-        for v in grid:
-            if v == theta[j]:
-                rows.append(0)
-                continue
-            p = theta.copy()
-            p[j] = v
-            rows.append(len(points))
-            points.append(p)
-        index.append(rows)
-    found = parallel_map(functools.partial(segment_residuals, problem=problem), points,
-                         scheduler=scheduler, workers=workers, progress=progress)
-    slices, whole_rows = [], []
-    for j, grid in enumerate(grids):
-        part = [found[i] for i in index[j]]
-        residuals = np.array([w for w, _ in part])
-        slices.append(Slice(problem.names[j], grid, np.sum(residuals * residuals, axis=1),
-                            np.array([s for _, s in part]), residuals))
-        whole_rows.append(residuals)
-    return slices, whole_rows
-
-
 def _problem(spec: ValidationSpec, params: Sequence[FitParameter], recording: Path | str
              ) -> tuple[_Problem, dict[str, float], Any]:
     raw = measurement(spec, recording)
@@ -411,13 +391,25 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     start = np.array([starts[p.name] for p in params])
     evals = Evaluations(functools.partial(residuals, problem=problem))
     n_global = 8 * len(params) if global_points is None else int(global_points)
+    guide = (problem.metrics.index(GUIDE_METRIC) if GUIDE_METRIC in problem.metrics
+             else None)
     theta, cost, ends = multi_start(evals, lower, upper, start, n_global,
-                                    scheduler=scheduler, workers=workers, progress=progress)
-    slices, rows = _slices(problem, theta, lower, upper, scheduler=scheduler,
-                           workers=workers, progress=progress)
-    jac = slice_jacobian(slices, theta, rows)
+                                    scheduler=scheduler, workers=workers, progress=progress,
+                                    guide=guide)
+    box = Box(lower, upper)
+    grids, points, index = slice_points(theta, lower, upper)
+    evals.evaluate(points, scheduler=scheduler, workers=workers, progress=progress)
+    jac = neighbour_jacobian(evals, theta, grids)
+    profiles = guide is not None and theta.size > 1
+    if profiles:
+        points = onto_profile(evals, box, points, index, guide,
+                              jac[guide] / box.unit_scale(theta),
+                              scheduler=scheduler, workers=workers, progress=progress)
+    slices = run_slices(problem.names, grids, points, index,
+                        functools.partial(segment_residuals, problem=problem),
+                        scheduler=scheduler, workers=workers, progress=progress)
     ident = identifiability(jac, theta, problem.names)
-    weak = _flat_combination(evals, jac, theta, lower, upper, slices)
+    weak = [] if profiles else _flat_combination(evals, jac, theta, lower, upper, slices)
     ident["non_identifiable"] = sorted({*ident["non_identifiable"],
                                         *(problem.names[j] for j in weak)})
     span = upper - lower
@@ -426,7 +418,7 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
                if r == MISSING_RESIDUAL]
     fitted = []
     found = uncertainties(slices, [not missing and p.name not in ident["non_identifiable"]
-                                   for p in params], jac)
+                                   for p in params], None if profiles else jac)
     for j, p in enumerate(params):
         sigma, identifiable = found[j]
         fitted.append(FittedParameter(
@@ -445,7 +437,7 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
         params={p.name: p for p in fitted}, model_params=model_params, cost=_cost(final),
         cost_at_start=evals(start), metrics=problem.metrics,
         residuals=tuple(float(r) for r in final),
-        evaluations=len(evals.cost) + sum(s.values.size - 1 for s in slices) + 1,
+        evaluations=len(evals.cost) + len(points), profiles=profiles,
         starts=tuple(ends), warnings=warnings_,
         identifiability={k: v for k, v in ident.items() if k != "uncertainty"},
         recording=str(recording), model={"name": model.name, "friction": model.friction},

@@ -79,6 +79,9 @@ class FitResult:
         ``name`` and ``friction``.
     spec : ValidationSpec
         The spec with the fitted values (for :func:`write_fitted_spec`).
+    profiles : bool
+        The uncertainty was taken along profiles (the other parameters kept on the
+        stick-slip frequency's valley), not slices (:mod:`groanlab.validate.slices`).
     """
 
     params: dict[str, FittedParameter]
@@ -94,6 +97,7 @@ class FitResult:
     recording: str
     model: dict[str, str]
     spec: ValidationSpec
+    profiles: bool = False
 
     @property
     def fitted(self) -> tuple[str, ...]:
@@ -107,5 +111,6 @@ class FitResult:
                 "cost": self.cost, "cost_at_start": self.cost_at_start,
                 "metrics": {"names": list(self.metrics), "residuals": list(self.residuals)},
                 "evaluations": self.evaluations, "starts": list(self.starts),
+                "uncertainty_along": "profiles" if self.profiles else "slices",
                 "warnings": list(self.warnings), "identifiability": dict(self.identifiability),
                 "recording": self.recording, "model": dict(self.model)}

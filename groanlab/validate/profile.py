@@ -26,6 +26,8 @@ from typing import Any
 
 import numpy as np
 
+#: A segment residual this large marks a metric the segment does not give.
+MISSING_SEGMENT = 999.0
 #: Points of a slice (odd: the optimum in the middle).
 SLICE_POINTS = 9
 #: Half-width of a slice, relative to the parameter's value.
@@ -101,18 +103,61 @@ def parabola_minimum(x: np.ndarray, y: np.ndarray) -> float:
     return min(max(vertex, float(x3[0])), float(x3[-1]))
 
 
+def _parabola(x: np.ndarray, y: np.ndarray) -> tuple[float, float] | None:
+    """(curvature a of ``a x² + ...``, value at the vertex) of the parabola through the
+    lowest point of ``y`` and its neighbours; None at an end of the grid."""
+    k = int(np.argmin(y))
+    if k == 0 or k == x.size - 1:
+        return None
+    a, b, c = np.polyfit(x[k - 1: k + 2], y[k - 1: k + 2], 2)
+    return float(a), float(c - b * b / (4 * a)) if a > 0 else float(y[k])
+
+
+def misfit_sigma(one: Slice) -> float:
+    """How far the parameter moves along the slice before the cost rises by the
+    optimum's own cost: ``sqrt(C* / a)`` for the parabola ``C* + a (θ - θ*)²`` through
+    the lowest point and its neighbours (inf without curvature or at an end).
+
+    The cost at the optimum is the misfit the model leaves (in tolerances); where it
+    exceeds what the recording's noise explains, the metrics agree on a point that a
+    model matching the measurement chain only approximately has shifted, and a change
+    of the parameter that changes the cost by as much as that misfit cannot be told
+    from it. The segments' bootstrap does not see such a shift: it is common to all
+    segments.
+    """
+    fit = _parabola(one.values, one.cost)
+    if fit is None or not fit[0] > 0:
+        return math.inf
+    return math.sqrt(max(fit[1], 0.0) / fit[0])
+
+
 def bootstrap_sigma(one: Slice, *, replicates: int = BOOTSTRAP_REPLICATES,
-                    seed: int = 0) -> float:
-    """1-σ of the slice's minimum over bootstrap replicates of the segments (NaN if
-    fewer than 2 segments)."""
-    r = one.segment_residuals
-    k = r.shape[2]
+                    seed: int = 0, over_metrics: bool = True) -> float:
+    """1-σ of the slice's minimum over bootstrap replicates of the segments and, with
+    ``over_metrics``, of the metrics too (NaN if fewer than 2 segments give every
+    metric at every point: a segment where the model or the measurement gives none is
+    left out).
+
+    A replicate draws the K segments with replacement (weights ``w_k``) and the M
+    metrics with replacement (counts ``v_i``), and takes the minimum of
+    ``C_b(θ) = sum_i v_i (sum_k w_k r_ik(θ))²`` along the slice. Resampling the
+    segments gives the spread the recording's noise and its cycle-to-cycle scatter
+    leave; resampling the metrics (the fit's observations, a pairs bootstrap) gives the
+    spread their disagreement leaves: metrics that pull the optimum to different values
+    because the model reproduces the measurement chain only approximately, a bias
+    common to all segments that their bootstrap cannot see.
+    """
+    r = np.nan_to_num(one.segment_residuals, nan=0.0)
+    r = r[:, :, np.all(np.abs(r) < MISSING_SEGMENT, axis=(0, 1))]
+    k, m = r.shape[2], r.shape[1]
     if k < 2:
         return math.nan
     rng = np.random.default_rng(seed)
     weights = rng.multinomial(k, np.full(k, 1.0 / k), size=replicates) / k
-    mean_r = np.einsum("pmk,bk->bpm", np.nan_to_num(r, nan=0.0), weights)
-    costs = np.sum(mean_r * mean_r, axis=2)
+    counts = (rng.multinomial(m, np.full(m, 1.0 / m), size=replicates) if over_metrics
+              else np.ones((replicates, m)))
+    mean_r = np.einsum("pmk,bk->bpm", r, weights)
+    costs = np.einsum("bpm,bm->bp", mean_r * mean_r, counts)
     minima = [parabola_minimum(one.values, c) for c in costs]
     return float(np.std(minima, ddof=1))
 

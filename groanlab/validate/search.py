@@ -1,35 +1,55 @@
 """The search of a fit: a global sample of the box, then local polishes (a multi-start).
 
-:func:`multi_start` evaluates the start and a scrambled Sobol sample of the parameter
-box (in parallel), then runs a bounded Nelder-Mead polish from each of the
-:data:`N_STARTS` best distinct points (a polish that reaches an earlier one's end stops
-there); :func:`not_unique` tells whether another polish
-ended about as low as the best, elsewhere. Costs are cached per point
-(:class:`Evaluations`).
+The parameters are searched in a unit box: ``u = log(θ / lower) / log(upper / lower)``
+for positive bounds (a stiffness or a friction coefficient acts by ratios), else
+``(θ - lower) / (upper - lower)``. :func:`multi_start` evaluates the start and a
+scrambled Sobol sample of that box (in parallel), then runs a damped Gauss-Newton
+polish (:func:`gauss_newton`) from each of the :data:`N_STARTS` best distinct points;
+a polish that reaches an earlier one's end stops there. :func:`not_unique` tells
+whether another polish ended about as low as the best, elsewhere. Costs are cached per
+point (:class:`Evaluations`).
+
+Why Gauss-Newton on the residuals rather than a simplex on the cost: the stick-slip
+frequency makes the cost a narrow valley across which the frequency residual rises
+steeply and along which the other metrics fall slowly to the truth (a ridge of slope
+ratio 20 and more). A method that sees only the cost crawls along such a valley and
+stalls on the metrics' sample steps; the residuals' Jacobian (forward differences of
+1 % of the box, wider than a sample step's effect) points along it.
+A step is kept only when it lowers the cost, so a metric that jumps (a spectral peak
+changing harmonic, a regime boundary) cannot pull the search uphill.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import minimize
 from scipy.stats import qmc
 
 from groanlab._util.parallel import parallel_map
+from groanlab.validate.valley import unit_jacobian, valley_search
 
 #: Local polishes of the multi-start (from the best distinct global points).
 N_STARTS = 3
-#: Nelder-Mead: initial simplex size and end tolerance, shares of each parameter's range.
-SIMPLEX_STEP, SIMPLEX_XTOL = 0.08, 2e-3
+#: Largest step of one Gauss-Newton iteration, share of the unit box per parameter.
+MAX_STEP = 0.25
+#: The polish ends when its step is below this share of the box, or its cost gain
+#: below :data:`COST_TOL` (absolute).
+STEP_TOL, COST_TOL = 1e-3, 1e-3
+#: Levenberg-Marquardt damping: initial value, and the factors on a rejected and on a
+#: kept step; a polish gives up after :data:`MAX_REJECTS` rejected steps in a row.
+DAMPING, DAMPING_UP, DAMPING_DOWN, MAX_REJECTS = 1e-2, 8.0, 0.3, 4
 #: Evaluations per parameter of one local polish, at most.
 LOCAL_EVALS_PER_PARAM = 30
+#: Evaluations per parameter of one search along the valley, at most.
+VALLEY_EVALS_PER_PARAM = 40
 #: Two local ends farther apart than this share of a range, with costs within
 #: :data:`SAME_COST` (absolute) of each other, make the optimum not unique.
 DISTINCT_SHARE, SAME_COST = 0.05, 1.0
-#: A polish whose best point comes this close (share of a range) to an earlier end, no
+#: A polish whose point comes this close (share of the unit box) to an earlier end, no
 #: lower, has joined that end's valley and stops.
 JOINED_SHARE = DISTINCT_SHARE / 2
 
@@ -71,16 +91,61 @@ class Evaluations:
         self.at(theta)
         return self.cost[_key(theta)]
 
+    def evaluate(self, points: Sequence[np.ndarray], *, scheduler: Any,
+                 workers: int | None, progress: str | None) -> None:
+        """Evaluate the ``points`` not yet evaluated, in parallel."""
+        todo = list({_key(p): np.asarray(p, dtype=float) for p in points
+                     if _key(p) not in self.vectors}.values())
+        self.add(todo, parallel_map(self.residuals, todo, scheduler=scheduler,
+                                    workers=workers, progress=progress))
 
-def _global_stage(evals: Evaluations, lower: np.ndarray, upper: np.ndarray,
-                  start: np.ndarray, n_points: int, *, scheduler: Any, workers: int | None,
+
+@dataclass(frozen=True)
+class Box:
+    """The search box: bounds (the parameters' units) and the map to the unit cube,
+    logarithmic for a parameter with positive bounds."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @property
+    def logarithmic(self) -> np.ndarray:
+        """Per parameter: searched by ratios (positive bounds)."""
+        return self.lower > 0
+
+    def to_unit(self, theta: np.ndarray) -> np.ndarray:
+        """``theta`` -> unit cube."""
+        theta = np.asarray(theta, dtype=float)
+        lin = (theta - self.lower) / (self.upper - self.lower)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            log = np.log(theta / self.lower) / np.log(self.upper / self.lower)
+        return np.where(self.logarithmic, log, lin)
+
+    def unit_scale(self, theta: np.ndarray) -> np.ndarray:
+        """``du / dθ`` at ``theta`` (per parameter)."""
+        theta = np.asarray(theta, dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            log = 1.0 / (theta * np.log(self.upper / self.lower))
+        return np.where(self.logarithmic, log, 1.0 / (self.upper - self.lower))
+
+    def from_unit(self, u: np.ndarray) -> np.ndarray:
+        """Unit cube -> parameters (clipped into the box)."""
+        u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+        lin = self.lower + u * (self.upper - self.lower)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            log = self.lower * (self.upper / self.lower) ** u
+        return np.where(self.logarithmic, log, lin)
+
+
+def _global_stage(evals: Evaluations, box: Box, start: np.ndarray, n_points: int, *,
+                  scheduler: Any, workers: int | None,
                   progress: str | None) -> list[np.ndarray]:
-    """The start and the Sobol points, evaluated in parallel; returned best first."""
+    """The start and the Sobol points (uniform in the unit box), evaluated in parallel;
+    returned best first."""
     trials = [start]
     if n_points > 0:
         sobol = qmc.Sobol(d=start.size, scramble=True, seed=0)
-        trials += list(qmc.scale(sobol.random(2 ** math.ceil(math.log2(n_points))),
-                                 lower, upper))
+        trials += list(box.from_unit(sobol.random(2 ** math.ceil(math.log2(n_points)))))
     found = parallel_map(evals.residuals, trials, scheduler=scheduler, workers=workers,
                          progress=progress)
     costs = [_cost(r) for r in found]
@@ -88,60 +153,105 @@ def _global_stage(evals: Evaluations, lower: np.ndarray, upper: np.ndarray,
     return [np.asarray(trials[i], dtype=float) for i in np.argsort(costs, kind="stable")]
 
 
-def _distinct(points: Sequence[np.ndarray], span: np.ndarray, n: int) -> list[np.ndarray]:
-    """The first ``n`` points farther than DISTINCT_SHARE of the range from the kept ones."""
+def _distinct(points: Sequence[np.ndarray], box: Box, n: int) -> list[np.ndarray]:
+    """The first ``n`` points farther than DISTINCT_SHARE of the box from the kept ones."""
     kept: list[np.ndarray] = []
     for p in points:
-        if all(np.max(np.abs(p - q) / span) > DISTINCT_SHARE for q in kept):
+        if all(np.max(np.abs(box.to_unit(p) - box.to_unit(q))) > DISTINCT_SHARE
+               for q in kept):
             kept.append(p)
         if len(kept) == n:
             break
     return kept
 
 
-def _polish(evals: Evaluations, start: np.ndarray, lower: np.ndarray,
-            upper: np.ndarray, earlier: Sequence[np.ndarray] = ()) -> tuple[np.ndarray, float]:
-    """Bounded Nelder-Mead from ``start`` in the unit box; (end point, cost).
+def _damped_step(jac: np.ndarray, r: np.ndarray, damping: float) -> np.ndarray:
+    """The Levenberg-Marquardt step ``-(JᵀJ + λ diag(JᵀJ))⁻¹ Jᵀr``, at most
+    :data:`MAX_STEP` per parameter."""
+    info = jac.T @ jac
+    scale = np.diag(info) + 1e-12 * (np.trace(info) + 1.0)
+    step = -np.linalg.solve(info + damping * np.diag(scale), jac.T @ r)
+    biggest = float(np.max(np.abs(step))) if step.size else 0.0
+    return step * (MAX_STEP / biggest) if biggest > MAX_STEP else step
 
-    The polish stops once its best point comes within :data:`JOINED_SHARE` of a range
-    of an ``earlier`` end without being lower there: it has joined that valley.
+
+def gauss_newton(evals: Evaluations, start: np.ndarray, box: Box,
+                 earlier: Sequence[np.ndarray] = ()) -> tuple[np.ndarray, float]:
+    """Damped Gauss-Newton (Levenberg-Marquardt) from ``start`` in the unit box.
+
+    Each iteration takes the residuals' Jacobian by forward differences and tries the
+    damped step, raising the damping until the cost falls (at most
+    :data:`MAX_REJECTS` tries). Ends on a small step or gain, after
+    ``LOCAL_EVALS_PER_PARAM × parameters`` evaluations, or once its point comes within
+    :data:`JOINED_SHARE` of an ``earlier`` end without being lower (it has joined that
+    valley). Returns (end point, cost).
     """
-    span = upper - lower
-    u0 = (start - lower) / span
-    simplex = [u0] + [np.clip(u0 + SIMPLEX_STEP * np.eye(u0.size)[j]
-                              * (1 if u0[j] + SIMPLEX_STEP <= 1 else -1), 0, 1)
-                      for j in range(u0.size)]
+    budget = len(evals.cost) + LOCAL_EVALS_PER_PARAM * start.size
 
-    def point(u: np.ndarray) -> np.ndarray:
-        return lower + np.clip(u, 0, 1) * span
+    def residual_at(u: np.ndarray) -> np.ndarray:
+        return evals.at(box.from_unit(u))
 
-    def joined(intermediate_result: Any) -> None:
-        theta = point(intermediate_result.x)
-        if any(np.max(np.abs(theta - e) / span) <= JOINED_SHARE and evals(theta) >= evals(e)
-               for e in earlier):
-            raise StopIteration
+    u = np.clip(box.to_unit(start), 0.0, 1.0)
+    r = residual_at(u)
+    cost, damping = _cost(r), DAMPING
+    ends = [box.to_unit(e) for e in earlier]
+    while len(evals.cost) < budget:
+        if any(np.max(np.abs(u - e)) <= JOINED_SHARE and cost >= evals(box.from_unit(e))
+               for e in ends):
+            break
+        jac = unit_jacobian(residual_at, u, r)
+        for _ in range(MAX_REJECTS):
+            trial = np.clip(u + _damped_step(jac, r, damping), 0.0, 1.0)
+            r_trial = residual_at(trial)
+            if _cost(r_trial) < cost:
+                break
+            damping *= DAMPING_UP
+        else:
+            break
+        gain, moved = cost - _cost(r_trial), float(np.max(np.abs(trial - u)))
+        u, r, cost = trial, r_trial, _cost(r_trial)
+        damping = max(damping * DAMPING_DOWN, 1e-6)
+        if moved < STEP_TOL or gain < COST_TOL:
+            break
+    theta = box.from_unit(u)
+    return theta, evals(theta)
 
-    result = minimize(lambda u: evals(point(u)), u0, method="Nelder-Mead",
-                      bounds=[(0.0, 1.0)] * u0.size, callback=joined if earlier else None,
-                      options={"initial_simplex": np.array(simplex), "xatol": SIMPLEX_XTOL,
-                               "fatol": 1e-3, "maxfev": LOCAL_EVALS_PER_PARAM * u0.size})
-    theta = point(result.x)
+
+def along_valley(evals: Evaluations, start: np.ndarray, box: Box, guide: int
+                 ) -> tuple[np.ndarray, float]:
+    """:func:`~groanlab.validate.valley.valley_search` from ``start`` (at most
+    ``VALLEY_EVALS_PER_PARAM × parameters`` evaluations); (end point, cost)."""
+    budget = len(evals.cost) + VALLEY_EVALS_PER_PARAM * start.size
+
+    def residual_at(u: np.ndarray) -> np.ndarray:
+        return evals.at(box.from_unit(u))
+
+    u = valley_search(residual_at, np.clip(box.to_unit(start), 0.0, 1.0), guide,
+                      budget=lambda: len(evals.cost) < budget)
+    theta = box.from_unit(u)
     return theta, evals(theta)
 
 
 def multi_start(evals: Evaluations, lower: np.ndarray, upper: np.ndarray,
                 start: np.ndarray, n_global: int, *, scheduler: Any, workers: int | None,
-                progress: str | None) -> tuple[np.ndarray, float, list[dict[str, Any]]]:
-    """Global points, then a local polish from the :data:`N_STARTS` best distinct ones.
+                progress: str | None, guide: int | None = None
+                ) -> tuple[np.ndarray, float, list[dict[str, Any]]]:
+    """Global points, then a local polish from the :data:`N_STARTS` best distinct ones:
+    along the valley of residual ``guide`` (:func:`along_valley`) when one is given,
+    else :func:`gauss_newton`.
 
     Returns the best end, its cost and every polish (``start``, ``end``, ``cost``).
     """
-    ranked = _global_stage(evals, lower, upper, start, n_global, scheduler=scheduler,
+    box = Box(np.asarray(lower, dtype=float), np.asarray(upper, dtype=float))
+    ranked = _global_stage(evals, box, start, n_global, scheduler=scheduler,
                            workers=workers, progress=progress)
     ends: list[dict[str, Any]] = []
-    for point in _distinct(ranked, upper - lower, N_STARTS):
-        theta, cost = _polish(evals, point, lower, upper,
-                              [np.array(e["end"]) for e in ends])
+    for point in _distinct(ranked, box, N_STARTS):
+        if guide is None:
+            theta, cost = gauss_newton(evals, point, box,
+                                       [np.array(e["end"]) for e in ends])
+        else:
+            theta, cost = along_valley(evals, point, box, guide)
         ends.append({"start": point.tolist(), "end": theta.tolist(), "cost": cost})
     best = min(ends, key=lambda e: e["cost"])
     return np.array(best["end"]), float(best["cost"]), ends

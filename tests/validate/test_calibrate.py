@@ -73,9 +73,10 @@ def test_mu_s_and_mu_k_together_are_flagged_but_their_difference_is_found(short_
         result = fit(spec, parse_fit(["mu_s=0.45:0.9", "mu_k=0.2:0.44"]),
                      global_points=0).to_dict()
     assert result["fitted"] == []
-    assert result["identifiability"]["non_identifiable"] == ["mu_k", "mu_s"]
     assert not result["params"]["mu_s"]["identifiable"]
+    assert not result["params"]["mu_k"]["identifiable"]
     assert math.isinf(result["params"]["mu_k"]["uncertainty"])
+    assert math.isinf(result["params"]["mu_s"]["uncertainty"])
     found = result["model_params"]["mu_s"] - result["model_params"]["mu_k"]
     assert found == pytest.approx(DELTA_MU, rel=0.05)
 

@@ -1,0 +1,195 @@
+"""The local search along the valley of a guiding residual (the stick-slip frequency).
+
+Every parameter that sets the stick-slip frequency moves its residual smoothly and
+steeply; the other metrics fall slowly towards the truth along the curve where the
+frequency matches (in the log-parameter box nearly a straight line: the frequency goes
+as a power of each parameter), and jump across it (an aligned waveform comparison
+holds only where the frequencies agree). A search on the cost alone therefore crawls
+along a ridged valley, and a Jacobian of all residuals is dominated by the jumps.
+
+:func:`valley_search` splits the two: the frequency is matched by Newton steps on the
+guiding residual alone (:func:`onto_valley`), and the cost is minimised by line
+searches along the directions that leave the guiding residual unchanged (the null
+space of its gradient), each trial point put back onto the valley by one Newton step
+before its cost counts (:func:`valley_point`). Points are in the unit box of
+:class:`groanlab.validate.search.Box`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+#: Forward-difference step of the residuals' Jacobian (share of the unit box: 2.3 % of a
+#: value for bounds a decade apart).
+GRADIENT_STEP = 0.01
+#: Newton steps onto the valley, at most; a guiding residual below
+#: :data:`ON_VALLEY` (in tolerances) counts as matched.
+ONTO_STEPS, ON_VALLEY = 4, 0.05
+#: First step of a line search (share of the unit box) and the step it refines to.
+LINE_STEP, LINE_TOL = 0.03, 0.003
+#: Rounds of line searches (each with a fresh gradient, the first step halved).
+ROUNDS = 3
+#: Largest move of one Newton step on the guiding residual (share of the unit box).
+MAX_CORRECTION = 0.25
+#: A residual at least this large marks a point where the model gave no metric.
+MISSING_AT = 1e3
+
+Residuals = Callable[[np.ndarray], np.ndarray]
+
+
+def _cost(r: np.ndarray) -> float:
+    return float(r @ r)
+
+
+def _missing(r: np.ndarray) -> bool:
+    return bool(np.any(np.abs(r) >= MISSING_AT))
+
+
+def unit_jacobian(residual_at: Residuals, u: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Forward differences of :data:`GRADIENT_STEP` in the unit box (backward at the
+    upper bound, or where the forward point gives no metric; a zero column where
+    neither side does)."""
+    cols = []
+    for j in range(u.size):
+        col = np.zeros(r.size)
+        for h in (GRADIENT_STEP, -GRADIENT_STEP):
+            if not 0.0 <= u[j] + h <= 1.0:
+                continue
+            v = u.copy()
+            v[j] += h
+            rv = residual_at(v)
+            if not _missing(rv):
+                col = (rv - r) / h
+                break
+        cols.append(col)
+    return np.column_stack(cols)
+
+
+def guide_gradient(residual_at: Residuals, u: np.ndarray, guide: int) -> np.ndarray:
+    """Gradient of residual ``guide`` at ``u`` (:func:`unit_jacobian`'s row)."""
+    return unit_jacobian(residual_at, u, residual_at(u))[guide]
+
+
+def newton_step(u: np.ndarray, r_guide: float, grad: np.ndarray) -> np.ndarray:
+    """One Newton step on the guiding residual along its gradient (capped)."""
+    norm2 = float(grad @ grad)
+    if norm2 == 0.0:
+        return u
+    step = -r_guide * grad / norm2
+    biggest = float(np.max(np.abs(step)))
+    if biggest > MAX_CORRECTION:
+        step *= MAX_CORRECTION / biggest
+    return np.clip(u + step, 0.0, 1.0)
+
+
+def onto_valley(residual_at: Residuals, u: np.ndarray, guide: int,
+                grad: np.ndarray) -> np.ndarray:
+    """Newton steps on the guiding residual from ``u`` (the gradient held) until it is
+    matched, a step fails to lower it, or :data:`ONTO_STEPS` are taken."""
+    r = residual_at(u)
+    for _ in range(ONTO_STEPS):
+        if _missing(r) or abs(r[guide]) <= ON_VALLEY:
+            break
+        trial = newton_step(u, r[guide], grad)
+        r_trial = residual_at(trial)
+        if _missing(r_trial) or abs(r_trial[guide]) >= abs(r[guide]):
+            break
+        u, r = trial, r_trial
+    return u
+
+
+def valley_point(residual_at: Residuals, v: np.ndarray, guide: int,
+                 grad: np.ndarray) -> tuple[np.ndarray, float]:
+    """``v`` put back onto the valley by one Newton step on the guiding residual: the
+    lower-cost of the two points and its cost."""
+    r = residual_at(v)
+    if _missing(r) or abs(r[guide]) <= ON_VALLEY:
+        return v, _cost(r)
+    w = newton_step(v, r[guide], grad)
+    rw = residual_at(w)
+    return (w, _cost(rw)) if _cost(rw) < _cost(r) else (v, _cost(r))
+
+
+def _line_search(point: Callable[[float], tuple[np.ndarray, float]], cost0: float,
+                 step: float) -> tuple[float, np.ndarray | None, float]:
+    """Minimise ``point(s)``'s cost over s: try ±step, expand by 2 while it falls, then
+    halve around the lowest until :data:`LINE_TOL`. Returns (s, point or None, cost)."""
+    best_s, best_u, best_c = 0.0, None, cost0
+    for sign in (1.0, -1.0):
+        u, c = point(sign * step)
+        if c < best_c:
+            best_s, best_u, best_c = sign * step, u, c
+            break
+    if best_u is None:
+        step /= 2
+    else:
+        while True:
+            s = best_s * 2
+            u, c = point(s)
+            if not c < best_c:
+                break
+            best_s, best_u, best_c = s, u, c
+            step = abs(s)
+        step /= 2
+    while step >= LINE_TOL:
+        for s in (best_s - step, best_s + step):
+            u, c = point(s)
+            if c < best_c:
+                best_s, best_u, best_c = s, u, c
+                break
+        step /= 2
+    return best_s, best_u, best_c
+
+
+def _tangents(grad: np.ndarray) -> np.ndarray:
+    """Orthonormal directions (rows) that leave the guiding residual unchanged (all
+    unit directions when the gradient is zero)."""
+    norm = float(np.linalg.norm(grad))
+    if norm == 0.0:
+        return np.eye(grad.size)
+    _, _, vt = np.linalg.svd((grad / norm)[None, :])
+    return vt[1:]
+
+
+def valley_search(residual_at: Residuals, u: np.ndarray, guide: int, *,
+                  budget: Callable[[], bool]) -> np.ndarray:
+    """Match the guiding residual from ``u``, then line-search the cost along the valley.
+
+    Parameters
+    ----------
+    residual_at : callable
+        Unit-box point -> residual vector (cached by the caller).
+    u : ndarray
+        Start in the unit box.
+    guide : int
+        Index of the guiding residual (the stick-slip frequency error).
+    budget : callable
+        True while evaluations are left.
+
+    Returns
+    -------
+    ndarray
+        The lowest point found (unit box).
+    """
+    grad = guide_gradient(residual_at, u, guide)
+    u = onto_valley(residual_at, u, guide, grad)
+    cost = _cost(residual_at(u))
+    step = LINE_STEP
+    for _ in range(ROUNDS):
+        if not budget():
+            break
+        grad = guide_gradient(residual_at, u, guide)
+        moved = False
+        for t in _tangents(grad):
+            if not budget():
+                break
+            def point(s: float, t=t, base=u, g=grad) -> tuple[np.ndarray, float]:
+                return valley_point(residual_at, np.clip(base + s * t, 0.0, 1.0), guide, g)
+            _, found, c = _line_search(point, cost, step)
+            if found is not None and c < cost:
+                u, cost, moved = found, c, True
+        if not moved:
+            step /= 2
+    return u

@@ -1,0 +1,57 @@
+"""The fit's search on closed-form cost surfaces (no simulation)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from groanlab.validate.search import Box, Evaluations, multi_start
+from groanlab.validate.valley import valley_search
+
+#: The optimum of the valley below, in the unit box.
+OPTIMUM = np.array([0.62, 0.41])
+
+
+def valley_residuals(u: np.ndarray) -> np.ndarray:
+    """A narrow diagonal valley like a stick-slip frequency's: the guide (index 0)
+    rises 40 per unit across it, two slow metrics fall along it to ``OPTIMUM``, and a
+    third jumps by 1.5 in steps (a spectral peak changing harmonic) away from it."""
+    du = np.asarray(u, dtype=float) - OPTIMUM
+    across, along = du[0] - du[1], du[0] + du[1]
+    jump = 1.5 * np.floor(abs(across) * 25.0)
+    return np.array([40.0 * across, 3.0 * along, 2.0 * along + 0.5 * across, jump])
+
+
+def test_the_valley_search_follows_a_narrow_valley_to_its_optimum():
+    evals: dict[tuple[float, ...], np.ndarray] = {}
+
+    def residual_at(u: np.ndarray) -> np.ndarray:
+        return evals.setdefault(tuple(np.round(u, 12)), valley_residuals(u))
+
+    end = valley_search(residual_at, np.array([0.9, 0.8]), 0,
+                        budget=lambda: len(evals) < 200)
+    assert end == pytest.approx(OPTIMUM, abs=0.01)
+    assert len(evals) < 200
+
+
+def test_the_multi_start_ends_in_the_valley_with_and_without_a_guide():
+    # parameters a decade apart (searched by ratios); the optimum in parameter units
+    box = Box(np.array([1.0, 0.1]), np.array([10.0, 1.0]))
+    best = box.from_unit(OPTIMUM)
+    for guide in (0, None):
+        evals = Evaluations(lambda theta: valley_residuals(box.to_unit(theta)))
+        theta, cost, ends = multi_start(evals, box.lower, box.upper,
+                                        box.from_unit(np.array([0.95, 0.1])), 16,
+                                        scheduler=None, workers=1, progress=None,
+                                        guide=guide)
+        assert theta == pytest.approx(best, rel=0.05), guide
+        assert cost < 0.2
+        assert len(ends) >= 1
+
+
+def test_the_box_maps_positive_bounds_by_ratios():
+    box = Box(np.array([1.0, -1.0]), np.array([100.0, 1.0]))
+    assert box.to_unit(np.array([10.0, 0.0])) == pytest.approx([0.5, 0.5])
+    assert box.from_unit(np.array([0.25, 1.0])) == pytest.approx([10 ** 0.5, 1.0])
+    assert box.unit_scale(np.array([10.0, 0.0])) == pytest.approx(
+        [1.0 / (10.0 * np.log(100.0)), 0.5])
