@@ -1,4 +1,4 @@
-"""Uncertainty of a fit: slices through the optimum, bootstrapped over segments.
+"""Uncertainty of a fit: slices (or profiles) through the optimum.
 
 Along each fitted parameter j, the cost is evaluated at :data:`SLICE_POINTS` values
 ``θ*_j · (1 + s)``, ``s`` evenly in ``±SLICE_SPAN`` (within the bounds), the others held
@@ -6,7 +6,10 @@ at the optimum, and with every metric's residual ``r_ik`` computed on each of th
 segment pairs of the recording as well. A bootstrap replicate draws K segments with
 replacement (weights ``w_k``), takes the cost ``C_b(θ) = sum_i (sum_k w_k r_ik(θ))²``
 along the slice and its minimum (a parabola through the lowest grid point and its
-neighbours); the standard deviation of the replicates' minima is the 1-σ uncertainty.
+neighbours); the standard deviation of the replicates' minima is the noise's part of
+the 1-σ uncertainty. The model's discrepancy, a shift common to all segments that their
+bootstrap cannot see, adds :func:`misfit_sigma`: how far the parameter moves before the
+cost rises by the optimum's own cost.
 
 A slice whose minimum wanders over the slice from replicate to replicate
 (:func:`is_flat`) does not determine its parameter; one with several separated local
@@ -89,28 +92,26 @@ def slice_grid(value: float, lower: float, upper: float, *, points: int = SLICE_
     return np.unique(grid)
 
 
-def parabola_minimum(x: np.ndarray, y: np.ndarray) -> float:
-    """Where the parabola through the lowest point of ``y`` and its neighbours has its
-    minimum (the lowest grid point itself at an end or without curvature)."""
-    k = int(np.argmin(y))
-    if k == 0 or k == x.size - 1:
-        return float(x[k])
-    x3, y3 = x[k - 1: k + 2], y[k - 1: k + 2]
-    a = np.polyfit(x3, y3, 2)[0]
-    if not a > 0:
-        return float(x[k])
-    vertex = float(-np.polyfit(x3, y3, 2)[1] / (2 * a))
-    return min(max(vertex, float(x3[0])), float(x3[-1]))
-
-
-def _parabola(x: np.ndarray, y: np.ndarray) -> tuple[float, float] | None:
-    """(curvature a of ``a x² + ...``, value at the vertex) of the parabola through the
-    lowest point of ``y`` and its neighbours; None at an end of the grid."""
+def _parabola(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float] | None:
+    """(curvature a of ``a x² + b x + c``, vertex, value at the vertex) of the parabola
+    through the lowest point of ``y`` and its neighbours; None at an end of the grid."""
     k = int(np.argmin(y))
     if k == 0 or k == x.size - 1:
         return None
     a, b, c = np.polyfit(x[k - 1: k + 2], y[k - 1: k + 2], 2)
-    return float(a), float(c - b * b / (4 * a)) if a > 0 else float(y[k])
+    if not a > 0:
+        return float(a), float(x[k]), float(y[k])
+    return float(a), float(-b / (2 * a)), float(c - b * b / (4 * a))
+
+
+def parabola_minimum(x: np.ndarray, y: np.ndarray) -> float:
+    """Where the parabola through the lowest point of ``y`` and its neighbours has its
+    minimum (the lowest grid point itself at an end or without curvature)."""
+    fit = _parabola(x, y)
+    if fit is None:
+        return float(x[int(np.argmin(y))])
+    k = int(np.argmin(y))
+    return min(max(fit[1], float(x[k - 1])), float(x[k + 1]))
 
 
 def misfit_sigma(one: Slice) -> float:
@@ -128,36 +129,28 @@ def misfit_sigma(one: Slice) -> float:
     fit = _parabola(one.values, one.cost)
     if fit is None or not fit[0] > 0:
         return math.inf
-    return math.sqrt(max(fit[1], 0.0) / fit[0])
+    return math.sqrt(max(fit[2], 0.0) / fit[0])
 
 
 def bootstrap_sigma(one: Slice, *, replicates: int = BOOTSTRAP_REPLICATES,
-                    seed: int = 0, over_metrics: bool = True) -> float:
-    """1-σ of the slice's minimum over bootstrap replicates of the segments and, with
-    ``over_metrics``, of the metrics too (NaN if fewer than 2 segments give every
-    metric at every point: a segment where the model or the measurement gives none is
-    left out).
+                    seed: int = 0) -> float:
+    """1-σ of the slice's minimum over bootstrap replicates of the segments (NaN if
+    fewer than 2 segments give every metric at every point: a segment where the model
+    or the measurement gives none is left out).
 
-    A replicate draws the K segments with replacement (weights ``w_k``) and the M
-    metrics with replacement (counts ``v_i``), and takes the minimum of
-    ``C_b(θ) = sum_i v_i (sum_k w_k r_ik(θ))²`` along the slice. Resampling the
-    segments gives the spread the recording's noise and its cycle-to-cycle scatter
-    leave; resampling the metrics (the fit's observations, a pairs bootstrap) gives the
-    spread their disagreement leaves: metrics that pull the optimum to different values
-    because the model reproduces the measurement chain only approximately, a bias
-    common to all segments that their bootstrap cannot see.
+    A replicate draws the K segments with replacement (weights ``w_k``) and takes the
+    minimum of ``C_b(θ) = sum_i (sum_k w_k r_ik(θ))²`` along the slice: the spread the
+    recording's noise and its cycle-to-cycle scatter leave.
     """
     r = np.nan_to_num(one.segment_residuals, nan=0.0)
     r = r[:, :, np.all(np.abs(r) < MISSING_SEGMENT, axis=(0, 1))]
-    k, m = r.shape[2], r.shape[1]
+    k = r.shape[2]
     if k < 2:
         return math.nan
     rng = np.random.default_rng(seed)
     weights = rng.multinomial(k, np.full(k, 1.0 / k), size=replicates) / k
-    counts = (rng.multinomial(m, np.full(m, 1.0 / m), size=replicates) if over_metrics
-              else np.ones((replicates, m)))
     mean_r = np.einsum("pmk,bk->bpm", r, weights)
-    costs = np.einsum("bpm,bm->bp", mean_r * mean_r, counts)
+    costs = np.sum(mean_r * mean_r, axis=2)
     minima = [parabola_minimum(one.values, c) for c in costs]
     return float(np.std(minima, ddof=1))
 
@@ -187,15 +180,16 @@ def slice_uncertainty(one: Slice, *, seen: bool) -> tuple[float, bool]:
     Returns
     -------
     (float, bool)
-        The 1-σ (inf when not identifiable): the bootstrap's, at least the grid's own
-        resolution ``step / sqrt(12)`` (a minimum placed on a grid point is known to
-        that step); and identifiable: seen, the slice not flat (:func:`is_flat`) and
+        The 1-σ (inf when not identifiable): the bootstrap's (noise) and the misfit's
+        (:func:`misfit_sigma`, the model's discrepancy) added in quadrature, at least
+        the grid's own resolution ``step / sqrt(12)`` (a minimum placed on a grid point
+        is known to that step); and identifiable: seen, the slice not flat (:func:`is_flat`) and
         a bowl around its lowest point (:func:`is_bowl`; a jump of a metric next to
         the optimum leaves it undetermined there). A rough slice whose other minima
         lie up the bowl's walls is warned about but keeps its parameter.
     """
     step = float(np.min(np.diff(one.values))) if one.values.size > 1 else 0.0
-    sigma = max(bootstrap_sigma(one), step / math.sqrt(12.0))
+    sigma = max(math.hypot(bootstrap_sigma(one), misfit_sigma(one)), step / math.sqrt(12.0))
     identifiable = seen and not is_flat(one, sigma) and is_bowl(one)
     return (sigma if identifiable else math.inf), identifiable
 
