@@ -24,17 +24,19 @@ NOT_VECTORIZED = frozenset({"groanlab.engine.loop", "groanlab.engine.dopri",
 
 
 class _VectorizerSwitch(event.Listener):
-    """Sets numba's ``LOOP_VECTORIZE`` for each compile by the compiled function's module
-    (nested compiles of callees restore the caller's setting when they end)."""
+    """Sets numba's ``LOOP_VECTORIZE`` for each compile by the compiled function's module:
+    off for :data:`NOT_VECTORIZED`, numba's setting for the others, also where the loop's
+    compile compiles them (a callee does not inherit its caller's); each compile's end
+    restores the setting of the compile it was nested in."""
 
     def __init__(self) -> None:
+        self.default = config.LOOP_VECTORIZE
         self.saved: list[int] = []
 
     def on_start(self, ev: event.Event) -> None:
         module = getattr(ev.data["dispatcher"].py_func, "__module__", "")
         self.saved.append(config.LOOP_VECTORIZE)
-        if module in NOT_VECTORIZED:
-            config.LOOP_VECTORIZE = 0
+        config.LOOP_VECTORIZE = 0 if module in NOT_VECTORIZED else self.default
 
     def on_end(self, ev: event.Event) -> None:
         config.LOOP_VECTORIZE = self.saved.pop()
