@@ -19,9 +19,11 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import os
 import shlex
+import subprocess
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -77,6 +79,35 @@ def campaign_folder(out: Path) -> Path:
     return folder
 
 
+#: What the process of :func:`start_campaign_folder` runs (``python -c``; argument: out).
+CAMPAIGN_COMMAND = ("import sys; from pathlib import Path; "
+                    "from groanlab.app.demo import campaign_folder; "
+                    "campaign_folder(Path(sys.argv[1]))")
+
+
+def start_campaign_folder(out: Path) -> subprocess.Popen | None:
+    """Start writing the campaign's recordings (:func:`campaign_folder`) in another
+    process, so that the test bench's stops are simulated while the first steps run;
+    ``None`` if it cannot be started (:func:`wait_campaign_folder` then writes them)."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        p for p in (str(Path(__file__).resolve().parents[2]), os.environ.get("PYTHONPATH"))
+        if p)}
+    try:
+        return subprocess.Popen([sys.executable, "-c", CAMPAIGN_COMMAND, str(out)], env=env,
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+    except OSError:
+        return None
+
+
+def wait_campaign_folder(writer: subprocess.Popen | None, out: Path) -> Path:
+    """Wait for the process of :func:`start_campaign_folder`; whatever it did not write,
+    :func:`campaign_folder` writes here (and says so, if it fails)."""
+    if writer is not None:
+        writer.wait()
+    return campaign_folder(out)
+
+
 def steps(recordings: Path, out: Path) -> list[Step]:
     """The demo's commands, in order (the one list)."""
     batched = recordings / "rig_caliper_disc_batched.mcap"
@@ -126,6 +157,17 @@ def write_reports_index(out: Path) -> Path:
     return write_index(out, entries)
 
 
+@contextlib.contextmanager
+def _stopped_at_the_end(process: subprocess.Popen | None) -> Iterator[None]:
+    """Kill ``process`` if it is still running when the block ends (an interrupted demo)."""
+    try:
+        yield
+    finally:
+        if process is not None and process.poll() is None:
+            process.kill()
+            process.wait()
+
+
 def run_demo(out: Path = DEFAULT_OUT, *, as_json: bool = False,
              echo: Callable[[str], None] = print) -> dict[str, Any]:
     """Run every step; return a summary (the JSON of ``groanlab demo --json``).
@@ -142,12 +184,14 @@ def run_demo(out: Path = DEFAULT_OUT, *, as_json: bool = False,
     make_folder(out, parameter="out")
     # an empty kernel cache: the engine's kernel compiles meanwhile, ready by the validations
     precompile.warm_up()
+    writer = start_campaign_folder(out)
     recordings = recordings_folder(out)
-    campaign_folder(out)
     done = []
     # Chromium prints each report's PDF on the other core while the next steps run
-    with prints_in_background() as failed_prints:
+    with prints_in_background() as failed_prints, _stopped_at_the_end(writer):
         for step in steps(recordings, out):
+            if step.argv[0] == "campaign":
+                wait_campaign_folder(writer, out)
             if not as_json:
                 echo(f"\n== {step.title}\n$ {step.command}")
             code, result = run_step(step, as_json=as_json)
