@@ -40,7 +40,6 @@ import numba
 import numpy as np
 
 from groanlab._util import kernel_cache
-from groanlab.engine import codegen
 from groanlab.engine.contacts import (
     EV_SECTION,
     EV_SLIP,
@@ -114,7 +113,6 @@ from groanlab.engine.work import (
 )
 
 kernel_cache.install()  # before the cache=True kernels below
-codegen.install()  # before any of the engine's kernels compiles
 
 #: Method switch of METHOD_AUTO: every CHECK_EVERY-th accepted explicit step is tested
 #: for stiffness, ``h rho > STIFF_HR`` (the step is stability-bound; ``rho`` from Hairer's
