@@ -6,14 +6,19 @@ simulate MODEL.toml --json`` (any ``groanlab`` command line). It runs the comman
 this process under numba's compile events and prints the total CPU and wall time, then
 each compile (nested ones indented under the kernel that triggered them: a kernel
 compiles the functions it calls but does not inline), slowest first: CPU s, wall s,
-function, argument types.
+function, argument types; then the stages of :data:`STAGES` the command ran (calls,
+wall and CPU seconds of this process, summed over calls; a stage's time includes the
+stages it calls), e.g. where a warm ``demo`` spends its time.
 """
 
 from __future__ import annotations
 
+import functools
+import importlib
 import os
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from numba.core import event
@@ -48,6 +53,38 @@ class Recorder(event.Listener):
         node.cpu_s, node.wall_s = time.process_time() - cpu0, time.perf_counter() - wall0
 
 
+#: ``module:function`` of each stage timed; each is looked up where its callers find it.
+STAGES = ("groanlab.cli.inspect_cmd:run", "groanlab.cli.analyze:run",
+          "groanlab.cli.validate:run", "groanlab.validate.compare:validate_model",
+          "groanlab.validate.compare:analyse", "groanlab.engine.kernel:run",
+          "groanlab.viz:write_rrd", "groanlab.viz:write_report",
+          "groanlab.viz.report.render:_figures", "groanlab.cli.campaign:run")
+
+
+def _timed_stages() -> dict[str, list[float]]:
+    """Wrap every function of :data:`STAGES`; returns name -> [calls, wall s, CPU s]."""
+    totals: dict[str, list[float]] = {}
+    for stage in STAGES:
+        module_name, name = stage.split(":")
+        module = importlib.import_module(module_name)
+        totals[stage] = [0, 0.0, 0.0]
+        setattr(module, name, _timer(getattr(module, name), totals[stage]))
+    return totals
+
+
+def _timer(fn: Callable, total: list[float]) -> Callable:
+    @functools.wraps(fn)
+    def timed(*args, **kwargs):
+        wall0, cpu0 = time.perf_counter(), time.process_time()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            total[0] += 1
+            total[1] += time.perf_counter() - wall0
+            total[2] += time.process_time() - cpu0
+    return timed
+
+
 def _print(nodes: list[Compile], depth: int = 0) -> None:
     for node in sorted(nodes, key=lambda c: -c.cpu_s):
         print(f"{'  ' * depth}{node.cpu_s:8.2f} s CPU {node.wall_s:8.2f} s wall  {node.name}  "
@@ -61,6 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     recorder = Recorder()
     event.register("numba:compile", recorder)
+    stages = _timed_stages()
     print(f"load average {' '.join(f'{x:.1f}' for x in os.getloadavg())}", file=sys.stderr)
     cpu0, wall0 = time.process_time(), time.perf_counter()
     code = cli_main(argv)
@@ -71,6 +109,10 @@ def main(argv: list[str] | None = None) -> int:
           f"load average {' '.join(f'{x:.1f}' for x in os.getloadavg())}", file=sys.stderr)
     sys.stdout = sys.stderr
     _print(recorder.top)
+    print("stages (calls, wall s, CPU s of this process):")
+    for stage, (calls, wall_s, cpu_s) in sorted(stages.items(), key=lambda kv: -kv[1][1]):
+        if calls:
+            print(f"{wall_s:8.2f} s wall {cpu_s:8.2f} s CPU  x{calls:<3d} {stage}")
     return code
 
 
