@@ -79,8 +79,10 @@ def campaign_folder(out: Path) -> Path:
     return folder
 
 
-#: What the process of :func:`start_campaign_folder` runs (``python -c``; argument: out).
-CAMPAIGN_COMMAND = ("import sys; from pathlib import Path; "
+#: What the process of :func:`start_campaign_folder` runs (``python -c``; argument: out),
+#: at a lower priority: on an empty kernel cache the compile, which the validations wait
+#: for, goes first, and the recordings are written on the time the cores have left.
+CAMPAIGN_COMMAND = ("import os, sys; from pathlib import Path; os.nice(10); "
                     "from groanlab.app.demo import campaign_folder; "
                     "campaign_folder(Path(sys.argv[1]))")
 
