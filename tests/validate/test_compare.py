@@ -108,3 +108,17 @@ def test_two_lines_within_a_decibel_are_either_the_groan_frequency():
     assert groan_frequency_pair(measured, model) == (645.0, 645.0)
     # a model whose only line is elsewhere is compared with the nearest measured one
     assert groan_frequency_pair(measured, {"groan_frequency_hz": 700.0}) == (645.0, 700.0)
+
+
+def test_a_window_too_short_for_r200_leaves_it_out_with_the_reason(rig_dir):
+    # 0.8 s at the 2 Hz high-pass: one piece of 0.5 s, none to take its spread over
+    spec = with_overrides(load_spec(rig_dir / "spec.toml"),
+                          {"analysis": {"from": 1.0, "to": 1.8}})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = validate_model(spec).result
+    assert "r200_difference" not in result["metrics"]
+    assert "0.5 s" in result["not_applicable"]["r200_difference"]
+    assert set(result["metrics"]) == set(METRICS) - {"r200_difference"}
+    # the whole 4 s window gives it, over four pieces of 1 s
+    assert "r200_difference" in validate_model(rig_dir / "spec.toml").result["metrics"]
