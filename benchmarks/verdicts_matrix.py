@@ -147,6 +147,7 @@ def verdicts_of(item: tuple) -> dict:
             continue
         row[label] = {"verdict": result["verdict"], "failed": result["failed"],
                       "undecided": result["undecided"],
+                      "not_applicable": result.get("not_applicable", {}),
                       "metrics": {n: {k: m.get(k) for k in DETAIL}
                                   for n, m in result["metrics"].items()}}
     return row
@@ -322,6 +323,12 @@ def _verdicts(out: Path, cases: list[dict], workers: int | None,
     for label in labels:
         print(f"  {label:<14} " + ", ".join(f"{v} {k}" for k, v in counts[label].items()))
     print("  true model, metrics not passing (recordings): " + _metric_counts(rows))
+    skipped: dict[str, int] = {}
+    for row in rows:
+        for name in row["true"].get("not_applicable") or {}:
+            skipped[name] = skipped.get(name, 0) + 1
+    print("  not applicable (recordings): " + (
+        "; ".join(f"{n} {k}" for n, k in skipped.items()) or "none"))
     return rows
 
 
