@@ -73,9 +73,10 @@ def test_mu_s_and_mu_k_together_are_flagged_but_their_difference_is_found(short_
         result = fit(spec, parse_fit(["mu_s=0.45:0.9", "mu_k=0.2:0.44"]),
                      global_points=0).to_dict()
     assert result["fitted"] == []
-    assert result["identifiability"]["non_identifiable"] == ["mu_k", "mu_s"]
     assert not result["params"]["mu_s"]["identifiable"]
+    assert not result["params"]["mu_k"]["identifiable"]
     assert math.isinf(result["params"]["mu_k"]["uncertainty"])
+    assert math.isinf(result["params"]["mu_s"]["uncertainty"])
     found = result["model_params"]["mu_s"] - result["model_params"]["mu_k"]
     assert found == pytest.approx(DELTA_MU, rel=0.05)
 
@@ -130,6 +131,18 @@ def test_bootstrap_over_segments_gives_the_standard_error_of_the_mean_optimum():
     k = optima.size
     expected = np.std(optima, ddof=0) / np.sqrt(k)  # bootstrap SE of a mean
     assert bootstrap_sigma(one, replicates=4000) == pytest.approx(expected, rel=0.08)
+
+
+def test_the_misfit_interval_is_where_the_cost_rises_by_the_optimum_s_own_cost():
+    from groanlab.validate.profile import Slice, misfit_sigma
+
+    # cost C* + a (theta - theta*)^2: the cost doubles at theta* +- sqrt(C* / a)
+    grid = np.linspace(0.88, 1.12, 9)
+    cost = 0.04 + 150.0 * (grid - 1.01) ** 2
+    one = Slice("x", grid, cost, np.zeros((9, 1, 6)))
+    assert misfit_sigma(one) == pytest.approx(math.sqrt(0.04 / 150.0), rel=1e-9)
+    at_end = Slice("x", grid, 1.0 - grid, np.zeros((9, 1, 6)))
+    assert math.isinf(misfit_sigma(at_end))
 
 
 def test_flat_and_rough_slices_are_recognised():
