@@ -163,8 +163,9 @@ def segment_values(name: str, measured: StickPhases | None, model: StickPhases |
     """
     quantity = DETECTED.get(name)
     c_r, c_m = cycles(measured), cycles(model)
-    if quantity is None or c_r is None or c_m is None or not bounds:
+    if quantity is None or measured is None or model is None or not bounds:
         return []
+    assert c_r is not None and c_m is not None  # a detection gives cycles
     t_from, t_to, k = bounds[0][0], bounds[-1][1], len(bounds)
     lag = motion_lag(measured, model, max_lag_s=(t_to - t_from) / k)
     edges = np.linspace(t_from + max(0.0, -lag), t_to - max(0.0, lag), k + 1)
