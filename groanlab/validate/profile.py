@@ -188,6 +188,7 @@ def slice_uncertainty(one: Slice, *, seen: bool) -> tuple[float, bool]:
         the optimum leaves it undetermined there). A rough slice whose other minima
         lie up the bowl's walls is warned about but keeps its parameter.
     """
+    one = despiked(one)
     step = float(np.min(np.diff(one.values))) if one.values.size > 1 else 0.0
     sigma = max(math.hypot(bootstrap_sigma(one), misfit_sigma(one)), step / math.sqrt(12.0))
     identifiable = seen and not is_flat(one, sigma) and is_bowl(one)
@@ -210,7 +211,9 @@ def uncertainties(slices: Sequence[Slice], seen: Sequence[bool],
     parameter is free to trade off against them); a widened 1-σ beyond
     :data:`FLAT_SHARE` of the slice's half-width is flat (not identifiable). When one
     slice is not a bowl (:func:`is_bowl`) the optimum itself is not resolved, and the
-    other parameters, whose values are conditional on it, are not identifiable either."""
+    other parameters, whose values are conditional on it, are not identifiable either.
+    Isolated spikes are left out first (:func:`despiked`)."""
+    slices = [despiked(one) for one in slices]
     resolved = all(is_bowl(one) for one in slices)
     widen = np.ones(len(slices)) if jac is None else correlation_inflation(jac)
     out = []
@@ -221,6 +224,23 @@ def uncertainties(slices: Sequence[Slice], seen: Sequence[bool],
             sigma, identifiable = math.inf, False
         out.append((sigma, identifiable))
     return out
+
+
+def despiked(one: Slice) -> Slice:
+    """``one`` without its isolated spikes: inner points other than the lowest whose cost
+    stands at least :data:`ROUGH_COST` above both neighbours (one grid value where the
+    stick detector splits or merges a phase, its neighbours on the same bowl). A step, a
+    jump that stays, is kept: it leaves the optimum unresolved (:func:`is_bowl`)."""
+    c = one.cost
+    low = int(np.argmin(c))
+    keep = np.ones(c.size, dtype=bool)
+    for i in range(1, c.size - 1):
+        if i != low and c[i] - max(c[i - 1], c[i + 1]) >= ROUGH_COST:
+            keep[i] = False
+    if keep.all():
+        return one
+    return Slice(one.name, one.values[keep], c[keep], one.segment_residuals[keep],
+                 None if one.residuals is None else one.residuals[keep])
 
 
 def end_rise(one: Slice) -> float:

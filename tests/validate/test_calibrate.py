@@ -145,6 +145,21 @@ def test_the_misfit_interval_is_where_the_cost_rises_by_the_optimum_s_own_cost()
     assert math.isinf(misfit_sigma(at_end))
 
 
+def test_an_isolated_spike_is_left_out_but_a_step_is_not():
+    from groanlab.validate.profile import Slice, despiked, is_bowl
+
+    grid = np.linspace(0.88, 1.12, 9)
+    bowl = 100.0 * (grid - 1.0) ** 2
+    spike = bowl.copy()
+    spike[5] += 11.0  # one grid value where the detector splits a stick phase
+    one = despiked(Slice("x", grid, spike, np.zeros((9, 1, 6))))
+    assert one.values.size == 8 and 1.03 not in np.round(one.values, 6)
+    assert is_bowl(one)
+    step = bowl + np.where(grid > 1.01, 3.0, 0.0)  # a jump that stays
+    kept = despiked(Slice("x", grid, step, np.zeros((9, 1, 6))))
+    assert kept.values.size == 9
+
+
 def test_flat_and_rough_slices_are_recognised():
     from groanlab.validate.profile import Slice, is_flat, is_rough, slice_grid
 
@@ -177,8 +192,11 @@ def test_a_jump_next_to_the_optimum_leaves_the_parameter_undetermined():
     sigma, identifiable = slice_uncertainty(bowl, seen=True)
     assert identifiable and 0 < sigma < 0.05
     assert slice_uncertainty(bowl, seen=False) == (math.inf, False)
-    spikes = bowl.cost + np.array([0, 0, 0, 0, 0, 9.0, 0, 0, 0])  # a jump of one metric
-    rough = Slice("x", grid, spikes, r)
+    # a metric jumping next to the lowest point so that the cost stays level there (a
+    # single value's spike is left out: test_an_isolated_spike_is_left_out_but_a_step_...)
+    jump = bowl.cost.copy()
+    jump[int(np.argmin(jump)) + 1] = jump.min()
+    rough = Slice("x", grid, jump, r)
     assert slice_uncertainty(rough, seen=True) == (math.inf, False)
     # a jump far up the bowl's wall: rough (warned about), the optimum still unique
     far = Slice("x", grid, bowl.cost + np.array([0, 9.0, 0, 0, 0, 0, 0, 0, 0]), r)
