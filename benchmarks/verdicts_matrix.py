@@ -391,6 +391,10 @@ def _summary(fits: list[dict]) -> None:
     costs = [(r["cost"], r["cost_at_truth"]) for r in fits if "cost_at_truth" in r]
     print(f"  the truth's cost is below the fit's on {sum(t < c for c, t in costs)} of "
           f"{len(costs)} fits (the search missed its valley there)")
+    cpu = [r["cpu_seconds"] for r in fits if r.get("evaluations")]
+    if cpu:
+        print(f"  CPU per fit: median {np.median(cpu):.0f} s, {min(cpu):.0f}-{max(cpu):.0f} s "
+              f"over {len(cpu)} fits")
 
 if __name__ == "__main__":
     sys.exit(main())

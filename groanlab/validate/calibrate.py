@@ -19,9 +19,8 @@ Uncertainty (:mod:`groanlab.validate.profile`): along each parameter through the
 optimum (a profile: the others kept on the stick-slip frequency's valley,
 :mod:`groanlab.validate.slices`; a slice with the others held, widened for their
 correlation in the Jacobian, without that metric), the metrics are evaluated on the
-recording's segments; the spread of the minimum over a bootstrap of the segments (noise)
-and the misfit left at the optimum (:func:`~groanlab.validate.profile.misfit_sigma`, the
-model's discrepancy) make the 1-σ interval. A parameter whose
+recording's segments; the spread of the minimum over a bootstrap of the segments and
+the metrics is the 1-σ interval. A parameter whose
 profile is flat, or whose Jacobian direction the data do not see (singular values of
 ``J diag(θ)``, :func:`identifiability`), is reported not identifiable and not counted
 as fitted; so is every parameter when a slice is no bowl around the optimum (a metric

@@ -25,8 +25,8 @@ class FittedParameter:
     value, start, lower, upper : float
         Optimum, start and bounds (the parameter's unit, SI).
     uncertainty : float
-        1-σ along its profile (or slice): the bootstrap over segments and the misfit
-        in quadrature (inf when not identifiable).
+        1-σ along its profile (or slice): the bootstrap over segments and metrics
+        (inf when not identifiable).
     identifiable : bool
         Whether the data determine it (slice not flat, Jacobian direction seen).
     at_bound : bool

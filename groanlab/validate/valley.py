@@ -155,7 +155,8 @@ def _tangents(grad: np.ndarray) -> np.ndarray:
 
 def valley_search(residual_at: Residuals, u: np.ndarray, guide: int, *,
                   budget: Callable[[], bool]) -> np.ndarray:
-    """Match the guiding residual from ``u``, then line-search the cost along the valley.
+    """Match the guiding residual from ``u``, then line-search the cost along the valley
+    (with one parameter: along it).
 
     Parameters
     ----------
@@ -180,16 +181,26 @@ def valley_search(residual_at: Residuals, u: np.ndarray, guide: int, *,
     for _ in range(ROUNDS):
         if not budget():
             break
-        grad = guide_gradient(residual_at, u, guide)
         moved = False
-        for t in _tangents(grad):
+        for point in _line_points(residual_at, u, guide):
             if not budget():
                 break
-            def point(s: float, t=t, base=u, g=grad) -> tuple[np.ndarray, float]:
-                return valley_point(residual_at, np.clip(base + s * t, 0.0, 1.0), guide, g)
             _, found, c = _line_search(point, cost, step)
             if found is not None and c < cost:
                 u, cost, moved = found, c, True
         if not moved:
             step /= 2
     return u
+
+
+def _line_points(residual_at: Residuals, u: np.ndarray, guide: int
+                 ) -> list[Callable[[float], tuple[np.ndarray, float]]]:
+    """The lines of one round through ``u``: along each direction that leaves the guiding
+    residual unchanged, each point put back onto the valley; with one parameter, along
+    it (the valley is a point, the cost's minimum beside it)."""
+    if u.size == 1:
+        return [lambda s: (np.clip(u + s, 0.0, 1.0),
+                           _cost(residual_at(np.clip(u + s, 0.0, 1.0))))]
+    grad = guide_gradient(residual_at, u, guide)
+    return [lambda s, t=t: valley_point(residual_at, np.clip(u + s * t, 0.0, 1.0), guide, grad)
+            for t in _tangents(grad)]

@@ -133,18 +133,6 @@ def test_bootstrap_over_segments_gives_the_standard_error_of_the_mean_optimum():
     assert bootstrap_sigma(one, replicates=4000) == pytest.approx(expected, rel=0.08)
 
 
-def test_the_misfit_interval_is_where_the_cost_rises_by_the_optimum_s_own_cost():
-    from groanlab.validate.profile import Slice, misfit_sigma
-
-    # cost C* + a (theta - theta*)^2: the cost doubles at theta* +- sqrt(C* / a)
-    grid = np.linspace(0.88, 1.12, 9)
-    cost = 0.04 + 150.0 * (grid - 1.01) ** 2
-    one = Slice("x", grid, cost, np.zeros((9, 1, 6)))
-    assert misfit_sigma(one) == pytest.approx(math.sqrt(0.04 / 150.0), rel=1e-9)
-    at_end = Slice("x", grid, 1.0 - grid, np.zeros((9, 1, 6)))
-    assert math.isinf(misfit_sigma(at_end))
-
-
 def test_an_isolated_spike_is_left_out_but_a_step_is_not():
     from groanlab.validate.profile import Slice, despiked, is_bowl
 

@@ -55,3 +55,18 @@ def test_the_box_maps_positive_bounds_by_ratios():
     assert box.from_unit(np.array([0.25, 1.0])) == pytest.approx([10 ** 0.5, 1.0])
     assert box.unit_scale(np.array([10.0, 0.0])) == pytest.approx(
         [1.0 / (10.0 * np.log(100.0)), 0.5])
+
+
+def test_with_one_parameter_the_search_finds_the_cost_minimum_beside_the_valley():
+    # the guide is matched at 0.5, the other metric pulls the cost's minimum to 0.55
+    def residuals(u: np.ndarray) -> np.ndarray:
+        return np.array([4.0 * (u[0] - 0.5), 8.0 * (u[0] - 0.56)])
+
+    evals: dict[tuple[float, ...], np.ndarray] = {}
+
+    def residual_at(u: np.ndarray) -> np.ndarray:
+        return evals.setdefault(tuple(np.round(u, 12)), residuals(u))
+
+    end = valley_search(residual_at, np.array([0.9]), 0, budget=lambda: len(evals) < 100)
+    # minimum of 16 (u - 0.5)^2 + 64 (u - 0.56)^2: u = (8 + 35.84) / 80
+    assert end[0] == pytest.approx(43.84 / 80.0, abs=0.004)
