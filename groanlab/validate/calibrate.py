@@ -401,7 +401,7 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     evals.evaluate(points, scheduler=scheduler, workers=workers, progress=progress)
     jac = neighbour_jacobian(evals, theta, grids)
     profiles = guide is not None and theta.size > 1
-    if profiles:
+    if guide is not None and profiles:
         points = onto_profile(evals, box, points, index, guide,
                               jac[guide] / box.unit_scale(theta),
                               scheduler=scheduler, workers=workers, progress=progress)

@@ -199,8 +199,14 @@ def _line_points(residual_at: Residuals, u: np.ndarray, guide: int
     residual unchanged, each point put back onto the valley; with one parameter, along
     it (the valley is a point, the cost's minimum beside it)."""
     if u.size == 1:
-        return [lambda s: (np.clip(u + s, 0.0, 1.0),
-                           _cost(residual_at(np.clip(u + s, 0.0, 1.0))))]
+        def along(s: float) -> tuple[np.ndarray, float]:
+            point = np.clip(u + s, 0.0, 1.0)
+            return point, _cost(residual_at(point))
+        return [along]
     grad = guide_gradient(residual_at, u, guide)
-    return [lambda s, t=t: valley_point(residual_at, np.clip(u + s * t, 0.0, 1.0), guide, grad)
-            for t in _tangents(grad)]
+
+    def line(t: np.ndarray) -> Callable[[float], tuple[np.ndarray, float]]:
+        def at(s: float) -> tuple[np.ndarray, float]:
+            return valley_point(residual_at, np.clip(u + s * t, 0.0, 1.0), guide, grad)
+        return at
+    return [line(t) for t in _tangents(grad)]
