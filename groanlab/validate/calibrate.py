@@ -52,6 +52,7 @@ from groanlab.validate.compare import (
     alongside,
     analyse,
     metric_values,
+    not_applicable,
     psd_band,
     run_alongside,
     signed_deviation,
@@ -181,14 +182,16 @@ def chosen_metrics(spec: ValidationSpec) -> tuple[str, ...]:
     return names
 
 
-def scored_metrics(names: Sequence[str], meas: Observation, how: Alongside
-                   ) -> tuple[str, ...]:
-    """The chosen metrics this recording can give: those of a sensor it does not record
-    (``rms_ratio_disc_accel`` without a disc channel) are left out, as the verdict
-    leaves them out of its table."""
+def scored_metrics(names: Sequence[str], meas: Observation, how: Alongside,
+                   spec: ValidationSpec) -> tuple[str, ...]:
+    """The chosen metrics this recording can give, as the verdict scores them: those of
+    a sensor it does not record (``rms_ratio_disc_accel`` without a disc channel) and
+    those the window cannot resolve (:func:`~groanlab.validate.compare.not_applicable`,
+    e.g. ``r200_difference`` on a window shorter than its pieces) are left out."""
     given = metric_values(meas, meas, band=how.conditioning.band_hz,
                           conditioning=how.conditioning)
-    kept = tuple(n for n in names if n in given)
+    unresolved = not_applicable(meas, spec)
+    kept = tuple(n for n in names if n in given and n not in unresolved)
     if not kept:
         raise GroanlabError("fit: none of the chosen metrics can be computed for this "
                             "recording's sensors", parameters=("metrics",))
@@ -298,7 +301,7 @@ def _problem(spec: ValidationSpec, params: Sequence[FitParameter], recording: Pa
                                            lowpass_hz=lowpass_hz)))
         except GroanlabError:
             continue
-    names = scored_metrics(chosen_metrics(spec), meas, how)
+    names = scored_metrics(chosen_metrics(spec), meas, how, spec)
     problem = _Problem(spec, how, dict(model.params), model.friction,
                        tuple(p.name for p in params), names,
                        np.array([spec.metrics[n].tolerance for n in names]),

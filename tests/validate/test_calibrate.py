@@ -12,12 +12,14 @@ from validate_rig import STRUCTURE, rig_recording, spec_text
 
 from groanlab.errors import GroanlabError
 from groanlab.validate.calibrate import (
+    chosen_metrics,
     fit,
     identifiability,
     parse_fit,
     physical_params,
     write_fitted_spec,
 )
+from groanlab.validate.compare import validate_model
 from groanlab.validate.spec import load_spec, with_overrides
 
 DELTA_MU = STRUCTURE["mu_s"] - STRUCTURE["mu_k"]
@@ -295,3 +297,21 @@ def test_fit_recovers_the_test_bench_stiffness_it_reports_identifiable(tmp_path)
         error = abs(p.value - truth[name])
         assert error <= (0.10 if name == "delta_mu" else 0.05) * truth[name]
         assert error <= 2 * p.uncertainty
+
+
+def test_the_fit_scores_only_the_metrics_the_verdict_scores(tmp_path):
+    """A window too short for r200's pieces (0.8 s against two 0.5 s pieces of the 2 Hz
+    high-pass): the verdict lists r200 as not applicable, and the fit's cost leaves it
+    out too."""
+    rig_recording(tmp_path / "rig.csv", seed=7, duration=0.8, fs=2000.0)
+    (tmp_path / "spec.toml").write_text(spec_text("rig.csv"), encoding="utf-8")
+    spec = load_spec(tmp_path / "spec.toml")
+    assert "r200_difference" in chosen_metrics(spec)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        verdict = validate_model(spec).result
+        result = fit(spec, parse_fit(["k1=5000:20000"]), global_points=0).to_dict()
+    assert "r200_difference" in verdict["not_applicable"]
+    names = result["metrics"]["names"]
+    assert "r200_difference" not in names
+    assert "stick_slip_frequency_error" in names
