@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -43,7 +44,7 @@ import numpy as np
 
 from groanlab.dynamics.growth import N_BATCHES, N_BATCHES_REGULAR, fit_growth, tie_degenerate
 from groanlab.dynamics.tangent import bind
-from groanlab.errors import ParameterError
+from groanlab.errors import GroanlabWarning, ParameterError
 
 #: Convergence: every standard error <= CONVERGENCE_FRACTION * max(|lambda_1|, LAMBDA_FLOOR).
 CONVERGENCE_FRACTION = 0.05
@@ -285,6 +286,13 @@ def spectrum_from(result: tuple, *, transient: float, qr_dt: float, backend: str
                   notes: list[str]) -> LyapunovSpectrum:
     """A sorted :class:`LyapunovSpectrum` from :func:`run_spectrum`'s result."""
     rates, errors, trace_mean, measured, stopped_by, history, x, compute = result
+    if np.any(np.isnan(rates) | (np.isinf(errors) & np.isfinite(rates))):
+        rows = max(round(measured / qr_dt), 1)
+        fitted = rows - int(ALIGNMENT_FRACTION * rows)
+        warnings.warn(GroanlabWarning(
+            f"lyapunov: the {measured:.3g} s record ({fitted} QR intervals of {qr_dt:.3g} s "
+            "fitted) is too short to fit growth rates with standard errors: give a longer "
+            "--duration, or none to run until converged"), stacklevel=2)
     order = np.argsort(-rates, kind="stable")
     notes = [*notes, f"fitted over the last {1 - ALIGNMENT_FRACTION:.0%} of the "
                      f"{measured:.4g} s record (the tangent vectors align during the first)"]

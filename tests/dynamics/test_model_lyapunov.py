@@ -7,7 +7,7 @@ import pytest
 
 from groanlab.dynamics.model_lyapunov import model_lyapunov
 from groanlab.dynamics.stability import stability
-from groanlab.errors import ParameterError
+from groanlab.errors import GroanlabWarning, ParameterError
 from groanlab.models import preset
 
 
@@ -62,3 +62,11 @@ def test_switch_laws_are_refused_and_bad_options_raise():
         model_lyapunov(model, duration=1.0, n_exponents=3)
     with pytest.raises(ParameterError, match="duration"):
         model_lyapunov(model, duration=0.0)
+
+
+def test_a_record_too_short_to_fit_says_so():
+    model = preset("minimal-1dof", friction="linear", m=1.0, k=1e4, c=1.0, F=10.0, V=0.1,
+                   alpha=0.05)
+    with pytest.warns(GroanlabWarning, match="too short to fit growth rates"):
+        s = model_lyapunov(model, duration=0.001, transient=0.0)
+    assert not np.all(np.isfinite(s.uncertainties))
