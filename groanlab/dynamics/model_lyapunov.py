@@ -142,13 +142,51 @@ def settled_state(model: Model, x0=None, *, rtol: float = RTOL) -> SettledState:
     return SettledState(run.window.final_state, transient, regular, notes)
 
 
-def start_state(model: Model, x0, n_exponents: int | None) -> tuple[np.ndarray, int]:
-    """The initial state (default at rest) and the number of exponents (default 2n)."""
+@dataclass(frozen=True)
+class SpectrumStart:
+    """Where a model's spectrum starts measuring.
+
+    Attributes
+    ----------
+    state : ndarray
+        Initial state (default at rest), or the settled one.
+    k : int
+        Number of exponents (default 2n).
+    duration : float or None
+        Measured time (s), checked; None: until converged.
+    transient : float
+        Transient (s): the settled one, or as given (still to be run).
+    settled : bool
+        ``state`` is past a settled transient (nothing left to run before measuring).
+    regular : bool
+        The settled trajectory is periodic or an equilibrium.
+    notes : list of str
+    """
+
+    state: np.ndarray
+    k: int
+    duration: float | None
+    transient: float
+    settled: bool
+    regular: bool
+    notes: list[str]
+
+
+def spectrum_start(model: Model, x0, n_exponents: int | None, duration: float | None,
+                   transient: float | None, rtol: float) -> SpectrumStart:
+    """The initial state and checked times of a spectrum; with ``transient`` None the
+    transient is settled here (:func:`settled_state`)."""
     z0 = initial_state(model, x0)
     k = z0.size if n_exponents is None else int(n_exponents)
     if not 1 <= k <= z0.size:
         raise ParameterError(f"n_exponents = {n_exponents} must be in 1..{z0.size}")
-    return z0, k
+    duration = check_time("duration", duration)
+    transient = check_time("transient", transient, positive=False)
+    if transient is not None:
+        return SpectrumStart(z0, k, duration, transient, False, False, [])
+    settled = settled_state(model, z0, rtol=rtol)
+    return SpectrumStart(settled.state, k, duration, settled.transient, True,
+                         settled.regular, list(settled.notes))
 
 
 def model_lyapunov(model: Model, *, duration: float | None = None,
@@ -188,24 +226,15 @@ def model_lyapunov(model: Model, *, duration: float | None = None,
                                  f"{contact.law!r} has exact stick; use "
                                  "groanlab.dynamics.switch_lyapunov.switch_lyapunov")
     A = model_arrays(model)
-    z0, k = start_state(model, x0, n_exponents)
-    duration = check_time("duration", duration)
-    transient = check_time("transient", transient, positive=False)
-    notes: list[str] = []
-    regular = False
-    if transient is None:
-        settled = settled_state(model, z0, rtol=rtol)
-        z0, transient, regular, notes = (settled.state, settled.transient, settled.regular,
-                                         settled.notes)
-        measure_transient = 0.0
-    else:
-        measure_transient = transient
     qr_dt = check_time("dt", dt) or qr_interval(model, A)
-    result = run_spectrum(model_tangent, z0, A, k=k, qr_dt=qr_dt, duration=duration,
-                          transient=measure_transient, rtol=rtol, atol=ATOL, budget=budget,
-                          scale=tangent_scale(A), regular=regular)
-    notes = [*notes, f"adaptive Dormand-Prince 5(4) on state and tangent vectors (rtol "
+    start = spectrum_start(model, x0, n_exponents, duration, transient, rtol)
+    result = run_spectrum(model_tangent, start.state, A, k=start.k, qr_dt=qr_dt,
+                          duration=start.duration,
+                          transient=0.0 if start.settled else start.transient,
+                          rtol=rtol, atol=ATOL, budget=budget, scale=tangent_scale(A),
+                          regular=start.regular)
+    notes = [*start.notes, f"adaptive Dormand-Prince 5(4) on state and tangent vectors (rtol "
                      f"{rtol:g}), QR every {qr_dt:.4g} s in the metric omega_i q_i, q_i'",
              "smooth friction law: no stick constraint"]
-    return spectrum_from(result, transient=transient, qr_dt=qr_dt, backend="numba",
+    return spectrum_from(result, transient=start.transient, qr_dt=qr_dt, backend="numba",
                          notes=notes)

@@ -37,8 +37,7 @@ from groanlab.dynamics.lyapunov import (
 )
 from groanlab.dynamics.model_lyapunov import (
     qr_interval,
-    settled_state,
-    start_state,
+    spectrum_start,
     tangent_scale,
 )
 from groanlab.engine.arrays import ModelArrays, model_arrays
@@ -159,19 +158,12 @@ def switch_lyapunov(model: Model, *, duration: float | None = None,
         raise ParameterError(f"model {model.name!r}: every friction law is smooth; use "
                              "model_lyapunov")
     A = model_arrays(model)
-    z0, k = start_state(model, x0, n_exponents)
-    duration = check_time("duration", duration)
-    transient = check_time("transient", transient, positive=False)
-    notes: list[str] = []
-    regular = False
     qr_dt = check_time("dt", dt) or qr_interval(model, A)
+    start = spectrum_start(model, x0, n_exponents, duration, transient, rtol)
     kernel, scale = SwitchKernel(A), tangent_scale(A)
-    if transient is None:
-        settled = settled_state(model, z0, rtol=rtol)
-        z0, transient, regular, notes = (settled.state, settled.transient, settled.regular,
-                                         settled.notes)
-    elif transient > 0:
-        z0 = kernel.advance(z0, transient, scale, rtol=rtol, spacing=qr_dt)
+    z0, notes = start.state, start.notes
+    if not start.settled and start.transient:
+        z0 = kernel.advance(z0, start.transient, scale, rtol=rtol, spacing=qr_dt)
     probe = kernel.copy()
     probe.advance(z0, max(PROBE_SECONDS, PROBE_ROWS * qr_dt), scale, rtol=rtol,
                   spacing=qr_dt)
@@ -179,9 +171,9 @@ def switch_lyapunov(model: Model, *, duration: float | None = None,
     if kernel.onset_rows:
         notes.append("QR rows at each stick onset of contact 0 (a periodic cycle's rows "
                      "at one phase)")
-    result = run_spectrum(kernel, z0, A, k=k, qr_dt=qr_dt, duration=duration,
+    result = run_spectrum(kernel, z0, A, k=start.k, qr_dt=qr_dt, duration=start.duration,
                           transient=0.0, rtol=rtol, atol=ATOL, budget=budget, scale=scale,
-                          regular=regular)
+                          regular=start.regular)
     rates = result[0]
     collapsed = int(np.sum(np.isneginf(rates)))
     stats = kernel.stats
@@ -191,5 +183,5 @@ def switch_lyapunov(model: Model, *, duration: float | None = None,
              f"changes, QR every {qr_dt:.4g} s and after each",
              f"{int(stats[S_ONSETS])} stick onsets; {collapsed} collapsed direction(s) "
              "(exponent -inf: the stuck system has one DOF fewer)"]
-    return spectrum_from(result, transient=transient, qr_dt=qr_dt, backend="numba",
+    return spectrum_from(result, transient=start.transient, qr_dt=qr_dt, backend="numba",
                          notes=notes)

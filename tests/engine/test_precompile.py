@@ -10,6 +10,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import groanlab as gl
 from groanlab.engine import kernel, precompile
@@ -70,10 +71,11 @@ def test_a_worker_of_a_pool_starts_no_second_process():
         assert pool.submit(_started_in_a_worker, never).result(timeout=300) is False
 
 
-def test_the_second_process_runs_to_the_end_on_a_warm_cache():
+@pytest.mark.parametrize("command", ["COMMAND", "WARM_COMMAND"])
+def test_the_second_and_warm_up_processes_run_to_the_end_on_a_warm_cache(command):
     gl.trajectory(gl.preset("minimal-1dof"), duration=0.01, fs=1000.0)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    done = subprocess.run([sys.executable, "-c", precompile.COMMAND], env=env,
+    done = subprocess.run([sys.executable, "-c", getattr(precompile, command)], env=env,
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stderr == ""
@@ -88,12 +90,3 @@ def test_a_warm_up_is_not_started_for_a_cached_loop_and_is_waited_for():
     precompile._WARMING.append(stand_in)
     assert precompile.start(_loop_signature(model)) is None
     assert stand_in.poll() == 0 and precompile._WARMING == []
-
-
-def test_the_warm_up_process_runs_to_the_end_on_a_warm_cache():
-    gl.trajectory(gl.preset("minimal-1dof"), duration=0.01, fs=1000.0)
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    done = subprocess.run([sys.executable, "-c", precompile.WARM_COMMAND], env=env,
-                          capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr[-2000:]
-    assert done.stderr == ""
