@@ -386,13 +386,18 @@ def smoothing_cutoff(fs: float, resonance: float | None,
     return cutoff
 
 
+def kernel_width(fs: float, cutoff: float) -> float:
+    """Sigma (samples) of :func:`lowpass`'s Gaussian kernel, -3 dB at ``cutoff`` (Hz)."""
+    return float(np.sqrt(np.log(2.0) / 2.0) / (np.pi * cutoff) * fs)
+
+
 def lowpass(x: np.ndarray, fs: float, cutoff: float) -> np.ndarray:
     """Zero-phase Gaussian smoothing, -3 dB at ``cutoff`` (Hz).
 
     A Gaussian's step response rises monotonically (no overshoot, no ringing), so the
     stick phases next to a jump stay quiet, and its half-way point stays on the jump.
     """
-    width = np.sqrt(np.log(2.0) / 2.0) / (np.pi * cutoff) * fs  # kernel sigma (samples)
+    width = kernel_width(fs, cutoff)
     return ndimage.gaussian_filter1d(np.asarray(x, dtype=np.float64), width, mode="nearest")
 
 
@@ -405,7 +410,7 @@ QUIET_SHARE = 0.1
 def _quiet_level(y: np.ndarray, fs: float, cutoff: float) -> float:
     """The :data:`QUIET_SHARE` quantile of the RMS of ``y`` over consecutive windows of
     :data:`QUIET_WINDOW_WIDTHS` kernel sigmas of :func:`lowpass` at ``cutoff``."""
-    width = np.sqrt(np.log(2.0) / 2.0) / (np.pi * cutoff) * fs
+    width = kernel_width(fs, cutoff)
     window = max(8, round(QUIET_WINDOW_WIDTHS * width))
     n = y.size // window
     if n < 10:

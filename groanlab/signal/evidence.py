@@ -147,7 +147,10 @@ def slip_lobes(stick: StickPhases) -> tuple[float, float, float]:
 
 
 def evidence(stick: StickPhases) -> Evidence:
-    """The criteria of stick-slip measured on ``stick`` (a pad/disc detection)."""
+    """The criteria of stick-slip measured on ``stick`` (a pad/disc detection), on the
+    edges its detection decided the phases with (:meth:`~groanlab.signal.phases.
+    StickPhases.decision`)."""
+    stick = stick.decision()
     unidirectional, direction, closure = slip_lobes(stick)
     return Evidence(n_cycles=int(stick.breakaways.size), unidirectional=unidirectional,
                     direction=direction, closure=closure,

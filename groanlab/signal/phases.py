@@ -9,7 +9,7 @@ one way. Times are seconds from the recording start.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -49,6 +49,10 @@ class StickPhases:
         Mains-hum lines notched before detection (Hz).
     lowpass_hz, resonance_hz : float or None
         Cutoff of the detection low-pass and the sensor resonance seen (Hz).
+    decided_intervals, decided_mask : ndarray or None
+        The phases with the edges the detection decided them with, when ``intervals``
+        and ``mask`` hold them placed more finely (:mod:`groanlab.signal.edges`); see
+        :meth:`decision`.
     """
 
     intervals: np.ndarray
@@ -64,6 +68,17 @@ class StickPhases:
     hum_hz: tuple[float, ...] = ()
     lowpass_hz: float | None = None
     resonance_hz: float | None = None
+    decided_intervals: np.ndarray | None = None
+    decided_mask: np.ndarray | None = None
+
+    def decision(self) -> StickPhases:
+        """The phases with the detection's own edges: what is judged stick-slip or not
+        (:mod:`groanlab.signal.evidence`), which the finer placement of the edges does
+        not move."""
+        if self.decided_intervals is None or self.decided_mask is None:
+            return self
+        return replace(self, intervals=self.decided_intervals, mask=self.decided_mask,
+                       decided_intervals=None, decided_mask=None)
 
     @property
     def duration(self) -> float:

@@ -37,6 +37,7 @@ from scipy.integrate import cumulative_trapezoid
 
 from groanlab.errors import GroanlabError
 from groanlab.signal import conditioning
+from groanlab.signal.edges import crossing, place_edges, ramp_foot
 from groanlab.signal.intervals import (
     _run_index,
     clean_runs,
@@ -380,13 +381,6 @@ def _half_way(mag: np.ndarray, lo: int, hi: int, level: float, *, falling: bool)
     return lo + int(idx[0])
 
 
-def _crossing(mag: np.ndarray, i: int, level: float) -> float:
-    """Where (fractional sample) ``mag`` crosses ``level`` between samples ``i - 1`` and ``i``."""
-    if i <= 0 or i >= mag.size or mag[i] == mag[i - 1]:
-        return float(i)
-    return float(np.clip(i - 1 + (mag[i - 1] - level) / (mag[i - 1] - mag[i]), i - 1, i))
-
-
 def _nearest_peak(mag: np.ndarray, edge: int, limit: int, sigma: float) -> int:
     """The peak of ``|a|`` next to a stick edge: from ``edge`` towards ``limit`` while
     ``|a|`` keeps rising (within one ``sigma`` of noise), the largest sample on the way.
@@ -419,22 +413,6 @@ def _edge_width(mag: np.ndarray, peak: int, lo: int, hi: int, jump: float) -> fl
     return float(below[1][0] - below[0][0]) if below[1].size else None
 
 
-def _ramp_foot(mag: np.ndarray, start: int, peak: int, jump: float) -> float | None:
-    """Where (fractional sample) a ramp of ``|a|`` rising to ``jump`` at ``peak`` leaves zero:
-    the line through its last crossings of 10 % and 50 % of ``jump`` before ``peak``,
-    extrapolated back to zero (steep enough there for the noise to move it little);
-    ``None`` without both crossings after ``start``."""
-    crossings = []
-    for share in (0.1, 0.5):
-        below = np.flatnonzero(mag[start:peak] < share * jump)
-        if not below.size:
-            return None
-        i = start + int(below[-1]) + 1
-        crossings.append(_crossing(mag, i, share * jump))
-    t10, t50 = crossings
-    return max(float(start), t10 - 0.25 * (t50 - t10))
-
-
 #: A quiet run entered without a stick onset's jump and longer than this many cycle
 #: periods is sliding gone quiet, not stick (see :func:`_without_quiet_sliding`).
 QUIET_SLIDING_PERIODS = 2.0
@@ -465,9 +443,10 @@ def _without_quiet_sliding(bounds: np.ndarray, mag: np.ndarray, sigma: float,
 
 
 def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: float,
-                 rise: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                 rise: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
     """Stick starts and breakaways at half the jump of ``|a|``: in samples (for the mask)
-    and in fractional samples (the crossing interpolated, for the times).
+    and in fractional samples (the crossing interpolated, for the times), and whether
+    the breakaways ramp.
 
     A zero-phase filter spreads a jump of the acceleration (Coulomb friction at stick
     onset and at breakaway) symmetrically about it, so the half-way crossing stays on
@@ -480,9 +459,9 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
     under either law (the slip's deceleration stops at once), so the median fall of the
     onsets is the step response of the measurement chain and the smoothing; when the
     breakaways' median rise lasts more than :data:`RAMP_RISE_RATIO` times that, they
-    ramp, and each breakaway is the foot of its ramp (:func:`_ramp_foot`). The law is
-    the contact's, so one rule holds for all breakaways of the record: mixing the two
-    would scatter the breakaway intervals by the difference.
+    ramp, and each breakaway is the foot of its ramp (:func:`~groanlab.signal.edges.
+    ramp_foot`). The law is the contact's, so one rule holds for all breakaways of the
+    record: mixing the two would scatter the breakaway intervals by the difference.
     """
     n = mag.size
     heads, falls = [], []
@@ -495,7 +474,7 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
             if jump >= 2 * exit_level:
                 found = _half_way(mag, peak, a + 1, 0.5 * jump, falling=True)
                 if found is not None:
-                    start, t_start = found, _crossing(mag, found, 0.5 * jump)
+                    start, t_start = found, crossing(mag, found, 0.5 * jump)
                     falls.append(_edge_width(mag, peak, peak, min(n, a + rise), jump))
         heads.append((start, t_start))
     peaks, rises = [], []
@@ -515,14 +494,14 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
         t_end = float(end)
         if b < n:
             jump = float(mag[peak])
-            foot = _ramp_foot(mag, start, peak, jump) if ramp else None
+            foot = ramp_foot(mag, start, peak, jump) if ramp else None
             if jump >= 2 * exit_level and foot is not None:
                 end, t_end = max(start + 1, int(np.ceil(foot))), foot
             elif jump >= 2 * exit_level and not ramp:
                 below = np.flatnonzero(mag[start:peak] < 0.5 * jump)
                 if below.size:
                     end = start + int(below[-1]) + 1
-                    t_end = _crossing(mag, end, 0.5 * jump)
+                    t_end = crossing(mag, end, 0.5 * jump)
         if starts and start < ends[-1]:  # never back into the phase before
             start, t_start = ends[-1], max(t_start, t_ends[-1])
         if end > start:
@@ -532,7 +511,7 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
             t_ends.append(max(t_end, t_start))
     as_int = np.asarray
     return (as_int(starts, dtype=np.int64), as_int(ends, dtype=np.int64),
-            np.asarray(t_starts, dtype=np.float64), np.asarray(t_ends, dtype=np.float64))
+            np.asarray(t_starts, dtype=np.float64), np.asarray(t_ends, dtype=np.float64), ramp)
 
 
 #: First looks at the stick runs: each fits the hum on the runs of the one before.
@@ -584,6 +563,29 @@ def _conditioning(raw: np.ndarray, fs: float, white: float, *, baseline: int,
             look = anchor_levels(look, anchors, piece=round(ANCHOR_PIECE_S * fs))
         bar = sigma
     return cond, fastest, white
+
+
+#: Cutoff of the signal the decided edges are placed on, as a share of the sample rate.
+PLACEMENT_SHARE = 0.3
+
+#: How far the decision's smoothing moves an edge, in kernel sigmas (:func:`~groanlab.
+#: signal.conditioning.kernel_width`).
+EDGE_REACH_WIDTHS = 3.0
+
+
+def placement_cutoff(fs: float, cond: conditioning.Conditioned) -> float:
+    """Cutoff (Hz) of the less-smoothed signal the edges are placed on."""
+    return max(cond.lowpass_hz, PLACEMENT_SHARE * fs)
+
+
+def _placement_signal(recorded: np.ndarray, cond: conditioning.Conditioned, fs: float,
+                      anchors: np.ndarray, piece: int, baseline: int) -> np.ndarray:
+    """``recorded`` without the hum, smoothed at :func:`placement_cutoff`, its offset and
+    drift taken out as for the decision (by the stick runs, else a running median)."""
+    y = conditioning.lowpass(recorded - cond.hum, fs, placement_cutoff(fs, cond))
+    if len(anchors):
+        return anchor_levels(y, anchors, piece=piece)
+    return y - rolling_median(y, baseline)
 
 
 def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
@@ -652,6 +654,7 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
         if wide_look[1] is not None:
             cond, period, white_found = wide_look
     white = white_found
+    recorded = raw
     raw = cond.filter(raw, fs)
     rel_acc = raw - rolling_median(raw, baseline)
     scale = float(np.sqrt(np.mean(rel_acc**2)))
@@ -679,18 +682,30 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     rise = max(2, round(2.0 * fs / cond.lowpass_hz)) if cond.lowpass_hz else 2
     bounds = _without_quiet_sliding(bounds, mag, sigma, threshold, rise,
                                     round(period * fs) if period else None)
-    starts, ends, t_starts, t_ends = refine_edges(mag, bounds, sigma, threshold, rise)
+    starts, ends, t_starts, t_ends, ramp = refine_edges(mag, bounds, sigma, threshold, rise)
     mask = mask_from_runs(np.column_stack([starts, ends]), rel_acc.size)
     slip = rel_acc[~mask]
     rms_slip = float(np.sqrt(np.mean(slip**2))) if slip.size else scale
     confidence = float(np.clip(1.0 - threshold / rms_slip, 0.0, 1.0)) if rms_slip else 0.0
+    decided = np.column_stack([t0 + t_starts / fs, t0 + t_ends / fs]).reshape(-1, 2)
+    decided_mask = mask
+    placing = _placement_signal(recorded, cond, fs, anchors, piece, baseline)
+    jump = 2 * exit_sigma * max(white * conditioning.noise_gain(fs, placement_cutoff(fs, cond)),
+                                floor)
+    t_starts, t_ends = place_edges(
+        np.abs(placing), starts, ends, t_starts, t_ends, rise=rise, jump_level=jump,
+        reach=int(np.ceil(EDGE_REACH_WIDTHS * conditioning.kernel_width(fs, cond.lowpass_hz))),
+        ramp=ramp)
+    mask = mask_from_runs(np.ceil(np.column_stack([t_starts, t_ends])).astype(np.int64),
+                          rel_acc.size)
     return StickPhases(
         intervals=np.column_stack([t0 + t_starts / fs, t0 + t_ends / fs]).reshape(-1, 2),
         mask=mask, fs=float(fs), t0=float(t0),
         rel_vel=anchor_levels(levels, bounds, piece=piece), rel_acc=rel_acc,
         noise=float(sigma), threshold=float(threshold), confidence=confidence,
         period_s=period, hum_hz=cond.hum_hz, lowpass_hz=cond.lowpass_hz,
-        resonance_hz=cond.resonance_hz)
+        resonance_hz=cond.resonance_hz, decided_intervals=decided,
+        decided_mask=decided_mask)
 
 
 def stick_from_mask(mask: np.ndarray, fs: float, *, t0: float = 0.0,

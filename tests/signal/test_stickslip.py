@@ -13,6 +13,7 @@ import itertools
 import numpy as np
 import pytest
 from rig_generator import rig_recording
+from sensor_chain import stick_slip
 
 from groanlab.errors import GroanlabError
 from groanlab.signal.slipevents import groan_episodes
@@ -220,3 +221,27 @@ def test_breakaways_that_ramp_up_are_found_at_the_foot_of_the_ramp():
     late = inside - breaks
     assert np.max(np.abs(late)) <= 0.06e-3  # a slip lasts 2.7 ms
     assert abs(found.stick_fraction - stick) <= 0.01
+
+
+def test_edges_of_slips_of_a_few_samples_sit_on_their_jumps():
+    """287 Hz Coulomb stick-slip at 10 kHz, 5.6-sample slips, through a causal 8th-order
+    Butterworth anti-alias filter (tests/signal/sensor_chain.py): the detection smoothing
+    spreads each slip, and the half-way crossings of its lowered lobes lie outside it
+    (stick fraction 0.78 on the decided edges); placed on the less-smoothed signal, both
+    edges carry the same chain delay and the stick fraction is the true one (0.836
+    against 0.840)."""
+    fs = 10_000.0
+    pad, stick, breaks = stick_slip(f_ss=287.0, stick_fraction=0.84, duration=0.5, fs=fs,
+                                    f_n=12_000.0, snr_db=30.0)
+    found = stick_phases(pad, None, fs)
+    assert found.n_stick_phases >= 142  # of 144
+    assert abs(found.stick_fraction - stick.mean()) <= 0.01
+    decided = found.decision()
+    assert decided.n_stick_phases == found.n_stick_phases
+    assert abs(decided.stick_fraction - stick.mean()) > 0.04  # what the placement corrects
+    inside = found.breakaways[(found.breakaways > breaks[0] - 1e-3)
+                              & (found.breakaways < breaks[-1] + 1e-3)]
+    late = inside[:, None] - breaks[None, :]
+    late = late[np.arange(inside.size), np.argmin(np.abs(late), axis=1)]
+    assert np.all((late >= 0.0) & (late <= 0.25e-3))  # the filter's delay
+    assert np.ptp(late) <= 1.0 / fs  # within a sample of one another
