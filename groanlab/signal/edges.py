@@ -44,6 +44,13 @@ def ramp_foot(mag: np.ndarray, start: int, peak: int, jump: float) -> float | No
     the line through its last crossings of 10 % and 50 % of ``jump`` before ``peak``,
     extrapolated back to zero (steep enough there for the noise to move it little);
     ``None`` without both crossings after ``start``."""
+    found = foot_and_slope(mag, start, peak, jump)
+    return None if found is None else found[0]
+
+
+def foot_and_slope(mag: np.ndarray, start: int, peak: int, jump: float
+                   ) -> tuple[float, float] | None:
+    """:func:`ramp_foot` and the slope (unit of ``mag`` per sample) of its line."""
     crossings = []
     for share in (0.1, 0.5):
         below = np.flatnonzero(mag[start:peak] < share * jump)
@@ -52,7 +59,8 @@ def ramp_foot(mag: np.ndarray, start: int, peak: int, jump: float) -> float | No
         i = start + int(below[-1]) + 1
         crossings.append(crossing(mag, i, share * jump))
     t10, t50 = crossings
-    return max(float(start), t10 - 0.25 * (t50 - t10))
+    slope = 0.4 * jump / max(t50 - t10, 1e-9)
+    return max(float(start), t10 - 0.25 * (t50 - t10)), slope
 
 
 def _tall_lobes(seg: np.ndarray) -> np.ndarray:

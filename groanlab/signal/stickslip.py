@@ -37,7 +37,7 @@ from scipy.integrate import cumulative_trapezoid
 
 from groanlab.errors import GroanlabError
 from groanlab.signal import conditioning
-from groanlab.signal.edges import crossing, place_edges, ramp_foot
+from groanlab.signal.edges import crossing, foot_and_slope, place_edges, ramp_foot
 from groanlab.signal.intervals import (
     _run_index,
     clean_runs,
@@ -262,12 +262,69 @@ def _merge_spikes(bounds: np.ndarray, rel_acc: np.ndarray, min_slip: int,
     return np.column_stack([bounds[first, 0], bounds[last, 1]]).astype(np.int64)
 
 
+#: Noise sigmas over the edge's slope by which each foot of :func:`_edge_feet` is
+#: uncertain and which the flat stretch between them must exceed.
+FOOT_SIGMAS = 3.0
+
+
+def _edge_feet(mag: np.ndarray, start: int, stop: int, sigma: float
+               ) -> tuple[float, float, float] | None:
+    """Feet (fractional samples) of the lobes of ``|a|`` on either side of the quiet run
+    ``[start, stop)``: where the lobe before falls to zero and where the lobe after rises
+    from it, each the line through its 10 % and 50 % crossings extrapolated to zero
+    (:func:`~groanlab.signal.edges.foot_and_slope`), and how uncertain the two make the
+    stretch between them (samples: :data:`FOOT_SIGMAS` sigmas over each slope); ``None``
+    at the record's ends."""
+    n = mag.size
+    if start <= 0 or stop >= n:
+        return None
+    look = stop - start
+    before = _nearest_peak(mag, start, max(0, start - look), sigma)
+    after = _nearest_peak(mag, stop, min(n - 1, stop + look), sigma)
+    fall = foot_and_slope(mag[::-1], n - stop, n - 1 - before, float(mag[before]))
+    rise = foot_and_slope(mag, start, after, float(mag[after]))
+    if fall is None or rise is None:
+        return None
+    return n - 1 - fall[0], rise[0], FOOT_SIGMAS * sigma * (1 / fall[1] + 1 / rise[1])
+
+
+def _flat_between_feet(a: np.ndarray, bounds: np.ndarray, sigma: float, limit: float,
+                       shortest: int) -> np.ndarray:
+    """Whether each run holds a flat stretch between the feet of the lobes around it
+    (:func:`_edge_feet`), at least ``shortest`` samples longer than the feet's noise.
+
+    A short stick phase next to a slow edge (the decay of a weak stick onset, the ramp
+    of a Stribeck breakaway) is a quiet run whose ends are those edges, so a parabola
+    over the whole run is not flat; between the edges' feet it is. A slip's acceleration
+    passing through zero has both feet at its zero crossing: nothing lies between them
+    but the noise of the feet.
+    """
+    mag = np.abs(a)
+    cores, noise = [], []
+    for start, stop in np.asarray(bounds, dtype=np.int64).reshape(-1, 2).tolist():
+        feet = _edge_feet(mag, start, stop, sigma)
+        lo, hi, spread = ((int(np.ceil(feet[0])), int(np.floor(feet[1])) + 1, feet[2])
+                          if feet else (0, 0, 0.0))
+        cores.append((max(lo, start), min(hi, stop)))
+        noise.append(spread)
+    cores = np.asarray(cores, dtype=np.int64).reshape(-1, 2)
+    long_enough = cores[:, 1] - cores[:, 0] >= max(shortest, 4) + np.asarray(noise)
+    flat = np.zeros(len(cores), dtype=bool)
+    if np.any(long_enough):
+        flat[long_enough] = _flat_runs(a, cores[long_enough], limit)
+    return flat
+
+
 def _candidates(rel_acc: np.ndarray, sigma: float, *, enter_sigma: float, exit_sigma: float,
                 enter_n: int, min_stick: int, min_slip: int) -> np.ndarray:
     """Quiet runs (hysteresis) that are not a slip passing through zero, cleaned."""
     bounds = _quiet_runs(rel_acc, sigma, enter_sigma=enter_sigma, exit_sigma=exit_sigma,
                          enter_n=enter_n)
-    flat = bounds[_flat_runs(rel_acc, bounds, exit_sigma * sigma)]
+    limit = exit_sigma * sigma
+    flat = _flat_runs(rel_acc, bounds, limit)
+    if not np.all(flat):
+        flat[~flat] = _flat_between_feet(rel_acc, bounds[~flat], sigma, limit, min_stick)
+    flat = bounds[flat]
     merged = _merge_spikes(flat, rel_acc, min_slip, SPIKE_SIGMAS * exit_sigma * sigma)
     # a stick phase cut by the window's edge is shorter than the others: it counts too
     length = merged[:, 1] - merged[:, 0]

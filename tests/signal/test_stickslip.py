@@ -245,3 +245,37 @@ def test_edges_of_slips_of_a_few_samples_sit_on_their_jumps():
     late = late[np.arange(inside.size), np.argmin(np.abs(late), axis=1)]
     assert np.all((late >= 0.0) & (late <= 0.25e-3))  # the filter's delay
     assert np.ptp(late) <= 1.0 / fs  # within a sample of one another
+
+
+def _quiet_run_of(a: np.ndarray, sigma: float) -> np.ndarray:
+    from groanlab.signal.stickslip import _quiet_runs
+
+    found = _quiet_runs(a, sigma, enter_sigma=3.0, exit_sigma=5.0, enter_n=2)
+    return found[np.argmax(found[:, 1] - found[:, 0])][None, :]
+
+
+def test_a_short_stick_phase_between_slow_edges_is_flat_between_their_feet():
+    """An 8-sample stick phase after a weak stick onset (a deceleration of 2.5 m/s^2
+    decaying with a time constant of 2.5 samples) and before a Stribeck ramp (-0.15 m/s^2
+    a sample), noise sigma 0.16: a parabola over the quiet run (down to 5 sigmas on either
+    side) is not flat on 10 of 40 noise draws (the edges take much of the run); between
+    the feet of the two edges it is. A slip's acceleration passing through zero at the
+    same slope has both feet at its zero crossing: nothing is added."""
+    from groanlab.signal.stickslip import _flat_between_feet, _flat_runs
+
+    sigma = 0.16
+    onset = 2.5 * np.exp(-np.arange(12) / 2.5)
+    ramp = -0.15 * np.arange(1, 80)
+    stick = np.concatenate((np.full(20, 2.5), onset, np.zeros(8), ramp))
+    crossing = 2.5 - 0.15 * np.arange(stick.size)
+    whole, either = [], []
+    for seed in range(40):
+        noise = np.random.default_rng(seed).normal(0.0, sigma, stick.size)
+        a = stick + noise
+        run = _quiet_run_of(a, sigma)
+        whole.append(bool(_flat_runs(a, run, 5 * sigma)[0]))
+        either.append(whole[-1] or bool(_flat_between_feet(a, run, sigma, 5 * sigma, 4)[0]))
+        a = crossing + noise
+        assert not _flat_between_feet(a, _quiet_run_of(a, sigma), sigma, 5 * sigma, 4)[0]
+    assert sum(whole) <= 0.8 * len(whole)
+    assert sum(either) >= 0.95 * len(either)
