@@ -148,12 +148,19 @@ def sound_pressure_levels(f: np.ndarray, S: np.ndarray) -> tuple[float, float]:
 
 def burst_starts(breakaways: np.ndarray) -> np.ndarray:
     """Times (s) where bursts of stick-slip start: the first breakaway and every one after
-    an interval longer than :data:`BURST_GAP` median intervals."""
+    an interval longer than :data:`BURST_GAP` median intervals and than the geometric
+    mean of the median and the longest interval.
+
+    The intervals are of two kinds, the stick-slip cycles inside bursts and the sliding
+    between them; the geometric mean splits the two however far apart they are, so an
+    interval of two or three cycles (the short last stick phases of a burst missed)
+    does not end a burst when the bursts are separated by many cycles of sliding."""
     t = np.asarray(breakaways, dtype=np.float64)
     if t.size < 3:
         return t[:1]
     gaps = np.diff(t)
-    long = gaps > BURST_GAP * float(np.median(gaps))
+    median = float(np.median(gaps))
+    long = gaps > max(BURST_GAP * median, float(np.sqrt(median * gaps.max())))
     return np.concatenate(([t[0]], t[1:][long]))
 
 

@@ -82,7 +82,8 @@ def test_no_stick_slip_no_stick_phases(name):
 @pytest.mark.parametrize("name", BURSTY)
 def test_bursty_groan_stick_fraction_leaves_the_sliding_between_bursts_out(name):
     truth, got = _analysed(name)
-    assert truth["groan"] and got["groan"] and got["burst_rate_hz"] is not None
+    assert truth["groan"] and got["groan"]
+    assert got["burst_rate_hz"] == pytest.approx(truth["burst_rate_hz"], rel=0.02)
     assert truth["stick_fraction"] < 0.15  # the sliding between bursts is most of the record
     limit = 0.05 if truth["stick_slip_frequency_hz"] > 150 else 0.03
     assert abs(got["stick_fraction"] - truth["stick_fraction"]) <= limit
