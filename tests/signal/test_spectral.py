@@ -144,3 +144,18 @@ def test_hum_on_a_stick_slip_harmonic_stays_in_the_groan_spectrum():
     exclude = hum_off_groan_lines((50.0, 150.0), 149.5, 1.0)
     assert band_peak(f, S, (10.0, 1000.0), exclude=exclude) == pytest.approx(150.0, abs=0.5)
     assert abs(band_peak(f, S, (10.0, 1000.0), exclude=(50.0, 150.0)) - 150.0) > 5
+
+
+def test_a_burst_with_missed_last_cycles_stays_one_burst():
+    """Bursts of 10 stick-slip cycles of 3.6 ms every 90 ms (11.1 Hz), in each the last
+    two breakaways missed: the interval of three cycles (10.8 ms, 3 medians) is not the
+    sliding between bursts (the longest intervals, 68 ms); continuous stick-slip with a
+    missed breakaway has no burst rate."""
+    from groanlab.signal.groan import burst_rate
+
+    cycle, period = 3.6e-3, 0.09
+    one = np.arange(10) * cycle
+    breakaways = np.concatenate([k * period + np.delete(one, [7, 8]) for k in range(11)])
+    assert burst_rate(breakaways) == pytest.approx(1 / period, rel=1e-9)
+    continuous = np.delete(np.arange(300) * cycle, [50, 51, 120])
+    assert burst_rate(continuous) is None
