@@ -31,6 +31,11 @@ Times are seconds from the recording start (``t0`` is the time of the first samp
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
+from dataclasses import replace
+
 import numpy as np
 from scipy import fft as sp_fft
 from scipy.integrate import cumulative_trapezoid
@@ -586,12 +591,57 @@ def _conditioning(raw: np.ndarray, fs: float, white: float, *, baseline: int,
     return cond, fastest, white
 
 
+#: Detection settings :func:`stick_phases` takes when its caller gives none (set by
+#: :func:`detected_with` around a call that reaches it through another function).
+_GIVEN_SETTINGS: ContextVar[conditioning.Conditioned | None] = ContextVar(
+    "stick_detection_settings", default=None)
+
+
+@contextmanager
+def detected_with(settings: conditioning.Conditioned | None) -> Iterator[None]:
+    """Within the block, :func:`stick_phases` calls without ``settings`` use these (e.g.
+    through :func:`groanlab.analysis.analyze`); ``None`` leaves them to choose."""
+    token = _GIVEN_SETTINGS.set(settings)
+    try:
+        yield
+    finally:
+        _GIVEN_SETTINGS.reset(token)
+
+
+def _given_conditioning(raw: np.ndarray, fs: float, white: float,
+                        settings: conditioning.Conditioned, *, baseline: int,
+                        enter_sigma: float, exit_sigma: float
+                        ) -> tuple[conditioning.Conditioned, float | None, float]:
+    """:func:`_conditioning`'s result with its smoothing and resonance taken from
+    ``settings`` (another record's), the record taken as hum-free; the cycle period and
+    the white noise are this record's, from two looks at its stick runs."""
+    x = raw - np.median(raw)
+    cond = replace(settings, hum=np.zeros_like(x))
+    look = cond.filter(x, fs)
+    look = look - rolling_median(look, baseline)
+    gain = cond.noise_gain
+    white = min(white, conditioning.quiet_noise_sigma(look, fs, cond.lowpass_hz) / gain)
+    sigma = max(white * gain, NOISE_FLOOR_SHARE * float(np.std(look)))
+    sizes = run_sizes(fs, None, min_stick_s=None, min_slip_s=None, enter_s=None)
+    fastest = None
+    for bar in (2.0 * sigma, sigma):
+        found = _candidates(look, bar, enter_sigma=enter_sigma, exit_sigma=exit_sigma,
+                            **sizes)
+        periods = (cycle_period(found, x.size, fs), breakaway_interval(found, fs))
+        fastest = min((p for p in periods if p), default=fastest)
+        anchors = _centred_runs(found, look, bar)
+        if len(anchors):
+            look = anchor_levels(look, anchors, piece=round(ANCHOR_PIECE_S * fs))
+    return cond, fastest, white
+
+
 def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
                  kind: str = "accel", t0: float = 0.0, baseline_s: float = 0.5,
                  enter_sigma: float = 3.0, exit_sigma: float = 5.0,
                  enter_s: float | None = None, min_stick_s: float | None = None,
                  min_slip_s: float | None = None,
-                 level_tolerance: float = 0.25) -> StickPhases:
+                 level_tolerance: float = 0.25,
+                 settings: conditioning.Conditioned | None = None) -> StickPhases:
     """Stick phases of the pad on the disc from their accelerations or velocities.
 
     Parameters
@@ -624,6 +674,13 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
         A stick phase whose velocity level lies further than this share of the velocity
         range over it and its two slips from the stick side of that range is steady
         sliding, not stick.
+    settings : Conditioned, optional
+        The conditioning another detection chose (its ``lowpass_hz``, ``resonance_hz``
+        and ``noise_gain``; e.g. :func:`groanlab.validate.detection.detection_settings`
+        of the measurement): the smoothing and resonance are not chosen again, the
+        record is taken as hum-free (its hum treated by the caller), and only the cycle
+        period and the noise are this record's. Default: those of :func:`detected_with`,
+        else chosen on this record.
 
     Returns
     -------
@@ -646,8 +703,12 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     white = white_noise_sigma(rel_acc)
     baseline = max(3, round(baseline_s * fs))
     looks = {"baseline": baseline, "enter_sigma": enter_sigma, "exit_sigma": exit_sigma}
-    cond, period, white_found = _conditioning(raw, fs, white, **looks)
-    if period is None:  # no cycle: slips too short for the default smoothing?
+    settings = settings if settings is not None else _GIVEN_SETTINGS.get()
+    if settings is not None:
+        cond, period, white_found = _given_conditioning(raw, fs, white, settings, **looks)
+    else:
+        cond, period, white_found = _conditioning(raw, fs, white, **looks)
+    if settings is None and period is None:  # no cycle: slips too short to smooth?
         wide_look = _conditioning(raw, fs, white, **looks, wide=True)
         if wide_look[1] is not None:
             cond, period, white_found = wide_look

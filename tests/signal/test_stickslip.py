@@ -220,3 +220,28 @@ def test_breakaways_that_ramp_up_are_found_at_the_foot_of_the_ramp():
     late = inside - breaks
     assert np.max(np.abs(late)) <= 0.06e-3  # a slip lasts 2.7 ms
     assert abs(found.stick_fraction - stick) <= 0.01
+
+
+def test_settings_of_another_recording_are_used_and_still_find_the_exact_phases():
+    from groanlab.signal import conditioning
+    from groanlab.signal.stickslip import detected_with
+
+    other = rig_recording(**CASES["random static friction"])
+    chosen = stick_phases(other.pad, other.disc, other.fs)
+    truth = rig_recording()
+    lowpass = 0.7 * chosen.lowpass_hz  # not what this record would choose itself
+    settings = conditioning.Conditioned(
+        hum=np.zeros(0), hum_hz=(), lowpass_hz=lowpass, resonance_hz=None,
+        noise_gain=conditioning.noise_gain(truth.fs, lowpass))
+    own = stick_phases(truth.pad, truth.disc, truth.fs)
+    assert own.lowpass_hz != pytest.approx(lowpass, rel=0.05)
+    found = stick_phases(truth.pad, truth.disc, truth.fs, settings=settings)
+    assert found.lowpass_hz == lowpass
+    assert found.hum_hz == ()
+    assert abs(found.stick_fraction - truth.stick.mean()) <= 0.02
+    assert found.breakaways.size == truth.breakaways.size
+    assert np.max(np.abs(found.breakaways - truth.breakaways)) <= 1e-3
+    with detected_with(settings):
+        through = stick_phases(truth.pad, truth.disc, truth.fs)
+    np.testing.assert_array_equal(through.intervals, found.intervals)
+    assert stick_phases(truth.pad, truth.disc, truth.fs).lowpass_hz == own.lowpass_hz
