@@ -45,6 +45,7 @@ from groanlab.signal.intervals import white_noise_sigma
 from groanlab.signal.octave import band_edges, band_powers
 from groanlab.signal.phases import StickPhases
 from groanlab.signal.spectral import band_power_ratio, welch_psd
+from groanlab.signal.stickslip import detected_with
 from groanlab.validate import metrics as mx
 from groanlab.validate.alongside import (
     build_model,
@@ -57,7 +58,9 @@ from groanlab.validate.conditioning import (
     Conditioning,
     compared_hum,
     condition,
+    detected_as,
     find_conditioning,
+    given_detection,
     without_motion_lines,
 )
 from groanlab.validate.detection import (
@@ -155,8 +158,9 @@ def analyse(rec: Recording, spec: ValidationSpec, *, t_from: float | None = None
     metrics need (accelerations without the hum lines ``rec`` is marked with,
     :func:`~groanlab.validate.conditioning.condition`, band-limited at ``lowpass_hz``)."""
     roles = rec.roles
-    analysis = analyze(rec, pad=roles["pad_accel"], disc=roles.get("disc_accel"),
-                       t_from=t_from, t_to=t_to, **analysis_options(spec))
+    with detected_with(given_detection(rec, rec.by_role("pad_accel").rate)):
+        analysis = analyze(rec, pad=roles["pad_accel"], disc=roles.get("disc_accel"),
+                           t_from=t_from, t_to=t_to, **analysis_options(spec))
     obs = observe(analysis, rec.window(t_from, t_to), lowpass_hz=lowpass_hz,
                   hum_hz=compared_hum(rec))
     obs.features.update(band_features(obs, lowpass_hz))
@@ -512,7 +516,9 @@ def alongside(spec: ValidationSpec, meas_rec: Recording) -> Alongside:
                                           find_conditioning(meas_rec, highpass_hz))
     floors = noise_floors(meas_rec, stick)
     conditioning = replace(conditioning, noise_density={
-        role: 2.0 * sigma ** 2 / meas_rec.by_role(role).rate for role, sigma in floors.items()})
+        role: 2.0 * sigma ** 2 / meas_rec.by_role(role).rate for role, sigma in floors.items()},
+        detection={} if stick is None or not stick.lowpass_hz else {
+            "lowpass_hz": stick.lowpass_hz, "resonance_hz": stick.resonance_hz})
     return Alongside(pad.rate, pad.n, pad.t0,
                      tuple(r for r in SENSOR_ROLES if r in meas_rec.roles),
                      sensor_settings(spec, floors),
@@ -561,7 +567,7 @@ def run_alongside(spec: ValidationSpec, how: Alongside, *,
     sim_rec = simulate_alongside(model, fs=how.fs, n=how.n, t0=how.t0,
                                  transient_s=spec.model.transient_s, sensor=how.sensor,
                                  roles=how.roles)
-    return model, condition(sim_rec, how.conditioning)
+    return model, detected_as(condition(sim_rec, how.conditioning), how.conditioning)
 
 
 def noise_floors(meas_rec: Recording, stick: StickPhases | None = None) -> dict[str, float]:

@@ -35,7 +35,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
 from groanlab.recording import Recording
+from groanlab.signal.conditioning import Conditioned, noise_gain
 from groanlab.signal.filters import fill_nonfinite
 from groanlab.signal.hum import hum_lines, subtract_lines
 from groanlab.validate.sensor import SENSOR_ROLES
@@ -48,6 +51,8 @@ ANTI_ALIAS_FRACTION = 0.4
 MOTION_LINE_TOLERANCE = 0.005
 #: Metadata key of the hum lines (Hz) to subtract from a recording's compared accelerations.
 COMPARED_HUM_KEY = "compared_hum_hz"
+#: Metadata key of the stick detector's settings a recording is to be detected with.
+DETECTION_KEY = "stick_detection"
 
 
 @dataclass(frozen=True)
@@ -71,6 +76,10 @@ class Conditioning:
     detect_hum_free : bool
         Whether the stick detector gets both sides with the hum tones subtracted (else
         as recorded; the compared accelerations are hum-free either way).
+    detection : dict
+        The stick detector's settings chosen on the measurement, which the model's side
+        is detected with (:func:`detected_as`): ``lowpass_hz`` (its smoothing) and
+        ``resonance_hz`` (empty until the measurement's stick detection is known).
     """
 
     hum_hz: tuple[float, ...]
@@ -78,12 +87,13 @@ class Conditioning:
     band_hz: tuple[float, float]
     noise_density: dict[str, float] = field(default_factory=dict)
     detect_hum_free: bool = False
+    detection: dict[str, float | None] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, object]:
         """JSON-ready settings (Hz, (m/s²)²/Hz)."""
         return {"hum_hz": list(self.hum_hz), "lowpass_hz": self.lowpass_hz,
                 "band_hz": list(self.band_hz), "noise_density": dict(self.noise_density),
-                "detect_hum_free": self.detect_hum_free}
+                "detect_hum_free": self.detect_hum_free, "detection": dict(self.detection)}
 
 
 def spectral_band(fs: float, highpass_hz: float,
@@ -165,3 +175,25 @@ def condition(rec: Recording, conditioning: Conditioning) -> Recording:
 def compared_hum(rec: Recording) -> tuple[float, ...]:
     """The hum lines (Hz) :func:`condition` marked ``rec`` with (none if unmarked)."""
     return tuple(float(h) for h in rec.meta.get(COMPARED_HUM_KEY, ()))
+
+
+def detected_as(rec: Recording, conditioning: Conditioning) -> Recording:
+    """``rec`` marked to be stick-detected with the measurement's detector settings
+    (``conditioning.detection``; unmarked without them): the same smoothing on both
+    sides, as the same filters are set on both channels of an analyser."""
+    if not conditioning.detection.get("lowpass_hz"):
+        return rec
+    return Recording(list(rec), {**rec.meta, DETECTION_KEY: dict(conditioning.detection)})
+
+
+def given_detection(rec: Recording, fs: float) -> Conditioned | None:
+    """The detector settings :func:`detected_as` marked ``rec`` with, for
+    :func:`groanlab.signal.stickslip.stick_phases` at the sample rate ``fs`` (Hz)
+    (None if unmarked)."""
+    given = rec.meta.get(DETECTION_KEY)
+    if not given or not given.get("lowpass_hz"):
+        return None
+    cutoff = float(given["lowpass_hz"])
+    return Conditioned(hum=np.zeros(0), hum_hz=(), lowpass_hz=cutoff,
+                       resonance_hz=given.get("resonance_hz"),
+                       noise_gain=noise_gain(fs, cutoff))

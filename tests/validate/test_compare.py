@@ -41,6 +41,15 @@ def test_own_model_passes_every_metric(outcomes):
                             "description"}
 
 
+def test_the_model_is_detected_with_the_measurements_smoothing(outcomes):
+    own = outcomes["own"]
+    measured, simulated = own.analyses["measured"].stick, own.analyses["simulated"].stick
+    detection = own.result["settings"]["conditioning"]["detection"]
+    assert detection["lowpass_hz"] == measured.lowpass_hz
+    assert simulated.lowpass_hz == measured.lowpass_hz
+    assert simulated.resonance_hz == measured.resonance_hz
+
+
 def test_conditions_come_from_recorded_pressure_and_wheel_speed(outcomes):
     model = outcomes["own"].result["model"]
     assert model["conditions"]["normal_force"] == pytest.approx(
