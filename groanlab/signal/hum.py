@@ -61,17 +61,20 @@ def _peak_level(f: np.ndarray, S: np.ndarray, centre: float, tolerance: float) -
 
 
 def _explained(f: np.ndarray, S: np.ndarray, line: float, others: np.ndarray,
-               tolerance: float) -> bool:
+               tolerance: float, ceiling: float) -> bool:
     """True when ``line`` is a harmonic n·p (n >= 2) of one of the ``others`` (Hz) and
-    no stronger than that series around it: at most :data:`HUM_EXCESS_DB` above the
-    median of its peaks at (n-2..n+2)·p."""
+    either no stronger than that series around it (at most :data:`HUM_EXCESS_DB` above
+    the median of its peaks at (n-2..n+2)·p) or stronger than ``ceiling`` (the PSD of
+    its family's anchor line: a mains harmonic above the mains line it is a multiple of
+    is the motion's line)."""
     below = others[(others > 0) & (others < line - tolerance)]
     n = np.round(line / below)
+    level = _peak_level(f, S, line, tolerance)
     for p, k in zip(below[(n >= 2) & (np.abs(line - n * below) <= tolerance)],
                     n[(n >= 2) & (np.abs(line - n * below) <= tolerance)], strict=True):
         series = [_peak_level(f, S, j * p, tolerance) for j in (k - 2, k - 1, k + 1, k + 2)
                   if j >= 1]
-        if _peak_level(f, S, line, tolerance) <= np.median(series) * 10 ** (HUM_EXCESS_DB / 10):
+        if level <= np.median(series) * 10 ** (HUM_EXCESS_DB / 10) or level > ceiling:
             return True
     return False
 
@@ -88,6 +91,13 @@ def _one_family_per_line(candidates: dict[float, list[float]], tolerance: float
             abs(c - d) <= tolerance and misfit(d, other) < misfit(c, nominal)
             for other, theirs in candidates.items() if other != nominal for d in theirs)]
     return out
+
+
+def _anchor(lines: list[float], nominal: float, df: float) -> float | None:
+    """The mains frequency (Hz) a family's fundamental or third harmonic among ``lines``
+    fixes (within :data:`MAINS_TOLERANCE` of ``nominal``), or None."""
+    return next((c / k for k in (1, 3) for c in lines
+                 if abs(c - k * nominal) <= MAINS_TOLERANCE * k * nominal + 0.5 * df), None)
 
 
 def hum_lines(x: np.ndarray, fs: float, *, f_max: float,
@@ -140,17 +150,21 @@ def hum_lines(x: np.ndarray, fs: float, *, f_max: float,
                 lines.append(line)
         candidates[nominal] = lines
     candidates = _one_family_per_line(candidates, 1.5 * df)
-    every = np.array(sorted({c for lines in candidates.values() for c in lines}))
+    # a family without its anchor is no hum: its candidates stay the spectrum's lines
+    every = np.array(sorted({c for nominal, lines in candidates.items()
+                             if _anchor(lines, nominal, df) is not None for c in lines}))
     level = 10 * np.log10(np.maximum(S, np.finfo(float).tiny))
     peaks, _ = sps.find_peaks(level, prominence=prominence_db)
     others = np.array([f[i] for i in peaks
                        if 0 < f[i] <= top and not np.any(np.abs(every - f[i]) <= 2 * df)])
     found: set[float] = set()
     for nominal, lines in candidates.items():
-        lines = [c for c in lines if not _explained(f, S, c, others, 2 * df)]
-        anchor = next((c / k for k in (1, 3) for c in lines
-                       if abs(c - k * nominal) <= MAINS_TOLERANCE * k * nominal + 0.5 * df),
-                      None)
+        first = _anchor(lines, nominal, df)
+        ceiling = max((_peak_level(f, S, c, 2 * df) for c in lines if first is not None
+                       and round(c / first) in (1, 3) and abs(c - round(c / first) * first)
+                       <= 2 * df), default=np.inf)
+        lines = [c for c in lines if not _explained(f, S, c, others, 2 * df, ceiling)]
+        anchor = _anchor(lines, nominal, df)
         if anchor is not None:  # the interpolated anchor is good to a few hundredths of a Hz
             found |= {c for c in lines if abs(c - round(c / anchor) * anchor)
                       <= max(0.25 * df, 0.3) + 1e-4 * c}

@@ -53,6 +53,22 @@ def test_hum_lines_are_found_and_notched_and_stick_slip_lines_are_not_hum():
     assert np.sqrt(np.mean(residual[10_000:-10_000] ** 2)) < 0.02 * np.sqrt(np.mean(hum ** 2))
 
 
+def test_a_groan_harmonic_on_a_mains_multiple_is_not_hum():
+    # 232.75 Hz stick-slip, its 3rd harmonic (698.25 Hz) the strongest line and within
+    # 0.03 Hz of the 14th harmonic of 49.875 Hz mains; 0.5 s at 5 kHz (4 Hz bins), the
+    # fundamental near a 60 Hz multiple (4 x 60 Hz)
+    fs, f0 = 5_000.0, 232.75
+    t = np.arange(int(0.5 * fs)) / fs
+    rng = np.random.default_rng(5)
+    groan = sum(a * np.sin(2 * np.pi * k * f0 * t + k)
+                for k, a in ((1, 1.0), (2, 0.6), (3, 3.0), (4, 0.4)))
+    hum = 0.3 * np.sin(2 * np.pi * 49.875 * t) + 0.2 * np.sin(2 * np.pi * 149.625 * t + 1)
+    noise = 0.01 * rng.normal(size=t.size)
+    lines = hum_lines(groan + hum + noise, fs, f_max=1000.0)
+    assert lines == pytest.approx([49.875, 149.625], abs=1.0)
+    assert hum_lines(groan + noise, fs, f_max=1000.0) == ()
+
+
 def test_subtracting_hum_tones_leaves_a_sawtooth_quiet_where_a_notch_rings():
     """A stick-slip-like sawtooth (flat stick, jump at breakaway) plus 50 Hz hum: the
     fitted tone goes, the flat phases stay flat; a notch rings into them."""
