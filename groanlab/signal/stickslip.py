@@ -676,11 +676,11 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
         sliding, not stick.
     settings : Conditioned, optional
         The conditioning another detection chose (its ``lowpass_hz``, ``resonance_hz``
-        and ``noise_gain``; e.g. :func:`groanlab.validate.detection.detection_settings`
-        of the measurement): the smoothing and resonance are not chosen again, the
-        record is taken as hum-free (its hum treated by the caller), and only the cycle
-        period and the noise are this record's. Default: those of :func:`detected_with`,
-        else chosen on this record.
+        and ``noise_gain``; validation passes the measurement's for the model's side,
+        :func:`groanlab.validate.conditioning.given_detection`): the smoothing and
+        resonance are not chosen again, the record is taken as hum-free (its hum treated
+        by the caller), and only the cycle period and the noise are this record's.
+        Default: those of :func:`detected_with`, else chosen on this record.
 
     Returns
     -------
