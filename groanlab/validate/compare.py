@@ -23,6 +23,7 @@ The result's :meth:`Validation.to_dict` is the JSON of ``groanlab validate --jso
 
 from __future__ import annotations
 
+import itertools
 import math
 import platform
 from collections.abc import Mapping
@@ -66,6 +67,7 @@ from groanlab.validate.conditioning import (
 from groanlab.validate.detection import (
     DETECTED,
     detection_uncertainty,
+    lagged_edges,
     segment_values,
     undetected_reason,
 )
@@ -374,12 +376,41 @@ def _num(features: Mapping[str, Any], key: str) -> float:
     return math.nan if value is None else float(value)
 
 
-def _cycle_distance(meas: Observation, sim: Observation) -> float:
+def _cycle_distance(meas: Observation, sim: Observation,
+                    spans: tuple[tuple[float, float], tuple[float, float]] | None = None
+                    ) -> float:
+    """``limit_cycle_distance`` of the two sides' mean cycles; with ``spans`` (s, one per
+    side) over the cycles starting in them only."""
     if meas.rel_vel is None or sim.rel_vel is None:
         return math.nan
-    c_m = mx.mean_cycle(meas.rel_vel, meas.cycle_starts, n_phase=CYCLE_PHASES)
-    c_s = mx.mean_cycle(sim.rel_vel, sim.cycle_starts, n_phase=CYCLE_PHASES)
+    c_m, c_s = (mx.mean_cycle(obs.rel_vel, _starts_within(obs, span), n_phase=CYCLE_PHASES)
+                for obs, span in zip((meas, sim), spans or (None, None), strict=True))
     return mx.cycle_shape_distance(c_s, c_m)
+
+
+def _starts_within(obs: Observation, span: tuple[float, float] | None) -> np.ndarray:
+    """The cycle starts (samples) of the cycles that start within ``span`` (s; all
+    without), with the start that ends the last of them."""
+    if span is None or obs.analysis.stick is None:
+        return obs.cycle_starts
+    t = obs.analysis.stick.t0 + obs.cycle_starts / obs.fs
+    inside = np.flatnonzero((t >= span[0]) & (t < span[1]))
+    return obs.cycle_starts[inside[0]: inside[-1] + 2] if inside.size else inside
+
+
+def cycle_segment_values(meas: Observation, sim: Observation,
+                         bounds: list[tuple[float, float]]) -> list[float]:
+    """``limit_cycle_distance`` on each segment pair of the whole window's detections:
+    the cycles of each side that start in the segment, the model's segments shifted by
+    the motion's lag (:func:`~groanlab.validate.detection.lagged_edges`), as the stick
+    metrics' segments (:func:`~groanlab.validate.detection.segment_values`). A segment
+    analysed on its own holds few cycles, which its detection may cut or miss."""
+    st_m, st_s = meas.analysis.stick, sim.analysis.stick
+    if st_m is None or st_s is None or not bounds:
+        return []
+    edges, lag = lagged_edges(st_m, st_s, bounds)
+    return [_cycle_distance(meas, sim, ((a, b), (a + lag, b + lag)))
+            for a, b in itertools.pairwise(edges)]
 
 
 def _nrmse(meas: Observation, sim: Observation) -> float:
@@ -451,6 +482,8 @@ def _segment_uncertainty(name: str, meas: Observation, sim: Observation,
     if bounds and name in DETECTED:
         return mx.standard_error(segment_values(name, meas.analysis.stick,
                                                 sim.analysis.stick, bounds))
+    if bounds and name == "limit_cycle_distance":
+        return mx.standard_error(cycle_segment_values(meas, sim, bounds))
     return mx.standard_error([p[name][0] for p in parts if name in p])
 
 

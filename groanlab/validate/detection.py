@@ -144,6 +144,16 @@ def motion_lag(measured: StickPhases, model: StickPhases, *, max_lag_s: float) -
     return float(best / measured.fs + (model.t0 - measured.t0))
 
 
+def lagged_edges(measured: StickPhases, model: StickPhases,
+                 bounds: list[tuple[float, float]]) -> tuple[np.ndarray, float]:
+    """Edges (s) of the measurement's segments, ``len(bounds) + 1`` of them, within the
+    span the :func:`motion_lag` (at most one segment) leaves on both sides, and that lag
+    (s): the model's segment ``i`` is the measurement's shifted by it."""
+    t_from, t_to, k = bounds[0][0], bounds[-1][1], len(bounds)
+    lag = motion_lag(measured, model, max_lag_s=(t_to - t_from) / k)
+    return np.linspace(t_from + max(0.0, -lag), t_to - max(0.0, lag), k + 1), lag
+
+
 def segment_values(name: str, measured: StickPhases | None, model: StickPhases | None,
                    bounds: list[tuple[float, float]]) -> list[float]:
     """Stick metric ``name`` on each of ``len(bounds)`` segment pairs of the whole window's
@@ -166,9 +176,7 @@ def segment_values(name: str, measured: StickPhases | None, model: StickPhases |
     if quantity is None or measured is None or model is None or not bounds:
         return []
     assert c_r is not None and c_m is not None  # a detection gives cycles
-    t_from, t_to, k = bounds[0][0], bounds[-1][1], len(bounds)
-    lag = motion_lag(measured, model, max_lag_s=(t_to - t_from) / k)
-    edges = np.linspace(t_from + max(0.0, -lag), t_to - max(0.0, lag), k + 1)
+    edges, lag = lagged_edges(measured, model, bounds)
     out = []
     for a, b in itertools.pairwise(edges):
         r = cycle_feature(c_r.within(a, b), quantity)

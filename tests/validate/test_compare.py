@@ -50,6 +50,21 @@ def test_the_model_is_detected_with_the_measurements_smoothing(outcomes):
     assert simulated.resonance_hz == measured.resonance_hz
 
 
+def test_limit_cycle_segments_come_from_the_whole_windows_cycles(outcomes):
+    from groanlab.validate.compare import cycle_segment_values, observe
+    from groanlab.validate.metrics import segment_bounds
+
+    own = outcomes["own"]
+    meas = observe(own.analyses["measured"], own.measured)
+    sim = observe(own.analyses["simulated"], own.simulated)
+    pad = own.measured.by_role("pad_accel")
+    values = cycle_segment_values(meas, sim, segment_bounds(pad.t0, pad.t_end, 4))
+    # the same motion seen through other sensors: every segment's mean cycle agrees
+    assert len(values) == 4 and max(values) < 0.05
+    row = own.result["metrics"]["limit_cycle_distance"]
+    assert row["uncertainty"] < 0.1 * row["tolerance"]
+
+
 def test_conditions_come_from_recorded_pressure_and_wheel_speed(outcomes):
     model = outcomes["own"].result["model"]
     assert model["conditions"]["normal_force"] == pytest.approx(
