@@ -245,3 +245,28 @@ def test_edges_of_slips_of_a_few_samples_sit_on_their_jumps():
     late = late[np.arange(inside.size), np.argmin(np.abs(late), axis=1)]
     assert np.all((late >= 0.0) & (late <= 0.25e-3))  # the filter's delay
     assert np.ptp(late) <= 1.0 / fs  # within a sample of one another
+
+
+def test_settings_of_another_recording_are_used_and_still_find_the_exact_phases():
+    from groanlab.signal import conditioning
+    from groanlab.signal.stickslip import detected_with
+
+    other = rig_recording(**CASES["random static friction"])
+    chosen = stick_phases(other.pad, other.disc, other.fs)
+    truth = rig_recording()
+    lowpass = 0.7 * chosen.lowpass_hz  # not what this record would choose itself
+    settings = conditioning.Conditioned(
+        hum=np.zeros(0), hum_hz=(), lowpass_hz=lowpass, resonance_hz=None,
+        noise_gain=conditioning.noise_gain(truth.fs, lowpass))
+    own = stick_phases(truth.pad, truth.disc, truth.fs)
+    assert own.lowpass_hz != pytest.approx(lowpass, rel=0.05)
+    found = stick_phases(truth.pad, truth.disc, truth.fs, settings=settings)
+    assert found.lowpass_hz == lowpass
+    assert found.hum_hz == ()
+    assert abs(found.stick_fraction - truth.stick.mean()) <= 0.02
+    assert found.breakaways.size == truth.breakaways.size
+    assert np.max(np.abs(found.breakaways - truth.breakaways)) <= 1e-3
+    with detected_with(settings):
+        through = stick_phases(truth.pad, truth.disc, truth.fs)
+    np.testing.assert_array_equal(through.intervals, found.intervals)
+    assert stick_phases(truth.pad, truth.disc, truth.fs).lowpass_hz == own.lowpass_hz
