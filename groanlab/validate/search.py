@@ -5,7 +5,12 @@ for positive bounds (a stiffness or a friction coefficient acts by ratios), else
 ``(θ - lower) / (upper - lower)``. :func:`multi_start` evaluates the start and a
 scrambled Sobol sample of that box (in parallel), then runs a damped Gauss-Newton
 polish (:func:`gauss_newton`) from each of the :data:`N_STARTS` best distinct points;
-a polish that reaches an earlier one's end stops there. :func:`not_unique` tells
+a polish that reaches an earlier one's end stops there. Then a finer sample about the
+best end (:func:`_refined`) looks for a lower point the global sample's spacing missed,
+and a polish runs from it when there is one: on the Seemann-Hetzler oscillator the
+valley near the truth is a strip 5-10 % wide between bands where the stick detector
+splits each cycle and the stick-slip frequency doubles, and a false valley (stick too
+short) runs parallel to it beyond a band. :func:`not_unique` tells
 whether another polish ended about as low as the best, elsewhere. Costs are cached per
 point (:class:`Evaluations`).
 
@@ -49,6 +54,11 @@ VALLEY_EVALS_PER_PARAM = 40
 #: Two local ends farther apart than this share of a range, with costs within
 #: :data:`SAME_COST` (absolute) of each other, make the optimum not unique.
 DISTINCT_SHARE, SAME_COST = 0.05, 1.0
+#: Refinement about the best end: a Sobol sample of REFINE_PER_PARAM points per
+#: parameter within ±REFINE_HALF of it (unit box: ±26 % of a value for bounds a decade
+#: apart, spacing about 5 %), and a local search from its lowest point when that is
+#: lower than every end; at most REFINE_ROUNDS times.
+REFINE_HALF, REFINE_PER_PARAM, REFINE_ROUNDS = 0.1, 16, 2
 #: A polish whose point comes this close (share of the unit box) to an earlier end, no
 #: lower, has joined that end's valley and stops.
 JOINED_SHARE = DISTINCT_SHARE / 2
@@ -246,15 +256,39 @@ def multi_start(evals: Evaluations, lower: np.ndarray, upper: np.ndarray,
     ranked = _global_stage(evals, box, start, n_global, scheduler=scheduler,
                            workers=workers, progress=progress)
     ends: list[dict[str, Any]] = []
-    for point in _distinct(ranked, box, N_STARTS):
+
+    def local(point: np.ndarray) -> None:
         if guide is None:
             theta, cost = gauss_newton(evals, point, box,
                                        [np.array(e["end"]) for e in ends])
         else:
             theta, cost = along_valley(evals, point, box, guide)
         ends.append({"start": point.tolist(), "end": theta.tolist(), "cost": cost})
+
+    for point in _distinct(ranked, box, N_STARTS):
+        local(point)
+    for _ in range(REFINE_ROUNDS):
+        best = min(ends, key=lambda e: e["cost"])
+        lowest = _refined(evals, box, np.array(best["end"]), scheduler=scheduler,
+                          workers=workers, progress=progress)
+        if not evals(lowest) < best["cost"]:
+            break
+        local(lowest)
     best = min(ends, key=lambda e: e["cost"])
     return np.array(best["end"]), float(best["cost"]), ends
+
+
+def _refined(evals: Evaluations, box: Box, centre: np.ndarray, *, scheduler: Any,
+             workers: int | None, progress: str | None) -> np.ndarray:
+    """The lowest of a scrambled Sobol sample of ``REFINE_PER_PARAM × parameters``
+    points within ±:data:`REFINE_HALF` of ``centre`` (unit box), evaluated in parallel."""
+    u = np.clip(box.to_unit(centre), 0.0, 1.0)
+    n = 2 ** math.ceil(math.log2(REFINE_PER_PARAM * u.size))
+    sample = qmc.Sobol(d=u.size, scramble=True, seed=1).random(n)
+    points = [box.from_unit(p) for p in np.clip(u + (2 * sample - 1) * REFINE_HALF,
+                                                0.0, 1.0)]
+    evals.evaluate(points, scheduler=scheduler, workers=workers, progress=progress)
+    return min(points, key=evals)
 
 
 def not_unique(ends: Sequence[Mapping[str, Any]], best: np.ndarray, best_cost: float,

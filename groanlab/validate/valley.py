@@ -68,8 +68,29 @@ def unit_jacobian(residual_at: Residuals, u: np.ndarray, r: np.ndarray) -> np.nd
 
 
 def guide_gradient(residual_at: Residuals, u: np.ndarray, guide: int) -> np.ndarray:
-    """Gradient of residual ``guide`` at ``u`` (:func:`unit_jacobian`'s row)."""
-    return unit_jacobian(residual_at, u, residual_at(u))[guide]
+    """Gradient of residual ``guide`` at ``u``: per parameter, of the forward and the
+    backward difference of :data:`GRADIENT_STEP`, the one that changes the guide less.
+
+    Over bands a few per cent wide the stick detector splits each cycle in two (a
+    sub-stick in the slip, as on the Seemann-Hetzler oscillator) and the guide jumps by
+    tens of tolerances; a difference across such an edge is the jump, not the slope, and
+    the side that stays in the band of the point gives the slope. A zero where neither
+    side gives a metric.
+    """
+    r = residual_at(u)[guide]
+    grad = np.zeros(u.size)
+    for j in range(u.size):
+        slopes = []
+        for h in (GRADIENT_STEP, -GRADIENT_STEP):
+            if not 0.0 <= u[j] + h <= 1.0:
+                continue
+            v = u.copy()
+            v[j] += h
+            rv = residual_at(v)
+            if not _missing(rv):
+                slopes.append((rv[guide] - r) / h)
+        grad[j] = min(slopes, key=abs) if slopes else 0.0
+    return grad
 
 
 def newton_step(u: np.ndarray, r_guide: float, grad: np.ndarray) -> np.ndarray:

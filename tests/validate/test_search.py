@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from groanlab.validate.search import Box, Evaluations, multi_start
-from groanlab.validate.valley import valley_search
+from groanlab.validate.valley import guide_gradient, valley_search
 
 #: The optimum of the valley below, in the unit box.
 OPTIMUM = np.array([0.62, 0.41])
@@ -70,3 +70,40 @@ def test_with_one_parameter_the_search_finds_the_cost_minimum_beside_the_valley(
     end = valley_search(residual_at, np.array([0.9]), 0, budget=lambda: len(evals) < 100)
     # minimum of 16 (u - 0.5)^2 + 64 (u - 0.56)^2: u = (8 + 35.84) / 80
     assert end[0] == pytest.approx(43.84 / 80.0, abs=0.004)
+
+
+def branched_residuals(u: np.ndarray) -> np.ndarray:
+    """:func:`valley_residuals` with a second branch of the guide's zero set: over a band
+    beside the valley the guide jumps to +20 (a detector counting each cycle twice), and
+    beyond it matches again at ``across = -0.1``, where a stick metric stays 2 off."""
+    du = np.asarray(u, dtype=float) - OPTIMUM
+    across, along = du[0] - du[1], du[0] + du[1]
+    if across > -0.05:
+        guide = 40.0 * across
+    elif across > -0.07:
+        guide = 20.0
+    else:
+        guide = 40.0 * (across + 0.1)
+    stick = 2.0 if across < -0.06 else 0.0
+    return np.array([guide, 3.0 * along, 2.0 * along + 0.5 * across, stick])
+
+
+def test_the_refinement_about_a_false_branch_finds_the_true_valley():
+    box = Box(np.array([1.0, 0.1]), np.array([10.0, 1.0]))
+    false_start = OPTIMUM + np.array([-0.05, 0.05]) + 0.1  # across = -0.1, along 0.2
+    u_start = np.clip(false_start, 0.0, 1.0)
+    evals = Evaluations(lambda theta: branched_residuals(box.to_unit(theta)))
+    theta, cost, ends = multi_start(evals, box.lower, box.upper, box.from_unit(u_start),
+                                    0, scheduler=None, workers=1, progress=None, guide=0)
+    assert ends[0]["cost"] > 3.9  # the false branch's own search stays on it
+    assert box.to_unit(theta) == pytest.approx(OPTIMUM, abs=0.01)
+    assert cost < 0.05
+
+
+
+def test_the_guide_gradient_takes_the_side_that_does_not_jump():
+    # beside a band edge the forward difference would be the jump (+20), not the slope
+    def residual_at(u: np.ndarray) -> np.ndarray:
+        return np.array([40.0 * u[0] + (20.0 if u[0] > 0.505 else 0.0), 0.0])
+
+    assert guide_gradient(residual_at, np.array([0.5]), 0) == pytest.approx([40.0])
