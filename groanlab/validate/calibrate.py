@@ -336,15 +336,16 @@ def _flat_combination(evals: Evaluations, jac: np.ndarray, theta: np.ndarray,
 
 
 def _warnings(params: Sequence[FittedParameter], rough: Sequence[str],
-              unique: bool, ends: Sequence[Mapping[str, Any]]) -> tuple[str, ...]:
+              ambiguous: Sequence[str], ends: Sequence[Mapping[str, Any]]
+              ) -> tuple[str, ...]:
     out = []
     for name in rough:
         out.append(f"the cost is rough along {name} (several separated minima): "
                    "the optimum may be a local one")
-    if not unique:
+    if ambiguous:
         costs = ", ".join(f"{e['cost']:.3g}" for e in ends)
-        out.append(f"optimum not unique: local searches ended apart at similar costs "
-                   f"({costs})")
+        out.append(f"optimum not unique: local searches ended apart in "
+                   f"{', '.join(ambiguous)} at similar costs ({costs})")
     for p in params:
         if p.at_bound:
             out.append(f"{p.name} = {p.value:.6g} is at a bound ({p.lower:g}..{p.upper:g}): "
@@ -413,9 +414,10 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
                         scheduler=scheduler, workers=workers, progress=progress)
     ident = identifiability(jac, theta, problem.names)
     weak = [] if profiles else _flat_combination(evals, jac, theta, lower, upper, slices)
-    ident["non_identifiable"] = sorted({*ident["non_identifiable"],
-                                        *(problem.names[j] for j in weak)})
     span = upper - lower
+    ambiguous = not_unique(ends, theta, cost, span)
+    ident["non_identifiable"] = sorted({*ident["non_identifiable"],
+                                        *(problem.names[j] for j in (*weak, *ambiguous))})
     final = evals.at(theta)
     missing = [m for m, r in zip(problem.metrics, final, strict=True)
                if r == MISSING_RESIDUAL]
@@ -431,7 +433,7 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     values = dict(zip(problem.names, theta.tolist(), strict=True))
     model_params = physical_params(values, problem.base_params, problem.friction)
     warnings_ = _warnings(fitted, [s.name for s in slices if is_rough(s)],
-                          not not_unique(ends, theta, cost, span), ends)
+                          [problem.names[j] for j in ambiguous], ends)
     if missing:
         warnings_ = (f"at the optimum the model does not produce {', '.join(missing)} "
                      "(no stick-slip, or the simulation failed): nothing is fitted",

@@ -292,8 +292,13 @@ def _refined(evals: Evaluations, box: Box, centre: np.ndarray, *, scheduler: Any
 
 
 def not_unique(ends: Sequence[Mapping[str, Any]], best: np.ndarray, best_cost: float,
-               span: np.ndarray) -> bool:
-    """True when another polish ended about as low as the best, elsewhere."""
-    return any(e["cost"] <= best_cost + SAME_COST
-               and np.max(np.abs(np.array(e["end"]) - best) / span) > DISTINCT_SHARE
-               for e in ends)
+               span: np.ndarray) -> list[int]:
+    """The parameters (indices) on which another polish, ended about as low as the best
+    (within :data:`SAME_COST`), lies more than :data:`DISTINCT_SHARE` of their range
+    away: the metrics cannot tell those ends apart there. Empty when the optimum is
+    unique."""
+    apart = np.zeros(best.size, dtype=bool)
+    for e in ends:
+        if e["cost"] <= best_cost + SAME_COST:
+            apart |= np.abs(np.array(e["end"]) - best) / span > DISTINCT_SHARE
+    return [int(j) for j in np.flatnonzero(apart)]

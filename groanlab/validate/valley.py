@@ -24,11 +24,18 @@ import numpy as np
 #: Forward-difference step of the residuals' Jacobian (share of the unit box: 2.3 % of a
 #: value for bounds a decade apart).
 GRADIENT_STEP = 0.01
+#: The guide's forward and backward differences agree when they differ by at most this
+#: share of the larger (:func:`guide_gradient`).
+SIDES_AGREE = 0.5
 #: Newton steps onto the valley, at most; a guiding residual below
 #: :data:`ON_VALLEY` (in tolerances) counts as matched.
 ONTO_STEPS, ON_VALLEY = 4, 0.05
 #: First step of a line search (share of the unit box) and the step it refines to.
 LINE_STEP, LINE_TOL = 0.03, 0.003
+#: A line search moves only for a fall of the cost by more than this: along a valley
+#: that the metrics do not see (only ``mu_s - mu_k`` matters) the cost varies by 1e-4
+#: from sample noise, and the search would walk on it to a bound.
+MIN_GAIN = 1e-3
 #: Rounds of line searches (each with a fresh gradient, the first step halved).
 ROUNDS = 3
 #: Largest move of one Newton step on the guiding residual (share of the unit box).
@@ -68,8 +75,8 @@ def unit_jacobian(residual_at: Residuals, u: np.ndarray, r: np.ndarray) -> np.nd
 
 
 def guide_gradient(residual_at: Residuals, u: np.ndarray, guide: int) -> np.ndarray:
-    """Gradient of residual ``guide`` at ``u``: per parameter, of the forward and the
-    backward difference of :data:`GRADIENT_STEP`, the one that changes the guide less.
+    """Gradient of residual ``guide`` at ``u`` from the forward and the backward
+    difference of :data:`GRADIENT_STEP` per parameter (:func:`_slope`).
 
     Over bands a few per cent wide the stick detector splits each cycle in two (a
     sub-stick in the slip, as on the Seemann-Hetzler oscillator) and the guide jumps by
@@ -89,8 +96,19 @@ def guide_gradient(residual_at: Residuals, u: np.ndarray, guide: int) -> np.ndar
             rv = residual_at(v)
             if not _missing(rv):
                 slopes.append((rv[guide] - r) / h)
-        grad[j] = min(slopes, key=abs) if slopes else 0.0
+        grad[j] = _slope(slopes)
     return grad
+
+
+def _slope(slopes: list[float]) -> float:
+    """The central difference when the forward and backward ones agree within
+    :data:`SIDES_AGREE` of the larger, else the smaller one (the other crossed a jump);
+    a single side as it is, 0 without any."""
+    if not slopes:
+        return 0.0
+    if len(slopes) == 2 and abs(slopes[0] - slopes[1]) <= SIDES_AGREE * max(map(abs, slopes)):
+        return 0.5 * (slopes[0] + slopes[1])
+    return min(slopes, key=abs)
 
 
 def newton_step(u: np.ndarray, r_guide: float, grad: np.ndarray) -> np.ndarray:
@@ -135,12 +153,13 @@ def valley_point(residual_at: Residuals, v: np.ndarray, guide: int,
 
 def _line_search(point: Callable[[float], tuple[np.ndarray, float]], cost0: float,
                  step: float) -> tuple[float, np.ndarray | None, float]:
-    """Minimise ``point(s)``'s cost over s: try ±step, expand by 2 while it falls, then
-    halve around the lowest until :data:`LINE_TOL`. Returns (s, point or None, cost)."""
+    """Minimise ``point(s)``'s cost over s: try ±step, expand by 2 while it falls (by
+    more than :data:`MIN_GAIN`), then halve around the lowest until :data:`LINE_TOL`.
+    Returns (s, point or None, cost)."""
     best_s, best_u, best_c = 0.0, None, cost0
     for sign in (1.0, -1.0):
         u, c = point(sign * step)
-        if c < best_c:
+        if c < best_c - MIN_GAIN:
             best_s, best_u, best_c = sign * step, u, c
             break
     if best_u is None:
@@ -149,7 +168,7 @@ def _line_search(point: Callable[[float], tuple[np.ndarray, float]], cost0: floa
         while True:
             s = best_s * 2
             u, c = point(s)
-            if not c < best_c:
+            if not c < best_c - MIN_GAIN:
                 break
             best_s, best_u, best_c = s, u, c
             step = abs(s)
@@ -157,7 +176,7 @@ def _line_search(point: Callable[[float], tuple[np.ndarray, float]], cost0: floa
     while step >= LINE_TOL:
         for s in (best_s - step, best_s + step):
             u, c = point(s)
-            if c < best_c:
+            if c < best_c - MIN_GAIN:
                 best_s, best_u, best_c = s, u, c
                 break
         step /= 2

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from groanlab.validate.search import Box, Evaluations, multi_start
+from groanlab.validate.search import Box, Evaluations, multi_start, not_unique
 from groanlab.validate.valley import guide_gradient, valley_search
 
 #: The optimum of the valley below, in the unit box.
@@ -107,3 +107,22 @@ def test_the_guide_gradient_takes_the_side_that_does_not_jump():
         return np.array([40.0 * u[0] + (20.0 if u[0] > 0.505 else 0.0), 0.0])
 
     assert guide_gradient(residual_at, np.array([0.5]), 0) == pytest.approx([40.0])
+
+
+def test_two_valleys_the_metrics_cannot_tell_apart_leave_the_optimum_not_unique():
+    # the cost is the same at u0 = 0.3 and u0 = 0.7 (a guide matched at both, a second
+    # parameter pinned at 0.5): the first parameter is ambiguous, the second is not
+    def residuals(theta: np.ndarray) -> np.ndarray:
+        u = box.to_unit(theta)
+        return np.array([20.0 * (u[0] - 0.3) * (u[0] - 0.7), 4.0 * (u[1] - 0.5)])
+
+    box = Box(np.array([1.0, 1.0]), np.array([10.0, 10.0]))
+    evals = Evaluations(residuals)
+    theta, cost, ends = multi_start(evals, box.lower, box.upper,
+                                    box.from_unit(np.array([0.5, 0.9])), 16,
+                                    scheduler=None, workers=1, progress=None, guide=0)
+    assert cost < 0.01
+    low = [box.to_unit(np.array(e["end"]))[0] for e in ends if e["cost"] < 0.01]
+    assert min(low) == pytest.approx(0.3, abs=0.01)
+    assert max(low) == pytest.approx(0.7, abs=0.01)
+    assert not_unique(ends, theta, cost, box.upper - box.lower) == [0]
