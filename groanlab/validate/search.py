@@ -57,8 +57,9 @@ DISTINCT_SHARE, SAME_COST = 0.05, 1.0
 #: Refinement about the best end: a Sobol sample of REFINE_PER_PARAM points per
 #: parameter within ±REFINE_HALF of it (unit box: ±26 % of a value for bounds a decade
 #: apart, spacing about 5 %), and a local search from its lowest point when that is
-#: lower than every end; at most REFINE_ROUNDS times.
-REFINE_HALF, REFINE_PER_PARAM, REFINE_ROUNDS = 0.1, 16, 2
+#: lower than every end; again (at most REFINE_ROUNDS times) about the new best end,
+#: the half-width times REFINE_SHRINK each round, while a round finds a lower point.
+REFINE_HALF, REFINE_PER_PARAM, REFINE_ROUNDS, REFINE_SHRINK = 0.1, 16, 2, 0.25
 #: A polish whose point comes this close (share of the unit box) to an earlier end, no
 #: lower, has joined that end's valley and stops.
 JOINED_SHARE = DISTINCT_SHARE / 2
@@ -267,9 +268,10 @@ def multi_start(evals: Evaluations, lower: np.ndarray, upper: np.ndarray,
 
     for point in _distinct(ranked, box, N_STARTS):
         local(point)
-    for _ in range(REFINE_ROUNDS):
+    for round_ in range(REFINE_ROUNDS):
         best = min(ends, key=lambda e: e["cost"])
-        lowest = _refined(evals, box, np.array(best["end"]), scheduler=scheduler,
+        lowest = _refined(evals, box, np.array(best["end"]), REFINE_HALF
+                          * REFINE_SHRINK ** round_, scheduler=scheduler,
                           workers=workers, progress=progress)
         if not evals(lowest) < best["cost"]:
             break
@@ -278,14 +280,14 @@ def multi_start(evals: Evaluations, lower: np.ndarray, upper: np.ndarray,
     return np.array(best["end"]), float(best["cost"]), ends
 
 
-def _refined(evals: Evaluations, box: Box, centre: np.ndarray, *, scheduler: Any,
-             workers: int | None, progress: str | None) -> np.ndarray:
+def _refined(evals: Evaluations, box: Box, centre: np.ndarray, half: float, *,
+             scheduler: Any, workers: int | None, progress: str | None) -> np.ndarray:
     """The lowest of a scrambled Sobol sample of ``REFINE_PER_PARAM × parameters``
-    points within ±:data:`REFINE_HALF` of ``centre`` (unit box), evaluated in parallel."""
+    points within ±``half`` of ``centre`` (unit box), evaluated in parallel."""
     u = np.clip(box.to_unit(centre), 0.0, 1.0)
     n = 2 ** math.ceil(math.log2(REFINE_PER_PARAM * u.size))
     sample = qmc.Sobol(d=u.size, scramble=True, seed=1).random(n)
-    points = [box.from_unit(p) for p in np.clip(u + (2 * sample - 1) * REFINE_HALF,
+    points = [box.from_unit(p) for p in np.clip(u + (2 * sample - 1) * half,
                                                 0.0, 1.0)]
     evals.evaluate(points, scheduler=scheduler, workers=workers, progress=progress)
     return min(points, key=evals)
