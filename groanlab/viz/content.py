@@ -284,6 +284,15 @@ def short_time_spectrum(sig: Signal, *, window_s: float = SPECTROGRAM_WINDOW_S
     return t + sig.t0, f, S
 
 
+def _bucket_extremes(x: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Indices of the minimum and the maximum of ``x`` in each non-empty bucket
+    ``[edges[k], edges[k + 1])``, as pairs in index order (shape (buckets, 2))."""
+    bounds = [(a, b) for a, b in itertools.pairwise(edges.tolist()) if b > a]
+    i_lo = np.array([a + np.argmin(x[a:b]) for a, b in bounds], dtype=np.int64)
+    i_hi = np.array([a + np.argmax(x[a:b]) for a, b in bounds], dtype=np.int64)
+    return np.column_stack((np.minimum(i_lo, i_hi), np.maximum(i_lo, i_hi)))
+
+
 def envelope(t: np.ndarray, x: np.ndarray, *, max_points: int = 4000) -> tuple[np.ndarray,
                                                                               np.ndarray]:
     """At most ``max_points`` samples that draw like all of them: the minimum and the
@@ -299,15 +308,40 @@ def envelope(t: np.ndarray, x: np.ndarray, *, max_points: int = 4000) -> tuple[n
     n = x.size
     if n <= max_points:
         return t, x
-    buckets = max_points // 2
-    edges = np.linspace(0, n, buckets + 1).astype(np.int64)
-    bounds = list(itertools.pairwise(edges.tolist()))
-    i_lo = np.array([a + np.argmin(x[a:b]) for a, b in bounds])
-    i_hi = np.array([a + np.argmax(x[a:b]) for a, b in bounds])
-    first = np.minimum(i_lo, i_hi)
-    second = np.maximum(i_lo, i_hi)
-    idx = np.column_stack((first, second)).reshape(-1)
+    edges = np.linspace(0, n, max_points // 2 + 1).astype(np.int64)
+    idx = _bucket_extremes(x, edges).reshape(-1)
     return t[idx], x[idx]
+
+
+#: Points of a spectrum drawn on a log-frequency axis: a min/max pair per bucket of
+#: 1/1200 of the axis, about two per pixel column of a report figure (680 px).
+LOG_ENVELOPE_POINTS = 2400
+
+
+def log_envelope(f: np.ndarray, y: np.ndarray, *, max_points: int = LOG_ENVELOPE_POINTS
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """A spectrum as it draws on a log-frequency axis: the minimum and the maximum of each
+    of ``max_points // 2`` buckets of equal width in ``log f``, in frequency order; where
+    a bucket holds one or two bins (low frequencies), those bins as they are. Every peak
+    and trough a screen can show stays at its frequency and level.
+
+    Parameters
+    ----------
+    f : ndarray
+        Frequencies (Hz), increasing, positive.
+    y : ndarray
+        Values at ``f`` (e.g. PSD in unit²/Hz or dB).
+    max_points : int
+        Upper bound on the returned length.
+    """
+    f, y = np.asarray(f, dtype=float), np.asarray(y, dtype=float)
+    if f.size <= max_points:
+        return f, y
+    log_edges = np.linspace(np.log(f[0]), np.log(f[-1]), max_points // 2 + 1)
+    edges = np.searchsorted(np.log(f), log_edges[1:-1], side="left")
+    edges = np.concatenate(([0], edges, [f.size]))
+    idx = np.unique(_bucket_extremes(y, edges))
+    return f[idx], y[idx]
 
 
 def format_value(value: Any, digits: int = 4) -> str:

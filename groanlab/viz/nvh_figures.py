@@ -59,12 +59,47 @@ class PanelFigure:
         return {"panels": list(self.panels), "channels": list(self.channels)}
 
 
+@dataclass(frozen=True)
+class Margins:
+    """Room around and between a figure's panels (inches): tick labels, axis labels,
+    titles, colour bars.
+
+    Fixed rather than measured: a layout engine (constrained or tight) lays out every
+    tick label and text of a figure before drawing it, which was half the CPU time of a
+    report's figures; the report's figures have few enough kinds of labels that fixed
+    room fits them all.
+    """
+
+    left: float = 1.0
+    right: float = 0.2
+    top: float = 0.35
+    bottom: float = 0.55
+    hspace: float = 0.35
+    wspace: float = 0.3
+
+
 def _figure(rows: int, cols: int = 1, *, height: float = 2.2, width: float = 8.0,
-            sharex: bool | str = False):
+            sharex: bool | str = False, margins: Margins = Margins()):
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(width, max(height * rows, 2.4)), layout="constrained")
+    fig_height = max(height * rows, 2.4)
+    fig = Figure(figsize=(width, fig_height))
+    m = margins
+    panel_height = (fig_height - m.top - m.bottom - (rows - 1) * m.hspace) / rows
+    panel_width = (width - m.left - m.right - (cols - 1) * m.wspace) / cols
+    fig.subplots_adjust(left=m.left / width, right=1 - m.right / width,
+                        bottom=m.bottom / fig_height, top=1 - m.top / fig_height,
+                        hspace=m.hspace / panel_height, wspace=m.wspace / panel_width)
     return fig, fig.subplots(rows, cols, sharex=sharex, squeeze=False)
+
+
+def _plain_log_ticks(axis) -> None:
+    """Tick labels of a log axis as plain numbers (``20``, ``100``, ``1000``), not
+    mathtext powers of ten, which matplotlib parses for every new label."""
+    from matplotlib.ticker import LogFormatter
+
+    axis.set_major_formatter(LogFormatter())
+    axis.set_minor_formatter(LogFormatter(labelOnlyBase=False))
 
 
 def _colour(kind: str) -> tuple[float, float, float]:
@@ -185,7 +220,8 @@ def psd_db(recordings: Mapping[str, Recording | None], analyses: Mapping[str, An
         keep = (f > 0) & (s > 0)
         if band_hz is not None:
             keep &= (f >= band_hz[0]) & (f <= band_hz[1])
-        ax.semilogx(f[keep], to_db(s[keep], ref), color=_colour(kind), lw=1.0, label=kind)
+        shown_f, shown_db = content.log_envelope(f[keep], to_db(s[keep], ref))
+        ax.semilogx(shown_f, shown_db, color=_colour(kind), lw=1.0, label=kind)
         drawn.append(f"{kind}: {content.role_signal(rec, role).name}")
     if not drawn:
         raise GroanlabError(f"no uniformly sampled {_LABELS.get(role, role)} to take a "
@@ -196,6 +232,7 @@ def psd_db(recordings: Mapping[str, Recording | None], analyses: Mapping[str, An
                        label=f"{kind} groan frequency {f0:.4g} Hz")
     if band_hz is not None:
         ax.set_xlim(*band_hz)
+    _plain_log_ticks(ax.xaxis)
     _, ref_label = level_reference(unit)
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel(f"PSD (dB re {ref_label}/Hz)")
@@ -218,7 +255,7 @@ def third_octave_levels(f: np.ndarray, S: np.ndarray, band_hz: tuple[float, floa
 def third_octaves(recordings: Mapping[str, Recording | None], analyses: Mapping[str, Any], *,
                   band_hz: tuple[float, float], role: str = "pad_accel") -> PanelFigure:
     """Third-octave band levels (dB re 1 unit²), measured and simulated side by side."""
-    fig, axes = _figure(1, height=3.0)
+    fig, axes = _figure(1, height=3.0, margins=Margins(bottom=0.9))  # labels on end
     ax = axes[0, 0]
     drawn, found_any = [], []
     for kind, rec in _pairs(recordings):
@@ -265,7 +302,9 @@ def spectrograms(recordings: Mapping[str, Recording | None], *,
     if not grid:
         raise GroanlabError("no uniformly sampled pad acceleration for a spectrogram")
     cols = max(len(row) for _, row in grid)
-    fig, axes = _figure(len(grid), cols, height=2.6, sharex="col")
+    # colour bars and their labels right of each column, time labels under each row
+    fig, axes = _figure(len(grid), cols, height=2.6, sharex="col",
+                        margins=Margins(right=0.85, wspace=1.4, hspace=0.6))
     panels, drawn = [], []
     for r, (role, row) in enumerate(grid):
         for c, (kind, sig, levels) in enumerate(row):
