@@ -32,9 +32,12 @@ def test_demo_writes_reports_rrd_and_index(tmp_path, capsys):
     index = (out / "index.html").read_text()
     for spec in SPECS:
         assert f"{Path(spec).stem}/report.html" in index
-    colas = summary["steps"][-2]["result"]
+    verbs = [s["command"].split()[1] for s in summary["steps"]]
+    # measurements first, the validations (the engine's kernel) last
+    assert verbs == ["inspect", "analyze", "analyze", "campaign"] + ["validate"] * len(SPECS)
+    colas = summary["steps"][2]["result"]
     assert colas["stick_slip_frequency_hz"] == pytest.approx(1.42, abs=0.05)
-    campaign = summary["steps"][-1]["result"]
+    campaign = summary["steps"][3]["result"]
     assert campaign["n_recordings"] == 8 and campaign["n_error"] == 0
     truth = json.loads((out / "campaign" / "recordings" / "campaign_truth.json").read_text())
     assert campaign["n_groan"] == sum(r["groan"] for r in truth["recordings"]) == 4

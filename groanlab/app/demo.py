@@ -1,13 +1,15 @@
 """``groanlab demo``: the main job on the bundled example recordings, step by step.
 
 Each step is a real ``groanlab`` command (shown as it would be typed) run in this
-process: inspect a recording, analyse it, validate the three versions of the synthetic
-rig recording (CSV, MCAP per-sample Imu, MCAP batched; made by the independent test
-bench, not by groanlab's engine) against the preset with the same parameters — each with
-a Rerun ``.rrd`` and an HTML/JSON/JUnit report —, find the stick-slip events of a
-measured Colas 2019 friction signal, and end with a small test campaign (8 stops of the
-test bench: 2 directions x 2 pressures x 2 disc temperatures, groanlab CSV) analysed
-into a results store with its overview page. An index page links the reports.
+process: inspect a recording, analyse it, find the stick-slip events of a measured
+Colas 2019 friction signal, analyse a small test campaign (8 stops of the test bench:
+2 directions x 2 pressures x 2 disc temperatures, groanlab CSV) into a results store
+with its overview page, and end by validating the three versions of the synthetic rig
+recording (CSV, MCAP per-sample Imu, MCAP batched; made by the independent test bench,
+not by groanlab's engine) against the preset with the same parameters, each with a
+Rerun ``.rrd`` and an HTML/JSON/JUnit report. An index page links the reports. The
+steps on measurements come first: on an empty kernel cache the engine's kernel, which
+the validations need, compiles in other processes meanwhile.
 
 The recordings come from the source tree's ``recordings/`` folder; when groanlab is
 installed without it, the synthetic ones are made afresh (:mod:`groanlab.app.examples`) in
@@ -111,27 +113,29 @@ def wait_campaign_folder(writer: subprocess.Popen | None, out: Path) -> Path:
 
 
 def steps(recordings: Path, out: Path) -> list[Step]:
-    """The demo's commands, in order (the one list)."""
+    """The demo's commands, in order (the one list): first those on measurements alone,
+    then the validations, whose model runs wait for the engine's kernel on an empty
+    kernel cache (its compile runs meanwhile: :func:`run_demo`)."""
+    from groanlab.testbench.campaign import PATTERN
+
     batched = recordings / "rig_caliper_disc_batched.mcap"
     plan = [
         Step("what is in a recording", ["inspect", str(batched)]),
         Step("stick phases and spectrum of the rig recording",
              ["analyze", str(batched), "--rrd", str(out / "analysis_rig.rrd")]),
     ]
+    colas = recordings / COLAS_EXAMPLE
+    if colas.is_file():
+        plan.append(Step("stick-slip events in measured data (Colas et al. 2019)",
+                         ["analyze", str(colas)]))
+    plan.append(Step("a test campaign: which stops groan, at what frequency, how loud",
+                     ["campaign", str(out / "campaign" / "recordings"), "--pattern", PATTERN,
+                      "-o", str(out / "campaign" / "store")]))
     for spec in SPECS:
         name = Path(spec).stem
         plan.append(Step(f"validate {name} against its model",
                          ["validate", str(recordings / spec), "--rrd", str(out / f"{name}.rrd"),
                           "--report", str(out / name)]))
-    colas = recordings / COLAS_EXAMPLE
-    if colas.is_file():
-        plan.append(Step("stick-slip events in measured data (Colas et al. 2019)",
-                         ["analyze", str(colas)]))
-    from groanlab.testbench.campaign import PATTERN
-
-    plan.append(Step("a test campaign: which stops groan, at what frequency, how loud",
-                     ["campaign", str(out / "campaign" / "recordings"), "--pattern", PATTERN,
-                      "-o", str(out / "campaign" / "store")]))
     return plan
 
 
