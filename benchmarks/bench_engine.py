@@ -1,6 +1,7 @@
 """The simulation engine against scipy's solve_ivp (Python right-hand side), at matched accuracy.
 
 Run: ``python benchmarks/bench_engine.py [--runs 1000] [--ensemble-duration 2]``
+(``--ensemble-only``: only item 2; ``--kernels-only``, ``--devices-only``: below)
 
 1. Per trajectory, a work-precision comparison: ``wei-4dof`` (0.2 s at 20 kHz) and a
    1-DOF stick-slip oscillator (``minimal-1dof`` with the smooth ``tanh-exp`` law, 1 s at
@@ -181,15 +182,16 @@ def ensemble(runs, duration):
     values = np.linspace(300.0, 2000.0, runs)
     # compile (or load) the shape-specialised kernel that ensembles of this size run
     gl.simulate_ensemble(model, param="F_N", values=values[:SPECIALISE_FROM], duration=0.01)
-    start = time.perf_counter()
+    start, cpu0 = time.perf_counter(), time.process_time()
     out = gl.simulate_ensemble(model, param="F_N", values=values, duration=duration,
                                transient=duration / 2, rtol=1e-6, atol=1e-10)
-    elapsed = time.perf_counter() - start
+    elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu0
     freq = out.features["stick_slip_frequency_hz"]
     print(f"ensemble: {runs} runs of wei-4dof x {duration:g} s (rtol 1e-6) on "
-          f"{numba.get_num_threads()} threads: {elapsed:.2f} s ({elapsed / runs * 1e3:.1f} ms "
-          f"per run; target 1000 x 2 s in < 15 s); stick-slip frequency "
-          f"{np.nanmin(freq):.0f}-{np.nanmax(freq):.0f} Hz")
+          f"{numba.get_num_threads()} threads: {elapsed:.2f} s wall, {cpu:.2f} s CPU "
+          f"({cpu / runs * 1e3:.1f} ms CPU per run; target 1000 x 2 s in < 15 s wall); "
+          f"stick-slip frequency {np.nanmin(freq):.0f}-{np.nanmax(freq):.0f} Hz; "
+          f"load average {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
 
 
 #: The kernels' cases: (label, preset, friction, duration s, fs Hz, rtol).
@@ -442,9 +444,14 @@ def main(argv=None):
                         help="only the shape-generic kernel against the per-shape one")
     parser.add_argument("--devices-only", action="store_true",
                         help="only the speed devices against their plain forms")
+    parser.add_argument("--ensemble-only", action="store_true",
+                        help="only the ensemble (wall and CPU time)")
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args(argv)
     print(f"load average {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
+    if args.ensemble_only:
+        ensemble(args.runs, args.ensemble_duration)
+        return
     if not args.kernels_only:
         devices()
     if args.devices_only:
