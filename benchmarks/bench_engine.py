@@ -177,9 +177,31 @@ def rhs_rates(model):
           f"M/s (ratio loop/Python x{(count / loop_s) / (py_count / py_s):.0f})")
 
 
+def ensemble_kernels(model, values, duration):
+    """CPU ms per run on one thread: SPECIALISE_FROM - 1 runs (the shape-generic kernel)
+    against SPECIALISE_FROM runs (the per-shape kernel), both warm."""
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    per_run = {}
+    try:
+        for n in (SPECIALISE_FROM - 1, SPECIALISE_FROM):
+            picked = values[:: max(1, values.size // n)][:n]
+            gl.simulate_ensemble(model, param="F_N", values=picked, duration=0.01)
+            cpu0 = time.process_time()
+            gl.simulate_ensemble(model, param="F_N", values=picked, duration=duration,
+                                 transient=duration / 2, rtol=1e-6, atol=1e-10)
+            per_run[n] = (time.process_time() - cpu0) / n * 1e3
+    finally:
+        numba.set_num_threads(threads)
+    print(f"ensemble kernels, one thread: {SPECIALISE_FROM - 1} runs (shape-generic) "
+          f"{per_run[SPECIALISE_FROM - 1]:.1f} ms CPU per run, {SPECIALISE_FROM} runs "
+          f"(per-shape) {per_run[SPECIALISE_FROM]:.1f} ms CPU per run")
+
+
 def ensemble(runs, duration):
     model = gl.preset("wei-4dof")
     values = np.linspace(300.0, 2000.0, runs)
+    ensemble_kernels(model, values, duration)
     # compile (or load) the shape-specialised kernel that ensembles of this size run
     gl.simulate_ensemble(model, param="F_N", values=values[:SPECIALISE_FROM], duration=0.01)
     start, cpu0 = time.perf_counter(), time.process_time()
