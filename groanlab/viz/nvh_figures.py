@@ -345,6 +345,8 @@ def phase_portrait(recordings: Mapping[str, Recording | None], analyses: Mapping
         raise GroanlabError("no velocity channel (rel_vel, pad_vel or pad_accel) to plot")
     ax.set_xlabel(f"displacement ({units[0] or '-'})")
     ax.set_ylabel(f"velocity ({units[1] or '-'})")
+    # displacements of micrometres: a power of ten beside the axis, not 0.000125 per tick
+    ax.ticklabel_format(style="sci", scilimits=(-3, 4), useMathText=False)
     title = "phase portrait over the zoom window"
     ax.set_title(title, fontsize="medium")
     ax.legend(loc="upper right", fontsize="small")

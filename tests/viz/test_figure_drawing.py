@@ -14,12 +14,14 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from groanlab.analysis import analyze
+from groanlab.errors import GroanlabError
 from groanlab.viz import content
 from groanlab.viz.content import LOG_ENVELOPE_POINTS, log_envelope
 from groanlab.viz.report.render import figure_makers
 from groanlab.viz.zoom import choose_zoom
 
 from .conftest import stick_slip_recording
+from .test_report_figures import bursty  # noqa: F401  (the fixture)
 
 F0_HZ, DF_HZ, FS_HZ = 60.75, 1 / 3, 10_000.0
 
@@ -78,27 +80,32 @@ def test_log_envelope_bound_order_and_samples(y, max_points):
     np.testing.assert_array_equal(ye, y[np.rint(fe / 0.5).astype(int) - 1])
 
 
+def drawn_figures(recordings, analyses):
+    """Every report figure of ``recordings`` that can be drawn, drawn (Agg)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    main = recordings.get("measured") or recordings["simulated"]
+    zoom = choose_zoom(main, analyses.get("measured"))
+    drawn = {}
+    for key, _, _, make in figure_makers(recordings, analyses, zoom):
+        try:
+            drawn[key] = make()
+        except GroanlabError:  # no channel for it: left out, as in the page
+            continue
+        FigureCanvasAgg(drawn[key].figure).draw()
+    return drawn
+
+
 @pytest.fixture(scope="module")
 def figures():
-    """Every report figure of a measured/simulated pair, drawn (Agg)."""
+    """Every report figure of a measured/simulated pair."""
     measured = stick_slip_recording(synthetic=False)
     simulated = stick_slip_recording(synthetic=True)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         analyses = {"measured": analyze(measured), "simulated": analyze(simulated)}
     recordings = {"measured": measured, "simulated": simulated}
-    zoom = choose_zoom(measured, analyses["measured"])
-    drawn = {}
-    for key, _, _, make in figure_makers(recordings, analyses, zoom):
-        try:
-            drawn[key] = make()
-        except Exception:  # a figure the pair has no channel for is left out, as in the page
-            continue
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-    for d in drawn.values():
-        FigureCanvasAgg(d.figure).draw()
-    return drawn, recordings, analyses
+    return drawn_figures(recordings, analyses), recordings, analyses
 
 
 def test_psd_figure_draws_the_spectrum_maximum_and_plain_tick_labels(figures):
@@ -142,7 +149,32 @@ def _texts(fig):
 def test_every_label_inside_its_figure_and_clear_of_other_panels(figures):
     drawn, _, _ = figures
     assert {"overview", "traces", "psd_pad", "spectrogram", "phase"} <= set(drawn)
+    _assert_labels_clear(drawn)
+
+
+def test_labels_clear_on_a_test_bench_recording(bursty):  # noqa: F811
+    """The same on a recording of the independent test bench (110 Hz stick-slip in
+    bursts, its own measurement chain), measured side only."""
+    rec, analysis, _ = bursty
+    drawn = drawn_figures({"measured": rec, "simulated": None}, {"measured": analysis})
+    assert {"overview", "traces", "psd_pad", "third_octave", "spectrogram"} <= set(drawn)
+    _assert_labels_clear(drawn)
+
+
+def _assert_labels_clear(drawn):
+    """Every label inside its figure, clear of the other panels and their labels, and
+    the tick labels of one axis clear of each other."""
     for key, d in drawn.items():
+        renderer = d.figure.canvas.get_renderer()
+        for ax in d.figure.axes:
+            for axis in (ax.xaxis, ax.yaxis):
+                boxes = [t.get_window_extent(renderer) for t in _tick_labels(axis)
+                         if t.get_visible() and t.get_text()]
+                for i, a in enumerate(boxes):
+                    for b in boxes[i + 1:]:
+                        overlap = a.intersection(a, b)
+                        assert overlap is None or overlap.width * overlap.height < 1.0, (
+                            key, [t.get_text() for t in _tick_labels(axis)])
         fig = d.figure
         renderer = fig.canvas.get_renderer()
         box = fig.bbox
