@@ -346,7 +346,8 @@ def phase_portrait(recordings: Mapping[str, Recording | None], analyses: Mapping
     ax.set_xlabel(f"displacement ({units[0] or '-'})")
     ax.set_ylabel(f"velocity ({units[1] or '-'})")
     # displacements of micrometres: a power of ten beside the axis, not 0.000125 per tick
-    ax.ticklabel_format(style="sci", scilimits=(-3, 4), useMathText=False)
+    # (side by side, such labels run into each other; stacked on the y axis they do not)
+    ax.ticklabel_format(axis="x", style="sci", scilimits=(-3, 4), useMathText=False)
     title = "phase portrait over the zoom window"
     ax.set_title(title, fontsize="medium")
     ax.legend(loc="upper right", fontsize="small")
