@@ -381,10 +381,12 @@ def _cycle_distance(meas: Observation, sim: Observation,
                     ) -> float:
     """``limit_cycle_distance`` of the two sides' mean cycles; with ``spans`` (s, one per
     side) over the cycles starting in them only."""
-    if meas.rel_vel is None or sim.rel_vel is None:
+    velocities = (meas.rel_vel, sim.rel_vel)
+    if velocities[0] is None or velocities[1] is None:
         return math.nan
-    c_m, c_s = (mx.mean_cycle(obs.rel_vel, _starts_within(obs, span), n_phase=CYCLE_PHASES)
-                for obs, span in zip((meas, sim), spans or (None, None), strict=True))
+    c_m, c_s = (mx.mean_cycle(vel, _starts_within(obs, span), n_phase=CYCLE_PHASES)
+                for vel, obs, span in zip((velocities[0], velocities[1]), (meas, sim),
+                                          spans or (None, None), strict=True))
     return mx.cycle_shape_distance(c_s, c_m)
 
 
