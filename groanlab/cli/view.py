@@ -170,7 +170,6 @@ def run(args: argparse.Namespace) -> int:
     try:
         emit(args, data, summary_text)
         if served is not None:
-            sys.stdout.flush()
             serve_until_interrupted(stream, served)
     finally:
         if served is not None:
@@ -199,8 +198,13 @@ def _serve_options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def serve_until_interrupted(stream, served, *, poll_s: float = 0.5) -> None:
-    """Keep the web viewer serving until Ctrl-C (or until its server ends)."""
+    """Keep the web viewer serving until Ctrl-C (or until its server ends).
+
+    The summary already printed is flushed inside the Ctrl-C guard: a reader sees the
+    last line only once the flush is done, so a Ctrl-C sent on it ends serving cleanly.
+    """
     try:
+        sys.stdout.flush()
         while served.running():
             time.sleep(poll_s)
     except KeyboardInterrupt:
