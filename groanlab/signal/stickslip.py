@@ -637,6 +637,36 @@ def _given_conditioning(raw: np.ndarray, fs: float, white: float,
     return cond, fastest, white
 
 
+def _check_looks(enter_sigma: float, exit_sigma: float, baseline_s: float) -> None:
+    """Raise :class:`GroanlabError` unless 0 < enter_sigma <= exit_sigma and
+    baseline_s > 0 (s)."""
+    if not 0 < enter_sigma <= exit_sigma:
+        raise GroanlabError(f"stick detection: need 0 < enter_sigma <= exit_sigma, got "
+                            f"{enter_sigma} and {exit_sigma}")
+    if not (np.isfinite(baseline_s) and baseline_s > 0):
+        raise GroanlabError(f"stick detection: baseline_s must be > 0, got {baseline_s}")
+
+
+def _chosen_conditioning(raw: np.ndarray, fs: float, white: float,
+                         settings: conditioning.Conditioned | None, *, baseline: int,
+                         enter_sigma: float, exit_sigma: float
+                         ) -> tuple[conditioning.Conditioned, float | None, float]:
+    """(conditioning, cycle period or None, white noise sigma) of the detection: from
+    ``settings`` (else those of :func:`detected_with`) when given, else chosen on this
+    record, with the wider look when the normal one finds no cycle (slips too short for
+    its smoothing)."""
+    looks = {"baseline": baseline, "enter_sigma": enter_sigma, "exit_sigma": exit_sigma}
+    settings = settings if settings is not None else _GIVEN_SETTINGS.get()
+    if settings is not None:
+        return _given_conditioning(raw, fs, white, settings, **looks)
+    chosen = _conditioning(raw, fs, white, **looks)
+    if chosen[1] is None:
+        wide_look = _conditioning(raw, fs, white, **looks, wide=True)
+        if wide_look[1] is not None:
+            return wide_look
+    return chosen
+
+
 def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
                  kind: str = "accel", t0: float = 0.0, baseline_s: float = 0.5,
                  enter_sigma: float = 3.0, exit_sigma: float = 5.0,
@@ -693,28 +723,16 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     pad = np.asarray(pad, dtype=np.float64)
     disc = None if disc is None else np.asarray(disc, dtype=np.float64)
     _check_pair(pad, disc, fs)
-    if not 0 < enter_sigma <= exit_sigma:
-        raise GroanlabError(f"stick detection: need 0 < enter_sigma <= exit_sigma, got "
-                            f"{enter_sigma} and {exit_sigma}")
-    if not (np.isfinite(baseline_s) and baseline_s > 0):
-        raise GroanlabError(f"stick detection: baseline_s must be > 0, got {baseline_s}")
+    _check_looks(enter_sigma, exit_sigma, baseline_s)
     rel_acc, raw = relative_motion(pad, disc, fs, kind=kind, baseline_s=baseline_s)
     if float(np.sqrt(np.mean(rel_acc**2))) == 0.0:
         raise GroanlabError("stick detection: pad and disc move identically (no relative "
                             "motion): constant or duplicated channels?")
     white = white_noise_sigma(rel_acc)
     baseline = max(3, round(baseline_s * fs))
-    looks = {"baseline": baseline, "enter_sigma": enter_sigma, "exit_sigma": exit_sigma}
-    settings = settings if settings is not None else _GIVEN_SETTINGS.get()
-    if settings is not None:
-        cond, period, white_found = _given_conditioning(raw, fs, white, settings, **looks)
-    else:
-        cond, period, white_found = _conditioning(raw, fs, white, **looks)
-    if settings is None and period is None:  # no cycle: slips too short to smooth?
-        wide_look = _conditioning(raw, fs, white, **looks, wide=True)
-        if wide_look[1] is not None:
-            cond, period, white_found = wide_look
-    white = white_found
+    cond, period, white = _chosen_conditioning(
+        raw, fs, white, settings, baseline=baseline, enter_sigma=enter_sigma,
+        exit_sigma=exit_sigma)
     recorded = raw
     raw = cond.filter(raw, fs)
     rel_acc = raw - rolling_median(raw, baseline)
