@@ -279,3 +279,28 @@ def test_a_short_stick_phase_between_slow_edges_is_flat_between_their_feet():
         assert not _flat_between_feet(a, _quiet_run_of(a, sigma), sigma, 5 * sigma, 4)[0]
     assert sum(whole) <= 0.8 * len(whole)
     assert sum(either) >= 0.95 * len(either)
+
+
+def test_settings_of_another_recording_are_used_and_still_find_the_exact_phases():
+    from groanlab.signal import conditioning
+    from groanlab.signal.stickslip import detected_with
+
+    other = rig_recording(**CASES["random static friction"])
+    chosen = stick_phases(other.pad, other.disc, other.fs)
+    truth = rig_recording()
+    lowpass = 0.7 * chosen.lowpass_hz  # not what this record would choose itself
+    settings = conditioning.Conditioned(
+        hum=np.zeros(0), hum_hz=(), lowpass_hz=lowpass, resonance_hz=None,
+        noise_gain=conditioning.noise_gain(truth.fs, lowpass))
+    own = stick_phases(truth.pad, truth.disc, truth.fs)
+    assert own.lowpass_hz != pytest.approx(lowpass, rel=0.05)
+    found = stick_phases(truth.pad, truth.disc, truth.fs, settings=settings)
+    assert found.lowpass_hz == lowpass
+    assert found.hum_hz == ()
+    assert abs(found.stick_fraction - truth.stick.mean()) <= 0.02
+    assert found.breakaways.size == truth.breakaways.size
+    assert np.max(np.abs(found.breakaways - truth.breakaways)) <= 1e-3
+    with detected_with(settings):
+        through = stick_phases(truth.pad, truth.disc, truth.fs)
+    np.testing.assert_array_equal(through.intervals, found.intervals)
+    assert stick_phases(truth.pad, truth.disc, truth.fs).lowpass_hz == own.lowpass_hz
