@@ -147,6 +147,11 @@ def overview(recordings: Mapping[str, Recording | None], zoom: ZoomWindow, *,
     return PanelFigure(fig, (title,), tuple(drawn))
 
 
+#: Points of a trace over the zoom window at most (a min/max envelope beyond: two per
+#: pixel column of a report figure); a zoom of a few cycles stays sample for sample.
+TRACE_POINTS = 1600
+
+
 def zoom_traces(recordings: Mapping[str, Recording | None], analyses: Mapping[str, Any],
                 zoom: ZoomWindow, *, roles: Sequence[str] = content.TRACE_ROLES,
                 highpass_hz: float = content.DEFAULT_HIGHPASS_HZ) -> PanelFigure:
@@ -169,7 +174,8 @@ def zoom_traces(recordings: Mapping[str, Recording | None], analyses: Mapping[st
     for ax, (role, sigs) in zip(axes[:, 0], rows):
         for kind, sig in sigs:
             part = sig.window(zoom.t_from, zoom.t_to)
-            ax.plot(part.t, part.values, color=_colour(kind), lw=1.0, label=kind)
+            t, x = content.envelope(part.t, part.values, max_points=TRACE_POINTS)
+            ax.plot(t, x, color=_colour(kind), lw=1.0, label=kind)
             drawn.append(f"{kind}: {sig.name}")
         title = _LABELS.get(role, role)
         ax.set_title(title, fontsize="small", loc="left")

@@ -189,3 +189,23 @@ def _assert_labels_clear(drawn):
                     overlap = ext.intersection(ext, frame)
                     assert overlap is None or overlap.width * overlap.height < 1.0, (
                         key, t.get_text(), u and u.get_text())
+
+
+def test_zoom_traces_keep_the_extremes_of_a_long_window(figures):
+    """A zoom over the whole record (4,000 samples per trace) is drawn through an
+    envelope of at most TRACE_POINTS points with the window's minimum and maximum."""
+    from groanlab.viz import nvh_figures
+    from groanlab.viz.zoom import ZoomWindow
+
+    _, recordings, analyses = figures
+    rec = recordings["measured"]
+    whole = ZoomWindow(rec.t_start, rec.t_end, float("nan"), "the whole record")
+    drawn = nvh_figures.zoom_traces(recordings, analyses, whole)
+    ax = drawn.panel_axes[0]
+    line = next(ln for ln in ax.get_lines() if ln.get_label() == "measured")
+    sig = content.filtered(content.role_signal(rec, "pad_accel"),
+                           highpass_hz=content.DEFAULT_HIGHPASS_HZ)
+    part = sig.window(whole.t_from, whole.t_to)
+    assert part.n > nvh_figures.TRACE_POINTS >= line.get_ydata().size
+    assert line.get_ydata().max() == part.values.max()
+    assert line.get_ydata().min() == part.values.min()
