@@ -23,6 +23,7 @@ The result's :meth:`Validation.to_dict` is the JSON of ``groanlab validate --jso
 
 from __future__ import annotations
 
+import itertools
 import math
 import platform
 from collections.abc import Mapping
@@ -45,6 +46,7 @@ from groanlab.signal.intervals import white_noise_sigma
 from groanlab.signal.octave import band_edges, band_powers
 from groanlab.signal.phases import StickPhases
 from groanlab.signal.spectral import band_power_ratio, welch_psd
+from groanlab.signal.stickslip import detected_with
 from groanlab.validate import metrics as mx
 from groanlab.validate.alongside import (
     build_model,
@@ -57,12 +59,15 @@ from groanlab.validate.conditioning import (
     Conditioning,
     compared_hum,
     condition,
+    detected_as,
     find_conditioning,
+    given_detection,
     without_motion_lines,
 )
 from groanlab.validate.detection import (
     DETECTED,
     detection_uncertainty,
+    lagged_edges,
     segment_values,
     undetected_reason,
 )
@@ -155,8 +160,9 @@ def analyse(rec: Recording, spec: ValidationSpec, *, t_from: float | None = None
     metrics need (accelerations without the hum lines ``rec`` is marked with,
     :func:`~groanlab.validate.conditioning.condition`, band-limited at ``lowpass_hz``)."""
     roles = rec.roles
-    analysis = analyze(rec, pad=roles["pad_accel"], disc=roles.get("disc_accel"),
-                       t_from=t_from, t_to=t_to, **analysis_options(spec))
+    with detected_with(given_detection(rec, rec.by_role("pad_accel").rate)):
+        analysis = analyze(rec, pad=roles["pad_accel"], disc=roles.get("disc_accel"),
+                           t_from=t_from, t_to=t_to, **analysis_options(spec))
     obs = observe(analysis, rec.window(t_from, t_to), lowpass_hz=lowpass_hz,
                   hum_hz=compared_hum(rec))
     obs.features.update(band_features(obs, lowpass_hz))
@@ -370,12 +376,43 @@ def _num(features: Mapping[str, Any], key: str) -> float:
     return math.nan if value is None else float(value)
 
 
-def _cycle_distance(meas: Observation, sim: Observation) -> float:
-    if meas.rel_vel is None or sim.rel_vel is None:
+def _cycle_distance(meas: Observation, sim: Observation,
+                    spans: tuple[tuple[float, float], tuple[float, float]] | None = None
+                    ) -> float:
+    """``limit_cycle_distance`` of the two sides' mean cycles; with ``spans`` (s, one per
+    side) over the cycles starting in them only."""
+    velocities = (meas.rel_vel, sim.rel_vel)
+    if velocities[0] is None or velocities[1] is None:
         return math.nan
-    c_m = mx.mean_cycle(meas.rel_vel, meas.cycle_starts, n_phase=CYCLE_PHASES)
-    c_s = mx.mean_cycle(sim.rel_vel, sim.cycle_starts, n_phase=CYCLE_PHASES)
+    c_m, c_s = (mx.mean_cycle(vel, _starts_within(obs, span), n_phase=CYCLE_PHASES)
+                for vel, obs, span in zip((velocities[0], velocities[1]), (meas, sim),
+                                          spans or (None, None), strict=True))
     return mx.cycle_shape_distance(c_s, c_m)
+
+
+def _starts_within(obs: Observation, span: tuple[float, float] | None) -> np.ndarray:
+    """The cycle starts (samples) of the cycles that start within ``span`` (s; all
+    without), with the start that ends the last of them."""
+    if span is None or obs.analysis.stick is None:
+        return obs.cycle_starts
+    t = obs.analysis.stick.t0 + obs.cycle_starts / obs.fs
+    inside = np.flatnonzero((t >= span[0]) & (t < span[1]))
+    return obs.cycle_starts[inside[0]: inside[-1] + 2] if inside.size else inside
+
+
+def cycle_segment_values(meas: Observation, sim: Observation,
+                         bounds: list[tuple[float, float]]) -> list[float]:
+    """``limit_cycle_distance`` on each segment pair of the whole window's detections:
+    the cycles of each side that start in the segment, the model's segments shifted by
+    the motion's lag (:func:`~groanlab.validate.detection.lagged_edges`), as the stick
+    metrics' segments (:func:`~groanlab.validate.detection.segment_values`). A segment
+    analysed on its own holds few cycles, which its detection may cut or miss."""
+    st_m, st_s = meas.analysis.stick, sim.analysis.stick
+    if st_m is None or st_s is None or not bounds:
+        return []
+    edges, lag = lagged_edges(st_m, st_s, bounds)
+    return [_cycle_distance(meas, sim, ((a, b), (a + lag, b + lag)))
+            for a, b in itertools.pairwise(edges)]
 
 
 def _nrmse(meas: Observation, sim: Observation) -> float:
@@ -447,6 +484,8 @@ def _segment_uncertainty(name: str, meas: Observation, sim: Observation,
     if bounds and name in DETECTED:
         return mx.standard_error(segment_values(name, meas.analysis.stick,
                                                 sim.analysis.stick, bounds))
+    if bounds and name == "limit_cycle_distance":
+        return mx.standard_error(cycle_segment_values(meas, sim, bounds))
     return mx.standard_error([p[name][0] for p in parts if name in p])
 
 
@@ -512,7 +551,9 @@ def alongside(spec: ValidationSpec, meas_rec: Recording) -> Alongside:
                                           find_conditioning(meas_rec, highpass_hz))
     floors = noise_floors(meas_rec, stick)
     conditioning = replace(conditioning, noise_density={
-        role: 2.0 * sigma ** 2 / meas_rec.by_role(role).rate for role, sigma in floors.items()})
+        role: 2.0 * sigma ** 2 / meas_rec.by_role(role).rate for role, sigma in floors.items()},
+        detection={} if stick is None or not stick.lowpass_hz else {
+            "lowpass_hz": stick.lowpass_hz, "resonance_hz": stick.resonance_hz})
     return Alongside(pad.rate, pad.n, pad.t0,
                      tuple(r for r in SENSOR_ROLES if r in meas_rec.roles),
                      sensor_settings(spec, floors),
@@ -561,7 +602,7 @@ def run_alongside(spec: ValidationSpec, how: Alongside, *,
     sim_rec = simulate_alongside(model, fs=how.fs, n=how.n, t0=how.t0,
                                  transient_s=spec.model.transient_s, sensor=how.sensor,
                                  roles=how.roles)
-    return model, condition(sim_rec, how.conditioning)
+    return model, detected_as(condition(sim_rec, how.conditioning), how.conditioning)
 
 
 def noise_floors(meas_rec: Recording, stick: StickPhases | None = None) -> dict[str, float]:
