@@ -43,7 +43,8 @@ def headless_viewer(home: Path, *, window_size: str = "1280x800",
     log = (home / "viewer.log").open("w")
     proc = subprocess.Popen([exe, "--headless", "--bind", "127.0.0.1", "--port", str(port),
                              "--hide-welcome-screen", "--window-size", window_size],
-                            env=env, stdout=log, stderr=subprocess.STDOUT)
+                            env=env, stdout=log, stderr=subprocess.STDOUT,
+                            start_new_session=True)  # ended with its launcher's child
     try:
         deadline = time.monotonic() + timeout_s
         while True:
