@@ -142,11 +142,24 @@ def _channel_values(model: Model, name: str, traj, *, state, duration, fs, rtol,
     return traj.y[:, :n] @ q + traj.y[:, n:] @ v + float(sensor.offset or 0.0)
 
 
+def _window_rate(model: Model, section: Section) -> float:
+    """Sample rate (Hz) a window of ``section`` is recorded at."""
+    return section.fs or MAXIMA_RATE_FACTOR * highest_frequency_hz(model)
+
+
+def advanced(model: Model, state, duration: float, section: Section, *, rtol: float,
+             atol: float) -> np.ndarray:
+    """The state after ``duration`` seconds from ``state``: a window's
+    ``final_state`` (the same run) without cutting it, for a transient."""
+    return trajectory(model, duration=duration, fs=_window_rate(model, section), x0=state,
+                      rtol=rtol, atol=atol).y[-1].copy()
+
+
 def window(model: Model, state, duration: float, section: Section, *, rtol: float,
            atol: float) -> Window:
     """Integrate one window of ``duration`` seconds from ``state`` and cut it."""
     name = _channel_name(model, section)
-    fs = section.fs or MAXIMA_RATE_FACTOR * highest_frequency_hz(model)
+    fs = _window_rate(model, section)
     traj = trajectory(model, duration=duration, fs=fs, x0=state, rtol=rtol, atol=atol)
     channel = _channel_values(model, name, traj, state=state, duration=duration, fs=fs,
                               rtol=rtol, atol=atol)
@@ -239,7 +252,7 @@ def settle(model: Model, *, duration: float, section: Section, x0=None, rtol: fl
     state = x0
     elapsed = 0.0
     if lead > 0:
-        state = window(model, state, lead, section, rtol=rtol, atol=atol).final_state
+        state = advanced(model, state, lead, section, rtol=rtol, atol=atol)
         elapsed = lead
     span = float(duration)
     previous = window(model, state, span, section, rtol=rtol, atol=atol)
@@ -268,7 +281,7 @@ def fixed(model: Model, *, duration: float, transient: float, section: Section, 
     """Integrate a fixed ``transient`` (s), then keep one window of ``duration``."""
     state = x0
     if transient > 0:
-        state = window(model, state, transient, section, rtol=rtol, atol=atol).final_state
+        state = advanced(model, state, transient, section, rtol=rtol, atol=atol)
     kept = window(model, state, duration, section, rtol=rtol, atol=atol)
     return SettledRun(kept, float(transient), True, [])
 
