@@ -17,7 +17,7 @@ before its cost counts (:func:`valley_point`). Points are in the unit box of
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
@@ -60,18 +60,23 @@ def unit_jacobian(residual_at: Residuals, u: np.ndarray, r: np.ndarray) -> np.nd
     neither side does)."""
     cols = []
     for j in range(u.size):
-        col = np.zeros(r.size)
-        for h in (GRADIENT_STEP, -GRADIENT_STEP):
-            if not 0.0 <= u[j] + h <= 1.0:
-                continue
-            v = u.copy()
-            v[j] += h
-            rv = residual_at(v)
-            if not _missing(rv):
-                col = (rv - r) / h
-                break
-        cols.append(col)
+        side = next(_sides(residual_at, u, j), None)
+        cols.append(np.zeros(r.size) if side is None else (side[1] - r) / side[0])
     return np.column_stack(cols)
+
+
+def _sides(residual_at: Residuals, u: np.ndarray, j: int) -> Iterator[tuple[float, np.ndarray]]:
+    """(step, residuals) one :data:`GRADIENT_STEP` forward, then backward, along
+    parameter ``j`` from ``u``: the steps that stay in the unit box and give every
+    metric, evaluated as they are asked for."""
+    for h in (GRADIENT_STEP, -GRADIENT_STEP):
+        if not 0.0 <= u[j] + h <= 1.0:
+            continue
+        v = u.copy()
+        v[j] += h
+        rv = residual_at(v)
+        if not _missing(rv):
+            yield h, rv
 
 
 def guide_gradient(residual_at: Residuals, u: np.ndarray, guide: int) -> np.ndarray:
@@ -87,16 +92,7 @@ def guide_gradient(residual_at: Residuals, u: np.ndarray, guide: int) -> np.ndar
     r = residual_at(u)[guide]
     grad = np.zeros(u.size)
     for j in range(u.size):
-        slopes = []
-        for h in (GRADIENT_STEP, -GRADIENT_STEP):
-            if not 0.0 <= u[j] + h <= 1.0:
-                continue
-            v = u.copy()
-            v[j] += h
-            rv = residual_at(v)
-            if not _missing(rv):
-                slopes.append((rv[guide] - r) / h)
-        grad[j] = _slope(slopes)
+        grad[j] = _slope([(rv[guide] - r) / h for h, rv in _sides(residual_at, u, j)])
     return grad
 
 
