@@ -4,7 +4,8 @@ the stick detector's slips: test bench against engine, at several oversampling f
 A friction force jumps at every stick onset and breakaway, so the contact's
 acceleration is not band-limited: sampled at a finite rate before the converter's
 low-pass, the jumps alias into the band. The test bench samples its truth at
-``Case.fs_truth`` (2x or 3x the converter's rate) before its chain's filter;
+``Case.fs_truth`` (at least ``ANALOGUE_OVERSAMPLING`` times the converter's rate) before
+its chain's filter;
 ``groanlab.validate.alongside.simulate_alongside`` runs the engine at ``OVERSAMPLING``
 times the rate. This prints, for one matrix case, the detected stick phases of the
 noise-free, hum-free chain applied to the test bench's truth and to the engine at each

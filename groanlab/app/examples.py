@@ -36,9 +36,10 @@ from groanlab._util.units import STANDARD_GRAVITY
 from groanlab.io import write
 from groanlab.recording import Recording, Signal
 from groanlab.testbench import Chain, generate, measure
+from groanlab.testbench.chain import ANALOGUE_OVERSAMPLING
 
 FS = 10_000.0          # Hz, the converter's rate
-FS_TRUTH = 40_000.0    # Hz, the test bench's output (the chain's analogue stages run here)
+FS_TRUTH = ANALOGUE_OVERSAMPLING * FS  # Hz, the test bench's output (the analogue stages run here)
 TRANSIENT_S = 1.0      # s simulated and dropped
 DURATION_S = 3.0       # s kept
 SEED = 2019

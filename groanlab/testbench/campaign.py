@@ -34,7 +34,7 @@ from groanlab._util.jsonable import to_jsonable
 from groanlab._util.parallel import parallel_map
 from groanlab.recording import Recording, Signal
 from groanlab.testbench import signals
-from groanlab.testbench.chain import measure
+from groanlab.testbench.chain import ANALOGUE_OVERSAMPLING, measure
 from groanlab.testbench.generator import generate
 from groanlab.testbench.matrix import CHAINS, DESIGNS, _scaled
 
@@ -162,7 +162,7 @@ def _write_broken(path: Path, run: int) -> None:
 def _write_cell(item: tuple[Cell, str, int, float, float]) -> list[dict]:
     cell, folder, repeats, duration, snr_low = item
     chain = CHAINS["lab-24bit"]
-    fs_truth = 2 * chain.fs
+    fs_truth = ANALOGUE_OVERSAMPLING * chain.fs
     pad_truth, truth = _pad_truth(cell, fs_truth, duration)
     rng = np.random.default_rng(cell.seed + 1)
     n_keep = round(duration * chain.fs)

@@ -42,6 +42,14 @@ from scipy.signal import bilinear, butter, ellip, lfilter, sosfilt
 from groanlab._util.units import STANDARD_GRAVITY
 from groanlab.errors import ParameterError
 
+#: Rate of the analogue stages over the converter's rate. A friction force jumps at every
+#: stick onset and breakaway, so the truth's acceleration is not band-limited: point-sampled
+#: at a low multiple of the converter's rate before the anti-alias filter, the jumps alias
+#: into the band and each edge moves by up to one truth sample. At 8x an edge moves by at
+#: most an eighth of a converter sample, as an analogue filter (which sees no samples)
+#: would nearly have it.
+ANALOGUE_OVERSAMPLING = 8
+
 
 @dataclass(frozen=True)
 class Chain:

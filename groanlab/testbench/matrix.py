@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from groanlab.testbench.chain import Chain
+from groanlab.testbench.chain import ANALOGUE_OVERSAMPLING, Chain
 from groanlab.testbench.laws import switch_law
 from groanlab.testbench.sliding import marginal_damping_scale
 from groanlab.testbench.topologies import TOPOLOGIES, scaled_params, topology
@@ -159,9 +159,9 @@ class Case:
 
     @property
     def fs_truth(self) -> float:
-        """Rate of the truth (Hz): an integer multiple of the chain's, at least 2x, above
-        2.5x the mounting resonance."""
-        need = max(2.0 * self.chain.fs, 2.5 * (self.chain.mount_fn_hz or 0.0))
+        """Rate of the truth (Hz): an integer multiple of the chain's, at least
+        ``ANALOGUE_OVERSAMPLING`` times, above 2.5x the mounting resonance."""
+        need = max(ANALOGUE_OVERSAMPLING * self.chain.fs, 2.5 * (self.chain.mount_fn_hz or 0.0))
         return self.chain.fs * int(np.ceil(need / self.chain.fs))
 
     def to_dict(self) -> dict:

@@ -11,6 +11,7 @@ import pytest
 import groanlab
 from groanlab._util.units import STANDARD_GRAVITY
 from groanlab.testbench import DESIGNS, generate, make_case, matrix, write_case
+from groanlab.testbench.chain import ANALOGUE_OVERSAMPLING
 from groanlab.testbench.matrix import GROAN_KINDS, QUIET_KINDS
 
 TRUTH_KEYS = {"groan", "stick_fraction", "stick_slip_frequency_hz", "groan_frequency_hz",
@@ -33,8 +34,8 @@ def test_matrix_is_deterministic_and_large_enough():
     assert all(15 <= c.chain.snr_db <= 40 for c in groan)
     assert all(15 <= c.target_hz <= 300 for c in groan)
     assert {c.file_format for c in cases} == {"csv", "catman", "mcap"}
-    assert all(c.fs_truth >= 2 * c.chain.fs and c.fs_truth > 2 * (c.chain.mount_fn_hz or 0)
-               for c in cases)
+    assert all(c.fs_truth >= ANALOGUE_OVERSAMPLING * c.chain.fs
+               and c.fs_truth > 2 * (c.chain.mount_fn_hz or 0) for c in cases)
 
 
 #: design -> (duration s, fs Hz) of a short run at the design's own (unscaled) frequency
