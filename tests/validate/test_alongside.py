@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.signal import butter, sosfreqz
+from scipy.signal import butter, residue, sosfreqz
 
 from groanlab.engine import simulate
 from groanlab.errors import ChannelError
@@ -77,17 +77,55 @@ def test_the_converter_keeps_the_band_and_takes_out_what_would_alias():
     fs_fine, factor = 20_000.0, OVERSAMPLING
     fs = fs_fine / factor
     t = np.arange(40_000) / fs_fine
-    kept = np.sin(2 * np.pi * 0.2 * fs * t)        # 2 kHz: in the band
-    aliasing = np.sin(2 * np.pi * 0.8 * fs * t)    # 8 kHz: would fold onto 2 kHz
+    kept = np.sin(2 * np.pi * 0.2 * fs * t)        # 500 Hz: in the band
+    aliasing = np.sin(2 * np.pi * 1.8 * fs * t)    # 4.5 kHz: would fold onto 500 Hz
     out = converter_samples(kept + aliasing, fs_fine, factor)
     middle = slice(500, -500)
     assert out.size == t.size // factor
     # causal, as an anti-alias filter before the converter: the 2 kHz tone comes out
-    # with the 8th-order Butterworth's gain and phase at 2 kHz (cutoff 0.4 fs)
+    # with the 8th-order Butterworth's gain and phase at 500 Hz (cutoff 0.4 fs)
     _, h = sosfreqz(butter(8, 0.4 * fs, fs=fs_fine, output="sos"), [0.2 * fs], fs=fs_fine)
     expected = np.abs(h[0]) * np.sin(2 * np.pi * 0.2 * fs * t + np.angle(h[0]))
     assert np.abs(h[0]) == pytest.approx(1.0, abs=1e-4)
     np.testing.assert_allclose(out[middle], expected[::factor][middle], atol=1e-3)
-    # read without the low-pass, the 8 kHz tone lands on the 2 kHz one
+    # read without the low-pass, the 4.5 kHz tone lands on the 500 Hz one
     folded = (kept + aliasing)[::factor]
     assert np.abs(folded[middle] - kept[::factor][middle]).max() > 0.5
+
+
+def _analogue_step_response(t: np.ndarray, cutoff_hz: float) -> np.ndarray:
+    """Step response of the analogue 8th-order Butterworth at ``cutoff_hz`` (0 for t < 0).
+
+    By partial fractions of H(s) / s with the cutoff normalised to 1 rad/s:
+    ``sum_i r_i / p_i (exp(p_i w t) - 1)`` over the poles ``p_i`` and residues ``r_i``.
+    """
+    r, p, _ = residue(*butter(8, 1.0, analog=True))
+    wt = 2 * np.pi * cutoff_hz * np.clip(t, 0.0, None)
+    out = np.real(np.sum(r / p * (np.exp(np.outer(wt, p)) - 1.0), axis=1))
+    return np.where(t > 0, out, 0.0)
+
+
+def test_the_converter_view_sees_friction_jumps_as_an_analogue_anti_alias_filter():
+    # a friction jump is a step at any instant between samples; an analogue anti-alias
+    # filter ahead of the sampler turns it into its step response, read at the sample
+    # times. The converter view (run at OVERSAMPLING x the rate, the jump on the next
+    # fine sample) must give that response to a small part of the jump.
+    fs = 10_000.0
+    cutoff = 0.4 * fs
+    rng = np.random.default_rng(3)
+    t_fine = np.arange(round(0.02 * OVERSAMPLING * fs)) / (OVERSAMPLING * fs)
+    worst = 0.0
+    for t_jump in 0.005 + rng.uniform(0.0, 1.0 / fs, size=8):
+        fine = (t_fine >= t_jump).astype(float)
+        out = converter_samples(fine, OVERSAMPLING * fs, OVERSAMPLING)
+        truth = _analogue_step_response(t_fine[::OVERSAMPLING] - t_jump, cutoff)
+        worst = max(worst, float(np.abs(out - truth).max()))
+    # a jump lands up to 1 / (OVERSAMPLING fs) late on the fine grid; times the step
+    # response's steepest slope (2.12 x cutoff per second for the 8th-order
+    # Butterworth) that bounds the error
+    assert worst < 2.2 * cutoff / (OVERSAMPLING * fs)
+    # a view at twice the rate misses it by four times as much: it moves the edges
+    coarse_t = np.arange(round(0.02 * 2 * fs)) / (2 * fs)
+    coarse = converter_samples((coarse_t >= 0.005 + 0.49 / fs).astype(float), 2 * fs, 2)
+    truth = _analogue_step_response(coarse_t[::2] - (0.005 + 0.49 / fs), cutoff)
+    assert np.abs(coarse - truth).max() > 2 * worst
