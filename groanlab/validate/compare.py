@@ -609,11 +609,12 @@ def noise_floors(meas_rec: Recording, stick: StickPhases | None = None) -> dict[
     """Sensor role -> white-noise sigma (m/s²) of each measured sensor channel.
 
     From second differences (:func:`~groanlab.signal.intervals.white_noise_sigma`, in
-    which a smooth motion cancels), and at most the white noise the stick detector reads
-    in the quiet stretches of the measured relative acceleration (``stick.noise`` over
-    the noise gain of its smoothing, :func:`~groanlab.signal.conditioning.noise_gain`):
-    the relative acceleration is one channel minus the other, so its noise is no less
-    than either channel's. Second differences also take in what is not smooth at the
+    which a smooth motion cancels), and together no more than the white noise the stick
+    detector reads in the quiet stretches of the measured relative acceleration
+    (``stick.noise`` over the noise gain of its smoothing,
+    :func:`~groanlab.signal.conditioning.noise_gain`): the relative acceleration is one
+    channel minus the other, so its noise variance is the sum of theirs
+    (:func:`shared_noise`). Second differences also take in what is not smooth at the
     sample rate: a slip a few samples long, an anti-alias filter's or a mounting
     resonance's ringing after every friction jump (a 5 kHz field IMU recording of
     189 Hz stick-slip: 10.1 m/s² from second differences, 1.6 m/s² read by the detector,
@@ -623,8 +624,27 @@ def noise_floors(meas_rec: Recording, stick: StickPhases | None = None) -> dict[
     if stick is not None and stick.lowpass_hz and math.isfinite(stick.noise) \
             and stick.noise > 0:
         bound = stick.noise / noise_gain(stick.fs, stick.lowpass_hz)
-    return {r: min(white_noise_sigma(meas_rec.by_role(r).values), bound)
-            for r in SENSOR_ROLES if r in meas_rec.roles}
+    return shared_noise({r: white_noise_sigma(meas_rec.by_role(r).values)
+                         for r in SENSOR_ROLES if r in meas_rec.roles}, bound)
+
+
+def shared_noise(upper: Mapping[str, float], total: float) -> dict[str, float]:
+    """Channel sigmas, each at most ``upper[role]``, whose variances sum to at most
+    ``total``² (m/s²).
+
+    Each channel's estimate is an upper bound (second differences take in more than the
+    noise); the smallest are kept first, and what ``total`` leaves is shared equally by
+    the channels whose estimates exceed it (water-filling). Channels whose variances sum
+    to less than ``total``² keep their estimates.
+    """
+    out: dict[str, float] = {}
+    left = total ** 2
+    for i, (role, sigma) in enumerate(sorted(upper.items(), key=lambda kv: kv[1])):
+        share = math.sqrt(max(left, 0.0) / (len(upper) - i)) if math.isfinite(left) \
+            else math.inf
+        out[role] = min(sigma, share)
+        left -= out[role] ** 2
+    return {role: out[role] for role in upper}
 
 
 def sensor_settings(spec: ValidationSpec, floors: Mapping[str, float]) -> dict[str, Any]:

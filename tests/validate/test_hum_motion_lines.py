@@ -3,6 +3,8 @@ noise floor, and the pieces r200 is judged on."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -10,7 +12,7 @@ from groanlab.recording import Recording, Signal
 from groanlab.signal.conditioning import noise_gain
 from groanlab.signal.intervals import white_noise_sigma
 from groanlab.signal.phases import StickPhases
-from groanlab.validate.compare import noise_floors, r200_pieces
+from groanlab.validate.compare import noise_floors, r200_pieces, shared_noise
 from groanlab.validate.conditioning import Conditioning, without_motion_lines
 
 
@@ -44,13 +46,27 @@ def test_the_noise_floor_is_at_most_what_the_detector_reads_in_the_relative_moti
     assert plain["disc_accel"] == pytest.approx(0.5, rel=0.03)
     assert plain["pad_accel"] == pytest.approx(white_noise_sigma(pad))
     # the detector's sigma of the relative acceleration (noise 1.118 before its
-    # smoothing at 750 Hz) bounds each channel: no channel's noise exceeds the difference's
+    # smoothing at 750 Hz) bounds the sum of the channels' variances: the disc keeps its
+    # 0.5, the pad gets what is left, its true sigma of 1
     rel = float(np.hypot(1.0, 0.5))
     stick = StickPhases(intervals=np.empty((0, 2)), mask=np.zeros(n, dtype=bool), fs=fs,
                         t0=0.0, noise=rel * noise_gain(fs, 750.0), lowpass_hz=750.0)
     bounded = noise_floors(rec, stick)
-    assert bounded["pad_accel"] == pytest.approx(rel)
     assert bounded["disc_accel"] == plain["disc_accel"]
+    assert bounded["pad_accel"] == pytest.approx(np.sqrt(rel**2 - plain["disc_accel"] ** 2))
+    assert bounded["pad_accel"] == pytest.approx(1.0, rel=0.03)
+
+
+def test_channels_share_the_relative_noise_when_both_estimates_exceed_it():
+    # both second-difference estimates inflated (ringing after the jumps on both):
+    # each channel gets half the variance the detector reads in their difference
+    shared = shared_noise({"pad_accel": 2.5, "disc_accel": 2.5}, 1.4)
+    assert shared == pytest.approx({"pad_accel": 1.4 / np.sqrt(2), "disc_accel": 1.4 / np.sqrt(2)})
+    # within the bound, each keeps its estimate; without a bound as well
+    assert shared_noise({"pad_accel": 0.3, "disc_accel": 0.4}, 1.0) == {"pad_accel": 0.3,
+                                                                       "disc_accel": 0.4}
+    assert shared_noise({"pad_accel": 3.0}, math.inf) == {"pad_accel": 3.0}
+    assert shared_noise({"pad_accel": 3.0}, 1.0) == {"pad_accel": 1.0}
 
 
 @pytest.mark.parametrize(("seconds", "segments", "pieces"), [
