@@ -3,13 +3,15 @@
 A stick metric compares features (stick fraction, mean stick and slip durations,
 breakaways per second) that the stick detector measures cycle by cycle. The segment
 spread (:func:`~groanlab.validate.metrics.standard_error`) holds what varies along the
-record; what it does not hold is the detector's **resolution**: it places each edge
-within a sample, an error uniform over one sampling interval (standard deviation
-``1 / (sqrt(12) fs)``), so a duration between two edges is known to
-``e = sqrt(2) / (sqrt(12) fs)`` (the edges independent) and a share of a cycle to
-``e / T``; the breakaway rate ``(n - 1) / (t_last - t_first)`` to ``e / (t_last -
-t_first)`` relative. A bias of every edge by the same part of a sample does not
-average out over the cycles, so the resolution is not divided by their number.
+record; what it does not hold is the detector's **resolution**: the edges are placed at
+an interpolated crossing of half the jump, not on whole samples, and what stays is the
+difference between how the measurement's chain (its anti-alias filter, a mounting
+resonance) and the model's converter view shape the jumps. A duration between two
+edges is known to ``e = EDGE_SAMPLES / fs`` on each side (:data:`EDGE_SAMPLES`), a share
+of a cycle to ``e / T``; the breakaway rate ``(n - 1) / (t_last - t_first)`` to
+``e / (t_last - t_first)`` relative. A bias of every edge by the same part of a sample
+does not average out over the cycles, so the resolution is not divided by their
+number.
 
 The spread of the per-cycle values is not added: it is mostly the motion's own (a
 multi-slip cycle of a two-mass system alternates stick phases of 4 and 30 ms), the
@@ -42,9 +44,14 @@ if TYPE_CHECKING:
 #: Fewest complete cycles (stick, slip, next stick) a feature is pinned down by.
 MIN_CYCLES = 3
 
-#: Standard deviation of a duration between two edges, in samples: each edge uniform
-#: within one sampling interval (1 / sqrt(12)), the two independent.
-EDGE_SAMPLES = math.sqrt(2.0 / 12.0)
+#: Standard deviation of a duration between two edges on one side, in samples. Noise-free
+#: (``benchmarks/converter_rate.py``), the same engine run's mean slip through the test
+#: bench's chain and through the converter view differs by 0.04 samples (10 kHz DAQ
+#: chain), 0.20 (5 kHz field IMU, elliptic filter, 2.4 kHz resonance) and 0.23
+#: (25.6 kHz catman, elliptic, 9 kHz resonance): 0.2 a side covers that difference of
+#: the two sides at one sigma. Whole-sample placement (sqrt(2 / 12) = 0.41) gave the true
+#: model's ``mean_slip_error`` a median of 0.11 uncertainties over 79 recordings.
+EDGE_SAMPLES = 0.2
 
 #: Metrics that need stick-slip cycles detected in the measurement.
 NEEDS_CYCLES: tuple[str, ...] = ("stick_slip_frequency_error", "stick_fraction_difference",

@@ -36,14 +36,13 @@ def phases(starts: np.ndarray, sticks: np.ndarray, fs: float = FS,
     return StickPhases(intervals=intervals, mask=mask, fs=fs, t0=t0)
 
 
-def test_a_steady_detection_is_known_to_its_edges_within_a_sample():
+def test_a_steady_detection_is_known_to_its_edges_resolution():
     period, stick = 0.01, 0.008  # 100 Hz, stick fraction 0.8
     steady = phases(np.arange(20) * period, np.full(20, stick))
     found = cycles(steady)
     assert len(found) == 19
     np.testing.assert_allclose(found.fraction, 0.8)
-    # two edges, each uniform within one sample: sqrt(2/12) samples per duration
-    assert EDGE_SAMPLES == pytest.approx(math.sqrt(2) / math.sqrt(12))
+    # EDGE_SAMPLES per duration between two edges, a share of it per sample of the span
     # over the 100-sample period, the 80-sample stick and the 20-sample slip
     assert side_uncertainty(found, "fraction") == pytest.approx(EDGE_SAMPLES / 100)
     assert side_uncertainty(found, "stick_s") == pytest.approx(EDGE_SAMPLES / 80)
@@ -69,7 +68,7 @@ def test_a_multi_slip_pattern_is_the_motions_spread_not_the_detectors():
 
 def test_the_breakaway_rate_is_known_to_its_end_points():
     steady = phases(np.arange(20) * 0.01, np.full(20, 0.008))
-    # 19 cycles over 0.19 s: sqrt(2/12) samples of 0.1 ms over 0.19 s, on each side
+    # 19 cycles over 0.19 s: EDGE_SAMPLES of 0.1 ms over 0.19 s, on each side
     expected = math.sqrt(2) * (EDGE_SAMPLES / FS / 0.19)
     assert detection_uncertainty("stick_slip_frequency_error", steady, steady) == \
         pytest.approx(expected)
