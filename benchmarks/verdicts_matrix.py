@@ -46,7 +46,7 @@ from groanlab.testbench.files import write_case
 from groanlab.testbench.matrix import matrix
 from groanlab.testbench.topologies import TOPOLOGIES
 from groanlab.validate import calibrate
-from groanlab.validate.calibrate import COMBINATIONS, fit, parse_fit
+from groanlab.validate.calibrate import COMBINATIONS, beyond_tolerance, fit, parse_fit
 from groanlab.validate.compare import validate_model
 from groanlab.validate.profile import Slice, slice_jacobian, uncertainties
 from groanlab.validate.spec import spec_from_dict
@@ -191,6 +191,7 @@ def _fit_row(out: Path, case: dict, name: str) -> dict:
            "cpu_seconds": time.process_time() - cpu,
            "evaluations": result["evaluations"], "cost": result["cost"],
            "warnings": result["warnings"], "metrics": result["metrics"]["names"],
+           "residuals": result["metrics"]["residuals"],
            "profiles": result["uncertainty_along"] == "profiles",
            "slices": {n: {"values": p.profile.values.tolist(), "cost": p.profile.cost.tolist(),
                           "segment_residuals": p.profile.segment_residuals.tolist(),
@@ -217,13 +218,14 @@ def scored(row: dict) -> dict:
     and covered, from its kept slices by :func:`~groanlab.validate.profile.
     uncertainties`, the fit's own rule (a kept row is rescored the same way)."""
     kept = row.get("slices", {})
+    reproduced = not beyond_tolerance(row.get("metrics", []), _optimum_residuals(row))
     slices = [Slice(n, np.array(s["values"]), np.array(s["cost"]),
                     np.array(s["segment_residuals"], dtype=float), np.array(s["residuals"]))
               for n, s in kept.items()]
     jac = slice_jacobian(slices, np.array([row[n]["value"] for n in kept]),
                          [one.residuals for one in slices]) \
         if slices and not row.get("profiles") else None
-    found = uncertainties(slices, [s["seen"] for s in kept.values()], jac)
+    found = uncertainties(slices, [s["seen"] and reproduced for s in kept.values()], jac)
     for n, (sigma, identifiable) in zip(kept, found, strict=True):
         p = row[n]
         err = abs(p["value"] - p["truth"]) / p["truth"]
@@ -231,6 +233,18 @@ def scored(row: dict) -> dict:
                  within=err <= (0.10 if n == "delta_mu" else 0.05),
                  covered=identifiable and abs(p["value"] - p["truth"]) <= sigma)
     return row
+
+
+def _optimum_residuals(row: dict) -> list[float]:
+    """The whole-window residuals at the fit's optimum: kept with the row, or (rows kept
+    without them) those of the first slice's point at the fitted value."""
+    if "residuals" in row:
+        return row["residuals"]
+    if not row.get("slices"):
+        return []
+    name, one = next(iter(row["slices"].items()))
+    at = int(np.argmin(np.abs(np.array(one["values"]) - row[name]["value"])))
+    return one["residuals"][at]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -89,6 +89,9 @@ FIT_SEGMENTS = 6
 GUIDE_METRIC = "stick_slip_frequency_error"
 #: A value within this share of its range from a bound is "at the bound".
 BOUND_SHARE = 0.01
+#: A metric whose residual at the optimum exceeds this (in tolerances) is not
+#: reproduced there (:func:`beyond_tolerance`).
+REPRODUCED = 1.0
 
 #: Fit names that are combinations: name -> law -> (target, base); the value v sets
 #: ``target = base + v`` with ``base`` held at its value.
@@ -279,6 +282,21 @@ def _cost(r: np.ndarray) -> float:
     return float(np.sum(r * r))
 
 
+def beyond_tolerance(metrics: Sequence[str], residuals: Sequence[float]
+                     ) -> dict[str, float]:
+    """The metrics (name -> residual ``d_i / tol_i``) the model at the optimum does not
+    reproduce within their tolerances (``|d_i / tol_i|`` above :data:`REPRODUCED`;
+    those it cannot give at all, :data:`MISSING_RESIDUAL`, are left to the caller).
+
+    Profiles and the Jacobian see the cost about the optimum only: a local optimum in
+    another basin, or a model that misses the recording, is a bowl there too. Where a
+    chosen metric lies beyond its tolerance at the best point, the model there does not
+    reproduce the recording and no value is reported as fitted.
+    """
+    return {m: float(r) for m, r in zip(metrics, residuals, strict=True)
+            if REPRODUCED < abs(r) < MISSING_RESIDUAL}
+
+
 def _problem(spec: ValidationSpec, params: Sequence[FitParameter], recording: Path | str
              ) -> tuple[_Problem, dict[str, float], Any]:
     raw = measurement(spec, recording)
@@ -421,8 +439,10 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     final = evals.at(theta)
     missing = [m for m, r in zip(problem.metrics, final, strict=True)
                if r == MISSING_RESIDUAL]
+    beyond = beyond_tolerance(problem.metrics, final)
     fitted = []
-    found = uncertainties(slices, [not missing and p.name not in ident["non_identifiable"]
+    found = uncertainties(slices, [not missing and not beyond
+                                   and p.name not in ident["non_identifiable"]
                                    for p in params], None if profiles else jac)
     for j, p in enumerate(params):
         sigma, identifiable = found[j]
@@ -434,6 +454,11 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     model_params = physical_params(values, problem.base_params, problem.friction)
     warnings_ = _warnings(fitted, [s.name for s in slices if is_rough(s)],
                           [problem.names[j] for j in ambiguous], ends)
+    if beyond:
+        off = ", ".join(f"{m} {r:+.2g}" for m, r in beyond.items())
+        warnings_ = (f"at the optimum the model does not reproduce the recording ({off} "
+                     "tolerances): a local optimum, or a model that misses it; nothing "
+                     "is fitted", *warnings_)
     if missing:
         warnings_ = (f"at the optimum the model does not produce {', '.join(missing)} "
                      "(no stick-slip, or the simulation failed): nothing is fitted",

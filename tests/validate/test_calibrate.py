@@ -315,3 +315,31 @@ def test_the_fit_scores_only_the_metrics_the_verdict_scores(tmp_path):
     names = result["metrics"]["names"]
     assert "r200_difference" not in names
     assert "stick_slip_frequency_error" in names
+
+
+def test_beyond_tolerance_names_the_metrics_the_optimum_does_not_reproduce():
+    from groanlab.validate.calibrate import MISSING_RESIDUAL, beyond_tolerance
+
+    names = ("a", "b", "c", "d")
+    assert beyond_tolerance(names, (0.3, -0.99, 1.0, 0.0)) == {}
+    # beyond on either side; a metric the model cannot give is the caller's to report
+    assert beyond_tolerance(names, (1.2, -2.5, MISSING_RESIDUAL, 0.1)) == {"a": 1.2,
+                                                                         "b": -2.5}
+
+
+def test_an_optimum_beyond_a_tolerance_fits_nothing(short_rig):
+    """A tolerance no model can meet on this recording (the pad's RMS ratio to 1e-5):
+    the optimum's profile is still a bowl, but the model there does not reproduce the
+    recording, so nothing is reported as fitted and the warning names the metric."""
+    spec = with_overrides(load_spec(short_rig / "spec.toml"),
+                          {"metrics": {"rms_ratio_pad_accel": 1e-5}})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = fit(spec, parse_fit(["k1=5000:20000"]), global_points=0).to_dict()
+    residual = dict(zip(result["metrics"]["names"], result["metrics"]["residuals"],
+                        strict=True))["rms_ratio_pad_accel"]
+    assert abs(residual) > 1
+    assert result["fitted"] == []
+    assert not result["params"]["k1"]["identifiable"]
+    assert any("does not reproduce" in w and "rms_ratio_pad_accel" in w
+               for w in result["warnings"])
