@@ -282,6 +282,12 @@ def _cost(r: np.ndarray) -> float:
     return float(np.sum(r * r))
 
 
+def reproduces(residuals: np.ndarray) -> bool:
+    """True when every residual ``d_i / tol_i`` is within :data:`REPRODUCED` (a metric
+    the model cannot give, :data:`MISSING_RESIDUAL`, is not)."""
+    return bool(np.all(np.abs(residuals) <= REPRODUCED))
+
+
 def beyond_tolerance(metrics: Sequence[str], residuals: Sequence[float]
                      ) -> dict[str, float]:
     """The metrics (name -> residual ``d_i / tol_i``) the model at the optimum does not
@@ -417,7 +423,7 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
              else None)
     theta, cost, ends = multi_start(evals, lower, upper, start, n_global,
                                     scheduler=scheduler, workers=workers, progress=progress,
-                                    guide=guide)
+                                    guide=guide, reproduced=reproduces)
     box = Box(lower, upper)
     grids, points, index = slice_points(theta, lower, upper)
     evals.evaluate(points, scheduler=scheduler, workers=workers, progress=progress)

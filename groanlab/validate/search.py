@@ -60,6 +60,12 @@ DISTINCT_SHARE, SAME_COST = 0.05, 1.0
 #: lower than every end; again (at most REFINE_ROUNDS times) about the new best end,
 #: the half-width times REFINE_SHRINK each round, while a round finds a lower point.
 REFINE_HALF, REFINE_PER_PARAM, REFINE_ROUNDS, REFINE_SHRINK = 0.1, 16, 2, 0.25
+#: When the best end does not reproduce the recording (a metric beyond its tolerance:
+#: a local optimum), a wider sample of WIDE_PER_PARAM points per parameter within
+#: ±WIDE_HALF of it (±78 % of a value for bounds a decade apart) looks for the basin the
+#: global sample and the refinement missed: on the Seemann-Hetzler oscillator a false
+#: valley runs beside the true one, 15-40 % away.
+WIDE_HALF, WIDE_PER_PARAM = 0.25, 32
 #: A polish whose point comes this close (share of the unit box) to an earlier end, no
 #: lower, has joined that end's valley and stops.
 JOINED_SHARE = DISTINCT_SHARE / 2
@@ -245,11 +251,14 @@ def along_valley(evals: Evaluations, start: np.ndarray, box: Box, guide: int
 
 def multi_start(evals: Evaluations, lower: np.ndarray, upper: np.ndarray,
                 start: np.ndarray, n_global: int, *, scheduler: Any, workers: int | None,
-                progress: str | None, guide: int | None = None
+                progress: str | None, guide: int | None = None,
+                reproduced: Callable[[np.ndarray], bool] | None = None
                 ) -> tuple[np.ndarray, float, list[dict[str, Any]]]:
     """Global points, then a local polish from the :data:`N_STARTS` best distinct ones:
     along the valley of residual ``guide`` (:func:`along_valley`) when one is given,
-    else :func:`gauss_newton`.
+    else :func:`gauss_newton`; then refinements about the best end (:func:`_refined`).
+    When ``reproduced`` (residuals -> bool) says the best end does not reproduce the
+    recording, a wider sample about it (:data:`WIDE_HALF`) and the refinements once more.
 
     Returns the best end, its cost and every polish (``start``, ``end``, ``cost``).
     """
@@ -266,26 +275,40 @@ def multi_start(evals: Evaluations, lower: np.ndarray, upper: np.ndarray,
             theta, cost = along_valley(evals, point, box, guide)
         ends.append({"start": point.tolist(), "end": theta.tolist(), "cost": cost})
 
+    def refine(half: float, per_param: int) -> bool:
+        best = min(ends, key=lambda e: e["cost"])
+        lowest = _refined(evals, box, np.array(best["end"]), half, per_param,
+                          scheduler=scheduler, workers=workers, progress=progress)
+        if not evals(lowest) < best["cost"]:
+            return False
+        local(lowest)
+        return True
+
+    def refinements() -> None:
+        for round_ in range(REFINE_ROUNDS):
+            if not refine(REFINE_HALF * REFINE_SHRINK ** round_, REFINE_PER_PARAM):
+                break
+
+    def best_end() -> dict[str, Any]:
+        return min(ends, key=lambda e: e["cost"])
+
     for point in _distinct(ranked, box, N_STARTS):
         local(point)
-    for round_ in range(REFINE_ROUNDS):
-        best = min(ends, key=lambda e: e["cost"])
-        lowest = _refined(evals, box, np.array(best["end"]), REFINE_HALF
-                          * REFINE_SHRINK ** round_, scheduler=scheduler,
-                          workers=workers, progress=progress)
-        if not evals(lowest) < best["cost"]:
-            break
-        local(lowest)
-    best = min(ends, key=lambda e: e["cost"])
+    refinements()
+    if (reproduced is not None and not reproduced(evals.at(np.array(best_end()["end"])))
+            and refine(WIDE_HALF, WIDE_PER_PARAM)):
+        refinements()
+    best = best_end()
     return np.array(best["end"]), float(best["cost"]), ends
 
 
-def _refined(evals: Evaluations, box: Box, centre: np.ndarray, half: float, *,
-             scheduler: Any, workers: int | None, progress: str | None) -> np.ndarray:
-    """The lowest of a scrambled Sobol sample of ``REFINE_PER_PARAM × parameters``
-    points within ±``half`` of ``centre`` (unit box), evaluated in parallel."""
+def _refined(evals: Evaluations, box: Box, centre: np.ndarray, half: float,
+             per_param: int, *, scheduler: Any, workers: int | None,
+             progress: str | None) -> np.ndarray:
+    """The lowest of a scrambled Sobol sample of ``per_param × parameters`` points
+    within ±``half`` of ``centre`` (unit box), evaluated in parallel."""
     u = np.clip(box.to_unit(centre), 0.0, 1.0)
-    n = 2 ** math.ceil(math.log2(REFINE_PER_PARAM * u.size))
+    n = 2 ** math.ceil(math.log2(per_param * u.size))
     sample = qmc.Sobol(d=u.size, scramble=True, seed=1).random(n)
     points = [box.from_unit(p) for p in np.clip(u + (2 * sample - 1) * half,
                                                 0.0, 1.0)]

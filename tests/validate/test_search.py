@@ -100,6 +100,36 @@ def test_the_refinement_about_a_false_branch_finds_the_true_valley():
     assert cost < 0.05
 
 
+def far_branched_residuals(u: np.ndarray) -> np.ndarray:
+    """:func:`branched_residuals` with the false branch farther out (``across = -0.25``,
+    a stick metric 3 off there), beyond the refinement's reach from it."""
+    du = np.asarray(u, dtype=float) - OPTIMUM
+    across, along = du[0] - du[1], du[0] + du[1]
+    if across > -0.05:
+        guide = 40.0 * across
+    elif across > -0.2:
+        guide = 20.0
+    else:
+        guide = 40.0 * (across + 0.25)
+    stick = 3.0 if across < -0.2 else 0.0
+    return np.array([guide, 3.0 * along, 2.0 * along + 0.5 * across, stick])
+
+
+def test_an_end_that_does_not_reproduce_widens_the_search_to_the_true_valley():
+    box = Box(np.array([1.0, 0.1]), np.array([10.0, 1.0]))
+    u_start = OPTIMUM + np.array([-0.125, 0.125])  # on the false branch, along 0
+    found = {}
+    for reproduced in (None, lambda r: bool(np.all(np.abs(r) <= 1.0))):
+        evals = Evaluations(lambda theta: far_branched_residuals(box.to_unit(theta)))
+        found[reproduced is None] = multi_start(
+            evals, box.lower, box.upper, box.from_unit(u_start), 0, scheduler=None,
+            workers=1, progress=None, guide=0, reproduced=reproduced)
+    theta, cost, _ = found[True]  # without the test, the search stays on the false branch
+    assert cost > 8.9
+    theta, cost, _ = found[False]
+    assert box.to_unit(theta) == pytest.approx(OPTIMUM, abs=0.01)
+    assert cost < 0.05
+
 
 def test_the_guide_gradient_takes_the_side_that_does_not_jump():
     # beside a band edge the forward difference would be the jump (+20), not the slope
