@@ -72,20 +72,23 @@ def test_with_one_parameter_the_search_finds_the_cost_minimum_beside_the_valley(
     assert end[0] == pytest.approx(43.84 / 80.0, abs=0.004)
 
 
-def branched_residuals(u: np.ndarray) -> np.ndarray:
+def branched_residuals(u: np.ndarray, *, branch: float = -0.1,
+                       stick: float = 2.0) -> np.ndarray:
     """:func:`valley_residuals` with a second branch of the guide's zero set: over a band
     beside the valley the guide jumps to +20 (a detector counting each cycle twice), and
-    beyond it matches again at ``across = -0.1``, where a stick metric stays 2 off."""
+    beyond it matches again at ``across = branch``, where a stick metric stays
+    ``stick`` off."""
     du = np.asarray(u, dtype=float) - OPTIMUM
     across, along = du[0] - du[1], du[0] + du[1]
+    band_end = branch + 0.03
     if across > -0.05:
         guide = 40.0 * across
-    elif across > -0.07:
+    elif across > band_end:
         guide = 20.0
     else:
-        guide = 40.0 * (across + 0.1)
-    stick = 2.0 if across < -0.06 else 0.0
-    return np.array([guide, 3.0 * along, 2.0 * along + 0.5 * across, stick])
+        guide = 40.0 * (across - branch)
+    off = stick if across < band_end + 0.01 else 0.0
+    return np.array([guide, 3.0 * along, 2.0 * along + 0.5 * across, off])
 
 
 def test_the_refinement_about_a_false_branch_finds_the_true_valley():
@@ -100,27 +103,14 @@ def test_the_refinement_about_a_false_branch_finds_the_true_valley():
     assert cost < 0.05
 
 
-def far_branched_residuals(u: np.ndarray) -> np.ndarray:
-    """:func:`branched_residuals` with the false branch farther out (``across = -0.25``,
-    a stick metric 3 off there), beyond the refinement's reach from it."""
-    du = np.asarray(u, dtype=float) - OPTIMUM
-    across, along = du[0] - du[1], du[0] + du[1]
-    if across > -0.05:
-        guide = 40.0 * across
-    elif across > -0.2:
-        guide = 20.0
-    else:
-        guide = 40.0 * (across + 0.25)
-    stick = 3.0 if across < -0.2 else 0.0
-    return np.array([guide, 3.0 * along, 2.0 * along + 0.5 * across, stick])
-
-
 def test_an_end_that_does_not_reproduce_widens_the_search_to_the_true_valley():
     box = Box(np.array([1.0, 0.1]), np.array([10.0, 1.0]))
-    u_start = OPTIMUM + np.array([-0.125, 0.125])  # on the false branch, along 0
+    # on a false branch 0.25 across the valley (beyond the refinement's reach), along 0
+    u_start = OPTIMUM + np.array([-0.125, 0.125])
     found = {}
     for reproduced in (None, lambda r: bool(np.all(np.abs(r) <= 1.0))):
-        evals = Evaluations(lambda theta: far_branched_residuals(box.to_unit(theta)))
+        evals = Evaluations(lambda theta: branched_residuals(box.to_unit(theta),
+                                                             branch=-0.25, stick=3.0))
         found[reproduced is None] = multi_start(
             evals, box.lower, box.upper, box.from_unit(u_start), 0, scheduler=None,
             workers=1, progress=None, guide=0, reproduced=reproduced)
