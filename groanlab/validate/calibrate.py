@@ -71,7 +71,14 @@ from groanlab.validate.profile import (
     uncertainties,
     weakest_direction,
 )
-from groanlab.validate.search import Box, Evaluations, multi_start, not_unique
+from groanlab.validate.search import (
+    Box,
+    Evaluations,
+    lowest_point,
+    multi_start,
+    not_unique,
+    polish,
+)
 from groanlab.validate.slices import (
     neighbour_jacobian,
     onto_profile,
@@ -79,6 +86,7 @@ from groanlab.validate.slices import (
     slice_points,
 )
 from groanlab.validate.spec import ValidationSpec
+from groanlab.validate.valley import MIN_GAIN
 
 #: Residual given to a metric the model cannot produce (no stick-slip at all).
 MISSING_RESIDUAL = 1e3
@@ -89,6 +97,9 @@ FIT_SEGMENTS = 6
 GUIDE_METRIC = "stick_slip_frequency_error"
 #: A value within this share of its range from a bound is "at the bound".
 BOUND_SHARE = 0.01
+#: Times the search starts again from a profile's point below the optimum (the
+#: profiles, taken about the new optimum, follow each time).
+PROFILE_RESTARTS = 1
 #: A metric whose residual at the optimum exceeds this (in tolerances) is not
 #: reproduced there (:func:`beyond_tolerance`).
 REPRODUCED = 1.0
@@ -359,6 +370,24 @@ def _flat_combination(evals: Evaluations, jac: np.ndarray, theta: np.ndarray,
     return members
 
 
+def _profiled(evals: Evaluations, problem: _Problem, theta: np.ndarray, box: Box,
+              guide: int | None, parallel: Mapping[str, Any]
+              ) -> tuple[np.ndarray, list[Slice], bool, int]:
+    """The Jacobian from the grid neighbours of ``theta``, the slices (profiles along the
+    guide's valley with two or more parameters and a guide) with their segments, whether
+    they are profiles, and how many points were evaluated with their segments."""
+    grids, points, index = slice_points(theta, box.lower, box.upper)
+    evals.evaluate(points, **parallel)
+    jac = neighbour_jacobian(evals, theta, grids)
+    profiles = guide is not None and theta.size > 1
+    if guide is not None and profiles:
+        points = onto_profile(evals, box, points, index, guide,
+                              jac[guide] / box.unit_scale(theta), **parallel)
+    slices = run_slices(problem.names, grids, points, index,
+                        functools.partial(segment_residuals, problem=problem), **parallel)
+    return jac, slices, profiles, len(points)
+
+
 def _warnings(params: Sequence[FittedParameter], rough: Sequence[str],
               ambiguous: Sequence[str], ends: Sequence[Mapping[str, Any]]
               ) -> tuple[str, ...]:
@@ -421,21 +450,20 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     n_global = 8 * len(params) if global_points is None else int(global_points)
     guide = (problem.metrics.index(GUIDE_METRIC) if GUIDE_METRIC in problem.metrics
              else None)
-    theta, cost, ends = multi_start(evals, lower, upper, start, n_global,
-                                    scheduler=scheduler, workers=workers, progress=progress,
-                                    guide=guide, reproduced=reproduces)
+    parallel = {"scheduler": scheduler, "workers": workers, "progress": progress}
+    theta, cost, ends = multi_start(evals, lower, upper, start, n_global, guide=guide,
+                                    reproduced=reproduces, **parallel)
     box = Box(lower, upper)
-    grids, points, index = slice_points(theta, lower, upper)
-    evals.evaluate(points, scheduler=scheduler, workers=workers, progress=progress)
-    jac = neighbour_jacobian(evals, theta, grids)
-    profiles = guide is not None and theta.size > 1
-    if guide is not None and profiles:
-        points = onto_profile(evals, box, points, index, guide,
-                              jac[guide] / box.unit_scale(theta),
-                              scheduler=scheduler, workers=workers, progress=progress)
-    slices = run_slices(problem.names, grids, points, index,
-                        functools.partial(segment_residuals, problem=problem),
-                        scheduler=scheduler, workers=workers, progress=progress)
+    segment_points = 0
+    for restart in range(PROFILE_RESTARTS + 1):
+        jac, slices, profiles, n = _profiled(evals, problem, theta, box, guide, parallel)
+        segment_points += n
+        lowest, lowest_cost = lowest_point(evals)
+        if restart == PROFILE_RESTARTS or not lowest_cost < cost - MIN_GAIN:
+            break
+        polish(evals, box, [lowest], ends, guide=guide, reproduced=reproduces, **parallel)
+        best = min(ends, key=lambda e: e["cost"])
+        theta, cost = np.array(best["end"]), float(best["cost"])
     ident = identifiability(jac, theta, problem.names)
     weak = [] if profiles else _flat_combination(evals, jac, theta, lower, upper, slices)
     span = upper - lower
@@ -473,7 +501,7 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
         params={p.name: p for p in fitted}, model_params=model_params, cost=_cost(final),
         cost_at_start=evals(start), metrics=problem.metrics,
         residuals=tuple(float(r) for r in final),
-        evaluations=len(evals.cost) + len(points), profiles=profiles,
+        evaluations=len(evals.cost) + segment_points, profiles=profiles,
         starts=tuple(ends), warnings=warnings_,
         identifiability={k: v for k, v in ident.items() if k != "uncertainty"},
         recording=str(recording), model={"name": model.name, "friction": model.friction},

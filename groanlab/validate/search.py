@@ -254,11 +254,7 @@ def multi_start(evals: Evaluations, lower: np.ndarray, upper: np.ndarray,
                 progress: str | None, guide: int | None = None,
                 reproduced: Callable[[np.ndarray], bool] | None = None
                 ) -> tuple[np.ndarray, float, list[dict[str, Any]]]:
-    """Global points, then a local polish from the :data:`N_STARTS` best distinct ones:
-    along the valley of residual ``guide`` (:func:`along_valley`) when one is given,
-    else :func:`gauss_newton`; then refinements about the best end (:func:`_refined`).
-    When ``reproduced`` (residuals -> bool) says the best end does not reproduce the
-    recording, a wider sample about it (:data:`WIDE_HALF`) and the refinements once more.
+    """Global points, then :func:`polish` from the :data:`N_STARTS` best distinct ones.
 
     Returns the best end, its cost and every polish (``start``, ``end``, ``cost``).
     """
@@ -266,7 +262,25 @@ def multi_start(evals: Evaluations, lower: np.ndarray, upper: np.ndarray,
     ranked = _global_stage(evals, box, start, n_global, scheduler=scheduler,
                            workers=workers, progress=progress)
     ends: list[dict[str, Any]] = []
+    polish(evals, box, _distinct(ranked, box, N_STARTS), ends, guide=guide,
+           reproduced=reproduced, scheduler=scheduler, workers=workers, progress=progress)
+    best = min(ends, key=lambda e: e["cost"])
+    return np.array(best["end"]), float(best["cost"]), ends
 
+
+def polish(evals: Evaluations, box: Box, points: Sequence[np.ndarray],
+           ends: list[dict[str, Any]], *, guide: int | None,
+           reproduced: Callable[[np.ndarray], bool] | None, scheduler: Any,
+           workers: int | None, progress: str | None) -> None:
+    """Local searches from ``points``, then refinements about the best end; their ends
+    are appended to ``ends``.
+
+    A local search follows the valley of residual ``guide`` (:func:`along_valley`) when
+    one is given, else it is :func:`gauss_newton`. The refinements (:func:`_refined`)
+    sample about the best end and search from their lowest point when it is lower. When
+    ``reproduced`` (residuals -> bool) says the best end does not reproduce the
+    recording, a wider sample about it (:data:`WIDE_HALF`) and the refinements once more.
+    """
     def local(point: np.ndarray) -> None:
         if guide is None:
             theta, cost = gauss_newton(evals, point, box,
@@ -275,8 +289,11 @@ def multi_start(evals: Evaluations, lower: np.ndarray, upper: np.ndarray,
             theta, cost = along_valley(evals, point, box, guide)
         ends.append({"start": point.tolist(), "end": theta.tolist(), "cost": cost})
 
+    def best_end() -> dict[str, Any]:
+        return min(ends, key=lambda e: e["cost"])
+
     def refine(half: float, per_param: int) -> bool:
-        best = min(ends, key=lambda e: e["cost"])
+        best = best_end()
         lowest = _refined(evals, box, np.array(best["end"]), half, per_param,
                           scheduler=scheduler, workers=workers, progress=progress)
         if not evals(lowest) < best["cost"]:
@@ -289,17 +306,18 @@ def multi_start(evals: Evaluations, lower: np.ndarray, upper: np.ndarray,
             if not refine(REFINE_HALF * REFINE_SHRINK ** round_, REFINE_PER_PARAM):
                 break
 
-    def best_end() -> dict[str, Any]:
-        return min(ends, key=lambda e: e["cost"])
-
-    for point in _distinct(ranked, box, N_STARTS):
-        local(point)
+    for point in points:
+        local(np.asarray(point, dtype=float))
     refinements()
     if (reproduced is not None and not reproduced(evals.at(np.array(best_end()["end"])))
             and refine(WIDE_HALF, WIDE_PER_PARAM)):
         refinements()
-    best = best_end()
-    return np.array(best["end"]), float(best["cost"]), ends
+
+
+def lowest_point(evals: Evaluations) -> tuple[np.ndarray, float]:
+    """The evaluated point of lowest cost and its cost."""
+    key = min(evals.cost, key=evals.cost.__getitem__)
+    return np.array(key, dtype=float), evals.cost[key]
 
 
 def _refined(evals: Evaluations, box: Box, centre: np.ndarray, half: float,

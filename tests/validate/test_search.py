@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from groanlab.validate.search import Box, Evaluations, multi_start, not_unique
+from groanlab.validate.search import (
+    Box,
+    Evaluations,
+    lowest_point,
+    multi_start,
+    not_unique,
+    polish,
+)
 from groanlab.validate.valley import guide_gradient, valley_search
 
 #: The optimum of the valley below, in the unit box.
@@ -146,3 +153,20 @@ def test_two_valleys_the_metrics_cannot_tell_apart_leave_the_optimum_not_unique(
     assert min(low) == pytest.approx(0.3, abs=0.01)
     assert max(low) == pytest.approx(0.7, abs=0.01)
     assert not_unique(ends, theta, cost, box.upper - box.lower) == [0]
+
+
+def test_a_search_started_again_from_a_lower_point_ends_at_the_optimum():
+    # a profile's point below the optimum found (here: a point on the true valley while
+    # the search sat on the false branch) is the start of one more polish
+    box = Box(np.array([1.0, 0.1]), np.array([10.0, 1.0]))
+    evals = Evaluations(lambda theta: branched_residuals(box.to_unit(theta)))
+    ends: list[dict] = [{"start": [], "end": [], "cost": 4.0}]
+    for u in (OPTIMUM + np.array([-0.05, 0.05]), OPTIMUM + np.array([0.05, 0.05])):
+        evals(box.from_unit(u))
+    lowest, cost = lowest_point(evals)
+    assert box.to_unit(lowest) == pytest.approx(OPTIMUM + 0.05)  # on the true valley
+    polish(evals, box, [lowest], ends, guide=0, reproduced=None, scheduler=None,
+           workers=1, progress=None)
+    best = min(ends, key=lambda e: e["cost"])
+    assert box.to_unit(np.array(best["end"])) == pytest.approx(OPTIMUM, abs=0.01)
+    assert best["cost"] < 0.05 < cost
