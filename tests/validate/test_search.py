@@ -5,14 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from groanlab.validate.search import (
-    Box,
-    Evaluations,
-    lowest_point,
-    multi_start,
-    not_unique,
-    polish,
-)
+from groanlab.validate import search
+from groanlab.validate.search import Box, Evaluations, multi_start, not_unique
 from groanlab.validate.valley import guide_gradient, valley_search
 
 #: The optimum of the valley below, in the unit box.
@@ -163,9 +157,9 @@ def test_a_search_started_again_from_a_lower_point_ends_at_the_optimum():
     ends: list[dict] = [{"start": [], "end": [], "cost": 4.0}]
     for u in (OPTIMUM + np.array([-0.05, 0.05]), OPTIMUM + np.array([0.05, 0.05])):
         evals(box.from_unit(u))
-    lowest, cost = lowest_point(evals)
+    lowest, cost = search.lowest_point(evals)
     assert box.to_unit(lowest) == pytest.approx(OPTIMUM + 0.05)  # on the true valley
-    polish(evals, box, [lowest], ends, guide=0, reproduced=None, scheduler=None,
+    search.polish(evals, box, [lowest], ends, guide=0, reproduced=None, scheduler=None,
            workers=1, progress=None)
     best = min(ends, key=lambda e: e["cost"])
     assert box.to_unit(np.array(best["end"])) == pytest.approx(OPTIMUM, abs=0.01)
