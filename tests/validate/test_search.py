@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from groanlab.validate import search
 from groanlab.validate.search import Box, Evaluations, multi_start, not_unique
 from groanlab.validate.valley import guide_gradient, valley_search
 
@@ -72,20 +73,23 @@ def test_with_one_parameter_the_search_finds_the_cost_minimum_beside_the_valley(
     assert end[0] == pytest.approx(43.84 / 80.0, abs=0.004)
 
 
-def branched_residuals(u: np.ndarray) -> np.ndarray:
+def branched_residuals(u: np.ndarray, *, branch: float = -0.1,
+                       stick: float = 2.0) -> np.ndarray:
     """:func:`valley_residuals` with a second branch of the guide's zero set: over a band
     beside the valley the guide jumps to +20 (a detector counting each cycle twice), and
-    beyond it matches again at ``across = -0.1``, where a stick metric stays 2 off."""
+    beyond it matches again at ``across = branch``, where a stick metric stays
+    ``stick`` off."""
     du = np.asarray(u, dtype=float) - OPTIMUM
     across, along = du[0] - du[1], du[0] + du[1]
+    band_end = branch + 0.03
     if across > -0.05:
         guide = 40.0 * across
-    elif across > -0.07:
+    elif across > band_end:
         guide = 20.0
     else:
-        guide = 40.0 * (across + 0.1)
-    stick = 2.0 if across < -0.06 else 0.0
-    return np.array([guide, 3.0 * along, 2.0 * along + 0.5 * across, stick])
+        guide = 40.0 * (across - branch)
+    off = stick if across < band_end + 0.01 else 0.0
+    return np.array([guide, 3.0 * along, 2.0 * along + 0.5 * across, off])
 
 
 def test_the_refinement_about_a_false_branch_finds_the_true_valley():
@@ -99,6 +103,23 @@ def test_the_refinement_about_a_false_branch_finds_the_true_valley():
     assert box.to_unit(theta) == pytest.approx(OPTIMUM, abs=0.01)
     assert cost < 0.05
 
+
+def test_an_end_that_does_not_reproduce_widens_the_search_to_the_true_valley():
+    box = Box(np.array([1.0, 0.1]), np.array([10.0, 1.0]))
+    # on a false branch 0.25 across the valley (beyond the refinement's reach), along 0
+    u_start = OPTIMUM + np.array([-0.125, 0.125])
+    found = {}
+    for reproduced in (None, lambda r: bool(np.all(np.abs(r) <= 1.0))):
+        evals = Evaluations(lambda theta: branched_residuals(box.to_unit(theta),
+                                                             branch=-0.25, stick=3.0))
+        found[reproduced is None] = multi_start(
+            evals, box.lower, box.upper, box.from_unit(u_start), 0, scheduler=None,
+            workers=1, progress=None, guide=0, reproduced=reproduced)
+    theta, cost, _ = found[True]  # without the test, the search stays on the false branch
+    assert cost > 8.9
+    theta, cost, _ = found[False]
+    assert box.to_unit(theta) == pytest.approx(OPTIMUM, abs=0.01)
+    assert cost < 0.05
 
 
 def test_the_guide_gradient_takes_the_side_that_does_not_jump():
@@ -126,3 +147,20 @@ def test_two_valleys_the_metrics_cannot_tell_apart_leave_the_optimum_not_unique(
     assert min(low) == pytest.approx(0.3, abs=0.01)
     assert max(low) == pytest.approx(0.7, abs=0.01)
     assert not_unique(ends, theta, cost, box.upper - box.lower) == [0]
+
+
+def test_a_search_started_again_from_a_lower_point_ends_at_the_optimum():
+    # a profile's point below the optimum found (here: a point on the true valley while
+    # the search sat on the false branch) is the start of one more polish
+    box = Box(np.array([1.0, 0.1]), np.array([10.0, 1.0]))
+    evals = Evaluations(lambda theta: branched_residuals(box.to_unit(theta)))
+    ends: list[dict] = [{"start": [], "end": [], "cost": 4.0}]
+    for u in (OPTIMUM + np.array([-0.05, 0.05]), OPTIMUM + np.array([0.05, 0.05])):
+        evals(box.from_unit(u))
+    lowest, cost = search.lowest_point(evals)
+    assert box.to_unit(lowest) == pytest.approx(OPTIMUM + 0.05)  # on the true valley
+    search.polish(evals, box, [lowest], ends, guide=0, reproduced=None, scheduler=None,
+           workers=1, progress=None)
+    best = min(ends, key=lambda e: e["cost"])
+    assert box.to_unit(np.array(best["end"])) == pytest.approx(OPTIMUM, abs=0.01)
+    assert best["cost"] < 0.05 < cost
