@@ -126,8 +126,8 @@ def highest_frequency_hz(model: Model) -> float:
 
 def _run(model: Model, y0: np.ndarray, *, t_end: float, transient: float, fs: float,
          samples: int, section: Hyperplane | None, tolerances: Tolerances,
-         method: str, specialised: bool) -> KernelResult:
-    outputs = Outputs(samples=samples, full=True, t_record=float(transient),
+         method: str, specialised: bool, full: bool = False) -> KernelResult:
+    outputs = Outputs(samples=samples, full=full, t_record=float(transient),
                       section_points=MAX_SECTION_POINTS if section is not None else 0)
     return kernel.run(model_arrays(model), y0, t_end=t_end, fs=float(fs),
                       method=resolve_method(model, method), tolerances=tolerances,
@@ -168,29 +168,117 @@ def section_run(model: Model, *, duration: float, transient: float = 0.0,
     check_run(duration=duration, transient=transient, rtol=rtol, atol=atol)
     section = section or Section()
     y0 = initial_state(model, x0)
-    n = model.n_dof
     tolerances = Tolerances(float(rtol), float(atol))
     if section.kind == "crossing":
-        normal = rel_vel_section(model).normal if section.normal is None else section.normal
-        plane = hyperplane(model, Hyperplane(np.asarray(normal, dtype=float), section.offset,
-                                             section.direction))
         name, sensor = _sensor(model, section.channel, "pad_disp")
         run = _run(model, y0, t_end=duration, transient=transient, fs=1.0 / duration,
-                   samples=2, section=plane, tolerances=tolerances, method=method,
-                   specialised=specialised)
-        states = run.sec[:, 1:]
-        values = states[:, :n] @ sensor.q + states[:, n:] @ sensor.v + sensor.offset
-        return SectionRun(run.sec[:, 0], states, values, name, run.out_y[-1].copy())
+                   samples=2, section=_plane(model, section), tolerances=tolerances,
+                   method=method, specialised=specialised, full=True)
+        return _crossings(model, run, name, sensor)
     fs = section.fs or 40.0 * highest_frequency_hz(model)
     name, sensor = _sensor(model, section.channel, "rel_vel")
     n_out = math.floor(duration * fs + 1e-9) + 1
     run = _run(model, y0, t_end=(n_out - 1) / fs, transient=transient, fs=fs, samples=n_out,
-               section=None, tolerances=tolerances, method=method, specialised=specialised)
-    out_y = run.out_y
-    channel = (out_y[:, :n] @ sensor.q + out_y[:, n:] @ sensor.v + run.out_a @ sensor.a
-               + run.out_r @ sensor.force + sensor.offset)
+               section=None, tolerances=tolerances, method=method, specialised=specialised,
+               full=True)
+    channel = sensor_values(model, sensor, run)
     t = np.arange(n_out) / fs
     keep = t >= transient
     level = -np.inf if section.level is None else float(section.level)
     times, maxima = local_maxima(t[keep], channel[keep], level=level)
-    return SectionRun(times, maxima[:, None], maxima, name, out_y[-1].copy())
+    return SectionRun(times, maxima[:, None], maxima, name, run.out_y[-1].copy())
+
+
+def _plane(model: Model, section: Section) -> Hyperplane:
+    """The engine's hyperplane of a ``"crossing"`` section, checked against ``model``."""
+    normal = rel_vel_section(model).normal if section.normal is None else section.normal
+    return hyperplane(model, Hyperplane(np.asarray(normal, dtype=float), section.offset,
+                                        section.direction))
+
+
+def _crossings(model: Model, run: KernelResult, name: str, sensor: Sensor) -> SectionRun:
+    """The hyperplane crossings of ``run`` and the sensor's values at them."""
+    n = model.n_dof
+    states = run.sec[:, 1:]
+    values = states[:, :n] @ sensor.q + states[:, n:] @ sensor.v + sensor.offset
+    return SectionRun(run.sec[:, 0], states, values, name, run.out_y[-1].copy())
+
+
+def sensor_values(model: Model, sensor: Sensor, run: KernelResult) -> np.ndarray:
+    """A sensor's read-out at the output samples of ``run`` (SI of the sensor); its
+    acceleration and force terms need a run with them (``Outputs(full=True)``)."""
+    n = model.n_dof
+    out_y = run.out_y
+    values = out_y[:, :n] @ sensor.q + out_y[:, n:] @ sensor.v
+    if run.out_a.shape[0]:
+        values = values + run.out_a @ sensor.a + run.out_r @ sensor.force
+    return values + sensor.offset
+
+
+def _needs_forces(sensor: Sensor) -> bool:
+    """Whether the sensor reads accelerations or contact forces."""
+    return bool((sensor.a is not None and np.any(sensor.a))
+                or (sensor.force is not None and np.any(sensor.force)))
+
+
+@dataclass(frozen=True)
+class SampledRun:
+    """One run's section channel on the grid ``k / fs`` and its hyperplane crossings, from
+    one integration (:func:`sampled_run`).
+
+    Attributes
+    ----------
+    t : array (ns,)
+        Sample times ``k / fs`` (s from the start of the run).
+    samples : array (ns,)
+        The section's channel at ``t`` (SI).
+    crossings : SectionRun
+        The hyperplane crossings over the run and the channel's values at them (no
+        points for a ``"maxima"`` section) and the state at the last sample.
+    """
+
+    t: np.ndarray
+    samples: np.ndarray
+    crossings: SectionRun
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form: ``t`` (s), ``samples`` (SI), ``crossings`` (:class:`SectionRun`)."""
+        return {"t": self.t.tolist(), "samples": self.samples.tolist(),
+                "crossings": self.crossings.to_dict()}
+
+
+def sampled_run(model: Model, *, duration: float, fs: float, section: Section, x0=None,
+                rtol: float = RTOL, atol: float = ATOL) -> SampledRun:
+    """Integrate ``model`` from ``x0`` over the grid ``k / fs`` of ``duration`` seconds,
+    recording the section's channel and, for a ``"crossing"`` section, its crossings in
+    the same integration.
+
+    The run ends at the grid's last sample, ``floor(duration fs) / fs``, as a
+    :func:`~groanlab.engine.simulate.trajectory` of the same ``duration`` and ``fs``
+    does (same steps, same states). The channel: ``section.channel``, else the
+    ``pad_disp`` role (crossings) or the ``rel_vel`` role (maxima), else the first sensor.
+
+    Parameters
+    ----------
+    duration : float
+        Length of the run (s).
+    fs : float
+        Sample rate of the channel (Hz).
+    section : Section
+    x0, rtol, atol
+        As :func:`section_run`.
+
+    Returns
+    -------
+    SampledRun
+    """
+    check_run(duration=duration, fs=fs, rtol=rtol, atol=atol)
+    crossing = section.kind == "crossing"
+    name, sensor = _sensor(model, section.channel, "pad_disp" if crossing else "rel_vel")
+    ns = math.floor(duration * fs + 1e-9) + 1
+    run = _run(model, initial_state(model, x0), t_end=(ns - 1) / fs, transient=0.0,
+               fs=float(fs), samples=ns, section=_plane(model, section) if crossing else None,
+               tolerances=Tolerances(float(rtol), float(atol)), method="auto",
+               specialised=False, full=_needs_forces(sensor))
+    return SampledRun(np.arange(ns) / float(fs), sensor_values(model, sensor, run),
+                      _crossings(model, run, name, sensor))

@@ -23,9 +23,9 @@ from typing import Any
 import numpy as np
 
 from groanlab.dynamics.poincare import classify_period, local_maxima
-from groanlab.dynamics.sections import Section, highest_frequency_hz, section_run
+from groanlab.dynamics.sections import Section, highest_frequency_hz, sampled_run
 from groanlab.dynamics.stability import stability
-from groanlab.engine.simulate import simulate, trajectory
+from groanlab.engine.simulate import trajectory
 from groanlab.errors import ParameterError
 from groanlab.models.lumped import Model
 
@@ -117,31 +117,6 @@ class Window:
         return self.range <= EQUILIBRIUM_RATIO * scale
 
 
-def _channel_name(model: Model, section: Section) -> str:
-    name = section.channel
-    if name is None:
-        role = "rel_vel" if section.kind == "maxima" else "pad_disp"
-        name = next((k for k, s in model.sensors.items() if s.role == role),
-                    next(iter(model.sensors)))
-    if name not in model.sensors:
-        raise ParameterError(f"model {model.name!r} has no channel {name!r} (channels: "
-                             f"{', '.join(model.sensors)})")
-    return name
-
-
-def _channel_values(model: Model, name: str, traj, *, state, duration, fs, rtol, atol):
-    sensor = model.sensors[name]
-    n = model.n_dof
-    needs_more = (sensor.a is not None and np.any(sensor.a)) or (
-        sensor.force is not None and np.any(sensor.force))
-    if needs_more:
-        rec = simulate(model, duration=duration, fs=fs, x0=state, rtol=rtol, atol=atol)
-        return rec[name].values
-    q = np.zeros(n) if sensor.q is None else np.asarray(sensor.q, float)
-    v = np.zeros(n) if sensor.v is None else np.asarray(sensor.v, float)
-    return traj.y[:, :n] @ q + traj.y[:, n:] @ v + float(sensor.offset or 0.0)
-
-
 def _window_rate(model: Model, section: Section) -> float:
     """Sample rate (Hz) a window of ``section`` is recorded at."""
     return section.fs or MAXIMA_RATE_FACTOR * highest_frequency_hz(model)
@@ -157,21 +132,20 @@ def advanced(model: Model, state, duration: float, section: Section, *, rtol: fl
 
 def window(model: Model, state, duration: float, section: Section, *, rtol: float,
            atol: float) -> Window:
-    """Integrate one window of ``duration`` seconds from ``state`` and cut it."""
-    name = _channel_name(model, section)
-    fs = _window_rate(model, section)
-    traj = trajectory(model, duration=duration, fs=fs, x0=state, rtol=rtol, atol=atol)
-    channel = _channel_values(model, name, traj, state=state, duration=duration, fs=fs,
-                              rtol=rtol, atol=atol)
+    """Integrate one window of ``duration`` seconds from ``state`` and cut it: one run
+    records the channel at the window's rate and (a ``"crossing"`` section) its crossings
+    (:func:`~groanlab.dynamics.sections.sampled_run`)."""
+    run = sampled_run(model, duration=duration, fs=_window_rate(model, section),
+                      section=section, x0=state, rtol=rtol, atol=atol)
+    channel = run.samples
     if section.kind == "maxima":
         level = -np.inf if section.level is None else float(section.level)
         ripple = PERIOD_RANGE_FRACTION * float(np.ptp(channel))
-        values = local_maxima(traj.t, channel, level=level, prominence=ripple)[1]
+        values = local_maxima(run.t, channel, level=level, prominence=ripple)[1]
     else:
-        values = section_run(model, duration=duration, section=section, x0=state,
-                             rtol=rtol, atol=atol).values
-    return Window(values, name, float(np.min(channel)), float(np.max(channel)),
-                  traj.y[-1].copy())
+        values = run.crossings.values
+    return Window(values, run.crossings.channel, float(np.min(channel)),
+                  float(np.max(channel)), run.crossings.final_state)
 
 
 def classify_window(win: Window, max_period: int):
