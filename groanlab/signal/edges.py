@@ -18,9 +18,9 @@ stays as decided:
   half, is stick;
 - a breakaway that jumps (Coulomb friction) is where the first such lobe rises
   through half its height; one that ramps up from zero (a law continuous at zero slip
-  speed, Stribeck's ``mu(0+) = mu_H``) stays at the foot of its ramp as decided
-  (:func:`ramp_foot`): a zero-phase smoothing keeps a line a line, so the line through
-  the ramp's 10 % and 50 % points is not moved by it.
+  speed, Stribeck's ``mu(0+) = mu_H``; :func:`breakaways_ramp`) is the foot of that
+  lobe's ramp (:func:`ramp_foot`): a smoothing wider than the ramp turns it into the
+  smoothing's own step response, whose foot lies before the ramp's.
 
 Both edges go through the same causal chain, so both carry its group delay (0.19 ms
 for an 8th-order Butterworth at 4 kHz); the stick fraction and the breakaway intervals
@@ -81,13 +81,89 @@ def _onset(mag: np.ndarray, lo: int, hi: int) -> float | None:
     return crossing(mag, lo + last + int(below[0]), half) if below.size else None
 
 
-def _breakaway(mag: np.ndarray, lo: int, hi: int) -> float | None:
-    """Where the first tall lobe of ``mag[lo:hi]`` rises through half its height."""
+def _breakaway(mag: np.ndarray, lo: int, hi: int, *, foot_from: int | None = None
+               ) -> float | None:
+    """Where the first tall lobe of ``mag[lo:hi]`` rises through half its height; with
+    ``foot_from``, the foot of its ramp (:func:`ramp_foot`, crossings after that sample)."""
     seg = mag[lo:hi]
     first = int(_tall_lobes(seg)[0])
+    if foot_from is not None:
+        return ramp_foot(mag, foot_from, lo + first, float(seg[first]))
     half = 0.5 * float(seg[first])
     below = np.flatnonzero(seg[:first] < half)
     return crossing(mag, lo + int(below[-1]) + 1, half) if below.size else None
+
+
+def _width(mag: np.ndarray, peak: int, stop: int, jump: float) -> float | None:
+    """Samples (fractional, crossings interpolated) ``mag`` takes from 90 % to 10 % of
+    ``jump`` going from ``peak`` towards ``stop`` (either side); ``None`` if it does not
+    get down to 10 % before ``stop``."""
+    seg = mag[peak:stop] if stop > peak else mag[stop + 1:peak + 1][::-1]
+    times = []
+    for share in (0.9, 0.1):
+        level = share * jump
+        below = np.flatnonzero(seg < level)
+        if not below.size or below[0] == 0:
+            return None
+        i = int(below[0])
+        times.append(i - 1 + (seg[i - 1] - level) / (seg[i - 1] - seg[i]))
+    return float(times[1] - times[0])
+
+
+def edge_widths(mag: np.ndarray, starts: np.ndarray, ends: np.ndarray, *, reach: int,
+                rise: int, jump_level: float) -> tuple[np.ndarray, np.ndarray]:
+    """90-10 % widths (samples) of the stick onsets' falls and of the breakaways' rises on
+    ``mag``: from the last tall lobe before each decided onset and the first tall lobe
+    after each decided breakaway (in the windows :func:`place_edges` looks in), where
+    that lobe reaches ``jump_level``."""
+    n = mag.size
+    falls, rises = [], []
+    for k, (start, end) in enumerate(zip(starts.tolist(), ends.tolist(), strict=True)):
+        before = int(ends[k - 1]) if k else 0
+        after = int(starts[k + 1]) if k + 1 < len(starts) else n
+        lo, hi = max(before, start - reach), min(end, start + reach)
+        if start > 0 and hi - lo >= 2 and mag[lo:hi].max() >= jump_level:
+            top = lo + int(_tall_lobes(mag[lo:hi])[-1])
+            falls.append(_width(mag, top, end, float(mag[top])))
+        lo, hi = max(start, end - reach), min(after, end + rise)
+        if end < n and hi - lo >= 2 and mag[lo:hi].max() >= jump_level:
+            top = lo + int(_tall_lobes(mag[lo:hi])[0])
+            rises.append(_width(mag, top, start - 1, float(mag[top])))
+    pick = [np.asarray([w for w in ws if w is not None], dtype=np.float64)
+            for ws in (falls, rises)]
+    return pick[0], pick[1]
+
+
+#: Breakaways whose median 90-10 % rise takes more than this many times the median fall
+#: of the stick onsets ramp rather than jump (:func:`breakaways_ramp`).
+RAMP_RISE_RATIO = 1.25
+
+
+#: Fewest onsets and breakaways whose widths :func:`breakaways_ramp` compares.
+MIN_EDGES = 3
+
+
+def breakaways_ramp(mag: np.ndarray, starts: np.ndarray, ends: np.ndarray, *, reach: int,
+                    rise: int, jump_level: float) -> bool | None:
+    """Whether the breakaways of the decided stick phases ``[starts, ends)`` ramp up from
+    zero rather than jump, judged on ``mag``, a less-smoothed ``|a|`` (:func:`edge_widths`);
+    ``None`` when fewer than :data:`MIN_EDGES` onsets or breakaways stand above
+    ``jump_level`` there.
+
+    A stick onset is a step of the acceleration under any friction law (the slip's
+    deceleration stops at once), so the onsets' median fall is the step response of the
+    chain and the smoothing; a causal filter's ringing after the step only lengthens it.
+    A jumping breakaway (Coulomb) rises through the same response; one of a law
+    continuous at zero slip speed (Stribeck) rises as the slip grows, longer by its own
+    ramp. Judged on the less-smoothed signal, since a detection smoothing wider than
+    the ramp hides it: the rise is then about the smoothing's, while the half-way point
+    still comes half the ramp late.
+    """
+    falls, rises = edge_widths(mag, starts, ends, reach=reach, rise=rise,
+                               jump_level=jump_level)
+    if min(falls.size, rises.size) < MIN_EDGES:
+        return None
+    return bool(np.median(rises) > RAMP_RISE_RATIO * np.median(falls))
 
 
 def place_edges(mag: np.ndarray, starts: np.ndarray, ends: np.ndarray, t_starts: np.ndarray,
@@ -111,9 +187,8 @@ def place_edges(mag: np.ndarray, starts: np.ndarray, ends: np.ndarray, t_starts:
     jump_level : float
         Smallest top of ``|a|`` (m/s²) in a window that is a jump, not noise.
     ramp : bool
-        Breakaways ramp up from zero: they stay at the feet of their ramps as decided
-        (:func:`ramp_foot`; a zero-phase smoothing keeps a line a line, so the foot of
-        a ramp longer than its kernel does not move).
+        Breakaways ramp up from zero (:func:`breakaways_ramp`): each is the foot of its
+        ramp on ``mag`` (:func:`ramp_foot`).
 
     Returns
     -------
@@ -131,11 +206,12 @@ def place_edges(mag: np.ndarray, starts: np.ndarray, ends: np.ndarray, t_starts:
                 found = _onset(mag, lo, hi)
                 if found is not None and found < t_ends[k]:
                     t_starts[k] = max(found, t_ends[k - 1] if k else 0.0)
-        if end < n and not ramp:
+        if end < n:
             after = int(starts[k + 1]) if k + 1 < len(starts) else n
-            lo, hi = max(int(np.ceil(t_starts[k])), end - reach), min(after, end + rise)
+            head = int(np.ceil(t_starts[k]))
+            lo, hi = max(head, end - reach), min(after, end + rise)
             if hi - lo >= 2 and mag[lo:hi].max() >= jump_level:
-                found = _breakaway(mag, lo, hi)
+                found = _breakaway(mag, lo, hi, foot_from=head if ramp else None)
                 if found is not None and found > t_starts[k]:
                     t_ends[k] = found
     return t_starts, t_ends

@@ -42,7 +42,13 @@ from scipy.integrate import cumulative_trapezoid
 
 from groanlab.errors import GroanlabError
 from groanlab.signal import conditioning
-from groanlab.signal.edges import crossing, foot_and_slope, place_edges, ramp_foot
+from groanlab.signal.edges import (
+    breakaways_ramp,
+    crossing,
+    foot_and_slope,
+    place_edges,
+    ramp_foot,
+)
 from groanlab.signal.intervals import (
     _run_index,
     clean_runs,
@@ -459,22 +465,6 @@ def _nearest_peak(mag: np.ndarray, edge: int, limit: int, sigma: float) -> int:
     return lo + int(np.argmax(mag[lo:hi + 1]))
 
 
-#: Breakaways whose median rise (10 to 90 % of the jump) takes more than this many times
-#: the median fall of the stick onsets ramp rather than jump (see :func:`refine_edges`).
-RAMP_RISE_RATIO = 2.0
-
-
-def _edge_width(mag: np.ndarray, peak: int, lo: int, hi: int, jump: float) -> float | None:
-    """Samples ``|a|`` takes between 90 % and 10 % of ``jump`` going from ``peak`` into the
-    stick phase: forward over ``[peak, hi)`` for a stick onset (``lo >= peak``), back over
-    ``[lo, peak]`` for a breakaway; ``None`` if it does not get down to 10 %."""
-    if hi <= lo:
-        return None
-    seg = mag[peak:hi] if lo >= peak else mag[lo:peak + 1][::-1]
-    below = [np.flatnonzero(seg < share * jump) for share in (0.9, 0.1)]
-    return float(below[1][0] - below[0][0]) if below[1].size else None
-
-
 #: A quiet run entered without a stick onset's jump and longer than this many cycle
 #: periods is sliding gone quiet, not stick (see :func:`_without_quiet_sliding`).
 QUIET_SLIDING_PERIODS = 2.0
@@ -505,28 +495,26 @@ def _without_quiet_sliding(bounds: np.ndarray, mag: np.ndarray, sigma: float,
 
 
 def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: float,
-                 rise: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+                 rise: int, *, ramp: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                    np.ndarray]:
     """Stick starts and breakaways at half the jump of ``|a|``: in samples (for the mask)
-    and in fractional samples (the crossing interpolated, for the times), and whether
-    the breakaways ramp.
+    and in fractional samples (the crossing interpolated, for the times).
 
     A zero-phase filter spreads a jump of the acceleration (Coulomb friction at stick
     onset and at breakaway) symmetrically about it, so the half-way crossing stays on
     the jump. The jump's height is the largest ``|a|`` within ``rise`` samples outside
     the stick phase; edges whose jump is below twice ``exit_level`` (a smooth onset)
     keep the threshold start and end the stick phase where ``|a|`` last was within
-    one ``sigma``. So do breakaways that ramp up rather than jump: a friction law
-    continuous at zero slip speed (Stribeck's ``mu(0+) = mu_H``) lets the acceleration
-    grow from zero, and half its peak comes half the rise late. A stick onset is a jump
-    under either law (the slip's deceleration stops at once), so the median fall of the
-    onsets is the step response of the measurement chain and the smoothing; when the
-    breakaways' median rise lasts more than :data:`RAMP_RISE_RATIO` times that, they
-    ramp, and each breakaway is the foot of its ramp (:func:`~groanlab.signal.edges.
-    ramp_foot`). The law is the contact's, so one rule holds for all breakaways of the
-    record: mixing the two would scatter the breakaway intervals by the difference.
+    one ``sigma``. ``ramp`` (:func:`~groanlab.signal.edges.breakaways_ramp`): the
+    breakaways ramp up rather than jump (a friction law continuous at zero slip speed,
+    Stribeck's ``mu(0+) = mu_H``, lets the acceleration grow from zero, and half its
+    peak comes half the rise late), and each is the foot of its ramp (:func:`~groanlab.
+    signal.edges.ramp_foot`). The law is the contact's, so one rule holds for all
+    breakaways of the record: mixing the two would scatter the breakaway intervals by
+    the difference.
     """
     n = mag.size
-    heads, falls = [], []
+    heads = []
     for a, _ in bounds:
         a = int(a)
         start, t_start = a, float(a)
@@ -537,18 +525,9 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
                 found = _half_way(mag, peak, a + 1, 0.5 * jump, falling=True)
                 if found is not None:
                     start, t_start = found, crossing(mag, found, 0.5 * jump)
-                    falls.append(_edge_width(mag, peak, peak, min(n, a + rise), jump))
         heads.append((start, t_start))
-    peaks, rises = [], []
-    for (_, b), (start, _) in zip(bounds, heads, strict=True):
-        peak = _nearest_peak(mag, int(b), min(n - 1, int(b) + rise), sigma) if b < n else -1
-        peaks.append(peak)
-        if peak >= 0 and mag[peak] >= 2 * exit_level:
-            rises.append(_edge_width(mag, peak, start, peak, float(mag[peak])))
-    falls = [w for w in falls if w is not None]
-    rises = [w for w in rises if w is not None]
-    ramp = bool(falls and rises
-                and np.median(rises) > RAMP_RISE_RATIO * np.median(falls))
+    peaks = [_nearest_peak(mag, int(b), min(n - 1, int(b) + rise), sigma) if b < n else -1
+             for _, b in bounds]
     starts, ends, t_starts, t_ends = [], [], [], []
     for (a, b), (start, t_start), peak in zip(bounds, heads, peaks, strict=True):
         a, b = int(a), int(b)
@@ -573,7 +552,7 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
             t_ends.append(max(t_end, t_start))
     as_int = np.asarray
     return (as_int(starts, dtype=np.int64), as_int(ends, dtype=np.int64),
-            np.asarray(t_starts, dtype=np.float64), np.asarray(t_ends, dtype=np.float64), ramp)
+            np.asarray(t_starts, dtype=np.float64), np.asarray(t_ends, dtype=np.float64))
 
 
 #: First looks at the stick runs: each fits the hum on the runs of the one before.
@@ -818,20 +797,26 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     rise = max(2, round(2.0 * fs / cond.lowpass_hz)) if cond.lowpass_hz else 2
     bounds = _without_quiet_sliding(bounds, mag, sigma, threshold, rise,
                                     round(period * fs) if period else None)
-    starts, ends, t_starts, t_ends, ramp = refine_edges(mag, bounds, sigma, threshold, rise)
+    placing = np.abs(_placement_signal(recorded, cond, fs, anchors, piece, baseline))
+    jump = 2 * exit_sigma * max(white * conditioning.noise_gain(fs, placement_cutoff(fs, cond)),
+                                floor)
+    reach = int(np.ceil(EDGE_REACH_WIDTHS * conditioning.kernel_width(fs, cond.lowpass_hz)))
+    edges = refine_edges(mag, bounds, sigma, threshold, rise, ramp=False)
+    ramp = breakaways_ramp(placing, *edges[:2], reach=reach, rise=rise, jump_level=jump)
+    if ramp is None:  # edges lost in the less-smoothed signal's noise: the decision's
+        ramp = breakaways_ramp(mag, *edges[:2], reach=reach, rise=rise,
+                               jump_level=2 * threshold)
+    if ramp:
+        edges = refine_edges(mag, bounds, sigma, threshold, rise, ramp=True)
+    starts, ends, t_starts, t_ends = edges
     mask = mask_from_runs(np.column_stack([starts, ends]), rel_acc.size)
     slip = rel_acc[~mask]
     rms_slip = float(np.sqrt(np.mean(slip**2))) if slip.size else scale
     confidence = float(np.clip(1.0 - threshold / rms_slip, 0.0, 1.0)) if rms_slip else 0.0
     decided = np.column_stack([t0 + t_starts / fs, t0 + t_ends / fs]).reshape(-1, 2)
     decided_mask = mask
-    placing = _placement_signal(recorded, cond, fs, anchors, piece, baseline)
-    jump = 2 * exit_sigma * max(white * conditioning.noise_gain(fs, placement_cutoff(fs, cond)),
-                                floor)
-    t_starts, t_ends = place_edges(
-        np.abs(placing), starts, ends, t_starts, t_ends, rise=rise, jump_level=jump,
-        reach=int(np.ceil(EDGE_REACH_WIDTHS * conditioning.kernel_width(fs, cond.lowpass_hz))),
-        ramp=ramp)
+    t_starts, t_ends = place_edges(placing, starts, ends, t_starts, t_ends, rise=rise,
+                                   jump_level=jump, reach=reach, ramp=ramp)
     mask = mask_from_runs(np.ceil(np.column_stack([t_starts, t_ends])).astype(np.int64),
                           rel_acc.size)
     return StickPhases(

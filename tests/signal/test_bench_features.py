@@ -34,6 +34,15 @@ BURSTY = {case.name: case for seed in (16, 4242) for case in testbench.matrix(se
                                    (4242, "007_bursty-groan_1dof-bursty_lab-24bit"),
                                    (4242, "052_bursty-groan_1dof-bursty_catman-g"))}
 
+#: Stribeck breakaways whose ramp a detection smoothing at 20 times the stick-slip
+#: frequency hides (its rise about the smoothing's), while their half-way point comes
+#: half the ramp late: told from jumps on the less-smoothed signal (stick fraction
+#: +0.018 to +0.021 at the half-way points).
+RAMPS = {case.name: case for seed in (1717, 7321) for case in testbench.matrix(seed)
+         if (seed, case.name) in ((1717, "037_groan_1dof-stribeck_lab-24bit"),
+                                  (1717, "010_groan_1dof-stribeck_catman-g"),
+                                  (7321, "046_groan_1dof-stribeck_catman-g"))}
+
 STICK_SLIP = ["009_groan_1dof-coulomb_catman-g", "018_groan_1dof-coulomb_daq-16bit-60hz",
               "021_groan_rig-stribeck_daq-16bit-60hz", "045_groan_1dof-coulomb_catman-g",
               "004_groan_sh-coulomb_lab-24bit", "042_groan_wei-coulomb_lab-24bit",
@@ -50,7 +59,7 @@ WITHOUT = ["060_sliding_lab-24bit", "067_road_catman-g", "062_sweep_lab-24bit",
 
 def _analysed(name: str):
     data = make_case(CASES.get(name) or HELD_OUT.get(name) or SHORT_SLIPS.get(name)
-                     or BURSTY[name])
+                     or RAMPS.get(name) or BURSTY[name])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return data.truth, analyze(recording_of(data)).to_dict()
@@ -68,6 +77,15 @@ def test_stick_slip_features_match_the_bench(name):
     assert abs(got["groan_frequency_hz"] - truth["groan_frequency_hz"]) <= \
         truth["spectrum_resolution_hz"]
     assert got["episodes"] and got["burst_rate_hz"] is None
+
+
+@pytest.mark.parametrize("name", RAMPS)
+def test_stribeck_breakaways_are_the_feet_of_their_ramps(name):
+    truth, got = _analysed(name)
+    assert got["groan"]
+    assert abs(got["stick_fraction"] - truth["stick_fraction"]) <= 0.01
+    assert got["stick_slip_frequency_hz"] == pytest.approx(
+        truth["stick_slip_frequency_hz"] * truth["clock_frequency_factor"], rel=0.002)
 
 
 @pytest.mark.parametrize("name", WITHOUT)
