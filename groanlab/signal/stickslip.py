@@ -555,6 +555,23 @@ def refine_edges(mag: np.ndarray, bounds: np.ndarray, sigma: float, exit_level: 
             np.asarray(t_starts, dtype=np.float64), np.asarray(t_ends, dtype=np.float64))
 
 
+def _decided_edges(mag: np.ndarray, placing: np.ndarray, bounds: np.ndarray, sigma: float,
+                   threshold: float, *, rise: int, reach: int, jump_level: float
+                   ) -> tuple[bool, tuple[np.ndarray, ...]]:
+    """Whether the breakaways ramp (:func:`~groanlab.signal.edges.breakaways_ramp`, on
+    ``placing``, the less-smoothed ``|a|``, else on the detection's ``mag`` when the
+    edges are lost in the former's noise) and the edges of :func:`refine_edges` by it."""
+    edges = refine_edges(mag, bounds, sigma, threshold, rise, ramp=False)
+    ramp = breakaways_ramp(placing, *edges[:2], reach=reach, rise=rise,
+                           jump_level=jump_level)
+    if ramp is None:
+        ramp = breakaways_ramp(mag, *edges[:2], reach=reach, rise=rise,
+                               jump_level=2 * threshold)
+    if ramp:
+        edges = refine_edges(mag, bounds, sigma, threshold, rise, ramp=True)
+    return bool(ramp), edges
+
+
 #: First looks at the stick runs: each fits the hum on the runs of the one before.
 CONDITIONING_PASSES = 3
 
@@ -801,14 +818,8 @@ def stick_phases(pad: np.ndarray, disc: np.ndarray | None, fs: float, *,
     jump = 2 * exit_sigma * max(white * conditioning.noise_gain(fs, placement_cutoff(fs, cond)),
                                 floor)
     reach = int(np.ceil(EDGE_REACH_WIDTHS * conditioning.kernel_width(fs, cond.lowpass_hz)))
-    edges = refine_edges(mag, bounds, sigma, threshold, rise, ramp=False)
-    ramp = breakaways_ramp(placing, *edges[:2], reach=reach, rise=rise, jump_level=jump)
-    if ramp is None:  # edges lost in the less-smoothed signal's noise: the decision's
-        ramp = breakaways_ramp(mag, *edges[:2], reach=reach, rise=rise,
-                               jump_level=2 * threshold)
-    if ramp:
-        edges = refine_edges(mag, bounds, sigma, threshold, rise, ramp=True)
-    starts, ends, t_starts, t_ends = edges
+    ramp, (starts, ends, t_starts, t_ends) = _decided_edges(
+        mag, placing, bounds, sigma, threshold, rise=rise, reach=reach, jump_level=jump)
     mask = mask_from_runs(np.column_stack([starts, ends]), rel_acc.size)
     slip = rel_acc[~mask]
     rms_slip = float(np.sqrt(np.mean(slip**2))) if slip.size else scale
