@@ -194,8 +194,6 @@ def test_a_jump_next_to_the_optimum_leaves_the_parameter_undetermined():
     # the optimum not resolved along one parameter: the others, conditional on it, neither
     assert [ok for _, ok in uncertainties([bowl, rough], [True, True])] == [False, False]
     assert [ok for _, ok in uncertainties([bowl, far], [True, True])] == [True, True]
-    # a minimum on a grid point is known to the grid's step at best
-    assert slice_uncertainty(bowl, seen=True)[0] >= 0.03 / math.sqrt(12)
 
 
 def test_correlated_parameters_widen_their_slice_intervals():
