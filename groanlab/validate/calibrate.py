@@ -299,7 +299,7 @@ def reproduces(residuals: np.ndarray) -> bool:
     return bool(np.all(np.abs(residuals) <= REPRODUCED))
 
 
-def beyond_tolerance(metrics: Sequence[str], residuals: Sequence[float]
+def beyond_tolerance(metrics: Sequence[str], residuals: Sequence[float] | np.ndarray
                      ) -> dict[str, float]:
     """The metrics (name -> residual ``d_i / tol_i``) the model at the optimum does not
     reproduce within their tolerances (``|d_i / tol_i|`` above :data:`REPRODUCED`;
