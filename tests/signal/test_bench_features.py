@@ -19,9 +19,10 @@ from groanlab.testbench.files import recording_of  # noqa: E402
 from groanlab.testbench.make import make_case  # noqa: E402
 
 CASES = {case.name: case for case in testbench.matrix(16)}
-#: Held-out cases (seed 1717) whose miss had a cause of its own.
-HELD_OUT = {case.name: case for case in testbench.matrix(1717)
-            if case.name in ("015_groan_wei-coulomb_catman-g",)}  # 120 Hz ghost of 50 Hz hum
+#: Wei on catman (seed 1717): its 50 Hz hum gated at 35 Hz shows at 120 Hz, a 60 Hz
+#: multiple, which is not a hum tone of the other mains (docs/analysis.md, step 1).
+HUM_GHOST = {case.name: case for case in testbench.matrix(1717)
+             if case.name == "015_groan_wei-coulomb_catman-g"}
 #: Slips of 5.6 samples (287 Hz at 10 kHz, seed 5309): the edges placed on the
 #: less-smoothed signal (stick fraction -0.14 on the decided edges).
 SHORT_SLIPS = {case.name: case for case in testbench.matrix(5309)
@@ -58,14 +59,14 @@ WITHOUT = ["060_sliding_lab-24bit", "067_road_catman-g", "062_sweep_lab-24bit",
 
 
 def _analysed(name: str):
-    data = make_case(CASES.get(name) or HELD_OUT.get(name) or SHORT_SLIPS.get(name)
+    data = make_case(CASES.get(name) or HUM_GHOST.get(name) or SHORT_SLIPS.get(name)
                      or RAMPS.get(name) or BURSTY[name])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return data.truth, analyze(recording_of(data)).to_dict()
 
 
-@pytest.mark.parametrize("name", STICK_SLIP + list(HELD_OUT) + list(SHORT_SLIPS)
+@pytest.mark.parametrize("name", STICK_SLIP + list(HUM_GHOST) + list(SHORT_SLIPS)
                          + [pytest.param(n, marks=pytest.mark.slow) for n in STICK_SLIP_SLOW])
 def test_stick_slip_features_match_the_bench(name):
     truth, got = _analysed(name)
