@@ -115,7 +115,25 @@ def edge_widths(mag: np.ndarray, starts: np.ndarray, ends: np.ndarray, *, reach:
     """90-10 % widths (samples) of the stick onsets' falls and of the breakaways' rises on
     ``mag``: from the last tall lobe before each decided onset and the first tall lobe
     after each decided breakaway (in the windows :func:`place_edges` looks in), where
-    that lobe reaches ``jump_level``."""
+    that lobe reaches ``jump_level``.
+
+    Parameters
+    ----------
+    mag : ndarray
+        ``|a|`` (m/s²).
+    starts, ends : ndarray of int
+        Decided stick phases ``[start, end)`` (samples).
+    reach, rise : int
+        The windows' half-width about a decided edge and their extent after a decided
+        breakaway (samples), as in :func:`place_edges`.
+    jump_level : float
+        Smallest top of ``|a|`` (m/s²) in a window that is a jump, not noise.
+
+    Returns
+    -------
+    falls, rises : ndarray
+        Widths (fractional samples) of the edges whose lobe gets down to 10 %.
+    """
     n = mag.size
     falls, rises = [], []
     for k, (start, end) in enumerate(zip(starts.tolist(), ends.tolist(), strict=True)):
@@ -148,7 +166,8 @@ def breakaways_ramp(mag: np.ndarray, starts: np.ndarray, ends: np.ndarray, *, re
     """Whether the breakaways of the decided stick phases ``[starts, ends)`` ramp up from
     zero rather than jump, judged on ``mag``, a less-smoothed ``|a|`` (:func:`edge_widths`);
     ``None`` when fewer than :data:`MIN_EDGES` onsets or breakaways stand above
-    ``jump_level`` there.
+    ``jump_level`` (m/s²) there; ``reach`` and ``rise`` (samples) as in
+    :func:`place_edges`.
 
     A stick onset is a step of the acceleration under any friction law (the slip's
     deceleration stops at once), so the onsets' median fall is the step response of the
