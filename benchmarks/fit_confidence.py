@@ -1,10 +1,10 @@
-"""Fit the weights of ``groan_confidence`` on a tuning matrix, check them on a held-out one.
+"""Fit the weights of ``groan_confidence`` on one matrix, check them on others.
 
-    python benchmarks/make_matrix.py /tmp/tune --seed 16        # tuning half
-    python benchmarks/make_matrix.py /tmp/held --seed 1717      # held-out half
-    python benchmarks/bench_features.py /tmp/tune --json /tmp/tune.json
-    python benchmarks/bench_features.py /tmp/held --json /tmp/held.json
-    python benchmarks/fit_confidence.py /tmp/tune.json /tmp/held.json
+    python benchmarks/make_matrix.py M16/ --seed 16              # fitted on
+    python benchmarks/make_matrix.py M1717/ --seed 1717          # checked on
+    python benchmarks/bench_features.py M16/ --json M16.json
+    python benchmarks/bench_features.py M1717/ --json M1717.json
+    python benchmarks/fit_confidence.py M16.json M1717.json
 
 Reads the rows ``bench_features.py --json`` writes (the verdict's evidence of every
 recording and its truth), fits an L2-regularised logistic regression of the truth's
