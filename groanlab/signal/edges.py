@@ -105,8 +105,7 @@ def _width(mag: np.ndarray, peak: int, stop: int, jump: float) -> float | None:
         below = np.flatnonzero(seg < level)
         if not below.size or below[0] == 0:
             return None
-        i = int(below[0])
-        times.append(i - 1 + (seg[i - 1] - level) / (seg[i - 1] - seg[i]))
+        times.append(crossing(seg, int(below[0]), level))
     return float(times[1] - times[0])
 
 
