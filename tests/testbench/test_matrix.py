@@ -35,7 +35,7 @@ def test_matrix_is_deterministic_and_large_enough():
     assert all(15 <= c.target_hz <= 300 for c in groan)
     assert {c.file_format for c in cases} == {"csv", "catman", "mcap"}
     assert all(c.fs_truth >= ANALOGUE_OVERSAMPLING * c.chain.fs
-               and c.fs_truth > 2 * (c.chain.mount_fn_hz or 0) for c in cases)
+               and c.fs_truth >= 2.5 * (c.chain.mount_fn_hz or 0) for c in cases)
 
 
 #: design -> (duration s, fs Hz) of a short run at the design's own (unscaled) frequency
