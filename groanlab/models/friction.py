@@ -68,7 +68,7 @@ _TANH_Q = (-0.33333333333333326, 0.13333333333330813, -0.05396825396636394,
            -3.6986096809521603e-06, 7.386981472384082e-07, -7.41114097654018e-08)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _tanh_near_zero(x: float) -> float:
     """tanh(x) for ``|x| <= 1`` from :data:`_TANH_Q` (Estrin's scheme: depth four in t)."""
     c = _TANH_Q
@@ -84,7 +84,7 @@ def _tanh_near_zero(x: float) -> float:
     return x + (x * t) * ((b0 + b1 * t4) + (b2 + b3 * t4) * t8)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def fast_tanh(x: float) -> float:
     """tanh(x) with a short dependency chain: the kernels' steps are latency-bound.
 
@@ -104,7 +104,12 @@ def fast_tanh(x: float) -> float:
     return math.copysign((1.0 - e) / (1.0 + e), x)
 
 
-@numba.njit(cache=True, error_model="numpy")
+# The laws the kernels call (slip_magnitude, mu_scalar, dmu_scalar, mu_and_slope) are not
+# cached on disk: numba links a function it loads from its cache as machine code, which
+# LLVM cannot inline, so a kernel compiled after them would call them at every stage.
+# Compiled in the process that compiles the kernel (under a second each), they are inlined
+# into it; a cached kernel holds its own copy and needs them no more.
+@numba.njit(error_model="numpy")
 def slip_magnitude(law: int, c0: float, c1: float, c2: float, c3: float, u: float) -> float:
     """|mu| of a switch law while sliding at speed ``u`` (>= 0), continued to u < 0.
 
@@ -138,11 +143,14 @@ def slip_magnitude_slope(law: int, c0: float, c1: float, c2: float, c3: float, u
     return -(c0 - c1) * c2 * math.exp(-c2 * max(u, 0.0))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _tanh_exp(c0: float, c1: float, c2: float, c3: float, v: float) -> tuple[float, float]:
     """``(mu, d mu / d v)`` of the ``tanh-exp`` law at ``v`` (coefficients ``mu_k, xi, alpha,
-    sigma``), from one pair of exponentials (LLVM inlines it: a caller of one of them
-    gets only its arithmetic)."""
+    sigma``), from one pair of exponentials. It, :func:`fast_tanh` and
+    :func:`_tanh_near_zero` are inlined by numba into the laws that call them, so that
+    each law is one function without calls, which LLVM inlines into the kernels' stages
+    (a caller of one of the pair gets only its arithmetic); called, LLVM did not inline
+    them there, and every stage paid a call (docs/engine.md, design decisions)."""
     d = 1.0 / c1 - 1.0
     e = math.exp(-c2 * abs(v))
     th = fast_tanh(c3 * v)
@@ -151,7 +159,7 @@ def _tanh_exp(c0: float, c1: float, c2: float, c3: float, v: float) -> tuple[flo
     return mu, c0 * (d * (-c2 * sgn) * e * th + (1.0 + d * e) * c3 * (1.0 - th * th))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(error_model="numpy")  # not cached: see slip_magnitude
 def mu_scalar(law: int, c0: float, c1: float, c2: float, c3: float, v: float) -> float:
     """Friction coefficient at sliding velocity ``v`` (sign(0) = 0 for switch laws)."""
     if law == COULOMB or law == STRIBECK:
@@ -168,7 +176,7 @@ def mu_scalar(law: int, c0: float, c1: float, c2: float, c3: float, v: float) ->
     return s * max(c0 - c1 * abs(v), 0.0)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(error_model="numpy")  # not cached: see slip_magnitude
 def dmu_scalar(law: int, c0: float, c1: float, c2: float, c3: float, v: float) -> float:
     """d mu / d v at ``v`` (s/m, or s/rad on angular contacts); one-sided limit at 0."""
     if law == COULOMB or law == STRIBECK:
@@ -182,7 +190,7 @@ def dmu_scalar(law: int, c0: float, c1: float, c2: float, c3: float, v: float) -
     return -c1
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(error_model="numpy")  # not cached: see slip_magnitude
 def mu_and_slope(law: int, c0: float, c1: float, c2: float, c3: float, v: float
                  ) -> tuple[float, float]:
     """``(mu_scalar, dmu_scalar)`` at ``v``, sharing the exponentials of ``tanh-exp``: for
