@@ -104,12 +104,7 @@ def fast_tanh(x: float) -> float:
     return math.copysign((1.0 - e) / (1.0 + e), x)
 
 
-# The laws the kernels call (slip_magnitude, mu_scalar, dmu_scalar, mu_and_slope) are not
-# cached on disk: numba links a function it loads from its cache as machine code, which
-# LLVM cannot inline, so a kernel compiled after them would call them at every stage.
-# Compiled in the process that compiles the kernel (under a second each), they are inlined
-# into it; a cached kernel holds its own copy and needs them no more.
-@numba.njit(error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def slip_magnitude(law: int, c0: float, c1: float, c2: float, c3: float, u: float) -> float:
     """|mu| of a switch law while sliding at speed ``u`` (>= 0), continued to u < 0.
 
@@ -148,9 +143,9 @@ def _tanh_exp(c0: float, c1: float, c2: float, c3: float, v: float) -> tuple[flo
     """``(mu, d mu / d v)`` of the ``tanh-exp`` law at ``v`` (coefficients ``mu_k, xi, alpha,
     sigma``), from one pair of exponentials. It, :func:`fast_tanh` and
     :func:`_tanh_near_zero` are inlined by numba into the laws that call them, so that
-    each law is one function without calls, which LLVM inlines into the kernels' stages
-    (a caller of one of the pair gets only its arithmetic); called, LLVM did not inline
-    them there, and every stage paid a call (docs/engine.md, design decisions)."""
+    each law is one function without calls for LLVM to inline into the kernels' stages (a
+    caller of one of the pair gets only its arithmetic): left to LLVM, the per-shape
+    kernel called ``_tanh_exp`` at every stage (docs/engine.md, design decisions)."""
     d = 1.0 / c1 - 1.0
     e = math.exp(-c2 * abs(v))
     th = fast_tanh(c3 * v)
@@ -159,7 +154,7 @@ def _tanh_exp(c0: float, c1: float, c2: float, c3: float, v: float) -> tuple[flo
     return mu, c0 * (d * (-c2 * sgn) * e * th + (1.0 + d * e) * c3 * (1.0 - th * th))
 
 
-@numba.njit(error_model="numpy")  # not cached: see slip_magnitude
+@numba.njit(cache=True, error_model="numpy")
 def mu_scalar(law: int, c0: float, c1: float, c2: float, c3: float, v: float) -> float:
     """Friction coefficient at sliding velocity ``v`` (sign(0) = 0 for switch laws)."""
     if law == COULOMB or law == STRIBECK:
@@ -176,7 +171,7 @@ def mu_scalar(law: int, c0: float, c1: float, c2: float, c3: float, v: float) ->
     return s * max(c0 - c1 * abs(v), 0.0)
 
 
-@numba.njit(error_model="numpy")  # not cached: see slip_magnitude
+@numba.njit(cache=True, error_model="numpy")
 def dmu_scalar(law: int, c0: float, c1: float, c2: float, c3: float, v: float) -> float:
     """d mu / d v at ``v`` (s/m, or s/rad on angular contacts); one-sided limit at 0."""
     if law == COULOMB or law == STRIBECK:
@@ -190,7 +185,7 @@ def dmu_scalar(law: int, c0: float, c1: float, c2: float, c3: float, v: float) -
     return -c1
 
 
-@numba.njit(error_model="numpy")  # not cached: see slip_magnitude
+@numba.njit(cache=True, error_model="numpy")
 def mu_and_slope(law: int, c0: float, c1: float, c2: float, c3: float, v: float
                  ) -> tuple[float, float]:
     """``(mu_scalar, dmu_scalar)`` at ``v``, sharing the exponentials of ``tanh-exp``: for
