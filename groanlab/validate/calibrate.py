@@ -71,7 +71,14 @@ from groanlab.validate.profile import (
     uncertainties,
     weakest_direction,
 )
-from groanlab.validate.search import Box, Evaluations, multi_start, not_unique
+from groanlab.validate.search import (
+    Box,
+    Evaluations,
+    lowest_point,
+    multi_start,
+    not_unique,
+    polish,
+)
 from groanlab.validate.slices import (
     neighbour_jacobian,
     onto_profile,
@@ -79,6 +86,7 @@ from groanlab.validate.slices import (
     slice_points,
 )
 from groanlab.validate.spec import ValidationSpec
+from groanlab.validate.valley import MIN_GAIN
 
 #: Residual given to a metric the model cannot produce (no stick-slip at all).
 MISSING_RESIDUAL = 1e3
@@ -89,6 +97,12 @@ FIT_SEGMENTS = 6
 GUIDE_METRIC = "stick_slip_frequency_error"
 #: A value within this share of its range from a bound is "at the bound".
 BOUND_SHARE = 0.01
+#: Times the search starts again from a profile's point below the optimum (the
+#: profiles, taken about the new optimum, follow each time).
+PROFILE_RESTARTS = 1
+#: A metric whose residual at the optimum exceeds this (in tolerances) is not
+#: reproduced there (:func:`beyond_tolerance`).
+REPRODUCED = 1.0
 
 #: Fit names that are combinations: name -> law -> (target, base); the value v sets
 #: ``target = base + v`` with ``base`` held at its value.
@@ -279,6 +293,27 @@ def _cost(r: np.ndarray) -> float:
     return float(np.sum(r * r))
 
 
+def reproduces(residuals: np.ndarray) -> bool:
+    """True when every residual ``d_i / tol_i`` is within :data:`REPRODUCED` (a metric
+    the model cannot give, :data:`MISSING_RESIDUAL`, is not)."""
+    return bool(np.all(np.abs(residuals) <= REPRODUCED))
+
+
+def beyond_tolerance(metrics: Sequence[str], residuals: Sequence[float] | np.ndarray
+                     ) -> dict[str, float]:
+    """The metrics (name -> residual ``d_i / tol_i``) the model at the optimum does not
+    reproduce within their tolerances (``|d_i / tol_i|`` above :data:`REPRODUCED`;
+    those it cannot give at all, :data:`MISSING_RESIDUAL`, are left to the caller).
+
+    Profiles and the Jacobian see the cost about the optimum only: a local optimum in
+    another basin, or a model that misses the recording, is a bowl there too. Where a
+    chosen metric lies beyond its tolerance at the best point, the model there does not
+    reproduce the recording and no value is reported as fitted.
+    """
+    return {m: float(r) for m, r in zip(metrics, residuals, strict=True)
+            if REPRODUCED < abs(r) < MISSING_RESIDUAL}
+
+
 def _problem(spec: ValidationSpec, params: Sequence[FitParameter], recording: Path | str
              ) -> tuple[_Problem, dict[str, float], Any]:
     raw = measurement(spec, recording)
@@ -333,6 +368,24 @@ def _flat_combination(evals: Evaluations, jac: np.ndarray, theta: np.ndarray,
     if rise >= COMBINATION_RISE * min(end_rise(slices[j]) for j in members):
         return []
     return members
+
+
+def _profiled(evals: Evaluations, problem: _Problem, theta: np.ndarray, box: Box,
+              guide: int | None, parallel: Mapping[str, Any]
+              ) -> tuple[np.ndarray, list[Slice], bool, int]:
+    """The Jacobian from the grid neighbours of ``theta``, the slices (profiles along the
+    guide's valley with two or more parameters and a guide) with their segments, whether
+    they are profiles, and how many points were evaluated with their segments."""
+    grids, points, index = slice_points(theta, box.lower, box.upper)
+    evals.evaluate(points, **parallel)
+    jac = neighbour_jacobian(evals, theta, grids)
+    profiles = guide is not None and theta.size > 1
+    if guide is not None and profiles:
+        points = onto_profile(evals, box, points, index, guide,
+                              jac[guide] / box.unit_scale(theta), **parallel)
+    slices = run_slices(problem.names, grids, points, index,
+                        functools.partial(segment_residuals, problem=problem), **parallel)
+    return jac, slices, profiles, len(points)
 
 
 def _warnings(params: Sequence[FittedParameter], rough: Sequence[str],
@@ -397,21 +450,20 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     n_global = 8 * len(params) if global_points is None else int(global_points)
     guide = (problem.metrics.index(GUIDE_METRIC) if GUIDE_METRIC in problem.metrics
              else None)
-    theta, cost, ends = multi_start(evals, lower, upper, start, n_global,
-                                    scheduler=scheduler, workers=workers, progress=progress,
-                                    guide=guide)
+    parallel = {"scheduler": scheduler, "workers": workers, "progress": progress}
+    theta, cost, ends = multi_start(evals, lower, upper, start, n_global, guide=guide,
+                                    reproduced=reproduces, **parallel)
     box = Box(lower, upper)
-    grids, points, index = slice_points(theta, lower, upper)
-    evals.evaluate(points, scheduler=scheduler, workers=workers, progress=progress)
-    jac = neighbour_jacobian(evals, theta, grids)
-    profiles = guide is not None and theta.size > 1
-    if guide is not None and profiles:
-        points = onto_profile(evals, box, points, index, guide,
-                              jac[guide] / box.unit_scale(theta),
-                              scheduler=scheduler, workers=workers, progress=progress)
-    slices = run_slices(problem.names, grids, points, index,
-                        functools.partial(segment_residuals, problem=problem),
-                        scheduler=scheduler, workers=workers, progress=progress)
+    segment_points = 0
+    for restart in range(PROFILE_RESTARTS + 1):
+        jac, slices, profiles, n = _profiled(evals, problem, theta, box, guide, parallel)
+        segment_points += n
+        lowest, lowest_cost = lowest_point(evals)
+        if restart == PROFILE_RESTARTS or not lowest_cost < cost - MIN_GAIN:
+            break
+        polish(evals, box, [lowest], ends, guide=guide, reproduced=reproduces, **parallel)
+        best = min(ends, key=lambda e: e["cost"])
+        theta, cost = np.array(best["end"]), float(best["cost"])
     ident = identifiability(jac, theta, problem.names)
     weak = [] if profiles else _flat_combination(evals, jac, theta, lower, upper, slices)
     span = upper - lower
@@ -421,8 +473,10 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     final = evals.at(theta)
     missing = [m for m, r in zip(problem.metrics, final, strict=True)
                if r == MISSING_RESIDUAL]
+    beyond = beyond_tolerance(problem.metrics, final)
     fitted = []
-    found = uncertainties(slices, [not missing and p.name not in ident["non_identifiable"]
+    found = uncertainties(slices, [not missing and not beyond
+                                   and p.name not in ident["non_identifiable"]
                                    for p in params], None if profiles else jac)
     for j, p in enumerate(params):
         sigma, identifiable = found[j]
@@ -434,6 +488,11 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
     model_params = physical_params(values, problem.base_params, problem.friction)
     warnings_ = _warnings(fitted, [s.name for s in slices if is_rough(s)],
                           [problem.names[j] for j in ambiguous], ends)
+    if beyond:
+        off = ", ".join(f"{m} {r:+.2g}" for m, r in beyond.items())
+        warnings_ = (f"at the optimum the model does not reproduce the recording ({off} "
+                     "tolerances): a local optimum, or a model that misses it; nothing "
+                     "is fitted", *warnings_)
     if missing:
         warnings_ = (f"at the optimum the model does not produce {', '.join(missing)} "
                      "(no stick-slip, or the simulation failed): nothing is fitted",
@@ -442,7 +501,7 @@ def fit(spec: ValidationSpec, params: Sequence[FitParameter], *,
         params={p.name: p for p in fitted}, model_params=model_params, cost=_cost(final),
         cost_at_start=evals(start), metrics=problem.metrics,
         residuals=tuple(float(r) for r in final),
-        evaluations=len(evals.cost) + len(points), profiles=profiles,
+        evaluations=len(evals.cost) + segment_points, profiles=profiles,
         starts=tuple(ends), warnings=warnings_,
         identifiability={k: v for k, v in ident.items() if k != "uncertainty"},
         recording=str(recording), model={"name": model.name, "friction": model.friction},
