@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from groanlab.dynamics.bifurcation import RunSettings, bifurcation
-from groanlab.dynamics.sections import Section, section_run
+from groanlab.dynamics.sections import Section, sampled_run, section_run
 from groanlab.dynamics.settle import MAX_TRANSIENT, linear_settle_time
+from groanlab.engine.simulate import trajectory
 from groanlab.errors import ParameterError
 from groanlab.models import preset
 
@@ -40,6 +41,27 @@ def test_maxima_section_of_the_coulomb_oscillator_and_bad_sections():
         Section("somewhere")
     with pytest.raises(ParameterError, match="normal"):
         section_run(model, duration=1.0, section=Section(normal=(0.0, 0.0)))
+
+
+def test_a_sampled_run_is_the_trajectory_and_the_section_run_of_its_grid():
+    # one integration gives a settle window both: the channel and final state of the
+    # trajectory on the grid k / fs, and the crossings of a section run to the grid's end
+    model = preset("minimal-1dof", friction="tanh-exp", V=0.05)
+    fs, duration = 284.7, 3.0
+    run = sampled_run(model, duration=duration, fs=fs, section=Section("crossing"))
+    traj = trajectory(model, duration=duration, fs=fs)
+    t_end = (np.floor(duration * fs + 1e-9)) / fs
+    cut = section_run(model, duration=t_end, section=Section("crossing"))
+    pad = model.sensors["pad_disp"]
+    assert np.array_equal(run.t, traj.t)
+    assert np.array_equal(run.samples, traj.y[:, :1] @ pad.q + traj.y[:, 1:] @ pad.v
+                          + pad.offset)
+    assert np.array_equal(run.crossings.final_state, traj.y[-1])
+    assert run.crossings.times.size >= 3 and run.crossings.channel == "pad_disp"
+    assert np.array_equal(run.crossings.times, cut.times)
+    assert np.array_equal(run.crossings.values, cut.values)
+    maxima = sampled_run(model, duration=1.0, fs=fs, section=Section("maxima"))
+    assert maxima.crossings.times.size == 0 and maxima.samples.size == 285
 
 
 @pytest.mark.parametrize("mode", ["restart", "continuation"])
