@@ -68,7 +68,7 @@ _TANH_Q = (-0.33333333333333326, 0.13333333333330813, -0.05396825396636394,
            -3.6986096809521603e-06, 7.386981472384082e-07, -7.41114097654018e-08)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _tanh_near_zero(x: float) -> float:
     """tanh(x) for ``|x| <= 1`` from :data:`_TANH_Q` (Estrin's scheme: depth four in t)."""
     c = _TANH_Q
@@ -84,7 +84,7 @@ def _tanh_near_zero(x: float) -> float:
     return x + (x * t) * ((b0 + b1 * t4) + (b2 + b3 * t4) * t8)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def fast_tanh(x: float) -> float:
     """tanh(x) with a short dependency chain: the kernels' steps are latency-bound.
 
@@ -138,11 +138,14 @@ def slip_magnitude_slope(law: int, c0: float, c1: float, c2: float, c3: float, u
     return -(c0 - c1) * c2 * math.exp(-c2 * max(u, 0.0))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _tanh_exp(c0: float, c1: float, c2: float, c3: float, v: float) -> tuple[float, float]:
     """``(mu, d mu / d v)`` of the ``tanh-exp`` law at ``v`` (coefficients ``mu_k, xi, alpha,
-    sigma``), from one pair of exponentials (LLVM inlines it: a caller of one of them
-    gets only its arithmetic)."""
+    sigma``), from one pair of exponentials. It, :func:`fast_tanh` and
+    :func:`_tanh_near_zero` are inlined by numba into the laws that call them, so that
+    each law is one function without calls for LLVM to inline into the kernels' stages (a
+    caller of one of the pair gets only its arithmetic): left to LLVM, the per-shape
+    kernel called ``_tanh_exp`` at every stage (docs/engine.md, design decisions)."""
     d = 1.0 / c1 - 1.0
     e = math.exp(-c2 * abs(v))
     th = fast_tanh(c3 * v)
