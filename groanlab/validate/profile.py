@@ -4,9 +4,10 @@ Along each fitted parameter j, the cost is evaluated at :data:`SLICE_POINTS` val
 ``θ*_j · (1 + s)``, ``s`` evenly in ``±SLICE_SPAN`` (within the bounds), the others held
 at the optimum, and with every metric's residual ``r_ik`` computed on each of the K
 segment pairs of the recording as well. A bootstrap replicate draws K segments with
-replacement (weights ``w_k``), takes the cost ``C_b(θ) = sum_i (sum_k w_k r_ik(θ))²``
-along the slice and its minimum (a parabola through the lowest grid point and its
-neighbours); the standard deviation of the replicates' minima is the 1-σ uncertainty.
+replacement (weights ``w_k``) and the metrics (counts ``v_i``), takes the cost
+``C_b(θ) = sum_i v_i (sum_k w_k r_ik(θ))²`` along the slice and its minimum (a parabola
+through the lowest grid point and its neighbours); the standard deviation of the
+replicates' minima is the 1-σ uncertainty.
 
 A slice whose minimum wanders over the slice from replicate to replicate
 (:func:`is_flat`) does not determine its parameter; one with several separated local
@@ -113,26 +114,30 @@ def parabola_minimum(x: np.ndarray, y: np.ndarray) -> float:
 
 def bootstrap_sigma(one: Slice, *, replicates: int = BOOTSTRAP_REPLICATES,
                     seed: int = 0) -> float:
-    """1-σ of the slice's minimum over bootstrap replicates of the segments (NaN if
+    """1-σ of the slice's minimum over bootstrap replicates of the segments and the
+    metrics (NaN if
     fewer than 2 segments give every metric at every point: a segment where the model
     or the measurement gives none is left out).
 
-    A replicate draws the K segments with replacement (weights ``w_k``) and takes the
-    minimum of ``C_b(θ) = sum_i (sum_k w_k r_ik(θ))²`` along the slice (the vertex of
-    the parabola through its lowest grid point and their neighbours, so between grid
-    points): the spread the recording's noise and its cycle-to-cycle scatter leave. A
-    model that misses the recording beyond the metrics' tolerances is not fitted at all
-    (:func:`groanlab.validate.calibrate.beyond_tolerance`).
+    A replicate draws the K segments with replacement (weights ``w_k``) and the M
+    metrics with replacement (counts ``v_i``: a pairs bootstrap over the fit's
+    observations) and takes the minimum of ``C_b(θ) = sum_i v_i (sum_k w_k r_ik(θ))²``
+    along the slice (the vertex of the parabola through its lowest grid point and their
+    neighbours, so between grid points). The segments give the spread the recording's
+    noise and its cycle-to-cycle scatter leave, the metrics the spread their
+    disagreement leaves. A model that misses the recording beyond the metrics'
+    tolerances is not fitted at all (:func:`groanlab.validate.calibrate.beyond_tolerance`).
     """
     r = np.nan_to_num(one.segment_residuals, nan=0.0)
     r = r[:, :, np.all(np.abs(r) < MISSING_SEGMENT, axis=(0, 1))]
-    k = r.shape[2]
+    k, m = r.shape[2], r.shape[1]
     if k < 2:
         return math.nan
     rng = np.random.default_rng(seed)
     weights = rng.multinomial(k, np.full(k, 1.0 / k), size=replicates) / k
+    counts = rng.multinomial(m, np.full(m, 1.0 / m), size=replicates)
     mean_r = np.einsum("pmk,bk->bpm", r, weights)
-    costs = np.sum(mean_r * mean_r, axis=2)
+    costs = np.einsum("bpm,bm->bp", mean_r * mean_r, counts)
     minima = [parabola_minimum(one.values, c) for c in costs]
     return float(np.std(minima, ddof=1))
 
@@ -162,9 +167,9 @@ def slice_uncertainty(one: Slice, *, seen: bool) -> tuple[float, bool]:
     Returns
     -------
     (float, bool)
-        The 1-σ (inf when not identifiable): the bootstrap's over segments, isolated
-        spikes left out (:func:`despiked`); and identifiable: seen, the slice not flat
-        (:func:`is_flat`) and
+        The 1-σ (inf when not identifiable): the bootstrap's over segments and
+        metrics, isolated spikes left out (:func:`despiked`); and identifiable: seen,
+        the slice not flat (:func:`is_flat`) and
         a bowl around its lowest point (:func:`is_bowl`; a jump of a metric next to
         the optimum leaves it undetermined there). A rough slice whose other minima
         lie up the bowl's walls is warned about but keeps its parameter.
