@@ -180,7 +180,7 @@ def section_run(model: Model, *, duration: float, transient: float = 0.0,
     n_out = math.floor(duration * fs + 1e-9) + 1
     run = _run(model, y0, t_end=(n_out - 1) / fs, transient=transient, fs=fs, samples=n_out,
                section=None, tolerances=tolerances, method=method, specialised=specialised,
-               full=True)
+               full=_needs_forces(sensor))
     channel = sensor_values(model, sensor, run)
     t = np.arange(n_out) / fs
     keep = t >= transient
@@ -216,9 +216,9 @@ def sensor_values(model: Model, sensor: Sensor, run: KernelResult) -> np.ndarray
 
 
 def _needs_forces(sensor: Sensor) -> bool:
-    """Whether the sensor reads accelerations or contact forces."""
-    return bool((sensor.a is not None and np.any(sensor.a))
-                or (sensor.force is not None and np.any(sensor.force)))
+    """Whether the sensor reads accelerations or contact forces (a model's sensors have
+    their weights filled, :meth:`~groanlab.models.lumped.Sensor.checked`)."""
+    return bool(np.any(sensor.a) or np.any(sensor.force))
 
 
 @dataclass(frozen=True)

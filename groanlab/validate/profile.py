@@ -115,9 +115,8 @@ def parabola_minimum(x: np.ndarray, y: np.ndarray) -> float:
 def bootstrap_sigma(one: Slice, *, replicates: int = BOOTSTRAP_REPLICATES,
                     seed: int = 0) -> float:
     """1-σ of the slice's minimum over bootstrap replicates of the segments and the
-    metrics (NaN if
-    fewer than 2 segments give every metric at every point: a segment where the model
-    or the measurement gives none is left out).
+    metrics (NaN if fewer than 2 segments give every metric at every point: a segment
+    where the model or the measurement gives none is left out).
 
     A replicate draws the K segments with replacement (weights ``w_k``) and the M
     metrics with replacement (counts ``v_i``: a pairs bootstrap over the fit's
